@@ -1,0 +1,21 @@
+# The two commands of the README: `make demo` and `make test`. Both set everything up first.
+SHELL := /bin/bash
+VENV := .venv
+ROBOTS ?= 20
+PROMPT ?= the letter R, then a heart
+
+.PHONY: setup demo test clean
+
+setup:
+	./scripts/setup_env.sh
+
+demo: setup
+	source $(VENV)/bin/activate && source scripts/ros_env.sh && \
+	  lgpf-up --robots $(ROBOTS) --prompt "$(PROMPT)" --timeout 240 --metrics-json out/demo_metrics.json --record out/demo.gif
+
+test: setup
+	source $(VENV)/bin/activate && source scripts/ros_env.sh && export ROS_PYTHON_CHECK_FIELDS=1 && \
+	  python -m pytest test -q -p no:cacheprovider
+
+clean:
+	rm -rf build install log out

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Creates .venv with everything the project needs (ROS 2 Jazzy wheels, colcon, torch CPU, extras)
+# and builds the colcon workspace. Idempotent: a second run only rebuilds.
+set -eo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  "$PY" -m venv .venv
+fi
+# shellcheck disable=SC1091
+source .venv/bin/activate
+stamp=.venv/.lgpf-deps-$(sha1sum requirements.txt | cut -c1-12)
+if [ ! -f "$stamp" ]; then
+  pip install -q --upgrade pip 'setuptools<80' wheel
+  pip install -q torch==2.13.0
+  pip install -q -r requirements.txt
+  touch "$stamp"
+fi
+# The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
+if [ ! -f .venv/.lgpf-editable ]; then
+  pip install -q --no-deps --no-build-isolation -e src/lgpf_pattern_synth -e src/lgpf_sim -e src/lgpf_policy -e src/lgpf_robot_bridge >/dev/null 2>&1
+  touch .venv/.lgpf-editable
+fi
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV"
+colcon build --symlink-install --event-handlers console_direct- >/dev/null 2>build.log || { cat build.log; exit 1; }

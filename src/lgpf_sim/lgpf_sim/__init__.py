@@ -1,0 +1,1 @@
+"""World model shared by training and nodes: dynamics, observations, reward, metrics, vectorized environment, classical baselines, and the sim node."""
