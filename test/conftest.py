@@ -14,7 +14,7 @@ os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 if os.environ.get("VIRTUAL_ENV") and not os.environ.get("AMENT_PREFIX_PATH"):
     os.environ["AMENT_PREFIX_PATH"] = os.environ["VIRTUAL_ENV"]
-_BASE_DOMAIN = 5 + (os.getpid() % 40) * 2
+_BASE_DOMAIN = 1 + os.getpid() % 45
 os.environ["ROS_DOMAIN_ID"] = str(_BASE_DOMAIN)
 _domains = itertools.count()
 
@@ -24,7 +24,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 @pytest.fixture
 def ros_domain(monkeypatch):
     """A domain id of this test's own (in os.environ, so child processes inherit it)."""
-    domain = 100 + (_BASE_DOMAIN + next(_domains)) % 100
+    domain = 46 + (_BASE_DOMAIN + next(_domains)) % 55
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
     return domain
 
