@@ -1,0 +1,204 @@
+"""Actor checkpoints: weights + observation spec in one .npz (with a readable .json beside it),
+loadable with numpy alone so the policy nodes do not need torch.
+
+Format (``lgpf-actor/1``): the .npz holds float32 arrays ``l0.weight [H, D]``, ``l0.bias [H]``,
+``l1.weight [H, H]``, ``l1.bias [H]``, ``l2.weight [5, H]``, ``l2.bias [5]``, ``obs_scale [D]`` and
+``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
+(command, config, CPU-minutes, metrics) for people; loading reads the .npz only.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "lgpf-actor/1"
+LAYERS = ("l0", "l1", "l2")
+CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
+ACTION_NAMES = ("idle", "right", "left", "up", "down")
+
+
+class CheckpointError(Exception):
+    """A checkpoint file is missing, unreadable or malformed."""
+
+
+class CheckpointMismatch(CheckpointError, ValueError):
+    """A checkpoint's observation spec does not match the configuration it is used with."""
+
+
+def shipped_checkpoints() -> list[str]:
+    """Names of the checkpoints shipped in lgpf_policy/data/checkpoints."""
+    return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
+
+
+def resolve_checkpoint(path_or_name: str | os.PathLike) -> Path:
+    """A path to a .npz, the same path without the suffix, or the name of a shipped checkpoint."""
+    p = Path(path_or_name)
+    candidates = [p, p.with_name(p.name + ".npz"), CHECKPOINT_DIR / p.name, CHECKPOINT_DIR / (p.name + ".npz")]
+    for c in candidates:
+        if c.is_file() and c.suffix == ".npz":
+            return c
+    raise CheckpointError(
+        f"no actor checkpoint at {str(path_or_name)!r}; give a path to a .npz file or one of the shipped "
+        f"names: {', '.join(shipped_checkpoints()) or '(none shipped yet)'}")
+
+
+def _get(cfg, key):
+    if cfg is None:
+        return None
+    if isinstance(cfg, dict):
+        return cfg.get(key)
+    return getattr(cfg, key, None)
+
+
+class NumpyActor:
+    """The shared actor evaluated with numpy: obs [..., D] -> velocity offset u [..., 2].
+
+    Deterministic: u = (p_right - p_left, p_up - p_down) with p = softmax(logits), no sampling."""
+
+    def __init__(self, weights: dict, spec: dict):
+        self.spec = dict(spec)
+        try:
+            self._w = [np.asarray(weights[f"{n}.weight"], dtype=np.float32) for n in LAYERS]
+            self._b = [np.asarray(weights[f"{n}.bias"], dtype=np.float32) for n in LAYERS]
+        except KeyError as e:
+            raise CheckpointError(f"checkpoint lacks the array {e.args[0]!r}") from None
+        d = int(self.spec["obs_dim"])
+        scale = weights.get("obs_scale")
+        self._scale = np.ones(d, np.float32) if scale is None else np.asarray(scale, np.float32)
+        if self._w[0].shape[1] != d or self._scale.shape != (d,) or self._w[2].shape[0] != 5:
+            raise CheckpointError(
+                f"checkpoint arrays do not fit its spec: l0.weight {self._w[0].shape}, obs_scale "
+                f"{self._scale.shape}, l2.weight {self._w[2].shape}, spec obs_dim {d}")
+
+    @property
+    def obs_dim(self) -> int:
+        return int(self.spec["obs_dim"])
+
+    def logits(self, obs) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32)
+        if x.shape[-1] != self.obs_dim:
+            raise CheckpointMismatch(
+                f"observation has {x.shape[-1]} values but this actor was trained on {self.obs_dim} "
+                f"(k_nearest={self.spec.get('k_nearest')}: 4 + 4k values)")
+        x = x * self._scale
+        x = np.maximum(x @ self._w[0].T + self._b[0], 0.0)
+        x = np.maximum(x @ self._w[1].T + self._b[1], 0.0)
+        return x @ self._w[2].T + self._b[2]
+
+    def probabilities(self, obs) -> np.ndarray:
+        z = self.logits(obs)
+        z = z - z.max(axis=-1, keepdims=True)
+        e = np.exp(z)
+        return e / e.sum(axis=-1, keepdims=True)
+
+    def offset(self, obs) -> np.ndarray:
+        """obs [K, D] (or [..., D]) -> u [K, 2] in [-1, 1]^2."""
+        p = self.probabilities(obs)
+        return np.stack([p[..., 1] - p[..., 2], p[..., 3] - p[..., 4]], axis=-1)
+
+    def check_compatible(self, cfg) -> None:
+        """Raises CheckpointMismatch when cfg (a WorldConfig, a dict or anything with the attributes
+        k_nearest, radius, half_width) differs from what the actor was trained on."""
+        problems = []
+        k = _get(cfg, "k_nearest")
+        if k is not None and int(k) != int(self.spec["k_nearest"]):
+            problems.append(f"k_nearest is {k} but the actor observes the {self.spec['k_nearest']} nearest "
+                            f"goals and robots")
+        for key in ("radius", "half_width"):
+            v = _get(cfg, key)
+            if v is not None and not np.isclose(float(v), float(self.spec[key]), rtol=1e-6, atol=1e-9):
+                problems.append(f"{key} is {v} but the actor was trained with {key}={self.spec[key]}")
+        if problems:
+            raise CheckpointMismatch(
+                f"checkpoint {self.spec.get('name', '?')!r} does not match this configuration: "
+                + "; ".join(problems) + ". Use a checkpoint trained for these settings or change the "
+                "world parameters to the checkpoint's.")
+
+    def __repr__(self):
+        return (f"NumpyActor(name={self.spec.get('name')!r}, obs_dim={self.obs_dim}, "
+                f"trained_robots={self.spec.get('trained_robots')})")
+
+
+def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None) -> dict:
+    """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict)."""
+    dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
+    return {
+        "format": FORMAT,
+        "name": name,
+        "k_nearest": int(_get(world_cfg, "k_nearest")),
+        "radius": float(_get(world_cfg, "radius")),
+        "half_width": float(_get(world_cfg, "half_width")),
+        "obs_dim": int(obs_dim),
+        "obs_layout": "own vel (2), own pos (2), k nearest goals - own pos (2k), k nearest robots - own pos (2k)",
+        "action_dim": 5,
+        "actions": list(ACTION_NAMES),
+        "hidden": [int(hidden), int(hidden)],
+        "activation": "relu",
+        "output": "u = (p_right - p_left, p_up - p_down), p = softmax(logits)",
+        "normalisation": {"kind": "scale", "obs_scale": [float(s) for s in (
+            np.ones(obs_dim) if obs_scale is None else np.asarray(obs_scale))]},
+        "trained_robots": [int(k) for k in trained_robots],
+        "dynamics": {k: (float(v) if v is not None else None) for k, v in dyn.items()},
+    }
+
+
+def save_actor(path: str | os.PathLike, weights: dict, spec: dict, training: dict | None = None) -> Path:
+    """Writes <path>.npz (+ <path>.json). weights: numpy arrays named as in FORMAT."""
+    p = Path(path)
+    if p.suffix == ".npz":
+        p = p.with_suffix("")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {k: np.asarray(v, dtype=np.float32) for k, v in weights.items()}
+    if "obs_scale" not in arrays:
+        arrays["obs_scale"] = np.asarray(spec["normalisation"]["obs_scale"], np.float32)
+    spec = dict(spec, name=spec.get("name") or p.name)
+    NumpyActor(arrays, spec)  # validates shapes before anything is written
+    tmp = p.with_name(p.name + ".tmp.npz")
+    np.savez(tmp, spec=np.array(json.dumps(spec)), **arrays)
+    os.replace(tmp, p.with_suffix(".npz"))
+    with open(p.with_suffix(".json"), "w") as f:
+        json.dump({"spec": spec, "training": training or {}}, f, indent=1, default=_json_default)
+        f.write("\n")
+    return p.with_suffix(".npz")
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def load_actor(path_or_name: str | os.PathLike, cfg=None) -> NumpyActor:
+    """Loads an actor with numpy alone. With cfg, also checks it (raises CheckpointMismatch)."""
+    p = resolve_checkpoint(path_or_name)
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except Exception as e:  # zipfile/format errors have many types
+        raise CheckpointError(f"cannot read actor checkpoint {p}: {e}") from e
+    if "spec" not in arrays:
+        raise CheckpointError(f"{p} has no 'spec' entry: not an {FORMAT} checkpoint")
+    try:
+        spec = json.loads(str(arrays.pop("spec")))
+    except json.JSONDecodeError as e:
+        raise CheckpointError(f"{p}: the spec is not valid JSON ({e})") from e
+    if spec.get("format") != FORMAT:
+        raise CheckpointError(f"{p} has format {spec.get('format')!r}; this code reads {FORMAT!r}")
+    actor = NumpyActor(arrays, spec)
+    if cfg is not None:
+        actor.check_compatible(cfg)
+    return actor
+
+
+def load_training_info(path_or_name) -> dict:
+    """The .json sidecar's content ({} when there is none)."""
+    p = resolve_checkpoint(path_or_name).with_suffix(".json")
+    if not p.is_file():
+        return {}
+    with open(p) as f:
+        return json.load(f)
