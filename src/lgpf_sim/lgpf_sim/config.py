@@ -1,0 +1,87 @@
+"""The world model's parameters in one validated dataclass (DESIGN.md's world conventions)."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Parameters of the arena, the robots and the MPE double-integrator dynamics.
+
+    All lengths are world units, times seconds. ``goal_spacing`` and ``start_spacing`` default to
+    4.5 R and 2.1 R (the authors' Poisson-disc spacings) when left as ``None``.
+    """
+
+    half_width: float = 3.0
+    """Half the side of the square arena centred on the origin."""
+    radius: float = 0.15
+    """Robot radius R; two robots collide when closer than 2R."""
+    dt: float = 0.1
+    """Integration step of the MPE dynamics."""
+    damping: float = 0.25
+    """MPE velocity damping per step: v <- v (1 - damping) + F / m dt."""
+    mass: float = 1.0
+    sensitivity: float = 5.0
+    """Force per unit of velocity offset u (MPE's agent accel)."""
+    k_nearest: int = 5
+    """How many nearest goals and nearest other robots each observation holds."""
+    episode_steps: int = 75
+    contact_force: bool = False
+    """Add MPE's soft contact force between overlapping robots."""
+    contact_stiffness: float = 100.0
+    """MPE's contact_force constant."""
+    contact_margin: float = 1e-3
+    """MPE's contact_margin (softness of the contact force)."""
+    alpha: float = 1.0
+    """Weight of the collision penalty r_c in r = r_p + alpha r_c (paper eq. 9)."""
+    goal_spacing: float | None = None
+    """Minimum distance between random training goals; None means 4.5 R."""
+    start_spacing: float | None = None
+    """Minimum distance between start positions; None means 2.1 R."""
+
+    def __post_init__(self):
+        positive = ["half_width", "radius", "dt", "mass", "sensitivity", "contact_stiffness",
+                    "contact_margin"]
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"WorldConfig.{name} must be a positive finite number, got {value!r}")
+        if not (0.0 < self.damping < 1.0):
+            raise ValueError(f"WorldConfig.damping must lie in (0, 1) so velocities decay, got {self.damping!r}")
+        for name in ("k_nearest", "episode_steps"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"WorldConfig.{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.alpha, (int, float)) and math.isfinite(self.alpha) and self.alpha >= 0):
+            raise ValueError(f"WorldConfig.alpha must be a finite number >= 0, got {self.alpha!r}")
+        if self.radius * 2 >= self.half_width * 2:
+            raise ValueError(f"WorldConfig.radius {self.radius} leaves no room in an arena of "
+                             f"half-width {self.half_width}")
+        # frozen dataclass: fill the radius-relative defaults through object.__setattr__
+        if self.goal_spacing is None:
+            object.__setattr__(self, "goal_spacing", 4.5 * self.radius)
+        if self.start_spacing is None:
+            object.__setattr__(self, "start_spacing", 2.1 * self.radius)
+        for name in ("goal_spacing", "start_spacing"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"WorldConfig.{name} must be a positive finite number, got {value!r}")
+
+    @property
+    def terminal_speed(self) -> float:
+        """Steady speed along one axis under |u| = 1: v = v (1 - d) + s dt / m  =>  v = s dt / (m d)."""
+        return self.sensitivity * self.dt / (self.mass * self.damping)
+
+    @property
+    def velocity_gain(self) -> float:
+        """Velocity change per step per unit of u: s dt / m."""
+        return self.sensitivity * self.dt / self.mass
+
+    def replace(self, **changes) -> "WorldConfig":
+        """A copy with some fields changed (validated again).
+
+        Spacings already resolved from the old radius stay; pass them again when changing radius.
+        """
+        return dataclasses.replace(self, **changes)

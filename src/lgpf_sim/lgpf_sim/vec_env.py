@@ -1,0 +1,222 @@
+"""B parallel formation environments of K robots as batched torch tensors (CPU or CUDA).
+
+The training env of the paper's MPE simple-spread setting: MPE dynamics, the shared reward
+r = r_p + alpha r_c, the observation of ``lgpf_sim.observation``, fixed-length episodes with
+per-environment auto-reset. New start and goal sets come from pools sampled up front (Poisson-disc
+sampling is slow next to a step), drawn with a random symmetry of the square so pools go further.
+"""
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+import torch
+
+from .config import WorldConfig
+from .dynamics import actions_to_offset, mpe_step
+from .observation import DENSE_LIMIT, observe
+from .reward import formation_reward_from_distances
+from .sampling import poisson_disc
+
+GoalSampler = Callable[[int, int, np.random.Generator], np.ndarray]
+
+
+class RandomGoalSampler:
+    """Random goal sets: K points Poisson-disc at cfg.goal_spacing (4.5 R), as the authors trained."""
+
+    def __init__(self, cfg: WorldConfig | None = None):
+        self.cfg = cfg or WorldConfig()
+
+    def __call__(self, num: int, num_goals: int, rng: np.random.Generator) -> np.ndarray:
+        return np.stack([poisson_disc(num_goals, self.cfg.goal_spacing, self.cfg.half_width, rng)
+                         for _ in range(num)]) if num else np.zeros((0, num_goals, 2))
+
+
+class ShapeGoalSampler:
+    """Goal sets drawn uniformly from a fixed list of shapes, each an array [K, 2] in world units."""
+
+    def __init__(self, shapes: Sequence[np.ndarray]):
+        self.shapes = [np.asarray(s, dtype=np.float64) for s in shapes]
+        if not self.shapes:
+            raise ValueError("ShapeGoalSampler needs at least one shape")
+        for i, s in enumerate(self.shapes):
+            if s.ndim != 2 or s.shape[1] != 2:
+                raise ValueError(f"shape {i} must be an array [K, 2], got {s.shape}")
+
+    def __call__(self, num: int, num_goals: int, rng: np.random.Generator) -> np.ndarray:
+        fitting = [s for s in self.shapes if len(s) == num_goals]
+        if not fitting:
+            sizes = sorted({len(s) for s in self.shapes})
+            raise ValueError(f"no shape has {num_goals} goals (the shapes have {sizes}); resample "
+                             f"them to K with lgpf_pattern_synth.geometry.resample_to_k")
+        choice = rng.integers(len(fitting), size=num)
+        return np.stack([fitting[c] for c in choice]) if num else np.zeros((0, num_goals, 2))
+
+
+class MixedGoalSampler:
+    """Each goal set comes from one of several samplers, picked with the given weights."""
+
+    def __init__(self, samplers: Sequence[GoalSampler], weights: Sequence[float] | None = None):
+        if not samplers:
+            raise ValueError("MixedGoalSampler needs at least one sampler")
+        weights = np.ones(len(samplers)) if weights is None else np.asarray(weights, dtype=np.float64)
+        if len(weights) != len(samplers) or (weights < 0).any() or weights.sum() <= 0:
+            raise ValueError(f"need one non-negative weight per sampler with a positive sum, got {list(weights)}")
+        self.samplers = list(samplers)
+        self.weights = weights / weights.sum()
+
+    def __call__(self, num: int, num_goals: int, rng: np.random.Generator) -> np.ndarray:
+        which = rng.choice(len(self.samplers), size=num, p=self.weights)
+        out = np.zeros((num, num_goals, 2))
+        for i, sampler in enumerate(self.samplers):
+            rows = np.flatnonzero(which == i)
+            if len(rows):
+                out[rows] = sampler(len(rows), num_goals, rng)
+        return out
+
+
+def _square_symmetries(dtype, device):
+    """The 8 symmetries of the square as 2x2 matrices [8, 2, 2] (rotations and reflections)."""
+    rot = [[[1, 0], [0, 1]], [[0, -1], [1, 0]], [[-1, 0], [0, -1]], [[0, 1], [-1, 0]]]
+    mats = torch.tensor(rot, dtype=dtype, device=device)
+    flip = torch.tensor([[-1, 0], [0, 1]], dtype=dtype, device=device)
+    return torch.cat([mats, mats @ flip])
+
+
+class VecFormationEnv:
+    """B environments x K robots; ``step`` takes actions [B, K, 5] in [0, 1].
+
+    reset() -> obs [B, K, D]; step(actions) -> (next_obs, reward [B], done [B], info) where
+    next_obs is the observation before any auto-reset and ``self.obs`` the one after it.
+    info: "completion" [B] (fraction of goals with a robot closer than R), "collisions" [B]
+    (pairs closer than 2R this step). Episodes last cfg.episode_steps steps.
+    """
+
+    def __init__(self, num_envs: int, num_robots: int, cfg: WorldConfig | None = None,
+                 goal_sampler: GoalSampler | None = None, device: str | torch.device = "cpu",
+                 seed: int = 0, pool_size: int | None = None, dtype: torch.dtype = torch.float32,
+                 symmetries: bool = True):
+        if num_envs < 1 or num_robots < 1:
+            raise ValueError(f"need num_envs >= 1 and num_robots >= 1, got {num_envs}, {num_robots}")
+        self.cfg = cfg or WorldConfig()
+        self.num_envs, self.num_robots = num_envs, num_robots
+        self.device = torch.device(device)
+        self.dtype = dtype
+        self.goal_sampler = goal_sampler or RandomGoalSampler(self.cfg)
+        self.rng = np.random.default_rng(seed)
+        self.torch_rng = torch.Generator(device=self.device)
+        self.torch_rng.manual_seed(int(self.rng.integers(2 ** 62)))
+        self.pool_size = pool_size or max(64, 2 * num_envs)
+        self.symmetries = _square_symmetries(dtype, self.device)[: 8 if symmetries else 1]
+        self.refresh_pools()
+
+        shape = (num_envs, num_robots, 2)
+        self.positions = torch.zeros(shape, dtype=dtype, device=self.device)
+        self.velocities = torch.zeros(shape, dtype=dtype, device=self.device)
+        self.goals = torch.zeros(shape, dtype=dtype, device=self.device)
+        self.t = torch.zeros(num_envs, dtype=torch.long, device=self.device)
+        self.obs = None
+        self._dense = num_envs * num_robots * num_robots <= DENSE_LIMIT
+
+    @property
+    def obs_dim(self) -> int:
+        return 4 + 4 * self.cfg.k_nearest
+
+    def refresh_pools(self):
+        """Sample new pools of start sets and goal sets (numpy, then moved to the device once)."""
+        k, n = self.num_robots, self.pool_size
+        starts = np.stack([poisson_disc(k, self.cfg.start_spacing, self.cfg.half_width, self.rng)
+                           for _ in range(n)])
+        goals = np.asarray(self.goal_sampler(n, k, self.rng), dtype=np.float64)
+        if goals.shape != (n, k, 2):
+            raise ValueError(f"goal sampler returned shape {goals.shape}, expected {(n, k, 2)}")
+        self.start_pool = torch.as_tensor(starts, dtype=self.dtype, device=self.device)
+        self.goal_pool = torch.as_tensor(goals, dtype=self.dtype, device=self.device)
+
+    def _draw(self, pool, count):
+        index = torch.randint(len(pool), (count,), generator=self.torch_rng, device=self.device)
+        sym = torch.randint(len(self.symmetries), (count,), generator=self.torch_rng, device=self.device)
+        return pool[index] @ self.symmetries[sym].transpose(-1, -2)
+
+    def reset(self, env_ids: torch.Tensor | None = None) -> torch.Tensor:
+        """Reset all environments (or those in env_ids); returns the current observation [B, K, D]."""
+        if env_ids is None:
+            env_ids = torch.arange(self.num_envs, device=self.device)
+        env_ids = torch.as_tensor(env_ids, device=self.device).reshape(-1)
+        if env_ids.dtype == torch.bool:
+            env_ids = env_ids.nonzero().reshape(-1)
+        count = len(env_ids)
+        if count:
+            self.positions[env_ids] = self._draw(self.start_pool, count)
+            self.velocities[env_ids] = 0.0
+            self.goals[env_ids] = self._draw(self.goal_pool, count)
+            self.t[env_ids] = 0
+        if self.obs is None or count == self.num_envs:
+            self.obs = self.observe()
+        elif count:
+            self.obs[env_ids] = observe(self.positions[env_ids], self.velocities[env_ids],
+                                        self.goals[env_ids], self.cfg.k_nearest)
+        return self.obs
+
+    def observe(self) -> torch.Tensor:
+        return observe(self.positions, self.velocities, self.goals, self.cfg.k_nearest)
+
+    def set_state(self, positions, goals, velocities=None):
+        """Place robots and goals by hand (tests, evaluation on fixed sets); t restarts at 0."""
+        self.positions[:] = torch.as_tensor(positions, dtype=self.dtype, device=self.device)
+        self.goals[:] = torch.as_tensor(goals, dtype=self.dtype, device=self.device)
+        self.velocities[:] = 0.0 if velocities is None else torch.as_tensor(
+            velocities, dtype=self.dtype, device=self.device)
+        self.t[:] = 0
+        self.obs = self.observe()
+        return self.obs
+
+    def step(self, actions: torch.Tensor):
+        cfg = self.cfg
+        u = actions_to_offset(actions)
+        self.positions, self.velocities = mpe_step(self.positions, self.velocities, u, cfg)
+        self.t += 1
+
+        if self._dense:
+            goal_dist = torch.cdist(self.positions, self.goals)
+            robot_dist = torch.cdist(self.positions, self.positions)
+            # +inf on the diagonal: a robot is not its own neighbour (observe and reward add +inf
+            # there again, which leaves it +inf)
+            robot_dist.diagonal(dim1=1, dim2=2).fill_(float("inf"))
+            next_obs = observe(self.positions, self.velocities, self.goals, cfg.k_nearest,
+                               goal_dist=goal_dist, robot_dist=robot_dist)
+            reward = formation_reward_from_distances(goal_dist, robot_dist, cfg.radius, cfg.alpha)
+            nearest_robot_to_goal = goal_dist.min(dim=1).values
+            collisions = (robot_dist < 2 * cfg.radius).sum((1, 2)) // 2
+        else:
+            next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
+        completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
+        done = self.t >= cfg.episode_steps
+        info = {"completion": completion, "collisions": collisions}
+        self.obs = next_obs
+        if bool(done.any()):
+            self.obs = next_obs.clone()
+            self.reset(done)
+        return next_obs, reward, done, info
+
+    def _large_step_terms(self):
+        """Reward, observation and counts for large K without [B, K, K] matrices."""
+        cfg = self.cfg
+        next_obs = self.observe()
+        b, k = self.num_envs, self.num_robots
+        chunk = max(1, DENSE_LIMIT // max(1, b * k))
+        goal_min = []
+        within = torch.zeros(b, dtype=torch.long, device=self.device)   # d <= 2R, for r_c
+        closer = torch.zeros(b, dtype=torch.long, device=self.device)   # d < 2R, for the metric
+        for start in range(0, k, chunk):
+            rows = slice(start, min(start + chunk, k))
+            goal_min.append(torch.cdist(self.goals[:, rows], self.positions).min(dim=2).values)
+            d = torch.cdist(self.positions[:, rows], self.positions)
+            idx = torch.arange(rows.start, rows.stop, device=self.device)
+            d[:, idx - rows.start, idx] = float("inf")
+            within += (d <= 2 * cfg.radius).sum((1, 2))
+            closer += (d < 2 * cfg.radius).sum((1, 2))
+        nearest_robot_to_goal = torch.cat(goal_min, dim=1)
+        # ordered pairs were counted twice, hence the 1/2 of eq. (9)
+        reward = -nearest_robot_to_goal.sum(1) + cfg.alpha * (-0.5 * within)
+        return next_obs, reward, nearest_robot_to_goal, closer // 2
