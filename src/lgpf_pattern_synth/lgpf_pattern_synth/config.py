@@ -1,0 +1,82 @@
+"""SynthConfig: every setting of text -> goals synthesis, with readable validation."""
+from dataclasses import asdict, dataclass, fields
+from typing import Optional
+
+BACKENDS = ("builtin", "openai")
+STRUCTURED_MODES = ("json_schema", "grammar", "none")
+
+
+@dataclass
+class SynthConfig:
+    robots: int = 20
+    """K: how many goals to produce (one per robot)."""
+    half_width: float = 3.0
+    """Half the side of the square arena, world units."""
+    radius: float = 0.15
+    """Robot radius R; goals are at least spacing_radii * R apart."""
+    backend: str = "builtin"
+    """'builtin' (offline shapes, letters, words) or 'openai' (any OpenAI-compatible server)."""
+    margin: float = 0.4
+    """A shape's larger side nominally spans +-(half_width - margin) (DESIGN.md)."""
+    spacing_radii: float = 3.0
+    """Minimum goal spacing in multiples of R."""
+    base_url: str = "http://127.0.0.1:8080/v1"
+    """Chat-completions server, up to and including /v1."""
+    model: str = "gpt-4o-mini"
+    """Model name sent to the server."""
+    api_key_env: str = "OPENAI_API_KEY"
+    """Environment variable holding the API key; unset or empty sends no key (local servers)."""
+    temperature: float = 0.2
+    timeout: float = 60.0
+    """Seconds per HTTP request."""
+    retries: int = 2
+    """Extra attempts after a connection error, timeout, 429 or 5xx."""
+    backoff: float = 1.0
+    """Seconds before the first retry; doubles each time."""
+    structured: str = "json_schema"
+    """Ask for structured output: 'json_schema' (OpenAI response_format), 'grammar' (llama.cpp) or 'none'."""
+    boxes: Optional[int] = None
+    """Number of boxes to ask the LLM for; None leaves it to the LLM (the paper's optional part)."""
+    template: Optional[str] = None
+    """Path of a prompt template YAML; None uses the packaged data/prompt_template.yaml."""
+
+    def __post_init__(self):
+        problems = []
+        if not (isinstance(self.robots, int) and self.robots >= 1):
+            problems.append(f"robots must be a whole number >= 1, got {self.robots!r}")
+        if not self.radius > 0:
+            problems.append(f"radius must be > 0, got {self.radius}")
+        if not self.half_width > self.margin:
+            problems.append(f"half_width ({self.half_width}) must be larger than margin ({self.margin})")
+        if not self.half_width > self.radius:
+            problems.append(f"half_width ({self.half_width}) must be larger than radius ({self.radius})")
+        if self.backend not in BACKENDS:
+            problems.append(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if self.structured not in STRUCTURED_MODES:
+            problems.append(f"structured must be one of {', '.join(STRUCTURED_MODES)}, got {self.structured!r}")
+        if not self.timeout > 0:
+            problems.append(f"timeout must be > 0 seconds, got {self.timeout}")
+        if self.retries < 0 or self.backoff < 0:
+            problems.append("retries and backoff must be >= 0")
+        if self.spacing_radii < 0:
+            problems.append(f"spacing_radii must be >= 0, got {self.spacing_radii}")
+        if self.boxes is not None and self.boxes < 3:
+            problems.append(f"boxes must be >= 3 or None, got {self.boxes}")
+        if problems:
+            raise ValueError("invalid SynthConfig: " + "; ".join(problems))
+
+    @property
+    def min_spacing(self):
+        return self.spacing_radii * self.radius
+
+    @property
+    def arena_limit(self):
+        """Largest |x| or |y| of a goal: a robot standing on it stays inside the arena."""
+        return self.half_width - self.radius
+
+    def as_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def field_names(cls):
+        return [f.name for f in fields(cls)]

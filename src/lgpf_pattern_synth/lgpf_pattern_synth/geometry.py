@@ -1,0 +1,238 @@
+"""Shape geometry: image -> world mapping, ordering loose points into strokes, and resampling
+a set of strokes to exactly K goals spread evenly along them with a minimum spacing."""
+import math
+
+import numpy as np
+
+from .errors import ShapeDoesNotFit, SynthesisError
+
+IMAGE_SIZE = 512
+
+
+def _as_stroke_list(strokes):
+    if isinstance(strokes, np.ndarray):
+        strokes = [strokes]
+    out = [np.asarray(s, dtype=float).reshape(-1, 2) for s in strokes]
+    out = [s for s in out if len(s)]
+    if not out:
+        raise SynthesisError("the shape has no points")
+    return out
+
+
+def image_to_world(strokes, half_width=3.0, margin=0.4, size=1.0):
+    """Maps image coordinates (512x512, y down) to world coordinates (y up).
+
+    The bounding box of all points is centred on the origin and scaled so that its larger side
+    spans +-(half_width - margin) * size (DESIGN.md, shape placement). Accepts one [N, 2] array
+    or a list of them (strokes share one mapping) and returns the same kind.
+    """
+    single = isinstance(strokes, np.ndarray) and np.asarray(strokes).ndim == 2
+    stroke_list = _as_stroke_list(strokes)
+    allpts = np.concatenate(stroke_list)
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
+    centre = (lo + hi) / 2.0
+    extent = float((hi - lo).max())
+    if not extent > 0:
+        raise SynthesisError("the shape is a single point; it needs at least two distinct points")
+    half = (half_width - margin) * size
+    if not half > 0:
+        raise SynthesisError(f"half_width {half_width} leaves no room inside the margin {margin}")
+    scale = 2.0 * half / extent
+    out = [np.column_stack(((s[:, 0] - centre[0]) * scale, -(s[:, 1] - centre[1]) * scale))
+           for s in stroke_list]
+    return out[0] if single else out
+
+
+def world_to_image(points, half_width=3.0, margin=0.4):
+    """Inverse of the nominal mapping for a shape that spans the full image: for pictures only."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    scale = IMAGE_SIZE / (2.0 * (half_width - margin))
+    return np.column_stack((pts[:, 0] * scale + IMAGE_SIZE / 2, -pts[:, 1] * scale + IMAGE_SIZE / 2))
+
+
+def order_into_strokes(points, gap_factor=2.5):
+    """Orders an unordered point set (e.g. box centres from an LLM) into polylines.
+
+    Greedy nearest-neighbour chaining from an end point; a jump longer than gap_factor times the
+    median nearest-neighbour distance starts a new stroke, so separate parts (the two strokes of
+    an "X" drawn as boxes, the letters of a word) are not joined by spurious lines. A chain whose
+    two ends are about one step apart is closed.
+    """
+    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)
+    n = len(pts)
+    if n < 2:
+        return [pts]
+    dist = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
+    np.fill_diagonal(dist, np.inf)
+    nn = dist.min(axis=1)
+    step = float(np.median(nn))
+    link = gap_factor * step
+    degree = (dist < link).sum(axis=1)
+    unvisited = np.ones(n, dtype=bool)
+    strokes = []
+    while unvisited.any():
+        # Start at the unvisited point with the fewest neighbours: an end of an open stroke.
+        candidates = np.flatnonzero(unvisited)
+        start = candidates[np.argmin(degree[candidates])]
+        chain = [start]
+        unvisited[start] = False
+        for grow_front in (False, True):
+            while True:
+                tip = chain[0] if grow_front else chain[-1]
+                d = np.where(unvisited, dist[tip], np.inf)
+                nxt = int(np.argmin(d))
+                if not d[nxt] < link:
+                    break
+                unvisited[nxt] = False
+                if grow_front:
+                    chain.insert(0, nxt)
+                else:
+                    chain.append(nxt)
+        stroke = pts[chain]
+        if len(chain) >= 3 and dist[chain[0], chain[-1]] < 1.5 * max(step, np.median(
+                np.linalg.norm(np.diff(stroke, axis=0), axis=1))):
+            stroke = np.vstack([stroke, stroke[:1]])
+        strokes.append(stroke)
+    return strokes
+
+
+def stroke_length(strokes):
+    return float(sum(np.linalg.norm(np.diff(s, axis=0), axis=1).sum() for s in _as_stroke_list(strokes)))
+
+
+def _densify(strokes, step):
+    """Each stroke as points at most `step` apart along it, with cumulative arc length."""
+    dense = []
+    for s in strokes:
+        if len(s) == 1:
+            dense.append((s.copy(), np.zeros(1)))
+            continue
+        seg = np.diff(s, axis=0)
+        seglen = np.linalg.norm(seg, axis=1)
+        pieces = [s[:1]]
+        for a, v, length in zip(s[:-1], seg, seglen):
+            m = max(1, int(math.ceil(length / step)))
+            t = np.arange(1, m + 1)[:, None] / m
+            pieces.append(a + t * v)
+        pts = np.concatenate(pieces)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        dense.append((pts, arc))
+    return dense
+
+
+def _greedy_walk(dense, spacing):
+    """Walks every stroke in order and keeps a point whenever it is at least `spacing` from every
+    point kept so far: arc-length resampling that also respects crossings between strokes."""
+    cell = spacing
+    grid = {}
+    kept = []
+    sq = spacing * spacing
+
+    def free(p):
+        cx, cy = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
+        for ix in (cx - 1, cx, cx + 1):
+            for iy in (cy - 1, cy, cy + 1):
+                for q in grid.get((ix, iy), ()):
+                    if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < sq:
+                        return False
+        return True
+
+    def keep(p):
+        kept.append(p)
+        grid.setdefault((int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))), []).append(p)
+
+    for pts, arc in dense:
+        n = len(pts)
+        i = 0
+        while i < n:
+            p = (float(pts[i, 0]), float(pts[i, 1]))
+            if free(p):
+                keep(p)
+                # Jump ahead by one spacing of arc length: nothing closer along the stroke fits.
+                j = int(np.searchsorted(arc, arc[i] + spacing, side="left"))
+                i = max(j, i + 1)
+            else:
+                i += 1
+    return np.array(kept, dtype=float).reshape(-1, 2)
+
+
+def _thin_to(points, k):
+    """Farthest-point thinning: drops the most crowded point until k remain."""
+    pts = points.copy()
+    while len(pts) > k:
+        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        d.sort(axis=1)
+        # The point with the nearest neighbour, ties broken by the second nearest.
+        crowd = d[:, 0] + 1e-3 * d[:, min(1, d.shape[1] - 1)]
+        pts = np.delete(pts, int(np.argmin(crowd)), axis=0)
+    return pts
+
+
+def _largest_spacing_for(dense, k, diag):
+    """Largest spacing d at which the greedy walk still keeps >= k points, and those points."""
+    hi = diag * 1.01 + 1e-9
+    lo = hi / 2.0
+    lo_pts = _greedy_walk(dense, lo)
+    while len(lo_pts) < k:
+        hi = lo
+        lo /= 2.0
+        if lo < 1e-9:
+            break
+        lo_pts = _greedy_walk(dense, lo)
+    while (hi - lo) > 1e-4 * hi:
+        mid = 0.5 * (lo + hi)
+        pts = _greedy_walk(dense, mid)
+        if len(pts) >= k:
+            lo, lo_pts = mid, pts
+        else:
+            hi = mid
+    return lo, lo_pts
+
+
+def min_pairwise_distance(points):
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 2:
+        return math.inf
+    from scipy.spatial import cKDTree
+    d, _ = cKDTree(pts).query(pts, k=2)
+    return float(d[:, 1].min())
+
+
+def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
+    """Exactly k points spread evenly along the strokes, pairwise at least min_spacing apart.
+
+    strokes: list of [n, 2] polylines (world units, shape centred on the origin). The points are
+    spread as widely as the shape allows; when even that is closer than min_spacing, the shape is
+    scaled up about the origin by at most max_scale. Beyond that raises ShapeDoesNotFit with the
+    largest k that fits (its `largest_k` attribute).
+    """
+    k = int(k)
+    if k < 1:
+        raise SynthesisError(f"the number of robots must be at least 1, got {k}")
+    stroke_list = _as_stroke_list(strokes)
+    allpts = np.concatenate(stroke_list)
+    diag = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
+    length = stroke_length(stroke_list)
+    if k == 1:
+        return allpts[:1].copy()
+    if not diag > 0:
+        raise SynthesisError("the shape is a single point; it needs at least two distinct points")
+    # Dense enough that the walk's spacing error stays well under a percent of the spacing.
+    step = max(length, diag) / (20.0 * k + 200.0)
+    dense = _densify(stroke_list, step)
+    spacing, pts = _largest_spacing_for(dense, k, diag)
+    if len(pts) >= k and spacing >= min_spacing:
+        return _thin_to(pts, k)
+    needed = min_spacing / max(spacing, 1e-12)
+    if len(pts) >= k and needed <= max_scale:
+        # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
+        return _thin_to(pts, k) * needed * (1.0 + 1e-9)
+    at_limit = _greedy_walk(dense, min_spacing / max_scale)
+    if len(at_limit) >= k:
+        return _thin_to(at_limit, k) * max_scale
+    largest = len(at_limit)
+    raise ShapeDoesNotFit(
+        f"{k} robots need about {k * min_spacing:.1f} units of stroke at spacing {min_spacing:.2f}; "
+        f"this shape has {length * max_scale:.1f} at the arena limit — use at most {largest} robots "
+        f"or a larger arena", largest_k=largest)

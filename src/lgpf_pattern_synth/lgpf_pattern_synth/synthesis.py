@@ -1,0 +1,99 @@
+"""Text -> goal sets: one shape, or a chain of shapes ("a circle, then the letter E")."""
+import re
+from dataclasses import dataclass
+from typing import List, Optional
+
+import numpy as np
+
+from .builtin_shapes import parse_shape_prompt, strokes_for
+from .config import SynthConfig
+from .errors import ShapeDoesNotFit, SynthesisError
+from .geometry import _densify, _greedy_walk, image_to_world, order_into_strokes, resample_to_k
+
+BOX_SPACING_PX = 24.0   # picture of a built-in shape: 20x20 boxes with a small gap
+
+_CHAIN_SPLIT = re.compile(r"\s*(?:,\s*(?:and\s+)?then\b|\band\s+then\b|\bthen\b|\bfollowed\s+by\b|\bafter\s+that\b"
+                          r"|;|->|→)\s*", re.IGNORECASE)
+
+
+@dataclass
+class SynthResult:
+    prompt: str
+    backend: str
+    goals: np.ndarray            # [K, 2] world units
+    image_points: np.ndarray     # [N, 2] the pattern as 20x20 box centres in the 512x512 image
+    strokes_image: list          # polylines the goals were resampled from, image coordinates
+    scale: float                 # > 1 when the shape had to be enlarged for the spacing
+
+
+def split_chain(prompt):
+    """'a circle, then a square; then the letter E' -> ['a circle', 'a square', 'the letter E']."""
+    parts = [p.strip(" ,.") for p in _CHAIN_SPLIT.split(prompt)]
+    parts = [p for p in parts if p]
+    if not parts:
+        raise SynthesisError("the prompt is empty; describe a shape, e.g. 'the letter R'")
+    return parts
+
+
+def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
+    strokes_world = image_to_world(strokes_image, cfg.half_width, cfg.margin, size=size)
+    nominal_half = (cfg.half_width - cfg.margin) * size
+    max_scale = max(1.0, cfg.arena_limit / nominal_half)
+    try:
+        goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale)
+    except ShapeDoesNotFit as exc:
+        largest = max(exc.largest_k or 0, 1)
+        # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
+        needed = cfg.radius + (cfg.arena_limit) * cfg.robots / largest * 1.05
+        raise ShapeDoesNotFit(
+            f"{prompt!r} for {cfg.robots} robots: {exc} (half_width >= {needed:.1f} for "
+            f"{cfg.robots} robots at spacing {cfg.min_spacing:.2f})", largest_k=exc.largest_k) from None
+    half_extent = float(np.abs(goals).max()) if len(goals) else 0.0
+    scale = max(1.0, half_extent / nominal_half) if nominal_half > 0 else 1.0
+    return goals, strokes_world, scale
+
+
+def _boxes_along(strokes_image):
+    return _greedy_walk(_densify(strokes_image, 1.0), BOX_SPACING_PX)
+
+
+def _llm_client(cfg):
+    from .llm_client import OpenAIChatClient
+    return OpenAIChatClient(cfg.base_url, cfg.model, api_key_env=cfg.api_key_env,
+                            temperature=cfg.temperature, timeout=cfg.timeout,
+                            retries=cfg.retries, backoff=cfg.backoff)
+
+
+def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> SynthResult:
+    """One shape description -> SynthResult (goals plus what a picture of it needs)."""
+    cfg = cfg or SynthConfig()
+    prompt = prompt.strip()
+    if cfg.backend == "builtin":
+        spec = parse_shape_prompt(prompt)
+        strokes_image = strokes_for(spec)
+        goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=spec.size)
+        return SynthResult(prompt, "builtin", goals, _boxes_along(strokes_image), strokes_image, scale)
+    from .llm_backend import request_points
+    client = client or _llm_client(cfg)
+    points = request_points(prompt, client, boxes=cfg.boxes, structured=cfg.structured,
+                            template_path=cfg.template)
+    strokes_image = order_into_strokes(points)
+    goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg)
+    return SynthResult(prompt, cfg.backend, goals, points, strokes_image, scale)
+
+
+def synthesize(prompt, cfg: Optional[SynthConfig] = None, client=None) -> np.ndarray:
+    """One shape description -> goals [K, 2] in the world frame, pairwise >= spacing_radii * R."""
+    return synthesize_detailed(prompt, cfg, client).goals
+
+
+def synthesize_chain_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> List[SynthResult]:
+    cfg = cfg or SynthConfig()
+    if cfg.backend != "builtin" and client is None:
+        client = _llm_client(cfg)
+    return [synthesize_detailed(part, cfg, client) for part in split_chain(prompt)]
+
+
+def synthesize_chain(prompt, cfg: Optional[SynthConfig] = None, client=None) -> List[np.ndarray]:
+    """'a circle, then a square, then the letter E' -> one goal array [K, 2] per shape, in order."""
+    return [r.goals for r in synthesize_chain_detailed(prompt, cfg, client)]
