@@ -1,0 +1,284 @@
+"""ROS-free core of the robot bridge: the paper's sim-to-real alignment (IV-E) for K robots.
+
+velocity offset u (policy) x gain -> position target relative to the tracked pose; after
+``halt_after`` seconds (0.1 s in the paper) the robot is halted. Two outputs: position targets for
+position-controlled robots, or unicycle velocity commands (cmd_vel) that drive a velocity-controlled
+differential-drive base to the target and are zeroed after ``halt_after``. A watchdog halts a robot
+whose commands or poses go stale. Observations for the policy are built from the tracked poses with
+``lgpf_sim.observation.observe`` (the one observation function of the project).
+
+All times are seconds on one clock chosen by the caller (the node passes its ROS clock).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lgpf_sim.metrics import completion_rate
+from lgpf_sim.observation import observe
+
+MODES = ("target_position", "cmd_vel")
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """Parameters of the bridge (ROS parameters of the same names in config/bridge.yaml)."""
+
+    robots: int = 10
+    """Robots robot_0 .. robot_<robots-1>."""
+    mode: str = "target_position"
+    """'target_position' (position-controlled robots) or 'cmd_vel' (velocity-controlled bases)."""
+    gain: float = 0.2
+    """World units of position offset per unit of velocity offset (the paper's constant factor)."""
+    halt_after: float = 0.1
+    """Seconds a robot moves towards a new target before it is halted (0 disables the halt)."""
+    command_timeout: float = 0.5
+    """A robot whose last velocity offset is older than this is halted by the watchdog."""
+    pose_timeout: float = 0.5
+    """A robot whose last tracked pose is older than this is halted and gets no observation."""
+    half_width: float = 3.0
+    radius: float = 0.15
+    k_nearest: int = 5
+    clip_to_arena: bool = True
+    """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
+    velocity_smoothing: float = 0.5
+    """Weight of the newest finite-difference velocity in the tracked velocity (1 = no smoothing)."""
+    max_linear_speed: float = 1.0
+    """cmd_vel mode: the largest forward speed commanded (world units / s)."""
+    max_angular_speed: float = 6.0
+    """cmd_vel mode: the largest turn rate commanded (rad / s)."""
+    linear_gain: float = 4.0
+    angular_gain: float = 6.0
+    position_tolerance: float = 0.01
+    """cmd_vel mode: closer than this to the target counts as arrived (zero command)."""
+
+    def __post_init__(self):
+        if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
+            raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius",
+                     "max_linear_speed", "max_angular_speed", "linear_gain", "angular_gain",
+                     "position_tolerance"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        if not (isinstance(self.halt_after, (int, float)) and math.isfinite(self.halt_after)
+                and self.halt_after >= 0):
+            raise ValueError(f"halt_after must be >= 0 seconds (0 disables the halt), got {self.halt_after!r}")
+        if not (0.0 < self.velocity_smoothing <= 1.0):
+            raise ValueError(f"velocity_smoothing must lie in (0, 1], got {self.velocity_smoothing!r}")
+        if not (isinstance(self.k_nearest, int) and self.k_nearest >= 1):
+            raise ValueError(f"k_nearest must be an integer >= 1, got {self.k_nearest!r}")
+        if self.radius >= self.half_width:
+            raise ValueError(f"radius {self.radius} leaves no room in an arena of half-width {self.half_width}")
+
+
+@dataclass(frozen=True)
+class TargetCommand:
+    """A position target for one robot (a halt is a target at the robot's tracked position)."""
+    robot: int
+    x: float
+    y: float
+    halt: bool = False
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """A unicycle command (forward speed, turn rate) for one robot; zero means halt."""
+    robot: int
+    linear: float
+    angular: float
+    halt: bool = False
+    reason: str = ""
+
+
+def velocity_offset_to_target(position, offset, gain: float, half_width: float | None = None,
+                              radius: float = 0.0) -> np.ndarray:
+    """Position target = tracked position + gain * u, clipped to the arena when half_width is given."""
+    target = np.asarray(position, dtype=float)[:2] + gain * np.asarray(offset, dtype=float)[:2]
+    if half_width is not None:
+        limit = half_width - radius
+        target = np.clip(target, -limit, limit)
+    return target
+
+
+def wrap_angle(angle: float) -> float:
+    """An angle in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def unicycle_command(pose, target, max_linear: float, max_angular: float, linear_gain: float,
+                     angular_gain: float, tolerance: float) -> tuple[float, float]:
+    """(forward speed, turn rate) that drives a differential-drive robot at pose (x, y, yaw) to target.
+
+    Drives backwards when the target is behind (less turning for short moves); slows down while the
+    heading error is large so the robot turns on the spot before it drives.
+    """
+    x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
+    dx, dy = float(target[0]) - x, float(target[1]) - y
+    distance = math.hypot(dx, dy)
+    if distance < tolerance:
+        return 0.0, 0.0
+    error = wrap_angle(math.atan2(dy, dx) - yaw)
+    direction = 1.0
+    if abs(error) > math.pi / 2:
+        direction = -1.0
+        error = wrap_angle(error - math.pi)
+    linear = direction * min(max_linear, linear_gain * distance) * max(math.cos(error), 0.0) ** 2
+    angular = max(-max_angular, min(max_angular, angular_gain * error))
+    return linear, angular
+
+
+@dataclass
+class _Robot:
+    position: np.ndarray | None = None      # tracked (x, y)
+    yaw: float = 0.0
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    pose_time: float | None = None
+    offset_time: float | None = None
+    target: np.ndarray | None = None
+    target_time: float | None = None
+    moving: bool = False                      # between a new target and its halt
+    stale: str = ""                          # why the watchdog halted it ('' when healthy)
+
+
+class BridgeCore:
+    """Per-robot state of the bridge; the node feeds it messages and publishes what it returns."""
+
+    def __init__(self, cfg: BridgeConfig):
+        self.cfg = cfg
+        self.robots = [_Robot() for _ in range(cfg.robots)]
+        self.goals = np.zeros((0, 2))
+        self.halts = 0
+        self.watchdog_halts = 0
+        self.dropped_offsets = 0
+
+    # ---- inputs -------------------------------------------------------------------------------
+    def _robot(self, i: int) -> _Robot:
+        if not 0 <= i < len(self.robots):
+            raise IndexError(f"robot {i} is not one of robot_0 .. robot_{len(self.robots) - 1}")
+        return self.robots[i]
+
+    def on_pose(self, i: int, t: float, x: float, y: float, yaw: float = 0.0) -> None:
+        """A tracked pose (motion capture or the simulator) of robot i at time t."""
+        r = self._robot(i)
+        p = np.array([x, y], dtype=float)
+        if not np.all(np.isfinite(p)) or not math.isfinite(yaw):
+            return
+        if r.position is not None and r.pose_time is not None and t > r.pose_time:
+            measured = (p - r.position) / (t - r.pose_time)
+            a = self.cfg.velocity_smoothing
+            r.velocity = a * measured + (1 - a) * r.velocity
+        elif r.position is None:
+            r.velocity = np.zeros(2)
+        r.position, r.yaw, r.pose_time = p, float(yaw), t
+
+    def on_offset(self, i: int, t: float, ux: float, uy: float) -> list:
+        """A velocity offset from robot i's policy: the new target (or, in cmd_vel mode, the first
+        velocity command towards it). Ignored while the robot's pose is unknown or stale."""
+        r = self._robot(i)
+        if not (math.isfinite(ux) and math.isfinite(uy)):
+            self.dropped_offsets += 1
+            return []
+        r.offset_time = t
+        if r.position is None or self._pose_stale(r, t):
+            self.dropped_offsets += 1
+            return []
+        u = np.clip([ux, uy], -1.0, 1.0)
+        cfg = self.cfg
+        r.target = velocity_offset_to_target(r.position, u, cfg.gain,
+                                             cfg.half_width if cfg.clip_to_arena else None, cfg.radius)
+        r.target_time = t
+        r.moving = True
+        r.stale = ""
+        if cfg.mode == "target_position":
+            return [TargetCommand(i, float(r.target[0]), float(r.target[1]))]
+        return [self._drive(i, r)]
+
+    def set_goals(self, goals) -> None:
+        g = np.asarray(goals, dtype=float).reshape(-1, 2)
+        self.goals = g[np.all(np.isfinite(g), axis=1)]
+
+    # ---- periodic work ------------------------------------------------------------------------
+    def tick(self, t: float) -> list:
+        """Halts after halt_after, cmd_vel updates, and the watchdog; returns the commands to send."""
+        out = []
+        cfg = self.cfg
+        for i, r in enumerate(self.robots):
+            if r.position is None:
+                continue
+            reason = ""
+            if self._pose_stale(r, t):
+                reason = "pose stale"
+            elif r.offset_time is not None and t - r.offset_time > cfg.command_timeout:
+                reason = "command stale"
+            if reason:
+                if r.stale != reason:
+                    r.stale = reason
+                    r.moving = False
+                    self.watchdog_halts += 1
+                    out.append(self._halt(i, r, "watchdog: " + reason))
+                continue
+            r.stale = ""
+            if not r.moving:
+                continue
+            if cfg.halt_after > 0 and t - r.target_time >= cfg.halt_after - 1e-9:  # float clock
+                r.moving = False
+                self.halts += 1
+                out.append(self._halt(i, r, "halt after %.2f s" % cfg.halt_after))
+            elif cfg.mode == "cmd_vel":
+                out.append(self._drive(i, r))
+        return out
+
+    def _pose_stale(self, r: _Robot, t: float) -> bool:
+        return r.pose_time is None or t - r.pose_time > self.cfg.pose_timeout
+
+    def _halt(self, i: int, r: _Robot, reason: str):
+        if self.cfg.mode == "target_position":
+            r.target = r.position.copy()
+            return TargetCommand(i, float(r.position[0]), float(r.position[1]), halt=True, reason=reason)
+        return VelocityCommand(i, 0.0, 0.0, halt=True, reason=reason)
+
+    def _drive(self, i: int, r: _Robot) -> VelocityCommand:
+        cfg = self.cfg
+        v, w = unicycle_command((r.position[0], r.position[1], r.yaw), r.target, cfg.max_linear_speed,
+                                cfg.max_angular_speed, cfg.linear_gain, cfg.angular_gain,
+                                cfg.position_tolerance)
+        return VelocityCommand(i, v, w)
+
+    # ---- outputs for the policy and the synthesizer -------------------------------------------
+    def tracked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(robot ids, positions [n, 2], velocities [n, 2]) of every robot with a known pose."""
+        ids = [i for i, r in enumerate(self.robots) if r.position is not None]
+        pos = np.array([self.robots[i].position for i in ids]).reshape(-1, 2)
+        vel = np.array([self.robots[i].velocity for i in ids]).reshape(-1, 2)
+        return np.array(ids, dtype=int), pos, vel
+
+    def observations(self, t: float) -> tuple[list[int], np.ndarray]:
+        """Observations of the robots with fresh poses, computed over every tracked robot (a robot
+        with a stale pose is still an obstacle at its last position). Empty before goals arrive."""
+        ids, pos, vel = self.tracked()
+        if len(ids) == 0 or len(self.goals) == 0:
+            return [], np.zeros((0, 4 + 4 * self.cfg.k_nearest), np.float32)
+        obs = observe(pos, vel, self.goals, self.cfg.k_nearest)
+        fresh = [n for n, i in enumerate(ids) if not self._pose_stale(self.robots[i], t)]
+        return [int(ids[n]) for n in fresh], np.asarray(obs[fresh], dtype=np.float32)
+
+    def completion(self) -> float | None:
+        """The completion rate of the current goals from the tracked poses (None before goals)."""
+        _, pos, _ = self.tracked()
+        if len(self.goals) == 0 or len(pos) == 0:
+            return None
+        return float(completion_rate(pos, self.goals, self.cfg.radius))
+
+    def status(self, t: float) -> dict:
+        """Counters and per-robot health for /diagnostics."""
+        tracked = sum(r.position is not None for r in self.robots)
+        stale = {f"robot_{i}": r.stale for i, r in enumerate(self.robots) if r.stale}
+        return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
+                "halts": self.halts, "watchdog_halts": self.watchdog_halts,
+                "dropped_offsets": self.dropped_offsets, "stale": stale}
