@@ -16,6 +16,12 @@ if [ ! -f "$stamp" ]; then
   pip install -q -r requirements.txt
   touch "$stamp"
 fi
+# The optional extra (local LLM, quality metrics): its own stamp, so editing it reinstalls only it.
+llm_stamp=.venv/.lgpf-llm-deps-$(sha1sum requirements-llm.txt | cut -c1-12)
+if [ ! -f "$llm_stamp" ]; then
+  pip install -q -r requirements-llm.txt
+  touch "$llm_stamp"
+fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
 if [ ! -f .venv/.lgpf-editable ]; then
   pip install -q --no-deps --no-build-isolation -e src/lgpf_pattern_synth -e src/lgpf_sim -e src/lgpf_policy -e src/lgpf_robot_bridge >/dev/null 2>&1
