@@ -1,0 +1,172 @@
+"""Classical team controllers to compare the learned policy with: ORCA, CAPT and greedy.
+
+All three drive the same MPE double integrator through velocity offsets u in [-1, 1]^2:
+- ORCA (RVO2 through ``pyrvo``): each robot heads for its goal from an optimal assignment; ORCA's
+  collision-free velocity is turned into the u that reaches it in one step (as far as |u| <= 1 lets).
+- CAPT (Turpin et al. 2014): Hungarian assignment on squared distances, then every robot moves on a
+  straight line with one common time profile, so all robots arrive together.
+- Greedy: each robot to its nearest goal at the start, no coordination.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from scipy.spatial.distance import cdist
+
+from .config import WorldConfig
+from .controllers import Controller
+from .dynamics import offset_for_velocity
+
+
+def optimal_assignment(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """goal index [K] for each robot minimising the sum of squared distances (-1: no goal left)."""
+    rows, cols = linear_sum_assignment(cdist(starts, goals, "sqeuclidean"))
+    assigned = np.full(len(starts), -1)
+    assigned[rows] = cols
+    return assigned
+
+
+def arrival_velocity(pos, target, cfg: WorldConfig, braking_fraction: float = 0.6):
+    """Velocity [K, 2] toward target that can still stop there: speed min(v_max, sqrt(2 a d), d / dt).
+
+    a is braking_fraction of the largest deceleration |u| = 1 gives (velocity_gain / dt), leaving
+    room for the damping-free part of the braking; v_max is the terminal speed of the dynamics.
+    """
+    delta = target - pos
+    distance = np.linalg.norm(delta, axis=-1, keepdims=True)
+    deceleration = braking_fraction * cfg.velocity_gain / cfg.dt
+    speed = np.minimum.reduce([np.full_like(distance, cfg.terminal_speed),
+                               np.sqrt(2 * deceleration * distance), distance / cfg.dt])
+    return np.where(distance > 0, delta / np.maximum(distance, 1e-12) * speed, 0.0)
+
+
+class GreedyController(Controller):
+    """Each robot drives to the goal nearest to its start; robots neither coordinate nor avoid."""
+
+    name = "greedy"
+
+    def __init__(self, cfg: WorldConfig | None = None):
+        self.cfg = cfg or WorldConfig()
+        self.targets = None
+
+    def reset(self, starts, goals):
+        self.targets = np.asarray(goals)[cdist(starts, goals).argmin(axis=1)]
+
+    def act(self, pos, vel, goals, obs):
+        return offset_for_velocity(vel, arrival_velocity(pos, self.targets, self.cfg), self.cfg)
+
+
+def synchronized_profile(max_axis_distance: float, cfg: WorldConfig, max_steps: int = 100_000):
+    """Common progress beta[t] (0 -> 1, t = 0, 1, ...) of CAPT's straight-line moves.
+
+    Every robot applies u_i = d_i w_t with d_i = goal_i - start_i, so by linearity it stays at
+    start_i + d_i beta_t. |u_i| <= 1 bounds |w| by 1 / max_i |d_i|_inf. w is the largest value
+    from which a full brake still stops by beta = 1 (time-optimal bang-bang, discretised).
+    """
+    a, b, dt = 1.0 - cfg.damping, cfg.velocity_gain, cfg.dt
+    if max_axis_distance <= 0:
+        return np.zeros(1)
+    w_max = 1.0 / max_axis_distance
+
+    def stopping_distance(speed):
+        travelled = 0.0
+        while speed > 1e-12:
+            speed = max(a * speed - b * w_max, 0.0)
+            travelled += speed * dt
+        return travelled
+
+    def reach(beta, speed, w):
+        next_speed = a * speed + b * w
+        return beta + next_speed * dt + stopping_distance(max(next_speed, 0.0)), next_speed
+
+    beta, speed, profile = 0.0, 0.0, [0.0]
+    for _ in range(max_steps):
+        if 1.0 - beta < 1e-9 and speed < 1e-9:
+            break
+        low, high = -w_max, w_max
+        if reach(beta, speed, high)[0] <= 1.0:
+            w = high
+        elif reach(beta, speed, low)[0] > 1.0:
+            w = low
+        else:
+            for _ in range(50):
+                mid = 0.5 * (low + high)
+                low, high = (mid, high) if reach(beta, speed, mid)[0] <= 1.0 else (low, mid)
+            w = low
+        speed = a * speed + b * w
+        beta = beta + speed * dt
+        profile.append(beta)
+    profile = np.asarray(profile)
+    profile[-1] = 1.0 if abs(profile[-1] - 1.0) < 1e-6 else profile[-1]
+    return profile
+
+
+class CaptController(Controller):
+    """CAPT: optimal assignment (squared distances), straight lines, synchronized arrival.
+
+    With starts and goals each more than 2 sqrt(2) R apart, the straight lines keep every pair at
+    least 2R apart at all times (Turpin et al. 2014, Thm. 1) when all robots start at rest.
+    """
+
+    name = "capt"
+
+    def __init__(self, cfg: WorldConfig | None = None):
+        self.cfg = cfg or WorldConfig()
+
+    def reset(self, starts, goals):
+        starts, goals = np.asarray(starts, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+        assigned = optimal_assignment(starts, goals)
+        targets = np.where(assigned[:, None] >= 0, goals[np.maximum(assigned, 0)], starts)
+        self.starts, self.displacement = starts, targets - starts
+        self.profile = synchronized_profile(float(np.abs(self.displacement).max(initial=0.0)), self.cfg)
+        self.t = 0
+
+    def act(self, pos, vel, goals, obs):
+        self.t += 1
+        beta = self.profile[min(self.t, len(self.profile) - 1)]
+        reference = self.starts + self.displacement * beta
+        # deadbeat tracking: the u that lands on the reference next step; on the nominal path this
+        # is exactly d_i w_t, and it pulls a perturbed robot back onto its line
+        return offset_for_velocity(vel, (reference - pos) / self.cfg.dt, self.cfg)
+
+
+class OrcaController(Controller):
+    """ORCA (RVO2 via pyrvo) toward optimally assigned goals, speed and radius matched to the world.
+
+    Each step the RVO2 agents take the robots' true positions and velocities, the preferred velocity
+    is arrival_velocity toward the assigned goal, and ORCA's new velocity becomes the u that reaches
+    it in one step of the double integrator (clipped to [-1, 1]^2).
+    """
+
+    name = "orca"
+
+    def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
+                 neighbor_distance: float | None = None, max_neighbors: int = 10,
+                 radius_margin: float = 0.0):
+        self.cfg = cfg or WorldConfig()
+        self.time_horizon = time_horizon
+        self.neighbor_distance = neighbor_distance or 2 * self.cfg.terminal_speed * time_horizon
+        self.max_neighbors = max_neighbors
+        self.radius = self.cfg.radius * (1.0 + radius_margin)
+
+    def reset(self, starts, goals):
+        import pyrvo
+
+        starts, goals = np.asarray(starts, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+        assigned = optimal_assignment(starts, goals)
+        self.targets = np.where(assigned[:, None] >= 0, goals[np.maximum(assigned, 0)], starts)
+        self.sim = pyrvo.RVOSimulator(self.cfg.dt, self.neighbor_distance, self.max_neighbors,
+                                      self.time_horizon, self.time_horizon, self.radius,
+                                      self.cfg.terminal_speed)
+        for p in starts:
+            self.sim.add_agent((float(p[0]), float(p[1])))
+
+    def act(self, pos, vel, goals, obs):
+        preferred = arrival_velocity(pos, self.targets, self.cfg)
+        for i in range(len(pos)):
+            self.sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
+            self.sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
+            self.sim.set_agent_pref_velocity(i, (float(preferred[i, 0]), float(preferred[i, 1])))
+        self.sim.do_step()
+        new_vel = np.array([self.sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
+        return offset_for_velocity(vel, new_vel, self.cfg)

@@ -1,0 +1,250 @@
+"""The simulated swarm that the sim node steps (ROS-free): holonomic MPE robots driven by velocity
+offsets, or differential-drive robots driven by position targets (emulated position-control
+firmware) or by cmd_vel, plus the running metrics of the current goal set.
+
+A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
+simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import WorldConfig
+from .dynamics import mpe_step
+from .metrics import completion_rate, inter_agent_distance
+from .observation import observe
+
+DYNAMICS = ("holonomic", "diff_drive")
+DRIVE_INPUTS = ("target_position", "cmd_vel")
+
+
+@dataclass(frozen=True)
+class DiffDriveConfig:
+    """Differential-drive robots of the bridge's end-to-end mode (world units, seconds, radians)."""
+
+    wheel_base: float = 0.2
+    """Distance between the two wheels."""
+    max_wheel_speed: float = 1.0
+    """Largest speed of either wheel; commands beyond it are scaled down keeping their curvature."""
+    substep: float = 0.02
+    """Integration step (also the /clock resolution of the diff-drive mode)."""
+    drive_input: str = "target_position"
+    """'target_position': robots drive themselves to /robot_<i>/target_position (position control);
+    'cmd_vel': robots follow /robot_<i>/cmd_vel."""
+    linear_gain: float = 4.0
+    angular_gain: float = 6.0
+    position_tolerance: float = 0.01
+    """The position controller stops closer than this to its target."""
+
+    def __post_init__(self):
+        for name in ("wheel_base", "max_wheel_speed", "substep", "linear_gain", "angular_gain",
+                     "position_tolerance"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"diff_drive.{name} must be a positive finite number, got {value!r}")
+        if self.drive_input not in DRIVE_INPUTS:
+            raise ValueError(f"diff_drive.drive_input must be one of {', '.join(DRIVE_INPUTS)}, "
+                             f"got {self.drive_input!r}")
+
+
+def wrap_angle(angle: float) -> float:
+    """An angle in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def unicycle_command(pose, target, max_linear: float, max_angular: float, linear_gain: float,
+                     angular_gain: float, tolerance: float) -> tuple[float, float]:
+    """(forward speed, turn rate) that drives a differential-drive robot at pose (x, y, yaw) to target.
+
+    Drives backwards when the target is behind (less turning for short moves) and slows down while
+    the heading error is large, so the robot turns on the spot before it drives. Used by the
+    simulated position-control firmware and by the bridge's cmd_vel mode alike.
+    """
+    x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
+    dx, dy = float(target[0]) - x, float(target[1]) - y
+    distance = math.hypot(dx, dy)
+    if distance < tolerance:
+        return 0.0, 0.0
+    error = wrap_angle(math.atan2(dy, dx) - yaw)
+    direction = 1.0
+    if abs(error) > math.pi / 2:
+        direction = -1.0
+        error = wrap_angle(error - math.pi)
+    linear = direction * min(max_linear, linear_gain * distance) * max(math.cos(error), 0.0) ** 2
+    angular = max(-max_angular, min(max_angular, angular_gain * error))
+    return linear, angular
+
+
+def diff_drive_step(pose: np.ndarray, linear: np.ndarray, angular: np.ndarray, cfg: DiffDriveConfig,
+                    dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unicycle step with wheel-speed limits: pose [K, 3] (x, y, yaw), commands [K] -> (pose, vel [K, 2]).
+
+    Wheel speeds v -+ w L / 2 beyond max_wheel_speed are scaled down together (same curvature).
+    """
+    left = linear - angular * cfg.wheel_base / 2
+    right = linear + angular * cfg.wheel_base / 2
+    scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / cfg.max_wheel_speed)
+    v = (left + right) / 2 / scale
+    w = (right - left) / cfg.wheel_base / scale
+    yaw = pose[:, 2]
+    # exact integration of a constant (v, w) arc; straight line where w is ~0
+    turning = np.abs(w) > 1e-9
+    safe_w = np.where(turning, w, 1.0)
+    dx = np.where(turning, v / safe_w * (np.sin(yaw + w * dt) - np.sin(yaw)), v * np.cos(yaw) * dt)
+    dy = np.where(turning, -v / safe_w * (np.cos(yaw + w * dt) - np.cos(yaw)), v * np.sin(yaw) * dt)
+    new = np.stack([pose[:, 0] + dx, pose[:, 1] + dy, (yaw + w * dt + math.pi) % (2 * math.pi) - math.pi], axis=1)
+    return new, np.stack([dx, dy], axis=1) / dt
+
+
+class SimWorld:
+    """K simulated robots, their latest commands, the goals, and the metrics of the current goal set."""
+
+    def __init__(self, cfg: WorldConfig, starts, dynamics: str = "holonomic", command_timeout: float = 0.25,
+                 diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000):
+        if dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
+        if not (command_timeout > 0):
+            raise ValueError(f"command_timeout must be > 0 seconds, got {command_timeout!r}")
+        starts = np.asarray(starts, dtype=np.float64)
+        if starts.ndim != 2 or starts.shape[1] != 2 or len(starts) < 1:
+            raise ValueError(f"start positions must be [K, 2] with K >= 1, got shape {starts.shape}")
+        limit = cfg.half_width
+        if np.any(np.abs(starts) > limit):
+            raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
+        self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
+        self.dd = diff_drive or DiffDriveConfig()
+        k = len(starts)
+        self.pos = starts.copy()
+        self.vel = np.zeros_like(self.pos)
+        self.yaw = np.zeros(k) if start_yaws is None else np.asarray(start_yaws, dtype=np.float64).copy()
+        self.time = 0.0
+        self.steps = 0
+        self.u = np.zeros((k, 2))                        # holonomic: latest velocity offsets
+        self.command = np.zeros((k, 2))                  # diff-drive cmd_vel: (v, w)
+        self.target = np.full((k, 2), np.nan)            # diff-drive position targets
+        self.command_time = np.full(k, -np.inf)
+        self.fresh_fraction = 0.0
+        self.goals = np.zeros((0, 2))
+        self.max_record_steps = max_record_steps
+        self._reset_record()
+
+    @property
+    def num_robots(self) -> int:
+        return len(self.pos)
+
+    @property
+    def step_dt(self) -> float:
+        """Simulated seconds per call of step()."""
+        return self.cfg.dt if self.dynamics == "holonomic" else self.dd.substep
+
+    # ---- commands -----------------------------------------------------------------------------
+    def set_offset(self, i: int, u) -> None:
+        """Holonomic mode: robot i's velocity offset (clipped to [-1, 1]^2)."""
+        u = np.asarray(u, dtype=np.float64)
+        if u.shape == (2,) and np.all(np.isfinite(u)):
+            self.u[i] = np.clip(u, -1.0, 1.0)
+            self.command_time[i] = self.time
+
+    def set_target(self, i: int, xy) -> None:
+        """Diff-drive mode: robot i's position target."""
+        xy = np.asarray(xy, dtype=np.float64)
+        if xy.shape == (2,) and np.all(np.isfinite(xy)):
+            self.target[i] = xy
+            self.command_time[i] = self.time
+
+    def set_cmd_vel(self, i: int, linear: float, angular: float) -> None:
+        """Diff-drive mode: robot i's forward speed and turn rate."""
+        if math.isfinite(linear) and math.isfinite(angular):
+            self.command[i] = (linear, angular)
+            self.command_time[i] = self.time
+
+    def set_goals(self, goals) -> None:
+        """A new goal set: the metrics start again from the current state."""
+        goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
+        self.goals = goals[np.all(np.isfinite(goals), axis=1)]
+        self._reset_record()
+
+    # ---- stepping -----------------------------------------------------------------------------
+    def fresh(self) -> np.ndarray:
+        """bool [K]: robots whose latest command is not older than command_timeout."""
+        return self.time - self.command_time <= self.command_timeout + 1e-9
+
+    def step(self) -> None:
+        fresh = self.fresh()
+        self.fresh_fraction = float(fresh.mean())
+        if self.dynamics == "holonomic":
+            u = np.where(fresh[:, None], self.u, 0.0)
+            vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
+            self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)
+            self.vel = np.where(fresh[:, None], self.vel, 0.0)
+        else:
+            linear, angular = np.zeros(self.num_robots), np.zeros(self.num_robots)
+            dd = self.dd
+            max_linear = dd.max_wheel_speed
+            max_angular = 2 * dd.max_wheel_speed / dd.wheel_base
+            for i in np.flatnonzero(fresh):
+                if dd.drive_input == "cmd_vel":
+                    linear[i], angular[i] = self.command[i]
+                elif np.all(np.isfinite(self.target[i])):
+                    linear[i], angular[i] = unicycle_command(
+                        (*self.pos[i], self.yaw[i]), self.target[i], max_linear, max_angular,
+                        dd.linear_gain, dd.angular_gain, dd.position_tolerance)
+            pose = np.column_stack([self.pos, self.yaw])
+            pose, self.vel = diff_drive_step(pose, linear, angular, dd, dd.substep)
+            self.pos, self.yaw = pose[:, :2], pose[:, 2]
+        # robots stay in the arena (a wall, as the real arena has)
+        self.pos = np.clip(self.pos, -self.cfg.half_width, self.cfg.half_width)
+        self.time = round(self.time + self.step_dt, 9)
+        self.steps += 1
+        if self.steps % max(1, round(self.cfg.dt / self.step_dt)) == 0:
+            self._record()
+
+    # ---- outputs ------------------------------------------------------------------------------
+    def observations(self) -> np.ndarray:
+        """[K, 4 + 4k] observations (lgpf_sim.observation.observe) of the current state."""
+        return np.asarray(observe(self.pos, self.vel, self.goals, self.cfg.k_nearest), dtype=np.float32)
+
+    def completion(self) -> float | None:
+        if len(self.goals) == 0:
+            return None
+        return completion_rate(self.pos, self.goals, self.cfg.radius)
+
+    def colliding_pairs(self) -> np.ndarray:
+        """[n, 2] index pairs of robots closer than 2R now."""
+        diff = self.pos[:, None, :] - self.pos[None, :, :]
+        close = np.sqrt((diff ** 2).sum(-1)) < 2 * self.cfg.radius
+        i, j = np.nonzero(np.triu(close, 1))
+        return np.column_stack([i, j])
+
+    def _reset_record(self) -> None:
+        self.trajectory = []
+        self.collisions = 0
+        self.formed_step = None
+
+    def _record(self) -> None:
+        """One metrics step every cfg.dt of simulated time (so metrics count steps as in training)."""
+        if len(self.goals) == 0:
+            return
+        if len(self.trajectory) >= self.max_record_steps:
+            self.trajectory.pop(0)
+        self.trajectory.append(self.pos.copy())
+        self.collisions += len(self.colliding_pairs())
+        if self.formed_step is None and self.completion() == 1.0:
+            self.formed_step = len(self.trajectory) - 1
+
+    def metrics(self) -> dict:
+        """The DESIGN.md metrics of the current goal set so far (None before goals arrive)."""
+        if len(self.goals) == 0 or not self.trajectory:
+            return {}
+        steps = len(self.trajectory)
+        return {
+            "completion": self.completion(),
+            "collisions": self.collisions,
+            "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.cfg.radius)
+                                     if self.num_robots > 1 else float("nan")),
+            "time_to_formation": steps if self.formed_step is None else self.formed_step,
+            "steps": steps,
+        }

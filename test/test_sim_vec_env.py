@@ -1,0 +1,122 @@
+"""VecFormationEnv: reset and auto-reset semantics, rewards and info against the core functions,
+goal samplers, and the large-K step path against the dense one."""
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.distance import pdist
+
+import lgpf_sim.observation as observation
+import lgpf_sim.vec_env as vec_env
+from lgpf_sim import metrics
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.dynamics import actions_to_offset, mpe_step
+from lgpf_sim.observation import observe
+from lgpf_sim.reward import formation_reward
+from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler, VecFormationEnv
+
+CFG = WorldConfig(episode_steps=5)
+
+
+def test_reset_places_spaced_starts_and_goals_at_rest():
+    env = VecFormationEnv(num_envs=4, num_robots=10, cfg=CFG, seed=1, pool_size=8)
+    obs = env.reset()
+    assert obs.shape == (4, 10, env.obs_dim)
+    assert not env.velocities.any() and not env.t.any()
+    for b in range(4):
+        # symmetries of the square keep the spacing (up to float32 rounding)
+        assert pdist(env.positions[b].numpy()).min() >= CFG.start_spacing - 1e-5
+        assert pdist(env.goals[b].numpy()).min() >= CFG.goal_spacing - 1e-5
+        assert env.positions[b].abs().max() <= CFG.half_width + 1e-5
+    np.testing.assert_allclose(obs.numpy(), observe(env.positions, env.velocities, env.goals, 5).numpy())
+
+
+def test_step_matches_dynamics_reward_and_metrics():
+    env = VecFormationEnv(num_envs=3, num_robots=6, cfg=CFG, seed=2, dtype=torch.float64)
+    env.reset()
+    actions = torch.rand(3, 6, 5, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    pos0, vel0, goals = env.positions.clone(), env.velocities.clone(), env.goals.clone()
+    next_obs, reward, done, info = env.step(actions)
+    pos1, vel1 = mpe_step(pos0, vel0, actions_to_offset(actions), CFG)
+    torch.testing.assert_close(env.positions, pos1)
+    torch.testing.assert_close(next_obs, observe(pos1, vel1, goals, 5))
+    torch.testing.assert_close(reward, formation_reward(pos1, goals, CFG.radius, CFG.alpha))
+    for b in range(3):
+        p, g = pos1[b].numpy(), goals[b].numpy()
+        assert info["completion"][b].item() == pytest.approx(metrics.completion_rate(p, g, CFG.radius))
+        assert info["collisions"][b].item() == metrics.collisions(p[None], CFG.radius)
+    assert not done.any() and (env.t == 1).all()
+
+
+def test_auto_reset_after_episode_steps_keeps_terminal_obs_in_next_obs():
+    env = VecFormationEnv(num_envs=2, num_robots=4, cfg=CFG, seed=3)
+    env.reset()
+    push = torch.zeros(2, 4, 5)
+    push[..., 1] = 1.0   # everyone drives right
+    for step in range(1, CFG.episode_steps):
+        _, _, done, _ = env.step(push)
+        assert not done.any() and (env.t == step).all()
+    before = env.positions.clone()
+    next_obs, _, done, _ = env.step(push)
+    assert done.all() and (env.t == 0).all() and not env.velocities.any()
+    # next_obs is the terminal observation (moved right from `before`), env.obs the fresh episode
+    terminal_pos = next_obs[..., 2:4]
+    assert (terminal_pos[..., 0] > before[..., 0]).all()
+    torch.testing.assert_close(env.obs, observe(env.positions, env.velocities, env.goals, 5))
+    assert not torch.equal(env.obs, next_obs)
+
+
+def test_partial_reset_touches_only_the_chosen_envs():
+    env = VecFormationEnv(num_envs=3, num_robots=5, cfg=CFG, seed=4)
+    env.reset()
+    env.step(torch.rand(3, 5, 5))
+    kept_pos, kept_obs = env.positions[[0, 2]].clone(), env.obs[[0, 2]].clone()
+    env.reset(torch.tensor([1]))
+    assert env.t.tolist() == [1, 0, 1]
+    torch.testing.assert_close(env.positions[[0, 2]], kept_pos)
+    torch.testing.assert_close(env.obs[[0, 2]], kept_obs)
+    assert not env.velocities[1].any()
+
+
+def test_same_seed_same_episodes():
+    a = VecFormationEnv(num_envs=2, num_robots=5, cfg=CFG, seed=9).reset()
+    b = VecFormationEnv(num_envs=2, num_robots=5, cfg=CFG, seed=9).reset()
+    torch.testing.assert_close(a, b)
+
+
+def test_large_k_step_path_matches_dense(monkeypatch):
+    actions = torch.rand(2, 40, 5, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
+    dense = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
+    dense.reset()
+    monkeypatch.setattr(vec_env, "DENSE_LIMIT", 200)       # chunked reward/metric terms
+    monkeypatch.setattr(observation, "DENSE_LIMIT", 200)   # chunked observation
+    large = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
+    large.reset()
+    assert not large._dense
+    a, b = dense.step(actions), large.step(actions)
+    for x, y in zip(a[:3], b[:3]):
+        torch.testing.assert_close(x, y)
+    torch.testing.assert_close(a[3]["completion"], b[3]["completion"])
+    torch.testing.assert_close(a[3]["collisions"], b[3]["collisions"])
+
+
+def test_goal_samplers_shapes_mixtures_and_errors():
+    rng = np.random.default_rng(0)
+    line = np.stack([np.linspace(-2, 2, 6), np.zeros(6)], axis=1)
+    shapes = ShapeGoalSampler([line, line[:4]])
+    out = shapes(5, 6, rng)
+    assert out.shape == (5, 6, 2) and all(np.array_equal(o, line) for o in out)
+    with pytest.raises(ValueError, match="no shape has 7 goals"):
+        shapes(1, 7, rng)
+    mixed = MixedGoalSampler([shapes, RandomGoalSampler(CFG)], weights=[1.0, 0.0])
+    assert all(np.array_equal(o, line) for o in mixed(4, 6, rng))
+    with pytest.raises(ValueError, match="weight"):
+        MixedGoalSampler([shapes], weights=[-1.0])
+    env = VecFormationEnv(num_envs=3, num_robots=6, cfg=CFG, goal_sampler=shapes, symmetries=False)
+    env.reset()
+    for b in range(3):
+        np.testing.assert_allclose(env.goals[b].numpy(), line, atol=1e-6)
+
+
+def test_impossible_spacing_fails_at_construction_with_sampling_error():
+    with pytest.raises(ValueError, match="larger arena"):
+        VecFormationEnv(num_envs=1, num_robots=200, cfg=WorldConfig())
