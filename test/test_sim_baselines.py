@@ -1,0 +1,114 @@
+"""ORCA, CAPT and greedy behind the Controller interface, scored with the shared metrics."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from lgpf_sim import metrics
+from lgpf_sim.baselines import (CaptController, GreedyController, OrcaController, optimal_assignment,
+                                synchronized_profile)
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.controllers import Controller, run_episode
+from lgpf_sim.metrics import nearest_other_distances
+from lgpf_sim.sampling import poisson_disc
+
+CFG = WorldConfig()
+R = CFG.radius
+CAPT_SPACING = 2 * math.sqrt(2) * R * 1.0001
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(2, 30), st.integers(0, 10_000))
+def test_capt_never_collides_when_starts_and_goals_are_2_sqrt2_r_apart(n, seed):
+    rng = np.random.default_rng(seed)
+    starts = poisson_disc(n, CAPT_SPACING, 1.5, rng)   # a small arena so paths cross a lot
+    goals = poisson_disc(n, CAPT_SPACING, 1.5, rng)
+    traj = run_episode(CaptController(CFG), starts, goals, CFG, steps=60)
+    assert metrics.collisions(traj, R) == 0
+    assert nearest_other_distances(traj).min() >= 2 * R - 1e-9
+    assert metrics.completion_rate(traj[-1], goals, R) == 1.0
+
+
+def test_capt_moves_on_straight_lines_and_everyone_arrives_at_the_same_step():
+    rng = np.random.default_rng(1)
+    starts = poisson_disc(12, CAPT_SPACING, 3.0, rng)
+    goals = poisson_disc(12, CAPT_SPACING, 3.0, rng)
+    traj = run_episode(CaptController(CFG), starts, goals, CFG)
+    targets = goals[optimal_assignment(starts, goals)]
+    d = targets - starts
+    progress = np.einsum("tkj,kj->tk", traj - starts, d) / (d ** 2).sum(1)
+    off_line = traj - (starts + progress[..., None] * d)
+    assert np.abs(off_line).max() < 1e-9
+    # one common progress for all robots, ending at the goals
+    assert np.ptp(progress, axis=1).max() < 1e-9
+    np.testing.assert_allclose(traj[-1], targets, atol=1e-6)
+
+
+def test_synchronized_profile_is_monotone_and_respects_the_offset_bound():
+    profile = synchronized_profile(2.0, CFG)
+    assert profile[0] == 0.0 and profile[-1] == 1.0
+    assert (np.diff(profile) >= -1e-12).all()
+    # the implied w_t = (v_{t+1} - 0.75 v_t) / 0.5 with v = dbeta / dt stays within 1 / 2
+    speed = np.diff(profile) / CFG.dt
+    w = (speed[1:] - 0.75 * speed[:-1]) / CFG.velocity_gain
+    assert np.abs(w).max() <= 0.5 + 1e-9
+
+
+def test_optimal_assignment_minimises_squared_distance():
+    starts = np.array([[0.0, 0.0], [1.0, 0.0]])
+    goals = np.array([[1.1, 0.0], [0.1, 0.0]])
+    assert optimal_assignment(starts, goals).tolist() == [1, 0]
+
+
+def test_orca_and_greedy_reach_goals_on_an_easy_case():
+    starts = np.array([[-2.0, -2.0], [2.0, -2.0], [-2.0, 2.0], [2.0, 2.0]])
+    goals = starts * 0.5
+    for controller in (OrcaController(CFG), GreedyController(CFG)):
+        traj = run_episode(controller, starts, goals, CFG)
+        assert metrics.completion_rate(traj[-1], goals, R) == 1.0, controller.name
+        assert metrics.collisions(traj, R) == 0, controller.name
+
+
+def test_orca_avoids_a_head_on_swap_that_greedy_drives_through():
+    starts = np.array([[-1.0, 0.0], [1.0, 0.0]])
+    goals = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    orca = run_episode(OrcaController(CFG), starts, goals, CFG)
+    assert metrics.collisions(orca, R) == 0
+    assert metrics.completion_rate(orca[-1], goals, R) == 1.0
+
+    class StraightToAssignedGoal(GreedyController):   # greedy's driving, but toward the swap goals
+        def reset(self, s, g):
+            self.targets = g.copy()
+    greedy = run_episode(StraightToAssignedGoal(CFG), starts, goals, CFG)
+    assert metrics.collisions(greedy, R) > 0
+
+
+def test_greedy_robots_pile_onto_a_shared_nearest_goal():
+    starts = np.array([[0.0, 0.0], [0.5, 0.0]])
+    goals = np.array([[0.25, 0.6], [3.0, 3.0]])
+    traj = run_episode(GreedyController(CFG), starts, goals, CFG)
+    assert metrics.completion_rate(traj[-1], goals, R) == 0.5
+    assert metrics.collisions(traj, R) > 0
+
+
+def test_run_episode_checks_the_controller_output():
+    class Broken(Controller):
+        def act(self, pos, vel, goals, obs):
+            return np.zeros((len(pos), 3))
+    with pytest.raises(ValueError, match="returned shape"):
+        run_episode(Broken(), np.zeros((2, 2)), np.ones((2, 2)), CFG, steps=2)
+    with pytest.raises(NotImplementedError, match="act"):
+        run_episode(Controller(), np.zeros((2, 2)), np.ones((2, 2)), CFG, steps=1)
+
+
+def test_controllers_receive_the_shared_observation():
+    seen = []
+
+    class Recorder(Controller):
+        def act(self, pos, vel, goals, obs):
+            seen.append(obs)
+            return np.zeros_like(pos)
+    run_episode(Recorder(), np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0]]), CFG, steps=3)
+    assert len(seen) == 3 and seen[0].shape == (2, 4 + 4 * CFG.k_nearest)
+    np.testing.assert_allclose(seen[0][0, 4:6], [0.0, 1.0])
