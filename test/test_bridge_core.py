@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lgpf_robot_bridge.core import (BridgeConfig, BridgeCore, TargetCommand, VelocityCommand,
-                                    unicycle_command, velocity_offset_to_target)
+                                    velocity_offset_to_target)
 from lgpf_sim.observation import observe
 
 
@@ -102,20 +102,10 @@ def test_observations_are_lgpf_sim_observe_of_tracked_poses():
     assert core.completion() == pytest.approx(0.25)
 
 
-def test_unicycle_turns_towards_target_and_reverses_for_targets_behind():
-    v, w = unicycle_command((0, 0, 0), (1, 0), 1.0, 6.0, 4.0, 6.0, 0.01)
-    assert v == pytest.approx(1.0) and w == pytest.approx(0.0)
-    v, w = unicycle_command((0, 0, 0), (-0.1, 0), 1.0, 6.0, 4.0, 6.0, 0.01)
-    assert v < 0 and w == pytest.approx(0.0, abs=1e-9)
-    v, w = unicycle_command((0, 0, 0), (0, 1), 1.0, 6.0, 4.0, 6.0, 0.01)
-    assert abs(v) < 1e-9 and w == pytest.approx(6.0)
-    assert unicycle_command((0, 0, 0), (0.005, 0), 1.0, 6.0, 4.0, 6.0, 0.01) == (0.0, 0.0)
-
-
 def test_cmd_vel_mode_drives_to_target_then_publishes_zero():
     cfg = BridgeConfig(robots=1, mode="cmd_vel", gain=0.3, halt_after=0.1)
     core = BridgeCore(cfg)
-    x, y, yaw, t = 0.0, 0.0, math.pi / 4, 0.0
+    x, y, yaw, t = 0.0, 0.0, 0.5, 0.0
     core.on_pose(0, t, x, y, yaw)
     (first,) = core.on_offset(0, t, 1.0, 0.0)
     assert isinstance(first, VelocityCommand) and first.linear > 0

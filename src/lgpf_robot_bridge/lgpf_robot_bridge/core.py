@@ -18,6 +18,7 @@ import numpy as np
 
 from lgpf_sim.metrics import completion_rate
 from lgpf_sim.observation import observe
+from lgpf_sim.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
 
@@ -45,23 +46,22 @@ class BridgeConfig:
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
     """Weight of the newest finite-difference velocity in the tracked velocity (1 = no smoothing)."""
-    max_linear_speed: float = 1.0
-    """cmd_vel mode: the largest forward speed commanded (world units / s)."""
-    max_angular_speed: float = 6.0
-    """cmd_vel mode: the largest turn rate commanded (rad / s)."""
-    linear_gain: float = 4.0
-    angular_gain: float = 6.0
-    position_tolerance: float = 0.01
-    """cmd_vel mode: closer than this to the target counts as arrived (zero command)."""
+    # cmd_vel mode: the robot's geometry and the unicycle follower (lgpf_sim.diff_drive)
+    wheel_base: float = 0.1
+    max_wheel_speed: float = 0.5
+    """Largest rim speed commanded to either wheel (world units / s)."""
+    linear_gain: float = 2.0
+    angular_gain: float = 4.0
+    heading_tolerance: float = 1.0
+    """Heading error (rad) above which the robot turns on the spot before driving."""
+    arrive_tolerance: float = 1e-3
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
             raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius",
-                     "max_linear_speed", "max_angular_speed", "linear_gain", "angular_gain",
-                     "position_tolerance"):
+        for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -74,6 +74,13 @@ class BridgeConfig:
             raise ValueError(f"k_nearest must be an integer >= 1, got {self.k_nearest!r}")
         if self.radius >= self.half_width:
             raise ValueError(f"radius {self.radius} leaves no room in an arena of half-width {self.half_width}")
+        self.follower()  # validates the cmd_vel parameters
+
+    def follower(self) -> DiffDriveParams:
+        """The cmd_vel mode's unicycle follower, the same one the simulated robots' firmware runs."""
+        return DiffDriveParams(wheel_base=self.wheel_base, max_wheel_speed=self.max_wheel_speed,
+                               linear_gain=self.linear_gain, angular_gain=self.angular_gain,
+                               heading_tolerance=self.heading_tolerance, arrive_tolerance=self.arrive_tolerance)
 
 
 @dataclass(frozen=True)
@@ -106,33 +113,6 @@ def velocity_offset_to_target(position, offset, gain: float, half_width: float |
     return target
 
 
-def wrap_angle(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-def unicycle_command(pose, target, max_linear: float, max_angular: float, linear_gain: float,
-                     angular_gain: float, tolerance: float) -> tuple[float, float]:
-    """(forward speed, turn rate) that drives a differential-drive robot at pose (x, y, yaw) to target.
-
-    Drives backwards when the target is behind (less turning for short moves); slows down while the
-    heading error is large so the robot turns on the spot before it drives.
-    """
-    x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
-    dx, dy = float(target[0]) - x, float(target[1]) - y
-    distance = math.hypot(dx, dy)
-    if distance < tolerance:
-        return 0.0, 0.0
-    error = wrap_angle(math.atan2(dy, dx) - yaw)
-    direction = 1.0
-    if abs(error) > math.pi / 2:
-        direction = -1.0
-        error = wrap_angle(error - math.pi)
-    linear = direction * min(max_linear, linear_gain * distance) * max(math.cos(error), 0.0) ** 2
-    angular = max(-max_angular, min(max_angular, angular_gain * error))
-    return linear, angular
-
-
 @dataclass
 class _Robot:
     position: np.ndarray | None = None      # tracked (x, y)
@@ -156,6 +136,7 @@ class BridgeCore:
         self.halts = 0
         self.watchdog_halts = 0
         self.dropped_offsets = 0
+        self._follower = cfg.follower()
 
     # ---- inputs -------------------------------------------------------------------------------
     def _robot(self, i: int) -> _Robot:
@@ -244,11 +225,8 @@ class BridgeCore:
         return VelocityCommand(i, 0.0, 0.0, halt=True, reason=reason)
 
     def _drive(self, i: int, r: _Robot) -> VelocityCommand:
-        cfg = self.cfg
-        v, w = unicycle_command((r.position[0], r.position[1], r.yaw), r.target, cfg.max_linear_speed,
-                                cfg.max_angular_speed, cfg.linear_gain, cfg.angular_gain,
-                                cfg.position_tolerance)
-        return VelocityCommand(i, v, w)
+        v, w = position_target_command((r.position[0], r.position[1], r.yaw), r.target, self._follower)
+        return VelocityCommand(i, float(v), float(w))
 
     # ---- outputs for the policy and the synthesizer -------------------------------------------
     def tracked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

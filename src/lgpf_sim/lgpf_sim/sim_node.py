@@ -24,13 +24,14 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.config import WorldConfig
 from lgpf_sim.sampling import poisson_disc
+from lgpf_sim.diff_drive import DiffDriveParams
 from lgpf_sim.sim_world import DiffDriveConfig, SimWorld
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force')
-DIFF_DRIVE_PARAMETERS = tuple(DiffDriveConfig.__dataclass_fields__)
+DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 
 
 def sim_stamp(seconds: float) -> Time:
@@ -44,6 +45,7 @@ class SimNode(Node):
         super().__init__('sim_node')
         world_defaults = WorldConfig()
         dd_defaults = DiffDriveConfig()
+        robot_defaults = DiffDriveParams()
         self.declare_parameter('robots', 10)
         for name in WORLD_PARAMETERS:
             self.declare_parameter(name, getattr(world_defaults, name))
@@ -57,15 +59,18 @@ class SimNode(Node):
         self.declare_parameter('marker_period', 0.1)
         self.declare_parameter('diagnostics_period', 1.0)
         self.declare_parameter('frame_id', 'world')
+        self.declare_parameter('diff_drive.substep', dd_defaults.substep)
+        self.declare_parameter('diff_drive.drive_input', dd_defaults.drive_input)
         for name in DIFF_DRIVE_PARAMETERS:
-            self.declare_parameter('diff_drive.' + name, getattr(dd_defaults, name))
+            self.declare_parameter('diff_drive.' + name, getattr(robot_defaults, name))
 
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         robots = value('robots')
         if robots < 1:
             raise ValueError(f'robots must be >= 1, got {robots}')
         cfg = WorldConfig(**{name: value(name) for name in WORLD_PARAMETERS})
-        dd = DiffDriveConfig(**{name: value('diff_drive.' + name) for name in DIFF_DRIVE_PARAMETERS})
+        dd = DiffDriveConfig(value('diff_drive.substep'), value('diff_drive.drive_input'),
+                             DiffDriveParams(**{name: value('diff_drive.' + name) for name in DIFF_DRIVE_PARAMETERS}))
         for name in ('rate_factor', 'pose_period', 'marker_period', 'diagnostics_period'):
             if not value(name) > 0:
                 raise ValueError(f'{name} must be > 0, got {value(name)!r}')

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import WorldConfig
+from .diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
 from .dynamics import mpe_step
 from .metrics import completion_rate, inter_agent_distance
 from .observation import observe
@@ -23,80 +24,22 @@ DRIVE_INPUTS = ("target_position", "cmd_vel")
 
 @dataclass(frozen=True)
 class DiffDriveConfig:
-    """Differential-drive robots of the bridge's end-to-end mode (world units, seconds, radians)."""
+    """How the diff-drive mode runs the robots of lgpf_sim.diff_drive (world units, seconds)."""
 
-    wheel_base: float = 0.2
-    """Distance between the two wheels."""
-    max_wheel_speed: float = 1.0
-    """Largest speed of either wheel; commands beyond it are scaled down keeping their curvature."""
     substep: float = 0.02
     """Integration step (also the /clock resolution of the diff-drive mode)."""
     drive_input: str = "target_position"
-    """'target_position': robots drive themselves to /robot_<i>/target_position (position control);
-    'cmd_vel': robots follow /robot_<i>/cmd_vel."""
-    linear_gain: float = 4.0
-    angular_gain: float = 6.0
-    position_tolerance: float = 0.01
-    """The position controller stops closer than this to its target."""
+    """'target_position': robots drive themselves to /robot_<i>/target_position (position-control
+    firmware, lgpf_sim.diff_drive.position_target_command); 'cmd_vel': robots follow /robot_<i>/cmd_vel."""
+    robot: DiffDriveParams = DiffDriveParams()
+    """Wheel base, wheel-speed limit and the firmware's follower gains."""
 
     def __post_init__(self):
-        for name in ("wheel_base", "max_wheel_speed", "substep", "linear_gain", "angular_gain",
-                     "position_tolerance"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"diff_drive.{name} must be a positive finite number, got {value!r}")
+        if not (isinstance(self.substep, (int, float)) and math.isfinite(self.substep) and self.substep > 0):
+            raise ValueError(f"diff_drive.substep must be a positive number of seconds, got {self.substep!r}")
         if self.drive_input not in DRIVE_INPUTS:
             raise ValueError(f"diff_drive.drive_input must be one of {', '.join(DRIVE_INPUTS)}, "
                              f"got {self.drive_input!r}")
-
-
-def wrap_angle(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-def unicycle_command(pose, target, max_linear: float, max_angular: float, linear_gain: float,
-                     angular_gain: float, tolerance: float) -> tuple[float, float]:
-    """(forward speed, turn rate) that drives a differential-drive robot at pose (x, y, yaw) to target.
-
-    Drives backwards when the target is behind (less turning for short moves) and slows down while
-    the heading error is large, so the robot turns on the spot before it drives. Used by the
-    simulated position-control firmware and by the bridge's cmd_vel mode alike.
-    """
-    x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
-    dx, dy = float(target[0]) - x, float(target[1]) - y
-    distance = math.hypot(dx, dy)
-    if distance < tolerance:
-        return 0.0, 0.0
-    error = wrap_angle(math.atan2(dy, dx) - yaw)
-    direction = 1.0
-    if abs(error) > math.pi / 2:
-        direction = -1.0
-        error = wrap_angle(error - math.pi)
-    linear = direction * min(max_linear, linear_gain * distance) * max(math.cos(error), 0.0) ** 2
-    angular = max(-max_angular, min(max_angular, angular_gain * error))
-    return linear, angular
-
-
-def diff_drive_step(pose: np.ndarray, linear: np.ndarray, angular: np.ndarray, cfg: DiffDriveConfig,
-                    dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Unicycle step with wheel-speed limits: pose [K, 3] (x, y, yaw), commands [K] -> (pose, vel [K, 2]).
-
-    Wheel speeds v -+ w L / 2 beyond max_wheel_speed are scaled down together (same curvature).
-    """
-    left = linear - angular * cfg.wheel_base / 2
-    right = linear + angular * cfg.wheel_base / 2
-    scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / cfg.max_wheel_speed)
-    v = (left + right) / 2 / scale
-    w = (right - left) / cfg.wheel_base / scale
-    yaw = pose[:, 2]
-    # exact integration of a constant (v, w) arc; straight line where w is ~0
-    turning = np.abs(w) > 1e-9
-    safe_w = np.where(turning, w, 1.0)
-    dx = np.where(turning, v / safe_w * (np.sin(yaw + w * dt) - np.sin(yaw)), v * np.cos(yaw) * dt)
-    dy = np.where(turning, -v / safe_w * (np.cos(yaw + w * dt) - np.cos(yaw)), v * np.sin(yaw) * dt)
-    new = np.stack([pose[:, 0] + dx, pose[:, 1] + dy, (yaw + w * dt + math.pi) % (2 * math.pi) - math.pi], axis=1)
-    return new, np.stack([dx, dy], axis=1) / dt
 
 
 class SimWorld:
@@ -181,20 +124,19 @@ class SimWorld:
             self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)
             self.vel = np.where(fresh[:, None], self.vel, 0.0)
         else:
-            linear, angular = np.zeros(self.num_robots), np.zeros(self.num_robots)
             dd = self.dd
-            max_linear = dd.max_wheel_speed
-            max_angular = 2 * dd.max_wheel_speed / dd.wheel_base
-            for i in np.flatnonzero(fresh):
-                if dd.drive_input == "cmd_vel":
-                    linear[i], angular[i] = self.command[i]
-                elif np.all(np.isfinite(self.target[i])):
-                    linear[i], angular[i] = unicycle_command(
-                        (*self.pos[i], self.yaw[i]), self.target[i], max_linear, max_angular,
-                        dd.linear_gain, dd.angular_gain, dd.position_tolerance)
+            linear, angular = np.zeros(self.num_robots), np.zeros(self.num_robots)
+            active = fresh & np.all(np.isfinite(self.target), axis=1)
             pose = np.column_stack([self.pos, self.yaw])
-            pose, self.vel = diff_drive_step(pose, linear, angular, dd, dd.substep)
-            self.pos, self.yaw = pose[:, :2], pose[:, 2]
+            if dd.drive_input == "cmd_vel":
+                linear, angular = limit_wheel_speeds(np.where(fresh, self.command[:, 0], 0.0),
+                                                     np.where(fresh, self.command[:, 1], 0.0), dd.robot)
+            elif active.any():
+                v, w = position_target_command(pose[active], self.target[active], dd.robot)
+                linear[active], angular[active] = v, w
+            new_pose = diff_drive_step(pose, linear, angular, dd.substep)
+            self.vel = (new_pose[:, :2] - self.pos) / dd.substep
+            self.pos, self.yaw = new_pose[:, :2], new_pose[:, 2]
         # robots stay in the arena (a wall, as the real arena has)
         self.pos = np.clip(self.pos, -self.cfg.half_width, self.cfg.half_width)
         self.time = round(self.time + self.step_dt, 9)

@@ -1,0 +1,5 @@
+# The policy nodes (lgpf_policy policy_node / policy_container). Only policy nodes declare these
+# names, so they are given to every node. World and swarm: config/swarm.yaml.
+/**:
+  ros__parameters:
+    checkpoint: ''            # a shipped checkpoint name or a path to a .npz; '' = the first shipped one

@@ -1,0 +1,183 @@
+"""ROS 2 policy node: /robot_<i>/observation -> shipped actor (numpy) -> /robot_<i>/velocity_offset.
+
+`policy_node` runs one robot's policy per process (the deployment default); `policy_container`
+hosts K policy nodes in one process and one executor, sharing one loaded actor (for simulation).
+No torch at run time: lgpf_policy.checkpoint.load_actor is numpy only.
+"""
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistStamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float32MultiArray
+
+from lgpf_policy.checkpoint import CheckpointError, load_actor, shipped_checkpoints
+
+BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def declare_world_and_checkpoint(node: Node) -> None:
+    node.declare_parameter('checkpoint', '')
+    node.declare_parameter('half_width', 3.0)
+    node.declare_parameter('radius', 0.15)
+    node.declare_parameter('k_nearest', 5)
+    node.declare_parameter('diagnostics_period', 1.0)
+
+
+def load_configured_actor(node: Node):
+    """The actor named by the 'checkpoint' parameter ('' = the first shipped one), checked against
+    the world parameters (raises CheckpointError / CheckpointMismatch with a readable message)."""
+    name = node.get_parameter('checkpoint').value
+    if not name:
+        shipped = shipped_checkpoints()
+        if not shipped:
+            raise CheckpointError('no checkpoint configured and none shipped in lgpf_policy/data/checkpoints; '
+                                  'set the parameter checkpoint:=<path to .npz>')
+        name = shipped[0]
+    world = {k: node.get_parameter(k).value for k in ('half_width', 'radius', 'k_nearest')}
+    return load_actor(name, cfg=world)
+
+
+class PolicyNode(Node):
+    """One robot's decentralized policy."""
+
+    def __init__(self, actor=None, robot_id=None, **kwargs):
+        overrides = [] if robot_id is None else [Parameter('robot_id', value=int(robot_id))]
+        super().__init__('policy' if robot_id is None else f'policy_{robot_id}',
+                         parameter_overrides=overrides, **kwargs)
+        self.declare_parameter('robot_id', -1)
+        declare_world_and_checkpoint(self)
+        self.robot_id = self.get_parameter('robot_id').value
+        if self.robot_id < 0:
+            raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3)')
+        self.actor = actor if actor is not None else load_configured_actor(self)
+        ns = f'/robot_{self.robot_id}'
+        self.pub = self.create_publisher(TwistStamped, ns + '/velocity_offset', BEST_EFFORT)
+        self.create_subscription(Float32MultiArray, ns + '/observation', self.on_observation, BEST_EFFORT)
+        self.answered = 0
+        self.rejected = 0
+        self.inference_s = 0.0
+        self.last_error = ''
+        if actor is None:  # a stand-alone node reports its own health
+            self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+            self.create_timer(self.get_parameter('diagnostics_period').value, self.on_diagnostics)
+            self.get_logger().info(f'robot_{self.robot_id}: {self.actor}')
+
+    def on_observation(self, msg):
+        obs = np.frombuffer(msg.data, dtype=np.float32) if len(msg.data) else np.zeros(0, np.float32)
+        if obs.shape[0] != self.actor.obs_dim or not np.all(np.isfinite(obs)):
+            self.rejected += 1
+            self.last_error = (f'observation with {obs.shape[0]} values (finite: {bool(np.all(np.isfinite(obs)))}); '
+                               f'the actor needs {self.actor.obs_dim} finite values')
+            return
+        start = time.perf_counter()
+        u = self.actor.offset(obs[None, :])[0]
+        self.inference_s += time.perf_counter() - start
+        out = TwistStamped()
+        out.header.stamp = self.get_clock().now().to_msg()
+        out.header.frame_id = 'world'
+        out.twist.linear.x, out.twist.linear.y = float(u[0]), float(u[1])
+        self.pub.publish(out)
+        self.answered += 1
+
+    def status(self) -> DiagnosticStatus:
+        status = DiagnosticStatus(name=f'lgpf_policy robot_{self.robot_id}', hardware_id=self.get_name())
+        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
+        status.message = self.last_error or f"answering with {self.actor.spec.get('name', 'actor')}"
+        mean_ms = 1e3 * self.inference_s / max(self.answered, 1)
+        status.values = [KeyValue(key='answered', value=str(self.answered)),
+                         KeyValue(key='rejected', value=str(self.rejected)),
+                         KeyValue(key='mean_inference_ms', value=f'{mean_ms:.3f}')]
+        return status
+
+    def on_diagnostics(self):
+        msg = DiagnosticArray(status=[self.status()])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+
+
+class PolicyContainer(Node):
+    """Loads the actor once and reports the health of the K policy nodes it hosts."""
+
+    def __init__(self):
+        super().__init__('policy_container')
+        self.declare_parameter('robots', 10)
+        self.declare_parameter('robot_ids', Parameter.Type.INTEGER_ARRAY)
+        declare_world_and_checkpoint(self)
+        try:
+            ids = list(self.get_parameter('robot_ids').value)
+        except rclpy.exceptions.ParameterUninitializedException:
+            ids = []
+        robots = self.get_parameter('robots').value
+        self.robot_ids = ids or list(range(robots))
+        if not self.robot_ids or min(self.robot_ids) < 0:
+            raise ValueError(f'robots must be >= 1 and robot_ids >= 0, got robots={robots}, robot_ids={ids}')
+        self.actor = load_configured_actor(self)
+        self.policies = []
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.create_timer(self.get_parameter('diagnostics_period').value, self.on_diagnostics)
+        self.get_logger().info(f'hosting {len(self.robot_ids)} policy nodes with {self.actor}')
+
+    def on_diagnostics(self):
+        msg = DiagnosticArray(status=[p.status() for p in self.policies])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+
+
+def _fatal(name, error):
+    rclpy.logging.get_logger(name).fatal(f'cannot start: {error}')
+    rclpy.try_shutdown()
+    raise SystemExit(2)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = PolicyNode()
+    except (ValueError, CheckpointError, rclpy.exceptions.InvalidParameterTypeException) as e:
+        _fatal('policy_node', e)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def container_main(args=None):
+    rclpy.init(args=args)
+    try:
+        container = PolicyContainer()
+        # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
+        container.policies = [PolicyNode(container.actor, i, start_parameter_services=False)
+                              for i in container.robot_ids]
+    except (ValueError, CheckpointError, rclpy.exceptions.InvalidParameterTypeException) as e:
+        _fatal('policy_container', e)
+    executor = SingleThreadedExecutor()
+    for node in [container, *container.policies]:
+        executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in [container, *container.policies]:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    # python -m lgpf_policy.policy_node [--container] [--ros-args ...] (for hosts without the install tree)
+    if '--container' in sys.argv:
+        sys.argv.remove('--container')
+        container_main()
+    else:
+        main()
