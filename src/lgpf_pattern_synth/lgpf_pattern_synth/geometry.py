@@ -120,9 +120,39 @@ def _densify(strokes, step):
     return dense
 
 
-def _greedy_walk(dense, spacing):
-    """Walks every stroke in order and keeps a point whenever it is at least `spacing` from every
-    point kept so far: arc-length resampling that also respects crossings between strokes."""
+CORNER_DEGREES = 55.0   # a polyline vertex turning more than this is a corner worth a goal
+
+
+def shape_anchors(strokes):
+    """Points a reader needs to see: ends of open strokes and sharp corners (the corner of an L,
+    the tips of a star). Resampling places these first, then fills the strokes between them."""
+    anchors = []
+    cos_limit = math.cos(math.radians(CORNER_DEGREES))
+    for s in strokes:
+        if len(s) < 2:
+            anchors.append(s[0])
+            continue
+        closed = len(s) > 2 and np.allclose(s[0], s[-1])
+        if not closed:
+            anchors.extend([s[0], s[-1]])
+        pts = s[:-1] if closed else s
+        n = len(pts)
+        if n < 3:
+            continue
+        idx = range(n) if closed else range(1, n - 1)
+        for i in idx:
+            a = pts[i] - pts[i - 1]
+            b = pts[(i + 1) % n] - pts[i]
+            na, nb = np.linalg.norm(a), np.linalg.norm(b)
+            if na > 0 and nb > 0 and float(a @ b) / (na * nb) < cos_limit:
+                anchors.append(pts[i])
+    return np.array(anchors, dtype=float).reshape(-1, 2)
+
+
+def _greedy_walk(dense, spacing, anchors=()):
+    """Keeps the anchors first, then walks every stroke in order and keeps a point whenever it is
+    at least `spacing` from every point kept so far: arc-length resampling that also respects
+    corners and crossings between strokes."""
     cell = spacing
     grid = {}
     kept = []
@@ -141,6 +171,10 @@ def _greedy_walk(dense, spacing):
         kept.append(p)
         grid.setdefault((int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))), []).append(p)
 
+    for a in anchors:
+        p = (float(a[0]), float(a[1]))
+        if free(p):
+            keep(p)
     for pts, arc in dense:
         n = len(pts)
         i = 0
@@ -156,33 +190,43 @@ def _greedy_walk(dense, spacing):
     return np.array(kept, dtype=float).reshape(-1, 2)
 
 
-def _thin_to(points, k):
-    """Farthest-point thinning: drops the most crowded point until k remain."""
+def _thin_to(points, k, anchors=()):
+    """Farthest-point thinning: drops the most crowded point until k remain, anchors last."""
     pts = points.copy()
+    if len(pts) <= k:
+        return pts
+    protected = np.zeros(len(pts), dtype=bool)
+    if len(anchors):
+        gap = np.linalg.norm(pts[:, None, :] - np.asarray(anchors)[None, :, :], axis=-1).min(axis=1)
+        protected = gap < 1e-9
     while len(pts) > k:
         d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
         np.fill_diagonal(d, np.inf)
         d.sort(axis=1)
         # The point with the nearest neighbour, ties broken by the second nearest.
         crowd = d[:, 0] + 1e-3 * d[:, min(1, d.shape[1] - 1)]
-        pts = np.delete(pts, int(np.argmin(crowd)), axis=0)
+        if not protected.all():
+            crowd = np.where(protected, np.inf, crowd)
+        drop = int(np.argmin(crowd))
+        pts = np.delete(pts, drop, axis=0)
+        protected = np.delete(protected, drop)
     return pts
 
 
-def _largest_spacing_for(dense, k, diag):
+def _largest_spacing_for(dense, anchors, k, diag):
     """Largest spacing d at which the greedy walk still keeps >= k points, and those points."""
     hi = diag * 1.01 + 1e-9
     lo = hi / 2.0
-    lo_pts = _greedy_walk(dense, lo)
+    lo_pts = _greedy_walk(dense, lo, anchors)
     while len(lo_pts) < k:
         hi = lo
         lo /= 2.0
         if lo < 1e-9:
             break
-        lo_pts = _greedy_walk(dense, lo)
+        lo_pts = _greedy_walk(dense, lo, anchors)
     while (hi - lo) > 1e-4 * hi:
         mid = 0.5 * (lo + hi)
-        pts = _greedy_walk(dense, mid)
+        pts = _greedy_walk(dense, mid, anchors)
         if len(pts) >= k:
             lo, lo_pts = mid, pts
         else:
@@ -221,16 +265,17 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
     # Dense enough that the walk's spacing error stays well under a percent of the spacing.
     step = max(length, diag) / (20.0 * k + 200.0)
     dense = _densify(stroke_list, step)
-    spacing, pts = _largest_spacing_for(dense, k, diag)
+    anchors = shape_anchors(stroke_list)
+    spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
     if len(pts) >= k and spacing >= min_spacing:
-        return _thin_to(pts, k)
+        return _thin_to(pts, k, anchors)
     needed = min_spacing / max(spacing, 1e-12)
     if len(pts) >= k and needed <= max_scale:
         # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
-        return _thin_to(pts, k) * needed * (1.0 + 1e-9)
-    at_limit = _greedy_walk(dense, min_spacing / max_scale)
+        return _thin_to(pts, k, anchors) * needed * (1.0 + 1e-9)
+    at_limit = _greedy_walk(dense, min_spacing / max_scale, anchors)
     if len(at_limit) >= k:
-        return _thin_to(at_limit, k) * max_scale
+        return _thin_to(at_limit, k, anchors) * max_scale
     largest = len(at_limit)
     raise ShapeDoesNotFit(
         f"{k} robots need about {k * min_spacing:.1f} units of stroke at spacing {min_spacing:.2f}; "

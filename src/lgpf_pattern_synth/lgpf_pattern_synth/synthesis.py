@@ -8,7 +8,8 @@ import numpy as np
 from .builtin_shapes import parse_shape_prompt, strokes_for
 from .config import SynthConfig
 from .errors import ShapeDoesNotFit, SynthesisError
-from .geometry import _densify, _greedy_walk, image_to_world, order_into_strokes, resample_to_k
+from .geometry import (_densify, _greedy_walk, image_to_world, order_into_strokes, resample_to_k,
+                       shape_anchors)
 
 BOX_SPACING_PX = 24.0   # picture of a built-in shape: 20x20 boxes with a small gap
 
@@ -54,7 +55,7 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
 
 
 def _boxes_along(strokes_image):
-    return _greedy_walk(_densify(strokes_image, 1.0), BOX_SPACING_PX)
+    return _greedy_walk(_densify(strokes_image, 1.0), BOX_SPACING_PX, shape_anchors(strokes_image))
 
 
 def _llm_client(cfg):

@@ -1,0 +1,83 @@
+"""lgpf-synth: text -> K goal coordinates in world units, printed or as JSON, with a picture."""
+import argparse
+import json
+import os
+import sys
+
+from .config import SynthConfig
+from .errors import SynthesisError
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog="lgpf-synth",
+        description="Turn a shape description into goal coordinates for K robots "
+                    "(e.g. lgpf-synth \"the letter R\" --robots 20 --png r.png). "
+                    "Chains ('a circle, then a square') give one goal set per shape.")
+    p.add_argument("prompt", help="shape description, e.g. 'the letter R', 'a five-pointed star'")
+    p.add_argument("--robots", "-k", type=int, required=True, help="number of robots K (goals per shape)")
+    p.add_argument("--backend", choices=("builtin", "openai"), default="builtin",
+                   help="builtin: offline shapes, letters, digits, words; openai: any OpenAI-compatible server")
+    p.add_argument("--png", metavar="FILE", help="write the box picture and the K goals in world units")
+    p.add_argument("--json", action="store_true", help='print {"goals": [[x, y], ...], "prompt": ..., "backend": ...}')
+    p.add_argument("--half-width", type=float, default=3.0, help="arena half-width, world units (default 3.0)")
+    p.add_argument("--radius", type=float, default=0.15, help="robot radius R (goals >= 3R apart; default 0.15)")
+    p.add_argument("--base-url", default=os.environ.get("LGPF_LLM_BASE_URL", SynthConfig.base_url),
+                   help="chat-completions server up to /v1 (default $LGPF_LLM_BASE_URL or %(default)s)")
+    p.add_argument("--model", default=os.environ.get("LGPF_LLM_MODEL", SynthConfig.model),
+                   help="model name (default $LGPF_LLM_MODEL or %(default)s)")
+    p.add_argument("--api-key-env", default=SynthConfig.api_key_env,
+                   help="environment variable with the API key (default %(default)s)")
+    p.add_argument("--temperature", type=float, default=SynthConfig.temperature)
+    p.add_argument("--timeout", type=float, default=SynthConfig.timeout, help="seconds per LLM request")
+    p.add_argument("--boxes", type=int, default=None, help="number of boxes to ask the LLM for")
+    p.add_argument("--structured", choices=("json_schema", "grammar", "none"), default=SynthConfig.structured,
+                   help="structured output to request from the LLM server")
+    p.add_argument("--template", default=None, help="prompt template YAML (default: the packaged one)")
+    return p
+
+
+def _png_paths(path, count):
+    if count == 1:
+        return [path]
+    root, ext = os.path.splitext(path)
+    return [f"{root}_{i + 1}{ext or '.png'}" for i in range(count)]
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        cfg = SynthConfig(robots=args.robots, half_width=args.half_width, radius=args.radius,
+                          backend=args.backend, base_url=args.base_url, model=args.model,
+                          api_key_env=args.api_key_env, temperature=args.temperature,
+                          timeout=args.timeout, boxes=args.boxes, structured=args.structured,
+                          template=args.template)
+    except ValueError as exc:
+        print(f"lgpf-synth: {exc}", file=sys.stderr)
+        return 2
+    from .synthesis import synthesize_chain_detailed
+    try:
+        results = synthesize_chain_detailed(args.prompt, cfg)
+    except SynthesisError as exc:
+        print(f"lgpf-synth: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    if args.png:
+        from .picture import write_png
+        for path, result in zip(_png_paths(args.png, len(results)), results):
+            write_png(path, result, cfg.half_width, cfg.radius)
+    if args.json:
+        out = {"goals": (results[0].goals.round(4) + 0.0).tolist(), "prompt": args.prompt, "backend": cfg.backend}
+        if len(results) > 1:
+            # A chain: "goals" is the first shape's set, "chain" every set in order.
+            out["chain"] = [{"prompt": r.prompt, "goals": (r.goals.round(4) + 0.0).tolist()} for r in results]
+        print(json.dumps(out))
+    else:
+        for result in results:
+            print(f"# {result.prompt} ({result.backend}, {len(result.goals)} goals, world units)")
+            for x, y in result.goals:
+                print(f"{x:.4f} {y:.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""The LLM backend: prompt -> chat -> parsed, validated box centres, asking again once when a
+reply is unusable."""
+from .errors import LLMReplyError
+from .parser import parse_reply
+from .prompt_template import (BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template,
+                              retry_message)
+
+
+def request_points(shape, client, boxes=None, structured="json_schema", template_path=None):
+    """Box centres [N, 2] (512x512 image, y down) for the shape description, from the LLM.
+
+    client: anything with complete(messages, grammar=None, json_schema=None) -> str.
+    """
+    template = load_template(template_path)
+    messages = build_messages(shape, boxes, template)
+    extra = {"json_schema": BOXES_JSON_SCHEMA} if structured == "json_schema" else (
+        {"grammar": BOXES_GRAMMAR} if structured == "grammar" else {})
+    reply = client.complete(messages, **extra)
+    try:
+        return parse_reply(reply)
+    except LLMReplyError as first:
+        messages = messages + [{"role": "assistant", "content": reply},
+                               retry_message(template, shape, first)]
+        second_reply = client.complete(messages, **extra)
+        try:
+            return parse_reply(second_reply)
+        except LLMReplyError as second:
+            raise LLMReplyError(
+                f"the LLM gave no usable coordinates for {shape!r} in two tries (first: {first}; "
+                f"then: {second}) — try a stronger model, a lower temperature, or the builtin "
+                f"backend") from None

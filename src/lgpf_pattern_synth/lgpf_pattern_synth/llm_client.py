@@ -1,0 +1,129 @@
+"""A small client for OpenAI-compatible chat-completions servers (OpenAI, vLLM, Ollama,
+llama.cpp server) on httpx, with retries, backoff and optional structured output."""
+import os
+import time
+
+import httpx
+
+from .errors import LLMConnectionError, LLMReplyError
+
+RETRY_STATUS = {408, 409, 425, 429, 500, 502, 503, 504}
+
+
+class OpenAIChatClient:
+    """POSTs {base_url}/chat/completions and returns the first choice's message content.
+
+    base_url: up to and including the API version, e.g. "https://api.openai.com/v1" or
+    "http://127.0.0.1:8080/v1". The API key is read from the environment variable api_key_env
+    at each request; when it is unset or empty no Authorization header is sent (local servers).
+    """
+
+    def __init__(self, base_url, model, api_key_env="OPENAI_API_KEY", temperature=0.2, timeout=60.0,
+                 retries=2, backoff=1.0, max_tokens=None, transport=None):
+        if not base_url:
+            raise LLMConnectionError("no LLM server configured: set base_url (e.g. http://127.0.0.1:8080/v1)")
+        self.base_url = base_url.rstrip("/")
+        self.model = model
+        self.api_key_env = api_key_env
+        self.temperature = temperature
+        self.timeout = timeout
+        self.retries = int(retries)
+        self.backoff = backoff
+        self.max_tokens = max_tokens
+        # Remembered once a server has said it does not understand a structured-output field,
+        # so later calls go straight to the plain request.
+        self.unsupported = set()
+        self._http = httpx.Client(timeout=httpx.Timeout(timeout), transport=transport)
+
+    @property
+    def url(self):
+        return self.base_url + "/chat/completions"
+
+    def close(self):
+        self._http.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _headers(self):
+        headers = {"Content-Type": "application/json"}
+        key = os.environ.get(self.api_key_env, "") if self.api_key_env else ""
+        if key:
+            headers["Authorization"] = f"Bearer {key}"
+        return headers
+
+    def _body(self, messages, grammar, json_schema):
+        body = {"model": self.model, "messages": list(messages), "temperature": self.temperature}
+        if self.max_tokens:
+            body["max_tokens"] = self.max_tokens
+        if grammar is not None and "grammar" not in self.unsupported:
+            body["grammar"] = grammar          # llama.cpp server's GBNF constraint
+        if json_schema is not None and "json_schema" not in self.unsupported:
+            body["response_format"] = {"type": "json_schema",
+                                       "json_schema": {"name": "reply", "schema": json_schema}}
+        return body
+
+    def complete(self, messages, grammar=None, json_schema=None):
+        """The assistant's reply text. Raises LLMConnectionError or LLMReplyError."""
+        body = self._body(messages, grammar, json_schema)
+        response = self._post_with_retries(body)
+        if response.status_code == 400 and ("grammar" in body or "response_format" in body):
+            # Many servers reject fields they do not know with a 400: fall back to plain text.
+            if "grammar" in body:
+                self.unsupported.add("grammar")
+            if "response_format" in body:
+                self.unsupported.add("json_schema")
+            body = self._body(messages, None, None)
+            response = self._post_with_retries(body)
+        if response.status_code >= 400:
+            raise LLMConnectionError(self._status_message(response))
+        return self._content(response)
+
+    def _post_with_retries(self, body):
+        delay = self.backoff
+        last_problem = None
+        for attempt in range(self.retries + 1):
+            if attempt:
+                time.sleep(delay)
+                delay *= 2.0
+            try:
+                response = self._http.post(self.url, json=body, headers=self._headers())
+            except httpx.TimeoutException:
+                last_problem = f"no reply within {self.timeout:g} s"
+                continue
+            except httpx.TransportError as exc:
+                last_problem = f"cannot connect ({type(exc).__name__}: {exc})"
+                continue
+            if response.status_code in RETRY_STATUS:
+                last_problem = self._status_message(response)
+                continue
+            return response
+        raise LLMConnectionError(
+            f"LLM server {self.url}: {last_problem} after {self.retries + 1} attempt(s) — check that "
+            f"the server runs and base_url is right, raise timeout, or use the builtin backend")
+
+    def _status_message(self, response):
+        detail = response.text.strip().replace("\n", " ")[:300]
+        hint = {401: f"the API key was refused: set ${self.api_key_env}",
+                403: f"the API key has no access to model {self.model!r}",
+                404: "wrong base_url (it should end in /v1) or unknown model"}.get(
+                    response.status_code, "see the server's log")
+        return f"LLM server {self.url} answered HTTP {response.status_code} ({detail}); {hint}"
+
+    def _content(self, response):
+        try:
+            payload = response.json()
+        except ValueError:
+            raise LLMReplyError(f"LLM server {self.url} did not answer JSON: "
+                                f"{response.text[:200]!r}") from None
+        try:
+            content = payload["choices"][0]["message"]["content"]
+        except (KeyError, IndexError, TypeError):
+            raise LLMReplyError(f"LLM server {self.url} answered without choices[0].message.content: "
+                                f"{str(payload)[:200]}") from None
+        if not isinstance(content, str) or not content.strip():
+            raise LLMReplyError(f"LLM server {self.url} answered an empty message")
+        return content

@@ -1,0 +1,72 @@
+"""The LLM prompt template (paper IV-C) loaded from an editable YAML file and turned into chat
+messages: task definition, content rules, unwanted behaviours, few-shot examples, completion."""
+import functools
+import json
+import os
+
+import yaml
+
+from .errors import SynthesisError
+
+DEFAULT_TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "prompt_template.yaml")
+REQUIRED_KEYS = ("task_definition", "content_rules", "unwanted_behaviours", "few_shot_intro",
+                 "example_format", "completion", "completion_with_boxes", "retry", "examples")
+
+# Structured output: an object with one list of [x, y] pairs (OpenAI's json_schema needs an
+# object at the top), and a llama.cpp GBNF grammar for a bare list of integer pairs.
+BOXES_JSON_SCHEMA = {
+    "type": "object",
+    "properties": {"boxes": {"type": "array", "minItems": 3,
+                             "items": {"type": "array", "minItems": 2, "maxItems": 2,
+                                       "items": {"type": "number"}}}},
+    "required": ["boxes"],
+    "additionalProperties": False,
+}
+BOXES_GRAMMAR = r'''root ::= "[" ws pair (ws "," ws pair)* ws "]"
+pair ::= "[" ws int ws "," ws int ws "]"
+int ::= [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]
+ws ::= [ \t\n]?
+'''
+
+
+@functools.lru_cache(maxsize=8)
+def _load(path):
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except OSError as exc:
+        raise SynthesisError(f"cannot read the prompt template {path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise SynthesisError(f"the prompt template {path} is not valid YAML: {exc}") from None
+    missing = [k for k in REQUIRED_KEYS if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise SynthesisError(f"the prompt template {path} lacks {', '.join(missing)}")
+    return data
+
+
+def load_template(path=None):
+    return _load(os.path.abspath(path or DEFAULT_TEMPLATE))
+
+
+def system_prompt(template):
+    examples = "\n\n".join(
+        template["example_format"].format(shape=e["shape"], boxes=e["boxes"],
+                                          output=json.dumps(e["output"]))
+        for e in template["examples"])
+    return "\n\n".join([template["task_definition"].strip(), template["content_rules"].strip(),
+                        template["unwanted_behaviours"].strip(),
+                        template["few_shot_intro"].strip() + "\n\n" + examples])
+
+
+def build_messages(shape, boxes=None, template=None):
+    """Chat messages asking for the box centres of `shape` (optionally exactly `boxes` of them)."""
+    template = template or load_template()
+    if boxes:
+        user = template["completion_with_boxes"].format(shape=shape, boxes=int(boxes))
+    else:
+        user = template["completion"].format(shape=shape)
+    return [{"role": "system", "content": system_prompt(template)}, {"role": "user", "content": user}]
+
+
+def retry_message(template, shape, error):
+    return {"role": "user", "content": template["retry"].strip().format(shape=shape, error=error)}
