@@ -73,6 +73,13 @@ class NumpyActor:
                 f"checkpoint arrays do not fit its spec: l0.weight {self._w[0].shape}, obs_scale "
                 f"{self._scale.shape}, l2.weight {self._w[2].shape}, spec obs_dim {d}")
 
+    def weights(self) -> dict:
+        """The arrays of the checkpoint (l0..l2 weight/bias, obs_scale), float32."""
+        out = {f"{n}.weight": w for n, w in zip(LAYERS, self._w)}
+        out.update({f"{n}.bias": b for n, b in zip(LAYERS, self._b)})
+        out["obs_scale"] = self._scale
+        return out
+
     @property
     def obs_dim(self) -> int:
         return int(self.spec["obs_dim"])

@@ -1,0 +1,324 @@
+"""Table I of the paper, reproduced: the learned policies and the classical baselines on the same
+fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ours.
+
+    lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg orca capt greedy
+    lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
+    lgpf-eval ... --json     # only {"<K>": {"<controller>": {metric: mean}}} on stdout
+
+Writes <out>/eval.md (the tables), eval.csv (mean/std per K, controller), episodes.csv (every
+episode), bars.png, and one GIF per controller of an episode on a letter shape.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .checkpoint import CheckpointError, load_training_info, resolve_checkpoint, shipped_checkpoints
+
+METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
+HEADERS = {"completion": "completion", "collisions": "collisions",
+           "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
+PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
+LEARNED = ("pic", "maddpg")
+BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController"}
+
+
+class EvaluationError(Exception):
+    """The evaluation cannot run as asked (unknown controller, missing checkpoint or module)."""
+
+
+def paper_table() -> dict:
+    """Table I of the paper: {K: {row: [completion, collisions, inter-agent distance]}}."""
+    path = Path(__file__).resolve().parent / "data" / "paper_table1.json"
+    with open(path) as f:
+        return {int(k): v for k, v in json.load(f).items()}
+
+
+def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
+    """The shipped checkpoint of a learned controller at K robots: <kind>_k<K> when shipped,
+    else the <kind>_* checkpoint trained at the nearest robot count."""
+    if kind in overrides:
+        return overrides[kind]
+    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")]
+    if f"{kind}_k{robots}" in names:
+        return f"{kind}_k{robots}"
+    best, best_gap = None, None
+    for n in names:
+        trained = load_training_info(n).get("spec", {}).get("trained_robots") or [0]
+        gap = min(abs(int(t) - robots) for t in trained)
+        if best_gap is None or gap < best_gap:
+            best, best_gap = n, gap
+    if best is None:
+        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {kind}_k*.npz in "
+                              f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH")
+    return best
+
+
+class ShieldedController:
+    """Wraps a controller: its offsets pass through lgpf_sim.shield.SafetyShield.filter(pos, vel, u)."""
+
+    def __init__(self, inner, cfg):
+        try:
+            from lgpf_sim.shield import SafetyShield
+        except ImportError as e:
+            raise EvaluationError(
+                "--shield needs lgpf_sim.shield.SafetyShield, which this checkout does not have yet "
+                f"({e}); run without --shield") from None
+        self.inner, self.shield = inner, SafetyShield(cfg)
+        self.name = inner.name + "+shield"
+        if not hasattr(self.shield, "filter"):
+            raise EvaluationError("lgpf_sim.shield.SafetyShield has no filter(pos, vel, u) method")
+
+    def reset(self, starts, goals):
+        self.inner.reset(starts, goals)
+        if hasattr(self.shield, "reset"):
+            self.shield.reset(starts, goals)
+
+    def act(self, pos, vel, goals, obs):
+        return self.shield.filter(pos, vel, self.inner.act(pos, vel, goals, obs))
+
+
+def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool):
+    if name in LEARNED:
+        from .controllers import PolicyController
+        ckpt = checkpoint_for(name, robots, overrides)
+        ctrl = PolicyController(ckpt, cfg)
+        ctrl.name = name
+    elif name in BASELINES:
+        try:
+            import lgpf_sim.baselines as baselines
+            cls = getattr(baselines, BASELINES[name])
+        except (ImportError, AttributeError) as e:
+            raise EvaluationError(f"controller {name!r} needs lgpf_sim.baselines.{BASELINES[name]} ({e})") from None
+        ctrl = cls(cfg)
+        ctrl.name = name
+    else:
+        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join(LEARNED + tuple(BASELINES))}")
+    return ShieldedController(ctrl, cfg) if shield else ctrl
+
+
+def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
+    """[(label, starts [K, 2], goals [K, 2])] for the episodes: random Poisson-disc goals (4.5 R
+    apart, as the authors trained) or, with shapes, the synthesized goal sets in turn. Fixed seeds,
+    the same for every controller."""
+    from lgpf_sim.sampling import poisson_disc
+    shape_goals = []
+    if shapes:
+        from lgpf_pattern_synth import SynthConfig, synthesize
+        synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
+        shape_goals = [(s, np.asarray(synthesize(s, synth), dtype=np.float64)) for s in shapes]
+    out = []
+    for e in range(episodes):
+        rng = np.random.default_rng([seed, robots, e])
+        starts = poisson_disc(robots, cfg.start_spacing, cfg.half_width, rng)
+        if shape_goals:
+            label, goals = shape_goals[e % len(shape_goals)]
+        else:
+            label, goals = "random", poisson_disc(robots, cfg.goal_spacing, cfg.half_width, rng)
+        out.append((label, starts, goals))
+    return out
+
+
+def score_episode(trajectory, goals, radius) -> dict:
+    from lgpf_sim import metrics
+    return {"completion": float(metrics.completion_rate(trajectory[-1], goals, radius)),
+            "collisions": float(metrics.collisions(trajectory, radius)),
+            "inter_agent_distance": float(metrics.inter_agent_distance(trajectory, radius)),
+            "time_to_formation": float(metrics.time_to_formation(trajectory, goals, radius))}
+
+
+def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
+             progress=True):
+    """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
+    from lgpf_sim.controllers import run_episode
+    overrides = overrides or {}
+    summary, rows = {}, []
+    for K in robots_list:
+        sets = episode_sets(K, episodes, cfg, shapes, seed)
+        summary[K] = {}
+        for name in controllers:
+            ctrl = make_controller(name, K, cfg, overrides, shield)
+            scores = []
+            for e, (label, starts, goals) in enumerate(sets):
+                traj = run_episode(ctrl, starts, goals, cfg)
+                s = score_episode(traj, goals, cfg.radius)
+                scores.append(s)
+                rows.append({"robots": K, "controller": ctrl.name, "episode": e, "goals": label, **s})
+            summary[K][name] = {m: (float(np.mean([s[m] for s in scores])), float(np.std([s[m] for s in scores])))
+                                for m in METRICS}
+            if progress:
+                m = summary[K][name]
+                print(f"[lgpf-eval] K={K} {ctrl.name}: completion {m['completion'][0]:.3f}, "
+                      f"collisions {m['collisions'][0]:.2f}", file=sys.stderr)
+    return summary, rows
+
+
+def markdown_tables(summary, episodes, shapes, shield) -> str:
+    paper = paper_table()
+    goals = "shapes: " + ", ".join(shapes) if shapes else "random Poisson-disc goals (4.5 R apart)"
+    lines = []
+    for K, by_ctrl in summary.items():
+        lines.append(f"### K = {K} ({episodes} episodes, {goals}{', shield on' if shield else ''}; mean ± std; "
+                     f"paper = Table I of the LGPF paper)")
+        lines.append("")
+        lines.append("| controller | completion | paper | collisions | paper | inter-agent dist (R) | paper "
+                     "| time to formation (steps) |")
+        lines.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        for name, m in by_ctrl.items():
+            ref = paper.get(K, {}).get(PAPER_ROWS.get(name, ""), None) if not shapes else None
+            p = [f"{ref[0]:.3f}", f"{ref[1]:.2f}", f"{ref[2]:.2f}"] if ref else ["–", "–", "–"]
+            lines.append(f"| {name}{'+shield' if shield else ''} | {m['completion'][0]:.3f} ± {m['completion'][1]:.3f} "
+                         f"| {p[0]} | {m['collisions'][0]:.2f} ± {m['collisions'][1]:.2f} | {p[1]} "
+                         f"| {m['inter_agent_distance'][0]:.2f} ± {m['inter_agent_distance'][1]:.2f} | {p[2]} "
+                         f"| {m['time_to_formation'][0]:.1f} ± {m['time_to_formation'][1]:.1f} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_outputs(out_dir: Path, summary, rows, markdown):
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "eval.md").write_text(markdown + "\n")
+    with open(out_dir / "eval.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["robots", "controller"] + [f"{m}_{s}" for m in METRICS for s in ("mean", "std")])
+        for K, by_ctrl in summary.items():
+            for name, m in by_ctrl.items():
+                w.writerow([K, name] + [f"{v:.6g}" for met in METRICS for v in m[met]])
+    with open(out_dir / "episodes.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["robots", "controller", "episode", "goals", *METRICS])
+        w.writeheader()
+        w.writerows(rows)
+    bar_chart(summary, out_dir / "bars.png")
+
+
+def bar_chart(summary, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    Ks = list(summary)
+    ctrls = list(next(iter(summary.values())))
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    width = 0.8 / max(1, len(ctrls))
+    for ax, metric in zip(axes, ("completion", "collisions", "inter_agent_distance")):
+        for i, c in enumerate(ctrls):
+            means = [summary[K][c][metric][0] for K in Ks]
+            stds = [summary[K][c][metric][1] for K in Ks]
+            ax.bar(np.arange(len(Ks)) + i * width - 0.4 + width / 2, means, width, yerr=stds, capsize=2, label=c)
+        ax.set_xticks(np.arange(len(Ks)), [f"K={K}" for K in Ks])
+        ax.set_title(HEADERS[metric])
+        if metric == "collisions":
+            ax.set_yscale("symlog", linthresh=1.0)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
+    """Animated GIF of one episode: goals as crosses, robots as discs (red while colliding)."""
+    import imageio.v2 as imageio
+    from PIL import Image, ImageDraw
+    hw, R = cfg.half_width, cfg.radius
+    scale = size / (2 * hw)
+
+    def px(p):
+        return (p[0] + hw) * scale, (hw - p[1]) * scale
+    frames = []
+    for t in range(len(trajectory)):
+        img = Image.new("RGB", (size, size + 18), "white")
+        d = ImageDraw.Draw(img)
+        for g in goals:
+            x, y = px(g)
+            d.line([x - 4, y - 4, x + 4, y + 4], fill=(0, 150, 0))
+            d.line([x - 4, y + 4, x + 4, y - 4], fill=(0, 150, 0))
+        pos = trajectory[t]
+        dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 1e9
+        hit = (dist < 2 * R).any(axis=1)
+        for p, h in zip(pos, hit):
+            x, y = px(p)
+            r = R * scale
+            d.ellipse([x - r, y - r, x + r, y + r], outline=(0, 0, 0), fill=(220, 40, 40) if h else (60, 110, 220))
+        d.text((4, size + 3), f"{title}  t={t}", fill=(0, 0, 0))
+        frames.append(np.asarray(img))
+    imageio.mimsave(path, frames, duration=0.08, loop=0)
+
+
+def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield):
+    from lgpf_sim.controllers import run_episode
+    try:
+        label, starts, goals = episode_sets(robots, 1, cfg, [shape], seed)[0]
+    except Exception as e:  # synthesis unavailable or the shape does not fit: a random goal set
+        print(f"[lgpf-eval] GIF on {shape!r} not possible ({e}); using random goals", file=sys.stderr)
+        label, starts, goals = episode_sets(robots, 1, cfg, [], seed)[0]
+    paths = []
+    for name in controllers:
+        ctrl = make_controller(name, robots, cfg, overrides, shield)
+        traj = run_episode(ctrl, starts, goals, cfg)
+        p = out_dir / f"episode_{ctrl.name}_k{robots}.gif"
+        render_gif(traj, goals, cfg, p, f"{ctrl.name} K={robots} {label}")
+        paths.append(p)
+    return paths
+
+
+def json_summary(summary) -> dict:
+    """DESIGN.md's command contract: {"<K>": {"<controller>": {metric: mean}}}."""
+    return {str(K): {c: {m: v[m][0] for m in METRICS} for c, v in by_ctrl.items()} for K, by_ctrl in summary.items()}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="lgpf-eval", description=__doc__.split("\n\n")[0])
+    p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
+    p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "orca", "capt", "greedy"],
+                   help="pic, maddpg (shipped checkpoints), orca, capt, greedy (lgpf_sim.baselines)")
+    p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
+                   "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
+    p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
+    p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH",
+                   help="use these checkpoints instead of the shipped ones, e.g. pic=runs/pic_k10/best.npz")
+    p.add_argument("--seed", type=int, default=0, help="seed of the episode set")
+    p.add_argument("--out", default="out/eval", help="folder for eval.md, eval.csv, bars.png and GIFs")
+    p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
+    p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
+    p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE", help="WorldConfig overrides")
+    ns = p.parse_args(argv)
+    import yaml
+    from lgpf_sim.config import WorldConfig
+    try:
+        cfg = WorldConfig(**{k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in ns.world)})
+        overrides = {}
+        for kv in ns.checkpoint:
+            if "=" not in kv:
+                raise EvaluationError(f"--checkpoint wants CTRL=PATH, got {kv!r}")
+            k, v = kv.split("=", 1)
+            resolve_checkpoint(v)
+            overrides[k] = v
+        for c in ns.controllers:  # fail before any episode runs
+            make_controller(c, ns.robots[0], cfg, overrides, ns.shield)
+        summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
+                                 ns.shield, progress=not ns.json)
+        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield)
+        out = Path(ns.out)
+        write_outputs(out, summary, rows, markdown)
+        if ns.gif_shape:
+            episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield)
+    except (EvaluationError, CheckpointError, ValueError) as e:
+        print(f"lgpf-eval: error: {e}", file=sys.stderr)
+        return 2
+    if ns.json:
+        print(json.dumps(json_summary(summary)))
+        print(markdown, file=sys.stderr)
+    else:
+        print(markdown)
+        print(f"(written: {out}/eval.md, eval.csv, episodes.csv, bars.png"
+              + (", episode_*.gif)" if ns.gif_shape else ")"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,532 @@
+"""MADDPG with the permutation-invariant critic (PIC) for swarm pattern formation, in one file.
+
+Reads top to bottom like the paper (III-C, III-D, IV-D): a shared actor pi_theta(z_i) explores with
+Gumbel-softmax; a centralized critic Q_phi(z, a) (PIC GCN, or the MADDPG MLP baseline) is fitted to
+the TD target y = r + gamma Q_phi_bar(z', a'), a'_j = pi_theta_bar(z'_j) (eq. 2-3); the actor
+maximizes Q(z, a)|a_i = pi_theta(z_i) (eq. 1); target networks follow by Polyak averaging.
+
+    lgpf-train --config config/train/pic_k10.yaml            # resumes from runs/<exp_name>/state.pt
+    lgpf-train --config config/train/pic_k10.yaml --publish pic_k10   # ship the best actor
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import dataclasses
+import json
+import math
+import os
+import random
+import shutil
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+import yaml
+
+from .checkpoint import CHECKPOINT_DIR, make_spec, save_actor
+from .networks import Actor, actor_from_weights, actor_weights, make_critic, soft_update
+
+
+@dataclass
+class Args:
+    """Every hyperparameter of a training run (a YAML config sets any subset of these)."""
+
+    # --- run ---
+    exp_name: str = "pic_k10"
+    """run name: outputs go to <runs_dir>/<exp_name>/"""
+    runs_dir: str = "runs"
+    """where run folders are created (relative to the current directory)"""
+    seed: int = 1
+    """seed of torch, numpy and python's random"""
+    device: str = "cpu"
+    """'cpu' or 'cuda' (or 'cuda:N')"""
+    torch_threads: int = 1
+    """torch.set_num_threads; one thread beat two in the prototype"""
+    resume: bool = True
+    """continue from <run>/state.pt when it exists"""
+    init_actor: str = ""
+    """optional: start the actor from this checkpoint (.npz name or path), e.g. for fine-tuning at higher K"""
+    init_state: str = ""
+    """optional: start actor, critic and targets from another run's state.pt (fine-tuning)"""
+
+    # --- environment (lgpf_sim) ---
+    robots: int = 10
+    """K, robots (and goals) per episode"""
+    num_envs: int = 32
+    """parallel episodes in the vectorized env"""
+    world: dict = field(default_factory=dict)
+    """lgpf_sim.config.WorldConfig overrides (half_width, radius, episode_steps, alpha, ...)"""
+    shape_fraction: float = 0.5
+    """fraction of training goal sets drawn from lgpf_pattern_synth's built-in shapes (rest: Poisson-disc)"""
+    shapes: list = field(default_factory=list)
+    """built-in shape names to train on; empty means every builtin shape"""
+
+    # --- reward (paper eq. 7-9 is the reference: r = r_p + alpha r_c) ---
+    coverage_bonus: float = 0.0
+    """training-only shaping: + coverage_bonus per goal whose nearest robot is closer than R (0 = paper's reward)"""
+    reward_scale: float = 0.1
+    """the reward is multiplied by this before it enters the TD target (changes no optimum)"""
+
+    # --- algorithm ---
+    critic: str = "pic"
+    """'pic' (permutation-invariant GCN critic, the paper's) or 'maddpg' (MLP over the concatenation)"""
+    hidden: int = 128
+    """hidden units of actor and critic"""
+    total_env_steps: int = 3_000_000
+    """transitions (one per episode per step) to collect in total"""
+    buffer_size: int = 300_000
+    """replay buffer capacity in transitions"""
+    batch_size: int = 1024
+    """minibatch of transitions per gradient update"""
+    gamma: float = 0.95
+    """discount factor"""
+    tau: float = 0.01
+    """target smoothing rho: phi_bar <- rho phi + (1 - rho) phi_bar"""
+    actor_lr: float = 1e-2
+    """Adam learning rate of the actor"""
+    critic_lr: float = 1e-2
+    """Adam learning rate of the critic"""
+    grad_clip: float = 0.5
+    """max gradient norm (MADDPG's value)"""
+    logit_reg: float = 1e-3
+    """weight of mean(logits^2) in the actor loss (MADDPG's regulariser of the softmax policy)"""
+    temperature: float = 1.0
+    """Gumbel-softmax temperature"""
+    learning_starts: int = 20_000
+    """transitions collected before the first update"""
+    transitions_per_update: int = 64
+    """env transitions collected per (critic + actor) update; the authors' 8 per 100 steps is 12.5"""
+    autocast_bf16: bool = False
+    """run network forward passes in bfloat16 autocast (CPU or CUDA)"""
+
+    # --- evaluation, logging, checkpoints ---
+    eval_every_updates: int = 1000
+    """updates between evaluations (deterministic actor, lgpf_sim.metrics)"""
+    eval_episodes: int = 32
+    """fixed-seed episodes per evaluation"""
+    eval_seed: int = 12345
+    """seed of the evaluation episodes (the same every time)"""
+    collision_weight: float = 0.02
+    """best checkpoint = argmax of completion - collision_weight * collisions"""
+    save_every_updates: int = 1000
+    """updates between training-state saves (resume points)"""
+    max_cpu_minutes: float = 0.0
+    """stop after this much process CPU time (0 = no limit)"""
+    tensorboard: bool = True
+    """also log to TensorBoard when it is installed"""
+
+
+# ----------------------------------------------------------------------------- configuration
+
+def load_args(path: str | None, overrides: dict | None = None) -> Args:
+    data = {}
+    if path:
+        with open(path) as f:
+            data = yaml.safe_load(f) or {}
+    data.update(overrides or {})
+    names = {f.name for f in dataclasses.fields(Args)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ValueError(f"unknown training option(s) {unknown} in {path}; known: {sorted(names)}")
+    return Args(**data)
+
+
+def world_config(args: Args):
+    from lgpf_sim.config import WorldConfig
+    return WorldConfig(**args.world)
+
+
+def make_goal_sampler(args: Args, cfg, robots: int):
+    """Poisson-disc random goals mixed with built-in shapes resampled to K goals."""
+    from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler
+    random_goals = RandomGoalSampler(cfg)
+    if args.shape_fraction <= 0:
+        return random_goals
+    shape_sets = builtin_goal_sets(args.shapes, cfg, robots)
+    if not shape_sets:
+        return random_goals
+    return MixedGoalSampler([random_goals, ShapeGoalSampler(shape_sets)],
+                            [1.0 - args.shape_fraction, args.shape_fraction])
+
+
+def builtin_goal_sets(names, cfg, robots: int) -> list:
+    """[G, 2] goal sets of the built-in shapes that fit K robots (shapes too small are skipped)."""
+    try:
+        from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
+        from lgpf_pattern_synth.builtin_shapes import builtin_shape_names
+    except ImportError as e:
+        print(f"[lgpf-train] lgpf_pattern_synth unavailable ({e}); training on random goals only", file=sys.stderr)
+        return []
+    sets = []
+    synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
+    for name in (names or builtin_shape_names()):
+        try:
+            sets.append(np.asarray(synthesize(name, synth), dtype=np.float32))
+        except SynthesisError:
+            continue
+    return sets
+
+
+# ----------------------------------------------------------------------------- replay buffer
+
+class ReplayBuffer:
+    """Transitions (z, a, r, z') of the whole team, stored as tensors on the training device."""
+
+    def __init__(self, capacity: int, robots: int, obs_dim: int, device):
+        self.capacity, self.size, self.ptr = capacity, 0, 0
+        self.obs = torch.zeros((capacity, robots, obs_dim), device=device)
+        self.next_obs = torch.zeros((capacity, robots, obs_dim), device=device)
+        self.act = torch.zeros((capacity, robots, 5), device=device)
+        self.rew = torch.zeros(capacity, device=device)
+
+    def add(self, obs, act, rew, next_obs):
+        n = obs.shape[0]
+        idx = (torch.arange(n, device=obs.device) + self.ptr) % self.capacity
+        self.obs[idx], self.act[idx], self.rew[idx], self.next_obs[idx] = obs, act, rew, next_obs
+        self.ptr = (self.ptr + n) % self.capacity
+        self.size = min(self.size + n, self.capacity)
+
+    def sample(self, batch: int, gen: torch.Generator):
+        idx = torch.randint(0, self.size, (batch,), generator=gen, device=gen.device)
+        return self.obs[idx], self.act[idx], self.rew[idx], self.next_obs[idx]
+
+
+# ----------------------------------------------------------------------------- evaluation
+
+@torch.no_grad()
+def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, seed: int, device) -> dict:
+    """Deterministic actor on fixed-seed episodes; the lgpf_sim metrics, mean over episodes."""
+    from lgpf_sim import metrics
+    from lgpf_sim.vec_env import VecFormationEnv
+    env = VecFormationEnv(num_envs=episodes, num_robots=robots, cfg=cfg,
+                          goal_sampler=make_goal_sampler(args, cfg, robots), device=device, seed=seed)
+    obs = env.reset()
+    goals = env.goals.detach().cpu().numpy().copy()
+    trajectory = []
+    for _ in range(cfg.episode_steps):
+        act, _ = actor(obs)
+        next_obs, _, _, _ = env.step(act)
+        trajectory.append(next_obs[..., 2:4].cpu().numpy())  # own position, before any auto-reset
+        obs = env.obs
+    traj = np.stack(trajectory, axis=1)  # [B, T, K, 2]
+    out = {"completion": [], "collisions": [], "inter_agent_distance": [], "time_to_formation": []}
+    for b in range(episodes):
+        out["completion"].append(metrics.completion_rate(traj[b, -1], goals[b], cfg.radius))
+        out["collisions"].append(metrics.collisions(traj[b], cfg.radius))
+        out["inter_agent_distance"].append(metrics.inter_agent_distance(traj[b], cfg.radius))
+        out["time_to_formation"].append(metrics.time_to_formation(traj[b], goals[b], cfg.radius))
+    return {k: float(np.mean(v)) for k, v in out.items()}
+
+
+# ----------------------------------------------------------------------------- checkpoints
+
+def spec_for(args: Args, cfg, actor: Actor, trained_robots) -> dict:
+    return make_spec(cfg, actor.obs_dim, args.hidden, trained_robots, name=args.exp_name,
+                     obs_scale=actor.obs_scale.cpu().numpy())
+
+
+def save_state(path: Path, **state):
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def plot_curve(csv_path: Path, png_path: Path, title: str = "") -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = [r for r in csv.DictReader(open(csv_path)) if r.get("eval/completion")]
+    if not rows:
+        return
+    x = [float(r["cpu_minutes"]) for r in rows]
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(x, [float(r["eval/completion"]) for r in rows], "b-", label="completion")
+    ax.set_xlabel("CPU-minutes")
+    ax.set_ylabel("completion rate", color="b")
+    ax.set_ylim(0, 1.02)
+    ax2 = ax.twinx()
+    ax2.plot(x, [float(r["eval/collisions"]) for r in rows], "r-", label="collisions")
+    ax2.set_ylabel("collisions / episode", color="r")
+    ax.set_title(title or csv_path.parent.name)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=90)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- training
+
+def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
+    from lgpf_sim.observation import obs_dim as observation_dim
+    from lgpf_sim.vec_env import VecFormationEnv
+
+    torch.set_num_threads(args.torch_threads)
+    device = torch.device(args.device)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
+    run_dir = Path(args.runs_dir) / args.exp_name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with open(run_dir / "config.yaml", "w") as f:
+        yaml.safe_dump(dataclasses.asdict(args), f, sort_keys=False)
+
+    random.seed(args.seed)
+    np.random.seed(args.seed)
+    torch.manual_seed(args.seed)
+    gen = torch.Generator(device=device).manual_seed(args.seed)
+
+    cfg = world_config(args)
+    K = args.robots
+    D = observation_dim(cfg.k_nearest)
+    env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
+                          goal_sampler=make_goal_sampler(args, cfg, K), device=device, seed=args.seed)
+
+    actor = Actor(D, args.hidden).to(device)
+    critic = make_critic(args.critic, D, K, args.hidden).to(device)
+    if args.init_actor:
+        from .checkpoint import load_actor
+        init = load_actor(args.init_actor, cfg)
+        actor.load_state_dict(actor_from_weights(init.weights()).state_dict())
+    if args.init_state:
+        init = torch.load(args.init_state, map_location=device, weights_only=False)
+        actor.load_state_dict(init["actor"])
+        if args.critic == init["args"]["critic"]:
+            critic.load_state_dict(init["critic"])
+    actor_target, critic_target = copy.deepcopy(actor), copy.deepcopy(critic)
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
+    critic_opt = torch.optim.Adam(critic.parameters(), lr=args.critic_lr)
+    rb = ReplayBuffer(args.buffer_size, K, D, device)
+
+    # counters survive resume; the replay buffer is not saved (hundreds of MB) and is refilled
+    env_steps, updates, cpu_before, best_score = 0, 0, 0.0, -math.inf
+    state_path = run_dir / "state.pt"
+    if args.resume and state_path.exists():
+        st = torch.load(state_path, map_location=device, weights_only=False)
+        for m, k in ((actor, "actor"), (critic, "critic"), (actor_target, "actor_target"),
+                     (critic_target, "critic_target"), (actor_opt, "actor_opt"), (critic_opt, "critic_opt")):
+            m.load_state_dict(st[k])
+        env_steps, updates, cpu_before, best_score = st["env_steps"], st["updates"], st["cpu_minutes"], st["best_score"]
+        torch.set_rng_state(st["torch_rng"])
+        np.random.set_state(st["numpy_rng"])
+        env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
+                              goal_sampler=make_goal_sampler(args, cfg, K), device=device,
+                              seed=args.seed + 1000 * (updates + 1))
+        print(f"[lgpf-train] resumed {run_dir} at {env_steps} env steps, {updates} updates, "
+              f"{cpu_before:.1f} CPU-min", file=sys.stderr)
+    refill_until = env_steps + args.learning_starts if env_steps else args.learning_starts
+
+    csv_path = run_dir / "log.csv"
+    columns = ["env_steps", "updates", "cpu_minutes", "wall_s", "losses/critic_loss", "losses/actor_loss",
+               "losses/logit_reg", "charts/q_mean", "charts/train_reward", "charts/train_completion",
+               "charts/SPS", "eval/completion", "eval/collisions", "eval/inter_agent_distance",
+               "eval/time_to_formation", "eval/score"]
+    new_csv = not csv_path.exists()
+    csv_file = open(csv_path, "a", newline="")
+    writer = csv.DictWriter(csv_file, fieldnames=columns)
+    if new_csv:
+        writer.writeheader()
+    tb = None
+    if args.tensorboard:
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+            tb = SummaryWriter(str(run_dir / "tb"))
+        except Exception:  # tensorboard not installed: CSV only
+            tb = None
+
+    stop = {"flag": False}
+
+    def _stop(signum, frame):
+        stop["flag"] = True
+    old_handlers = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    cpu0, wall0 = time.process_time(), time.time()
+
+    def cpu_minutes():
+        return cpu_before + (time.process_time() - cpu0) / 60.0
+
+    def autocast():
+        if args.autocast_bf16:
+            return torch.autocast(device.type, dtype=torch.bfloat16)
+        return torch.autocast(device.type, enabled=False)
+
+    def checkpoint(tag: str, eval_metrics: dict | None = None):
+        training = {"command": " ".join(["lgpf-train", "--config", config_path or "(defaults)"]),
+                    "config": dataclasses.asdict(args), "cpu_minutes": round(cpu_minutes(), 2),
+                    "env_steps": env_steps, "updates": updates, "eval": eval_metrics or {},
+                    "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
+                                                 if args.coverage_bonus else "")}
+        save_actor(run_dir / tag, actor_weights(actor), spec_for(args, cfg, actor, [K]), training)
+
+    def save_resume_point():
+        save_state(state_path, actor=actor.state_dict(), critic=critic.state_dict(),
+                   actor_target=actor_target.state_dict(), critic_target=critic_target.state_dict(),
+                   actor_opt=actor_opt.state_dict(), critic_opt=critic_opt.state_dict(),
+                   env_steps=env_steps, updates=updates, cpu_minutes=cpu_minutes(), best_score=best_score,
+                   torch_rng=torch.get_rng_state(), numpy_rng=np.random.get_state(),
+                   args=dataclasses.asdict(args))
+
+    from tqdm import tqdm
+    bar = tqdm(total=args.total_env_steps, initial=env_steps, unit="step", disable=not progress,
+               dynamic_ncols=True, mininterval=2.0)
+    obs = env.reset()
+    stats = {"critic_loss": 0.0, "actor_loss": 0.0, "logit_reg": 0.0, "q": 0.0}
+    ep_reward, ep_completion = [], []
+    sps_t, sps_steps = time.time(), env_steps
+    pending_updates = 0.0
+    try:
+        while env_steps < args.total_env_steps and not stop["flag"]:
+            # ---- rollout: every robot acts on its own observation z_i with the shared actor
+            with torch.no_grad():
+                act, _ = actor(obs, explore=True, temperature=args.temperature)
+            next_obs, reward, done, info = env.step(act)
+            completion = info["completion"].to(reward.dtype)
+            r = reward + args.coverage_bonus * completion * K
+            # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
+            rb.add(obs, act, r * args.reward_scale, next_obs)
+            obs = env.obs
+            env_steps += args.num_envs
+            bar.update(args.num_envs)
+            if done.any():
+                ep_completion.extend(completion[done].tolist())
+                env.refresh_pools()  # fresh Poisson-disc starts/goals (about 1 ms per set)
+            ep_reward.append(float(reward.mean()))
+
+            if env_steps < refill_until:
+                continue
+            pending_updates += args.num_envs / args.transitions_per_update
+            while pending_updates >= 1.0:
+                pending_updates -= 1.0
+                z, a, r_b, z_next = rb.sample(args.batch_size, gen)
+                # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
+                with torch.no_grad(), autocast():
+                    a_next, _ = actor_target(z_next, explore=True, temperature=args.temperature)
+                    y = r_b + args.gamma * critic_target(z_next, a_next).float()
+                with autocast():
+                    q = critic(z, a).float()
+                critic_loss = F.mse_loss(q, y)
+                critic_opt.zero_grad(set_to_none=True)
+                critic_loss.backward()
+                torch.nn.utils.clip_grad_norm_(critic.parameters(), args.grad_clip)
+                critic_opt.step()
+
+                # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
+                critic.requires_grad_(False)
+                with autocast():
+                    a_pi, logits = actor(z, explore=True, temperature=args.temperature)
+                    q_pi = critic(z, a_pi).float()
+                actor_objective = -q_pi.mean()
+                logit_reg = (logits.float() ** 2).mean()
+                actor_loss = actor_objective + args.logit_reg * logit_reg
+                actor_opt.zero_grad(set_to_none=True)
+                actor_loss.backward()
+                torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
+                actor_opt.step()
+                critic.requires_grad_(True)
+
+                # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
+                soft_update(critic_target, critic, args.tau)
+                soft_update(actor_target, actor, args.tau)
+                updates += 1
+                stats = {"critic_loss": critic_loss.item(), "actor_loss": actor_objective.item(),
+                         "logit_reg": logit_reg.item(), "q": q.mean().item()}
+
+                row = None
+                if updates % 100 == 0:
+                    now = time.time()
+                    row = {"env_steps": env_steps, "updates": updates, "cpu_minutes": round(cpu_minutes(), 3),
+                           "wall_s": round(now - wall0, 1), "losses/critic_loss": stats["critic_loss"],
+                           "losses/actor_loss": stats["actor_loss"], "losses/logit_reg": stats["logit_reg"],
+                           "charts/q_mean": stats["q"],
+                           "charts/train_reward": float(np.mean(ep_reward)) if ep_reward else "",
+                           "charts/train_completion": float(np.mean(ep_completion)) if ep_completion else "",
+                           "charts/SPS": round((env_steps - sps_steps) / max(now - sps_t, 1e-9), 1)}
+                    sps_t, sps_steps = now, env_steps
+                    ep_reward, ep_completion = ep_reward[-50:], ep_completion[-64:]
+                if updates % args.eval_every_updates == 0:
+                    m = evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
+                    score = m["completion"] - args.collision_weight * m["collisions"]
+                    row = row or {"env_steps": env_steps, "updates": updates,
+                                  "cpu_minutes": round(cpu_minutes(), 3), "wall_s": round(time.time() - wall0, 1)}
+                    row.update({f"eval/{k}": v for k, v in m.items()}, **{"eval/score": score})
+                    checkpoint("latest", m)
+                    if score > best_score:
+                        best_score = score
+                        checkpoint("best", m)
+                    bar.set_postfix(comp=f"{m['completion']:.3f}", coll=f"{m['collisions']:.2f}",
+                                    best=f"{best_score:.3f}", refresh=False)
+                if row is not None:
+                    writer.writerow(row)
+                    csv_file.flush()
+                    if tb is not None:
+                        for k, v in row.items():
+                            if "/" in k and v != "":
+                                tb.add_scalar(k, float(v), env_steps)
+                if updates % args.save_every_updates == 0:
+                    save_resume_point()
+                    plot_curve(csv_path, run_dir / "curve.png", args.exp_name)
+                if args.max_cpu_minutes and cpu_minutes() >= args.max_cpu_minutes:
+                    stop["flag"] = True
+                    break
+    finally:
+        bar.close()
+        save_resume_point()
+        checkpoint("latest")
+        csv_file.close()
+        if tb is not None:
+            tb.close()
+        plot_curve(csv_path, run_dir / "curve.png", args.exp_name)
+        for s, h in old_handlers.items():
+            signal.signal(s, h)
+    print(f"[lgpf-train] {run_dir}: {env_steps} env steps, {updates} updates, {cpu_minutes():.1f} CPU-min, "
+          f"best score {best_score:.3f}", file=sys.stderr)
+    return run_dir
+
+
+def publish(args: Args, name: str, config_path: str | None) -> Path:
+    """Copies <run>/best.npz (+ .json, curve) to lgpf_policy/data/checkpoints/<name>.*"""
+    run_dir = Path(args.runs_dir) / args.exp_name
+    src = run_dir / "best.npz"
+    if not src.exists():
+        raise FileNotFoundError(f"{src} does not exist yet: train first (it appears after the first evaluation)")
+    with np.load(src, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    spec = json.loads(str(arrays.pop("spec")))
+    spec["name"] = name
+    with open(run_dir / "best.json") as f:
+        training = json.load(f)["training"]
+    if config_path:
+        training["command"] = f"lgpf-train --config {config_path}"
+    dst = save_actor(CHECKPOINT_DIR / name, arrays, spec, training)
+    plot_curve(run_dir / "log.csv", CHECKPOINT_DIR / f"{name}_curve.png", name)
+    return dst
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="lgpf-train", description=__doc__.split("\n\n")[0])
+    p.add_argument("--config", help="YAML file with Args fields (config/train/*.yaml)")
+    p.add_argument("--device", help="override the config's device (cpu, cuda)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="override config fields, e.g. --set total_env_steps=10000 exp_name=test")
+    p.add_argument("--publish", metavar="NAME",
+                   help="instead of training, ship the run's best actor as data/checkpoints/NAME")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ns = p.parse_args(argv)
+    overrides = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in ns.set)}
+    if ns.device:
+        overrides["device"] = ns.device
+    args = load_args(ns.config, overrides)
+    if ns.publish:
+        print(publish(args, ns.publish, ns.config))
+        return 0
+    train(args, ns.config, progress=not ns.no_progress)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
