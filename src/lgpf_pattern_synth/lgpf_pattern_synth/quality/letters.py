@@ -1,0 +1,142 @@
+"""Offline letter recognisability: RapidOCR's text-recognition network (PP-OCRv4, shipped inside
+the `rapidocr-onnxruntime` package, no download) reads a picture of the pattern in which the
+boxes are merged into strokes; the score is the probability it gives the intended capital letter
+among A-Z.
+
+The network emits a per-column distribution over ~6600 symbols (CTC). Restricted to blank + A-Z,
+the probability of reading exactly the one-letter string "X" is summed over all CTC alignments
+(blank* X+ blank*), and normalised over the 26 letters: score(X) = P(X) / sum_Y P(Y).
+"""
+import functools
+import os
+import string
+
+import numpy as np
+
+from .render import BOX_PX, box_image_array, fit_to_image, median_spacing
+
+LETTERS = string.ascii_uppercase
+REC_HEIGHT = 48           # the network's input height (rapidocr config rec_img_shape)
+# Chosen once on the built-in letters (K = 15, 20, 30) and random scatter; the score is sensitive
+# to them by a few hundredths near the top, so compare numbers made with the same settings.
+STROKE_FRACTION = 0.8     # merged box side / median box spacing
+BLUR_FRACTION = 0.15      # blur radius / merged box side
+INSTALL_HINT = "install the optional extra: pip install -r requirements-llm.txt"
+
+
+class OCRUnavailable(RuntimeError):
+    """The recognition model (package rapidocr-onnxruntime) or onnxruntime is missing."""
+
+
+def _model_path():
+    try:
+        import rapidocr_onnxruntime
+    except ImportError as exc:
+        raise OCRUnavailable(f"rapidocr-onnxruntime is missing ({exc}); {INSTALL_HINT}") from exc
+    path = os.path.join(os.path.dirname(rapidocr_onnxruntime.__file__), "models",
+                        "ch_PP-OCRv4_rec_infer.onnx")
+    if not os.path.isfile(path):
+        raise OCRUnavailable(f"the recognition model {path} is not in the installed package; "
+                             f"reinstall rapidocr-onnxruntime==1.4.4")
+    return path
+
+
+class LetterRecognizer:
+    """Reads one capital letter from a box pattern; one CPU thread."""
+
+    def __init__(self, model_path=None):
+        try:
+            import onnxruntime as ort
+        except ImportError as exc:
+            raise OCRUnavailable(f"onnxruntime is missing ({exc}); {INSTALL_HINT}") from exc
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = 1
+        opts.inter_op_num_threads = 1
+        opts.log_severity_level = 3
+        self.session = ort.InferenceSession(model_path or _model_path(), opts,
+                                            providers=["CPUExecutionProvider"])
+        chars = self.session.get_modelmeta().custom_metadata_map["character"].splitlines()
+        # rapidocr's CTC decoder: index 0 is blank, then the dictionary, then a space.
+        vocab = ["<blank>"] + chars + [" "]
+        self._columns = np.array([0] + [vocab.index(c) for c in LETTERS])
+        self._input = self.session.get_inputs()[0].name
+
+    @staticmethod
+    def stroke_image(points, image_points=False):
+        """The network's input picture: the pattern's box image with the boxes merged into strokes,
+        cropped with a margin.
+
+        A min-filter of size s on the 20 px box picture is the same as drawing each box s - 1 px
+        wider, which is what is done here: boxes of side STROKE_FRACTION x the median box spacing
+        (so neighbours along a stroke almost touch), then a Gaussian blur that closes the last
+        gaps. points: world goals (y up), or image points when image_points=True."""
+        from PIL import Image, ImageFilter
+        pts = fit_to_image(points, flip_y=not image_points)
+        gap = median_spacing(pts)
+        side = BOX_PX if not np.isfinite(gap) else max(BOX_PX, STROKE_FRACTION * gap)
+        img = Image.fromarray(box_image_array(pts, box=side))
+        img = img.filter(ImageFilter.GaussianBlur(radius=max(1.0, BLUR_FRACTION * side)))
+        arr = np.asarray(img)
+        ink = np.argwhere(arr < 128)
+        if len(ink) == 0:
+            return img
+        (y0, x0), (y1, x1) = ink.min(axis=0), ink.max(axis=0) + 1
+        h, w = y1 - y0, x1 - x0
+        full = max(h, w)
+        pad = int(0.15 * full) + 2
+        # A square white canvas with the glyph centred: in a text line letters fill the height.
+        canvas = Image.new("L", (full + 2 * pad, full + 2 * pad), 255)
+        canvas.paste(img.crop((x0, y0, x1, y1)), (pad + (full - w) // 2, pad + (full - h) // 2))
+        return canvas
+
+    def letter_probabilities(self, points, image_points=False):
+        """Dict letter -> probability (sums to 1) for the pattern read as one capital letter."""
+        img = self.stroke_image(points, image_points)
+        width = max(REC_HEIGHT, int(round(img.width * REC_HEIGHT / img.height)))
+        img = img.resize((width, REC_HEIGHT)).convert("RGB")
+        x = np.asarray(img, dtype=np.float32).transpose(2, 0, 1) / 255.0
+        x = ((x - 0.5) / 0.5)[None]
+        probs = self.session.run(None, {self._input: x})[0][0]      # [T, vocab]
+        q = probs[:, self._columns].astype(np.float64)              # [T, 1 + 26]
+        q /= np.maximum(q.sum(axis=1, keepdims=True), 1e-30)
+        logp = _ctc_single_symbol_logprob(np.log(np.maximum(q, 1e-30)))
+        p = np.exp(logp - logp.max())
+        p /= p.sum()
+        return dict(zip(LETTERS, p.tolist()))
+
+    def score(self, points, letter, image_points=False):
+        """Probability that the pattern reads as `letter` (one of A-Z)."""
+        letter = letter.upper()
+        if letter not in LETTERS:
+            raise ValueError(f"letter must be one of A-Z, got {letter!r}")
+        return self.letter_probabilities(points, image_points)[letter]
+
+    def read(self, points, image_points=False):
+        """(most likely letter, its probability)."""
+        probs = self.letter_probabilities(points, image_points)
+        best = max(probs, key=probs.get)
+        return best, probs[best]
+
+
+def _ctc_single_symbol_logprob(logq):
+    """log P(label = one symbol s) for every symbol s, by the CTC forward pass over the states
+    (leading blanks, s, trailing blanks). logq: [T, 1 + S], column 0 the blank."""
+    blank, sym = logq[:, 0], logq[:, 1:]
+    lead = 0.0                                   # log prob of all blanks so far
+    on = np.full(sym.shape[1], -np.inf)          # in the symbol (possibly repeated)
+    tail = np.full(sym.shape[1], -np.inf)        # blanks after the symbol
+    for t in range(logq.shape[0]):
+        tail = np.logaddexp(on, tail) + blank[t]
+        on = np.logaddexp(lead, on) + sym[t]
+        lead = lead + blank[t]
+    return np.logaddexp(on, tail)
+
+
+@functools.lru_cache(maxsize=1)
+def default_recognizer():
+    return LetterRecognizer()
+
+
+def letter_score(points, letter, image_points=False):
+    """Probability that the pattern reads as `letter`, with the shared recognizer."""
+    return default_recognizer().score(points, letter, image_points)
