@@ -101,9 +101,14 @@ def stroke_length(strokes):
 
 
 def _densify(strokes, step):
-    """Each stroke as points at most `step` apart along it, with cumulative arc length."""
+    """Each stroke as points at most `step` apart along it, with cumulative arc length (the walk
+    interpolates between them, so the step bounds only the error on curved strokes)."""
     dense = []
     for s in strokes:
+        if len(s) > 1:
+            # Repeated vertices would make the arc length stall (np.interp needs it increasing).
+            keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0])
+            s = s[keep]
         if len(s) == 1:
             dense.append((s.copy(), np.zeros(1)))
             continue
@@ -111,7 +116,7 @@ def _densify(strokes, step):
         seglen = np.linalg.norm(seg, axis=1)
         pieces = [s[:1]]
         for a, v, length in zip(s[:-1], seg, seglen):
-            m = max(1, int(math.ceil(length / step)))
+            m = max(1, int(math.ceil(length / step))) if math.isfinite(step) else 1
             t = np.arange(1, m + 1)[:, None] / m
             pieces.append(a + t * v)
         pts = np.concatenate(pieces)
@@ -156,7 +161,9 @@ def _greedy_walk(dense, spacing, anchors=()):
     cell = spacing
     grid = {}
     kept = []
-    sq = spacing * spacing
+    # A hair of tolerance so that arc positions summed in floating point still land exactly
+    # one spacing apart (the caller's scale-up adds the hair back).
+    sq = spacing * spacing * (1.0 - 1e-9)
 
     def free(p):
         cx, cy = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
@@ -175,18 +182,20 @@ def _greedy_walk(dense, spacing, anchors=()):
         p = (float(a[0]), float(a[1]))
         if free(p):
             keep(p)
+    # Where a candidate is blocked (a crossing, a tight curve), step on by a small fraction.
+    scan = spacing / 32.0
     for pts, arc in dense:
-        n = len(pts)
-        i = 0
-        while i < n:
-            p = (float(pts[i, 0]), float(pts[i, 1]))
+        total = arc[-1]
+        xs, ys = pts[:, 0], pts[:, 1]
+        pos = 0.0
+        while pos <= total + 1e-12:
+            p = (float(np.interp(pos, arc, xs)), float(np.interp(pos, arc, ys)))
             if free(p):
                 keep(p)
-                # Jump ahead by one spacing of arc length: nothing closer along the stroke fits.
-                j = int(np.searchsorted(arc, arc[i] + spacing, side="left"))
-                i = max(j, i + 1)
+                # Nothing closer along the stroke than one spacing of arc length can fit.
+                pos += spacing
             else:
-                i += 1
+                pos += scan
     return np.array(kept, dtype=float).reshape(-1, 2)
 
 
@@ -262,18 +271,17 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
         return allpts[:1].copy()
     if not diag > 0:
         raise SynthesisError("the shape is a single point; it needs at least two distinct points")
-    # Dense enough that the walk's spacing error stays well under a percent of the spacing.
-    step = max(length, diag) / (20.0 * k + 200.0)
-    dense = _densify(stroke_list, step)
+    dense = _densify(stroke_list, math.inf)
     anchors = shape_anchors(stroke_list)
     spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
-    if len(pts) >= k and spacing >= min_spacing:
+    # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
+    if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
         return _thin_to(pts, k, anchors)
-    needed = min_spacing / max(spacing, 1e-12)
+    needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
     if len(pts) >= k and needed <= max_scale:
         # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
-        return _thin_to(pts, k, anchors) * needed * (1.0 + 1e-9)
-    at_limit = _greedy_walk(dense, min_spacing / max_scale, anchors)
+        return _thin_to(pts, k, anchors) * needed
+    at_limit = _greedy_walk(dense, min_spacing / max_scale * (1.0 + 2e-9), anchors)
     if len(at_limit) >= k:
         return _thin_to(at_limit, k, anchors) * max_scale
     largest = len(at_limit)

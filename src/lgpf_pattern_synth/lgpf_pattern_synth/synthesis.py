@@ -1,4 +1,5 @@
 """Text -> goal sets: one shape, or a chain of shapes ("a circle, then the letter E")."""
+import math
 import re
 from dataclasses import dataclass
 from typing import List, Optional
@@ -55,7 +56,7 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
 
 
 def _boxes_along(strokes_image):
-    return _greedy_walk(_densify(strokes_image, 1.0), BOX_SPACING_PX, shape_anchors(strokes_image))
+    return _greedy_walk(_densify(strokes_image, math.inf), BOX_SPACING_PX, shape_anchors(strokes_image))
 
 
 def _llm_client(cfg):

@@ -1,0 +1,183 @@
+"""The built-in synthesizer: every letter and digit for K from 5 to 100, geometric shapes,
+phrasing, unknown shapes, chaining and the lgpf-synth command."""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import PYTHON
+from lgpf_pattern_synth import (ShapeDoesNotFit, SynthConfig, SynthesisError, UnknownShape,
+                                split_chain, synthesize, synthesize_chain)
+from lgpf_pattern_synth.builtin_shapes import (GEOMETRIC_SHAPES, builtin_shape_names,
+                                               parse_shape_prompt, shape_strokes)
+from lgpf_pattern_synth.geometry import min_pairwise_distance
+
+LETTERS_AND_DIGITS = [chr(c) for c in range(ord("A"), ord("Z") + 1)] + [str(d) for d in range(10)]
+
+
+def _arena_for(k):
+    # The thinnest glyph ("I", a single line) holds about 13 robots at 3R in the default arena.
+    return max(3.0, k / 4.0)
+
+
+def _check_goal_set(goals, cfg):
+    assert goals.shape == (cfg.robots, 2)
+    assert np.isfinite(goals).all()
+    assert min_pairwise_distance(goals) >= cfg.min_spacing
+    assert np.abs(goals).max() <= cfg.arena_limit + 1e-9
+
+
+@pytest.mark.parametrize("char", LETTERS_AND_DIGITS)
+def test_every_letter_and_digit_for_k_from_5_to_100(char):
+    for k in (5, 13, 37, 100):
+        cfg = SynthConfig(robots=k, half_width=_arena_for(k))
+        _check_goal_set(synthesize(f"the letter {char}" if char.isalpha() else f"the digit {char}", cfg), cfg)
+
+
+@pytest.mark.parametrize("name", GEOMETRIC_SHAPES)
+def test_every_geometric_shape(name):
+    for k in (5, 20, 60):
+        cfg = SynthConfig(robots=k, half_width=_arena_for(k))
+        _check_goal_set(synthesize(f"a {name}", cfg), cfg)
+
+
+def test_shape_strokes_are_polylines_inside_the_image():
+    names = builtin_shape_names()
+    assert set(GEOMETRIC_SHAPES) <= set(names) and set(LETTERS_AND_DIGITS) <= set(names)
+    for name in names + ["word:ROS", "star:6", "polygon:8"]:
+        strokes = shape_strokes(name)
+        assert strokes and all(s.ndim == 2 and s.shape[1] == 2 and len(s) >= 2 for s in strokes)
+        allpts = np.concatenate(strokes)
+        assert allpts.min() >= 0 and allpts.max() <= 512, name
+
+
+def test_letters_come_from_the_single_stroke_font():
+    # Hershey "futural": E is four straight strokes, O one closed curve, R three strokes.
+    assert len(shape_strokes("E")) == 4 and all(len(s) == 2 for s in shape_strokes("E"))
+    o = shape_strokes("O")
+    assert len(o) == 1 and np.allclose(o[0][0], o[0][-1]) and len(o[0]) > 10
+    assert len(shape_strokes("R")) == 3
+
+
+@pytest.mark.parametrize("prompt, name, size", [
+    ("the letter R", "R", 1.0), ("a capital K", "K", 1.0), ("letter q", "Q", 1.0), ("Z", "Z", 1.0),
+    ("an uppercase M", "M", 1.0), ("a lowercase r", "r", 1.0), ("the digit 7", "7", 1.0),
+    ("the number seven", "7", 1.0), ("3", "3", 1.0), ("the word ROS", "word:ROS", 1.0),
+    ('the word "LGPF"', "word:LGPF", 1.0), ("write HI", "word:HI", 1.0), ("the number 42", "word:42", 1.0),
+    ("a five-pointed star", "star", 1.0), ("a six pointed star", "star:6", 1.0),
+    ("a star with 7 points", "star:7", 1.0), ("a big circle", "circle", 1.0),
+    ("a small circle", "circle", 0.6), ("a tiny heart", "heart", 0.4), ("an oval", "ellipse", 1.0),
+    ("a plus sign", "cross", 1.0), ("a teardrop", "drop", 1.0), ("an octagon", "polygon:8", 1.0),
+    ("a polygon with 9 sides", "polygon:9", 1.0), ("A Circle.", "circle", 1.0),
+    ("a square", "square", 1.0), ("a rectangle", "rectangle", 1.0), ("a spiral", "spiral", 1.0),
+])
+def test_phrasings(prompt, name, size):
+    spec = parse_shape_prompt(prompt)
+    assert (spec.name, spec.size) == (name, size)
+
+
+def test_orientation_words_rotate_the_shape():
+    assert parse_shape_prompt("a vertical line").rotation_deg == 90.0
+    goals = synthesize("a vertical line", SynthConfig(robots=8))
+    assert np.ptp(goals[:, 0]) < 1e-9 and np.ptp(goals[:, 1]) > 4.0
+    assert parse_shape_prompt("an upside-down triangle").rotation_deg == 180.0
+
+
+def test_a_small_shape_is_smaller_than_a_big_one():
+    big = synthesize("a big circle", SynthConfig(robots=10))
+    small = synthesize("a small circle", SynthConfig(robots=10))
+    assert np.abs(small).max() == pytest.approx(0.6 * np.abs(big).max(), rel=1e-6)
+
+
+@pytest.mark.parametrize("prompt", ["a dog", "the Eiffel tower", "", "a circle inside a square"])
+def test_unknown_shapes_suggest_the_llm_backend(prompt):
+    with pytest.raises(UnknownShape) as info:
+        synthesize(prompt, SynthConfig(robots=10))
+    message = str(info.value)
+    assert "the prompt is empty" in message or "LLM backend" in message or "--backend openai" in message
+
+
+def test_the_same_prompt_gives_the_same_goals():
+    a = synthesize("the letter R", SynthConfig(robots=20))
+    b = synthesize("the letter R", SynthConfig(robots=20))
+    np.testing.assert_array_equal(a, b)
+
+
+# ---------------------------------------------------------------- chaining
+
+@pytest.mark.parametrize("prompt, parts", [
+    ("a circle, then a square, then the letter E", ["a circle", "a square", "the letter E"]),
+    ("a heart then a star", ["a heart", "a star"]),
+    ("the letter A; the letter B -> the digit 3", ["the letter A", "the letter B", "the digit 3"]),
+    ("a circle, and then a triangle, followed by a line", ["a circle", "a triangle", "a line"]),
+    ("the letter R", ["the letter R"]),
+])
+def test_split_chain(prompt, parts):
+    assert split_chain(prompt) == parts
+
+
+def test_a_chain_gives_one_goal_set_per_shape_in_order():
+    cfg = SynthConfig(robots=12)
+    chain = synthesize_chain("a circle, then a square, then the letter E", cfg)
+    assert len(chain) == 3
+    for goals, single in zip(chain, ["a circle", "a square", "the letter E"]):
+        _check_goal_set(goals, cfg)
+        np.testing.assert_array_equal(goals, synthesize(single, cfg))
+
+
+def test_a_chain_with_one_bad_shape_fails_as_a_whole():
+    with pytest.raises(UnknownShape, match="a dog"):
+        synthesize_chain("a circle, then a dog", SynthConfig(robots=10))
+
+
+def test_too_many_robots_fail_with_the_largest_k_and_a_bigger_arena():
+    with pytest.raises(ShapeDoesNotFit, match=r"use at most \d+ robots.*half_width >= "):
+        synthesize("the letter I", SynthConfig(robots=40))
+
+
+def test_config_is_validated_readably():
+    with pytest.raises(ValueError, match="robots must be"):
+        SynthConfig(robots=0)
+    with pytest.raises(ValueError, match="backend must be one of"):
+        SynthConfig(backend="gpt")
+    assert issubclass(UnknownShape, SynthesisError) and issubclass(ShapeDoesNotFit, SynthesisError)
+
+
+# ---------------------------------------------------------------- the command
+
+def _cli(*args):
+    return subprocess.run([PYTHON, "-m", "lgpf_pattern_synth.cli", *args], capture_output=True, text=True,
+                          timeout=60)
+
+
+def test_cli_json_and_png(tmp_path):
+    png = tmp_path / "r.png"
+    run = _cli("the letter R", "--robots", "20", "--json", "--png", str(png))
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["prompt"] == "the letter R" and out["backend"] == "builtin"
+    np.testing.assert_allclose(out["goals"], synthesize("the letter R", SynthConfig(robots=20)), atol=1e-4)
+    from PIL import Image
+    with Image.open(png) as img:
+        assert img.width > img.height > 200
+        pixels = np.asarray(img.convert("L"))
+    assert (pixels < 50).sum() > 1000   # black boxes were drawn
+
+
+def test_cli_chain_json_lists_every_set(tmp_path):
+    run = _cli("a circle, then a square", "-k", "6", "--json", "--png", str(tmp_path / "c.png"))
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert len(out["goals"]) == 6 and [c["prompt"] for c in out["chain"]] == ["a circle", "a square"]
+    assert (tmp_path / "c_1.png").exists() and (tmp_path / "c_2.png").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["a dog", "--robots", "10"], "UnknownShape"),
+    (["the letter I", "--robots", "60"], "ShapeDoesNotFit"),
+    (["a circle", "--robots", "0"], "robots must be"),
+])
+def test_cli_errors_are_clear_and_non_zero(args, words):
+    run = _cli(*args)
+    assert run.returncode != 0 and words in run.stderr and run.stdout == ""

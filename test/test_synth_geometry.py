@@ -1,0 +1,149 @@
+"""Image -> world mapping, ordering loose points into strokes, and resampling to exactly K goals."""
+import numpy as np
+import pytest
+
+from lgpf_pattern_synth import ShapeDoesNotFit, SynthConfig, synthesize
+from lgpf_pattern_synth.builtin_shapes import shape_strokes
+from lgpf_pattern_synth.geometry import (image_to_world, min_pairwise_distance, order_into_strokes,
+                                         resample_to_k, shape_anchors, stroke_length)
+
+
+def _dense(stroke, step=0.01):
+    pieces = []
+    for a, b in zip(stroke[:-1], stroke[1:]):
+        n = max(2, int(np.linalg.norm(b - a) / step) + 1)
+        pieces.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
+    return np.concatenate(pieces)
+
+
+def _distance_to_goals(points, goals):
+    return np.linalg.norm(points[:, None, :] - goals[None, :, :], axis=-1).min(axis=1)
+
+
+# ---------------------------------------------------------------- mapping
+
+def test_image_corners_map_to_the_nominal_placement_with_y_up():
+    hw, margin = 3.0, 0.4
+    pts = np.array([[0, 0], [512, 0], [512, 512], [0, 512]], dtype=float)
+    world = image_to_world(pts, hw, margin)
+    np.testing.assert_allclose(world, [[-2.6, 2.6], [2.6, 2.6], [2.6, -2.6], [-2.6, -2.6]])
+
+
+def test_mapping_centres_the_bounding_box_and_scales_the_larger_side():
+    pts = np.array([[100, 300], [300, 300], [300, 400]], dtype=float)   # 200 wide, 100 tall
+    world = image_to_world(pts, half_width=5.0, margin=0.4)
+    lo, hi = world.min(axis=0), world.max(axis=0)
+    np.testing.assert_allclose((lo + hi) / 2, [0, 0], atol=1e-12)
+    np.testing.assert_allclose(hi - lo, [9.2, 4.6])
+    # image y down -> world y up: the point lowest in the image is lowest in the world
+    assert world[2, 1] == pytest.approx(lo[1])
+
+
+def test_mapping_of_stroke_lists_shares_one_transform():
+    a, b = np.array([[0.0, 0.0], [256.0, 0.0]]), np.array([[256.0, 512.0], [512.0, 512.0]])
+    wa, wb = image_to_world([a, b], 3.0)
+    np.testing.assert_allclose(wa, [[-2.6, 2.6], [0.0, 2.6]])
+    np.testing.assert_allclose(wb, [[0.0, -2.6], [2.6, -2.6]])
+
+
+def test_size_factor_shrinks_the_placement():
+    world = image_to_world(np.array([[0.0, 0.0], [512.0, 512.0]]), 3.0, size=0.5)
+    assert np.abs(world).max() == pytest.approx(1.3)
+
+
+# ---------------------------------------------------------------- resampling
+
+@pytest.mark.parametrize("k", [2, 3, 7, 20, 64, 150])
+def test_exactly_k_goals_at_least_the_minimum_spacing_apart(k):
+    strokes = image_to_world(shape_strokes("spiral"), half_width=12.0)
+    goals = resample_to_k(strokes, k, min_spacing=0.45)
+    assert goals.shape == (k, 2)
+    assert min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
+
+
+def test_a_line_gets_evenly_spaced_goals_including_both_ends():
+    line = [np.array([[0.0, 0.0], [10.0, 0.0]])]
+    goals = resample_to_k(line, 11, min_spacing=0.5)
+    xs = np.sort(goals[:, 0])
+    np.testing.assert_allclose(xs, np.arange(11.0), atol=2e-3)
+    np.testing.assert_allclose(goals[:, 1], 0.0)
+
+
+def test_a_circle_gets_evenly_spaced_goals():
+    t = np.linspace(0, 2 * np.pi, 200)
+    circle = [np.column_stack((np.cos(t), np.sin(t))) * 2.0]
+    goals = resample_to_k(circle, 24, min_spacing=0.3)
+    angles = np.sort(np.arctan2(goals[:, 1], goals[:, 0]))
+    gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * np.pi]))
+    assert gaps.max() / gaps.min() < 1.05
+
+
+@pytest.mark.parametrize("name", ["E", "R", "X", "8", "star", "heart", "arrow", "word:LGPF"])
+def test_every_stroke_is_covered(name):
+    strokes = image_to_world(shape_strokes(name), half_width=14.0)
+    k = 80
+    goals = resample_to_k(strokes, k, min_spacing=0.45)
+    nearest = np.sort(np.linalg.norm(goals[:, None] - goals[None], axis=-1), axis=1)[:, 1]
+    spacing = float(np.median(nearest))
+    for stroke in strokes:
+        if stroke_length([stroke]) < spacing:
+            continue   # a stroke shorter than the spacing may share its goal with a neighbour
+        gap = _distance_to_goals(_dense(stroke), goals).max()
+        assert gap <= 1.25 * spacing, f"{name}: a stroke is {gap:.2f} from the nearest goal (spacing {spacing:.2f})"
+
+
+def test_corners_and_stroke_ends_get_goals():
+    strokes = image_to_world(shape_strokes("L"), half_width=3.0)
+    goals = resample_to_k(strokes, 10, min_spacing=0.45)
+    for anchor in shape_anchors(strokes):
+        assert _distance_to_goals(anchor[None], goals)[0] < 1e-6
+
+
+def test_a_shape_too_small_is_scaled_up_to_the_limit_before_failing():
+    line = [np.array([[-1.0, 0.0], [1.0, 0.0]])]          # 2 units; 9 goals need 8 * 0.45 = 3.6
+    goals = resample_to_k(line, 9, min_spacing=0.45, max_scale=2.0)
+    assert min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
+    assert np.abs(goals[:, 0]).max() == pytest.approx(1.8, rel=1e-3)   # scaled by 1.8 <= 2.0
+
+
+def test_shape_does_not_fit_names_the_largest_k_that_does():
+    line = [np.array([[-1.0, 0.0], [1.0, 0.0]])]
+    with pytest.raises(ShapeDoesNotFit, match="use at most 9 robots") as info:
+        resample_to_k(line, 12, min_spacing=0.45, max_scale=2.0)
+    assert info.value.largest_k == 9
+    assert len(resample_to_k(line, info.value.largest_k, 0.45, max_scale=2.0)) == 9
+
+
+def test_the_largest_k_reported_by_synthesize_really_fits():
+    cfg = SynthConfig(robots=60)
+    with pytest.raises(ShapeDoesNotFit) as info:
+        synthesize("the letter T", cfg)
+    largest = info.value.largest_k
+    assert 5 < largest < 60 and f"at most {largest} robots" in str(info.value)
+    goals = synthesize("the letter T", SynthConfig(robots=largest))
+    assert len(goals) == largest and min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
+    assert np.abs(goals).max() <= cfg.arena_limit + 1e-9
+
+
+# ---------------------------------------------------------------- ordering loose points
+
+def test_shuffled_circle_points_are_ordered_into_one_closed_stroke():
+    t = np.linspace(0, 2 * np.pi, 30, endpoint=False)
+    pts = np.column_stack((256 + 200 * np.cos(t), 256 + 200 * np.sin(t)))
+    rng = np.random.default_rng(0)
+    strokes = order_into_strokes(pts[rng.permutation(len(pts))])
+    assert len(strokes) == 1
+    stroke = strokes[0]
+    assert len(stroke) == 31 and np.allclose(stroke[0], stroke[-1])
+    steps = np.linalg.norm(np.diff(stroke, axis=0), axis=1)
+    assert steps.max() < 1.1 * steps.min()
+
+
+def test_separate_parts_are_not_joined():
+    left = np.column_stack((np.full(10, 100.0), np.linspace(50, 450, 10)))
+    right = np.column_stack((np.full(10, 400.0), np.linspace(50, 450, 10)))
+    strokes = order_into_strokes(np.vstack([right, left])[::-1])
+    assert len(strokes) == 2
+    assert sorted(len(s) for s in strokes) == [10, 10]
+    for s in strokes:
+        assert np.ptp(s[:, 0]) == 0   # each stroke stays on its own line
