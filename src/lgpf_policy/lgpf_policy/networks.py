@@ -83,7 +83,9 @@ class PICCritic(nn.Module):
         h = self._graph_layer(h, self.gc1, self.nn_gc1)
         h = self._graph_layer(h, self.gc2, self.nn_gc2)
         pooled = h.max(dim=-2).values if self.pool == "max" else h.mean(dim=-2)
-        return self.v(pooled).squeeze(-1)
+        # the head stays float32 under bf16 autocast: Q ~ -20 would be rounded to 1/8 in bfloat16
+        with torch.autocast(device_type=pooled.device.type, enabled=False):
+            return self.v(pooled.float()).squeeze(-1)
 
 
 class MLPCritic(nn.Module):
@@ -102,7 +104,8 @@ class MLPCritic(nn.Module):
         x = torch.cat([obs, act], dim=-1).flatten(-2)
         x = F.relu(self.l0(x))
         x = F.relu(self.l1(x))
-        return self.l2(x).squeeze(-1)
+        with torch.autocast(device_type=x.device.type, enabled=False):
+            return self.l2(x.float()).squeeze(-1)
 
 
 def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128) -> nn.Module:

@@ -397,7 +397,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                 env.refresh_pools()  # fresh Poisson-disc starts/goals (about 1 ms per set)
             ep_reward.append(float(reward.mean()))
 
-            if env_steps < refill_until:
+            if env_steps <= refill_until:
                 continue
             pending_updates += args.num_envs / args.transitions_per_update
             while pending_updates >= 1.0:

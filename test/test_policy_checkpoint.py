@@ -1,0 +1,76 @@
+"""The numpy-loadable actor checkpoint: numpy == torch inference, spec checks, readable errors."""
+import json
+import numpy as np
+import pytest
+import torch
+
+from lgpf_policy.checkpoint import (CheckpointError, CheckpointMismatch, load_actor, make_spec,
+                                    save_actor)
+from lgpf_policy.networks import Actor, actor_from_weights, actor_weights
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.observation import observe
+
+
+@pytest.fixture
+def saved(tmp_path):
+    torch.manual_seed(3)
+    actor = Actor(24)
+    for p in actor.parameters():
+        torch.nn.init.normal_(p, std=0.3)
+    spec = make_spec(WorldConfig(), 24, 128, [10], name="t")
+    path = save_actor(tmp_path / "t", actor_weights(actor), spec, {"command": "test", "cpu_minutes": 0.0})
+    return actor, path
+
+
+def test_numpy_inference_equals_torch(saved):
+    actor, path = saved
+    np_actor = load_actor(path)
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(-3, 3, (10, 2))
+    obs = observe(pos, rng.normal(size=(10, 2)), rng.uniform(-3, 3, (10, 2)), 5).astype(np.float32)
+    probs, _ = actor(torch.as_tensor(obs))
+    probs = probs.detach().numpy()
+    np.testing.assert_allclose(np_actor.probabilities(obs), probs, rtol=1e-5, atol=1e-6)
+    u = np_actor.offset(obs)
+    assert u.shape == (10, 2) and np.all(np.abs(u) <= 1)
+    np.testing.assert_allclose(u, np.stack([probs[:, 1] - probs[:, 2], probs[:, 3] - probs[:, 4]], -1),
+                               atol=1e-6)
+    # and back into torch
+    again = actor_from_weights(np_actor.weights())
+    np.testing.assert_allclose(again(torch.as_tensor(obs))[0].detach().numpy(), probs, atol=1e-6)
+
+
+def test_spec_and_sidecar(saved):
+    _, path = saved
+    actor = load_actor(path)
+    for key in ("k_nearest", "radius", "half_width", "obs_dim", "normalisation", "trained_robots"):
+        assert key in actor.spec
+    assert actor.spec["obs_dim"] == 24 and actor.spec["trained_robots"] == [10]
+    side = json.loads(path.with_suffix(".json").read_text())
+    assert side["spec"] == actor.spec and side["training"]["command"] == "test"
+    load_actor(path.with_suffix(""))  # the path without .npz works too
+
+
+def test_mismatch_is_reported(saved):
+    _, path = saved
+    actor = load_actor(path, WorldConfig())   # matching config: no error
+    with pytest.raises(CheckpointMismatch, match="k_nearest is 4"):
+        actor.check_compatible(WorldConfig(k_nearest=4))
+    with pytest.raises(CheckpointMismatch, match="radius"):
+        load_actor(path, WorldConfig(radius=0.1))
+    with pytest.raises(CheckpointMismatch, match="half_width"):
+        actor.check_compatible({"half_width": 5.0})
+    with pytest.raises(CheckpointMismatch, match="20 values"):
+        actor.offset(np.zeros((3, 20)))
+
+
+def test_missing_and_corrupt_files(tmp_path):
+    with pytest.raises(CheckpointError, match="no actor checkpoint"):
+        load_actor(tmp_path / "nope.npz")
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(CheckpointError, match="cannot read"):
+        load_actor(bad)
+    np.savez(tmp_path / "nospec.npz", x=np.zeros(3))
+    with pytest.raises(CheckpointError, match="no 'spec'"):
+        load_actor(tmp_path / "nospec.npz")

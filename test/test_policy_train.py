@@ -1,0 +1,65 @@
+"""The trainer end to end on a tiny budget: a few hundred updates, a loadable checkpoint, resume."""
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from lgpf_policy.checkpoint import load_actor
+from lgpf_policy.networks import Actor
+from lgpf_policy.train import load_args, main, train
+
+TINY = dict(robots=4, num_envs=8, hidden=32, batch_size=64, buffer_size=5000, learning_starts=400,
+            transitions_per_update=4, eval_every_updates=100, save_every_updates=100, eval_episodes=4,
+            shape_fraction=0.5, shapes=["circle", "square", "the letter L"], tensorboard=False)
+
+
+def rows(run_dir):
+    with open(run_dir / "log.csv") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("critic", ["pic", "maddpg"])
+def test_tiny_training_writes_a_loadable_checkpoint(tmp_path, critic):
+    args = load_args(None, dict(TINY, exp_name=f"tiny_{critic}", runs_dir=str(tmp_path), critic=critic,
+                                total_env_steps=400 + 300 * 4, coverage_bonus=1.0))
+    run_dir = train(args, progress=False)
+    state = torch.load(run_dir / "state.pt", weights_only=False)
+    assert state["updates"] == 300
+    log = rows(run_dir)
+    assert [int(r["updates"]) for r in log] == [100, 200, 300]
+    assert all(np.isfinite(float(r["losses/critic_loss"])) for r in log)
+    assert log[-1]["eval/completion"] != ""
+    actor = load_actor(run_dir / "best.npz")
+    assert actor.spec["trained_robots"] == [4] and actor.obs_dim == 24
+    # the saved actor is the trained one (numpy inference == torch inference on the final weights)
+    latest = load_actor(run_dir / "latest.npz")
+    torch_actor = Actor(24, 32)
+    torch_actor.load_state_dict(state["actor"])
+    obs = np.random.default_rng(0).normal(size=(4, 24)).astype(np.float32)
+    np.testing.assert_allclose(latest.probabilities(obs), torch_actor(torch.as_tensor(obs))[0].detach().numpy(),
+                               atol=1e-6)
+    assert (run_dir / "curve.png").stat().st_size > 0
+
+
+def test_resume_continues_where_it_stopped(tmp_path):
+    base = dict(TINY, exp_name="resume", runs_dir=str(tmp_path), shape_fraction=0.0)
+    run_dir = train(load_args(None, dict(base, total_env_steps=400 + 200 * 4)), progress=False)
+    first = torch.load(run_dir / "state.pt", weights_only=False)
+    assert first["updates"] == 200
+    # a second invocation with a larger budget picks up the counters, weights and CSV
+    run_dir = train(load_args(None, dict(base, total_env_steps=400 + 200 * 4 + 400 + 100 * 4)), progress=False)
+    second = torch.load(run_dir / "state.pt", weights_only=False)
+    assert second["updates"] == 300
+    assert second["cpu_minutes"] > first["cpu_minutes"]
+    assert [int(r["updates"]) for r in rows(run_dir)] == [100, 200, 300]
+    # resume=False starts over
+    train(load_args(None, dict(base, exp_name="fresh", total_env_steps=400 + 100 * 4, resume=False)),
+          progress=False)
+
+
+def test_cli_rejects_unknown_options(tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("robots: 4\nbatchsize: 10\n")
+    with pytest.raises(ValueError, match="batchsize"):
+        main(["--config", str(cfg)])
