@@ -1,0 +1,622 @@
+"""lgpf-up: bring the LGPF ROS graph up for simulation on a machine without the ROS CLI.
+
+Starts the same executables `ros2 launch lgpf_sim sim.launch.py` starts (synth node, sim node, policy
+nodes in one container or one process per robot, and the bridge in diff-drive mode), with the same
+parameter files, each in its own process group; waits for the graph; publishes the prompt; prints
+completion over time; exits 0 once the (last) shape of the chain is formed (1 on timeout), writing the
+metrics (lgpf_sim.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
+from the same topics. Ctrl-C stops everything.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+REPO_CONFIG = PACKAGE_DIR.parents[2] / "config"     # the workspace's config/ (source checkout)
+REPO_INSTALL = PACKAGE_DIR.parents[2] / "install"
+PARAMETER_FILES = ("swarm.yaml", "synth.yaml", "sim.yaml", "policy.yaml", "bridge.yaml")
+
+# executable -> (package, python -m module [, extra argument]) for hosts without the install tree
+EXECUTABLES = {
+    "synth_node": ("lgpf_pattern_synth", ["lgpf_pattern_synth.synth_node"]),
+    "sim_node": ("lgpf_sim", ["lgpf_sim.sim_node"]),
+    "policy_node": ("lgpf_policy", ["lgpf_policy.policy_node"]),
+    "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
+    "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
+}
+
+
+class BringupError(RuntimeError):
+    """The graph could not be started (missing files, a node that died, a graph that never formed)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# configuration and processes (no ROS)
+# ---------------------------------------------------------------------------------------------
+def config_dir(explicit: str | None = None) -> Path:
+    """Where the parameter files are: --config-dir, else the installed share/lgpf_sim/config, else
+    the source checkout's config/."""
+    candidates = [Path(explicit)] if explicit else []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory("lgpf_sim")) / "config")
+    except Exception:  # not installed through colcon, or no AMENT_PREFIX_PATH
+        pass
+    candidates.append(REPO_CONFIG)
+    for c in candidates:
+        if (c / "swarm.yaml").is_file():
+            return c
+    raise BringupError(f"no swarm.yaml in {', '.join(map(str, candidates))}; pass --config-dir")
+
+
+def read_parameters(path: Path, node: str) -> dict:
+    """ros__parameters of one node from a parameter file ('/**' merged under the node's own)."""
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    merged = dict((data.get("/**") or {}).get("ros__parameters") or {})
+    merged.update((data.get(node) or {}).get("ros__parameters") or {})
+    return merged
+
+
+def executable(name: str) -> list[str]:
+    """argv prefix of a node executable: install/<pkg>/lib/<pkg>/<name> when built, else python -m."""
+    package, module = EXECUTABLES[name]
+    prefixes = []
+    try:
+        from ament_index_python.packages import get_package_prefix
+        prefixes.append(Path(get_package_prefix(package)))
+    except Exception:
+        pass
+    prefixes.append(REPO_INSTALL / package)
+    for prefix in prefixes:
+        path = prefix / "lib" / package / name
+        if path.is_file() and os.access(path, os.X_OK):
+            return [str(path)]
+    return [sys.executable, "-m", *module]
+
+
+@dataclass
+class GraphPlan:
+    robots: int
+    dynamics: str = "holonomic"
+    processes: str = "container"
+    rate_factor: float | None = None
+    checkpoint: str | None = None
+    completion_threshold: float = 0.95
+    hold_time: float = 1.0
+    sim_overrides: dict = field(default_factory=dict)
+
+    def overrides(self) -> dict:
+        """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
+        everyone = {"robots": self.robots}
+        if self.checkpoint:
+            everyone["checkpoint"] = self.checkpoint
+        sim = {"robots": self.robots, "dynamics": self.dynamics, **self.sim_overrides}
+        if self.rate_factor is not None:
+            sim["rate_factor"] = float(self.rate_factor)
+        # the sim node publishes /clock: chain hold times and bridge halts run on simulated time
+        synth = {"robots": self.robots, "completion_threshold": float(self.completion_threshold),
+                 "hold_time": float(self.hold_time), "use_sim_time": True}
+        return {"/**": {"ros__parameters": everyone},
+                "sim_node": {"ros__parameters": sim},
+                "synth_node": {"ros__parameters": synth},
+                "bridge_node": {"ros__parameters": {"robots": self.robots, "use_sim_time": True}}}
+
+    def commands(self, files: list[Path], overrides_file: Path) -> list[tuple[str, list[str]]]:
+        """(name, argv) of every process of the graph."""
+        params = []
+        for f in [*files, overrides_file]:
+            params += ["--params-file", str(f)]
+
+        def node(exe, *extra):
+            return executable(exe) + ["--ros-args", *params, *extra]
+
+        cmds = [("synth_node", node("synth_node")), ("sim_node", node("sim_node"))]
+        if self.processes == "container":
+            cmds.append(("policy_container", node("policy_container")))
+        else:
+            cmds += [(f"policy_{i}", node("policy_node", "-r", f"__node:=policy_{i}", "-p", f"robot_id:={i}"))
+                     for i in range(self.robots)]
+        if self.dynamics == "diff_drive":
+            cmds.append(("bridge_node", node("bridge_node")))
+        return cmds
+
+
+class ProcessSet:
+    """Children in their own process groups; stop() sends SIGINT, then SIGTERM, then SIGKILL."""
+
+    def __init__(self, log_dir: Path, env: dict):
+        self.log_dir, self.env = log_dir, env
+        self.procs: list[tuple[str, subprocess.Popen, Path]] = []
+
+    def start(self, name: str, argv: list[str]) -> None:
+        log = self.log_dir / f"{name}.log"
+        with open(log, "w") as out:
+            proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                    start_new_session=True, env=self.env)
+        self.procs.append((name, proc, log))
+
+    def dead(self) -> list[tuple[str, int, Path]]:
+        return [(n, p.returncode, log) for n, p, log in self.procs if p.poll() is not None]
+
+    def pids(self) -> list[int]:
+        return [p.pid for _, p, _ in self.procs if p.poll() is None]
+
+    def stop(self, grace: float = 5.0) -> None:
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            alive = [p for _, p, _ in self.procs if p.poll() is None]
+            if not alive:
+                return
+            for p in alive:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            for p in alive:
+                try:
+                    p.wait(timeout=max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+
+
+def tail(path: Path, lines: int = 15) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return ""
+
+
+# ---------------------------------------------------------------------------------------------
+# recording and scoring (no ROS)
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Segment:
+    """One goal set of the chain and the trajectory steps recorded while it was the goal set."""
+    goals: np.ndarray
+    label: str
+    start_step: int
+    wall_start: float
+    formed_wall: float | None = None
+
+
+class TrajectoryRecorder:
+    """Rebuilds the per-step trajectory [T, K, 2] from /robot_<i>/pose messages stamped in sim time.
+
+    A step is round(stamp / dt); a robot missing from a step (best-effort drop) keeps its last position.
+    """
+
+    def __init__(self, robots: int, dt: float):
+        self.robots, self.dt = robots, dt
+        self.latest = np.full((robots, 2), np.nan)
+        self.rows: dict[int, np.ndarray] = {}
+        self.last_step = -1
+        self.segments: list[Segment] = []
+
+    def on_pose(self, i: int, stamp: float, x: float, y: float) -> None:
+        step = int(round(stamp / self.dt))
+        self.latest[i] = (x, y)
+        if step not in self.rows:
+            if step < self.last_step:
+                return  # a late message of a finished step
+            self.rows[step] = self.latest.copy()
+            self.last_step = step
+        self.rows[step][i] = (x, y)
+
+    def on_goals(self, goals, label: str, wall: float) -> None:
+        self.segments.append(Segment(np.asarray(goals, float).reshape(-1, 2), label, self.last_step + 1, wall))
+
+    def trajectory(self, index: int) -> np.ndarray:
+        """[T, K, 2] of segment index (rows with a robot never seen are left out)."""
+        seg = self.segments[index]
+        end = self.segments[index + 1].start_step if index + 1 < len(self.segments) else math.inf
+        steps = sorted(s for s in self.rows if seg.start_step <= s < end)
+        rows = [self.rows[s] for s in steps if np.all(np.isfinite(self.rows[s]))]
+        return np.array(rows).reshape(-1, self.robots, 2)
+
+    def metrics(self, index: int, radius: float) -> dict:
+        seg = self.segments[index]
+        traj = self.trajectory(index)
+        if len(traj) == 0 or len(seg.goals) == 0:
+            return {"shape": seg.label, "steps": int(len(traj)), "completion": None}
+        return {
+            "shape": seg.label,
+            "goals": int(len(seg.goals)),
+            "steps": int(len(traj)),
+            "completion": completion_rate(traj[-1], seg.goals, radius),
+            "collisions": collisions(traj, radius),
+            "inter_agent_distance": inter_agent_distance(traj, radius) if self.robots > 1 else None,
+            "time_to_formation": time_to_formation(traj, seg.goals, radius),
+            "formed": seg.formed_wall is not None,
+            "wall_seconds": None if seg.formed_wall is None else round(seg.formed_wall - seg.wall_start, 2),
+        }
+
+
+def draw_frame(goals, pos, caption: str, half_width: float, radius: float, size: int = 480):
+    """One PIL image: arena, goals (hollow green), robots (blue; red while closer than 2R to another)."""
+    from PIL import Image, ImageDraw
+
+    scale = (size - 40) / (2 * half_width)
+
+    def px(x, y):
+        return 20 + (x + half_width) * scale, 20 + (half_width - y) * scale
+
+    img = Image.new("RGB", (size, size + 24), "white")
+    d = ImageDraw.Draw(img)
+    d.rectangle([*px(-half_width, half_width), *px(half_width, -half_width)], outline=(120, 120, 120))
+    r = radius * scale
+    for gx, gy in goals:
+        cx, cy = px(gx, gy)
+        d.ellipse([cx - r, cy - r, cx + r, cy + r], outline=(20, 150, 40), width=2)
+    dist = np.sqrt(((pos[:, None] - pos[None]) ** 2).sum(-1)) + np.eye(len(pos)) * 1e9
+    hit = (dist < 2 * radius).any(axis=1)
+    for (x, y), h in zip(pos, hit):
+        cx, cy = px(x, y)
+        d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 30, 30) if h else (40, 90, 220))
+    d.text((8, size + 4), caption, fill=(0, 0, 0))
+    return img
+
+
+def _caption(recorder, k, t, pos, radius):
+    seg = recorder.segments[k]
+    done = completion_rate(pos, seg.goals, radius) if len(seg.goals) else 0.0
+    return (f"shape {k + 1}/{len(recorder.segments)} {seg.label!r}   t = {t * recorder.dt:5.1f} s   "
+            f"completion {done:.2f}")
+
+
+def write_recording(recorder: TrajectoryRecorder, path: Path, half_width: float, radius: float,
+                    max_frames: int = 240) -> list[Path]:
+    """A GIF (path.gif, at twice the simulated speed) of the whole run, and a PNG (path.png) with the
+    final formation of each shape side by side."""
+    from PIL import Image
+
+    trajectories = [recorder.trajectory(k) for k in range(len(recorder.segments))]
+    items = [(k, t) for k, traj in enumerate(trajectories) for t in range(len(traj))]
+    if not items:
+        return []
+    path.parent.mkdir(parents=True, exist_ok=True)
+    written = []
+    if path.suffix.lower() == ".gif":
+        stride = max(1, math.ceil(len(items) / max_frames))
+        picked = items[::stride] + ([items[-1]] if (len(items) - 1) % stride else [])
+        frames = [draw_frame(recorder.segments[k].goals, trajectories[k][t],
+                             _caption(recorder, k, t, trajectories[k][t], radius), half_width, radius)
+                  for k, t in picked]
+        frames[0].save(path, save_all=True, append_images=frames[1:], loop=0,
+                       duration=max(20, int(1000 * recorder.dt * stride / 2)))
+        written.append(path)
+    finals = [draw_frame(recorder.segments[k].goals, traj[-1], _caption(recorder, k, len(traj) - 1, traj[-1], radius),
+                         half_width, radius) for k, traj in enumerate(trajectories) if len(traj)]
+    panel = Image.new("RGB", (sum(f.width for f in finals), finals[0].height), "white")
+    for n, f in enumerate(finals):
+        panel.paste(f, (n * f.width, 0))
+    png = path.with_suffix(".png")
+    panel.save(png)
+    written.append(png)
+    return written
+
+
+# ---------------------------------------------------------------------------------------------
+# the ROS side: watching the graph
+# ---------------------------------------------------------------------------------------------
+class GraphMonitor:
+    """An rclpy node that publishes the prompt and records goals, completion and poses."""
+
+    def __init__(self, robots: int, recorder: TrajectoryRecorder, labels: list[str], required_nodes=()):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+        from geometry_msgs.msg import PoseArray, PoseStamped
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Float32, String
+
+        self.rclpy = rclpy
+        self.node = rclpy.create_node("lgpf_up")
+        self.robots, self.recorder, self.labels = robots, recorder, labels
+        self.required_nodes = list(required_nodes)
+        self.completion = None
+        self.goal_sets = 0
+        self.synth_error = None
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        poses = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", 10)
+        self.node.create_subscription(PoseArray, "/lgpf/goals", self.on_goals, latched)
+        self.node.create_subscription(Float32, "/lgpf/completion", self.on_completion, 10)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 50)
+        for i in range(robots):
+            self.node.create_subscription(PoseStamped, f"/robot_{i}/pose",
+                                          lambda m, i=i: self.on_pose(i, m), poses)
+        self.String = String
+        self.ERROR = DiagnosticStatus.ERROR
+
+    def on_pose(self, i, msg):
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.recorder.on_pose(i, stamp, msg.pose.position.x, msg.pose.position.y)
+
+    def on_goals(self, msg):
+        label = self.labels[min(self.goal_sets, len(self.labels) - 1)]
+        self.goal_sets += 1
+        self.completion = None
+        self.recorder.on_goals([(p.position.x, p.position.y) for p in msg.poses], label, time.monotonic())
+
+    def on_completion(self, msg):
+        self.completion = float(msg.data)
+
+    def on_diagnostics(self, msg):
+        for s in msg.status:
+            if s.name.startswith("lgpf_pattern_synth") and s.level >= self.ERROR:
+                self.synth_error = s.message
+
+    def graph_ready(self) -> list[str]:
+        """What is still missing from the graph ([] when every node is up and connected)."""
+        n = self.node
+        missing = []
+        if self.prompt_pub.get_subscription_count() < 1:
+            missing.append("synth node (/lgpf/prompt)")
+        names = set(n.get_node_names())
+        for name in self.required_nodes:
+            if name not in names:
+                missing.append(name)
+        for i in range(self.robots):
+            for topic in (f"/robot_{i}/observation", f"/robot_{i}/velocity_offset"):
+                if n.count_publishers(topic) < 1 or n.count_subscribers(topic) < 1:
+                    missing.append(topic)
+        return missing
+
+    def publish_prompt(self, prompt: str) -> None:
+        self.prompt_pub.publish(self.String(data=prompt))
+
+    def spin_once(self, timeout: float) -> None:
+        self.rclpy.spin_once(self.node, timeout_sec=timeout)
+
+
+def cpu_seconds(pids: list[int]) -> float:
+    """User + system CPU seconds of the processes (Linux /proc)."""
+    total = 0.0
+    tick = os.sysconf("SC_CLK_TCK")
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
+# ---------------------------------------------------------------------------------------------
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog="lgpf-up", description=__doc__.split("\n\n")[0])
+    p.add_argument("--robots", type=int, default=None, help="K robots (default: config/swarm.yaml)")
+    p.add_argument("--prompt", required=True, help='shape description, e.g. "the letter R, then a heart"')
+    p.add_argument("--timeout", type=float, default=None,
+                   help="seconds (wall clock, from start) before giving up with exit status 1")
+    p.add_argument("--metrics-json", type=Path, default=None, help="write the final metrics here")
+    p.add_argument("--record", type=Path, default=None,
+                   help="write the formation recorded from /robot_<i>/pose: out.gif (+ out.png) or out.png")
+    p.add_argument("--dynamics", choices=("holonomic", "diff_drive"), default="holonomic",
+                   help="holonomic MPE robots, or diff-drive robots behind lgpf_robot_bridge")
+    p.add_argument("--processes", choices=("per-robot", "container"), default="container",
+                   help="policy nodes in one container process (simulation default) or one process each")
+    p.add_argument("--rate-factor", type=float, default=None,
+                   help="simulated seconds per wall second (default: config/sim.yaml, real time)")
+    p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
+    p.add_argument("--formed-at", type=float, default=None,
+                   help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
+    p.add_argument("--hold", type=float, default=None,
+                   help="simulated seconds completion must stay there (default: config/synth.yaml)")
+    p.add_argument("--start-seed", type=int, default=None, help="seed of the Poisson-disc start positions")
+    p.add_argument("--config-dir", default=None, help="directory with swarm.yaml, sim.yaml, ...")
+    p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
+    p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
+    p.add_argument("--startup-timeout", type=float, default=None,
+                   help="seconds to wait for the graph to come up (default 30 + 0.5 s per process)")
+    args = p.parse_args(argv)
+    if args.robots is not None and args.robots < 1:
+        p.error("--robots must be >= 1")
+    if args.timeout is not None and args.timeout <= 0:
+        p.error("--timeout must be > 0 seconds")
+    if args.rate_factor is not None and args.rate_factor <= 0:
+        p.error("--rate-factor must be > 0")
+    if args.formed_at is not None and not 0 < args.formed_at <= 1:
+        p.error("--formed-at must lie in (0, 1]")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    t_start = time.monotonic()
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on this machine
+    env.setdefault("ROS_DOMAIN_ID", str(5 + os.getpid() % 90))
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+
+    from lgpf_pattern_synth.synthesis import split_chain
+
+    cdir = config_dir(args.config_dir)
+    files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
+    swarm = read_parameters(cdir / "swarm.yaml", "sim_node")
+    synth = read_parameters(cdir / "synth.yaml", "synth_node") if (cdir / "synth.yaml").is_file() else {}
+    sim = read_parameters(cdir / "sim.yaml", "sim_node") if (cdir / "sim.yaml").is_file() else {}
+    robots = args.robots or int(swarm.get("robots", 10))
+    dt, radius, half_width = float(swarm.get("dt", 0.1)), float(swarm.get("radius", 0.15)), float(swarm.get("half_width", 3.0))
+    threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
+    hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
+    rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
+    labels = split_chain(args.prompt)
+    plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
+                     {} if args.start_seed is None else {"start_seed": args.start_seed})
+
+    tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
+    log_dir = args.log_dir or tmp
+    log_dir.mkdir(parents=True, exist_ok=True)
+    overrides = tmp / "lgpf_up_overrides.yaml"
+    overrides.write_text(yaml.safe_dump(plan.overrides(), sort_keys=False))
+    commands = plan.commands(files, overrides)
+    print(f"lgpf-up: {robots} robots, {args.dynamics}, policies in "
+          f"{'one container' if args.processes == 'container' else f'{robots} processes'}, "
+          f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
+          f"formed at completion >= {threshold:g} for {hold:g} s", flush=True)
+    print(f"lgpf-up: parameters from {cdir}, node logs in {log_dir}", flush=True)
+
+    import rclpy
+    procs = ProcessSet(log_dir, env)
+    recorder = TrajectoryRecorder(robots, dt)
+    status, reason = 1, "timeout"
+    interrupted = False
+    rclpy.init(args=[])
+    monitor = None
+    try:
+        for name, argv_ in commands:
+            procs.start(name, argv_)
+        monitor = GraphMonitor(robots, recorder, labels,
+                               ["sim_node", "synth_node"] + (["bridge_node"] if args.dynamics == "diff_drive" else []))
+        deadline = None if args.timeout is None else t_start + args.timeout
+        startup = args.startup_timeout or 30.0 + 0.5 * len(commands)
+        startup_deadline = time.monotonic() + startup
+        missing = monitor.graph_ready()
+        while missing:
+            _check_alive(procs)
+            now = time.monotonic()
+            if now > startup_deadline or (deadline and now > deadline):
+                raise BringupError(f"the graph did not come up within {startup:.0f} s; still missing: "
+                                   f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
+            monitor.spin_once(0.1)
+            missing = monitor.graph_ready()
+        print(f"[{time.monotonic() - t_start:6.1f} s] graph up: {len(commands)} processes; "
+              f"publishing the prompt", flush=True)
+        monitor.publish_prompt(args.prompt)
+        prompt_time = last_print = time.monotonic()
+        above_since = None
+        shown_sets = 0
+        cpu0 = cpu_seconds(procs.pids())
+        while True:
+            monitor.spin_once(0.05)
+            now = time.monotonic()
+            _check_alive(procs)
+            if monitor.synth_error and monitor.goal_sets == 0:
+                raise BringupError(f"synthesis failed: {monitor.synth_error}")
+            if monitor.goal_sets == 0 and now - prompt_time > 10.0:
+                monitor.publish_prompt(args.prompt)   # the synth node may have joined after the first one
+                prompt_time = now
+            if monitor.goal_sets > shown_sets:
+                shown_sets = monitor.goal_sets
+                seg = recorder.segments[-1]
+                print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r}: "
+                      f"{len(seg.goals)} goals", flush=True)
+                above_since = None
+            c = monitor.completion
+            if monitor.goal_sets and c is not None:
+                if c >= threshold:
+                    above_since = above_since or now
+                else:
+                    above_since = None
+                if above_since and now - above_since >= hold / rate_factor:
+                    seg = recorder.segments[-1]
+                    if seg.formed_wall is None:
+                        seg.formed_wall = now
+                        print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r} formed "
+                              f"(completion {c:.2f})", flush=True)
+                    if monitor.goal_sets >= len(labels) and not args.stay:
+                        status, reason = 0, "formed"
+                        break
+            if now - last_print >= 2.0:
+                last_print = now
+                cstr = "n/a" if c is None else f"{c:.2f}"
+                sim_t = max(recorder.last_step, 0) * dt
+                print(f"[{now - t_start:6.1f} s] shape {max(shown_sets, 1)}/{len(labels)} completion {cstr}"
+                      f"  (sim t {sim_t:.1f} s)", flush=True)
+            if deadline and now > deadline:
+                status, reason = 1, "timeout"
+                break
+        graph_cpu = cpu_seconds(procs.pids()) - cpu0
+        graph_wall = time.monotonic() - prompt_time
+    except KeyboardInterrupt:
+        interrupted = True
+        status, reason = 130, "interrupted"
+        graph_cpu = graph_wall = None
+    except BringupError as e:
+        print(f"lgpf-up: {e}", file=sys.stderr, flush=True)
+        status, reason = 2, str(e)
+        graph_cpu = graph_wall = None
+    except Exception:  # a bug here must still stop the graph and say what happened
+        import traceback
+        traceback.print_exc()
+        status, reason = 2, "internal error"
+        graph_cpu = graph_wall = None
+    finally:
+        if monitor is not None:
+            monitor.node.destroy_node()
+        rclpy.try_shutdown()
+        procs.stop()
+    if status == 2:
+        for name, code, log in procs.dead()[:3]:
+            print(f"--- {name} (exit {code}), last lines of {log}:\n{tail(log)}", file=sys.stderr)
+    result = summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu, graph_wall)
+    if args.metrics_json:
+        args.metrics_json.parent.mkdir(parents=True, exist_ok=True)
+        args.metrics_json.write_text(json.dumps(result, indent=1) + "\n")
+        print(f"lgpf-up: metrics written to {args.metrics_json}")
+    if args.record and recorder.segments:
+        for path in write_recording(recorder, args.record, half_width, radius):
+            print(f"lgpf-up: recording written to {path}")
+    if args.log_dir is None and status in (0, 1, 130):
+        shutil.rmtree(tmp, ignore_errors=True)
+    if interrupted:
+        print("lgpf-up: interrupted, graph stopped")
+    return status
+
+
+def _check_alive(procs: ProcessSet) -> None:
+    dead = procs.dead()
+    if dead:
+        name, code, log = dead[0]
+        raise BringupError(f"{name} exited with status {code} (log: {log})")
+
+
+def summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu, graph_wall) -> dict:
+    shapes = [recorder.metrics(k, radius) for k in range(len(recorder.segments))]
+    last = shapes[-1] if shapes else {}
+    result = {
+        "status": reason,
+        "prompt": args.prompt,
+        "robots": robots,
+        "dynamics": args.dynamics,
+        "processes": args.processes,
+        "completion": last.get("completion"),
+        "collisions": last.get("collisions"),
+        "inter_agent_distance": last.get("inter_agent_distance"),
+        "time_to_formation": last.get("time_to_formation"),
+        "shapes": shapes,
+        "wall_seconds": round(time.monotonic() - t_start, 1),
+        "graph_cpu_percent": (None if not graph_wall else round(100 * graph_cpu / graph_wall, 1)),
+    }
+    print("lgpf-up: " + {"formed": "formed", "timeout": "timed out", "interrupted": "interrupted"}.get(reason, "failed"))
+    for m in shapes:
+        if m.get("completion") is None:
+            print(f"  {m['shape']!r}: no steps recorded")
+            continue
+        iad = m["inter_agent_distance"]
+        print(f"  {m['shape']!r}: completion {m['completion']:.3f}, collisions {m['collisions']}, "
+              f"inter-agent distance {'n/a' if iad is None else f'{iad:.2f}'} R, time to formation "
+              f"{m['time_to_formation']} of {m['steps']} steps")
+    return result
+
+
+if __name__ == "__main__":
+    sys.exit(main())
