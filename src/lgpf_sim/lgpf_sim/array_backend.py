@@ -65,11 +65,28 @@ def zeros_like_shape(ref, shape):
     return np.zeros(shape, dtype=ref.dtype)
 
 
+_constants = {}
+
+
+def constant_like(ref, key, make):
+    """A cached constant array (built by make() as numpy) in the type, dtype and device of ref.
+
+    Steps run millions of times; rebuilding small constant masks each call is measurable.
+    """
+    device = str(ref.device) if is_torch(ref) else "numpy"
+    cache_key = (key, device, str(ref.dtype))
+    value = _constants.get(cache_key)
+    if value is None:
+        value = make()
+        value = (torch.as_tensor(value, dtype=ref.dtype, device=ref.device) if is_torch(ref)
+                 else value.astype(ref.dtype))
+        _constants[cache_key] = value
+    return value
+
+
 def eye_mask_inf(ref, n):
     """An [n, n] array of the reference's type with +inf on the diagonal and 0 elsewhere."""
-    if is_torch(ref):
-        return torch.diag(torch.full((n,), float("inf"), dtype=ref.dtype, device=ref.device))
-    return np.diag(np.full(n, np.inf, dtype=ref.dtype))
+    return constant_like(ref, ("eye_inf", n), lambda: np.diag(np.full(n, np.inf)))
 
 
 def clip(x, low, high):

@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import is_torch, pairwise_distances
+from .array_backend import constant_like, is_torch, pairwise_distances
 from .config import WorldConfig
+
+
+_ACTION_TO_OFFSET = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def actions_to_offset(actions):
@@ -17,12 +20,8 @@ def actions_to_offset(actions):
     if actions.shape[-1] != 5:
         raise ValueError(f"actions need 5 values in the last axis (idle, right, left, up, down), "
                          f"got shape {tuple(actions.shape)}")
-    right_minus_left = actions[..., 1] - actions[..., 2]
-    up_minus_down = actions[..., 3] - actions[..., 4]
-    if is_torch(actions):
-        import torch
-        return torch.stack((right_minus_left, up_minus_down), dim=-1)
-    return np.stack((right_minus_left, up_minus_down), axis=-1)
+    # one matmul instead of two subtractions and a stack: rows idle, right, left, up, down
+    return actions @ constant_like(actions, "action_to_offset", lambda: _ACTION_TO_OFFSET)
 
 
 def contact_forces(pos, cfg: WorldConfig):

@@ -115,6 +115,8 @@ class VecFormationEnv:
         self.velocities = torch.zeros(shape, dtype=dtype, device=self.device)
         self.goals = torch.zeros(shape, dtype=dtype, device=self.device)
         self.t = torch.zeros(num_envs, dtype=torch.long, device=self.device)
+        # a host copy of t decides the auto-resets without a device -> host sync every step
+        self._t_host = np.zeros(num_envs, dtype=np.int64)
         self.obs = None
         self._dense = num_envs * num_robots * num_robots <= DENSE_LIMIT
 
@@ -146,6 +148,7 @@ class VecFormationEnv:
         if env_ids.dtype == torch.bool:
             env_ids = env_ids.nonzero().reshape(-1)
         count = len(env_ids)
+        self._t_host[env_ids.cpu().numpy()] = 0
         if count:
             self.positions[env_ids] = self._draw(self.start_pool, count)
             self.velocities[env_ids] = 0.0
@@ -168,6 +171,7 @@ class VecFormationEnv:
         self.velocities[:] = 0.0 if velocities is None else torch.as_tensor(
             velocities, dtype=self.dtype, device=self.device)
         self.t[:] = 0
+        self._t_host[:] = 0
         self.obs = self.observe()
         return self.obs
 
@@ -176,6 +180,7 @@ class VecFormationEnv:
         u = actions_to_offset(actions)
         self.positions, self.velocities = mpe_step(self.positions, self.velocities, u, cfg)
         self.t += 1
+        self._t_host += 1
 
         if self._dense:
             goal_dist = torch.cdist(self.positions, self.goals)
@@ -191,12 +196,13 @@ class VecFormationEnv:
         else:
             next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
         completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
-        done = self.t >= cfg.episode_steps
+        done_host = self._t_host >= cfg.episode_steps
+        done = torch.from_numpy(done_host).to(self.device, non_blocking=True)
         info = {"completion": completion, "collisions": collisions}
         self.obs = next_obs
-        if bool(done.any()):
-            self.obs = next_obs.clone()
-            self.reset(done)
+        if done_host.any():
+            self.obs = next_obs.clone()   # reset writes into self.obs; next_obs must stay terminal
+            self.reset(torch.from_numpy(np.flatnonzero(done_host)).to(self.device))
         return next_obs, reward, done, info
 
     def _large_step_terms(self):
