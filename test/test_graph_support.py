@@ -1,0 +1,131 @@
+"""Shared pieces of the graph and bridge tests (no tests here): checkpoints made with
+lgpf_policy.checkpoint, a probe node spinning in a thread, and the parameter-file arguments."""
+import os
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lgpf_policy.checkpoint import make_spec, save_actor, shipped_checkpoints
+from lgpf_sim.config import WorldConfig
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "config"
+PYTHON = sys.executable
+
+
+def params(*extra_files):
+    """--ros-args with the workspace's parameter files (as lgpf-up and the launch files pass them)."""
+    args = ["--ros-args"]
+    for name in ("swarm.yaml", "synth.yaml", "sim.yaml", "policy.yaml", "bridge.yaml", *extra_files):
+        args += ["--params-file", str(CONFIG / name if "/" not in str(name) else name)]
+    return args
+
+
+def node_cmd(module, *ros_args, container=False):
+    return [PYTHON, "-m", module, *(["--container"] if container else []), *params(), *ros_args]
+
+
+def write_greedy_checkpoint(path, gain=8.0, damping=1.5):
+    """An lgpf-actor/1 checkpoint whose network steers each robot to its nearest goal (hand-set
+    weights: hidden units relu(+-goal_x), relu(+-goal_y), relu(+-v)): a real actor that moves, for
+    plumbing tests that must not depend on training. It does not avoid other robots."""
+    d, h = 24, 8
+    w0 = np.zeros((h, d))
+    for unit, (col, sign) in enumerate([(4, 1), (4, -1), (5, 1), (5, -1), (0, 1), (0, -1), (1, 1), (1, -1)]):
+        w0[unit, col] = sign
+    w2 = np.zeros((5, h))
+    w2[1] = [gain, -gain, 0, 0, -damping, damping, 0, 0]
+    w2[2] = -w2[1]
+    w2[3] = [0, 0, gain, -gain, 0, 0, -damping, damping]
+    w2[4] = -w2[3]
+    weights = {"l0.weight": w0, "l0.bias": np.zeros(h), "l1.weight": np.eye(h), "l1.bias": np.zeros(h),
+               "l2.weight": w2, "l2.bias": np.zeros(5)}
+    return str(save_actor(path, weights, make_spec(WorldConfig(), d, h, [10], name="greedy-test")))
+
+
+def write_random_checkpoint(path, seed=0):
+    rng = np.random.default_rng(seed)
+    d, h = 24, 16
+    weights = {"l0.weight": rng.normal(0, 0.3, (h, d)), "l0.bias": np.zeros(h),
+               "l1.weight": rng.normal(0, 0.3, (h, h)), "l1.bias": np.zeros(h),
+               "l2.weight": rng.normal(0, 0.3, (5, h)), "l2.bias": np.zeros(5)}
+    return str(save_actor(path, weights, make_spec(WorldConfig(), d, h, [10], name="random-test")))
+
+
+def shipped_checkpoint():
+    """Name of the shipped trained checkpoint, or None when none is shipped yet."""
+    names = shipped_checkpoints()
+    return names[0] if names else None
+
+
+class Probe:
+    """An rclpy node of the test's own, spun in a background thread, with its own context."""
+
+    def __init__(self, name="probe"):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.lock = threading.Lock()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down under us
+                break
+
+    def record(self, msg_type, topic, qos, keep=2000):
+        """Subscribe and keep (arrival monotonic time, message) pairs in a list."""
+        out = []
+
+        def cb(msg):
+            with self.lock:
+                out.append((time.monotonic(), msg))
+                if len(out) > keep:
+                    del out[: len(out) - keep]
+        self.node.create_subscription(msg_type, topic, cb, qos)
+        return out
+
+    def close(self):
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+        self.thread.join(timeout=2.0)
+
+
+def qos(best_effort=False, latched=False, depth=10):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def goals_msg(goals):
+    from geometry_msgs.msg import Pose, PoseArray
+    msg = PoseArray()
+    msg.header.frame_id = "world"
+    for x, y in goals:
+        p = Pose()
+        p.position.x, p.position.y = float(x), float(y)
+        p.orientation.w = 1.0
+        msg.poses.append(p)
+    return msg
+
+
+def diag_values(msg, name_prefix):
+    """{key: value} of the first status in a DiagnosticArray whose name starts with name_prefix."""
+    for s in msg.status:
+        if s.name.startswith(name_prefix):
+            return {kv.key: kv.value for kv in s.values} | {"_message": s.message, "_level": s.level}
+    return None
