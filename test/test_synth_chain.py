@@ -1,0 +1,55 @@
+"""ChainSequencer: when the next goal set of a chain is due."""
+import numpy as np
+
+from lgpf_pattern_synth.chain import ChainSequencer
+
+SETS = [np.zeros((3, 2)), np.ones((3, 2)), np.full((3, 2), 2.0)]
+
+
+def test_moves_on_only_after_completion_holds_for_the_hold_time():
+    seq = ChainSequencer(threshold=0.9, hold_time=1.0)
+    assert seq.start(SETS, ["a", "b", "c"], now=0.0) is SETS[0]
+    assert seq.on_completion(0.2, now=0.5) is None          # arms: the robots saw the new set
+    assert seq.on_completion(0.95, now=1.0) is None         # above from t = 1.0 ...
+    assert seq.on_completion(0.97, now=1.9) is None
+    assert seq.on_completion(0.99, now=2.0) is SETS[1]      # ... held for 1.0 s
+    assert seq.index == 1
+
+
+def test_a_dip_below_the_threshold_restarts_the_hold():
+    seq = ChainSequencer(threshold=0.9, hold_time=1.0)
+    seq.start(SETS, ["a", "b", "c"], now=0.0)
+    seq.on_completion(0.0, now=0.1)
+    seq.on_completion(1.0, now=0.2)
+    assert seq.on_completion(0.5, now=0.9) is None
+    assert seq.on_completion(1.0, now=1.0) is None
+    assert seq.on_completion(1.0, now=1.5) is None
+    assert seq.on_completion(1.0, now=2.0) is SETS[1]
+
+
+def test_stale_reports_about_the_previous_set_do_not_skip_a_shape():
+    seq = ChainSequencer(threshold=0.9, hold_time=0.5, rearm_after=10.0)
+    seq.start(SETS, ["a", "b", "c"], now=0.0)
+    seq.on_completion(0.0, now=0.1)
+    assert seq.on_completion(1.0, now=0.2) is None
+    assert seq.on_completion(1.0, now=0.8) is SETS[1]
+    # Reports still saying 1.0 (the sim has not seen set 1 yet) must not advance to set 2.
+    for t in np.arange(0.9, 5.0, 0.1):
+        assert seq.on_completion(1.0, now=float(t)) is None
+    assert seq.index == 1
+
+
+def test_identical_consecutive_shapes_advance_after_the_rearm_time():
+    seq = ChainSequencer(threshold=0.9, hold_time=0.5, rearm_after=2.0)
+    seq.start(SETS[:2], ["a", "a"], now=0.0)
+    results = [seq.on_completion(1.0, now=t / 10) for t in range(0, 40)]
+    advanced = [i for i, r in enumerate(results) if r is not None]
+    assert advanced == [25]    # armed at 2.0 s, then held 0.5 s
+
+
+def test_the_last_set_stays():
+    seq = ChainSequencer(threshold=0.9, hold_time=0.1)
+    seq.start(SETS[:1], ["a"], now=0.0)
+    assert not seq.has_next
+    assert all(seq.on_completion(1.0, now=t) is None for t in (0.0, 1.0, 5.0, 50.0))
+    assert seq.current is SETS[0]
