@@ -472,14 +472,15 @@ def main(argv=None) -> int:
           f"{'one container' if args.processes == 'container' else f'{robots} processes'}, "
           f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
           f"formed at completion >= {threshold:g} for {hold:g} s", flush=True)
-    print(f"lgpf-up: parameters from {cdir}, node logs in {log_dir}", flush=True)
+    print(f"lgpf-up: parameters from {cdir} and {overrides}, node logs in {log_dir}", flush=True)
 
     import rclpy
     procs = ProcessSet(log_dir, env)
     recorder = TrajectoryRecorder(robots, dt)
     status, reason = 1, "timeout"
     interrupted = False
-    rclpy.init(args=[])
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
     monitor = None
     try:
         for name, argv_ in commands:

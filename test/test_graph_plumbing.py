@@ -1,0 +1,169 @@
+"""The running graph over real DDS with checkpoints made by the test (lgpf_policy.checkpoint): the sim
+node and the policy container close the loop, robots without commands hold still, lgpf-up chains
+shapes, runs one process per robot and the diff-drive + bridge path, and times out with exit 1."""
+import json
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+import yaml
+from conftest import wait_for
+from test_graph_support import (PYTHON, REPO, Probe, diag_values, goals_msg, node_cmd, qos,
+                                write_greedy_checkpoint, write_random_checkpoint)
+
+
+@pytest.fixture
+def greedy(tmp_path):
+    return write_greedy_checkpoint(tmp_path / "greedy")
+
+
+def lgpf_up(tmp_path, *args, timeout=150):
+    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--metrics-json", str(tmp_path / "metrics.json"),
+           "--log-dir", str(tmp_path / "logs"), *args]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, start_new_session=True)
+    metrics = json.loads((tmp_path / "metrics.json").read_text()) if (tmp_path / "metrics.json").exists() else None
+    return proc, metrics
+
+
+def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ros_domain, processes, tmp_path, greedy):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseArray, PoseStamped
+    from std_msgs.msg import Float32
+    from visualization_msgs.msg import MarkerArray
+
+    k = 10
+    sim = processes.start(node_cmd("lgpf_sim.sim_node", "-p", f"robots:={k}", "--params-file",
+                                   str(_sim_overrides(tmp_path, rate_factor=4.0, diagnostics_period=0.25))),
+                          name="sim_node")
+    container = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p",
+                                         f"checkpoint:={greedy}", container=True), name="policy_container")
+    probe = Probe()
+    try:
+        goals_pub = probe.node.create_publisher(PoseArray, "/lgpf/goals", qos(latched=True, depth=1))
+        completion = probe.record(Float32, "/lgpf/completion", qos())
+        diags = probe.record(DiagnosticArray, "/diagnostics", qos())
+        markers = probe.record(MarkerArray, "/lgpf/markers", qos())
+        poses = [probe.record(PoseStamped, f"/robot_{i}/pose", qos(best_effort=True), keep=5) for i in range(k)]
+        n = probe.node
+        wait_for(lambda: all(n.count_subscribers(f"/robot_{i}/observation") and
+                             n.count_publishers(f"/robot_{i}/velocity_offset") for i in range(k))
+                 and goals_pub.get_subscription_count() or sim.poll() is not None or container.poll() is not None,
+                 40, message="sim node and 10 policy nodes")
+        assert sim.poll() is None and container.poll() is None, processes.log(sim) + processes.log(container)
+        start = _positions(poses)
+        goals = np.array([(2.0 * np.cos(a), 2.0 * np.sin(a)) for a in np.linspace(0, 2 * np.pi, k, endpoint=False)])
+        goals_pub.publish(goals_msg(goals))
+        wait_for(lambda: completion and completion[-1][1].data >= 0.4, 40,
+                 message="completion >= 0.4 with the nearest-goal actor")
+
+        def sim_diag():
+            for _, m in reversed(diags):
+                v = diag_values(m, "lgpf_sim")
+                if v and v.get("goals") == str(k):
+                    return v
+        values = wait_for(sim_diag, 5, message="sim metrics on /diagnostics")
+        assert {"completion", "collisions", "inter_agent_distance", "time_to_formation"} <= set(values)
+        assert values["fresh_commands"] == "1.00"
+        marks = {m.ns: m for m in markers[-1][1].markers}
+        assert len(marks["robots"].points) == k and len(marks["goals"].points) == k
+        assert np.abs(_positions(poses) - start).max() > 0.5       # the robots moved
+
+        processes.stop(container)                                  # every policy goes silent
+        wait_for(lambda: (v := sim_diag()) and v["fresh_commands"] == "0.00", 10, message="no fresh commands")
+        held = _positions(poses)
+        stamp = poses[0][-1][1].header.stamp.sec
+        wait_for(lambda: poses[0][-1][1].header.stamp.sec >= stamp + 2, 10, message="2 more simulated seconds")
+        np.testing.assert_array_equal(_positions(poses), held)     # held still, no coasting
+    finally:
+        probe.close()
+
+
+def _sim_overrides(tmp_path, **values):
+    path = tmp_path / "sim_overrides.yaml"
+    path.write_text(yaml.safe_dump({"sim_node": {"ros__parameters": values}}))
+    return path
+
+
+def _positions(poses):
+    wait_for(lambda: all(poses), 10, message="a pose from every robot")
+    return np.array([[p[-1][1].pose.position.x, p[-1][1].pose.position.y] for p in poses])
+
+
+def test_lgpf_up_chains_shapes_and_records(ros_domain, tmp_path, greedy):
+    proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle, then the letter L",
+                            "--checkpoint", greedy, "--formed-at", "0.5", "--hold", "0.5", "--rate-factor", "4",
+                            "--timeout", "100", "--record", str(tmp_path / "run.gif"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "shape 2/2 'the letter L'" in proc.stdout and "formed" in proc.stdout
+    assert [s["shape"] for s in metrics["shapes"]] == ["a circle", "the letter L"]
+    assert all(s["formed"] for s in metrics["shapes"])
+    assert metrics["status"] == "formed" and metrics["completion"] >= 0.5
+    assert metrics["completion"] == metrics["shapes"][-1]["completion"]
+    from PIL import Image
+    with Image.open(tmp_path / "run.gif") as gif:
+        assert gif.n_frames > 10
+    assert (tmp_path / "run.png").is_file()
+
+
+def test_lgpf_up_one_process_per_robot(ros_domain, tmp_path, greedy):
+    proc, metrics = lgpf_up(tmp_path, "--robots", "3", "--prompt", "a triangle", "--processes", "per-robot",
+                            "--checkpoint", greedy, "--formed-at", "0.6", "--rate-factor", "4", "--timeout", "100")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    logs = sorted(p.name for p in (tmp_path / "logs").glob("policy_*.log"))
+    assert logs == ["policy_0.log", "policy_1.log", "policy_2.log"]
+    assert metrics["processes"] == "per-robot" and metrics["completion"] >= 0.6
+
+
+def test_lgpf_up_diff_drive_through_the_bridge(ros_domain, tmp_path, greedy):
+    proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle", "--dynamics", "diff_drive",
+                            "--checkpoint", greedy, "--formed-at", "0.5", "--rate-factor", "3", "--timeout", "100")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert metrics["dynamics"] == "diff_drive" and metrics["completion"] >= 0.5
+    assert "bridging 10 robots in target_position mode" in (tmp_path / "logs" / "bridge_node.log").read_text()
+
+
+def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):
+    random = write_random_checkpoint(tmp_path / "random")
+    proc, metrics = lgpf_up(tmp_path, "--robots", "5", "--prompt", "a square", "--checkpoint", random,
+                            "--formed-at", "1.0", "--rate-factor", "4", "--timeout", "12")
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "timed out" in proc.stdout
+    assert metrics["status"] == "timeout" and metrics["shapes"][0]["steps"] > 0
+
+
+def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
+    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
+           "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs")]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    lines, overrides = [], None
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            if " and /" in line and "overrides.yaml" in line:
+                overrides = line.split(" and ")[1].split(",")[0]
+            if "graph up" in line:
+                break
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, "".join(lines) + out
+    assert "interrupted, graph stopped" in out
+    # every node of this run was started with this run's overrides file: none may be left
+    assert overrides and subprocess.run(["pgrep", "-f", overrides], capture_output=True).returncode == 1
+
+
+def test_bad_parameters_are_clear_start_up_errors(ros_domain, processes, tmp_path, greedy):
+    bad_sim = processes.start(node_cmd("lgpf_sim.sim_node", "--params-file",
+                                       str(_sim_overrides(tmp_path, dynamics="teleport"))), name="sim_bad")
+    no_id = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"checkpoint:={greedy}"), name="policy_no_id")
+    mismatch = processes.start(node_cmd("lgpf_policy.policy_node", "-p", "robot_id:=0", "-p", f"checkpoint:={greedy}",
+                                        "-p", "k_nearest:=4"), name="policy_mismatch")
+    for proc in (bad_sim, no_id, mismatch):
+        assert proc.wait(timeout=30) == 2, processes.log(proc)
+    assert "dynamics must be one of holonomic, diff_drive" in processes.log(bad_sim)
+    assert "robot_id must be set" in processes.log(no_id)
+    assert "k_nearest is 4 but the actor observes the 5 nearest" in processes.log(mismatch)
