@@ -109,9 +109,10 @@ def _line():
     return [np.array([[c - r, c], [c + r, c]])]
 
 
-def _spiral(turns=3.0):
+def _spiral(turns=2.0, inner=0.15):
+    # Two turns that start off the centre: a tighter coil reads as scattered dots at K = 20.
     theta = np.linspace(0.0, 2.0 * math.pi * turns, int(90 * turns))
-    radii = NOMINAL_RADIUS * theta / theta[-1]
+    radii = NOMINAL_RADIUS * (inner + (1.0 - inner) * theta / theta[-1])
     return [_polar(radii, theta - math.pi / 2)]
 
 
