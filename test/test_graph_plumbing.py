@@ -1,7 +1,6 @@
 """The running graph over real DDS with checkpoints made by the test (lgpf_policy.checkpoint): the sim
 node and the policy container close the loop, robots without commands hold still, lgpf-up chains
 shapes, runs one process per robot and the diff-drive + bridge path, and times out with exit 1."""
-import json
 import signal
 import subprocess
 
@@ -9,21 +8,13 @@ import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
-from test_graph_support import (PYTHON, REPO, Probe, diag_values, goals_msg, node_cmd, qos,
+from test_graph_support import (PYTHON, REPO, Probe, diag_values, goals_msg, lgpf_up, node_cmd, qos,
                                 write_greedy_checkpoint, write_random_checkpoint)
 
 
 @pytest.fixture
 def greedy(tmp_path):
     return write_greedy_checkpoint(tmp_path / "greedy")
-
-
-def lgpf_up(tmp_path, *args, timeout=150):
-    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--metrics-json", str(tmp_path / "metrics.json"),
-           "--log-dir", str(tmp_path / "logs"), *args]
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, start_new_session=True)
-    metrics = json.loads((tmp_path / "metrics.json").read_text()) if (tmp_path / "metrics.json").exists() else None
-    return proc, metrics
 
 
 def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ros_domain, processes, tmp_path, greedy):

@@ -1,6 +1,8 @@
 """Shared pieces of the graph and bridge tests (no tests here): checkpoints made with
 lgpf_policy.checkpoint, a probe node spinning in a thread, and the parameter-file arguments."""
+import json
 import os
+import subprocess
 import sys
 import threading
 import time
@@ -129,3 +131,11 @@ def diag_values(msg, name_prefix):
         if s.name.startswith(name_prefix):
             return {kv.key: kv.value for kv in s.values} | {"_message": s.message, "_level": s.level}
     return None
+
+
+def lgpf_up(tmp_path, *args, timeout=150):
+    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--metrics-json", str(tmp_path / "metrics.json"),
+           "--log-dir", str(tmp_path / "logs"), *args]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, start_new_session=True)
+    metrics = json.loads((tmp_path / "metrics.json").read_text()) if (tmp_path / "metrics.json").exists() else None
+    return proc, metrics

@@ -1,0 +1,253 @@
+"""How fast the policy side of the ROS graph runs on this machine, for K = 10, 30, 100 robots, with the
+policy nodes in one container process and in one process per robot.
+
+Columns:
+  infer_us   policy inference per observation inside the node (numpy actor, one observation per call)
+  rate_hz    control rate the graph sustains: lock-step cycles per second in which a driver (standing in
+             for the sim node) publishes all K observations and receives all K velocity offsets
+  lat_med/p99_ms  observation -> velocity offset latency over DDS at a 10 Hz control rate
+  cpu_%      CPU of the policy processes during the measurement (100 % = one core), the driver's own in ()
+  rss_MB     resident memory of the policy processes
+Observations are real ones (lgpf_sim.observation.observe of Poisson-disc robots and goals). DDS stays on
+this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+
+    python benchmarks/bench_graph.py [--robots 10 30 100] [--max-per-robot 30] [--seconds 4]
+"""
+import argparse
+import array
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_DOMAIN_ID", str(5 + os.getpid() % 90))
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "config"
+
+
+def checkpoint(tmp):
+    """The shipped checkpoint, or (said in the output) an untrained one of the same shape."""
+    from lgpf_policy.checkpoint import make_spec, save_actor, shipped_checkpoints
+    from lgpf_sim.config import WorldConfig
+    names = shipped_checkpoints()
+    if names:
+        return names[0], names[0]
+    rng = np.random.default_rng(0)
+    d, h = 24, 128
+    w = {"l0.weight": rng.normal(0, .1, (h, d)), "l0.bias": np.zeros(h), "l1.weight": rng.normal(0, .1, (h, h)),
+         "l1.bias": np.zeros(h), "l2.weight": rng.normal(0, .1, (5, h)), "l2.bias": np.zeros(5)}
+    return str(save_actor(Path(tmp) / "untrained_128", w, make_spec(WorldConfig(), d, h, [10]))), "untrained 24-128-128-5"
+
+
+def world_observations(k, rng):
+    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.observation import observe
+    from lgpf_sim.sampling import poisson_disc
+    cfg = WorldConfig(half_width=max(3.0, 0.35 * np.sqrt(k)))
+    pos = poisson_disc(k, cfg.start_spacing, cfg.half_width - cfg.radius, rng)
+    goals = poisson_disc(k, cfg.goal_spacing, cfg.half_width - cfg.radius, rng)
+    return np.asarray(observe(pos, rng.normal(0, 0.3, pos.shape), goals, cfg.k_nearest), np.float32)
+
+
+def inference_us(actor, obs, repeats=3000):
+    one = obs[:1]
+    for _ in range(50):
+        actor.offset(one)
+    t = time.perf_counter()
+    for _ in range(repeats):
+        actor.offset(one)
+    return 1e6 * (time.perf_counter() - t) / repeats
+
+
+def proc_stats(pids):
+    """(cpu seconds, rss MB) summed over pids."""
+    tick = os.sysconf("SC_CLK_TCK")
+    cpu = rss = 0.0
+    for pid in pids:
+        try:
+            f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            cpu += (int(f[11]) + int(f[12])) / tick
+            for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+                if line.startswith("VmRSS:"):
+                    rss += int(line.split()[1]) / 1024
+        except (OSError, IndexError, ValueError):
+            pass
+    return cpu, rss
+
+
+def start_policies(k, mode, ckpt, log_dir):
+    params = ["--ros-args", "--params-file", str(CONFIG / "swarm.yaml"), "--params-file", str(CONFIG / "policy.yaml"),
+              "-p", f"robots:={k}", "-p", f"checkpoint:={ckpt}"]
+    if mode == "container":
+        cmds = [[sys.executable, "-m", "lgpf_policy.policy_node", "--container", *params]]
+    else:
+        cmds = [[sys.executable, "-m", "lgpf_policy.policy_node", *params, "-r", f"__node:=policy_{i}",
+                 "-p", f"robot_id:={i}"] for i in range(k)]
+    procs = []
+    for n, cmd in enumerate(cmds):
+        with open(Path(log_dir) / f"{mode}_{k}_{n}.log", "w") as log:
+            procs.append(subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
+    return procs
+
+
+def stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+class Driver:
+    """Publishes observations, records when each robot's velocity offset comes back."""
+
+    def __init__(self, k):
+        import rclpy
+        from geometry_msgs.msg import TwistStamped
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Float32MultiArray
+        self.rclpy = rclpy
+        self.node = rclpy.create_node(f"bench_driver_{k}")
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.Msg = Float32MultiArray
+        self.pubs = [self.node.create_publisher(Float32MultiArray, f"/robot_{i}/observation", qos) for i in range(k)]
+        self.reply = np.full(k, np.nan)
+        for i in range(k):
+            self.node.create_subscription(TwistStamped, f"/robot_{i}/velocity_offset",
+                                          lambda m, i=i: self._on_reply(i), QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.k = k
+
+    def _on_reply(self, i):
+        if np.isnan(self.reply[i]):
+            self.reply[i] = time.perf_counter()
+
+    def ready(self):
+        n = self.node
+        return all(p.get_subscription_count() >= 1 and n.count_publishers(f"/robot_{i}/velocity_offset") >= 1
+                   for i, p in enumerate(self.pubs))
+
+    def cycle(self, obs, wait_all, timeout):
+        """Publish one observation per robot; returns per-robot latency (s, nan if no reply)."""
+        self.reply[:] = np.nan
+        sent = np.empty(self.k)
+        for i, pub in enumerate(self.pubs):
+            msg = self.Msg()
+            msg.data = array.array("f", obs[i].tobytes())
+            sent[i] = time.perf_counter()
+            pub.publish(msg)
+        deadline = time.perf_counter() + timeout
+        while time.perf_counter() < deadline:
+            self.rclpy.spin_once(self.node, timeout_sec=0.002)
+            if wait_all and not np.isnan(self.reply).any():
+                break
+        return self.reply - sent
+
+    def close(self):
+        self.node.destroy_node()
+
+
+def measure(k, mode, ckpt, obs, seconds, log_dir):
+    t0 = time.monotonic()
+    procs = start_policies(k, mode, ckpt, log_dir)
+    driver = Driver(k)
+    try:
+        while not driver.ready():
+            if any(p.poll() is not None for p in procs):
+                raise RuntimeError(f"a policy process exited; see {log_dir}")
+            if time.monotonic() - t0 > 60 + 2 * k:
+                raise RuntimeError("policy nodes were not discovered in time")
+            driver.rclpy.spin_once(driver.node, timeout_sec=0.1)
+        startup = time.monotonic() - t0
+        for _ in range(5):                                  # warm-up (first messages, discovery tails)
+            driver.cycle(obs, True, 1.0)
+        pids = [p.pid for p in procs]
+        cpu0, _ = proc_stats(pids)
+        me0 = time.process_time()
+        w0 = time.monotonic()
+        # latency at the 10 Hz control rate the policy was trained for
+        lat = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            start = time.monotonic()
+            lat.append(driver.cycle(obs, True, 0.1))
+            time.sleep(max(0.0, 0.1 - (time.monotonic() - start)))
+        lat = np.concatenate(lat)
+        # lock-step: as fast as all K replies come back
+        cycles, answered = 0, 0
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            r = driver.cycle(obs, True, 1.0)
+            cycles += 1
+            answered += int(np.isfinite(r).sum())
+        rate = cycles / seconds
+        wall = time.monotonic() - w0
+        cpu1, rss = proc_stats(pids)
+        me = time.process_time() - me0
+        ok = np.isfinite(lat)
+        return {"startup_s": startup, "rate_hz": rate, "answered": answered / max(1, cycles * k),
+                "lat_med_ms": 1e3 * np.median(lat[ok]) if ok.any() else float("nan"),
+                "lat_p99_ms": 1e3 * np.percentile(lat[ok], 99) if ok.any() else float("nan"),
+                "lost": 1 - ok.mean(), "cpu": 100 * (cpu1 - cpu0) / wall, "driver_cpu": 100 * me / wall, "rss": rss}
+    finally:
+        driver.close()
+        stop(procs)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", type=int, nargs="+", default=[10, 30, 100])
+    ap.add_argument("--modes", nargs="+", default=["container", "per-robot"], choices=["container", "per-robot"])
+    ap.add_argument("--max-per-robot", type=int, default=30,
+                    help="largest K run with one process per robot (each process holds rclpy + numpy)")
+    ap.add_argument("--seconds", type=float, default=4.0, help="seconds per measurement phase")
+    args = ap.parse_args()
+    import rclpy
+    from lgpf_policy.checkpoint import load_actor
+    rclpy.init()
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
+        ckpt, label = checkpoint(tmp)
+        actor = load_actor(ckpt)
+        print(f"bench_graph: actor {label}; {os.cpu_count()} CPUs, load average "
+              f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}")
+        header = (f"{'K':>4} {'mode':>10} {'infer_us':>9} {'rate_hz':>8} {'lat_med_ms':>10} {'lat_p99_ms':>10} "
+                  f"{'lost':>5} {'cpu_%':>13} {'rss_MB':>7} {'start_s':>7}")
+        print(header)
+        print("-" * len(header))
+        per_robot_rss = None
+        for k in args.robots:
+            obs = world_observations(k, rng)
+            infer = inference_us(actor, obs)
+            for mode in args.modes:
+                if mode == "per-robot" and k > args.max_per_robot:
+                    est = f" (about {per_robot_rss * k / 1024:.1f} GB RSS by the K={args.max_per_robot} figure)" \
+                        if per_robot_rss else ""
+                    print(f"{k:>4} {mode:>10} skipped: {k} policy processes{est} and their start-up CPU on "
+                          f"{os.cpu_count()} shared cores; run with --max-per-robot {k}")
+                    continue
+                try:
+                    r = measure(k, mode, ckpt, obs, args.seconds, tmp)
+                except RuntimeError as e:
+                    print(f"{k:>4} {mode:>10} failed: {e}")
+                    continue
+                if mode == "per-robot":
+                    per_robot_rss = r["rss"] / k
+                print(f"{k:>4} {mode:>10} {infer:>9.1f} {r['rate_hz']:>8.1f} {r['lat_med_ms']:>10.2f} "
+                      f"{r['lat_p99_ms']:>10.2f} {r['lost']:>5.1%} {r['cpu']:>6.0f} ({r['driver_cpu']:>3.0f})"
+                      f" {r['rss']:>7.0f} {r['startup_s']:>7.1f}", flush=True)
+    rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
