@@ -154,10 +154,11 @@ def shape_anchors(strokes):
     return np.array(anchors, dtype=float).reshape(-1, 2)
 
 
-def _greedy_walk(dense, spacing, anchors=()):
+def _greedy_walk(dense, spacing, anchors=(), origins=None):
     """Keeps the anchors first, then walks every stroke in order and keeps a point whenever it is
     at least `spacing` from every point kept so far: arc-length resampling that also respects
-    corners and crossings between strokes."""
+    corners and crossings between strokes. With a list as origins, appends (stroke index, arc
+    position) of every kept point, (-1, 0) for anchors."""
     cell = spacing
     grid = {}
     kept = []
@@ -182,9 +183,11 @@ def _greedy_walk(dense, spacing, anchors=()):
         p = (float(a[0]), float(a[1]))
         if free(p):
             keep(p)
+            if origins is not None:
+                origins.append((-1, 0.0))
     # Where a candidate is blocked (a crossing, a tight curve), step on by a small fraction.
     scan = spacing / 32.0
-    for pts, arc in dense:
+    for index, (pts, arc) in enumerate(dense):
         total = arc[-1]
         xs, ys = pts[:, 0], pts[:, 1]
         pos = 0.0
@@ -192,6 +195,8 @@ def _greedy_walk(dense, spacing, anchors=()):
             p = (float(np.interp(pos, arc, xs)), float(np.interp(pos, arc, ys)))
             if free(p):
                 keep(p)
+                if origins is not None:
+                    origins.append((index, pos))
                 # Nothing closer along the stroke than one spacing of arc length can fit.
                 pos += spacing
             else:
@@ -199,16 +204,13 @@ def _greedy_walk(dense, spacing, anchors=()):
     return np.array(kept, dtype=float).reshape(-1, 2)
 
 
-def _thin_to(points, k, anchors=()):
-    """Farthest-point thinning: drops the most crowded point until k remain, anchors last."""
-    pts = points.copy()
-    if len(pts) <= k:
-        return pts
-    protected = np.zeros(len(pts), dtype=bool)
-    if len(anchors):
-        gap = np.linalg.norm(pts[:, None, :] - np.asarray(anchors)[None, :, :], axis=-1).min(axis=1)
-        protected = gap < 1e-9
-    while len(pts) > k:
+def _thin_indices(points, k, protected):
+    """Farthest-point thinning: drops the most crowded point until k remain, protected points
+    last. Returns the indices kept, in their original order."""
+    keep = np.arange(len(points))
+    protected = np.asarray(protected, dtype=bool).copy()
+    while len(keep) > k:
+        pts = points[keep]
         d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
         np.fill_diagonal(d, np.inf)
         d.sort(axis=1)
@@ -217,9 +219,85 @@ def _thin_to(points, k, anchors=()):
         if not protected.all():
             crowd = np.where(protected, np.inf, crowd)
         drop = int(np.argmin(crowd))
-        pts = np.delete(pts, drop, axis=0)
+        keep = np.delete(keep, drop)
         protected = np.delete(protected, drop)
-    return pts
+    return keep
+
+
+def _rebalance(dense, points, origins, spacing):
+    """Evens out the walk's points between fixed ones along each stroke.
+
+    The walk leaves a gap of up to twice the spacing before each anchor (it cannot look ahead);
+    here each run of walk points between two kept anchors on a stroke (or around a closed stroke
+    without anchors) is re-spaced evenly by arc length. A run is moved only if every moved point
+    stays `spacing` away from all other points, so the spacing guarantee is kept.
+    """
+    points = points.copy()
+    origins = np.array(origins, dtype=float).reshape(-1, 2)
+    sq = spacing * spacing * (1.0 - 1e-9)
+    anchor_pts = points[origins[:, 0] < 0]
+
+    def try_run(members, targets, pts, arc):
+        new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
+        others = np.delete(points, members, axis=0)
+        if len(others) and ((new[:, None, :] - others[None, :, :]) ** 2).sum(-1).min() < sq:
+            return
+        if len(new) > 1:
+            inner = ((new[:, None, :] - new[None, :, :]) ** 2).sum(-1)
+            np.fill_diagonal(inner, np.inf)
+            if inner.min() < sq:
+                return
+        points[members] = new
+        origins[members, 1] = targets
+
+    for s, (pts, arc) in enumerate(dense):
+        if len(pts) < 2:
+            continue
+        length = arc[-1]
+        closed = len(pts) > 2 and np.allclose(pts[0], pts[-1])
+        members = np.flatnonzero(origins[:, 0] == s)
+        if not len(members):
+            continue
+        members = members[np.argsort(origins[members, 1])]
+        pos = origins[members, 1]
+        if len(anchor_pts):
+            gap = np.linalg.norm(pts[:, None, :] - anchor_pts[None, :, :], axis=-1).min(axis=1)
+            bounds = np.unique(arc[gap < 1e-9])
+        else:
+            bounds = np.zeros(0)
+        if closed:
+            bounds = np.unique(np.where(bounds >= length - 1e-12, 0.0, bounds))
+            if not len(bounds):
+                # A loop without corners: spread all its points evenly from the first one.
+                targets = (pos[0] + length * np.arange(len(members)) / len(members)) % length
+                try_run(members, targets, pts, arc)
+                continue
+            cyclic = np.concatenate([bounds, [bounds[0] + length]])
+            unwrapped = np.where(pos < bounds[0], pos + length, pos)
+            pairs = zip(cyclic[:-1], cyclic[1:])
+        else:
+            unwrapped = pos
+            pairs = zip(bounds[:-1], bounds[1:])
+        for b0, b1 in pairs:
+            inside = (unwrapped > b0 + 1e-12) & (unwrapped < b1 - 1e-12)
+            if not inside.any():
+                continue
+            run = members[inside]
+            m = len(run)
+            targets = b0 + (b1 - b0) * np.arange(1, m + 1) / (m + 1)
+            if closed:
+                targets = targets % length
+            try_run(run, targets, pts, arc)
+    return points
+
+
+def _select(dense, anchors, spacing, k):
+    """The walk at this spacing, thinned to k and evened out: [<= k, 2] points >= spacing apart."""
+    origins = []
+    pts = _greedy_walk(dense, spacing, anchors, origins)
+    protected = np.array([o[0] < 0 for o in origins], dtype=bool)
+    keep = _thin_indices(pts, k, protected)
+    return _rebalance(dense, pts[keep], [origins[i] for i in keep], spacing)
 
 
 def _largest_spacing_for(dense, anchors, k, diag):
@@ -276,14 +354,14 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
     spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
     # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
     if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-        return _thin_to(pts, k, anchors)
+        return _select(dense, anchors, spacing, k)
     needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
     if len(pts) >= k and needed <= max_scale:
         # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
-        return _thin_to(pts, k, anchors) * needed
+        return _select(dense, anchors, spacing, k) * needed
     at_limit = _greedy_walk(dense, min_spacing / max_scale * (1.0 + 2e-9), anchors)
     if len(at_limit) >= k:
-        return _thin_to(at_limit, k, anchors) * max_scale
+        return _select(dense, anchors, min_spacing / max_scale * (1.0 + 2e-9), k) * max_scale
     largest = len(at_limit)
     raise ShapeDoesNotFit(
         f"{k} robots need about {k * min_spacing:.1f} units of stroke at spacing {min_spacing:.2f}; "
