@@ -4,7 +4,7 @@ import json
 import os
 import sys
 
-from .config import SynthConfig
+from .config import LLM_MODES, STRUCTURED_MODES, SynthConfig
 from .errors import SynthesisError
 
 
@@ -31,8 +31,13 @@ def build_parser():
     p.add_argument("--temperature", type=float, default=SynthConfig.temperature)
     p.add_argument("--timeout", type=float, default=SynthConfig.timeout, help="seconds per LLM request")
     p.add_argument("--boxes", type=int, default=None, help="number of boxes to ask the LLM for")
-    p.add_argument("--structured", choices=("json_schema", "grammar", "none"), default=SynthConfig.structured,
-                   help="structured output to request from the LLM server")
+    p.add_argument("--structured", choices=STRUCTURED_MODES, default=SynthConfig.structured,
+                   help="structured output to request from the LLM server (auto: grammar where the "
+                        "server takes one, e.g. lgpf-llm-serve, else the JSON schema)")
+    p.add_argument("--llm-mode", choices=LLM_MODES, default=SynthConfig.llm_mode,
+                   help="coordinates: the LLM lists box centres (the paper); program: it writes a "
+                        "shape program of strokes and built-in shapes")
+    p.add_argument("--max-tokens", type=int, default=None, help="cap on the LLM reply length in tokens")
     p.add_argument("--template", default=None, help="prompt template YAML (default: the packaged one)")
     return p
 
@@ -51,6 +56,7 @@ def main(argv=None):
                           backend=args.backend, base_url=args.base_url, model=args.model,
                           api_key_env=args.api_key_env, temperature=args.temperature,
                           timeout=args.timeout, boxes=args.boxes, structured=args.structured,
+                          llm_mode=args.llm_mode, max_tokens=args.max_tokens,
                           template=args.template)
     except ValueError as exc:
         print(f"lgpf-synth: {exc}", file=sys.stderr)

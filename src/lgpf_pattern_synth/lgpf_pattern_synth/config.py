@@ -3,7 +3,8 @@ from dataclasses import asdict, dataclass, fields
 from typing import Optional
 
 BACKENDS = ("builtin", "openai")
-STRUCTURED_MODES = ("json_schema", "grammar", "none")
+STRUCTURED_MODES = ("json_schema", "grammar", "auto", "none")
+LLM_MODES = ("coordinates", "program")
 
 
 @dataclass
@@ -34,7 +35,13 @@ class SynthConfig:
     backoff: float = 1.0
     """Seconds before the first retry; doubles each time."""
     structured: str = "json_schema"
-    """Ask for structured output: 'json_schema' (OpenAI response_format), 'grammar' (llama.cpp) or 'none'."""
+    """Ask for structured output: 'json_schema' (OpenAI response_format), 'grammar' (llama.cpp),
+    'auto' (the grammar where the server takes one, else the JSON schema) or 'none'."""
+    llm_mode: str = "coordinates"
+    """What the LLM answers: 'coordinates' (box centres, the paper) or 'program' (a shape program
+    of strokes and built-in shapes, rendered by the built-in synthesizer; shape_program.py)."""
+    max_tokens: Optional[int] = None
+    """Cap on the length of an LLM reply in tokens (None: the server's default)."""
     boxes: Optional[int] = None
     """Number of boxes to ask the LLM for; None leaves it to the LLM (the paper's optional part)."""
     template: Optional[str] = None
@@ -54,6 +61,10 @@ class SynthConfig:
             problems.append(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
         if self.structured not in STRUCTURED_MODES:
             problems.append(f"structured must be one of {', '.join(STRUCTURED_MODES)}, got {self.structured!r}")
+        if self.llm_mode not in LLM_MODES:
+            problems.append(f"llm_mode must be one of {', '.join(LLM_MODES)}, got {self.llm_mode!r}")
+        if self.max_tokens is not None and self.max_tokens < 1:
+            problems.append(f"max_tokens must be >= 1 or None, got {self.max_tokens}")
         if not self.timeout > 0:
             problems.append(f"timeout must be > 0 seconds, got {self.timeout}")
         if self.retries < 0 or self.backoff < 0:

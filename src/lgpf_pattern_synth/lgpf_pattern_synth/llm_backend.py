@@ -1,6 +1,7 @@
 """The LLM backend: prompt -> chat -> parsed, validated box centres, asking again once when a
 reply is unusable."""
 from .errors import LLMReplyError
+from .llm_client import complete_structured
 from .parser import parse_reply
 from .prompt_template import (BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template,
                               retry_message)
@@ -15,13 +16,19 @@ def request_points(shape, client, boxes=None, structured="json_schema", template
     messages = build_messages(shape, boxes, template)
     extra = {"json_schema": BOXES_JSON_SCHEMA} if structured == "json_schema" else (
         {"grammar": BOXES_GRAMMAR} if structured == "grammar" else {})
-    reply = client.complete(messages, **extra)
+    if structured == "auto":
+        def ask(msgs):
+            return complete_structured(client, msgs, grammar=BOXES_GRAMMAR, json_schema=BOXES_JSON_SCHEMA)
+    else:
+        def ask(msgs):
+            return client.complete(msgs, **extra)
+    reply = ask(messages)
     try:
         return parse_reply(reply)
     except LLMReplyError as first:
         messages = messages + [{"role": "assistant", "content": reply},
                                retry_message(template, shape, first)]
-        second_reply = client.complete(messages, **extra)
+        second_reply = ask(messages)
         try:
             return parse_reply(second_reply)
         except LLMReplyError as second:

@@ -10,6 +10,19 @@ from .errors import LLMConnectionError, LLMReplyError
 RETRY_STATUS = {408, 409, 425, 429, 500, 502, 503, 504}
 
 
+def complete_structured(client, messages, grammar=None, json_schema=None):
+    """The reply constrained by the grammar where the server takes one (llama.cpp), else by the
+    JSON schema (OpenAI response_format), else plain: structured='auto'.
+
+    A server that rejects the grammar costs one extra request, once per client (it remembers)."""
+    unsupported = getattr(client, "unsupported", set())
+    if grammar is not None and "grammar" not in unsupported:
+        reply = client.complete(messages, grammar=grammar)
+        if "grammar" not in unsupported:
+            return reply
+    return client.complete(messages, json_schema=json_schema)
+
+
 class OpenAIChatClient:
     """POSTs {base_url}/chat/completions and returns the first choice's message content.
 

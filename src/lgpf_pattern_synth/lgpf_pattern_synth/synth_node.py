@@ -29,6 +29,9 @@ PARAMETERS = {
     "api_key_env": _DEFAULTS.api_key_env,
     "temperature": _DEFAULTS.temperature,
     "timeout": _DEFAULTS.timeout,
+    "structured": _DEFAULTS.structured,
+    "llm_mode": _DEFAULTS.llm_mode,
+    "max_tokens": 0,          # 0: the server's default (a ROS parameter cannot be None)
     "robots": _DEFAULTS.robots,
     "half_width": _DEFAULTS.half_width,
     "radius": _DEFAULTS.radius,
@@ -59,7 +62,9 @@ class SynthNode(Node):
         return SynthConfig(robots=int(p["robots"]), half_width=float(p["half_width"]),
                            radius=float(p["radius"]), backend=p["backend"], base_url=p["base_url"],
                            model=p["model"], api_key_env=p["api_key_env"],
-                           temperature=float(p["temperature"]), timeout=float(p["timeout"]))
+                           temperature=float(p["temperature"]), timeout=float(p["timeout"]),
+                           structured=p["structured"], llm_mode=p["llm_mode"],
+                           max_tokens=int(p["max_tokens"]) or None)
 
     def now(self):
         return self.get_clock().now().nanoseconds * 1e-9

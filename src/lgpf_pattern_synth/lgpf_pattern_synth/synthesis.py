@@ -63,7 +63,7 @@ def _llm_client(cfg):
     from .llm_client import OpenAIChatClient
     return OpenAIChatClient(cfg.base_url, cfg.model, api_key_env=cfg.api_key_env,
                             temperature=cfg.temperature, timeout=cfg.timeout,
-                            retries=cfg.retries, backoff=cfg.backoff)
+                            retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens)
 
 
 def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> SynthResult:
@@ -77,6 +77,11 @@ def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) 
         return SynthResult(prompt, "builtin", goals, _boxes_along(strokes_image), strokes_image, scale)
     from .llm_backend import request_points
     client = client or _llm_client(cfg)
+    if cfg.llm_mode == "program":
+        from .shape_program import request_strokes
+        strokes_image, _ = request_strokes(prompt, client, structured=cfg.structured)
+        goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg)
+        return SynthResult(prompt, cfg.backend, goals, _boxes_along(strokes_image), strokes_image, scale)
     points = request_points(prompt, client, boxes=cfg.boxes, structured=cfg.structured,
                             template_path=cfg.template)
     strokes_image = order_into_strokes(points)
