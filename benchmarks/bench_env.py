@@ -134,10 +134,12 @@ def main():
             print(f"# done K={k} B={b}", file=sys.stderr, flush=True)
 
     def fmt(x):
-        return "-" if x is None else f"{x:,.0f}"
+        if x is None:
+            return "-"
+        return f"{x:,.0f}" if x >= 100 else f"{x:.2g}"
 
     def ratio(a, c):
-        return "-" if a is None or c is None else f"{a / c:,.1f}x"
+        return "-" if a is None or c is None else f"{a / c:,.0f}x" if a / c >= 100 else f"{a / c:.1f}x"
 
     header = (f"{'K':>5} {'B':>5} | {'lgpf env-st/s':>14} {'robot-st/s':>13} | {'vmas env-st/s':>13} "
               f"{'robot-st/s':>12} {'lgpf/vmas':>9} | {'mpe2 env-st/s':>13} {'robot-st/s':>12} {'lgpf/mpe2':>9}")

@@ -50,7 +50,7 @@ def world_observations(k, rng):
     from lgpf_sim.config import WorldConfig
     from lgpf_sim.observation import observe
     from lgpf_sim.sampling import poisson_disc
-    cfg = WorldConfig(half_width=max(3.0, 0.35 * np.sqrt(k)))
+    cfg = WorldConfig(half_width=max(3.0, 0.5 * np.sqrt(k)))
     pos = poisson_disc(k, cfg.start_spacing, cfg.half_width - cfg.radius, rng)
     goals = poisson_disc(k, cfg.goal_spacing, cfg.half_width - cfg.radius, rng)
     return np.asarray(observe(pos, rng.normal(0, 0.3, pos.shape), goals, cfg.k_nearest), np.float32)

@@ -76,13 +76,15 @@ def test_large_k_paths_match_the_dense_path(monkeypatch):
     rng = np.random.default_rng(3)
     pos, vel, goals = rng.uniform(-3, 3, (2, 60, 2)), rng.normal(size=(2, 60, 2)), rng.uniform(-3, 3, (2, 45, 2))
     dense = observe(pos, vel, goals, 5)
-    monkeypatch.setattr(observation, "DENSE_LIMIT", 100)   # force the KD-tree and chunked paths
+    few_dense = observe(pos[:, :3], vel[:, :3], goals[:, :2], 5)
+    monkeypatch.setattr(observation, "DENSE_LIMIT", 1)   # force the KD-tree and chunked paths
     np.testing.assert_allclose(observe(pos, vel, goals, 5), dense, atol=1e-12)
     chunked = observe(torch.tensor(pos), torch.tensor(vel), torch.tensor(goals), 5).numpy()
     np.testing.assert_allclose(chunked, dense, atol=1e-12)
-    few = observe(pos[:, :3], vel[:, :3], goals[:, :2], 5)   # padding on the large-K paths too
-    monkeypatch.setattr(observation, "DENSE_LIMIT", 1 << 22)
-    np.testing.assert_allclose(few, observe(pos[:, :3], vel[:, :3], goals[:, :2], 5))
+    # padding (3 robots, 2 goals, k = 5) on the large-K paths too
+    np.testing.assert_allclose(observe(pos[:, :3], vel[:, :3], goals[:, :2], 5), few_dense)
+    few_torch = observe(*(torch.tensor(a[:, :n]) for a, n in ((pos, 3), (vel, 3), (goals, 2))), 5)
+    np.testing.assert_allclose(few_torch.numpy(), few_dense)
 
 
 def test_reward_hand_case_uses_nearest_robot_per_goal_and_inclusive_2r():

@@ -208,6 +208,7 @@ class TrajectoryRecorder:
         self.rows: dict[int, np.ndarray] = {}
         self.last_step = -1
         self.segments: list[Segment] = []
+        self.total_shapes: int | None = None    # shapes in the prompt's chain, when known
 
     def on_pose(self, i: int, stamp: float, x: float, y: float) -> None:
         step = int(round(stamp / self.dt))
@@ -276,8 +277,8 @@ def draw_frame(goals, pos, caption: str, half_width: float, radius: float, size:
 def _caption(recorder, k, t, pos, radius):
     seg = recorder.segments[k]
     done = completion_rate(pos, seg.goals, radius) if len(seg.goals) else 0.0
-    return (f"shape {k + 1}/{len(recorder.segments)} {seg.label!r}   t = {t * recorder.dt:5.1f} s   "
-            f"completion {done:.2f}")
+    shapes = recorder.total_shapes or len(recorder.segments)
+    return f"shape {k + 1}/{shapes} {seg.label!r}   t = {t * recorder.dt:5.1f} s   completion {done:.2f}"
 
 
 def write_recording(recorder: TrajectoryRecorder, path: Path, half_width: float, radius: float,
@@ -477,6 +478,7 @@ def main(argv=None) -> int:
     import rclpy
     procs = ProcessSet(log_dir, env)
     recorder = TrajectoryRecorder(robots, dt)
+    recorder.total_shapes = len(labels)
     status, reason = 1, "timeout"
     interrupted = False
     from rclpy.signals import SignalHandlerOptions

@@ -22,15 +22,19 @@ def obs_dim(k: int) -> int:
     return 4 + 4 * k
 
 
-def _nearest_relative(points, pos, dist, k, exclude_self):
-    """Relative positions [..., K, k, 2] of the k nearest points to each robot, zero padded."""
+def _nearest_relative(points, pos, dist, k, exclude_self, self_masked=False):
+    """Relative positions [..., K, k, 2] of the k nearest points to each robot, zero padded.
+
+    exclude_self: points are the robots themselves; their own entries are masked with +inf here
+    (dist square) or already are (self_masked, for a block of rows against all robots).
+    """
     n_points = points.shape[-2]
     available = n_points - 1 if exclude_self else n_points
     take = min(k, max(available, 0))
     lead = pos.shape[:-1]
     if take == 0:
         return zeros_like_shape(pos, (*lead, k, 2))
-    if exclude_self:
+    if exclude_self and not self_masked:
         dist = dist + eye_mask_inf(dist, n_points)
     index = smallest_k(dist, take)
     rel = gather_points(points, index) - pos[..., :, None, :]
@@ -67,30 +71,49 @@ def _nearest_relative_kdtree(points, pos, k, exclude_self):
     return out
 
 
-def _nearest_relative_chunked(points, pos, k, exclude_self, chunk):
-    """torch path of _nearest_relative for large K: dense distances, a chunk of robots at a time."""
+def mask_own_entries(robot_dist_rows, first_row: int):
+    """Set each robot's distance to itself to +inf in a block [..., rows, K] starting at first_row."""
+    import torch
+
+    rows = robot_dist_rows.shape[-2]
+    local = torch.arange(rows, device=robot_dist_rows.device)
+    robot_dist_rows[..., local, local + first_row] = float("inf")
+    return robot_dist_rows
+
+
+def observe_rows(pos_rows, vel_rows, all_pos, goals, k: int, goal_dist_rows, robot_dist_rows):
+    """Observations [..., rows, D] of a block of robots, from its precomputed distance rows.
+
+    goal_dist_rows [..., rows, G]; robot_dist_rows [..., rows, K] against all robots, with each
+    robot's own entry already +inf (mask_own_entries). The large-K paths work block by block.
+    """
+    lead = pos_rows.shape[:-1]
+    goal_rel = _nearest_relative(goals, pos_rows, goal_dist_rows, k, exclude_self=False)
+    robot_rel = _nearest_relative(all_pos, pos_rows, robot_dist_rows, k, exclude_self=True, self_masked=True)
+    return concat([vel_rows, pos_rows, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
+
+
+def row_chunk(batch: int, n_points: int) -> int:
+    """How many robots' distance rows fit in DENSE_LIMIT entries at once."""
+    return max(1, DENSE_LIMIT // max(1, batch * n_points))
+
+
+def _observe_chunked(pos, vel, goals, k):
+    """torch path of observe for large K: dense distances, a block of robots at a time."""
+    batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
+    chunk = row_chunk(batch, max(pos.shape[-2], goals.shape[-2]))
     parts = []
-    n_robots = pos.shape[-2]
-    for start in range(0, n_robots, chunk):
-        stop = min(start + chunk, n_robots)
-        pos_chunk = pos[..., start:stop, :]
-        dist = pairwise_distances(pos_chunk, points)
-        n_points = points.shape[-2]
-        available = n_points - 1 if exclude_self else n_points
-        take = min(k, max(available, 0))
-        if take == 0:
-            parts.append(zeros_like_shape(pos, (*pos_chunk.shape[:-1], k, 2)))
-            continue
-        if exclude_self:
-            import torch
-            rows = torch.arange(start, stop, device=pos.device)
-            dist[..., torch.arange(stop - start, device=pos.device), rows] = float("inf")
-        index = smallest_k(dist, take)
-        rel = gather_points(points, index) - pos_chunk[..., :, None, :]
-        if take < k:
-            rel = concat([rel, zeros_like_shape(pos, (*pos_chunk.shape[:-1], k - take, 2))], axis=-2)
-        parts.append(rel)
-    return concat(parts, axis=-3)
+    for start in range(0, pos.shape[-2], chunk):
+        rows = slice(start, start + chunk)
+        robot_dist = mask_own_entries(pairwise_distances(pos[..., rows, :], pos), start)
+        parts.append(observe_rows(pos[..., rows, :], vel[..., rows, :], pos, goals, k,
+                                  pairwise_distances(pos[..., rows, :], goals), robot_dist))
+    return concat(parts, axis=-2)
+
+
+def _is_large(pos, goals) -> bool:
+    batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
+    return batch * pos.shape[-2] * max(pos.shape[-2], goals.shape[-2]) > DENSE_LIMIT
 
 
 def nearest_relative(points, pos, k: int, exclude_self: bool, dist=None):
@@ -103,11 +126,8 @@ def nearest_relative(points, pos, k: int, exclude_self: bool, dist=None):
         return _nearest_relative(points, pos, dist, k, exclude_self)
     batch = int(np.prod(pos.shape[:-2], dtype=np.int64)) if pos.ndim > 2 else 1
     entries = batch * pos.shape[-2] * points.shape[-2]
-    if entries <= DENSE_LIMIT:
+    if entries <= DENSE_LIMIT or is_torch(pos):
         return _nearest_relative(points, pos, pairwise_distances(pos, points), k, exclude_self)
-    if is_torch(pos):
-        chunk = max(1, DENSE_LIMIT // max(1, batch * points.shape[-2]))
-        return _nearest_relative_chunked(points, pos, k, exclude_self, chunk)
     return _nearest_relative_kdtree(points, pos, k, exclude_self)
 
 
@@ -122,6 +142,8 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None):
                          f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
     if k < 0:
         raise ValueError(f"k must be >= 0, got {k}")
+    if is_torch(pos) and goal_dist is None and robot_dist is None and _is_large(pos, goals):
+        return _observe_chunked(pos, vel, goals, k)
     lead = pos.shape[:-1]
     goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist)
     robot_rel = nearest_relative(pos, pos, k, exclude_self=True, dist=robot_dist)

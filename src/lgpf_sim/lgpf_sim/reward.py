@@ -9,13 +9,17 @@ from __future__ import annotations
 from .array_backend import eye_mask_inf, pairwise_distances
 
 
+def formation_reward_from_terms(nearest_robot_to_goal, pairs_within_2r, alpha: float):
+    """Reward [...] from each goal's nearest-robot distance [..., G] and the pair count [...] within 2R."""
+    return -nearest_robot_to_goal.sum(-1) - alpha * pairs_within_2r
+
+
 def formation_reward_from_distances(goal_dist, robot_dist, radius: float, alpha: float):
     """Reward [...] from robot-goal distances [..., K, G] and robot-robot distances [..., K, K]."""
     nearest = goal_dist.min(-2)
-    r_p = -(nearest.values if hasattr(nearest, "values") else nearest).sum(-1)   # torch returns (values, indices)
+    nearest = nearest.values if hasattr(nearest, "values") else nearest   # torch returns (values, indices)
     close = (robot_dist + eye_mask_inf(robot_dist, robot_dist.shape[-1])) <= 2 * radius
-    r_c = -0.5 * close.sum((-2, -1))
-    return r_p + alpha * r_c
+    return formation_reward_from_terms(nearest, 0.5 * close.sum((-2, -1)), alpha)
 
 
 def formation_reward(pos, goals, radius: float, alpha: float = 1.0):

@@ -14,8 +14,8 @@ import torch
 
 from .config import WorldConfig
 from .dynamics import actions_to_offset, mpe_step
-from .observation import DENSE_LIMIT, observe
-from .reward import formation_reward_from_distances
+from .observation import DENSE_LIMIT, mask_own_entries, observe, observe_rows, row_chunk
+from .reward import formation_reward_from_terms
 from .sampling import poisson_disc
 
 GoalSampler = Callable[[int, int, np.random.Generator], np.ndarray]
@@ -190,9 +190,11 @@ class VecFormationEnv:
             robot_dist.diagonal(dim1=1, dim2=2).fill_(float("inf"))
             next_obs = observe(self.positions, self.velocities, self.goals, cfg.k_nearest,
                                goal_dist=goal_dist, robot_dist=robot_dist)
-            reward = formation_reward_from_distances(goal_dist, robot_dist, cfg.radius, cfg.alpha)
             nearest_robot_to_goal = goal_dist.min(dim=1).values
-            collisions = (robot_dist < 2 * cfg.radius).sum((1, 2)) // 2
+            # ordered pairs count twice: the 1/2 of eq. (9)
+            within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
+            reward = formation_reward_from_terms(nearest_robot_to_goal, within, cfg.alpha)
+            collisions = torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2)) // 2
         else:
             next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
         completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
@@ -206,23 +208,27 @@ class VecFormationEnv:
         return next_obs, reward, done, info
 
     def _large_step_terms(self):
-        """Reward, observation and counts for large K without [B, K, K] matrices."""
+        """Observation, reward and counts for large K in one pass over blocks of robots, without
+        [B, K, K] matrices: each block's distance rows serve its observations, the goals' nearest
+        robots (a running minimum) and the pair counts."""
         cfg = self.cfg
-        next_obs = self.observe()
         b, k = self.num_envs, self.num_robots
-        chunk = max(1, DENSE_LIMIT // max(1, b * k))
-        goal_min = []
+        chunk = row_chunk(b, max(k, self.goals.shape[1]))
+        nearest_robot_to_goal = torch.full((b, self.goals.shape[1]), float("inf"), dtype=self.dtype,
+                                           device=self.device)
         within = torch.zeros(b, dtype=torch.long, device=self.device)   # d <= 2R, for r_c
         closer = torch.zeros(b, dtype=torch.long, device=self.device)   # d < 2R, for the metric
+        parts = []
         for start in range(0, k, chunk):
-            rows = slice(start, min(start + chunk, k))
-            goal_min.append(torch.cdist(self.goals[:, rows], self.positions).min(dim=2).values)
-            d = torch.cdist(self.positions[:, rows], self.positions)
-            idx = torch.arange(rows.start, rows.stop, device=self.device)
-            d[:, idx - rows.start, idx] = float("inf")
-            within += (d <= 2 * cfg.radius).sum((1, 2))
-            closer += (d < 2 * cfg.radius).sum((1, 2))
-        nearest_robot_to_goal = torch.cat(goal_min, dim=1)
+            rows = slice(start, start + chunk)
+            pos_rows = self.positions[:, rows]
+            goal_dist = torch.cdist(pos_rows, self.goals)
+            robot_dist = mask_own_entries(torch.cdist(pos_rows, self.positions), start)
+            parts.append(observe_rows(pos_rows, self.velocities[:, rows], self.positions, self.goals,
+                                      cfg.k_nearest, goal_dist, robot_dist))
+            nearest_robot_to_goal = torch.minimum(nearest_robot_to_goal, goal_dist.min(dim=1).values)
+            within += torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2))
+            closer += torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2))
         # ordered pairs were counted twice, hence the 1/2 of eq. (9)
-        reward = -nearest_robot_to_goal.sum(1) + cfg.alpha * (-0.5 * within)
-        return next_obs, reward, nearest_robot_to_goal, closer // 2
+        reward = formation_reward_from_terms(nearest_robot_to_goal, 0.5 * within, cfg.alpha)
+        return torch.cat(parts, dim=1), reward, nearest_robot_to_goal, closer // 2

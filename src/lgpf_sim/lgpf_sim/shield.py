@@ -1,0 +1,249 @@
+"""A safety shield between the policy and the robots: the smallest change to each robot's velocity
+offset u in [-1, 1]^2 that keeps every pair of robots at least 2R apart under the MPE double
+integrator (a discrete-time control-barrier-function QP per robot, solved with OSQP).
+
+The barrier, for a pair (i, j) with p = p_i - p_j, distance d, unit normal n = p / d, closing speed
+c = -n . (v_i - v_j) and gap s = d - 2R - margin. After one MPE step (a = 1 - damping,
+g = sensitivity dt / mass) the closing speed is c+ = a c - g n . (u_i - u_j) and the separation along
+n is n . p+ = d - dt c+ (<= |p+|: the projection is a lower bound on the true distance). If from
+there both robots brake along n with unit authority (u = +-n, inside the box for any n), the
+separation shrinks by a further D(c+) = dt sum_k max(c_k, 0), c_k = a c_{k-1} - 2g. So the pair can
+always still stop 2R + margin apart when F(c+) = dt c+ + D(c+) <= s, that is when
+c+ <= c_max(s) = F^-1(s) -- a half-plane in u, exact for the dynamics, not a linearisation:
+
+    g n . (u_i - u_j) >= a c - c_max(s) =: g b.
+
+Reciprocal split (decentralizable): robot i takes n . u_i >= rho b and j takes -n . u_j >= rho b with
+rho = 1/2; against a robot that does not cooperate (holds still, no fresh command) the other takes
+the whole of it (rho = 1). The set is invariant: if the condition held at the last step, braking
+(n . u_i = 1) satisfies this step's half-plane, so the QP stays feasible for a pair. Crowds can make
+a robot's half-planes conflict: a slack variable, penalised much more than the change of u, then
+keeps the QP solvable and the violation as small as it can be (counted in ``stats``).
+
+Each robot needs only neighbours within ``sensing_radius``: beyond 2R + margin + F(c_peak), with
+c_peak the largest closing speed the dynamics reach, a half-plane can never bind. ``filter`` runs
+every robot's QP from its own neighbourhood (one block-diagonal OSQP call, identical to K separate
+solves); ``filter_one`` is the same computation for one robot, as a robot or a bridge would run it.
+Commands that already satisfy every half-plane are returned unchanged, bit for bit.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import sparse
+from scipy.spatial import cKDTree
+
+from .config import WorldConfig
+
+
+class ShieldError(ValueError):
+    """The shield was given inputs it cannot filter (wrong shapes, non-finite states)."""
+
+
+def braking_table(cfg: WorldConfig, top: float, brakers: float = 2, points: int = 4001):
+    """(c, F(c)) on a grid c in [0, top]: F(c) = dt c + dt sum_k max(c_k, 0), c_k = a c_{k-1} - brakers g,
+    the separation two robots closing at speed c after this step lose until they have stopped
+    closing, with `brakers` of them (2, or 1 against a robot that does not cooperate) braking."""
+    a, g, dt = 1.0 - cfg.damping, cfg.velocity_gain, cfg.dt
+    c = np.linspace(0.0, top, points)
+    travelled = dt * c
+    speed = c.copy()
+    for _ in range(10_000):
+        speed = a * speed - brakers * g
+        if not np.any(speed > 0):
+            break
+        travelled = travelled + dt * np.maximum(speed, 0.0)
+    return c, travelled
+
+
+class SafetyShield:
+    """Filters velocity offsets so that no two robots come closer than 2R (see the module docstring).
+
+    cfg: the world (radius, dt, damping, mass, sensitivity). margin: extra distance kept beyond 2R
+    (world units; default R / 10, absorbs the turn of n between steps and solver tolerance).
+    sensing_radius: neighbours farther than this are ignored (default: the smallest radius beyond
+    which no half-plane can bind). responsibility: each robot's share of a pair's avoidance when both
+    cooperate (1/2 = reciprocal). slack_weight: cost per unit of half-plane violation (an exact
+    penalty: far above any multiplier of the QP, so a feasible QP is solved without violation).
+    """
+
+    def __init__(self, cfg: WorldConfig | None = None, margin: float | None = None,
+                 sensing_radius: float | None = None, responsibility: float = 0.5,
+                 slack_weight: float = 1e3, brake_share: float = 1.0):
+        self.cfg = cfg or WorldConfig()
+        r = self.cfg.radius
+        self.margin = 0.1 * r if margin is None else float(margin)
+        if not (math.isfinite(self.margin) and self.margin >= 0):
+            raise ShieldError(f"shield margin must be a finite distance >= 0, got {margin!r}")
+        if not (0.0 < responsibility <= 1.0):
+            raise ShieldError(f"shield responsibility must lie in (0, 1], got {responsibility!r}")
+        if not slack_weight > 0:
+            raise ShieldError(f"shield slack_weight must be > 0, got {slack_weight!r}")
+        self.responsibility = float(responsibility)
+        self.slack_weight = float(slack_weight)
+        self.a = 1.0 - self.cfg.damping
+        self.g = self.cfg.velocity_gain
+        # fastest closing speed after a step: both at terminal speed on the diagonal, head on, full push
+        v_max = math.sqrt(2.0) * self.cfg.terminal_speed
+        self.c_peak = self.a * 2 * v_max + 2 * math.sqrt(2.0) * self.g
+        self.brake_share = float(brake_share)
+        self._c, self._F = braking_table(self.cfg, top=4.0 * self.c_peak, brakers=2 * brake_share)
+        self._c1, self._F1 = braking_table(self.cfg, top=4.0 * self.c_peak, brakers=brake_share)
+        # + R: headroom for measured velocities a little above the model's (tracked real robots)
+        reach = 3 * r + self.margin + float(np.interp(self.c_peak, self._c1, self._F1))
+        self.min_sensing_radius = reach
+        self.sensing_radius = reach if sensing_radius is None else float(sensing_radius)
+        if not (math.isfinite(self.sensing_radius) and self.sensing_radius > 2 * r):
+            raise ShieldError(f"shield sensing_radius must exceed 2R = {2 * r:g}, got {sensing_radius!r}")
+        self.reset()
+
+    # ---- bookkeeping ------------------------------------------------------------------------------
+    def reset(self, starts=None, goals=None) -> None:
+        """Start a new episode: clears the counters in ``stats``."""
+        self.stats = {"steps": 0, "robots_changed": 0, "infeasible": 0, "max_violation": 0.0,
+                      "max_change": 0.0}
+
+    def closing_speed_limit(self, gap, both_brake=True):
+        """c_max(gap) = F^-1(gap): the largest closing speed after this step from which the pair can
+        still stop with `gap` to spare (both braking, or only one). Negative gaps (already too close)
+        ask for an opening speed that restores the gap in one step."""
+        gap = np.asarray(gap, dtype=np.float64)
+        both = np.interp(gap, self._F, self._c)
+        one = np.interp(gap, self._F1, self._c1)
+        return np.where(gap > 0, np.where(both_brake, both, one), gap / self.cfg.dt)
+
+    # ---- the half-planes ----------------------------------------------------------------------------
+    def _pair_terms(self, p_rel, v_rel):
+        """n [m, 2], closing speed c [m] and gap [m] for relative positions p_i - p_j and velocities."""
+        d = np.linalg.norm(p_rel, axis=1)
+        # coincident robots have no direction: any fixed one keeps the constraint pair consistent
+        n = np.where(d[:, None] > 1e-12, p_rel / np.maximum(d, 1e-12)[:, None], np.array([1.0, 0.0]))
+        c = -(n * v_rel).sum(axis=1)
+        return n, c, d - 2 * self.cfg.radius - self.margin
+
+    def _bound(self, c, gap, other_cooperates):
+        """Right-hand side of the robot's row n . u >= bound: its share of b = (a c - c_max) / g."""
+        b = (self.a * c - self.closing_speed_limit(gap, other_cooperates)) / self.g
+        return np.where(other_cooperates, self.responsibility, 1.0) * b
+
+    def half_planes(self, pos_i, vel_i, neighbor_pos, neighbor_vel, neighbor_cooperative=None):
+        """Robot i's half-planes {u : normals @ u >= bounds} from its neighbours' relative states.
+
+        pos_i, vel_i [2]; neighbor_pos, neighbor_vel [m, 2]; neighbor_cooperative bool [m] (default
+        all): a neighbour that does not run a shield leaves robot i the whole of the avoidance."""
+        neighbor_pos = np.asarray(neighbor_pos, dtype=np.float64).reshape(-1, 2)
+        neighbor_vel = np.asarray(neighbor_vel, dtype=np.float64).reshape(-1, 2)
+        n, c, gap = self._pair_terms(np.asarray(pos_i, dtype=np.float64)[None] - neighbor_pos,
+                                     np.asarray(vel_i, dtype=np.float64)[None] - neighbor_vel)
+        coop = (np.ones(len(n), bool) if neighbor_cooperative is None
+                else np.asarray(neighbor_cooperative, dtype=bool).reshape(-1))
+        return n, self._bound(c, gap, coop)
+
+    # ---- filtering ----------------------------------------------------------------------------------
+    def filter(self, pos, vel, u, cooperative=None) -> np.ndarray:
+        """Safe offsets [K, 2] for all robots, each from its own neighbours within sensing_radius.
+
+        pos, vel, u [K, 2]; cooperative bool [K] (default all): robots that are not (no fresh command,
+        held still) keep their u and count as non-cooperating obstacles for the others."""
+        pos, vel, u = (self._check(name, x) for name, x in (("pos", pos), ("vel", vel), ("u", u)))
+        if not (pos.shape == vel.shape == u.shape):
+            raise ShieldError(f"pos, vel and u must all be [K, 2], got {pos.shape}, {vel.shape}, {u.shape}")
+        k = len(pos)
+        coop = np.ones(k, bool) if cooperative is None else np.asarray(cooperative, dtype=bool).reshape(k)
+        u_nom = np.clip(u, -1.0, 1.0)
+        self.stats["steps"] += 1
+        if k < 2:
+            return u_nom
+        pairs = cKDTree(pos).query_pairs(self.sensing_radius, output_type="ndarray")
+        if len(pairs) == 0:
+            return u_nom
+        i, j = pairs[:, 0], pairs[:, 1]
+        n, c, gap = self._pair_terms(pos[i] - pos[j], vel[i] - vel[j])
+        # each pair gives robot i the row n . u_i >= rho b and robot j the row -n . u_j >= rho b
+        robot = np.concatenate([i, j])
+        other = np.concatenate([j, i])
+        normal = np.concatenate([n, -n])
+        bound = self._bound(np.concatenate([c, c]), np.concatenate([gap, gap]), coop[other])
+        keep = coop[robot]
+        robot, normal, bound = robot[keep], normal[keep], bound[keep]
+        violated = bound - (normal * u_nom[robot]).sum(axis=1) > 0
+        if not violated.any():
+            return u_nom
+        # only robots with a violated row are solved; their other rows come along
+        changed = np.unique(robot[violated])
+        rows = np.isin(robot, changed)
+        u_safe = u_nom.copy()
+        u_safe[changed] = self._solve(changed, robot[rows], normal[rows], bound[rows], u_nom)
+        self.stats["robots_changed"] += len(changed)
+        self.stats["max_change"] = max(self.stats["max_change"],
+                                       float(np.abs(u_safe[changed] - u_nom[changed]).max()))
+        return u_safe
+
+    def filter_one(self, pos_i, vel_i, u_i, neighbor_pos, neighbor_vel, neighbor_cooperative=None) -> np.ndarray:
+        """One robot's safe offset [2] from its own state and its neighbours' (what each robot, or a
+        bridge handling one robot's command, runs). Neighbours beyond sensing_radius are ignored."""
+        pos_i = np.asarray(pos_i, dtype=np.float64).reshape(2)
+        u_nom = np.clip(np.asarray(u_i, dtype=np.float64).reshape(1, 2), -1.0, 1.0)
+        neighbor_pos = np.asarray(neighbor_pos, dtype=np.float64).reshape(-1, 2)
+        near = np.linalg.norm(neighbor_pos - pos_i, axis=1) <= self.sensing_radius
+        coop = None if neighbor_cooperative is None else np.asarray(neighbor_cooperative, bool).reshape(-1)[near]
+        normal, bound = self.half_planes(pos_i, vel_i, neighbor_pos[near],
+                                         np.asarray(neighbor_vel, dtype=np.float64).reshape(-1, 2)[near], coop)
+        self.stats["steps"] += 1
+        if len(bound) == 0 or np.all(normal @ u_nom[0] >= bound):
+            return u_nom[0]
+        self.stats["robots_changed"] += 1
+        out = self._solve(np.array([0]), np.zeros(len(bound), int), normal, bound, u_nom)[0]
+        self.stats["max_change"] = max(self.stats["max_change"], float(np.abs(out - u_nom[0]).max()))
+        return out
+
+    def _solve(self, robots, row_robot, normal, bound, u_nom) -> np.ndarray:
+        """The per-robot QPs  min |u - u_nom|^2 / 2 + w t  s.t. normal . u + t >= bound, t >= 0,
+        u in [-1, 1]^2, stacked block-diagonally (variables [u_x, u_y, t] per robot) in one OSQP call."""
+        import osqp
+
+        m = len(robots)
+        slot = np.full(int(robots.max()) + 1, -1)
+        slot[robots] = np.arange(m)
+        r = slot[row_robot]
+        nrows = len(bound)
+        P = sparse.diags(np.tile([1.0, 1.0, 0.0], m), format="csc")
+        q = np.tile([0.0, 0.0, self.slack_weight], m)
+        q[0::3], q[1::3] = -u_nom[robots, 0], -u_nom[robots, 1]
+        # rows: half-planes, then box on u and t >= 0 as identity rows
+        cols = np.concatenate([3 * r, 3 * r + 1, 3 * r + 2])
+        data = np.concatenate([normal[:, 0], normal[:, 1], np.ones(nrows)])
+        row_idx = np.tile(np.arange(nrows), 3)
+        A = sparse.vstack([sparse.csc_matrix((data, (row_idx, cols)), shape=(nrows, 3 * m)),
+                           sparse.identity(3 * m, format="csc")], format="csc")
+        lower = np.concatenate([bound, np.tile([-1.0, -1.0, 0.0], m)])
+        upper = np.concatenate([np.full(nrows, np.inf), np.tile([1.0, 1.0, np.inf], m)])
+        solver = osqp.OSQP()
+        solver.setup(P, q, A, lower, upper, verbose=False, eps_abs=1e-5, eps_rel=1e-5, polishing=True,
+                     max_iter=20000)
+        result = solver.solve(raise_error=False)
+        x = result.x
+        if x is None or not np.all(np.isfinite(x)):
+            # the solver gave up (never seen in tests): brake along the summed normals, the safe default
+            self.stats["infeasible"] += m
+            push = np.zeros((m, 2))
+            np.add.at(push, r, normal)
+            norm = np.linalg.norm(push, axis=1, keepdims=True)
+            return np.clip(np.where(norm > 0, push / np.maximum(norm, 1e-12), u_nom[robots]), -1, 1)
+        u = np.clip(x.reshape(m, 3)[:, :2], -1.0, 1.0)
+        violation = bound - (normal * u[r]).sum(axis=1)
+        worst = float(violation.max(initial=0.0))
+        if worst > 1e-6:
+            self.stats["infeasible"] += int(len(np.unique(r[violation > 1e-6])))
+        self.stats["max_violation"] = max(self.stats["max_violation"], worst)
+        return u
+
+    @staticmethod
+    def _check(name, x) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != 2:
+            raise ShieldError(f"{name} must be [K, 2], got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ShieldError(f"{name} holds non-finite values; the shield needs finite states and commands")
+        return x
