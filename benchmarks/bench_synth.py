@@ -1,7 +1,8 @@
 """Synthesis time per shape for the built-in backend at K = 10, 30, 100, 1000.
 
-Each cell is the median wall time of synthesize(prompt, cfg) over --repeats calls (after one
-warm-up call), in milliseconds. The arena grows with K where the default (half-width 3.0) is too
+Each cell is the median and the minimum wall time of synthesize(prompt, cfg) over --repeats
+calls (after the warm-up call that finds the arena), in milliseconds; on a shared machine the
+minimum is the steadier figure. The arena grows with K where the default (half-width 3.0) is too
 small for K robots at 3R spacing: the half-width used is the smallest of 3.0 * 1.25^n that fits,
 printed next to the time.
 
@@ -33,11 +34,11 @@ def arena_for(prompt, k):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robots", type=int, nargs="+", default=[10, 30, 100, 1000])
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--prompts", nargs="+", default=PROMPTS)
     args = p.parse_args(argv)
-    header = f"{'shape':<22}" + "".join(f"{'K=' + str(k):>22}" for k in args.robots)
-    print("builtin backend: median ms per synthesize() call (arena half-width used)")
+    header = f"{'shape':<22}" + "".join(f"{'K=' + str(k):>26}" for k in args.robots)
+    print("builtin backend: median / min ms per synthesize() call (arena half-width used)")
     print(header)
     print("-" * len(header))
     for prompt in args.prompts:
@@ -50,8 +51,8 @@ def main(argv=None):
                 start = time.perf_counter()
                 synthesize(prompt, cfg)
                 times.append(time.perf_counter() - start)
-            cells.append(f"{1000 * statistics.median(times):9.1f} ms (hw {half_width:5.1f})")
-        print(f"{prompt:<22}" + "".join(f"{c:>22}" for c in cells), flush=True)
+            cells.append(f"{1000 * statistics.median(times):6.1f} /{1000 * min(times):6.1f} (hw {half_width:5.1f})")
+        print(f"{prompt:<22}" + "".join(f"{c:>26}" for c in cells), flush=True)
 
 
 if __name__ == "__main__":

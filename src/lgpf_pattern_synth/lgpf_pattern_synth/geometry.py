@@ -1,5 +1,6 @@
 """Shape geometry: image -> world mapping, ordering loose points into strokes, and resampling
 a set of strokes to exactly K goals spread evenly along them with a minimum spacing."""
+import bisect
 import math
 
 import numpy as np
@@ -188,11 +189,18 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None):
     # Where a candidate is blocked (a crossing, a tight curve), step on by a small fraction.
     scan = spacing / 32.0
     for index, (pts, arc) in enumerate(dense):
-        total = arc[-1]
-        xs, ys = pts[:, 0], pts[:, 1]
+        # Plain lists and bisect: this loop runs thousands of times per walk, and np.interp on
+        # one scalar costs more than the rest of the iteration together.
+        arcs, xs, ys = arc.tolist(), pts[:, 0].tolist(), pts[:, 1].tolist()
+        total, last = arcs[-1], len(arcs) - 1
         pos = 0.0
         while pos <= total + 1e-12:
-            p = (float(np.interp(pos, arc, xs)), float(np.interp(pos, arc, ys)))
+            j = min(max(bisect.bisect_right(arcs, pos), 1), last) if last else 0
+            if last:
+                t = min(1.0, max(0.0, (pos - arcs[j - 1]) / (arcs[j] - arcs[j - 1])))
+                p = (xs[j - 1] + t * (xs[j] - xs[j - 1]), ys[j - 1] + t * (ys[j] - ys[j - 1]))
+            else:
+                p = (xs[0], ys[0])
             if free(p):
                 keep(p)
                 if origins is not None:
