@@ -1,7 +1,8 @@
-# As pic_k10.yaml with minibatch 256 (4.5x cheaper updates than 1024 on this CPU) and 32 transitions per update.
+# PIC (the paper's critic) at K = 10 robots: the shipped pic_k10 actor. Minibatch 256 (an update costs
+# 1/4 of the authors' 1024 here: 1500 vs 390 updates per CPU-minute) and 32 new transitions per update.
 # Reward: the paper's r = r_p + alpha r_c (eq. 7-9) plus a training-only bonus of +1 per goal whose
 # nearest robot is closer than R (without it training sits on a plateau of robots parked between goals).
-# The paper's reward alone: config/train/pic_k10_paper.yaml.
+# The paper's reward alone: config/train/pic_k10_paper.yaml; the authors' batch: pic_k10_b1024.yaml.
 exp_name: pic_k10_b256
 robots: 10
 critic: pic

@@ -1,7 +1,4 @@
-# Reference: the paper's reward only (r = r_p + alpha r_c, eq. 7-9), otherwise as pic_k10.yaml.
-# Reward: the paper's r = r_p + alpha r_c (eq. 7-9) plus a training-only bonus of +1 per goal whose
-# nearest robot is closer than R (without it training sits on a plateau of robots parked between goals).
-# The paper's reward alone: config/train/pic_k10_paper.yaml.
+# Reference: the paper's reward only (r = r_p + alpha r_c, eq. 7-9), otherwise as pic_k10_b256.yaml.
 exp_name: pic_k10_paper
 robots: 10
 critic: pic
@@ -10,14 +7,14 @@ world: {}                 # lgpf_sim WorldConfig defaults: half_width 3, R 0.15,
 shape_fraction: 0.5       # half of the goal sets are built-in shapes of lgpf_pattern_synth
 coverage_bonus: 0.0
 reward_scale: 0.1
-batch_size: 1024
+batch_size: 256
 gamma: 0.95
 tau: 0.01
 actor_lr: 0.01
 critic_lr: 0.01
 buffer_size: 300000
 learning_starts: 20000
-transitions_per_update: 64
+transitions_per_update: 32
 total_env_steps: 3000000
 eval_every_updates: 1000
 eval_episodes: 32

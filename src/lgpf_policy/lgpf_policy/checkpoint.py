@@ -33,6 +33,21 @@ def shipped_checkpoints() -> list[str]:
     return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
 
 
+def default_checkpoint(robots: int | None = None, kind: str = "pic") -> str:
+    """The shipped <kind>_* checkpoint for K robots: <kind>_k<K> when shipped, else the one trained
+    at the nearest robot count (the PIC actor by default; 'maddpg' for the baseline)."""
+    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")]
+    if not names:
+        raise CheckpointError(f"no shipped {kind} checkpoint in {CHECKPOINT_DIR}")
+    if robots is None or f"{kind}_k{robots}" in names:
+        return f"{kind}_k{robots}" if robots is not None else (f"{kind}_k10" if f"{kind}_k10" in names else names[0])
+
+    def gap(name):
+        trained = load_training_info(name).get("spec", {}).get("trained_robots") or [0]
+        return min(abs(int(t) - robots) for t in trained)
+    return min(names, key=gap)
+
+
 def resolve_checkpoint(path_or_name: str | os.PathLike) -> Path:
     """A path to a .npz, the same path without the suffix, or the name of a shipped checkpoint."""
     p = Path(path_or_name)

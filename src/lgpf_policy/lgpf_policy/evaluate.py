@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checkpoint import CheckpointError, load_training_info, resolve_checkpoint, shipped_checkpoints
+from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
 
 METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
 HEADERS = {"completion": "completion", "collisions": "collisions",
@@ -44,19 +44,11 @@ def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
     else the <kind>_* checkpoint trained at the nearest robot count."""
     if kind in overrides:
         return overrides[kind]
-    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")]
-    if f"{kind}_k{robots}" in names:
-        return f"{kind}_k{robots}"
-    best, best_gap = None, None
-    for n in names:
-        trained = load_training_info(n).get("spec", {}).get("trained_robots") or [0]
-        gap = min(abs(int(t) - robots) for t in trained)
-        if best_gap is None or gap < best_gap:
-            best, best_gap = n, gap
-    if best is None:
+    try:
+        return default_checkpoint(robots, kind)
+    except CheckpointError:
         raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {kind}_k*.npz in "
-                              f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH")
-    return best
+                              f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
 
 
 class ShieldedController:
@@ -232,10 +224,6 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
     for t in range(len(trajectory)):
         img = Image.new("RGB", (size, size + 18), "white")
         d = ImageDraw.Draw(img)
-        for g in goals:
-            x, y = px(g)
-            d.line([x - 4, y - 4, x + 4, y + 4], fill=(0, 150, 0))
-            d.line([x - 4, y + 4, x + 4, y - 4], fill=(0, 150, 0))
         pos = trajectory[t]
         dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 1e9
         hit = (dist < 2 * R).any(axis=1)
@@ -243,6 +231,10 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
             x, y = px(p)
             r = R * scale
             d.ellipse([x - r, y - r, x + r, y + r], outline=(0, 0, 0), fill=(220, 40, 40) if h else (60, 110, 220))
+        for g in goals:  # drawn over the robots so covered goals stay visible
+            x, y = px(g)
+            d.line([x - 4, y - 4, x + 4, y + 4], fill=(0, 160, 0), width=2)
+            d.line([x - 4, y + 4, x + 4, y - 4], fill=(0, 160, 0), width=2)
         d.text((4, size + 3), f"{title}  t={t}", fill=(0, 0, 0))
         frames.append(np.asarray(img))
     imageio.mimsave(path, frames, duration=0.08, loop=0)

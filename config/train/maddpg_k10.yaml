@@ -1,25 +1,26 @@
-# PIC (the paper's critic) at K = 10 robots: the shipped pic_k10 actor.
+# MADDPG baseline (MLP critic over all robots' [z_i, a_i], the paper's MARL baseline), otherwise as pic_k10_b256.yaml.
 # Reward: the paper's r = r_p + alpha r_c (eq. 7-9) plus a training-only bonus of +1 per goal whose
 # nearest robot is closer than R (without it training sits on a plateau of robots parked between goals).
 # The paper's reward alone: config/train/pic_k10_paper.yaml.
-exp_name: pic_k10
+exp_name: maddpg_k10
 robots: 10
-critic: pic
+critic: maddpg
 num_envs: 32
 world: {}                 # lgpf_sim WorldConfig defaults: half_width 3, R 0.15, 75 steps, alpha 1
 shape_fraction: 0.5       # half of the goal sets are built-in shapes of lgpf_pattern_synth
 coverage_bonus: 1.0
 reward_scale: 0.1
-batch_size: 1024
+batch_size: 256
 gamma: 0.95
 tau: 0.01
 actor_lr: 0.01
 critic_lr: 0.01
 buffer_size: 300000
 learning_starts: 20000
-transitions_per_update: 64
+transitions_per_update: 32
 total_env_steps: 3000000
 eval_every_updates: 1000
 eval_episodes: 32
 save_every_updates: 1000
 seed: 1
+max_cpu_minutes: 20      # a short baseline run

@@ -1,0 +1,25 @@
+# PIC at K = 10 with the authors' minibatch of 1024: 4x the CPU per update of pic_k10_b256.yaml, too slow for the 2-core machine (measured 390 updates per CPU-minute).
+# Reward: the paper's r = r_p + alpha r_c (eq. 7-9) plus a training-only bonus of +1 per goal whose
+# nearest robot is closer than R (without it training sits on a plateau of robots parked between goals).
+# The paper's reward alone: config/train/pic_k10_paper.yaml.
+exp_name: pic_k10_b1024
+robots: 10
+critic: pic
+num_envs: 32
+world: {}                 # lgpf_sim WorldConfig defaults: half_width 3, R 0.15, 75 steps, alpha 1
+shape_fraction: 0.5       # half of the goal sets are built-in shapes of lgpf_pattern_synth
+coverage_bonus: 1.0
+reward_scale: 0.1
+batch_size: 1024
+gamma: 0.95
+tau: 0.01
+actor_lr: 0.01
+critic_lr: 0.01
+buffer_size: 300000
+learning_starts: 20000
+transitions_per_update: 64
+total_env_steps: 3000000
+eval_every_updates: 1000
+eval_episodes: 32
+save_every_updates: 1000
+seed: 1
