@@ -181,3 +181,11 @@ def test_cli_chain_json_lists_every_set(tmp_path):
 def test_cli_errors_are_clear_and_non_zero(args, words):
     run = _cli(*args)
     assert run.returncode != 0 and words in run.stderr and run.stdout == ""
+
+
+def test_importing_the_package_loads_no_ros_and_no_torch():
+    code = ("import sys, lgpf_pattern_synth as p; p.synthesize('a circle', p.SynthConfig(robots=5)); "
+            "heavy = [m for m in ('rclpy', 'torch', 'httpx', 'matplotlib') if m in sys.modules]; "
+            "print(heavy); sys.exit(1 if heavy else 0)")
+    run = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout + run.stderr

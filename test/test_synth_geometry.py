@@ -147,3 +147,19 @@ def test_separate_parts_are_not_joined():
     assert sorted(len(s) for s in strokes) == [10, 10]
     for s in strokes:
         assert np.ptp(s[:, 0]) == 0   # each stroke stays on its own line
+
+
+def test_a_branching_point_set_keeps_its_junction():
+    # A "T" drawn as shuffled boxes: the stem meets the bar in the middle.
+    bar = np.column_stack((np.linspace(56, 456, 11), np.full(11, 56.0)))
+    stem = np.column_stack((np.full(10, 256.0), np.linspace(96, 456, 10)))
+    pts = np.vstack([bar, stem])[np.random.default_rng(3).permutation(21)]
+    strokes = order_into_strokes(pts)
+    assert len(strokes) == 3                      # left arm, right arm, stem
+    junction = np.array([256.0, 56.0])
+    assert all(min(np.linalg.norm(s[0] - junction), np.linalg.norm(s[-1] - junction)) < 1e-9 for s in strokes)
+    total = sum(np.linalg.norm(np.diff(s, axis=0), axis=1).sum() for s in strokes)
+    assert total == pytest.approx(400 + 400, rel=1e-6)   # no spurious edges
+    goals = resample_to_k(image_to_world(strokes, 3.0), 15, 0.45)
+    world_junction = image_to_world([junction[None], *strokes], 3.0)[0][0]
+    assert _distance_to_goals(world_junction[None], goals)[0] < 1e-6   # a goal at the junction

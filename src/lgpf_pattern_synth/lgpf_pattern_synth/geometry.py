@@ -51,49 +51,67 @@ def world_to_image(points, half_width=3.0, margin=0.4):
     return np.column_stack((pts[:, 0] * scale + IMAGE_SIZE / 2, -pts[:, 1] * scale + IMAGE_SIZE / 2))
 
 
-def order_into_strokes(points, gap_factor=2.5):
+def order_into_strokes(points, gap_factor=2.5, close_factor=1.6):
     """Orders an unordered point set (e.g. box centres from an LLM) into polylines.
 
-    Greedy nearest-neighbour chaining from an end point; a jump longer than gap_factor times the
-    median nearest-neighbour distance starts a new stroke, so separate parts (the two strokes of
-    an "X" drawn as boxes, the letters of a word) are not joined by spurious lines. A chain whose
-    two ends are about one step apart is closed.
+    The points are joined by their minimum spanning tree, which follows the shape's strokes and
+    also its branches (where the bar of an R meets the stem), unlike a single nearest-neighbour
+    chain. Tree edges longer than gap_factor times the median edge are dropped, so separate parts
+    (letters of a word) stay apart. The tree breaks every loop (an O, the bowl of an R) at one
+    edge, so a leaf whose nearest point not already near it in the tree lies within close_factor
+    median edges is joined to it again. The graph is then cut into polylines at ends and
+    junctions; loops without either become closed polylines.
     """
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
     pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)
     n = len(pts)
-    if n < 2:
+    if n < 3:
         return [pts]
     dist = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
-    np.fill_diagonal(dist, np.inf)
-    nn = dist.min(axis=1)
-    step = float(np.median(nn))
-    link = gap_factor * step
-    degree = (dist < link).sum(axis=1)
-    unvisited = np.ones(n, dtype=bool)
-    strokes = []
-    while unvisited.any():
-        # Start at the unvisited point with the fewest neighbours: an end of an open stroke.
-        candidates = np.flatnonzero(unvisited)
-        start = candidates[np.argmin(degree[candidates])]
-        chain = [start]
-        unvisited[start] = False
-        for grow_front in (False, True):
-            while True:
-                tip = chain[0] if grow_front else chain[-1]
-                d = np.where(unvisited, dist[tip], np.inf)
-                nxt = int(np.argmin(d))
-                if not d[nxt] < link:
-                    break
-                unvisited[nxt] = False
-                if grow_front:
-                    chain.insert(0, nxt)
-                else:
-                    chain.append(nxt)
-        stroke = pts[chain]
-        if len(chain) >= 3 and dist[chain[0], chain[-1]] < 1.5 * max(step, np.median(
-                np.linalg.norm(np.diff(stroke, axis=0), axis=1))):
-            stroke = np.vstack([stroke, stroke[:1]])
-        strokes.append(stroke)
+    # Coincident points were merged above, so every off-diagonal distance is > 0 and the
+    # spanning tree sees the full graph.
+    tree = minimum_spanning_tree(dist).tocoo()
+    edges = list(zip(tree.row.tolist(), tree.col.tolist(), tree.data.tolist()))
+    step = float(np.median([w for _, _, w in edges]))
+    neighbours = [set() for _ in range(n)]
+    for a, b, w in edges:
+        if w <= gap_factor * step:
+            neighbours[a].add(b)
+            neighbours[b].add(a)
+    for leaf in [i for i in range(n) if len(neighbours[i]) == 1]:
+        near = set(neighbours[leaf])
+        for j in list(near):
+            near |= neighbours[j]
+        candidates = [j for j in np.argsort(dist[leaf]) if j != leaf and j not in near]
+        if candidates and dist[leaf, candidates[0]] <= close_factor * step:
+            neighbours[leaf].add(int(candidates[0]))
+            neighbours[int(candidates[0])].add(leaf)
+
+    strokes, used = [], set()
+
+    def walk(start, nxt):
+        path = [start, nxt]
+        used.add(frozenset((start, nxt)))
+        while len(neighbours[path[-1]]) == 2 and path[-1] != start:
+            a, b = neighbours[path[-1]]
+            step_to = a if frozenset((path[-1], a)) not in used else b
+            if frozenset((path[-1], step_to)) in used:
+                break
+            used.add(frozenset((path[-1], step_to)))
+            path.append(step_to)
+        return pts[path]
+
+    for i in range(n):   # polylines from every end and junction
+        if len(neighbours[i]) != 2:
+            for j in sorted(neighbours[i]):
+                if frozenset((i, j)) not in used:
+                    strokes.append(walk(i, j))
+    for i in range(n):   # what is left are loops without ends or junctions
+        for j in sorted(neighbours[i]):
+            if frozenset((i, j)) not in used:
+                strokes.append(walk(i, j))
+    strokes += [pts[[i]] for i in range(n) if not neighbours[i]]
     return strokes
 
 
