@@ -7,6 +7,9 @@ synth_node:
     api_key_env: OPENAI_API_KEY   # environment variable holding the key; unset = no key (local servers)
     temperature: 0.2
     timeout: 60.0                 # seconds per LLM request
+    structured: json_schema       # json_schema (OpenAI response_format), grammar (llama.cpp), auto, or none
+    llm_mode: coordinates         # coordinates (the LLM lists box centres, the paper) or program (a shape program)
+    max_tokens: 0                 # cap on the reply length; 0 = the server's default
     robots: 20                    # K: goals per shape
     half_width: 3.0               # arena half-width, world units
     radius: 0.15                  # robot radius R; goals are >= 3R apart
