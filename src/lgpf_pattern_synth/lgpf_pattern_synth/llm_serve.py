@@ -54,7 +54,7 @@ def bundled_model_path():
         raise LocalLLMError(f"cannot assemble the bundled model into {target}: {exc}") from exc
 
 
-def server_params(model_path, port=DEFAULT_PORT, threads=1, ctx=2048):
+def server_params(model_path, port=DEFAULT_PORT, threads=1, ctx=4096):
     """llama.cpp server parameters: loopback only, `threads` CPU threads, one request slot."""
     try:
         import xllamacpp
@@ -84,7 +84,7 @@ class LocalLLMServer:
 
     Use as a context manager, or call close(); closing frees the model and the port."""
 
-    def __init__(self, model_path=None, port=DEFAULT_PORT, threads=1, ctx=2048):
+    def __init__(self, model_path=None, port=DEFAULT_PORT, threads=1, ctx=4096):
         self.model_path = Path(model_path) if model_path else bundled_model_path()
         params = server_params(self.model_path, port=port, threads=threads, ctx=ctx)
         import xllamacpp  # server_params has reported a missing package already
@@ -113,7 +113,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="lgpf-llm-serve", description=__doc__.split("\n\n")[0])
     ap.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port on 127.0.0.1 (0: any free one)")
     ap.add_argument("--threads", type=int, default=1, help="CPU threads for generation (default 1)")
-    ap.add_argument("--ctx", type=int, default=2048, help="context size in tokens")
+    ap.add_argument("--ctx", type=int, default=4096, help="context size in tokens (the paper template with its examples is ~2200)")
     ap.add_argument("--model", default=None, help="a .gguf file instead of the bundled Gemma 3 270M")
     args = ap.parse_args(argv)
 
