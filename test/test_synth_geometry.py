@@ -163,3 +163,39 @@ def test_a_branching_point_set_keeps_its_junction():
     goals = resample_to_k(image_to_world(strokes, 3.0), 15, 0.45)
     world_junction = image_to_world([junction[None], *strokes], 3.0)[0][0]
     assert _distance_to_goals(world_junction[None], goals)[0] < 1e-6   # a goal at the junction
+
+
+# ---------------------------------------------------------------- property test over random strokes
+
+from hypothesis import assume, given, settings, strategies as st  # noqa: E402
+
+coord = st.floats(-2.0, 2.0, allow_nan=False)
+polyline = st.lists(st.tuples(coord, coord), min_size=2, max_size=6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(polyline, min_size=1, max_size=3), st.integers(2, 30))
+def test_random_strokes_give_exactly_k_on_the_shape_or_an_honest_largest_k(raw, k):
+    strokes = [np.array(s, dtype=float) for s in raw]
+    allpts = np.concatenate(strokes)
+    assume(np.ptp(allpts, axis=0).max() > 0.2)
+    min_spacing, max_scale = 0.3, 1.5
+    try:
+        goals = resample_to_k(strokes, k, min_spacing, max_scale=max_scale)
+    except ShapeDoesNotFit as exc:
+        assert exc.largest_k is not None and 1 <= exc.largest_k < k
+        fewer = resample_to_k(strokes, exc.largest_k, min_spacing, max_scale=max_scale)
+        assert len(fewer) == exc.largest_k
+        return
+    assert goals.shape == (k, 2)
+    assert min_pairwise_distance(goals) >= min_spacing
+    # Every goal lies on the strokes, scaled about the origin by one s in [1, max_scale].
+    from scipy.spatial import cKDTree
+    tree = cKDTree(np.concatenate([_dense(s, step=0.002) for s in strokes]))
+
+    def off_shape(scale):
+        return tree.query(goals / scale)[0].max()
+    grid = np.linspace(1.0, max_scale, 101)
+    best = grid[np.argmin([off_shape(s) for s in grid])]
+    fine = np.linspace(max(1.0, best - 0.01), min(max_scale, best + 0.01), 101)
+    assert min(off_shape(s) for s in fine) < 0.01

@@ -52,3 +52,19 @@ def test_synth_executables_run(ament_env):
     share = get_package_share_directory("lgpf_pattern_synth")
     assert os.path.exists(os.path.join(share, "launch", "synth.launch.py"))
     assert os.path.exists(os.path.join(share, "config", "synth.yaml"))
+
+
+def test_the_launch_file_starts_synth_node_with_the_parameter_file():
+    # `launch`/`launch_ros` are not on PyPI, so the file is checked as source here; on a ROS host
+    # `ros2 launch lgpf_pattern_synth synth.launch.py` runs it.
+    path = os.path.join(REPO, "src", "lgpf_pattern_synth", "launch", "synth.launch.py")
+    source = open(path).read()
+    tree = ast.parse(source)
+    functions = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
+    assert {"lgpf_pattern_synth", "synth_node", "synth.yaml", "params_file"} <= strings
+    names = {k.value for n in ast.walk(tree) if isinstance(n, ast.Dict) for k in n.keys if isinstance(k, ast.Constant)}
+    import yaml
+    params = yaml.safe_load(open(os.path.join(REPO, "config", "synth.yaml")))["synth_node"]["ros__parameters"]
+    assert names <= set(params), f"launch overrides {names - set(params)} that config/synth.yaml lacks"
