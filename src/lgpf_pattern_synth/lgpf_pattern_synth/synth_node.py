@@ -7,6 +7,7 @@ import rclpy
 import rclpy.executors
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
@@ -43,8 +44,10 @@ PARAMETERS = {
 class SynthNode(Node):
     def __init__(self):
         super().__init__("synth_node")
+        # Dynamic typing: "temperature: 0" or "-p half_width:=5" must not kill the node over int
+        # vs float; config() converts, and SynthConfig rejects what makes no sense.
         for name, default in PARAMETERS.items():
-            self.declare_parameter(name, default)
+            self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
         self.goals_pub = self.create_publisher(PoseArray, "/lgpf/goals", GOALS_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(String, "/lgpf/prompt", self.on_prompt, 10)
