@@ -106,12 +106,15 @@ def test_lgpf_up_one_process_per_robot(ros_domain, tmp_path, greedy):
     assert metrics["processes"] == "per-robot" and metrics["completion"] >= 0.6
 
 
-def test_lgpf_up_diff_drive_through_the_bridge(ros_domain, tmp_path, greedy):
+@pytest.mark.parametrize("mode", ["target_position", "cmd_vel"])
+def test_lgpf_up_diff_drive_through_the_bridge(ros_domain, tmp_path, greedy, mode):
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle", "--dynamics", "diff_drive",
-                            "--checkpoint", greedy, "--formed-at", "0.5", "--rate-factor", "3", "--timeout", "100")
+                            "--bridge-mode", mode, "--checkpoint", greedy, "--formed-at", "0.5", "--rate-factor", "3",
+                            "--timeout", "100")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert metrics["dynamics"] == "diff_drive" and metrics["completion"] >= 0.5
-    assert "bridging 10 robots in target_position mode" in (tmp_path / "logs" / "bridge_node.log").read_text()
+    assert f"bridging 10 robots in {mode} mode" in (tmp_path / "logs" / "bridge_node.log").read_text()
+    assert f"diff_drive robots driven by {mode}" in (tmp_path / "logs" / "sim_node.log").read_text()
 
 
 def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):

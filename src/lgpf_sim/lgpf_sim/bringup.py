@@ -101,13 +101,15 @@ class GraphPlan:
     completion_threshold: float = 0.95
     hold_time: float = 1.0
     sim_overrides: dict = field(default_factory=dict)
+    bridge_mode: str = "target_position"
 
     def overrides(self) -> dict:
         """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
         everyone = {"robots": self.robots}
         if self.checkpoint:
             everyone["checkpoint"] = self.checkpoint
-        sim = {"robots": self.robots, "dynamics": self.dynamics, **self.sim_overrides}
+        sim = {"robots": self.robots, "dynamics": self.dynamics, "diff_drive": {"drive_input": self.bridge_mode},
+               **self.sim_overrides}
         if self.rate_factor is not None:
             sim["rate_factor"] = float(self.rate_factor)
         # the sim node publishes /clock: chain hold times and bridge halts run on simulated time
@@ -116,7 +118,8 @@ class GraphPlan:
         return {"/**": {"ros__parameters": everyone},
                 "sim_node": {"ros__parameters": sim},
                 "synth_node": {"ros__parameters": synth},
-                "bridge_node": {"ros__parameters": {"robots": self.robots, "use_sim_time": True}}}
+                "bridge_node": {"ros__parameters": {"robots": self.robots, "mode": self.bridge_mode,
+                                                    "use_sim_time": True}}}
 
     def commands(self, files: list[Path], overrides_file: Path) -> list[tuple[str, list[str]]]:
         """(name, argv) of every process of the graph."""
@@ -412,6 +415,8 @@ def parse_args(argv):
                    help="write the formation recorded from /robot_<i>/pose: out.gif (+ out.png) or out.png")
     p.add_argument("--dynamics", choices=("holonomic", "diff_drive"), default="holonomic",
                    help="holonomic MPE robots, or diff-drive robots behind lgpf_robot_bridge")
+    p.add_argument("--bridge-mode", choices=("target_position", "cmd_vel"), default="target_position",
+                   help="diff_drive: the bridge sends position targets, or drives the robots with cmd_vel")
     p.add_argument("--processes", choices=("per-robot", "container"), default="container",
                    help="policy nodes in one container process (simulation default) or one process each")
     p.add_argument("--rate-factor", type=float, default=None,
@@ -461,7 +466,7 @@ def main(argv=None) -> int:
     rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
-                     {} if args.start_seed is None else {"start_seed": args.start_seed})
+                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode)
 
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
@@ -518,6 +523,11 @@ def main(argv=None) -> int:
                 monitor.publish_prompt(args.prompt)   # the synth node may have joined after the first one
                 prompt_time = now
             if monitor.goal_sets > shown_sets:
+                for prev in recorder.segments[shown_sets - 1:-1] if shown_sets else []:
+                    if prev.formed_wall is None:   # the synth node's chain rule saw it formed first
+                        prev.formed_wall = now
+                        print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {prev.label!r} formed "
+                              f"(the chain moved on)", flush=True)
                 shown_sets = monitor.goal_sets
                 seg = recorder.segments[-1]
                 print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r}: "

@@ -109,8 +109,9 @@ class SimNode(Node):
         self.create_timer(value('marker_period'), self.on_markers, clock=wall)
         self.create_timer(value('diagnostics_period'), self.on_diagnostics, clock=wall)
         self._rate_window = (wall.now().nanoseconds, self.world.time)
+        driven = '' if holonomic else f' driven by {dd.drive_input}'
         self.get_logger().info(
-            f'simulating {robots} {self.world.dynamics} robots at {self.rate_factor:g}x real time '
+            f'simulating {robots} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
             f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
 
     def start_positions(self, robots, cfg):
