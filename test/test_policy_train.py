@@ -63,3 +63,18 @@ def test_cli_rejects_unknown_options(tmp_path):
     cfg.write_text("robots: 4\nbatchsize: 10\n")
     with pytest.raises(ValueError, match="batchsize"):
         main(["--config", str(cfg)])
+
+
+def test_fine_tune_at_more_robots_starts_from_the_given_run(tmp_path):
+    base = dict(TINY, runs_dir=str(tmp_path), shape_fraction=0.0)
+    src = train(load_args(None, dict(base, exp_name="k4", total_env_steps=400 + 100 * 4)), progress=False)
+    ft = dict(base, exp_name="k6", robots=6, total_env_steps=400, init_state=str(src / "state.pt"),
+              init_actor=str(src / "best.npz"))
+    run_dir = train(load_args(None, ft), progress=False)   # no update yet: only the initial weights
+    start = torch.load(run_dir / "state.pt", weights_only=False)
+    best = load_actor(src / "best.npz")
+    np.testing.assert_array_equal(start["actor"]["l0.weight"].numpy(), best.weights()["l0.weight"])
+    source_critic = torch.load(src / "state.pt", weights_only=False)["critic"]
+    for k, v in source_critic.items():
+        assert torch.equal(start["critic"][k], v)
+    assert load_actor(run_dir / "latest.npz").spec["trained_robots"] == [6]

@@ -51,10 +51,10 @@ class Args:
     """torch.set_num_threads; one thread beat two in the prototype"""
     resume: bool = True
     """continue from <run>/state.pt when it exists"""
-    init_actor: str = ""
-    """optional: start the actor from this checkpoint (.npz name or path), e.g. for fine-tuning at higher K"""
     init_state: str = ""
-    """optional: start actor, critic and targets from another run's state.pt (fine-tuning)"""
+    """optional: start actor and critic (targets: copies) from another run's state.pt (fine-tuning at higher K)"""
+    init_actor: str = ""
+    """optional: then replace the actor by this checkpoint (.npz name or path), e.g. that run's best.npz"""
 
     # --- environment (lgpf_sim) ---
     robots: int = 10
@@ -289,15 +289,15 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
 
     actor = Actor(D, args.hidden).to(device)
     critic = make_critic(args.critic, D, K, args.hidden).to(device)
-    if args.init_actor:
-        from .checkpoint import load_actor
-        init = load_actor(args.init_actor, cfg)
-        actor.load_state_dict(actor_from_weights(init.weights()).state_dict())
-    if args.init_state:
+    if args.init_state:  # fine-tuning: actor and critic of another run (the targets start as copies)
         init = torch.load(args.init_state, map_location=device, weights_only=False)
         actor.load_state_dict(init["actor"])
-        if args.critic == init["args"]["critic"]:
+        if args.critic == init["args"]["critic"] == "pic":  # the PIC critic serves any K
             critic.load_state_dict(init["critic"])
+    if args.init_actor:  # after init_state, so a run's best actor can go with its critic
+        from .checkpoint import load_actor
+        init = load_actor(args.init_actor, cfg)
+        actor.load_state_dict(actor_from_weights(init.weights()).to(device).state_dict())
     actor_target, critic_target = copy.deepcopy(actor), copy.deepcopy(critic)
     actor_opt = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
     critic_opt = torch.optim.Adam(critic.parameters(), lr=args.critic_lr)
