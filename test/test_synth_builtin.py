@@ -71,6 +71,11 @@ def test_letters_come_from_the_single_stroke_font():
     ("a plus sign", "cross", 1.0), ("a teardrop", "drop", 1.0), ("an octagon", "polygon:8", 1.0),
     ("a polygon with 9 sides", "polygon:9", 1.0), ("A Circle.", "circle", 1.0),
     ("a square", "square", 1.0), ("a rectangle", "rectangle", 1.0), ("a spiral", "spiral", 1.0),
+    ("form the letter R", "R", 1.0), ("please make a heart shape", "heart", 1.0),
+    ("draw a big circle, please", "circle", 1.0), ("arrange into the shape of a star", "star", 1.0),
+    ("a square formation", "square", 1.0), ("robots, form the word ROS", "word:ROS", 1.0),
+    ("make the number 8", "8", 1.0), ("write LGPF", "word:LGPF", 1.0), ("spell ROS", "word:ROS", 1.0),
+    ("the word shape", "word:shape", 1.0),
 ])
 def test_phrasings(prompt, name, size):
     spec = parse_shape_prompt(prompt)
@@ -90,7 +95,8 @@ def test_a_small_shape_is_smaller_than_a_big_one():
     assert np.abs(small).max() == pytest.approx(0.6 * np.abs(big).max(), rel=1e-6)
 
 
-@pytest.mark.parametrize("prompt", ["a dog", "the Eiffel tower", "", "a circle inside a square"])
+@pytest.mark.parametrize("prompt", ["a dog", "the Eiffel tower", "", "a circle inside a square",
+                                    "make a formation"])
 def test_unknown_shapes_suggest_the_llm_backend(prompt):
     with pytest.raises(UnknownShape) as info:
         synthesize(prompt, SynthConfig(robots=10))

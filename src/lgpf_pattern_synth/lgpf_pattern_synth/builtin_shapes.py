@@ -252,12 +252,26 @@ def _number(token):
     return int(token) if token.isdigit() else _NUMBER_WORDS[token]
 
 
+# Requests around the description: "please form the letter R", "make a heart shape",
+# "arrange into the shape of a star", "a square formation".
+_REQUEST_PREFIX = re.compile(r"^(?:(?:please|now|robots?|swarm|can you|could you)[,\s]+)*"
+                             r"(?:(?:form|make|draw|create|show|build|arrange|move|go|get)"
+                             r"(?:\s+(?:me|yourselves|themselves|up))?(?:\s+(?:in|into|as|to))?\s+)?"
+                             r"(?:(?:in\s+)?(?:the\s+|a\s+)?(?:shape|form|outline)\s+of\s+)?", re.IGNORECASE)
+_REQUEST_SUFFIX = re.compile(r"(?:[,\s]+(?:shape|formation|pattern|outline|please))+$", re.IGNORECASE)
+
+
 def parse_shape_prompt(prompt):
     """Understands one shape description ("the letter R", "a big circle", "a six-pointed star").
 
     Raises UnknownShape, suggesting the LLM backend, for anything it does not know.
     """
     text = prompt.strip().strip(".!?").strip()
+    text = _REQUEST_PREFIX.sub("", text, count=1).strip() or text
+    if not _WORD_RE.match(text):   # "the word shape" keeps its word
+        bare = _REQUEST_SUFFIX.sub("", text).strip()
+        # "a formation" is no shape, not the letter A.
+        text = bare if bare.lower() not in ("", "a", "an", "the") else text
     if not text:
         raise UnknownShape("the prompt is empty; describe a shape, e.g. 'the letter R' or 'a circle'")
     size = 1.0
