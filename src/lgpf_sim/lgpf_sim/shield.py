@@ -2,28 +2,29 @@
 offset u in [-1, 1]^2 that keeps every pair of robots at least 2R apart under the MPE double
 integrator (a discrete-time control-barrier-function QP per robot, solved with OSQP).
 
-The barrier, for a pair (i, j) with p = p_i - p_j, distance d, unit normal n = p / d, closing speed
-c = -n . (v_i - v_j) and gap s = d - 2R - margin. After one MPE step (a = 1 - damping,
-g = sensitivity dt / mass) the closing speed is c+ = a c - g n . (u_i - u_j) and the separation along
-n is n . p+ = d - dt c+ (<= |p+|: the projection is a lower bound on the true distance). If from
-there both robots brake along n with unit authority (u = +-n, inside the box for any n), the
-separation shrinks by a further D(c+) = dt sum_k max(c_k, 0), c_k = a c_{k-1} - 2g. So the pair can
-always still stop 2R + margin apart when F(c+) = dt c+ + D(c+) <= s, that is when
-c+ <= c_max(s) = F^-1(s) -- a half-plane in u, exact for the dynamics, not a linearisation:
+The barrier. For a pair (i, j): p = p_i - p_j, distance d, unit normal n = p / d, closing speed
+c = -n . (v_i - v_j), gap s = d - 2R - margin. One MPE step (a = 1 - damping, g = sensitivity dt /
+mass) gives the closing speed c+ = a c - g n . (u_i - u_j) and the distance d+ >= n . p+ = d - dt c+.
+If from then on both robots coast (u = 0), damping alone shrinks every relative velocity by a per
+step and the pair closes by at most dt c+ (1 + a + a^2 + ...) = dt c+ / (1 - a) in all. So the pair
+is safe for ever when c+ <= (1 - a) s / dt, a half-plane in u (exact for the dynamics, not a
+linearisation):
 
-    g n . (u_i - u_j) >= a c - c_max(s) =: g b.
+    g n . (u_i - u_j) >= a c - (1 - a) s / dt =: g b.
 
-Reciprocal split (decentralizable): robot i takes n . u_i >= rho b and j takes -n . u_j >= rho b with
-rho = 1/2; against a robot that does not cooperate (holds still, no fresh command) the other takes
-the whole of it (rho = 1). The set is invariant: if the condition held at the last step, braking
-(n . u_i = 1) satisfies this step's half-plane, so the QP stays feasible for a pair. Crowds can make
-a robot's half-planes conflict: a slack variable, penalised much more than the change of u, then
-keeps the QP solvable and the violation as small as it can be (counted in ``stats``).
+Coasting is one action that serves every pair at once: if all half-planes held at the last step,
+u = 0 for every robot satisfies all of this step's (s+ >= a s and a c+ <= (1 - a) s+ / dt), so the
+set is forward invariant and each robot's QP is feasible whatever its neighbours -- crowds, rings
+and head-on pairs included -- as long as the robots started in it. Reciprocal split
+(decentralizable): robot i takes n . u_i >= b / 2 and j takes -n . u_j >= b / 2; against a robot
+that does not cooperate (holds still: no fresh command) the other takes all of b. Starts inside the
+set's boundary (robots already closer than 2R + margin, or closing fast) can make a QP infeasible: a
+slack with an exact penalty then keeps it solvable with the least violation (counted in ``stats``).
 
-Each robot needs only neighbours within ``sensing_radius``: beyond 2R + margin + F(c_peak), with
-c_peak the largest closing speed the dynamics reach, a half-plane can never bind. ``filter`` runs
-every robot's QP from its own neighbourhood (one block-diagonal OSQP call, identical to K separate
-solves); ``filter_one`` is the same computation for one robot, as a robot or a bridge would run it.
+Each robot needs only neighbours within ``sensing_radius``: beyond it, with the fastest closing
+speed the dynamics reach, no half-plane can bind any command of the box. ``filter`` runs every
+robot's QP from its own neighbourhood (one block-diagonal OSQP call, identical to K separate solves);
+``filter_one`` is the same computation for one robot, as a robot or a bridge would run it.
 Commands that already satisfy every half-plane are returned unchanged, bit for bit.
 """
 from __future__ import annotations
@@ -41,27 +42,11 @@ class ShieldError(ValueError):
     """The shield was given inputs it cannot filter (wrong shapes, non-finite states)."""
 
 
-def braking_table(cfg: WorldConfig, top: float, brakers: float = 2, points: int = 4001):
-    """(c, F(c)) on a grid c in [0, top]: F(c) = dt c + dt sum_k max(c_k, 0), c_k = a c_{k-1} - brakers g,
-    the separation two robots closing at speed c after this step lose until they have stopped
-    closing, with `brakers` of them (2, or 1 against a robot that does not cooperate) braking."""
-    a, g, dt = 1.0 - cfg.damping, cfg.velocity_gain, cfg.dt
-    c = np.linspace(0.0, top, points)
-    travelled = dt * c
-    speed = c.copy()
-    for _ in range(10_000):
-        speed = a * speed - brakers * g
-        if not np.any(speed > 0):
-            break
-        travelled = travelled + dt * np.maximum(speed, 0.0)
-    return c, travelled
-
-
 class SafetyShield:
     """Filters velocity offsets so that no two robots come closer than 2R (see the module docstring).
 
     cfg: the world (radius, dt, damping, mass, sensitivity). margin: extra distance kept beyond 2R
-    (world units; default R / 10, absorbs the turn of n between steps and solver tolerance).
+    (world units; default R / 10, absorbs solver tolerance and velocity estimates off the model).
     sensing_radius: neighbours farther than this are ignored (default: the smallest radius beyond
     which no half-plane can bind). responsibility: each robot's share of a pair's avoidance when both
     cooperate (1/2 = reciprocal). slack_weight: cost per unit of half-plane violation (an exact
@@ -70,7 +55,7 @@ class SafetyShield:
 
     def __init__(self, cfg: WorldConfig | None = None, margin: float | None = None,
                  sensing_radius: float | None = None, responsibility: float = 0.5,
-                 slack_weight: float = 1e3, brake_share: float = 1.0):
+                 slack_weight: float = 1e3):
         self.cfg = cfg or WorldConfig()
         r = self.cfg.radius
         self.margin = 0.1 * r if margin is None else float(margin)
@@ -84,14 +69,12 @@ class SafetyShield:
         self.slack_weight = float(slack_weight)
         self.a = 1.0 - self.cfg.damping
         self.g = self.cfg.velocity_gain
-        # fastest closing speed after a step: both at terminal speed on the diagonal, head on, full push
-        v_max = math.sqrt(2.0) * self.cfg.terminal_speed
-        self.c_peak = self.a * 2 * v_max + 2 * math.sqrt(2.0) * self.g
-        self.brake_share = float(brake_share)
-        self._c, self._F = braking_table(self.cfg, top=4.0 * self.c_peak, brakers=2 * brake_share)
-        self._c1, self._F1 = braking_table(self.cfg, top=4.0 * self.c_peak, brakers=brake_share)
-        # + R: headroom for measured velocities a little above the model's (tracked real robots)
-        reach = 3 * r + self.margin + float(np.interp(self.c_peak, self._c1, self._F1))
+        # no row can bind once rho b <= -|n|_1 (>= -sqrt 2) for the fastest closing speed c_peak:
+        # both robots at terminal speed on the diagonal, head on; + R of headroom for measured velocities
+        self.c_peak = 2 * math.sqrt(2.0) * self.cfg.terminal_speed
+        share = min(self.responsibility, 1.0)
+        free_gap = (self.a * self.c_peak + math.sqrt(2.0) * self.g / share) * self.cfg.dt / (1.0 - self.a)
+        reach = 3 * r + self.margin + free_gap
         self.min_sensing_radius = reach
         self.sensing_radius = reach if sensing_radius is None else float(sensing_radius)
         if not (math.isfinite(self.sensing_radius) and self.sensing_radius > 2 * r):
@@ -104,14 +87,10 @@ class SafetyShield:
         self.stats = {"steps": 0, "robots_changed": 0, "infeasible": 0, "max_violation": 0.0,
                       "max_change": 0.0}
 
-    def closing_speed_limit(self, gap, both_brake=True):
-        """c_max(gap) = F^-1(gap): the largest closing speed after this step from which the pair can
-        still stop with `gap` to spare (both braking, or only one). Negative gaps (already too close)
-        ask for an opening speed that restores the gap in one step."""
-        gap = np.asarray(gap, dtype=np.float64)
-        both = np.interp(gap, self._F, self._c)
-        one = np.interp(gap, self._F1, self._c1)
-        return np.where(gap > 0, np.where(both_brake, both, one), gap / self.cfg.dt)
+    def closing_speed_limit(self, gap):
+        """The largest closing speed after this step from which coasting keeps the pair `gap` (beyond
+        2R + margin) from touching: (1 - a) gap / dt. Negative gaps ask for an opening speed."""
+        return (1.0 - self.a) * np.asarray(gap, dtype=np.float64) / self.cfg.dt
 
     # ---- the half-planes ----------------------------------------------------------------------------
     def _pair_terms(self, p_rel, v_rel):
@@ -124,7 +103,7 @@ class SafetyShield:
 
     def _bound(self, c, gap, other_cooperates):
         """Right-hand side of the robot's row n . u >= bound: its share of b = (a c - c_max) / g."""
-        b = (self.a * c - self.closing_speed_limit(gap, other_cooperates)) / self.g
+        b = (self.a * c - self.closing_speed_limit(gap)) / self.g
         return np.where(other_cooperates, self.responsibility, 1.0) * b
 
     def half_planes(self, pos_i, vel_i, neighbor_pos, neighbor_vel, neighbor_cooperative=None):
@@ -165,7 +144,8 @@ class SafetyShield:
         other = np.concatenate([j, i])
         normal = np.concatenate([n, -n])
         bound = self._bound(np.concatenate([c, c]), np.concatenate([gap, gap]), coop[other])
-        keep = coop[robot]
+        # rows of robots that do not cooperate, and rows no command of the box can violate, drop out
+        keep = coop[robot] & (bound > -np.abs(normal).sum(axis=1))
         robot, normal, bound = robot[keep], normal[keep], bound[keep]
         violated = bound - (normal * u_nom[robot]).sum(axis=1) > 0
         if not violated.any():

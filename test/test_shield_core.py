@@ -1,0 +1,169 @@
+"""lgpf_sim.shield.SafetyShield on the MPE double integrator: pairs never closer than 2R, dense
+swarms without collisions, safe commands untouched, the decentralized form equal to the batch one."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from lgpf_sim import metrics
+from lgpf_sim.baselines import arrival_velocity
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.controllers import Controller, run_episode
+from lgpf_sim.dynamics import mpe_step, offset_for_velocity
+from lgpf_sim.sampling import poisson_disc
+from lgpf_sim.shield import SafetyShield, ShieldError
+
+CFG = WorldConfig()
+R = CFG.radius
+
+
+def simulate(pos, vel, command, steps, shield=None, cooperative=None):
+    """Closed loop of the true MPE dynamics; returns the minimum pair distance seen (incl. start)."""
+    pos, vel = np.array(pos, float), np.array(vel, float)
+    nearest = metrics.nearest_other_distances(pos[None]).min()
+    for t in range(steps):
+        u = command(pos, vel, t)
+        if shield is not None:
+            u = shield.filter(pos, vel, u, cooperative)
+        pos, vel = mpe_step(pos, vel, np.clip(u, -1, 1), CFG)
+        if cooperative is not None:  # a robot without commands holds still, as the sim node does
+            vel[~np.asarray(cooperative)] = 0.0
+        nearest = min(nearest, metrics.nearest_other_distances(pos[None]).min())
+    return nearest
+
+
+def toward_each_other(pos, vel, t):
+    d = pos[::-1] - pos
+    return d / np.abs(d).max(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("lateral", [0.0, 0.05, 0.2])
+@pytest.mark.parametrize("speed", [0.0, 2.0])
+def test_head_on_pair_never_closer_than_2r(lateral, speed):
+    # at terminal speed (2.0 per axis) both push full throttle at each other for 40 steps
+    pos = [[-1.2, 0.0], [1.2, lateral]]
+    vel = [[speed, 0.0], [-speed, 0.0]]
+    unshielded = simulate(pos, vel, toward_each_other, 40)
+    assert unshielded < 2 * R, "the scenario must collide without the shield"
+    assert simulate(pos, vel, toward_each_other, 40, SafetyShield(CFG)) >= 2 * R
+
+
+def test_diagonal_full_speed_head_on():
+    # the fastest closing speed the dynamics allow: both at terminal speed on the diagonal
+    pos, vel = [[-1.5, -1.5], [1.5, 1.5]], [[2.0, 2.0], [-2.0, -2.0]]
+    assert simulate(pos, vel, toward_each_other, 40, SafetyShield(CFG)) >= 2 * R
+
+
+def test_robot_that_holds_still_is_avoided_alone():
+    # robot 1 has no fresh command (the sim holds it still): robot 0 takes all of the avoidance
+    pos, vel = [[-1.5, 0.0], [0.0, 0.0]], [[2.0, 0.0], [0.0, 0.0]]
+    push = lambda p, v, t: np.array([[1.0, 0.0], [0.0, 0.0]])  # noqa: E731
+    cooperative = np.array([True, False])
+    assert simulate(pos, vel, push, 30, cooperative=cooperative) < 2 * R
+    assert simulate(pos, vel, push, 30, SafetyShield(CFG), cooperative) >= 2 * R
+
+
+class DriveTo(Controller):
+    """Every robot drives straight at its own target (targets[i]), shielded or not."""
+
+    def __init__(self, targets, shield=None):
+        self.targets, self.shield = np.asarray(targets, float), shield
+
+    def act(self, pos, vel, goals, obs):
+        u = offset_for_velocity(vel, arrival_velocity(pos, self.targets, CFG), CFG)
+        return u if self.shield is None else self.shield.filter(pos, vel, u)
+
+
+def test_antipodal_swap_of_a_ring_has_no_collision():
+    # 16 robots on a circle each drive through the centre to the opposite point: maximal conflict
+    k = 16
+    angle = 2 * np.pi * np.arange(k) / k
+    starts = 2.5 * np.column_stack([np.cos(angle), np.sin(angle)])
+    plain = run_episode(DriveTo(-starts), starts, -starts, CFG, steps=120)
+    assert metrics.collisions(plain, R) > 0
+    shielded = run_episode(DriveTo(-starts, SafetyShield(CFG)), starts, -starts, CFG, steps=120)
+    assert metrics.collisions(shielded, R) == 0
+    assert metrics.nearest_other_distances(shielded).min() >= 2 * R
+
+
+@pytest.mark.parametrize("robots", [20, 40])
+def test_dense_swarm_has_zero_collisions(robots):
+    # random commands that change every few steps, at the densest start spacing (2.1 R)
+    rng = np.random.default_rng(robots)
+    pos = poisson_disc(robots, CFG.start_spacing, 2.2, rng)
+    vel = np.zeros_like(pos)
+    shield = SafetyShield(CFG)
+    commands = rng.uniform(-1, 1, (10, robots, 2))
+    for t in range(60):
+        toward_centre = -pos / np.maximum(np.linalg.norm(pos, axis=1, keepdims=True), 1e-9)
+        u = np.clip(commands[t // 8] + 0.5 * toward_centre, -1, 1)
+        pos, vel = mpe_step(pos, vel, shield.filter(pos, vel, u), CFG)
+        assert metrics.collisions(pos[None], R) == 0, f"collision at step {t}"
+    assert shield.stats["robots_changed"] > 0
+
+
+def test_safe_commands_are_returned_unchanged():
+    rng = np.random.default_rng(3)
+    shield = SafetyShield(CFG)
+    side = shield.sensing_radius + 0.01             # corners of a square: every pair beyond sensing
+    pos = np.array([[0.0, 0.0], [side, 0.0], [0.0, side], [side, side]]) - side / 2
+    vel = rng.uniform(-2, 2, (4, 2))
+    u = rng.uniform(-1, 1, (4, 2))
+    assert np.array_equal(shield.filter(pos, vel, u), u)
+    # close, but moving apart: inside the sensing radius, still untouched
+    pos, vel = np.array([[-0.2, 0.0], [0.2, 0.0]]), np.array([[-1.0, 0.0], [1.0, 0.0]])
+    u = np.array([[-0.3, 0.7], [0.5, -0.1]])
+    assert np.array_equal(SafetyShield(CFG).filter(pos, vel, u), u)
+    assert shield.stats["robots_changed"] == 0
+
+
+def test_change_is_the_smallest_one():
+    # one binding half-plane: the answer is the projection of u onto it (tangential part kept)
+    shield = SafetyShield(CFG)
+    pos, vel = np.array([[-0.25, 0.0], [0.25, 0.0]]), np.zeros((2, 2))
+    u = np.array([[1.0, 0.4], [0.0, 0.0]])
+    out = shield.filter(pos, vel, u, cooperative=np.array([True, False]))
+    normal, bound = shield.half_planes(pos[0], vel[0], pos[1:], vel[1:], [False])
+    assert out[0] @ normal[0] == pytest.approx(bound[0], abs=1e-6)
+    assert out[0, 1] == pytest.approx(0.4, abs=1e-6)
+    assert np.array_equal(out[1], u[1])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 12))
+def test_filter_is_bounded_and_decentralized(seed, robots):
+    rng = np.random.default_rng(seed)
+    pos = poisson_disc(robots, 2.05 * R, 1.0, rng)
+    vel = rng.uniform(-2, 2, pos.shape)
+    u = rng.uniform(-1.5, 1.5, pos.shape)
+    shield = SafetyShield(CFG)
+    out = shield.filter(pos, vel, u)
+    assert out.shape == u.shape and np.all(np.abs(out) <= 1.0)
+    for i in range(robots):
+        others = np.arange(robots) != i
+        one = shield.filter_one(pos[i], vel[i], u[i], pos[others], vel[others])
+        assert np.allclose(one, out[i], atol=2e-3)  # OSQP's tolerance
+        normal, bound = shield.half_planes(pos[i], vel[i], pos[others], vel[others])
+        if np.all(normal @ np.clip(u[i], -1, 1) >= bound):
+            assert np.array_equal(out[i], np.clip(u[i], -1, 1))
+
+
+def test_neighbours_beyond_the_sensing_radius_never_bind():
+    # the worst case just outside the default sensing radius (both at terminal speed on the diagonal,
+    # head on): the half-plane lies below every command of the box, for both responsibility shares
+    shield = SafetyShield(CFG)
+    d = shield.sensing_radius / np.sqrt(2) + 1e-9
+    for cooperative in (True, False):
+        normal, bound = shield.half_planes([0, 0], [2.0, 2.0], [[d, d]], [[-2.0, -2.0]], [cooperative])
+        assert bound[0] < -np.abs(normal[0]).sum()
+
+
+def test_bad_inputs_raise_readable_errors():
+    shield = SafetyShield(CFG)
+    with pytest.raises(ShieldError, match="non-finite"):
+        shield.filter(np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros((2, 2)), np.zeros((2, 2)))
+    with pytest.raises(ShieldError, match=r"\[K, 2\]"):
+        shield.filter(np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)))
+    with pytest.raises(ShieldError, match="margin"):
+        SafetyShield(CFG, margin=-1.0)
+    with pytest.raises(ShieldError, match="sensing_radius"):
+        SafetyShield(CFG, sensing_radius=0.1)
