@@ -56,7 +56,10 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
 
 
 def _boxes_along(strokes_image):
-    return _greedy_walk(_densify(strokes_image, math.inf), BOX_SPACING_PX, shape_anchors(strokes_image))
+    """The shape as the paper draws it: as many 20x20 boxes as fit about BOX_SPACING_PX apart,
+    spread evenly along the strokes (the same resampling as the goals, in image pixels)."""
+    count = len(_greedy_walk(_densify(strokes_image, math.inf), BOX_SPACING_PX, shape_anchors(strokes_image)))
+    return resample_to_k(strokes_image, count, min_spacing=20.0, max_scale=1.0)
 
 
 def _llm_client(cfg):
