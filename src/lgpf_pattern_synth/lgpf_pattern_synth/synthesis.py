@@ -23,9 +23,17 @@ class SynthResult:
     prompt: str
     backend: str
     goals: np.ndarray            # [K, 2] world units
-    image_points: np.ndarray     # [N, 2] the pattern as 20x20 box centres in the 512x512 image
+    boxes: Optional[np.ndarray]  # [N, 2] box centres in the image (the LLM's); None: from the strokes
     strokes_image: list          # polylines the goals were resampled from, image coordinates
     scale: float                 # > 1 when the shape had to be enlarged for the spacing
+
+    @property
+    def image_points(self):
+        """The pattern as 20x20 box centres in the 512x512 image (computed when first asked:
+        synthesize() callers in training loops never need it)."""
+        if self.boxes is None:
+            self.boxes = _boxes_along(self.strokes_image)
+        return self.boxes
 
 
 def split_chain(prompt):
@@ -77,14 +85,14 @@ def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) 
         spec = parse_shape_prompt(prompt)
         strokes_image = strokes_for(spec)
         goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=spec.size)
-        return SynthResult(prompt, "builtin", goals, _boxes_along(strokes_image), strokes_image, scale)
+        return SynthResult(prompt, "builtin", goals, None, strokes_image, scale)
     from .llm_backend import request_points
     client = client or _llm_client(cfg)
     if cfg.llm_mode == "program":
         from .shape_program import request_strokes
         strokes_image, _ = request_strokes(prompt, client, structured=cfg.structured)
         goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg)
-        return SynthResult(prompt, cfg.backend, goals, _boxes_along(strokes_image), strokes_image, scale)
+        return SynthResult(prompt, cfg.backend, goals, None, strokes_image, scale)
     points = request_points(prompt, client, boxes=cfg.boxes, structured=cfg.structured,
                             template_path=cfg.template)
     strokes_image = order_into_strokes(points)
