@@ -327,8 +327,15 @@ def _select(dense, anchors, spacing, k):
 
 
 def _largest_spacing_for(dense, anchors, k, diag):
-    """Largest spacing d at which the greedy walk still keeps >= k points, and those points."""
+    """Largest spacing d (to 0.1 %) at which the greedy walk still keeps >= k points, and those
+    points."""
     hi = diag * 1.01 + 1e-9
+    # The walk keeps at most one point per spacing of arc on each stroke, plus one per stroke
+    # and per anchor, so beyond length / (k - strokes - anchors) it keeps fewer than k.
+    length = sum(arc[-1] for _, arc in dense)
+    spare = k - len(dense) - len(anchors)
+    if spare >= 1:
+        hi = min(hi, length / spare * 1.001 + 1e-12)
     lo = hi / 2.0
     lo_pts = _greedy_walk(dense, lo, anchors)
     while len(lo_pts) < k:
@@ -337,7 +344,7 @@ def _largest_spacing_for(dense, anchors, k, diag):
         if lo < 1e-9:
             break
         lo_pts = _greedy_walk(dense, lo, anchors)
-    while (hi - lo) > 1e-4 * hi:
+    while (hi - lo) > 1e-3 * hi:
         mid = 0.5 * (lo + hi)
         pts = _greedy_walk(dense, mid, anchors)
         if len(pts) >= k:
