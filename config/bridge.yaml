@@ -12,6 +12,7 @@ bridge_node:
     control_rate: 10.0        # Hz of observations and completion (the policy's 0.1 s step)
     tick_rate: 100.0          # Hz of halts, watchdog and cmd_vel updates
     diagnostics_period: 1.0
+    shield: false             # filter each policy offset through lgpf_sim.shield.SafetyShield (tracked neighbours)
     # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.diff_drive)
     wheel_base: 0.1
     max_wheel_speed: 0.5

@@ -8,6 +8,7 @@ sim_node:
     publish_clock: true       # /clock in simulated time (other nodes may use_sim_time)
     marker_period: 0.1        # wall s between /lgpf/markers
     diagnostics_period: 1.0   # wall s between metrics on /diagnostics
+    shield: false             # holonomic: filter the offsets through lgpf_sim.shield.SafetyShield (>= 2R apart)
     diff_drive:
       substep: 0.02                   # integration step and /clock resolution (simulated s)
       drive_input: target_position    # target_position (position-controlled robots) | cmd_vel

@@ -55,6 +55,12 @@ class BridgeConfig:
     heading_tolerance: float = 1.0
     """Heading error (rad) above which the robot turns on the spot before driving."""
     arrive_tolerance: float = 1e-3
+    shield: bool = False
+    """Filter each velocity offset through lgpf_sim.shield.SafetyShield against the tracked robots.
+    A position-controlled robot moves at most gain * u towards its target before the halt: the shield
+    models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
+    robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
+    are stale count as obstacles that do not move."""
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
@@ -137,6 +143,14 @@ class BridgeCore:
         self.watchdog_halts = 0
         self.dropped_offsets = 0
         self._follower = cfg.follower()
+        self.shield = None
+        if cfg.shield:
+            from lgpf_sim.config import WorldConfig
+            from lgpf_sim.shield import SafetyShield
+            step = 0.1  # the shield's result does not depend on it when damping -> 1
+            self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
+                                                   k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
+                                                   sensitivity=cfg.gain / step ** 2))
 
     # ---- inputs -------------------------------------------------------------------------------
     def _robot(self, i: int) -> _Robot:
@@ -170,6 +184,8 @@ class BridgeCore:
             self.dropped_offsets += 1
             return []
         u = np.clip([ux, uy], -1.0, 1.0)
+        if self.shield is not None:
+            u = self._shielded(i, r, t, u)
         cfg = self.cfg
         r.target = velocity_offset_to_target(r.position, u, cfg.gain,
                                              cfg.half_width if cfg.clip_to_arena else None, cfg.radius)
@@ -179,6 +195,18 @@ class BridgeCore:
         if cfg.mode == "target_position":
             return [TargetCommand(i, float(r.target[0]), float(r.target[1]))]
         return [self._drive(i, r)]
+
+    def _shielded(self, i: int, r: _Robot, t: float, u) -> np.ndarray:
+        """Robot i's offset through the shield, from the robots tracked now (decentralized form)."""
+        cfg = self.cfg
+        others = [o for n, o in enumerate(self.robots) if n != i and o.position is not None]
+        if not others:
+            return u
+        cooperative = [not self._pose_stale(o, t) and o.offset_time is not None
+                       and t - o.offset_time <= cfg.command_timeout for o in others]
+        return self.shield.filter_one(r.position, r.velocity, u, [o.position for o in others],
+                                      [o.velocity if c else np.zeros(2) for o, c in zip(others, cooperative)],
+                                      cooperative)
 
     def set_goals(self, goals) -> None:
         g = np.asarray(goals, dtype=float).reshape(-1, 2)

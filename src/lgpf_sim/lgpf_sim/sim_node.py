@@ -59,6 +59,7 @@ class SimNode(Node):
         self.declare_parameter('marker_period', 0.1)
         self.declare_parameter('diagnostics_period', 1.0)
         self.declare_parameter('frame_id', 'world')
+        self.declare_parameter('shield', False)
         self.declare_parameter('diff_drive.substep', dd_defaults.substep)
         self.declare_parameter('diff_drive.drive_input', dd_defaults.drive_input)
         for name in DIFF_DRIVE_PARAMETERS:
@@ -74,8 +75,15 @@ class SimNode(Node):
         for name in ('rate_factor', 'pose_period', 'marker_period', 'diagnostics_period'):
             if not value(name) > 0:
                 raise ValueError(f'{name} must be > 0, got {value(name)!r}')
+        shield = None
+        if value('shield') and value('dynamics') == 'holonomic':
+            from lgpf_sim.shield import SafetyShield
+            shield = SafetyShield(cfg)
+        elif value('shield'):
+            self.get_logger().warn('shield: the sim node filters velocity offsets (holonomic mode); in '
+                                   'diff_drive mode set shield on bridge_node, which filters the policy offsets')
         self.world = SimWorld(cfg, self.start_positions(robots, cfg), value('dynamics'),
-                              value('command_timeout'), dd)
+                              value('command_timeout'), dd, shield=shield)
         self.frame_id = value('frame_id')
         self.rate_factor = value('rate_factor')
         self.publish_clock = value('publish_clock')
@@ -188,6 +196,8 @@ class SimNode(Node):
         values = {'sim_time': f'{world.time:.2f}', 'real_time_factor': f'{real_time_factor:.2f}',
                   'requested_rate_factor': f'{self.rate_factor:g}', 'robots': world.num_robots,
                   'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}'}
+        if world.shield is not None:
+            values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
         for key, v in world.metrics().items():
             values[key] = f'{v:.3f}' if isinstance(v, float) else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')

@@ -4,6 +4,8 @@ firmware) or by cmd_vel, plus the running metrics of the current goal set.
 
 A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
 simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
+Holonomic mode may filter the offsets through a lgpf_sim.shield.SafetyShield (robots that hold still
+count as non-cooperating obstacles for it).
 """
 from __future__ import annotations
 
@@ -46,7 +48,8 @@ class SimWorld:
     """K simulated robots, their latest commands, the goals, and the metrics of the current goal set."""
 
     def __init__(self, cfg: WorldConfig, starts, dynamics: str = "holonomic", command_timeout: float = 0.25,
-                 diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000):
+                 diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000,
+                 shield=None):
         if dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
         if not (command_timeout > 0):
@@ -58,6 +61,7 @@ class SimWorld:
         if np.any(np.abs(starts) > limit):
             raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
         self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
+        self.shield = shield
         self.dd = diff_drive or DiffDriveConfig()
         k = len(starts)
         self.pos = starts.copy()
@@ -121,6 +125,8 @@ class SimWorld:
         if self.dynamics == "holonomic":
             u = np.where(fresh[:, None], self.u, 0.0)
             vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
+            if self.shield is not None:
+                u = self.shield.filter(self.pos, vel, u, cooperative=fresh)
             self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)
             self.vel = np.where(fresh[:, None], self.vel, 0.0)
         else:
