@@ -1,7 +1,7 @@
 """Offline letter recognisability: RapidOCR's text-recognition network (PP-OCRv4, shipped inside
 the `rapidocr-onnxruntime` package, no download) reads a picture of the pattern in which the
-boxes are merged into strokes; the score is the probability it gives the intended capital letter
-among A-Z.
+boxes are merged towards strokes (min-filter, then blur); the score is the probability it gives
+the intended capital letter among A-Z.
 
 The network emits a per-column distribution over ~6600 symbols (CTC). Restricted to blank + A-Z,
 the probability of reading exactly the one-letter string "X" is summed over all CTC alignments
@@ -63,13 +63,14 @@ class LetterRecognizer:
 
     @staticmethod
     def stroke_image(points, image_points=False):
-        """The network's input picture: the pattern's box image with the boxes merged into strokes,
-        cropped with a margin.
+        """The network's input picture: the pattern's box image with the boxes merged towards
+        strokes, on a square white crop with the glyph centred.
 
         A min-filter of size s on the 20 px box picture is the same as drawing each box s - 1 px
-        wider, which is what is done here: boxes of side STROKE_FRACTION x the median box spacing
-        (so neighbours along a stroke almost touch), then a Gaussian blur that closes the last
-        gaps. points: world goals (y up), or image points when image_points=True."""
+        wider, which is what is done here: boxes of side STROKE_FRACTION x the median box spacing,
+        then a Gaussian blur, so neighbours along a stroke are joined by grey. (Boxes grown until
+        they touch make strokes as thick as the spacing, which reads worse at small K.)
+        points: world goals (y up), or image points when image_points=True."""
         from PIL import Image, ImageFilter
         pts = fit_to_image(points, flip_y=not image_points)
         gap = median_spacing(pts)

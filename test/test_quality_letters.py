@@ -1,0 +1,72 @@
+"""Offline letter score (RapidOCR's recognition network shipped in rapidocr-onnxruntime)."""
+import itertools
+import string
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rapidocr_onnxruntime")
+
+from lgpf_pattern_synth import SynthConfig, synthesize  # noqa: E402
+from lgpf_pattern_synth.quality.letters import (LetterRecognizer,  # noqa: E402
+                                                _ctc_single_symbol_logprob)
+
+
+@pytest.fixture(scope="module")
+def recognizer():
+    return LetterRecognizer()
+
+
+@pytest.mark.parametrize("letter", ["E", "K", "R", "Z", "A", "S"])
+def test_a_builtin_letter_reads_as_itself(recognizer, letter):
+    goals = synthesize(f"the letter {letter}", SynthConfig(robots=20))
+    best, p = recognizer.read(goals)
+    assert best == letter
+    assert recognizer.score(goals, letter) == p > 0.9
+
+
+def test_random_scatter_scores_low(recognizer):
+    rng = np.random.default_rng(7)
+    scores = [recognizer.score(rng.uniform(-2.6, 2.6, (20, 2)), letter) for letter in "EKRZABMS"]
+    assert np.median(scores) < 0.2
+
+
+def test_probabilities_cover_the_26_letters(recognizer):
+    probs = recognizer.letter_probabilities(synthesize("the letter R", SynthConfig(robots=15)))
+    assert sorted(probs) == list(string.ascii_uppercase)
+    assert sum(probs.values()) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="A-Z"):
+        recognizer.score(np.zeros((3, 2)) + [[0, 0], [1, 0], [0, 1]], "7")
+
+
+def test_image_points_and_world_goals_agree(recognizer):
+    goals = synthesize("the letter K", SynthConfig(robots=20))
+    image = np.column_stack((goals[:, 0], -goals[:, 1]))   # y down, any scale
+    assert recognizer.score(image * 37.0, "K", image_points=True) == pytest.approx(recognizer.score(goals, "K"))
+
+
+def test_the_crop_is_square_with_the_glyph_centred_on_white(recognizer):
+    goals = synthesize("the letter I", SynthConfig(robots=10))   # a tall, thin glyph
+    img = np.asarray(recognizer.stroke_image(goals))
+    assert img.shape[0] == img.shape[1]
+    ink = np.argwhere(img < 128)
+    (y0, x0), (y1, x1) = ink.min(axis=0), ink.max(axis=0)
+    margin = 0.1 * img.shape[0]
+    assert min(y0, x0) > margin and max(y1, x1) < img.shape[0] - margin
+    assert abs((x0 + x1) / 2 - img.shape[1] / 2) < 3 and abs((y0 + y1) / 2 - img.shape[0] / 2) < 3
+    # The boxes are grown and blurred: far more dark pixels than 10 boxes of 20x20 at this scale.
+    assert (img < 128).sum() > 3 * 10 * 20 ** 2
+
+
+def test_ctc_single_symbol_probability_matches_brute_force():
+    rng = np.random.default_rng(0)
+    q = rng.dirichlet(np.ones(4), size=5)                  # T = 5, blank + 3 symbols
+    brute = np.zeros(3)
+    for path in itertools.product(range(4), repeat=5):
+        # CTC collapse: merge repeats, then drop blanks.
+        collapsed = [c for i, c in enumerate(path) if i == 0 or c != path[i - 1]]
+        label = [c for c in collapsed if c != 0]
+        if len(label) == 1:
+            brute[label[0] - 1] += np.prod(q[np.arange(5), path])
+    got = np.exp(_ctc_single_symbol_logprob(np.log(q)))
+    np.testing.assert_allclose(got, brute, rtol=1e-10)
