@@ -1,7 +1,8 @@
 """Env throughput of lgpf_sim.VecFormationEnv next to VMAS simple_spread and MPE2 simple_spread_v3.
 
 For K robots and B parallel envs, each simulator steps with fixed actions for about --seconds
-seconds; printed are env-steps/s (B x steps / s), robot-steps/s (x K) and lgpf's ratio to each.
+seconds, in --rounds turns taken in alternation (the best turn counts, since the machine is shared);
+printed are env-steps/s (B x steps / s), robot-steps/s (x K) and lgpf's ratio to each.
 Every simulator runs on CPU with one torch thread. MPE2 is not vectorized: B envs are B instances
 stepped one after another. A cell stops (and larger cells of the same simulator are skipped) when
 building it or one step takes longer than --cell-limit seconds.
@@ -38,35 +39,35 @@ def arena_half_width(k: int) -> float:
     return max(3.0, 3.0 * math.sqrt(k / 30))
 
 
-def time_steps(step, seconds: float) -> tuple[int, float]:
-    step()  # warm-up (first-call allocations, lazy imports)
+def rate(step, seconds: float, batch: int) -> float:
+    """Env-steps per second of step() over about `seconds` (at least one step)."""
     count, start = 0, time.perf_counter()
     while True:
         step()
         count += 1
         elapsed = time.perf_counter() - start
         if elapsed >= seconds:
-            return count, elapsed
+            return batch * count / elapsed
 
 
-def bench_lgpf(k, b, seconds):
+def build_lgpf(k, b):
     cfg = WorldConfig(half_width=arena_half_width(k))
     env = VecFormationEnv(num_envs=b, num_robots=k, cfg=cfg, seed=0, pool_size=16)
     env.reset()
     actions = torch.rand(b, k, 5, generator=torch.Generator().manual_seed(0))
-    return time_steps(lambda: env.step(actions), seconds)
+    return lambda: env.step(actions)
 
 
-def bench_vmas(k, b, seconds):
+def build_vmas(k, b):
     import vmas
     env = vmas.make_env("simple_spread", num_envs=b, device="cpu", continuous_actions=True,
                         n_agents=k, seed=0)
     env.reset()
     actions = [torch.rand(b, 2) * 2 - 1 for _ in range(k)]
-    return time_steps(lambda: env.step(actions), seconds)
+    return lambda: env.step(actions)
 
 
-def bench_mpe2(k, b, seconds):
+def build_mpe2(k, b):
     from mpe2 import simple_spread_v3
     envs = [simple_spread_v3.parallel_env(N=k, max_cycles=75, continuous_actions=True,
                                           num_agent_neighbors=5, num_landmark_neighbors=5)
@@ -81,17 +82,18 @@ def bench_mpe2(k, b, seconds):
             if not env.agents:   # truncated after max_cycles: start the next episode
                 env.reset()
             env.step(actions)
-    return time_steps(step, seconds)
+    return step
 
 
-BACKENDS = {"lgpf": bench_lgpf, "vmas": bench_vmas, "mpe2": bench_mpe2}
+BACKENDS = {"lgpf": build_lgpf, "vmas": build_vmas, "mpe2": build_mpe2}
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--robots", type=int, nargs="+", default=[10, 30, 100, 1000])
     parser.add_argument("--envs", type=int, nargs="+", default=[1, 64, 1024])
-    parser.add_argument("--seconds", type=float, default=1.5, help="timed stepping per cell")
+    parser.add_argument("--seconds", type=float, default=1.5, help="timed stepping per simulator and cell")
+    parser.add_argument("--rounds", type=int, default=3, help="turns per cell; the best rate counts")
     parser.add_argument("--cell-limit", type=float, default=20.0, help="seconds before a cell is given up")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -110,27 +112,40 @@ def main():
     results, notes = {}, []
     for k in args.robots:
         for b in args.envs:
-            for name, bench in BACKENDS.items():
+            steppers = {}
+            for name, build in BACKENDS.items():
+                results[k, b, name] = None
                 if not available[name]:
-                    results[k, b, name] = None
                     continue
                 bigger = [(k0, b0) for k0, b0 in given_up[name] if k >= k0 and b >= b0]
                 if bigger:
-                    results[k, b, name] = None
                     notes.append(f"{name} K={k} B={b}: skipped, K={bigger[0][0]} B={bigger[0][1]} already "
                                  f"exceeded {args.cell_limit:.0f} s")
                     continue
-                signal.setitimer(signal.ITIMER_REAL, args.cell_limit + args.seconds)
                 try:
-                    steps, elapsed = bench(k, b, args.seconds)
-                    results[k, b, name] = b * steps / elapsed
+                    signal.setitimer(signal.ITIMER_REAL, args.cell_limit)
+                    step = build(k, b)
+                    step()   # warm-up: first-call allocations, lazy imports
+                    steppers[name] = step
                 except CellTimeout:
-                    results[k, b, name] = None
                     given_up[name].append((k, b))
                     notes.append(f"{name} K={k} B={b}: skipped, building it or one step took over "
                                  f"{args.cell_limit:.0f} s")
                 finally:
                     signal.setitimer(signal.ITIMER_REAL, 0)
+            # the simulators take turns, best of `rounds`: the machine is shared, and turns expose
+            # them to the same background load
+            for _ in range(args.rounds):
+                for name, step in steppers.items():
+                    signal.setitimer(signal.ITIMER_REAL, args.cell_limit + args.seconds)
+                    try:
+                        r = rate(step, args.seconds / args.rounds, b)
+                        results[k, b, name] = max(results[k, b, name] or 0.0, r)
+                    except CellTimeout:
+                        pass
+                    finally:
+                        signal.setitimer(signal.ITIMER_REAL, 0)
+            del steppers
             print(f"# done K={k} B={b}", file=sys.stderr, flush=True)
 
     def fmt(x):
@@ -143,8 +158,8 @@ def main():
 
     header = (f"{'K':>5} {'B':>5} | {'lgpf env-st/s':>14} {'robot-st/s':>13} | {'vmas env-st/s':>13} "
               f"{'robot-st/s':>12} {'lgpf/vmas':>9} | {'mpe2 env-st/s':>13} {'robot-st/s':>12} {'lgpf/mpe2':>9}")
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread, CPU, "
-          f"{args.seconds:.1f} s per cell; arena half-width max(3, 3 sqrt(K/30))")
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread, CPU, {args.seconds:.1f} s per "
+          f"simulator and cell in {args.rounds} turns (best counts); arena half-width max(3, 3 sqrt(K/30))")
     print(header)
     print("-" * len(header))
     for k in args.robots:

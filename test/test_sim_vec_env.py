@@ -120,3 +120,20 @@ def test_goal_samplers_shapes_mixtures_and_errors():
 def test_impossible_spacing_fails_at_construction_with_sampling_error():
     with pytest.raises(ValueError, match="larger arena"):
         VecFormationEnv(num_envs=1, num_robots=200, cfg=WorldConfig())
+
+
+def test_env_step_is_permutation_equivariant():
+    rng = np.random.default_rng(6)
+    pos = rng.uniform(-1, 1, (2, 8, 2))
+    goals = rng.uniform(-1, 1, (2, 8, 2))
+    actions = torch.rand(2, 8, 5, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
+    robot_perm, goal_perm = rng.permutation(8), rng.permutation(8)
+    env = VecFormationEnv(num_envs=2, num_robots=8, cfg=CFG, dtype=torch.float64)
+    env.set_state(pos, goals)
+    obs, reward, _, info = env.step(actions)
+    env.set_state(pos[:, robot_perm], goals[:, goal_perm])
+    obs_p, reward_p, _, info_p = env.step(actions[:, robot_perm])
+    torch.testing.assert_close(obs_p, obs[:, robot_perm])
+    torch.testing.assert_close(reward_p, reward)
+    torch.testing.assert_close(info_p["completion"], info["completion"])
+    torch.testing.assert_close(info_p["collisions"], info["collisions"])
