@@ -46,6 +46,8 @@ class SynthConfig:
     """Number of boxes to ask the LLM for; None leaves it to the LLM (the paper's optional part)."""
     template: Optional[str] = None
     """Path of a prompt template YAML; None uses the packaged data/prompt_template.yaml."""
+    max_prompt_chars: int = 2000
+    """Longest prompt accepted (a whole chain); longer ones fail before any LLM request."""
 
     def __post_init__(self):
         problems = []
@@ -71,6 +73,8 @@ class SynthConfig:
             problems.append("retries and backoff must be >= 0")
         if self.spacing_radii < 0:
             problems.append(f"spacing_radii must be >= 0, got {self.spacing_radii}")
+        if not (isinstance(self.max_prompt_chars, int) and self.max_prompt_chars >= 1):
+            problems.append(f"max_prompt_chars must be a whole number >= 1, got {self.max_prompt_chars!r}")
         if self.boxes is not None and self.boxes < 3:
             problems.append(f"boxes must be >= 3 or None, got {self.boxes}")
         if problems:

@@ -77,9 +77,16 @@ def _llm_client(cfg):
                             retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens)
 
 
+def _check_length(prompt, cfg):
+    if len(prompt) > cfg.max_prompt_chars:
+        raise SynthesisError(f"the prompt is {len(prompt)} characters long; at most {cfg.max_prompt_chars} are "
+                             f"accepted (max_prompt_chars) — describe the shape in fewer words")
+
+
 def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> SynthResult:
     """One shape description -> SynthResult (goals plus what a picture of it needs)."""
     cfg = cfg or SynthConfig()
+    _check_length(prompt, cfg)
     prompt = prompt.strip()
     if cfg.backend == "builtin":
         spec = parse_shape_prompt(prompt)
@@ -107,6 +114,7 @@ def synthesize(prompt, cfg: Optional[SynthConfig] = None, client=None) -> np.nda
 
 def synthesize_chain_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> List[SynthResult]:
     cfg = cfg or SynthConfig()
+    _check_length(prompt, cfg)
     if cfg.backend != "builtin" and client is None:
         client = _llm_client(cfg)
     return [synthesize_detailed(part, cfg, client) for part in split_chain(prompt)]
