@@ -6,7 +6,8 @@ from scipy.spatial.distance import pdist
 from lgpf_sim.sampling import SamplingError, poisson_disc
 
 
-@pytest.mark.parametrize("n, spacing, half_width", [(30, 0.675, 3.0), (30, 0.315, 3.0), (300, 0.315, 6.0), (1, 1.0, 1.0)])
+@pytest.mark.parametrize("n, spacing, half_width",
+                         [(30, 0.675, 3.0), (30, 0.315, 3.0), (300, 0.315, 6.0), (1, 1.0, 1.0)])
 def test_points_are_spaced_and_inside_the_arena(n, spacing, half_width):
     points = poisson_disc(n, spacing, half_width, np.random.default_rng(0))
     assert points.shape == (n, 2)

@@ -111,7 +111,7 @@ def test_goal_samplers_shapes_mixtures_and_errors():
     assert all(np.array_equal(o, line) for o in mixed(4, 6, rng))
     with pytest.raises(ValueError, match="weight"):
         MixedGoalSampler([shapes], weights=[-1.0])
-    env = VecFormationEnv(num_envs=3, num_robots=6, cfg=CFG, goal_sampler=shapes, symmetries=False)
+    env = VecFormationEnv(num_envs=3, num_robots=6, cfg=CFG, goal_sampler=shapes)   # shapes keep orientation
     env.reset()
     for b in range(3):
         np.testing.assert_allclose(env.goals[b].numpy(), line, atol=1e-6)

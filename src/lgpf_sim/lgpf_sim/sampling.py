@@ -32,7 +32,8 @@ def poisson_disc(n: int, min_dist: float, half_width: float, rng: np.random.Gene
     if not (min_dist > 0 and half_width > 0):
         raise ValueError(f"min_dist and half_width must be positive, got {min_dist}, {half_width}")
     coverage = _coverage(n, min_dist, half_width)
-    max_n_rsa = int(_RSA_JAMMING * (2 * half_width + min_dist) ** 2 / (math.pi * (min_dist / 2) ** 2))
+    disc_area = math.pi * (min_dist / 2) ** 2
+    max_n_rsa = int(_RSA_JAMMING * (2 * half_width + min_dist) ** 2 / disc_area)
     advice = (f"{n} points at spacing {min_dist:.3f} in a square of half-width {half_width:.2f} would "
               f"cover {coverage:.0%} of it; random sampling fits about {max_n_rsa} — use fewer "
               f"robots, a smaller spacing or a larger arena (half-width >= "

@@ -3,7 +3,8 @@
 The training env of the paper's MPE simple-spread setting: MPE dynamics, the shared reward
 r = r_p + alpha r_c, the observation of ``lgpf_sim.observation``, fixed-length episodes with
 per-environment auto-reset. New start and goal sets come from pools sampled up front (Poisson-disc
-sampling is slow next to a step), drawn with a random symmetry of the square so pools go further.
+sampling is slow next to a step), drawn with a random symmetry of the square so pools go further
+(goal sets only when their sampler is symmetric: shapes keep their orientation).
 """
 from __future__ import annotations
 
@@ -24,6 +25,9 @@ GoalSampler = Callable[[int, int, np.random.Generator], np.ndarray]
 class RandomGoalSampler:
     """Random goal sets: K points Poisson-disc at cfg.goal_spacing (4.5 R), as the authors trained."""
 
+    symmetric = True
+    """Its distribution is invariant under the symmetries of the square, so the env may reuse draws."""
+
     def __init__(self, cfg: WorldConfig | None = None):
         self.cfg = cfg or WorldConfig()
 
@@ -34,6 +38,8 @@ class RandomGoalSampler:
 
 class ShapeGoalSampler:
     """Goal sets drawn uniformly from a fixed list of shapes, each an array [K, 2] in world units."""
+
+    symmetric = False   # a mirrored "R" is not an "R": the env places shapes as given
 
     def __init__(self, shapes: Sequence[np.ndarray]):
         self.shapes = [np.asarray(s, dtype=np.float64) for s in shapes]
@@ -64,6 +70,7 @@ class MixedGoalSampler:
             raise ValueError(f"need one non-negative weight per sampler with a positive sum, got {list(weights)}")
         self.samplers = list(samplers)
         self.weights = weights / weights.sum()
+        self.symmetric = all(getattr(s, "symmetric", False) for s in self.samplers)
 
     def __call__(self, num: int, num_goals: int, rng: np.random.Generator) -> np.ndarray:
         which = rng.choice(len(self.samplers), size=num, p=self.weights)
@@ -107,7 +114,11 @@ class VecFormationEnv:
         self.torch_rng = torch.Generator(device=self.device)
         self.torch_rng.manual_seed(int(self.rng.integers(2 ** 62)))
         self.pool_size = pool_size or max(64, 2 * num_envs)
-        self.symmetries = _square_symmetries(dtype, self.device)[: 8 if symmetries else 1]
+        all_symmetries = _square_symmetries(dtype, self.device)
+        self.start_symmetries = all_symmetries[: 8 if symmetries else 1]
+        # goals only when the sampler says its distribution allows it (shapes keep their orientation)
+        goal_symmetric = symmetries and getattr(self.goal_sampler, "symmetric", False)
+        self.goal_symmetries = all_symmetries[: 8 if goal_symmetric else 1]
         self.refresh_pools()
 
         shape = (num_envs, num_robots, 2)
@@ -135,10 +146,10 @@ class VecFormationEnv:
         self.start_pool = torch.as_tensor(starts, dtype=self.dtype, device=self.device)
         self.goal_pool = torch.as_tensor(goals, dtype=self.dtype, device=self.device)
 
-    def _draw(self, pool, count):
+    def _draw(self, pool, symmetries, count):
         index = torch.randint(len(pool), (count,), generator=self.torch_rng, device=self.device)
-        sym = torch.randint(len(self.symmetries), (count,), generator=self.torch_rng, device=self.device)
-        return pool[index] @ self.symmetries[sym].transpose(-1, -2)
+        sym = torch.randint(len(symmetries), (count,), generator=self.torch_rng, device=self.device)
+        return pool[index] @ symmetries[sym].transpose(-1, -2)
 
     def reset(self, env_ids: torch.Tensor | None = None) -> torch.Tensor:
         """Reset all environments (or those in env_ids); returns the current observation [B, K, D]."""
@@ -150,9 +161,9 @@ class VecFormationEnv:
         count = len(env_ids)
         self._t_host[env_ids.cpu().numpy()] = 0
         if count:
-            self.positions[env_ids] = self._draw(self.start_pool, count)
+            self.positions[env_ids] = self._draw(self.start_pool, self.start_symmetries, count)
             self.velocities[env_ids] = 0.0
-            self.goals[env_ids] = self._draw(self.goal_pool, count)
+            self.goals[env_ids] = self._draw(self.goal_pool, self.goal_symmetries, count)
             self.t[env_ids] = 0
         if self.obs is None or count == self.num_envs:
             self.obs = self.observe()
