@@ -6,12 +6,14 @@ formation (steps), the completion lost to the shield, and the shield's cost per 
 The evaluation set is lgpf-eval's: random Poisson-disc goals 4.5 R apart, starts 2.1 R apart, 75
 steps. 100 robots do not fit the paper's 6 x 6 arena at that spacing, so from K > 30 the arena grows
 with sqrt(K) to keep the robot density of K = 30 (as benchmarks/bench_env.py does): half-width 5.48
-at K = 100.
+at K = 100. A learned policy is bound to the arena it was trained in (its checkpoint says so): for
+it, K = 100 stays in the 6 x 6 arena with goals at the synthesizer's 3 R spacing instead (marked).
 
 Controllers: the shipped learned policy when one exists (pic, maddpg), else the greedy baseline,
 plus any named with --controllers (greedy, capt, orca, pic, maddpg).
 
 Run: python benchmarks/bench_shield.py [--episodes 20] [--robots 10 20 30 100] [--controllers greedy pic]
+     [--checkpoint pic=runs/pic_k10/best.npz]   # a policy not shipped yet
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 for pkg in ("lgpf_sim", "lgpf_policy"):
     sys.path.insert(0, os.path.join(ROOT, "src", pkg))
 
-from lgpf_policy.checkpoint import shipped_checkpoints  # noqa: E402
+from lgpf_policy.checkpoint import CheckpointMismatch, shipped_checkpoints  # noqa: E402
 from lgpf_policy.evaluate import ShieldedController, episode_sets, make_controller, score_episode  # noqa: E402
 from lgpf_sim.config import WorldConfig  # noqa: E402
 from lgpf_sim.controllers import run_episode  # noqa: E402
@@ -67,8 +69,10 @@ def main(argv=None):
     p.add_argument("--episodes", type=int, default=20, help="episodes per K (the same set with and without)")
     p.add_argument("--controllers", nargs="+", default=None, help="default: shipped policies, else greedy")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH", help="as lgpf-eval --checkpoint")
     ns = p.parse_args(argv)
-    controllers = ns.controllers or default_controllers()
+    overrides = dict(kv.split("=", 1) for kv in ns.checkpoint)
+    controllers = ns.controllers or (list(overrides) if overrides else default_controllers())
     print(f"# shield benchmark: {ns.episodes} episodes per K, lgpf-eval's random goal set (seed {ns.seed}), "
           f"75 steps; controllers {', '.join(controllers)}")
     header = ("| K | arena | controller | collisions off | collisions on | completion off | completion on "
@@ -77,16 +81,21 @@ def main(argv=None):
     print("|" + " --- |" * (header.count("|") - 1))
     worst_loss, all_safe = 0.0, True
     for K in ns.robots:
-        hw = arena_half_width(K)
-        cfg = WorldConfig(half_width=hw)
-        sets = episode_sets(K, ns.episodes, cfg, (), ns.seed)
         for name in controllers:
-            off, ms_off, _ = run(make_controller(name, K, cfg, {}, shield=False), sets, cfg)
-            on, ms_on, stats = run(make_controller(name, K, cfg, {}, shield=True), sets, cfg)
+            hw, arena = arena_half_width(K), ""
+            cfg = WorldConfig(half_width=hw)
+            try:
+                make_controller(name, K, cfg, overrides, shield=False)
+            except CheckpointMismatch:
+                cfg = WorldConfig(goal_spacing=3 * WorldConfig().radius)
+                hw, arena = cfg.half_width, ", goals 3R"
+            sets = episode_sets(K, ns.episodes, cfg, (), ns.seed)
+            off, ms_off, _ = run(make_controller(name, K, cfg, overrides, shield=False), sets, cfg)
+            on, ms_on, stats = run(make_controller(name, K, cfg, overrides, shield=True), sets, cfg)
             lost = (off["completion"] - on["completion"]) / off["completion"] if off["completion"] > 0 else 0.0
             worst_loss = max(worst_loss, lost)
             all_safe &= on["collisions"] == 0
-            print(f"| {K} | {2 * hw:.2f}² | {name} | {off['collisions']:.1f} | {on['collisions']:.1f} "
+            print(f"| {K} | {2 * hw:.2f}²{arena} | {name} | {off['collisions']:.1f} | {on['collisions']:.1f} "
                   f"| {off['completion']:.3f} | {on['completion']:.3f} | {100 * lost:+.1f} % "
                   f"| {off['time_to_formation']:.1f} | {on['time_to_formation']:.1f} "
                   f"| {stats['robots_changed'] / (ns.episodes * 75 * K):.1%} | {stats['infeasible']} "
