@@ -24,6 +24,8 @@ METRICS = ("clip", "letter", "chamfer", "hausdorff", "coverage", "spacing_cv")
 METRIC_LABELS = {"clip": "CLIP", "letter": "letter", "chamfer": "Chamfer", "hausdorff": "Hausdorff",
                  "coverage": "coverage", "spacing_cv": "spacing CV"}
 LETTER_TARGET = 0.95
+SHORT_ERRORS = {"ShapeDoesNotFit": "does not fit", "LLMReplyError": "unusable reply",
+                "LLMConnectionError": "no server", "UnknownShape": "unknown shape"}
 
 
 def shape_prompt(shape):
@@ -82,7 +84,8 @@ class Scorers:
 
 
 def run_row(name, cfg, shapes, samples, scorers, seed, log):
-    """{shape: {"n": N, "ok": n_ok, "errors": [...], "scores": [dict...], "goals": [...]}}."""
+    """{shape: {"n": N, "ok": n_ok, "errors": [...], "scores": [dict...], "goals": [...]}}; a goals
+    entry is the [K, 2] array, or a short reason for a failed sample."""
     from .synthesis import _llm_client, synthesize_detailed
     client = _llm_client(cfg) if cfg.backend != "builtin" else None
     # The built-in synthesizer is deterministic: one sample is all of them.
@@ -99,7 +102,7 @@ def run_row(name, cfg, shapes, samples, scorers, seed, log):
                 result = synthesize_detailed(prompt, cfg, client)
             except SynthesisError as exc:
                 entry["errors"].append(f"{type(exc).__name__}: {exc}")
-                entry["goals"].append(None)
+                entry["goals"].append(SHORT_ERRORS.get(type(exc).__name__, "failed"))
                 log(f"  {name} {shape} #{i + 1}: {type(exc).__name__}")
                 entry["seconds"] += time.monotonic() - t0
                 continue
@@ -125,8 +128,25 @@ def summarise(entry):
     return out
 
 
+def format_long_table(k, shapes, summary):
+    """Many shapes: one line per backend and shape, the metrics side by side."""
+    width = 16
+    metrics = [m for m in METRICS if any(m in per[s] for per in summary.values() for s in shapes)]
+    lines = [f"Pattern quality, K = {k} robots (mean +- std over the successful samples)"]
+    header = f"{'backend':<22}{'shape':<10}{'ok':>7}" + "".join(f"{METRIC_LABELS[m]:>{width}}" for m in metrics)
+    lines += [header, "-" * len(header)]
+    for row, per_shape in summary.items():
+        for s in shapes:
+            e = per_shape[s]
+            cells = [("%.3f +- %.3f" % tuple(e[m])) if m in e else "-" for m in metrics]
+            lines.append(f"{row:<22}{s:<10}{e['ok']:>3}/{e['n']:<3}" + "".join(f"{c:>{width}}" for c in cells))
+    return lines
+
+
 def format_table(k, shapes, summary, notes):
     width = 16
+    if len(shapes) > 8:
+        return "\n".join(format_long_table(k, shapes, summary) + [""] + [n for n in notes if n])
     lines = [f"Pattern quality, K = {k} robots (mean +- std over the successful samples)"]
     header = f"{'backend':<22}{'metric':<12}" + "".join(f"{s:>{width}}" for s in shapes)
     lines += [header, "-" * len(header)]
@@ -158,10 +178,11 @@ def letter_target_lines(k, summary):
             continue
         scored = {s: per_shape[s]["letter"][0] for s in letters if "letter" in per_shape[s]}
         met = [s for s, v in scored.items() if v >= LETTER_TARGET]
-        low = ", ".join(f"{s} {v:.2f}" for s, v in sorted(scored.items()) if v < LETTER_TARGET)
+        low = ", ".join(f"{s} {v:.3f}" for s, v in sorted(scored.items()) if v < LETTER_TARGET)
         failed = [s for s in letters if s not in scored]
+        reasons = sorted({per_shape[s].get("first_error", "failed").split(":")[0] for s in failed})
         text = (f"target letter >= {LETTER_TARGET} ({row}, K = {k}): {len(met)}/{len(letters)} letters"
-                + (f"; below: {low}" if low else "") + (f"; not synthesized: {' '.join(failed)}" if failed else ""))
+                + (f"; below: {low}" if low else "") + (f"; not synthesized: {' '.join(failed)} ({', '.join(reasons)})" if failed else ""))
         lines.append(text)
     return lines
 
@@ -187,9 +208,9 @@ def write_grid(path, shapes, results_by_k, per_cell=4, tile=112):
             entry = results_by_k[k][row][s]
             for c, goals in enumerate(entry["goals"][:per_cell]):
                 x = label_w + j * cell_w + c * tile
-                if goals is None:
+                if isinstance(goals, str):      # why the sample failed
                     draw.rectangle([x + 2, y + 2, x + tile - 3, y + tile - 3], fill=(225, 225, 225))
-                    draw.text((x + 8, y + tile // 2 - 6), "failed", fill="black")
+                    draw.text((x + 8, y + tile // 2 - 6), goals, fill="black")
                     continue
                 thumb = box_image(fit_to_image(goals, flip_y=True)).resize((tile - 4, tile - 4))
                 img.paste(thumb, (x + 2, y + 2))
