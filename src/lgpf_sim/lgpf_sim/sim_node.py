@@ -202,8 +202,13 @@ class SimNode(Node):
             values[key] = f'{v:.3f}' if isinstance(v, float) else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
         slow = real_time_factor < 0.8 * self.rate_factor
-        status.level = DiagnosticStatus.WARN if slow else DiagnosticStatus.OK
+        # any goal set is followed; completion is the share of goals covered (below 1 with more
+        # goals than robots), so a set of another size than the swarm is worth a warning
+        mismatch = len(world.goals) and len(world.goals) != world.num_robots
+        status.level = DiagnosticStatus.WARN if slow or mismatch else DiagnosticStatus.OK
         status.message = (f'running at {real_time_factor:.2f}x of requested {self.rate_factor:g}x' if slow
+                          else f'{len(world.goals)} goals for {world.num_robots} robots: completion is the share '
+                               f'of goals covered' if mismatch
                           else 'waiting for goals' if not len(world.goals) else 'following goals')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
