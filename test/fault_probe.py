@@ -96,3 +96,27 @@ class Probe:
 def values(status) -> dict:
     """A DiagnosticStatus's key/values as a dict."""
     return {kv.key: kv.value for kv in status.values}
+
+
+def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: float = 0.4):
+    """Writes a hand-built actor in the shipped checkpoint format (lgpf-actor/1) that heads for its
+    nearest goal with velocity damping: logits right/left/up/down = gain * relu(+-(g1 - damping v)).
+    The graph tests use it so that they check the plumbing and the fault handling with a known,
+    deterministic policy, whether or not a trained checkpoint has been shipped yet."""
+    import numpy as np
+    from lgpf_policy.checkpoint import make_spec, save_actor
+    from lgpf_sim.config import WorldConfig
+
+    d = 4 + 4 * k_nearest
+    hidden = 8
+    w0 = np.zeros((hidden, d), np.float32)
+    for axis in (0, 1):                       # obs: vel (0, 1), pos (2, 3), nearest goal - pos (4, 5)
+        w0[2 * axis, 4 + axis], w0[2 * axis, axis] = 1.0, -damping
+        w0[2 * axis + 1, 4 + axis], w0[2 * axis + 1, axis] = -1.0, damping
+    w1 = np.eye(hidden, dtype=np.float32)
+    w2 = np.zeros((5, hidden), np.float32)
+    w2[1, 0], w2[2, 1], w2[3, 2], w2[4, 3] = gain, gain, gain, gain   # right, left, up, down
+    weights = {"l0.weight": w0, "l0.bias": np.zeros(hidden, np.float32), "l1.weight": w1,
+               "l1.bias": np.zeros(hidden, np.float32), "l2.weight": w2, "l2.bias": np.zeros(5, np.float32)}
+    spec = make_spec(WorldConfig(k_nearest=k_nearest), d, hidden, [4], name="goal_seeking_test_actor")
+    return str(save_actor(path, weights, spec, {"note": "hand-built for the fault tests"}))
