@@ -161,3 +161,9 @@ def test_bad_parameters_are_clear_start_up_errors(ros_domain, processes, tmp_pat
     assert "dynamics must be one of holonomic, diff_drive" in processes.log(bad_sim)
     assert "robot_id must be set" in processes.log(no_id)
     assert "k_nearest is 4 but the actor observes the 5 nearest" in processes.log(mismatch)
+
+
+def test_policy_nodes_run_on_numpy_alone():
+    code = ("import sys, lgpf_policy.policy_node; "
+            "sys.exit(1 if 'torch' in sys.modules else 0)")
+    assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, "the policy node imported torch"
