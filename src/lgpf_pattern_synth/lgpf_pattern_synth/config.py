@@ -1,4 +1,5 @@
 """SynthConfig: every setting of text -> goals synthesis, with readable validation."""
+import math
 from dataclasses import asdict, dataclass, fields
 from typing import Optional
 
@@ -77,8 +78,21 @@ class SynthConfig:
             problems.append(f"max_prompt_chars must be a whole number >= 1, got {self.max_prompt_chars!r}")
         if self.boxes is not None and self.boxes < 3:
             problems.append(f"boxes must be >= 3 or None, got {self.boxes}")
+        if not problems and self.spacing_radii > 0 and self.robots > self.max_goals():
+            # disks of diameter `spacing` in the goal square grown by spacing/2: a strict upper bound,
+            # so a K that fails here can never be synthesized (shapes fit far fewer)
+            s = self.min_spacing
+            need = (math.sqrt(self.robots * math.sqrt(3) / 2) * s - s) / 2 + self.radius
+            problems.append(f"{self.robots} goals cannot be {s:.2f} apart in an arena of half-width "
+                            f"{self.half_width:g}: at most {self.max_goals()} fit even tightly packed — use "
+                            f"fewer robots or a larger arena (half_width >= {need:.1f})")
         if problems:
             raise ValueError("invalid SynthConfig: " + "; ".join(problems))
+
+    def max_goals(self):
+        """Upper bound on goals min_spacing apart inside the arena (hexagonal packing density)."""
+        side, s = 2 * self.arena_limit, self.min_spacing
+        return int((side + s) ** 2 * 2 / (math.sqrt(3) * s * s))
 
     @property
     def min_spacing(self):

@@ -148,7 +148,13 @@ class SynthNode(Node):
 
 def main(args=None):
     rclpy.init(args=args)
-    node = SynthNode()
+    try:
+        node = SynthNode()
+        node.config()  # bad parameters fail here, at start-up, not at the first prompt
+    except (ValueError, rclpy.exceptions.InvalidParameterTypeException) as exc:
+        rclpy.logging.get_logger("synth_node").fatal(f"bad parameters: {exc}")
+        rclpy.try_shutdown()
+        raise SystemExit(2)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
