@@ -79,12 +79,15 @@ def test_large_k_paths_match_the_dense_path(monkeypatch):
     few_dense = observe(pos[:, :3], vel[:, :3], goals[:, :2], 5)
     monkeypatch.setattr(observation, "DENSE_LIMIT", 1)   # force the KD-tree and chunked paths
     np.testing.assert_allclose(observe(pos, vel, goals, 5), dense, atol=1e-12)
-    chunked = observe(torch.tensor(pos), torch.tensor(vel), torch.tensor(goals), 5).numpy()
+    tensors = [torch.tensor(a) for a in (pos, vel, goals)]
+    np.testing.assert_allclose(observe(*tensors, 5).numpy(), dense, atol=1e-12)   # torch CPU: KD-tree
+    chunked = observation._observe_chunked(*tensors, 5).numpy()                    # torch CUDA path
     np.testing.assert_allclose(chunked, dense, atol=1e-12)
     # padding (3 robots, 2 goals, k = 5) on the large-K paths too
     np.testing.assert_allclose(observe(pos[:, :3], vel[:, :3], goals[:, :2], 5), few_dense)
-    few_torch = observe(*(torch.tensor(a[:, :n]) for a, n in ((pos, 3), (vel, 3), (goals, 2))), 5)
-    np.testing.assert_allclose(few_torch.numpy(), few_dense)
+    few_tensors = [torch.tensor(a[:, :n]) for a, n in ((pos, 3), (vel, 3), (goals, 2))]
+    np.testing.assert_allclose(observe(*few_tensors, 5).numpy(), few_dense)
+    np.testing.assert_allclose(observation._observe_chunked(*few_tensors, 5).numpy(), few_dense)
 
 
 def test_reward_hand_case_uses_nearest_robot_per_goal_and_inclusive_2r():

@@ -83,13 +83,15 @@ def test_same_seed_same_episodes():
     torch.testing.assert_close(a, b)
 
 
-def test_large_k_step_path_matches_dense(monkeypatch):
+@pytest.mark.parametrize("large_path", ["kdtree", "blocks"])   # CPU default, CUDA default
+def test_large_k_step_path_matches_dense(monkeypatch, large_path):
     actions = torch.rand(2, 40, 5, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
     dense = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
     dense.reset()
     monkeypatch.setattr(vec_env, "DENSE_LIMIT", 200)       # chunked reward/metric terms
     monkeypatch.setattr(observation, "DENSE_LIMIT", 200)   # chunked observation
     large = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
+    large._large_path = large_path
     large.reset()
     assert not large._dense
     a, b = dense.step(actions), large.step(actions)

@@ -12,8 +12,8 @@ import numpy as np
 from .array_backend import (concat, eye_mask_inf, gather_points, is_torch, pairwise_distances,
                             smallest_k, zeros_like_shape)
 
-# Above this many robot-goal distance entries per call the torch path works in chunks of robots and
-# the numpy path uses a KD-tree, so K = 1000 does not build huge dense matrices.
+# Above this many robot-goal distance entries per call numpy (and torch on CPU) uses a KD-tree and
+# torch on CUDA works on blocks of robots, so K = 1000 does not build huge dense matrices.
 DENSE_LIMIT = 1 << 22
 
 
@@ -99,7 +99,7 @@ def row_chunk(batch: int, n_points: int) -> int:
 
 
 def _observe_chunked(pos, vel, goals, k):
-    """torch path of observe for large K: dense distances, a block of robots at a time."""
+    """torch (CUDA) path of observe for large K: dense distances, a block of robots at a time."""
     batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
     chunk = row_chunk(batch, max(pos.shape[-2], goals.shape[-2]))
     parts = []
@@ -109,6 +109,11 @@ def _observe_chunked(pos, vel, goals, k):
         parts.append(observe_rows(pos[..., rows, :], vel[..., rows, :], pos, goals, k,
                                   pairwise_distances(pos[..., rows, :], goals), robot_dist))
     return concat(parts, axis=-2)
+
+
+def torch_from_numpy(array):
+    import torch
+    return torch.from_numpy(array)
 
 
 def _is_large(pos, goals) -> bool:
@@ -143,6 +148,11 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None):
     if k < 0:
         raise ValueError(f"k must be >= 0, got {k}")
     if is_torch(pos) and goal_dist is None and robot_dist is None and _is_large(pos, goals):
+        if pos.device.type == "cpu":
+            # the KD-tree path beats dense torch on CPU by an order of magnitude at K = 1000;
+            # .numpy() shares memory, so this costs no copy
+            arrays = (a.detach().numpy() for a in (pos, vel, goals))
+            return torch_from_numpy(observe(*arrays, k))
         return _observe_chunked(pos, vel, goals, k)
     lead = pos.shape[:-1]
     goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist)

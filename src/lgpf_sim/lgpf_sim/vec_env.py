@@ -130,6 +130,8 @@ class VecFormationEnv:
         self._t_host = np.zeros(num_envs, dtype=np.int64)
         self.obs = None
         self._dense = num_envs * num_robots * num_robots <= DENSE_LIMIT
+        # large K: KD-trees on CPU (far faster there), blocks of dense rows on CUDA
+        self._large_path = "kdtree" if self.device.type == "cpu" else "blocks"
 
     @property
     def obs_dim(self) -> int:
@@ -206,6 +208,8 @@ class VecFormationEnv:
             within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
             reward = formation_reward_from_terms(nearest_robot_to_goal, within, cfg.alpha)
             collisions = torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2)) // 2
+        elif self._large_path == "kdtree":
+            next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms_kdtree()
         else:
             next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
         completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
@@ -218,8 +222,28 @@ class VecFormationEnv:
             self.reset(torch.from_numpy(np.flatnonzero(done_host)).to(self.device))
         return next_obs, reward, done, info
 
+    def _large_step_terms_kdtree(self):
+        """Observation, reward and counts for large K on CPU, from one KD-tree per env."""
+        from scipy.spatial import cKDTree
+
+        cfg = self.cfg
+        next_obs = self.observe()   # KD-tree path of observe
+        pos, goals = self.positions.numpy(), self.goals.numpy()
+        nearest = np.empty(goals.shape[:2], dtype=pos.dtype)
+        counts = np.empty((self.num_envs, 2), dtype=np.int64)
+        # count_neighbors counts d <= r; the float just below 2R turns that into d < 2R
+        radii = np.array([np.nextafter(2 * cfg.radius, 0.0), 2 * cfg.radius])
+        for b in range(self.num_envs):
+            tree = cKDTree(pos[b])
+            nearest[b] = tree.query(goals[b], k=1)[0]
+            counts[b] = tree.count_neighbors(tree, radii)   # ordered pairs, each robot with itself too
+        pairs = torch.from_numpy((counts - self.num_robots) // 2)
+        nearest_robot_to_goal = torch.from_numpy(nearest)
+        reward = formation_reward_from_terms(nearest_robot_to_goal, pairs[:, 1].to(self.dtype), cfg.alpha)
+        return next_obs, reward, nearest_robot_to_goal, pairs[:, 0]
+
     def _large_step_terms(self):
-        """Observation, reward and counts for large K in one pass over blocks of robots, without
+        """Observation, reward and counts for large K on CUDA in one pass over blocks of robots, without
         [B, K, K] matrices: each block's distance rows serve its observations, the goals' nearest
         robots (a running minimum) and the pair counts."""
         cfg = self.cfg
