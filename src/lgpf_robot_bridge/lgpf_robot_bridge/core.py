@@ -162,7 +162,8 @@ class BridgeCore:
         """A tracked pose (motion capture or the simulator) of robot i at time t."""
         r = self._robot(i)
         p = np.array([x, y], dtype=float)
-        if not np.all(np.isfinite(p)) or not math.isfinite(yaw):
+        # a tracking glitch (non-finite, or far outside the arena) is no pose at all
+        if not np.all(np.abs(p) <= 2 * self.cfg.half_width) or not math.isfinite(yaw):
             return
         if r.position is not None and r.pose_time is not None and t > r.pose_time:
             measured = (p - r.position) / (t - r.pose_time)
@@ -209,8 +210,10 @@ class BridgeCore:
                                       cooperative)
 
     def set_goals(self, goals) -> None:
+        """A new goal set; goals that are not finite or lie outside the arena are left out."""
         g = np.asarray(goals, dtype=float).reshape(-1, 2)
-        self.goals = g[np.all(np.isfinite(g), axis=1)]
+        with np.errstate(invalid="ignore"):
+            self.goals = g[np.all(np.abs(g) <= self.cfg.half_width, axis=1)]
 
     # ---- periodic work ------------------------------------------------------------------------
     def tick(self, t: float) -> list:

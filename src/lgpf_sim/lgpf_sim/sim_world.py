@@ -109,9 +109,12 @@ class SimWorld:
             self.command_time[i] = self.time
 
     def set_goals(self, goals) -> None:
-        """A new goal set: the metrics start again from the current state."""
+        """A new goal set: the metrics start again from the current state. Goals that are not finite
+        or lie outside the arena (no robot can reach them) are left out."""
         goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        self.goals = goals[np.all(np.isfinite(goals), axis=1)]
+        with np.errstate(invalid="ignore"):
+            inside = np.all(np.abs(goals) <= self.cfg.half_width, axis=1)
+        self.goals = goals[inside]
         self._reset_record()
 
     # ---- stepping -----------------------------------------------------------------------------
