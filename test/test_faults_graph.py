@@ -207,3 +207,38 @@ def test_goal_sets_of_another_size_than_the_swarm(ros_domain, processes, actor, 
         assert alive(sim, rest)
     finally:
         probe.close()
+
+
+def test_new_prompt_mid_formation_replaces_the_goals(ros_domain, processes, actor):
+    from std_msgs.msg import String
+    synth = processes.start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", "--ros-args", "-p", "robots:=4",
+                             "-p", "backend:=builtin"], name="synth_node")
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+                           "-p", f"start_positions:={flat(STARTS)}", "-p", "rate_factor:=1.0"], name="sim_node")
+    rest = container(processes, actor, [0, 1, 2, 3], 4)
+    probe = Probe()
+    try:
+        goals = probe.subscribe("/lgpf/goals", PoseArray, LATCHED)
+        obs = probe.subscribe("/robot_0/observation", Float32MultiArray, BEST_EFFORT, keep=10000)
+        poses = Poses(probe, 4)
+        prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
+        wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1 and probe.subscribers("/robot_3/observation") >= 1
+                 or not alive(synth, sim, rest), 60, message="graph up")
+        prompt.publish(String(data="a circle"))
+        wait_for(lambda: len(goals) >= 1, 30, message="circle goals")
+        first = np.array([[p.position.x, p.position.y] for p in goals[-1].poses])
+        wait_for(lambda: poses.at(0) is not None and np.linalg.norm(poses.at(0)[1] - STARTS[0]) > 0.2, 20,
+                 message="robots moving")
+        prompt.publish(String(data="the letter L"))                      # mid-formation
+        wait_for(lambda: len(goals) >= 2, 30, message="L goals")
+        second = np.array([[p.position.x, p.position.y] for p in goals[-1].poses])
+        assert second.shape == (4, 2) and not np.allclose(np.sort(first, 0), np.sort(second, 0))
+        # robot 0's observation switches to the new set: own position + relative goal = a goal of the L
+        def nearest_goal_is_from(target):
+            o = np.asarray(obs[-1].data)
+            g = o[2:4] + o[4:6]
+            return np.min(np.linalg.norm(target - g, axis=1)) < 1e-4
+        wait_for(lambda: nearest_goal_is_from(second), 20, message="observations on the new goals")
+        assert alive(synth, sim, rest)
+    finally:
+        probe.close()
