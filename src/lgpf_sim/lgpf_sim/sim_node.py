@@ -195,7 +195,8 @@ class SimNode(Node):
         self._rate_window = (now, world.time)
         values = {'sim_time': f'{world.time:.2f}', 'real_time_factor': f'{real_time_factor:.2f}',
                   'requested_rate_factor': f'{self.rate_factor:g}', 'robots': world.num_robots,
-                  'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}'}
+                  'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}',
+                  'missed_cycles': world.missed_cycles, 'robot_steps': world.robot_steps}
         if world.shield is not None:
             values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
         for key, v in world.metrics().items():

@@ -74,6 +74,8 @@ class SimWorld:
         self.target = np.full((k, 2), np.nan)            # diff-drive position targets
         self.command_time = np.full(k, -np.inf)
         self.fresh_fraction = 0.0
+        self.robot_steps = 0        # holonomic, with goals: robot-steps that wanted a command ...
+        self.missed_cycles = 0      # ... and those whose latest command was older than one step
         self.goals = np.zeros((0, 2))
         self.max_record_steps = max_record_steps
         self._reset_record()
@@ -125,6 +127,10 @@ class SimWorld:
     def step(self) -> None:
         fresh = self.fresh()
         self.fresh_fraction = float(fresh.mean())
+        if self.dynamics == "holonomic" and len(self.goals):
+            # the policy answers each step's observation before the next step, or misses a cycle
+            self.robot_steps += self.num_robots
+            self.missed_cycles += int(np.count_nonzero(self.time - self.command_time > 0.5 * self.step_dt))
         if self.dynamics == "holonomic":
             u = np.where(fresh[:, None], self.u, 0.0)
             vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
