@@ -45,7 +45,7 @@ def policy(processes, actor, robot, name=None):
 def container(processes, actor, ids, robots):
     return processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--container", "--ros-args",
                             "-p", f"robots:={robots}", "-p", f"robot_ids:=[{', '.join(map(str, ids))}]",
-                            "-p", f"checkpoint:={actor}", "-p", "executor:=single_threaded"], name="policy_container")
+                            "-p", f"checkpoint:={actor}"], name="policy_container")
 
 
 class Poses:
