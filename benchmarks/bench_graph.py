@@ -34,11 +34,13 @@ CONFIG = REPO / "config"
 
 def checkpoint(tmp):
     """The shipped checkpoint, or (said in the output) an untrained one of the same shape."""
-    from lgpf_policy.checkpoint import make_spec, save_actor, shipped_checkpoints
+    from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, make_spec, save_actor
     from lgpf_sim.config import WorldConfig
-    names = shipped_checkpoints()
-    if names:
-        return names[0], names[0]
+    try:
+        name = default_checkpoint(10)
+        return name, name
+    except CheckpointError:
+        pass
     rng = np.random.default_rng(0)
     d, h = 24, 128
     w = {"l0.weight": rng.normal(0, .1, (h, d)), "l0.bias": np.zeros(h), "l1.weight": rng.normal(0, .1, (h, h)),

@@ -2,4 +2,4 @@
 # names, so they are given to every node. World and swarm: config/swarm.yaml.
 /**:
   ros__parameters:
-    checkpoint: ''            # a shipped checkpoint name or a path to a .npz; '' = the first shipped one
+    checkpoint: ''            # a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor trained nearest to `robots`

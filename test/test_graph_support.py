@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lgpf_policy.checkpoint import make_spec, save_actor, shipped_checkpoints
+from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, make_spec, save_actor
 from lgpf_sim.config import WorldConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,10 +57,12 @@ def write_random_checkpoint(path, seed=0):
     return str(save_actor(path, weights, make_spec(WorldConfig(), d, h, [10], name="random-test")))
 
 
-def shipped_checkpoint():
-    """Name of the shipped trained checkpoint, or None when none is shipped yet."""
-    names = shipped_checkpoints()
-    return names[0] if names else None
+def shipped_checkpoint(robots=10):
+    """Name of the shipped trained PIC checkpoint the nodes pick by default, or None when none is shipped."""
+    try:
+        return default_checkpoint(robots)
+    except CheckpointError:
+        return None
 
 
 class Probe:

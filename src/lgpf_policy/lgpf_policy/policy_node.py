@@ -17,7 +17,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
-from lgpf_policy.checkpoint import CheckpointError, load_actor, shipped_checkpoints
+from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -25,6 +25,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 def declare_world_and_checkpoint(node: Node) -> None:
     node.declare_parameter('checkpoint', '')
+    if not node.has_parameter('robots'):
+        node.declare_parameter('robots', 10)
     node.declare_parameter('half_width', 3.0)
     node.declare_parameter('radius', 0.15)
     node.declare_parameter('k_nearest', 5)
@@ -32,15 +34,14 @@ def declare_world_and_checkpoint(node: Node) -> None:
 
 
 def load_configured_actor(node: Node):
-    """The actor named by the 'checkpoint' parameter ('' = the first shipped one), checked against
-    the world parameters (raises CheckpointError / CheckpointMismatch with a readable message)."""
+    """The actor named by the 'checkpoint' parameter ('' = the shipped PIC actor trained nearest to
+    'robots'), checked against the world parameters (raises CheckpointError / CheckpointMismatch)."""
     name = node.get_parameter('checkpoint').value
     if not name:
-        shipped = shipped_checkpoints()
-        if not shipped:
-            raise CheckpointError('no checkpoint configured and none shipped in lgpf_policy/data/checkpoints; '
-                                  'set the parameter checkpoint:=<path to .npz>')
-        name = shipped[0]
+        try:
+            name = default_checkpoint(node.get_parameter('robots').value)
+        except CheckpointError as e:
+            raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
     world = {k: node.get_parameter(k).value for k in ('half_width', 'radius', 'k_nearest')}
     return load_actor(name, cfg=world)
 
