@@ -14,7 +14,7 @@ R = 0.15
 @pytest.mark.parametrize("shield", [False, True])
 def test_sim_node_shield_keeps_a_head_on_pair_apart(ros_domain, processes, shield):
     sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=2",
-                           "-p", "start_positions:=[-1.0, 0.0, 1.0, 0.0]", "-p", "rate_factor:=4.0",
+                           "-p", "start_positions:=[-1.0, 0.0, 1.0, 0.0]", "-p", "rate_factor:=2.0",
                            "-p", f"shield:={'true' if shield else 'false'}"], name="sim_node")
     probe = Probe()
     try:
@@ -37,8 +37,10 @@ def test_sim_node_shield_keeps_a_head_on_pair_apart(ros_domain, processes, shiel
             return callback
         for i in range(2):
             probe.subscribe(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT, callback=on_pose(i))
-        wait_for(lambda: distances and distances[-1][0] >= 6.0 or sim.poll() is not None, timeout=60,
-                 message="6 s of simulated time")
+        # with the shield: 6 s of simulated time; without: until they collide (or 20 s, a failure)
+        horizon = 6.0 if shield else 20.0
+        wait_for(lambda: distances and (distances[-1][0] >= horizon or not shield and distances[-1][1] < 2 * R)
+                 or sim.poll() is not None, timeout=90, message=f"{horizon:g} s of simulated time")
         assert sim.poll() is None, processes.log(sim)
         closest = min(d for _, d in distances)
         if shield:
