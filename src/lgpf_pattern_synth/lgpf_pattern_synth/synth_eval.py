@@ -20,9 +20,13 @@ import numpy as np
 from .config import STRUCTURED_MODES, LLM_MODES, SynthConfig
 from .errors import SynthesisError, UnknownShape
 
-METRICS = ("clip", "letter", "chamfer", "hausdorff", "coverage", "spacing_cv")
-METRIC_LABELS = {"clip": "CLIP", "letter": "letter", "chamfer": "Chamfer", "hausdorff": "Hausdorff",
-                 "coverage": "coverage", "spacing_cv": "spacing CV"}
+METRICS = ("clip", "clip_all", "letter", "letter_all", "chamfer", "hausdorff", "coverage", "spacing_cv")
+METRIC_LABELS = {"clip": "CLIP", "clip_all": "CLIP, all", "letter": "letter", "letter_all": "letter, all",
+                 "chamfer": "Chamfer", "hausdorff": "Hausdorff", "coverage": "coverage",
+                 "spacing_cv": "spacing CV"}
+# "<score>, all": the mean over every sample, a failed one scoring 0 (the others are over the
+# successful samples only), so a backend that rarely answers cannot look good on its few answers.
+SCORED_ALL = {"clip_all": "clip", "letter_all": "letter"}
 LETTER_TARGET = 0.95
 SHORT_ERRORS = {"ShapeDoesNotFit": "does not fit", "LLMReplyError": "unusable reply",
                 "LLMConnectionError": "no server", "UnknownShape": "unknown shape"}
@@ -120,7 +124,13 @@ def run_row(name, cfg, shapes, samples, scorers, seed, log):
 def summarise(entry):
     out = {"n": entry["n"], "ok": entry["ok"]}
     for m in METRICS:
-        values = [s[m] for s in entry["scores"] if m in s]
+        if m in SCORED_ALL:
+            values = [s[SCORED_ALL[m]] for s in entry["scores"] if SCORED_ALL[m] in s]
+            if not values or entry["ok"] == entry["n"]:
+                continue     # the same as the plain row
+            values += [0.0] * (entry["n"] - entry["ok"])
+        else:
+            values = [s[m] for s in entry["scores"] if m in s]
         if values:
             out[m] = [float(np.mean(values)), float(np.std(values))]
     if entry["errors"]:
@@ -147,7 +157,8 @@ def format_table(k, shapes, summary, notes):
     width = 16
     if len(shapes) > 8:
         return "\n".join(format_long_table(k, shapes, summary) + [""] + [n for n in notes if n])
-    lines = [f"Pattern quality, K = {k} robots (mean +- std over the successful samples)"]
+    lines = [f"Pattern quality, K = {k} robots (mean +- std over the successful samples; "
+             f"', all': over every sample, a failed one scoring 0)"]
     header = f"{'backend':<22}{'metric':<12}" + "".join(f"{s:>{width}}" for s in shapes)
     lines += [header, "-" * len(header)]
     for row, per_shape in summary.items():
@@ -176,7 +187,9 @@ def letter_target_lines(k, summary):
         letters = [s for s in per_shape if len(s) == 1 and s.isalpha()]
         if not letters:
             continue
-        scored = {s: per_shape[s]["letter"][0] for s in letters if "letter" in per_shape[s]}
+        # Failed samples count as 0 here: the target is about what the robots would be given.
+        scored = {s: per_shape[s].get("letter_all", per_shape[s].get("letter"))[0]
+                  for s in letters if "letter" in per_shape[s]}
         met = [s for s, v in scored.items() if v >= LETTER_TARGET]
         low = ", ".join(f"{s} {v:.3f}" for s, v in sorted(scored.items()) if v < LETTER_TARGET)
         failed = [s for s in letters if s not in scored]
