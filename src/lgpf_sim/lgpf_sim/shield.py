@@ -50,12 +50,13 @@ class SafetyShield:
     sensing_radius: neighbours farther than this are ignored (default: the smallest radius beyond
     which no half-plane can bind). responsibility: each robot's share of a pair's avoidance when both
     cooperate (1/2 = reciprocal). slack_weight: cost per unit of half-plane violation (an exact
-    penalty: far above any multiplier of the QP, so a feasible QP is solved without violation).
+    penalty: above the sum of the QP's multipliers, so a feasible QP is solved without violation;
+    |u - u_nom| <= 2 sqrt 2 keeps them small, and a larger weight only hurts OSQP's conditioning).
     """
 
     def __init__(self, cfg: WorldConfig | None = None, margin: float | None = None,
                  sensing_radius: float | None = None, responsibility: float = 0.5,
-                 slack_weight: float = 1e3):
+                 slack_weight: float = 100.0):
         self.cfg = cfg or WorldConfig()
         r = self.cfg.radius
         self.margin = 0.1 * r if margin is None else float(margin)
