@@ -170,3 +170,14 @@ def test_a_missing_model_file_is_a_readable_error(tmp_path):
                          timeout=60, cwd=REPO)
     assert out.returncode == 2
     assert "none.gguf does not exist" in out.stderr
+
+
+def test_a_port_in_use_is_a_readable_error():
+    import subprocess
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        out = subprocess.run(SERVE[:-1] + [str(port)], capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert out.returncode == 2
+    assert f"did not start on 127.0.0.1:{port}" in out.stderr and "--port 0" in out.stderr
