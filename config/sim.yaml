@@ -4,6 +4,8 @@ sim_node:
     dynamics: holonomic       # holonomic (MPE robots, velocity offsets) | diff_drive (bridge end to end)
     rate_factor: 1.0          # 1 = real time; 4 = four simulated seconds per wall second
     command_timeout: 0.25     # simulated s; a robot without a newer command holds still
+    lockstep: false           # holonomic: each step waits for every policy's answer (at most lockstep_timeout wall s)
+    lockstep_timeout: 0.5
     pose_period: 0.05         # diff_drive: simulated s between pose messages (motion-capture rate)
     publish_clock: true       # /clock in simulated time (other nodes may use_sim_time)
     marker_period: 0.1        # wall s between /lgpf/markers

@@ -84,13 +84,14 @@ def _positions(poses):
 def test_lgpf_up_chains_shapes_and_records(ros_domain, tmp_path, greedy):
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle, then the letter L",
                             "--checkpoint", greedy, "--formed-at", "0.5", "--hold", "0.5", "--rate-factor", "4",
-                            "--timeout", "100", "--record", str(tmp_path / "run.gif"))
+                            "--lockstep", "--timeout", "100", "--record", str(tmp_path / "run.gif"))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "shape 2/2 'the letter L'" in proc.stdout and "formed" in proc.stdout
     assert [s["shape"] for s in metrics["shapes"]] == ["a circle", "the letter L"]
     assert all(s["formed"] for s in metrics["shapes"])
     assert metrics["status"] == "formed" and metrics["completion"] >= 0.5
     assert metrics["completion"] == metrics["shapes"][-1]["completion"]
+    assert metrics["missed_control_cycles"] < 0.05          # lockstep: commands answer their observation
     from PIL import Image
     with Image.open(tmp_path / "run.gif") as gif:
         assert gif.n_frames > 10

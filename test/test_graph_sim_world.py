@@ -89,3 +89,12 @@ def test_bad_settings_raise_readable_errors(kwargs, match):
         SimWorld(CFG, starts, **kwargs)
     with pytest.raises(ValueError, match="drive_input"):
         DiffDriveConfig(drive_input="joystick")
+
+
+def test_answered_means_a_command_since_the_last_step():
+    world = SimWorld(CFG, [[0.0, 0.0], [1.0, 0.0]])
+    assert world.answered().tolist() == [False, False]
+    world.set_offset(1, [0.5, 0.0])
+    assert world.answered().tolist() == [False, True]
+    world.step()
+    assert world.answered().tolist() == [False, False]

@@ -102,6 +102,7 @@ class GraphPlan:
     hold_time: float = 1.0
     sim_overrides: dict = field(default_factory=dict)
     bridge_mode: str = "target_position"
+    lockstep: bool = False
 
     def overrides(self) -> dict:
         """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
@@ -112,6 +113,8 @@ class GraphPlan:
                **self.sim_overrides}
         if self.rate_factor is not None:
             sim["rate_factor"] = float(self.rate_factor)
+        if self.lockstep:
+            sim["lockstep"] = True
         # the sim node publishes /clock: chain hold times and bridge halts run on simulated time
         synth = {"robots": self.robots, "completion_threshold": float(self.completion_threshold),
                  "hold_time": float(self.hold_time), "use_sim_time": True}
@@ -336,6 +339,7 @@ class GraphMonitor:
         self.completion = None
         self.goal_sets = 0
         self.synth_error = None
+        self.sim_status = {}
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         poses = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -364,6 +368,8 @@ class GraphMonitor:
 
     def on_diagnostics(self, msg):
         for s in msg.status:
+            if s.name == "lgpf_sim":
+                self.sim_status = {kv.key: kv.value for kv in s.values}
             if s.name.startswith("lgpf_pattern_synth") and s.level >= self.ERROR:
                 self.synth_error = s.message
 
@@ -421,6 +427,9 @@ def parse_args(argv):
                    help="policy nodes in one container process (simulation default) or one process each")
     p.add_argument("--rate-factor", type=float, default=None,
                    help="simulated seconds per wall second (default: config/sim.yaml, real time)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
+                        "then runs slower than --rate-factor instead of delaying commands)")
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
     p.add_argument("--formed-at", type=float, default=None,
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
@@ -466,7 +475,8 @@ def main(argv=None) -> int:
     rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
-                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode)
+                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
+                     args.lockstep)
 
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
@@ -581,6 +591,15 @@ def main(argv=None) -> int:
         for name, code, log in procs.dead()[:3]:
             print(f"--- {name} (exit {code}), last lines of {log}:\n{tail(log)}", file=sys.stderr)
     result = summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu, graph_wall)
+    sim_status = monitor.sim_status if monitor is not None else {}
+    if sim_status.get("robot_steps", "0") not in ("0", ""):
+        # robot-steps whose command was not the answer to the previous observation (machine load)
+        result["missed_control_cycles"] = round(int(sim_status["missed_cycles"]) / int(sim_status["robot_steps"]), 4)
+    if "real_time_factor" in sim_status:
+        result["real_time_factor"] = float(sim_status["real_time_factor"])
+    if "missed_control_cycles" in result:
+        print(f"  control: {result['missed_control_cycles']:.1%} of robot-steps without a fresh answer, "
+              f"sim at {result.get('real_time_factor', float('nan')):.2f}x real time")
     if args.metrics_json:
         args.metrics_json.parent.mkdir(parents=True, exist_ok=True)
         args.metrics_json.write_text(json.dumps(result, indent=1) + "\n")

@@ -54,6 +54,8 @@ class SimNode(Node):
         self.declare_parameter('dynamics', 'holonomic')
         self.declare_parameter('rate_factor', 1.0)
         self.declare_parameter('command_timeout', 0.25)
+        self.declare_parameter('lockstep', False)
+        self.declare_parameter('lockstep_timeout', 0.5)
         self.declare_parameter('pose_period', 0.05)
         self.declare_parameter('publish_clock', True)
         self.declare_parameter('marker_period', 0.1)
@@ -113,11 +115,18 @@ class SimNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
-        self.create_timer(self.world.step_dt / self.rate_factor, self.on_step, clock=wall)
+        # lockstep (holonomic): a step waits for every robot's answer to the last observation, at most
+        # lockstep_timeout wall seconds, so a loaded machine slows the sim instead of delaying commands
+        self.lockstep = value('lockstep') and holonomic
+        self.lockstep_timeout = value('lockstep_timeout')
+        self.step_period = self.world.step_dt / self.rate_factor
+        self._last_step_ns = wall.now().nanoseconds
+        self.create_timer(self.step_period / (4 if self.lockstep else 1), self.on_step, clock=wall)
         self.create_timer(value('marker_period'), self.on_markers, clock=wall)
         self.create_timer(value('diagnostics_period'), self.on_diagnostics, clock=wall)
         self._rate_window = (wall.now().nanoseconds, self.world.time)
         driven = '' if holonomic else f' driven by {dd.drive_input}'
+        driven += ' in lockstep with the policies' if self.lockstep else ''
         self.get_logger().info(
             f'simulating {robots} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
             f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
@@ -141,6 +150,14 @@ class SimNode(Node):
 
     def on_step(self):
         world = self.world
+        if self.lockstep:
+            now = self.wall.now().nanoseconds
+            waited = (now - self._last_step_ns) * 1e-9
+            if waited < self.step_period - 1e-4:
+                return
+            if len(world.goals) and not world.answered().all() and waited < self.step_period + self.lockstep_timeout:
+                return
+            self._last_step_ns = now
         world.step()
         stamp = sim_stamp(world.time)
         if self.publish_clock:

@@ -120,6 +120,10 @@ class SimWorld:
         self._reset_record()
 
     # ---- stepping -----------------------------------------------------------------------------
+    def answered(self) -> np.ndarray:
+        """bool [K]: robots whose command arrived after the last step (an answer to its observation)."""
+        return self.command_time >= self.time
+
     def fresh(self) -> np.ndarray:
         """bool [K]: robots whose latest command is not older than command_timeout."""
         return self.time - self.command_time <= self.command_timeout + 1e-9
