@@ -1,4 +1,4 @@
-# PIC fine-tuned at K = 20 robots from the K = 10 run (its best actor, and the
+# PIC fine-tuned at K = 20 robots from the K = 10 run at 24k updates (its best actor, and the
 # critic of its state.pt snapshot):
 # dense swarms need training at higher K (a K = 10 actor collides more at K = 30). Same reward as
 # pic_k10_b256.yaml (paper's r_p + alpha r_c + training-only +1 per covered goal); reward_scale 1/K, as at K = 10,

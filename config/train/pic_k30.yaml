@@ -1,4 +1,4 @@
-# PIC fine-tuned at K = 30 robots from the K = 10 run (its best actor, and the
+# PIC fine-tuned at K = 30 robots from the K = 10 run at 33k updates (its actor, and the
 # critic of its state.pt snapshot):
 # dense swarms need training at higher K (a K = 10 actor collides more at K = 30). Same reward as
 # pic_k10_b256.yaml (paper's r_p + alpha r_c + training-only +1 per covered goal); reward_scale 1/K, as at K = 10,
@@ -6,8 +6,8 @@
 exp_name: pic_k30
 robots: 30
 critic: pic
-init_state: runs/pic_k10_b256/finetune_from.pt
-init_actor: runs/pic_k10_b256/finetune_from.npz
+init_state: runs/pic_k10_b256/fork33k.pt
+init_actor: runs/pic_k10_b256/fork33k.npz
 num_envs: 32
 world: {}
 shape_fraction: 0.5
