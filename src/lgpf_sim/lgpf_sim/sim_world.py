@@ -76,6 +76,7 @@ class SimWorld:
         self.fresh_fraction = 0.0
         self.robot_steps = 0        # holonomic, with goals: robot-steps that wanted a command ...
         self.missed_cycles = 0      # ... and those whose latest command was older than one step
+        self._observed = False      # observations went out after the last step (it had goals)
         self.goals = np.zeros((0, 2))
         self.max_record_steps = max_record_steps
         self._reset_record()
@@ -131,8 +132,9 @@ class SimWorld:
     def step(self) -> None:
         fresh = self.fresh()
         self.fresh_fraction = float(fresh.mean())
-        if self.dynamics == "holonomic" and len(self.goals):
+        if self.dynamics == "holonomic" and len(self.goals) and self._observed:
             # the policy answers each step's observation before the next step, or misses a cycle
+            # (the first step of the first goal set has had no observation to answer)
             self.robot_steps += self.num_robots
             self.missed_cycles += int(np.count_nonzero(self.time - self.command_time > 0.5 * self.step_dt))
         if self.dynamics == "holonomic":
@@ -162,6 +164,7 @@ class SimWorld:
         self.steps += 1
         if self.steps % max(1, round(self.cfg.dt / self.step_dt)) == 0:
             self._record()
+        self._observed = bool(len(self.goals))
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
