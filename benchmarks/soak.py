@@ -13,7 +13,7 @@ DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, a per-run RO
 
 Run: python benchmarks/soak.py                      # 3 simulated minutes (the short default)
      python benchmarks/soak.py --minutes 30         # the long soak
-     python benchmarks/soak.py --checkpoint runs/pic_k30/best.npz --shield
+     python benchmarks/soak.py --checkpoint runs/pic_k30/best.npz --shield --lockstep
 Exit status 0 when every criterion holds, 1 otherwise, 2 when the graph could not run.
 """
 from __future__ import annotations
@@ -114,6 +114,9 @@ def main(argv=None) -> int:
     p.add_argument("--checkpoint", default=None, help="actor .npz or shipped name (default: config/policy.yaml)")
     p.add_argument("--rate-factor", type=float, default=1.0, help="simulated seconds per wall second")
     p.add_argument("--shield", action="store_true", help="sim node shield on")
+    p.add_argument("--lockstep", action="store_true",
+                   help="sim steps wait for every policy's answer (bounded): a loaded machine slows the sim "
+                        "(real-time factor) instead of missing cycles")
     p.add_argument("--rss-growth-mb", type=float, default=20.0)
     p.add_argument("--missed-bound", type=float, default=0.01, help="largest share of robot-steps missed")
     p.add_argument("--log-dir", type=Path, default=None)
@@ -121,8 +124,8 @@ def main(argv=None) -> int:
 
     cdir = config_dir()
     files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
-    plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint,
-                     sim_overrides={"shield": True} if ns.shield else {})
+    sim_overrides = {**({"shield": True} if ns.shield else {}), **({"lockstep": True} if ns.lockstep else {})}
+    plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, sim_overrides=sim_overrides)
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-soak-"))
     log_dir = ns.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -132,7 +135,7 @@ def main(argv=None) -> int:
     minutes = max(1, int(round(ns.minutes)))
     print(f"# soak: {ns.robots} robots, {minutes} simulated minute(s) at {ns.rate_factor:g}x real time, "
           f"a new prompt every simulated minute; checkpoint {ns.checkpoint or '(config/policy.yaml)'}; "
-          f"shield {'on' if ns.shield else 'off'}; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; logs {log_dir}",
+          f"shield {'on' if ns.shield else 'off'}{'; lockstep' if ns.lockstep else ''}; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; logs {log_dir}",
           flush=True)
 
     import rclpy
