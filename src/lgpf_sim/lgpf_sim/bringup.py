@@ -565,7 +565,8 @@ def main(argv=None) -> int:
                 print(f"[{now - t_start:6.1f} s] shape {max(shown_sets, 1)}/{len(labels)} completion {cstr}"
                       f"  (sim t {sim_t:.1f} s)", flush=True)
             if deadline and now > deadline:
-                status, reason = 1, "timeout"
+                formed = monitor.goal_sets >= len(labels) and recorder.segments[-1].formed_wall is not None
+                status, reason = (0, "formed") if formed else (1, "timeout")   # formed: --stay ran out
                 break
         graph_cpu = cpu_seconds(procs.pids()) - cpu0
         graph_wall = time.monotonic() - prompt_time
