@@ -68,7 +68,8 @@ class SoakMonitor:
 
         self.rclpy, self.String, self.robots = rclpy, String, robots
         self.node = rclpy.create_node("lgpf_soak")
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", 10)
         self.sim_time, self.completion, self.goal_sets, self.sim_values, self.synth_message = 0.0, None, 0, {}, ""
         self.node.create_subscription(Clock, "/clock", self.on_clock, 10)
@@ -135,7 +136,8 @@ def main(argv=None) -> int:
     minutes = max(1, int(round(ns.minutes)))
     print(f"# soak: {ns.robots} robots, {minutes} simulated minute(s) at {ns.rate_factor:g}x real time, "
           f"a new prompt every simulated minute; checkpoint {ns.checkpoint or '(config/policy.yaml)'}; "
-          f"shield {'on' if ns.shield else 'off'}{'; lockstep' if ns.lockstep else ''}; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; logs {log_dir}",
+          f"shield {'on' if ns.shield else 'off'}{'; lockstep' if ns.lockstep else ''}; "
+          f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; logs {log_dir}",
           flush=True)
 
     import rclpy
@@ -152,8 +154,8 @@ def main(argv=None) -> int:
         deadline = time.monotonic() + 60 + 2 * ns.robots
         while not monitor.ready():
             if procs.dead() or time.monotonic() > deadline:
-                raise BringupError("the graph did not come up: " + ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead())
-                                   or "timeout")
+                dead = ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead())
+                raise BringupError("the graph did not come up: " + (dead or "timeout"))
             monitor.spin(0.2)
         wall0 = time.monotonic()
         print(f"graph up in {wall0 - (deadline - 60 - 2 * ns.robots):.1f} s: {len(commands)} processes", flush=True)
