@@ -1,9 +1,18 @@
 """Formation quality of the full graph with the shipped trained checkpoint, through lgpf-up over real
-DDS: K = 10 forms a letter to completion >= 0.9; a chained prompt reaches its last shape; the
+DDS: K = 10 forms a letter to completion >= 0.9; the graph scores what the offline episode scores; a chained prompt reaches its last shape; the
 diff-drive robots behind the bridge form a shape. Skipped until a trained checkpoint is shipped.
 The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands."""
+import numpy as np
 import pytest
 from test_graph_support import lgpf_up, shipped_checkpoint
+
+from lgpf_pattern_synth import SynthConfig, synthesize
+from lgpf_policy.checkpoint import load_actor
+from lgpf_policy.controllers import PolicyController
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.controllers import run_episode
+from lgpf_sim.metrics import collisions, completion_rate
+from lgpf_sim.sampling import poisson_disc
 
 CHECKPOINT = shipped_checkpoint()
 pytestmark = pytest.mark.skipif(CHECKPOINT is None, reason="no trained PIC checkpoint shipped "
@@ -11,10 +20,26 @@ pytestmark = pytest.mark.skipif(CHECKPOINT is None, reason="no trained PIC check
 
 
 def test_full_graph_k10_forms_a_letter(ros_domain, tmp_path):
-    proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter R", "--formed-at", "0.9",
+    proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter K", "--formed-at", "0.9",
                             "--rate-factor", "4", "--lockstep", "--timeout", "45")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert metrics["completion"] >= 0.9, metrics
+
+
+def test_graph_reproduces_the_offline_episode(ros_domain, tmp_path):
+    """The graph (sim node + policy container over DDS, lockstep) scores what lgpf_sim.run_episode
+    scores for the same actor, starts and goals: the nodes add no error of their own."""
+    proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter R", "--formed-at", "1.0",
+                            "--rate-factor", "4", "--lockstep", "--timeout", "20")
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    cfg = WorldConfig()
+    starts = poisson_disc(10, cfg.start_spacing, cfg.half_width - cfg.radius, np.random.default_rng(0))
+    goals = synthesize("the letter R", SynthConfig(robots=10))
+    steps = metrics["shapes"][0]["steps"]
+    trajectory = run_episode(PolicyController(load_actor(CHECKPOINT)), starts, goals, cfg, steps=steps)
+    assert steps > 100
+    assert abs(metrics["completion"] - completion_rate(trajectory[-1], goals, cfg.radius)) <= 0.1
+    assert abs(metrics["collisions"] - collisions(trajectory, cfg.radius)) <= 5
 
 
 def test_chained_prompt_reaches_its_last_shape(ros_domain, tmp_path):
