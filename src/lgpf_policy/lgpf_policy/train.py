@@ -238,7 +238,8 @@ def save_state(path: Path, **state):
     os.replace(tmp, path)
 
 
-def plot_curve(csv_path: Path, png_path: Path, title: str = "") -> None:
+def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | None = None) -> None:
+    """Evaluation completion and collisions against CPU-minutes; mark: CPU-minutes of a shipped actor."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -254,6 +255,9 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "") -> None:
     ax2 = ax.twinx()
     ax2.plot(x, [float(r["eval/collisions"]) for r in rows], "r-", label="collisions")
     ax2.set_ylabel("collisions / episode", color="r")
+    if mark is not None:
+        ax.axvline(mark, color="k", ls="--", lw=0.8, label="this checkpoint")
+        ax.legend(loc="lower right", fontsize=8)
     ax.set_title(title or csv_path.parent.name)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -289,8 +293,10 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
 
     actor = Actor(D, args.hidden).to(device)
     critic = make_critic(args.critic, D, K, args.hidden).to(device)
+    inherited_cpu_minutes = 0.0  # CPU-minutes of the run this one was fine-tuned from
     if args.init_state:  # fine-tuning: actor and critic of another run (the targets start as copies)
         init = torch.load(args.init_state, map_location=device, weights_only=False)
+        inherited_cpu_minutes = float(init.get("cpu_minutes", 0.0))
         actor.load_state_dict(init["actor"])
         if args.critic == init["args"]["critic"] == "pic":  # the PIC critic serves any K
             critic.load_state_dict(init["critic"])
@@ -358,6 +364,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     def checkpoint(tag: str, eval_metrics: dict | None = None):
         training = {"command": " ".join(["lgpf-train", "--config", config_path or "(defaults)"]),
                     "config": dataclasses.asdict(args), "cpu_minutes": round(cpu_minutes(), 2),
+                    "cpu_minutes_inherited": round(inherited_cpu_minutes, 2),
                     "env_steps": env_steps, "updates": updates, "eval": eval_metrics or {},
                     "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
                                                  if args.coverage_bonus else "")}
@@ -502,8 +509,12 @@ def publish(args: Args, name: str, config_path: str | None) -> Path:
         training = json.load(f)["training"]
     if config_path:
         training["command"] = f"lgpf-train --config {config_path}"
+    if "cpu_minutes_inherited" not in training:
+        init = Path(args.init_state) if args.init_state else None
+        training["cpu_minutes_inherited"] = round(float(torch.load(init, map_location="cpu", weights_only=False)
+                                                        ["cpu_minutes"]), 2) if init and init.exists() else 0.0
     dst = save_actor(CHECKPOINT_DIR / name, arrays, spec, training)
-    plot_curve(run_dir / "log.csv", CHECKPOINT_DIR / f"{name}_curve.png", name)
+    plot_curve(run_dir / "log.csv", CHECKPOINT_DIR / f"{name}_curve.png", name, mark=training.get("cpu_minutes"))
     return dst
 
 
