@@ -168,3 +168,12 @@ def test_policy_nodes_run_on_numpy_alone():
     code = ("import sys, lgpf_policy.policy_node; "
             "sys.exit(1 if 'torch' in sys.modules else 0)")
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, "the policy node imported torch"
+
+
+@pytest.mark.parametrize("module", ["lgpf_sim.sim_node", "lgpf_robot_bridge.bridge_node"])
+def test_sim_and_bridge_nodes_run_on_numpy_alone(module):
+    # torch costs seconds of start-up and hundreds of MB per process; only training needs it
+    code = (f"import sys, numpy as np, {module}; from lgpf_sim.observation import observe; "
+            "observe(np.random.rand(12, 2), np.zeros((12, 2)), np.random.rand(12, 2), 5); "
+            "sys.exit(1 if 'torch' in sys.modules else 0)")
+    assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, f"{module} imported torch"

@@ -5,16 +5,26 @@ and the nodes (numpy) run the same code.
 """
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
-try:  # torch is optional: the nodes and the bridge run on numpy alone
-    import torch
-except ImportError:  # pragma: no cover - exercised only where torch is absent
-    torch = None
+
+class _LazyTorch:
+    """torch, imported on first use: the nodes and the bridge run on numpy alone and should not pay
+    torch's start-up time and memory. An array can only be a tensor once torch has been imported."""
+
+    def __getattr__(self, name):
+        import torch
+        return getattr(torch, name)
+
+
+torch = _LazyTorch()
 
 
 def is_torch(x) -> bool:
-    return torch is not None and isinstance(x, torch.Tensor)
+    loaded = sys.modules.get("torch")
+    return loaded is not None and isinstance(x, loaded.Tensor)
 
 
 def pairwise_distances(a, b):
