@@ -74,3 +74,16 @@ def test_missing_and_corrupt_files(tmp_path):
     np.savez(tmp_path / "nospec.npz", x=np.zeros(3))
     with pytest.raises(CheckpointError, match="no 'spec'"):
         load_actor(tmp_path / "nospec.npz")
+
+
+def test_sampled_offsets_follow_the_training_distribution(saved):
+    _, path = saved
+    actor = load_actor(path)
+    obs = np.random.default_rng(1).normal(size=(3, 24)).astype(np.float32)
+    a = actor.offset(obs, np.random.default_rng(5))
+    np.testing.assert_array_equal(a, actor.offset(obs, np.random.default_rng(5)))   # seeded: reproducible
+    assert not np.allclose(a, actor.offset(obs))                                    # not the deterministic one
+    # averaged over many samples, the argmax of the sampled action follows softmax(logits)
+    many = actor.probabilities(np.repeat(obs[:1], 4000, 0), np.random.default_rng(0))
+    freq = np.bincount(many.argmax(-1), minlength=5) / 4000
+    np.testing.assert_allclose(freq, actor.probabilities(obs[:1])[0], atol=0.03)

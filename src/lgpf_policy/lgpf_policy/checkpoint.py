@@ -110,15 +110,20 @@ class NumpyActor:
         x = np.maximum(x @ self._w[1].T + self._b[1], 0.0)
         return x @ self._w[2].T + self._b[2]
 
-    def probabilities(self, obs) -> np.ndarray:
+    def probabilities(self, obs, rng: np.random.Generator | None = None) -> np.ndarray:
+        """softmax(logits); with rng, the Gumbel-softmax sample softmax(logits + g) the actor was
+        trained with (temperature 1, as in training)."""
         z = self.logits(obs)
+        if rng is not None:
+            z = z - np.log(-np.log(rng.uniform(1e-10, 1.0 - 1e-7, z.shape)))
         z = z - z.max(axis=-1, keepdims=True)
         e = np.exp(z)
         return e / e.sum(axis=-1, keepdims=True)
 
-    def offset(self, obs) -> np.ndarray:
-        """obs [K, D] (or [..., D]) -> u [K, 2] in [-1, 1]^2."""
-        p = self.probabilities(obs)
+    def offset(self, obs, rng: np.random.Generator | None = None) -> np.ndarray:
+        """obs [K, D] (or [..., D]) -> u [K, 2] in [-1, 1]^2. Deterministic unless rng is given
+        (then the exploration policy of training: a Gumbel-softmax sample per robot)."""
+        p = self.probabilities(obs, rng)
         return np.stack([p[..., 1] - p[..., 2], p[..., 3] - p[..., 4]], axis=-1)
 
     def check_compatible(self, cfg) -> None:
