@@ -1,0 +1,20 @@
+"""Regression guard on the shipped actors: the K = 10 PIC checkpoint still forms random goal sets."""
+import numpy as np
+
+from lgpf_policy import evaluate
+from lgpf_policy.checkpoint import load_actor
+from lgpf_policy.controllers import PolicyController
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.controllers import run_episode
+
+
+def test_shipped_pic_k10_keeps_completion():
+    cfg = WorldConfig()
+    actor = load_actor("pic_k10", cfg)
+    assert actor.spec["trained_robots"] == [10]
+    ctrl = PolicyController(actor)
+    completion = []
+    for _, starts, goals in evaluate.episode_sets(10, 20, cfg, [], seed=2024):
+        traj = run_episode(ctrl, starts, goals, cfg)
+        completion.append(evaluate.score_episode(traj, goals, cfg.radius)["completion"])
+    assert np.mean(completion) >= 0.9, f"pic_k10 completion fell to {np.mean(completion):.3f}"
