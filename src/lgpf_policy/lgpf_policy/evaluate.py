@@ -150,9 +150,10 @@ def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrid
     return summary, rows
 
 
-def markdown_tables(summary, episodes, shapes, shield, sample=False) -> str:
+def markdown_tables(summary, episodes, shapes, shield, sample=False, cfg=None) -> str:
     paper = paper_table()
-    goals = "shapes: " + ", ".join(shapes) if shapes else "random Poisson-disc goals (4.5 R apart)"
+    spacing = 4.5 if cfg is None else cfg.goal_spacing / cfg.radius
+    goals = "shapes: " + ", ".join(shapes) if shapes else f"random Poisson-disc goals ({spacing:.3g} R apart)"
     lines = []
     for K, by_ctrl in summary.items():
         lines.append(f"### K = {K} ({episodes} episodes, {goals}{', shield on' if shield else ''}"
@@ -297,7 +298,7 @@ def main(argv=None):
             make_controller(c, ns.robots[0], cfg, overrides, ns.shield)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
                                  ns.shield, progress=not ns.json, sample=ns.sample)
-        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.sample)
+        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.sample, cfg)
         out = Path(ns.out)
         write_outputs(out, summary, rows, markdown)
         if ns.gif_shape:
