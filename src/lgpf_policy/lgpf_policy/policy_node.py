@@ -11,13 +11,13 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
+from lgpf_sim.node_runner import run_nodes
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -132,47 +132,20 @@ class PolicyContainer(Node):
         self.diag_pub.publish(msg)
 
 
-def _fatal(name, error):
-    rclpy.logging.get_logger(name).fatal(f'cannot start: {error}')
-    rclpy.try_shutdown()
-    raise SystemExit(2)
-
-
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PolicyNode()
-    except (ValueError, CheckpointError, rclpy.exceptions.InvalidParameterTypeException) as e:
-        _fatal('policy_node', e)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_nodes('policy_node', lambda: [PolicyNode()], start_up_errors=(CheckpointError,), args=args)
+
+
+def _container_nodes():
+    container = PolicyContainer()
+    # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
+    container.policies = [PolicyNode(container.actor, i, start_parameter_services=False)
+                          for i in container.robot_ids]
+    return [container, *container.policies]
 
 
 def container_main(args=None):
-    rclpy.init(args=args)
-    try:
-        container = PolicyContainer()
-        # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
-        container.policies = [PolicyNode(container.actor, i, start_parameter_services=False)
-                              for i in container.robot_ids]
-    except (ValueError, CheckpointError, rclpy.exceptions.InvalidParameterTypeException) as e:
-        _fatal('policy_container', e)
-    executor = SingleThreadedExecutor()
-    for node in [container, *container.policies]:
-        executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        for node in [container, *container.policies]:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_nodes('policy_container', _container_nodes, start_up_errors=(CheckpointError,), args=args)
 
 
 if __name__ == '__main__':

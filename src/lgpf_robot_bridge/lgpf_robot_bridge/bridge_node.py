@@ -6,7 +6,6 @@ Only message and parameter translation lives here; the work is lgpf_robot_bridge
 import array
 import math
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, TwistStamped
 from rclpy.node import Node
@@ -14,6 +13,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore, TargetCommand
+from lgpf_sim.node_runner import run_nodes
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -127,20 +127,7 @@ class BridgeNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = BridgeNode()
-    except ValueError as e:
-        rclpy.logging.get_logger('bridge_node').fatal(f'bad parameters: {e}')
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_nodes('bridge_node', lambda: [BridgeNode()], args=args)
 
 
 if __name__ == '__main__':

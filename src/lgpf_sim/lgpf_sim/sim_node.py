@@ -23,6 +23,7 @@ from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimens
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.config import WorldConfig
+from lgpf_sim.node_runner import run_nodes
 from lgpf_sim.sampling import poisson_disc
 from lgpf_sim.diff_drive import DiffDriveParams
 from lgpf_sim.sim_world import DiffDriveConfig, SimWorld
@@ -235,20 +236,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except (ValueError, rclpy.exceptions.InvalidParameterTypeException) as e:
-        rclpy.logging.get_logger('sim_node').fatal(f'bad parameters: {e}')
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_nodes('sim_node', lambda: [SimNode()], args=args)
 
 
 if __name__ == '__main__':
