@@ -17,7 +17,7 @@ setup(
     ],
     include_package_data=True,
     package_data={package_name: ['data/*', 'data/**/*']},
-    install_requires=['numpy', 'pyyaml', 'httpx', 'hershey-fonts', 'pillow'],
+    install_requires=['numpy', 'pyyaml', 'httpx', 'hershey-fonts', 'pillow', 'shapely'],
     zip_safe=False,
     maintainer='LGPF developers',
     maintainer_email='lgpf@example.com',

@@ -47,6 +47,10 @@ class SynthConfig:
     """Number of boxes to ask the LLM for; None leaves it to the LLM (the paper's optional part)."""
     template: Optional[str] = None
     """Path of a prompt template YAML; None uses the packaged data/prompt_template.yaml."""
+    max_lanes: int = 3
+    """When K goals do not fit along a shape's strokes at the minimum spacing even grown to the
+    arena limit, draw the strokes up to this many goals thick (parallel lanes: a bold letter);
+    1 never thickens."""
     max_prompt_chars: int = 2000
     """Longest prompt accepted (a whole chain); longer ones fail before any LLM request."""
 
@@ -76,6 +80,8 @@ class SynthConfig:
             problems.append(f"spacing_radii must be >= 0, got {self.spacing_radii}")
         if not (isinstance(self.max_prompt_chars, int) and self.max_prompt_chars >= 1):
             problems.append(f"max_prompt_chars must be a whole number >= 1, got {self.max_prompt_chars!r}")
+        if not (isinstance(self.max_lanes, int) and self.max_lanes >= 1):
+            problems.append(f"max_lanes must be a whole number >= 1, got {self.max_lanes!r}")
         if self.boxes is not None and self.boxes < 3:
             problems.append(f"boxes must be >= 3 or None, got {self.boxes}")
         if not problems and self.spacing_radii > 0 and self.robots > self.max_goals():

@@ -250,6 +250,21 @@ def _thin_indices(points, k, protected):
     return keep
 
 
+def _arc_positions_on(pts, arc, points, tol):
+    """Sorted arc positions along the polyline (pts, arc) of those points that lie on it."""
+    if not len(points) or len(pts) < 2:
+        return np.zeros(0)
+    a, v = pts[:-1], np.diff(pts, axis=0)                       # [S, 2]
+    vv = np.maximum((v * v).sum(axis=1), 1e-300)
+    rel = points[:, None, :] - a[None, :, :]                    # [P, S, 2]
+    t = np.clip((rel * v[None]).sum(-1) / vv[None], 0.0, 1.0)   # [P, S]
+    dist = np.linalg.norm(rel - t[..., None] * v[None], axis=-1)
+    seg = dist.argmin(axis=1)
+    rows = np.arange(len(points))
+    on = dist[rows, seg] <= tol
+    return np.unique(arc[seg[on]] + t[rows, seg][on] * (arc[seg[on] + 1] - arc[seg[on]]))
+
+
 def _rebalance(dense, points, origins, spacing):
     """Evens out the walk's points between fixed ones along each stroke.
 
@@ -286,11 +301,9 @@ def _rebalance(dense, points, origins, spacing):
             continue
         members = members[np.argsort(origins[members, 1])]
         pos = origins[members, 1]
-        if len(anchor_pts):
-            gap = np.linalg.norm(pts[:, None, :] - anchor_pts[None, :, :], axis=-1).min(axis=1)
-            bounds = np.unique(arc[gap < 1e-9])
-        else:
-            bounds = np.zeros(0)
+        # Every kept anchor lying on the stroke bounds a run, also where it is no vertex of it
+        # (the end of a P's bowl halfway down its stem).
+        bounds = _arc_positions_on(pts, arc, anchor_pts, tol=1e-9 * max(1.0, length))
         if closed:
             bounds = np.unique(np.where(bounds >= length - 1e-12, 0.0, bounds))
             if not len(bounds):
@@ -363,13 +376,137 @@ def min_pairwise_distance(points):
     return float(d[:, 1].min())
 
 
-def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
+def _join_strokes(strokes, tol=1e-9):
+    """Open strokes that meet end to end (the two bars of an L or a V) joined into one polyline,
+    so that their offset curves meet in a mitred corner instead of two notched ends."""
+    out = [np.asarray(s, dtype=float) for s in strokes]
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(out)):
+            a = out[i]
+            if len(a) < 2 or np.allclose(a[0], a[-1], atol=tol):
+                continue
+            for j in range(i + 1, len(out)):
+                b = out[j]
+                if len(b) < 2 or np.allclose(b[0], b[-1], atol=tol):
+                    continue
+                for x, y in ((a, b), (a, b[::-1]), (a[::-1], b), (a[::-1], b[::-1])):
+                    if np.allclose(x[-1], y[0], atol=tol):
+                        out[i] = np.vstack([x, y[1:]])
+                        del out[j]
+                        merged = True
+                        break
+                if merged:
+                    break
+            if merged:
+                break
+    return out
+
+
+MITRE_LIMIT = 2.0   # sharper corners of a bold shape are bevelled (a V's apex stays a short point)
+
+
+def lane_strokes(strokes, lanes, spacing):
+    """The strokes drawn `lanes` goals thick: closed curves parallel to the shape's outline at
+    offsets spacing/2, 3*spacing/2, ... (even lanes) or the strokes themselves plus curves at
+    spacing, 2*spacing, ... (odd lanes), so that neighbouring lanes lie exactly `spacing` apart
+    across the stroke. They are the outlines of the strokes buffered (flat ends, mitred corners),
+    so where strokes meet or cross the lanes merge instead of overlapping."""
+    from shapely.geometry import LineString, Point
+    from shapely.ops import unary_union
+
+    lanes = int(lanes)
+    stroke_list = _as_stroke_list(strokes)
+    if lanes <= 1:
+        return stroke_list
+    parts = []
+    for s in _join_strokes(stroke_list):
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0]) if len(s) > 1 else [True]
+        s = s[keep]
+        parts.append(Point(s[0]) if len(s) == 1 else LineString(s))
+    centre = unary_union(parts)
+    out = []
+    half = (lanes - 1) / 2.0
+    for j in range(lanes // 2):
+        offset = (half - j) * spacing
+        grown = centre.buffer(offset, cap_style="flat" if centre.length > 0 else "square",
+                              join_style="mitre", mitre_limit=MITRE_LIMIT)
+        polys = getattr(grown, "geoms", [grown])
+        for poly in polys:
+            if poly.is_empty:
+                continue
+            for ring in [poly.exterior, *poly.interiors]:
+                out.append(np.asarray(ring.coords, dtype=float))
+    if lanes % 2:
+        out.extend(stroke_list)
+    return out
+
+
+def _bold_at(stroke_list, lanes, spacing, limit):
+    """The lanes of the strokes scaled about the origin (offsets stay `spacing`) as large as fits
+    in the square |x|, |y| <= limit."""
+    extent = float(np.abs(np.concatenate(stroke_list)).max())
+    thick = (lanes - 1) / 2.0 * spacing
+    scale = (limit - thick) / extent
+    for _ in range(8):
+        if not scale > 0:
+            return None
+        lanes_pts = lane_strokes([s * scale for s in stroke_list], lanes, spacing)
+        reach = float(np.abs(np.concatenate(lanes_pts)).max())
+        if reach <= limit:
+            return lanes_pts
+        # The offsets do not scale with the centre line: shrink it by what still sticks out.
+        overshoot = reach - scale * extent
+        scale = min(scale * (1.0 - 1e-9), (limit - overshoot) / extent * (1.0 - 1e-9))
+    return None
+
+
+def _bold_count(stroke_list, lanes, spacing, limit):
+    strokes = _bold_at(stroke_list, lanes, spacing, limit)
+    if strokes is None:
+        return 0, None
+    dense = _densify(strokes, math.inf)
+    anchors = shape_anchors(strokes)
+    return len(_greedy_walk(dense, spacing, anchors)), (dense, anchors)
+
+
+def _resample_bold(stroke_list, k, min_spacing, lanes, limit):
+    """k points on the strokes drawn `lanes` thick, spaced (along and across the lanes) as
+    widely as fits; None when even min_spacing leaves fewer than k."""
+    lo = min_spacing * (1.0 + 2e-9)
+    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit)
+    if count < k:
+        return None
+    hi = lo * 1.25
+    for _ in range(40):
+        count, walk = _bold_count(stroke_list, lanes, hi, limit)
+        if count < k:
+            break
+        lo, lo_walk = hi, walk
+        hi *= 1.25
+    while (hi - lo) > 1e-3 * hi:
+        mid = 0.5 * (lo + hi)
+        count, walk = _bold_count(stroke_list, lanes, mid, limit)
+        if count >= k:
+            lo, lo_walk = mid, walk
+        else:
+            hi = mid
+    dense, anchors = lo_walk
+    return _select(dense, anchors, lo, k)
+
+
+def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=None):
     """Exactly k points spread evenly along the strokes, pairwise at least min_spacing apart.
 
     strokes: list of [n, 2] polylines (world units, shape centred on the origin). The points are
     spread as widely as the shape allows; when even that is closer than min_spacing, the shape is
-    scaled up about the origin by at most max_scale. Beyond that raises ShapeDoesNotFit with the
-    largest k that fits (its `largest_k` attribute).
+    scaled up about the origin by at most max_scale. When that is still too little stroke, and
+    max_lanes > 1, the strokes are drawn thicker: 2, 3, ... max_lanes parallel lanes
+    (`lane_strokes`, a bold letter), the fewest that hold k, inside the square |x|, |y| <= limit
+    (default: max_scale times the shape's largest |x| or |y|, the arena limit for a centred
+    shape), again as widely spaced as fits. Beyond that raises ShapeDoesNotFit with the largest
+    k that fits (its `largest_k` attribute).
     """
     k = int(k)
     if k < 1:
@@ -396,7 +533,18 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0):
     if len(at_limit) >= k:
         return _select(dense, anchors, min_spacing / max_scale * (1.0 + 2e-9), k) * max_scale
     largest = len(at_limit)
+    lanes_tried = 1
+    if max_lanes > 1 and min_spacing > 0:
+        if limit is None:
+            limit = max_scale * float(np.abs(allpts).max())
+        for lanes in range(2, int(max_lanes) + 1):
+            lanes_tried = lanes
+            count, _ = _bold_count(stroke_list, lanes, min_spacing * (1.0 + 2e-9), limit)
+            if count >= k:
+                return _resample_bold(stroke_list, k, min_spacing, lanes, limit)
+            largest = max(largest, count)
+    thick = f" even drawn {lanes_tried} lanes thick," if lanes_tried > 1 else ""
     raise ShapeDoesNotFit(
-        f"{k} robots need about {k * min_spacing:.1f} units of stroke at spacing {min_spacing:.2f}; "
-        f"this shape has {length * max_scale:.1f} at the arena limit — use at most {largest} robots "
-        f"or a larger arena", largest_k=largest)
+        f"{k} robots need about {k * min_spacing:.1f} units of stroke at spacing {min_spacing:.2f};"
+        f"{thick} this shape has {length * max_scale:.1f} at the arena limit — use at most {largest} "
+        f"robots or a larger arena", largest_k=largest)

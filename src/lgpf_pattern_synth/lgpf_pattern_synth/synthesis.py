@@ -50,7 +50,8 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
     nominal_half = (cfg.half_width - cfg.margin) * size
     max_scale = max(1.0, cfg.arena_limit / nominal_half)
     try:
-        goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale)
+        goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale,
+                              max_lanes=cfg.max_lanes, limit=cfg.arena_limit)
     except ShapeDoesNotFit as exc:
         largest = max(exc.largest_k or 0, 1)
         # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
