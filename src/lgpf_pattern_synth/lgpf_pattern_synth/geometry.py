@@ -378,7 +378,7 @@ def min_pairwise_distance(points):
 
 def _join_strokes(strokes, tol=1e-9):
     """Open strokes that meet end to end (the two bars of an L or a V) joined into one polyline,
-    so that their offset curves meet in a mitred corner instead of two notched ends."""
+    so that their offset curves go round the corner instead of ending in two notched ends."""
     out = [np.asarray(s, dtype=float) for s in strokes]
     merged = True
     while merged:
@@ -404,15 +404,14 @@ def _join_strokes(strokes, tol=1e-9):
     return out
 
 
-MITRE_LIMIT = 2.0   # sharper corners of a bold shape are bevelled (a V's apex stays a short point)
-
-
 def lane_strokes(strokes, lanes, spacing):
     """The strokes drawn `lanes` goals thick: closed curves parallel to the shape's outline at
     offsets spacing/2, 3*spacing/2, ... (even lanes) or the strokes themselves plus curves at
     spacing, 2*spacing, ... (odd lanes), so that neighbouring lanes lie exactly `spacing` apart
-    across the stroke. They are the outlines of the strokes buffered (flat ends, mitred corners),
-    so where strokes meet or cross the lanes merge instead of overlapping."""
+    across the stroke. They are the outlines of the strokes buffered (flat ends, round corners),
+    so where strokes meet or cross the lanes merge instead of overlapping. Corners are round:
+    every lane stays exactly its offset from the stroke, also around the corner of an L (a mitre
+    would put the corner up to twice as far out, a lone goal off the letter)."""
     from shapely.geometry import LineString, Point
     from shapely.ops import unary_union
 
@@ -431,7 +430,7 @@ def lane_strokes(strokes, lanes, spacing):
     for j in range(lanes // 2):
         offset = (half - j) * spacing
         grown = centre.buffer(offset, cap_style="flat" if centre.length > 0 else "square",
-                              join_style="mitre", mitre_limit=MITRE_LIMIT)
+                              join_style="round")
         polys = getattr(grown, "geoms", [grown])
         for poly in polys:
             if poly.is_empty:
