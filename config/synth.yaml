@@ -7,7 +7,7 @@ synth_node:
     api_key_env: OPENAI_API_KEY   # environment variable holding the key; unset = no key (local servers)
     temperature: 0.2
     timeout: 60.0                 # seconds per LLM request
-    structured: json_schema       # json_schema (OpenAI response_format), grammar (llama.cpp), auto, or none
+    structured: auto              # auto (llama.cpp grammar; on HTTP 400, e.g. OpenAI, the JSON schema; then plain), json_schema, grammar, or none
     llm_mode: coordinates         # coordinates (the LLM lists box centres, the paper) or program (a shape program)
     max_tokens: 0                 # cap on the reply length; 0 = the server's default
     robots: 20                    # K: goals per shape

@@ -13,7 +13,7 @@ from lgpf_pattern_synth import (LLMConnectionError, LLMReplyError, SynthConfig, 
                                 synthesize, synthesize_chain)
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 from lgpf_pattern_synth.llm_client import OpenAIChatClient
-from lgpf_pattern_synth.prompt_template import BOXES_JSON_SCHEMA, build_messages, load_template
+from lgpf_pattern_synth.prompt_template import BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template
 
 CIRCLE = [[256 + round(180 * np.cos(a)), 256 + round(180 * np.sin(a))]
           for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)]
@@ -208,7 +208,33 @@ def test_synthesize_with_the_openai_backend(server):
     system, user = request["messages"]
     assert "512" in system["content"] and "20 by 20" in system["content"]
     assert user["content"].startswith("Target shape: a circle")
-    assert request["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA
+    # structured defaults to auto: the grammar first (llama.cpp servers take it).
+    assert request["grammar"] == BOXES_GRAMMAR and "response_format" not in request
+
+
+def test_auto_falls_back_to_the_json_schema_where_the_grammar_is_rejected(server):
+    # OpenAI answers 400 to the unknown "grammar" field; auto then sends response_format.
+    def answer(request):
+        if "grammar" in request:
+            return 400, {"error": {"message": "Unrecognized request argument supplied: grammar"}}, 0
+        return 200, chat_body(json.dumps({"boxes": CIRCLE})), 0
+    server.script = [answer]
+    cfg = openai_cfg(server, robots=12)
+    assert cfg.structured == "auto"
+    chain = synthesize_chain("a circle, then a circle", cfg)
+    assert [len(g) for g in chain] == [12, 12]
+    sent = [("grammar" in r, "response_format" in r) for _, r in server.requests]
+    # The rejected grammar, its plain retry inside the client, then the JSON schema; the client
+    # remembers, so the second shape goes straight to the JSON schema.
+    assert sent[0] == (True, False) and sent[-2:] == [(False, True), (False, True)]
+    assert server.requests[-1][1]["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA
+
+
+def test_json_schema_can_still_be_asked_for(server):
+    server.script = [(200, chat_body(json.dumps({"boxes": CIRCLE})), 0)]
+    synthesize("a circle", openai_cfg(server, robots=10, structured="json_schema"))
+    request = server.requests[0][1]
+    assert request["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA and "grammar" not in request
 
 
 def test_a_bad_reply_is_asked_again_once_with_the_error(server):

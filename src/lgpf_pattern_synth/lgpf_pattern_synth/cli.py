@@ -32,8 +32,9 @@ def build_parser():
     p.add_argument("--timeout", type=float, default=SynthConfig.timeout, help="seconds per LLM request")
     p.add_argument("--boxes", type=int, default=None, help="number of boxes to ask the LLM for")
     p.add_argument("--structured", choices=STRUCTURED_MODES, default=SynthConfig.structured,
-                   help="structured output to request from the LLM server (auto: grammar where the "
-                        "server takes one, e.g. lgpf-llm-serve, else the JSON schema)")
+                   help="structured output to request from the LLM server (default auto: the grammar "
+                        "where the server takes one, e.g. lgpf-llm-serve; on HTTP 400, e.g. OpenAI, the "
+                        "JSON schema; then plain)")
     p.add_argument("--llm-mode", choices=LLM_MODES, default=SynthConfig.llm_mode,
                    help="coordinates: the LLM lists box centres (the paper); program: it writes a "
                         "shape program of strokes and built-in shapes")

@@ -35,9 +35,10 @@ class SynthConfig:
     """Extra attempts after a connection error, timeout, 429 or 5xx."""
     backoff: float = 1.0
     """Seconds before the first retry; doubles each time."""
-    structured: str = "json_schema"
-    """Ask for structured output: 'json_schema' (OpenAI response_format), 'grammar' (llama.cpp),
-    'auto' (the grammar where the server takes one, else the JSON schema) or 'none'."""
+    structured: str = "auto"
+    """Ask for structured output: 'auto' (the llama.cpp grammar where the server takes one; on
+    HTTP 400, e.g. OpenAI, the JSON schema; then plain), 'json_schema' (OpenAI response_format),
+    'grammar' (llama.cpp) or 'none'."""
     llm_mode: str = "coordinates"
     """What the LLM answers: 'coordinates' (box centres, the paper) or 'program' (a shape program
     of strokes and built-in shapes, rendered by the built-in synthesizer; shape_program.py)."""

@@ -7,7 +7,7 @@ from .prompt_template import (BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, 
                               retry_message)
 
 
-def request_points(shape, client, boxes=None, structured="json_schema", template_path=None):
+def request_points(shape, client, boxes=None, structured="auto", template_path=None):
     """Box centres [N, 2] (512x512 image, y down) for the shape description, from the LLM.
 
     client: anything with complete(messages, grammar=None, json_schema=None) -> str.
