@@ -16,7 +16,7 @@ sim_node:
       drive_input: target_position    # target_position (position-controlled robots) | cmd_vel
       wheel_base: 0.1                 # lgpf_sim.diff_drive.DiffDriveParams
       max_wheel_speed: 0.5            # world units / s per wheel
-      linear_gain: 2.0                # the robots' own position controller (target_position input)
+      linear_gain: 10.0               # the robots' own position controller: 1 / dt, an MPE robot's speed
       angular_gain: 4.0
       heading_tolerance: 1.0          # rad: turn on the spot above this heading error
       arrive_tolerance: 0.001

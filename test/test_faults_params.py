@@ -36,6 +36,7 @@ CASES = {
     "policy missing checkpoint": (POLICY + p(robot_id=0, checkpoint="/nonexistent/actor.npz"), "no actor checkpoint"),
     "policy checkpoint spec mismatch": (POLICY + p(robot_id=0, checkpoint="ACTOR", k_nearest=3), "k_nearest is 3"),
     "policy checkpoint arena mismatch": (POLICY + p(robot_id=0, checkpoint="ACTOR", half_width=5.0), "half_width"),
+    "policy unknown action": (POLICY + p(robot_id=0, checkpoint="ACTOR", action="greedy"), "action must be one of"),
 }
 
 

@@ -1,6 +1,6 @@
 """Formation quality of the full graph with the shipped trained checkpoint, through lgpf-up over real
 DDS: K = 10 forms a letter to completion >= 0.9; the graph scores what the offline episode scores; a chained prompt reaches its last shape; the
-diff-drive robots behind the bridge form a shape. Skipped until a trained checkpoint is shipped.
+diff-drive robots behind the bridge (both bridge modes) form every goal of a circle. Skipped until a trained checkpoint is shipped.
 The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands."""
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ def test_graph_reproduces_the_offline_episode(ros_domain, tmp_path):
     """The graph (sim node + policy container over DDS, lockstep) scores what lgpf_sim.run_episode
     scores for the same actor, starts and goals: the nodes add no error of their own."""
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter R", "--formed-at", "1.0",
-                            "--rate-factor", "4", "--lockstep", "--timeout", "20")
+                            "--rate-factor", "4", "--lockstep", "--timeout", "20", "--action", "deterministic")
     assert proc.returncode in (0, 1), proc.stdout + proc.stderr
     cfg = WorldConfig()
     starts = poisson_disc(10, cfg.start_spacing, cfg.half_width - cfg.radius, np.random.default_rng(0))
@@ -50,11 +50,12 @@ def test_chained_prompt_reaches_its_last_shape(ros_domain, tmp_path):
     assert metrics["shapes"][-1]["completion"] >= 0.9
 
 
-def test_diff_drive_robots_behind_the_bridge_form_a_shape(ros_domain, tmp_path):
-    # Measured with the shipped pic_k10 (62 CPU-min): the same starts and circle reach 1.0 holonomic but
-    # 0.7-0.8 as diff-drive robots behind the bridge (gain 0.2, 0.1 s halt): the sim-to-real gap of the
-    # paper's alignment, left open for now.
+@pytest.mark.parametrize("bridge_mode", ["target_position", "cmd_vel"])
+def test_diff_drive_robots_behind_the_bridge_form_a_shape(ros_domain, tmp_path, bridge_mode):
+    # every goal: the robots' position controller moves them at the speed the policy was trained
+    # for (linear_gain 1/dt), and the sampled policy does not park a robot just outside its goal
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle", "--dynamics", "diff_drive",
-                            "--formed-at", "0.65", "--rate-factor", "2", "--timeout", "90")
+                            "--bridge-mode", bridge_mode, "--formed-at", "1.0", "--rate-factor", "2",
+                            "--timeout", "120")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert metrics["completion"] >= 0.7 - 1e-6, metrics  # 7 of 10 goals; completion travels as float32
+    assert metrics["completion"] == 1.0, metrics

@@ -75,12 +75,12 @@ class ShieldedController:
         return self.shield.filter(pos, vel, self.inner.act(pos, vel, goals, obs))
 
 
-def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, sample: bool = False):
+def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, sample: bool = True):
     if name in LEARNED:
         from .controllers import PolicyController
         ckpt = checkpoint_for(name, robots, overrides)
         ctrl = PolicyController(ckpt, cfg, sample_seed=robots if sample else None)
-        ctrl.name = name + ("(sampled)" if sample else "")
+        ctrl.name = name + ("" if sample else "(deterministic)")
     elif name in BASELINES:
         try:
             import lgpf_sim.baselines as baselines
@@ -125,7 +125,7 @@ def score_episode(trajectory, goals, radius) -> dict:
 
 
 def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
-             progress=True, sample=False):
+             progress=True, sample=True):
     """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
     from lgpf_sim.controllers import run_episode
     overrides = overrides or {}
@@ -150,14 +150,14 @@ def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrid
     return summary, rows
 
 
-def markdown_tables(summary, episodes, shapes, shield, sample=False, cfg=None) -> str:
+def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None) -> str:
     paper = paper_table()
     spacing = 4.5 if cfg is None else cfg.goal_spacing / cfg.radius
     goals = "shapes: " + ", ".join(shapes) if shapes else f"random Poisson-disc goals ({spacing:.3g} R apart)"
     lines = []
     for K, by_ctrl in summary.items():
         lines.append(f"### K = {K} ({episodes} episodes, {goals}{', shield on' if shield else ''}"
-                     f"{', learned policies sampled' if sample else ''}; mean ± std; "
+                     f"{'' if sample else ', learned policies deterministic'}; mean ± std; "
                      f"paper = Table I of the LGPF paper)")
         lines.append("")
         lines.append("| controller | completion | paper | collisions | paper | inter-agent dist (R) | paper "
@@ -242,7 +242,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
     imageio.mimsave(path, frames, duration=0.08, loop=0)
 
 
-def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=False):
+def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True):
     from lgpf_sim.controllers import run_episode
     try:
         label, starts, goals = episode_sets(robots, 1, cfg, [shape], seed)[0]
@@ -273,8 +273,10 @@ def main(argv=None):
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
     p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
-    p.add_argument("--sample", action="store_true", help="learned controllers act with the Gumbel-softmax "
-                   "samples they were trained with (seeded) instead of the deterministic softmax")
+    p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
+                   help="learned controllers act with the Gumbel-softmax samples they were trained with "
+                   "(seeded; the default, as the nodes and MADDPG's and PIC's reference code act) or with "
+                   "the deterministic softmax")
     p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH",
                    help="use these checkpoints instead of the shipped ones, e.g. pic=runs/pic_k10/best.npz")
     p.add_argument("--seed", type=int, default=0, help="seed of the episode set")
@@ -297,13 +299,13 @@ def main(argv=None):
         for c in ns.controllers:  # fail before any episode runs
             make_controller(c, ns.robots[0], cfg, overrides, ns.shield)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
-                                 ns.shield, progress=not ns.json, sample=ns.sample)
-        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.sample, cfg)
+                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled")
+        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg)
         out = Path(ns.out)
         write_outputs(out, summary, rows, markdown)
         if ns.gif_shape:
             episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield,
-                         ns.sample)
+                         ns.action == "sampled")
     except (EvaluationError, CheckpointError, ValueError) as e:
         print(f"lgpf-eval: error: {e}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ from std_msgs.msg import Float32MultiArray
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node_runner import run_nodes
 
+ACTIONS = ('sampled', 'deterministic')
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -54,10 +55,19 @@ class PolicyNode(Node):
         super().__init__('policy' if robot_id is None else f'policy_{robot_id}',
                          parameter_overrides=overrides, **kwargs)
         self.declare_parameter('robot_id', -1)
+        self.declare_parameter('action', 'sampled')
+        self.declare_parameter('seed', -1)
         declare_world_and_checkpoint(self)
         self.robot_id = self.get_parameter('robot_id').value
         if self.robot_id < 0:
             raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3)')
+        action, seed = self.get_parameter('action').value, self.get_parameter('seed').value
+        if action not in ACTIONS:
+            raise ValueError(f"action must be one of {', '.join(ACTIONS)}, got {action!r}")
+        # sampled: the Gumbel-softmax policy as trained (its noise breaks ties between two robots
+        # heading for one goal and moves robots parked just outside a goal); seed -1 = fresh entropy
+        self.rng = None if action == 'deterministic' else np.random.default_rng(
+            None if seed < 0 else seed + self.robot_id)
         self.actor = actor if actor is not None else load_configured_actor(self)
         ns = f'/robot_{self.robot_id}'
         self.pub = self.create_publisher(TwistStamped, ns + '/velocity_offset', BEST_EFFORT)
@@ -79,7 +89,7 @@ class PolicyNode(Node):
                                f'the actor needs {self.actor.obs_dim} finite values')
             return
         start = time.perf_counter()
-        u = self.actor.offset(obs[None, :])[0]
+        u = self.actor.offset(obs[None, :], self.rng)[0]
         self.inference_s += time.perf_counter() - start
         out = TwistStamped()
         out.header.stamp = self.get_clock().now().to_msg()

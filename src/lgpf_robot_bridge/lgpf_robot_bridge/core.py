@@ -50,7 +50,8 @@ class BridgeConfig:
     wheel_base: float = 0.1
     max_wheel_speed: float = 0.5
     """Largest rim speed commanded to either wheel (world units / s)."""
-    linear_gain: float = 2.0
+    linear_gain: float = 10.0
+    """Forward speed per unit of distance to the target (lgpf_sim.diff_drive.DiffDriveParams)."""
     angular_gain: float = 4.0
     heading_tolerance: float = 1.0
     """Heading error (rad) above which the robot turns on the spot before driving."""

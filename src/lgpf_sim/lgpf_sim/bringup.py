@@ -103,12 +103,15 @@ class GraphPlan:
     sim_overrides: dict = field(default_factory=dict)
     bridge_mode: str = "target_position"
     lockstep: bool = False
+    action: str | None = None
 
     def overrides(self) -> dict:
         """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
         everyone = {"robots": self.robots}
         if self.checkpoint:
             everyone["checkpoint"] = self.checkpoint
+        if self.action:
+            everyone["action"] = self.action
         sim = {"robots": self.robots, "dynamics": self.dynamics, "diff_drive": {"drive_input": self.bridge_mode},
                **self.sim_overrides}
         if self.rate_factor is not None:
@@ -431,6 +434,8 @@ def parse_args(argv):
                    help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
                         "then runs slower than --rate-factor instead of delaying commands)")
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
+    p.add_argument("--action", choices=("sampled", "deterministic"), default=None,
+                   help="how the policies act (default: config/policy.yaml, sampled)")
     p.add_argument("--formed-at", type=float, default=None,
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
     p.add_argument("--hold", type=float, default=None,
@@ -476,7 +481,7 @@ def main(argv=None) -> int:
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
                      {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                     args.lockstep)
+                     args.lockstep, args.action)
 
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp

@@ -19,8 +19,11 @@ class DiffDriveParams:
     """Distance between the two wheels."""
     max_wheel_speed: float = 0.5
     """Largest rim speed of either wheel."""
-    linear_gain: float = 2.0
-    """Forward speed per unit of distance to the target (before the wheel limit)."""
+    linear_gain: float = 10.0
+    """Forward speed per unit of distance to the target (before the wheel limit). 10 /s = 1 / dt: a
+    robot behind the bridge covers its per-step target offset gain * u at 2u units/s, the speed an
+    MPE robot reaches under u (force 5 u, damping 0.25, dt 0.1), so the policy's small offsets near a
+    goal move it as in training (at 2 /s it moved 5x slower and parked just outside goals)."""
     angular_gain: float = 4.0
     """Turn rate per radian of heading error."""
     heading_tolerance: float = 1.0
