@@ -173,7 +173,7 @@ def shape_anchors(strokes):
     return np.array(anchors, dtype=float).reshape(-1, 2)
 
 
-def _greedy_walk(dense, spacing, anchors=(), origins=None):
+def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
     """Keeps the anchors first, then walks every stroke in order and keeps a point whenever it is
     at least `spacing` from every point kept so far: arc-length resampling that also respects
     corners and crossings between strokes. With a list as origins, appends (stroke index, arc
@@ -198,6 +198,10 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None):
         kept.append(p)
         grid.setdefault((int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))), []).append(p)
 
+    for a in fixed:
+        keep((float(a[0]), float(a[1])))
+        if origins is not None:
+            origins.append((-1, 0.0))
     for a in anchors:
         p = (float(a[0]), float(a[1]))
         if free(p):
@@ -330,41 +334,75 @@ def _rebalance(dense, points, origins, spacing):
     return points
 
 
-def _select(dense, anchors, spacing, k):
-    """The walk at this spacing, thinned to k and evened out: [<= k, 2] points >= spacing apart."""
+def _select(dense, anchors, spacing, k, fixed=()):
+    """The walk at this spacing, thinned to k and evened out: [<= k, 2] points >= spacing apart
+    (the fixed points among themselves only >= the minimum spacing they were placed at)."""
     origins = []
-    pts = _greedy_walk(dense, spacing, anchors, origins)
+    pts = _greedy_walk(dense, spacing, anchors, origins, fixed)
     protected = np.array([o[0] < 0 for o in origins], dtype=bool)
     keep = _thin_indices(pts, k, protected)
     return _rebalance(dense, pts[keep], [origins[i] for i in keep], spacing)
 
 
-def _largest_spacing_for(dense, anchors, k, diag):
+def _largest_spacing_for(dense, anchors, k, diag, fixed=()):
     """Largest spacing d (to 0.1 %) at which the greedy walk still keeps >= k points, and those
     points."""
     hi = diag * 1.01 + 1e-9
     # The walk keeps at most one point per spacing of arc on each stroke, plus one per stroke
     # and per anchor, so beyond length / (k - strokes - anchors) it keeps fewer than k.
     length = sum(arc[-1] for _, arc in dense)
-    spare = k - len(dense) - len(anchors)
+    spare = k - len(dense) - len(anchors) - len(fixed)
     if spare >= 1:
         hi = min(hi, length / spare * 1.001 + 1e-12)
     lo = hi / 2.0
-    lo_pts = _greedy_walk(dense, lo, anchors)
+    lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed)
     while len(lo_pts) < k:
         hi = lo
         lo /= 2.0
         if lo < 1e-9:
             break
-        lo_pts = _greedy_walk(dense, lo, anchors)
+        lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed)
     while (hi - lo) > 1e-3 * hi:
         mid = 0.5 * (lo + hi)
-        pts = _greedy_walk(dense, mid, anchors)
+        pts = _greedy_walk(dense, mid, anchors, fixed=fixed)
         if len(pts) >= k:
             lo, lo_pts = mid, pts
         else:
             hi = mid
     return lo, lo_pts
+
+
+SHORT_STROKE_GOALS = 4   # a short open stroke (Q's tail, G's bar) gets up to this many goals
+
+
+def _short_stroke_points(dense, k, floor):
+    """Goals fixed evenly along each short open stroke, ends included, before the walk.
+
+    A stroke's share of k goals is k * its length / the total length (in spacings). An open stroke
+    with a share below SHORT_STROKE_GOALS - 1 gets ceil(share) + 1 goals, at most
+    SHORT_STROKE_GOALS and no closer than `floor` (to each other, also across strokes): without them a short stroke that crosses or
+    touches a longer one walked before it (the tail of a Q through its bowl) keeps only its two
+    end anchors, and its outer end is a lone dot. Returns [n, 2] points (empty when none)."""
+    total = sum(arc[-1] for _, arc in dense)
+    out = []
+    for pts, arc in dense:
+        length = arc[-1]
+        if len(pts) < 2 or not length > 0 or np.allclose(pts[0], pts[-1]):
+            continue
+        share = k * length / total
+        if share >= SHORT_STROKE_GOALS - 1:
+            continue
+        n = min(SHORT_STROKE_GOALS, int(math.ceil(share - 1e-9)) + 1,
+                int(math.floor(length / floor * (1 - 1e-9))) + 1)
+        if n <= 2:
+            continue
+        t = length * np.arange(n) / (n - 1)
+        new = np.column_stack((np.interp(t, arc, pts[:, 0]), np.interp(t, arc, pts[:, 1])))
+        # Only a set that keeps `floor` to itself and to the other strokes' fixed points (a stroke
+        # that folds back, two short strokes side by side: those keep their anchors only).
+        if min_pairwise_distance(np.concatenate(out + [new])) >= floor:
+            out.append(new)
+    return np.concatenate(out) if out else np.zeros((0, 2))
 
 
 def min_pairwise_distance(points):
@@ -404,14 +442,20 @@ def _join_strokes(strokes, tol=1e-9):
     return out
 
 
-def lane_strokes(strokes, lanes, spacing):
+def lane_strokes(strokes, lanes, spacing, inward=False):
     """The strokes drawn `lanes` goals thick: closed curves parallel to the shape's outline at
     offsets spacing/2, 3*spacing/2, ... (even lanes) or the strokes themselves plus curves at
     spacing, 2*spacing, ... (odd lanes), so that neighbouring lanes lie exactly `spacing` apart
     across the stroke. They are the outlines of the strokes buffered (flat ends, round corners),
     so where strokes meet or cross the lanes merge instead of overlapping. Corners are round:
     every lane stays exactly its offset from the stroke, also around the corner of an L (a mitre
-    would put the corner up to twice as far out, a lone goal off the letter)."""
+    would put the corner up to twice as far out, a lone goal off the letter).
+
+    inward=True (two lanes only): the strokes themselves plus, for each stroke, the one-sided
+    offset curve at `spacing` on the side facing the centre of the shape's bounding box (the
+    inside of a C or an O, the inner corner of an L), cut back by `spacing` at every free end
+    (one that touches no other stroke). The outline and the openings stay where the thin glyph
+    has them; the second lane lies inside, ending short of the ends, so a bold C stays open."""
     from shapely.geometry import LineString, Point
     from shapely.ops import unary_union
 
@@ -419,6 +463,10 @@ def lane_strokes(strokes, lanes, spacing):
     stroke_list = _as_stroke_list(strokes)
     if lanes <= 1:
         return stroke_list
+    if inward:
+        if lanes != 2:
+            raise ValueError(f"inward lanes are drawn 2 lanes thick, got {lanes}")
+        return stroke_list + _inward_lanes(stroke_list, spacing)
     parts = []
     for s in _join_strokes(stroke_list):
         keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0]) if len(s) > 1 else [True]
@@ -442,27 +490,67 @@ def lane_strokes(strokes, lanes, spacing):
     return out
 
 
-def _bold_at(stroke_list, lanes, spacing, limit):
+def _inward_lanes(stroke_list, spacing):
+    """The second lane of `lane_strokes(..., 2, inward=True)`."""
+    from shapely.geometry import LineString, Point
+    from shapely.ops import substring
+
+    allpts = np.concatenate(stroke_list)
+    centre = (allpts.min(axis=0) + allpts.max(axis=0)) / 2.0
+    joined = []
+    for s in _join_strokes(stroke_list):
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0]) if len(s) > 1 else [True]
+        joined.append(s[keep])
+    shapes = [Point(s[0]) if len(s) == 1 else LineString(s) for s in joined]
+    out = []
+    for i, s in enumerate(joined):
+        if len(s) < 2:
+            continue
+        best = None
+        for side in (spacing, -spacing):
+            off = shapes[i].offset_curve(side, join_style="round")
+            parts = [g for g in getattr(off, "geoms", [off]) if not g.is_empty and g.length > 0]
+            if not parts:
+                continue
+            mean = float(np.linalg.norm(np.concatenate([np.asarray(g.coords) for g in parts]) - centre,
+                                        axis=1).mean())
+            if best is None or mean < best[0]:
+                best = (mean, parts)
+        if best is None:
+            continue
+        closed = len(s) > 2 and np.allclose(s[0], s[-1])
+        others = [g for j, g in enumerate(shapes) if j != i]
+        tol = 1e-9 * max(1.0, shapes[i].length)
+        free = [not closed and all(o.distance(Point(e)) > tol for o in others) for e in (s[0], s[-1])]
+        for part in best[1]:
+            # shapely keeps the direction of the line on both sides: the start is near s[0].
+            t0, t1 = (spacing if free[0] else 0.0), (spacing if free[1] else 0.0)
+            if part.length > t0 + t1 + 1e-12:
+                out.append(np.asarray(substring(part, t0, part.length - t1).coords, dtype=float))
+    return out
+
+
+def _bold_at(stroke_list, lanes, spacing, limit, inward=False, with_scale=False):
     """The lanes of the strokes scaled about the origin (offsets stay `spacing`) as large as fits
-    in the square |x|, |y| <= limit."""
+    in the square |x|, |y| <= limit (and the scale of the centre line, with_scale=True)."""
     extent = float(np.abs(np.concatenate(stroke_list)).max())
-    thick = (lanes - 1) / 2.0 * spacing
+    thick = 0.0 if inward else (lanes - 1) / 2.0 * spacing
     scale = (limit - thick) / extent
     for _ in range(8):
         if not scale > 0:
-            return None
-        lanes_pts = lane_strokes([s * scale for s in stroke_list], lanes, spacing)
+            return (None, 0.0) if with_scale else None
+        lanes_pts = lane_strokes([s * scale for s in stroke_list], lanes, spacing, inward)
         reach = float(np.abs(np.concatenate(lanes_pts)).max())
         if reach <= limit:
-            return lanes_pts
+            return (lanes_pts, scale) if with_scale else lanes_pts
         # The offsets do not scale with the centre line: shrink it by what still sticks out.
         overshoot = reach - scale * extent
         scale = min(scale * (1.0 - 1e-9), (limit - overshoot) / extent * (1.0 - 1e-9))
-    return None
+    return (None, 0.0) if with_scale else None
 
 
-def _bold_count(stroke_list, lanes, spacing, limit):
-    strokes = _bold_at(stroke_list, lanes, spacing, limit)
+def _bold_count(stroke_list, lanes, spacing, limit, inward=False):
+    strokes = _bold_at(stroke_list, lanes, spacing, limit, inward)
     if strokes is None:
         return 0, None
     dense = _densify(strokes, math.inf)
@@ -470,29 +558,67 @@ def _bold_count(stroke_list, lanes, spacing, limit):
     return len(_greedy_walk(dense, spacing, anchors)), (dense, anchors)
 
 
-def _resample_bold(stroke_list, k, min_spacing, lanes, limit):
-    """k points on the strokes drawn `lanes` thick, spaced (along and across the lanes) as
-    widely as fits; None when even min_spacing leaves fewer than k."""
+def _bold_spacing(stroke_list, k, min_spacing, lanes, limit, inward=False):
+    """The largest spacing (along and across the lanes) at which the strokes drawn `lanes` thick
+    hold k points, and the walk's (dense, anchors) there; None when even min_spacing holds fewer."""
     lo = min_spacing * (1.0 + 2e-9)
-    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit)
+    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit, inward)
     if count < k:
         return None
     hi = lo * 1.25
     for _ in range(40):
-        count, walk = _bold_count(stroke_list, lanes, hi, limit)
+        count, walk = _bold_count(stroke_list, lanes, hi, limit, inward)
         if count < k:
             break
         lo, lo_walk = hi, walk
         hi *= 1.25
     while (hi - lo) > 1e-3 * hi:
         mid = 0.5 * (lo + hi)
-        count, walk = _bold_count(stroke_list, lanes, mid, limit)
+        count, walk = _bold_count(stroke_list, lanes, mid, limit, inward)
         if count >= k:
             lo, lo_walk = mid, walk
         else:
             hi = mid
-    dense, anchors = lo_walk
-    return _select(dense, anchors, lo, k)
+    return lo, lo_walk
+
+
+def _resample_bold(stroke_list, k, min_spacing, lanes, limit, inward=False):
+    """k points on the strokes drawn `lanes` thick, spaced (along and across the lanes) as
+    widely as fits; None when even min_spacing leaves fewer than k."""
+    found = _bold_spacing(stroke_list, k, min_spacing, lanes, limit, inward)
+    if found is None:
+        return None
+    spacing, (dense, anchors) = found
+    return _select(dense, anchors, spacing, k)
+
+
+OPENING_SPACINGS = 3.0   # centred lanes may narrow an opening to no less than this many spacings
+
+
+def shape_opening(strokes, tol=1e-9):
+    """The narrowest opening of a shape: the smallest distance between two free ends (ends of
+    open strokes that touch no other stroke), of different strokes or of one stroke that runs at
+    least twice that distance between them (the two ends of a C; not the two ends of a short bar).
+    inf when there is none."""
+    from shapely.geometry import LineString, Point
+
+    joined = [s for s in _join_strokes(_as_stroke_list(strokes)) if len(s) > 1]
+    shapes = [LineString(s) for s in joined]
+    ends = []   # (stroke index, point)
+    for i, s in enumerate(joined):
+        if np.allclose(s[0], s[-1], atol=tol):
+            continue
+        for e in (s[0], s[-1]):
+            if all(shapes[j].distance(Point(e)) > tol for j in range(len(shapes)) if j != i):
+                ends.append((i, e))
+    best = math.inf
+    for a in range(len(ends)):
+        for b in range(a + 1, len(ends)):
+            (i, p), (j, q) = ends[a], ends[b]
+            d = float(np.linalg.norm(p - q))
+            if i != j or shapes[i].length >= 2.0 * d:
+                best = min(best, d)
+    return best
 
 
 def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=None):
@@ -520,6 +646,11 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
         raise SynthesisError("the shape is a single point; it needs at least two distinct points")
     dense = _densify(stroke_list, math.inf)
     anchors = shape_anchors(stroke_list)
+    fixed = _short_stroke_points(dense, k, min_spacing * (1.0 + 1e-8))
+    if len(fixed):
+        spacing, pts = _largest_spacing_for(dense, anchors, k, diag, fixed)
+        if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
+            return _select(dense, anchors, spacing, k, fixed)
     spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
     # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
     if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
@@ -536,11 +667,22 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
     if max_lanes > 1 and min_spacing > 0:
         if limit is None:
             limit = max_scale * float(np.abs(allpts).max())
+        opening = shape_opening(stroke_list)
         for lanes in range(2, int(max_lanes) + 1):
             lanes_tried = lanes
             count, _ = _bold_count(stroke_list, lanes, min_spacing * (1.0 + 2e-9), limit)
             if count >= k:
-                return _resample_bold(stroke_list, k, min_spacing, lanes, limit)
+                spacing, (dense, anchors) = _bold_spacing(stroke_list, k, min_spacing, lanes, limit)
+                if lanes == 2 and math.isfinite(opening):
+                    # Lanes centred on the strokes narrow every opening by a lane spacing (and
+                    # shrink the letter); where that leaves less than OPENING_SPACINGS spacings
+                    # (the mouth of a C), the second lane goes inside instead, if it holds k.
+                    _, scale = _bold_at(stroke_list, lanes, spacing, limit, with_scale=True)
+                    if opening * scale - (lanes - 1) * spacing < OPENING_SPACINGS * spacing:
+                        inner = _resample_bold(stroke_list, k, min_spacing, 2, limit, inward=True)
+                        if inner is not None:
+                            return inner
+                return _select(dense, anchors, spacing, k)
             largest = max(largest, count)
     thick = f" even drawn {lanes_tried} lanes thick," if lanes_tried > 1 else ""
     raise ShapeDoesNotFit(
