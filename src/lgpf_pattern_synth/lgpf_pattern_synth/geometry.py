@@ -595,21 +595,35 @@ def _resample_bold(stroke_list, k, min_spacing, lanes, limit, inward=False):
 OPENING_SPACINGS = 3.0   # centred lanes may narrow an opening to no less than this many spacings
 
 
-def shape_opening(strokes, tol=1e-9):
-    """The narrowest opening of a shape: the smallest distance between two free ends (ends of
-    open strokes that touch no other stroke), of different strokes or of one stroke that runs at
-    least twice that distance between them (the two ends of a C; not the two ends of a short bar).
-    inf when there is none."""
-    from shapely.geometry import LineString, Point
+OPENING_TOUCH = 0.05     # an end this close to another stroke (x the shape's larger side) touches it
 
-    joined = [s for s in _join_strokes(_as_stroke_list(strokes)) if len(s) > 1]
+
+def shape_opening(strokes, touch=OPENING_TOUCH):
+    """The narrowest opening of a shape: the smallest distance between two free ends (ends of
+    open strokes farther than `touch` times the shape's larger side from every other stroke:
+    font data leaves the ends of an A's bar a little off its legs), of different strokes or of one
+    stroke that runs at least twice that distance between them (the two ends of a C; not the two
+    ends of a short bar). inf when there is none."""
+    from shapely.geometry import LineString, Point
+    from shapely.ops import substring
+
+    stroke_list = _as_stroke_list(strokes)
+    allpts = np.concatenate(stroke_list)
+    tol = touch * float(np.ptp(allpts, axis=0).max())
+    joined = [s for s in _join_strokes(stroke_list) if len(s) > 1]
     shapes = [LineString(s) for s in joined]
     ends = []   # (stroke index, point)
     for i, s in enumerate(joined):
-        if np.allclose(s[0], s[-1], atol=tol):
+        if np.allclose(s[0], s[-1], atol=1e-9):
             continue
-        for e in (s[0], s[-1]):
-            if all(shapes[j].distance(Point(e)) > tol for j in range(len(shapes)) if j != i):
+        length = shapes[i].length
+        if not length > 4.0 * tol:
+            continue
+        # The rest of the stroke itself counts too (a P drawn as one polyline ends on its stem).
+        rest = [substring(shapes[i], 2.0 * tol, length), substring(shapes[i], 0.0, length - 2.0 * tol)]
+        for e, own in zip((s[0], s[-1]), rest):
+            if own.distance(Point(e)) > tol and all(
+                    shapes[j].distance(Point(e)) > tol for j in range(len(shapes)) if j != i):
                 ends.append((i, e))
     best = math.inf
     for a in range(len(ends)):
