@@ -269,51 +269,29 @@ def _arc_positions_on(pts, arc, points, tol):
     return np.unique(arc[seg[on]] + t[rows, seg][on] * (arc[seg[on] + 1] - arc[seg[on]]))
 
 
-def _rebalance(dense, points, origins, spacing):
-    """Evens out the walk's points between fixed ones along each stroke.
-
-    The walk leaves a gap of up to twice the spacing before each anchor (it cannot look ahead);
-    here each run of walk points between two kept anchors on a stroke (or around a closed stroke
-    without anchors) is re-spaced evenly by arc length. A run is moved only if every moved point
-    stays `spacing` away from all other points, so the spacing guarantee is kept.
-    """
-    points = points.copy()
-    origins = np.array(origins, dtype=float).reshape(-1, 2)
-    sq = spacing * spacing * (1.0 - 1e-9)
+def _runs(dense, points, origins):
+    """The runs of walk points between fixed ones along each stroke: (stroke, b0, b1, members,
+    loop) with b0 < b1 arc positions of two kept anchors or fixed points on the stroke, also where
+    they are no vertex of it (the end of a P's bowl halfway down its stem); on a closed stroke b1
+    may pass its length (positions wrap). members: indices of the walk points strictly between,
+    sorted along the stroke (possibly none). loop: a closed stroke without anchors (b0 = the first
+    member's position, b1 = b0 + its length)."""
     anchor_pts = points[origins[:, 0] < 0]
-
-    def try_run(members, targets, pts, arc):
-        new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
-        others = np.delete(points, members, axis=0)
-        if len(others) and ((new[:, None, :] - others[None, :, :]) ** 2).sum(-1).min() < sq:
-            return
-        if len(new) > 1:
-            inner = ((new[:, None, :] - new[None, :, :]) ** 2).sum(-1)
-            np.fill_diagonal(inner, np.inf)
-            if inner.min() < sq:
-                return
-        points[members] = new
-        origins[members, 1] = targets
-
+    out = []
     for s, (pts, arc) in enumerate(dense):
         if len(pts) < 2:
             continue
         length = arc[-1]
         closed = len(pts) > 2 and np.allclose(pts[0], pts[-1])
         members = np.flatnonzero(origins[:, 0] == s)
-        if not len(members):
-            continue
         members = members[np.argsort(origins[members, 1])]
         pos = origins[members, 1]
-        # Every kept anchor lying on the stroke bounds a run, also where it is no vertex of it
-        # (the end of a P's bowl halfway down its stem).
         bounds = _arc_positions_on(pts, arc, anchor_pts, tol=1e-9 * max(1.0, length))
         if closed:
             bounds = np.unique(np.where(bounds >= length - 1e-12, 0.0, bounds))
             if not len(bounds):
-                # A loop without corners: spread all its points evenly from the first one.
-                targets = (pos[0] + length * np.arange(len(members)) / len(members)) % length
-                try_run(members, targets, pts, arc)
+                if len(members):
+                    out.append((s, pos[0], pos[0] + length, members, True))
                 continue
             cyclic = np.concatenate([bounds, [bounds[0] + length]])
             unwrapped = np.where(pos < bounds[0], pos + length, pos)
@@ -322,26 +300,133 @@ def _rebalance(dense, points, origins, spacing):
             unwrapped = pos
             pairs = zip(bounds[:-1], bounds[1:])
         for b0, b1 in pairs:
-            inside = (unwrapped > b0 + 1e-12) & (unwrapped < b1 - 1e-12)
-            if not inside.any():
+            if not b1 > b0 + 1e-12:
                 continue
-            run = members[inside]
-            m = len(run)
-            targets = b0 + (b1 - b0) * np.arange(1, m + 1) / (m + 1)
-            if closed:
-                targets = targets % length
-            try_run(run, targets, pts, arc)
+            inside = (unwrapped > b0 + 1e-12) & (unwrapped < b1 - 1e-12)
+            out.append((s, b0, b1, members[inside], False))
+    return out
+
+
+def _run_targets(dense, s, b0, b1, m, loop=False):
+    """m arc positions spread evenly strictly between b0 and b1 on stroke s (a loop: from b0 on
+    round the whole stroke), and the points there."""
+    pts, arc = dense[s]
+    if loop:
+        targets = (b0 + (b1 - b0) * np.arange(m) / m) % arc[-1]
+    else:
+        targets = b0 + (b1 - b0) * np.arange(1, m + 1) / (m + 1)
+        if b1 > arc[-1]:
+            targets = targets % arc[-1]
+    new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
+    return targets, new
+
+
+def _fits(points, members, new, sq):
+    """Whether points moved to `new` (at the indices `members`) stay sqrt(sq) from all the others
+    and from each other."""
+    others = np.delete(points, members, axis=0)
+    if len(others) and ((new[:, None, :] - others[None, :, :]) ** 2).sum(-1).min() < sq:
+        return False
+    if len(new) > 1:
+        inner = ((new[:, None, :] - new[None, :, :]) ** 2).sum(-1)
+        np.fill_diagonal(inner, np.inf)
+        if inner.min() < sq:
+            return False
+    return True
+
+
+def _rebalance(dense, points, origins, spacing):
+    """Evens out the walk's points between fixed ones along each stroke.
+
+    The walk leaves a gap of up to twice the spacing before each anchor (it cannot look ahead);
+    here each run of walk points between two kept anchors on a stroke (or around a closed stroke
+    without anchors) is re-spaced evenly by arc length. A run is moved only if every moved point
+    stays `spacing` away from all other points, so the spacing guarantee is kept. Returns the
+    points and their origins (stroke, arc position; -1 for fixed points).
+    """
+    points = points.copy()
+    origins = np.array(origins, dtype=float).reshape(-1, 2)
+    sq = spacing * spacing * (1.0 - 1e-9)
+    for s, b0, b1, run, loop in _runs(dense, points, origins):
+        if not len(run):
+            continue
+        targets, new = _run_targets(dense, s, b0, b1, len(run), loop)
+        if _fits(points, run, new, sq):
+            points[run] = new
+            origins[run, 1] = targets
+    return points, origins
+
+
+EVEN_FRACTION = 0.9   # evening the runs out may bring goals this close (x the walk's spacing)
+EVEN_GAIN = 0.05      # ... where it lowers the longest / shortest gap between runs by this much
+
+
+def _even_runs(dense, points, origins, floor):
+    """Moves goals from the runs where they lie closest along the stroke to the runs where they
+    lie farthest apart, while that lowers the larger of the two gaps and every goal stays `floor`
+    from all others.
+
+    The walk spaces goals as widely as the shape allows, but each run between two anchors holds
+    a whole number of gaps, so one run can be left with gaps up to twice as long as the rest (a
+    P at K = 15: 1.24 on the stem below its bowl, 0.84 round the bowl). Here a goal goes from the
+    run whose gaps would stay the shortest to the one with the longest gaps, and both are
+    re-spaced evenly, where both runs' new gaps are shorter than the longest was and the ratio of
+    the longest to the shortest gap over all runs drops by at least EVEN_GAIN (P at K = 15:
+    1.44 -> 1.16; a move that only trades one uneven run for another is not made)."""
+    points = points.copy()
+    origins = origins.copy()
+    sq = floor * floor * (1.0 - 1e-9)
+    for _ in range(len(points)):
+        runs = [r for r in _runs(dense, points, origins) if not r[4]]
+        gaps = [(b1 - b0) / (len(m) + 1) for _, b0, b1, m, _ in runs]
+        moved = False
+        for ri in np.argsort(gaps)[::-1]:
+            rs, rb0, rb1, rm, _ = runs[ri]
+            new_r_gap = (rb1 - rb0) / (len(rm) + 2)
+            if new_r_gap < floor:
+                continue
+            donors = sorted(((runs[d][2] - runs[d][1]) / len(runs[d][3]), d)
+                            for d in range(len(runs)) if d != ri and len(runs[d][3]))
+            for new_d_gap, di in donors:
+                if max(new_r_gap, new_d_gap) >= gaps[ri] * (1.0 - 1e-6):
+                    break
+                trial = list(gaps)
+                trial[ri], trial[di] = new_r_gap, new_d_gap
+                if max(trial) / min(trial) > (1.0 - EVEN_GAIN) * max(gaps) / min(gaps):
+                    continue
+                ds, db0, db1, dm, _ = runs[di]
+                give, stay = dm[-1], dm[:-1]
+                r_members = np.concatenate([rm, [give]]).astype(int)
+                r_targets, r_new = _run_targets(dense, rs, rb0, rb1, len(r_members))
+                d_targets, d_new = _run_targets(dense, ds, db0, db1, len(stay))
+                members = np.concatenate([r_members, stay]).astype(int)
+                if not _fits(points, members, np.concatenate([r_new, d_new]), sq):
+                    continue
+                points[r_members], origins[r_members, 0], origins[r_members, 1] = r_new, rs, r_targets
+                if len(stay):
+                    points[stay], origins[stay, 1] = d_new, d_targets
+                moved = True
+                break
+            if moved:
+                break
+        if not moved:
+            break
     return points
 
 
-def _select(dense, anchors, spacing, k, fixed=()):
+def _select(dense, anchors, spacing, k, fixed=(), floor=None):
     """The walk at this spacing, thinned to k and evened out: [<= k, 2] points >= spacing apart
-    (the fixed points among themselves only >= the minimum spacing they were placed at)."""
+    (the fixed points among themselves only >= the minimum spacing they were placed at). With a
+    floor below the spacing, goals may then move between runs to even out the gaps along the
+    strokes (`_even_runs`), staying >= floor apart."""
     origins = []
     pts = _greedy_walk(dense, spacing, anchors, origins, fixed)
     protected = np.array([o[0] < 0 for o in origins], dtype=bool)
     keep = _thin_indices(pts, k, protected)
-    return _rebalance(dense, pts[keep], [origins[i] for i in keep], spacing)
+    points, origins = _rebalance(dense, pts[keep], [origins[i] for i in keep], spacing)
+    if floor is not None and floor < spacing:
+        points = _even_runs(dense, points, origins, floor)
+    return points
 
 
 def _largest_spacing_for(dense, anchors, k, diag, fixed=()):
@@ -635,6 +720,10 @@ def shape_opening(strokes, touch=OPENING_TOUCH):
     return best
 
 
+def _even_floor(spacing, min_spacing):
+    return max(EVEN_FRACTION * spacing, min_spacing * (1.0 + 1e-8))
+
+
 def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=None):
     """Exactly k points spread evenly along the strokes, pairwise at least min_spacing apart.
 
@@ -664,11 +753,11 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
     if len(fixed):
         spacing, pts = _largest_spacing_for(dense, anchors, k, diag, fixed)
         if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-            return _select(dense, anchors, spacing, k, fixed)
+            return _select(dense, anchors, spacing, k, fixed, _even_floor(spacing, min_spacing))
     spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
     # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
     if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-        return _select(dense, anchors, spacing, k)
+        return _select(dense, anchors, spacing, k, floor=_even_floor(spacing, min_spacing))
     needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
     if len(pts) >= k and needed <= max_scale:
         # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
