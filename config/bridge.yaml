@@ -16,7 +16,7 @@ bridge_node:
     # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.diff_drive)
     wheel_base: 0.1
     max_wheel_speed: 0.5
-    linear_gain: 10.0        # 1 / dt: the per-step offset at the speed of an MPE robot
+    linear_gain: 5.0          # /s; half the firmware's 1/dt: it steers on tracked poses (20 Hz), not its own
     angular_gain: 4.0
     heading_tolerance: 1.0
     arrive_tolerance: 0.001

@@ -37,7 +37,7 @@ def test_graph_reproduces_the_offline_episode(ros_domain, tmp_path):
     goals = synthesize("the letter R", SynthConfig(robots=10))
     steps = metrics["shapes"][0]["steps"]
     trajectory = run_episode(PolicyController(load_actor(CHECKPOINT)), starts, goals, cfg, steps=steps)
-    assert steps > 100
+    assert steps > 20  # the episode ran (the K = 10 actor forms the R in about 50 steps)
     assert abs(metrics["completion"] - completion_rate(trajectory[-1], goals, cfg.radius)) <= 0.1
     assert abs(metrics["collisions"] - collisions(trajectory, cfg.radius)) <= 5
 

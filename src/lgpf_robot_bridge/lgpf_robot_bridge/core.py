@@ -50,8 +50,10 @@ class BridgeConfig:
     wheel_base: float = 0.1
     max_wheel_speed: float = 0.5
     """Largest rim speed commanded to either wheel (world units / s)."""
-    linear_gain: float = 10.0
-    """Forward speed per unit of distance to the target (lgpf_sim.diff_drive.DiffDriveParams)."""
+    linear_gain: float = 5.0
+    """Forward speed per unit of distance to the target (lgpf_sim.diff_drive.DiffDriveParams). Half the
+    simulated firmware's 1/dt: this follower steers on tracked poses (motion capture, 20 Hz in the sim),
+    not on the robot's own odometry (10 /s: 2 of 3 circles formed in 120 s; 5 /s: 6 of 6)."""
     angular_gain: float = 4.0
     heading_tolerance: float = 1.0
     """Heading error (rad) above which the robot turns on the spot before driving."""
