@@ -202,11 +202,14 @@ def bar_chart(summary, path: Path):
         for i, c in enumerate(ctrls):
             means = [summary[K][c][metric][0] for K in Ks]
             stds = [summary[K][c][metric][1] for K in Ks]
-            ax.bar(np.arange(len(Ks)) + i * width - 0.4 + width / 2, means, width, yerr=stds, capsize=2, label=c)
+            # every metric is >= 0: the lower whisker stops at 0 (mean - std may be negative)
+            yerr = [np.minimum(stds, np.maximum(means, 0.0)), stds]
+            ax.bar(np.arange(len(Ks)) + i * width - 0.4 + width / 2, means, width, yerr=yerr, capsize=2, label=c)
         ax.set_xticks(np.arange(len(Ks)), [f"K={K}" for K in Ks])
         ax.set_title(HEADERS[metric])
         if metric == "collisions":
             ax.set_yscale("symlog", linthresh=1.0)
+            ax.set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -275,7 +278,7 @@ def main(argv=None):
     p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
     p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
                    help="learned controllers act with the Gumbel-softmax samples they were trained with "
-                   "(seeded; the default, as the nodes and MADDPG's and PIC's reference code act) or with "
+                   "(seeded; the default, as the nodes and MADDPG's reference code act) or with "
                    "the deterministic softmax")
     p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH",
                    help="use these checkpoints instead of the shipped ones, e.g. pic=runs/pic_k10/best.npz")
