@@ -79,24 +79,3 @@ def test_fine_tune_at_more_robots_starts_from_the_given_run(tmp_path):
         assert torch.equal(start["critic"][k], v)
     assert load_actor(run_dir / "latest.npz").spec["trained_robots"] == [6]
 
-
-def test_critic_warmup_holds_the_actor_while_a_fresh_critic_learns(tmp_path):
-    # fine-tuning from an actor alone (a shipped checkpoint has no critic): the actor stays as loaded
-    # for critic_warmup_updates while the critic trains, then it trains too
-    base = dict(TINY, runs_dir=str(tmp_path), shape_fraction=0.0)
-    src = train(load_args(None, dict(base, exp_name="src", total_env_steps=400 + 100 * 4)), progress=False)
-    start = load_actor(src / "best.npz")
-    warm = dict(base, exp_name="warm", init_actor=str(src / "best.npz"), critic_warmup_updates=100,
-                total_env_steps=400 + 100 * 4)
-    run_dir = train(load_args(None, warm), progress=False)
-    held = torch.load(run_dir / "state.pt", weights_only=False)
-    assert held["updates"] == 100
-    for k, v in start.weights().items():
-        np.testing.assert_array_equal(held["actor"][k].numpy(), v)
-    assert np.isfinite(float(rows(run_dir)[-1]["losses/critic_loss"]))
-    assert held["cpu_minutes"] > 0
-    # past the warm-up the actor trains
-    run_dir = train(load_args(None, dict(warm, total_env_steps=400 + 200 * 4 + 400)), progress=False)
-    moved = torch.load(run_dir / "state.pt", weights_only=False)
-    assert moved["updates"] > 100
-    assert not np.array_equal(moved["actor"]["l0.weight"].numpy(), start.weights()["l0.weight"])

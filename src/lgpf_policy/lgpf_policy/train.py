@@ -55,10 +55,6 @@ class Args:
     """optional: start actor and critic (targets: copies) from another run's state.pt (fine-tuning at higher K)"""
     init_actor: str = ""
     """optional: then replace the actor by this checkpoint (.npz name or path), e.g. that run's best.npz"""
-    critic_warmup_updates: int = 0
-    """updates at the start in which only the critic learns and the actor is held: a fresh critic
-    (init_actor without init_state, e.g. a shipped checkpoint) first learns the actor's Q, so its
-    early, random gradients do not undo the actor"""
 
     # --- environment (lgpf_sim) ---
     robots: int = 10
@@ -430,19 +426,17 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                 critic_opt.step()
 
                 # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
-                # (held during the critic warm-up; its objective is still logged)
                 critic.requires_grad_(False)
-                with autocast(), torch.set_grad_enabled(updates >= args.critic_warmup_updates):
+                with autocast():
                     a_pi, logits = actor(z, explore=True, temperature=args.temperature)
                     q_pi = critic(z, a_pi).float()
                 actor_objective = -q_pi.mean()
                 logit_reg = (logits.float() ** 2).mean()
-                if updates >= args.critic_warmup_updates:
-                    actor_loss = actor_objective + args.logit_reg * logit_reg
-                    actor_opt.zero_grad(set_to_none=True)
-                    actor_loss.backward()
-                    torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
-                    actor_opt.step()
+                actor_loss = actor_objective + args.logit_reg * logit_reg
+                actor_opt.zero_grad(set_to_none=True)
+                actor_loss.backward()
+                torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
+                actor_opt.step()
                 critic.requires_grad_(True)
 
                 # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
