@@ -42,6 +42,8 @@ from lgpf_sim.bringup import PARAMETER_FILES, BringupError, GraphPlan, ProcessSe
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
            "the letter L", "an ellipse", "the letter Z"]
 FORMED = 0.95
+HOLD = 1.0     # formed = completion >= FORMED for this long (sim s), as the synth node's hold_time
+SETTLE = 0.3   # completion read within this long after new goals may still be of the old set (in flight)
 
 
 def rss_mib(pid: int) -> float | None:
@@ -177,15 +179,20 @@ def main(argv=None) -> int:
             sets_before = monitor.goal_sets
             start = monitor.sim_time
             monitor.prompt_pub.publish(monitor.String(data=prompt))
-            formed_at, best = None, 0.0
+            formed_at, best, reached = None, 0.0, None
             while monitor.sim_time < start + 60.0:
                 monitor.spin(0.1)
                 if procs.dead():
                     raise BringupError("a node died: " + ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead()))
-                if monitor.goal_sets > sets_before and monitor.completion is not None:
+                if (monitor.goal_sets > sets_before and monitor.completion is not None
+                        and monitor.sim_time - monitor.goals_at >= SETTLE):
                     best = max(best, monitor.completion)
-                    if formed_at is None and monitor.completion >= FORMED:
-                        formed_at = monitor.sim_time - monitor.goals_at
+                    if monitor.completion < FORMED:
+                        reached = None
+                    elif reached is None:
+                        reached = monitor.sim_time
+                    if formed_at is None and reached is not None and monitor.sim_time - reached >= HOLD:
+                        formed_at = reached - monitor.goals_at
             sample(minute, prompt, formed_at, best)
             r = rows[-1]
             print(f"minute {minute}: {prompt!r}: " + (f"formed after {formed_at:.1f} s" if formed_at is not None
