@@ -1,5 +1,6 @@
 """The trainer end to end on a tiny budget: a few hundred updates, a loadable checkpoint, resume."""
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -79,3 +80,17 @@ def test_fine_tune_at_more_robots_starts_from_the_given_run(tmp_path):
         assert torch.equal(start["critic"][k], v)
     assert load_actor(run_dir / "latest.npz").spec["trained_robots"] == [6]
 
+
+def test_fine_tune_from_an_actor_alone_counts_its_training_time(tmp_path):
+    # a shipped checkpoint has no critic: init_actor alone, and its CPU-minutes are inherited
+    base = dict(TINY, runs_dir=str(tmp_path), shape_fraction=0.0)
+    src = train(load_args(None, dict(base, exp_name="k4", total_env_steps=400 + 100 * 4)), progress=False)
+    source = json.loads((src / "latest.json").read_text())["training"]
+    run_dir = train(load_args(None, dict(base, exp_name="from_actor", robots=6, total_env_steps=400,
+                                         init_actor=str(src / "latest.npz"))), progress=False)
+    start = torch.load(run_dir / "state.pt", weights_only=False)
+    np.testing.assert_array_equal(start["actor"]["l0.weight"].numpy(),
+                                  load_actor(src / "latest.npz").weights()["l0.weight"])
+    inherited = json.loads((run_dir / "latest.json").read_text())["training"]["cpu_minutes_inherited"]
+    assert source["cpu_minutes"] > 0
+    assert inherited == round(source["cpu_minutes"] + source.get("cpu_minutes_inherited", 0.0), 2)
