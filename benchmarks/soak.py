@@ -37,13 +37,13 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
+from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
 from lgpf_sim.bringup import PARAMETER_FILES, BringupError, GraphPlan, ProcessSet, config_dir, tail  # noqa: E402
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
            "the letter L", "an ellipse", "the letter Z"]
 FORMED = 0.95
 HOLD = 1.0     # formed = completion >= FORMED for this long (sim s), as the synth node's hold_time
-SETTLE = 0.3   # completion read within this long after new goals may still be of the old set (in flight)
 
 
 def rss_mib(pid: int) -> float | None:
@@ -74,6 +74,8 @@ class SoakMonitor:
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", 10)
         self.sim_time, self.completion, self.goal_sets, self.sim_values, self.synth_message = 0.0, None, 0, {}, ""
+        # the synth node's own rule, so a stale report about the previous set does not count
+        self.hold, self.formed = FormationHold(FORMED, HOLD), False
         self.node.create_subscription(Clock, "/clock", self.on_clock, 10)
         self.node.create_subscription(Float32, "/lgpf/completion", self.on_completion, 10)
         self.node.create_subscription(PoseArray, "/lgpf/goals", self.on_goals, latched)
@@ -84,11 +86,13 @@ class SoakMonitor:
 
     def on_completion(self, msg):
         self.completion = float(msg.data)
+        self.formed = self.hold.update(self.completion, self.sim_time)
 
     def on_goals(self, msg):
         self.goal_sets += 1
-        self.completion = None
+        self.completion, self.formed = None, False
         self.goals_at = self.sim_time
+        self.hold.reset(self.sim_time)
 
     def on_diagnostics(self, msg):
         for s in msg.status:
@@ -179,20 +183,15 @@ def main(argv=None) -> int:
             sets_before = monitor.goal_sets
             start = monitor.sim_time
             monitor.prompt_pub.publish(monitor.String(data=prompt))
-            formed_at, best, reached = None, 0.0, None
+            formed_at, best = None, 0.0
             while monitor.sim_time < start + 60.0:
                 monitor.spin(0.1)
                 if procs.dead():
                     raise BringupError("a node died: " + ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead()))
-                if (monitor.goal_sets > sets_before and monitor.completion is not None
-                        and monitor.sim_time - monitor.goals_at >= SETTLE):
+                if monitor.goal_sets > sets_before and monitor.completion is not None and monitor.hold.armed:
                     best = max(best, monitor.completion)
-                    if monitor.completion < FORMED:
-                        reached = None
-                    elif reached is None:
-                        reached = monitor.sim_time
-                    if formed_at is None and reached is not None and monitor.sim_time - reached >= HOLD:
-                        formed_at = reached - monitor.goals_at
+                    if formed_at is None and monitor.formed:
+                        formed_at = monitor.hold.above_since - monitor.goals_at
             sample(minute, prompt, formed_at, best)
             r = rows[-1]
             print(f"minute {minute}: {prompt!r}: " + (f"formed after {formed_at:.1f} s" if formed_at is not None

@@ -1,7 +1,7 @@
-"""ChainSequencer: when the next goal set of a chain is due."""
+"""ChainSequencer: when the next goal set of a chain is due; FormationHold: when one set is formed."""
 import numpy as np
 
-from lgpf_pattern_synth.chain import ChainSequencer
+from lgpf_pattern_synth.chain import ChainSequencer, FormationHold
 
 SETS = [np.zeros((3, 2)), np.ones((3, 2)), np.full((3, 2), 2.0)]
 
@@ -53,3 +53,15 @@ def test_the_last_set_stays():
     assert not seq.has_next
     assert all(seq.on_completion(1.0, now=t) is None for t in (0.0, 1.0, 5.0, 50.0))
     assert seq.current is SETS[0]
+
+
+def test_formation_hold_alone_ignores_a_stale_report_and_says_when_the_set_is_held():
+    # the rule the soak uses on its own: a report of the previous set's 1.0 right after the new set
+    hold = FormationHold(threshold=0.95, hold_time=1.0)
+    assert not hold.update(1.0, now=0.0)                    # nothing published yet
+    hold.reset(now=10.0)
+    assert not hold.update(1.0, now=10.1) and not hold.armed  # stale: not armed, no hold started
+    assert not hold.update(0.3, now=10.2) and hold.armed
+    assert not hold.update(0.96, now=12.0) and hold.above_since == 12.0
+    assert hold.update(0.97, now=13.0)
+    assert not hold.update(0.5, now=13.1) and hold.above_since is None
