@@ -168,6 +168,10 @@ def test_bridge_watchdog_halts_robot_of_killed_policy_and_stale_pose(ros_domain,
         tracking[1] = False                                                       # robot_1's pose goes stale
         wait_for(lambda: any("robot_1 (pose stale)" in s.message for s in probe.diagnostics("lgpf_robot_bridge")),
                  20, message="robot_1 halted on a stale pose")
+        # robot_1's observations sent before its pose went stale may still sit in the probe's queue
+        # (best effort, drained one per executor turn): let robot_0's next three arrive first
+        count0 = len(observations[0])
+        wait_for(lambda: len(observations[0]) > count0 + 3, 20, message="robot_0 still observed")
         seen = len(observations[1])
         count0 = len(observations[0])
         wait_for(lambda: len(observations[0]) > count0 + 5, 20, message="robot_0 still observed")
