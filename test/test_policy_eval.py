@@ -80,3 +80,13 @@ def test_errors_are_readable(ckpt, tmp_path, capsys):
         assert rc == 2 and "lgpf_sim.shield.SafetyShield" in capsys.readouterr().err
     else:
         assert rc == 0
+
+
+def test_world_overrides_are_checked(tmp_path, capsys):
+    base = ["--robots", "4", "--episodes", "1", "--controllers", "greedy", "--out", str(tmp_path), "--gif-shape", ""]
+    assert evaluate.main(base + ["--world", "max_steps=600"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown world option(s) ['max_steps']" in err and "episode_steps" in err
+    assert evaluate.main(base + ["--world", "episode_steps"]) == 2
+    assert "--world wants KEY=VALUE" in capsys.readouterr().err
+    assert evaluate.main(base + ["--world", "episode_steps=5"]) == 0

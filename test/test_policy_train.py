@@ -64,6 +64,10 @@ def test_cli_rejects_unknown_options(tmp_path):
     cfg.write_text("robots: 4\nbatchsize: 10\n")
     with pytest.raises(ValueError, match="batchsize"):
         main(["--config", str(cfg)])
+    cfg.write_text(f"robots: 4\nruns_dir: {tmp_path / 'runs'}\nworld:\n  max_steps: 10\n")
+    with pytest.raises(ValueError, match=r"unknown world option\(s\) \['max_steps'\]"):
+        main(["--config", str(cfg)])
+    assert not (tmp_path / "runs").exists()
 
 
 def test_fine_tune_at_more_robots_starts_from_the_given_run(tmp_path):

@@ -291,7 +291,11 @@ def main(argv=None):
     import yaml
     from lgpf_sim.config import WorldConfig
     try:
-        cfg = WorldConfig(**{k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in ns.world)})
+        bad = [kv for kv in ns.world if "=" not in kv]
+        if bad:
+            raise EvaluationError(f"--world wants KEY=VALUE, got {bad[0]!r}")
+        cfg = WorldConfig.from_mapping({k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in ns.world)},
+                                       "--world")
         overrides = {}
         for kv in ns.checkpoint:
             if "=" not in kv:

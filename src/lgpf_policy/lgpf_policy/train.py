@@ -140,7 +140,7 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
 
 def world_config(args: Args):
     from lgpf_sim.config import WorldConfig
-    return WorldConfig(**args.world)
+    return WorldConfig.from_mapping(args.world, "the training config's world block")
 
 
 def make_goal_sampler(args: Args, cfg, robots: int):
@@ -275,6 +275,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     device = torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
+    cfg = world_config(args)   # a bad world block fails here, before a run folder is made
     run_dir = Path(args.runs_dir) / args.exp_name
     run_dir.mkdir(parents=True, exist_ok=True)
     with open(run_dir / "config.yaml", "w") as f:
@@ -285,7 +286,6 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     torch.manual_seed(args.seed)
     gen = torch.Generator(device=device).manual_seed(args.seed)
 
-    cfg = world_config(args)
     K = args.robots
     D = observation_dim(cfg.k_nearest)
     env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,

@@ -466,6 +466,7 @@ def main(argv=None) -> int:
     env.setdefault("ROS_DOMAIN_ID", str(5 + os.getpid() % 90))
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
 
+    from lgpf_pattern_synth.chain import FormationHold
     from lgpf_pattern_synth.synthesis import split_chain
 
     cdir = config_dir(args.config_dir)
@@ -525,7 +526,8 @@ def main(argv=None) -> int:
               f"publishing the prompt", flush=True)
         monitor.publish_prompt(args.prompt)
         prompt_time = last_print = time.monotonic()
-        above_since = None
+        # the synth node's rule on wall time: a stale report about the previous set does not count
+        hold_rule = FormationHold(threshold, hold / rate_factor)
         shown_sets = 0
         cpu0 = cpu_seconds(procs.pids())
         while True:
@@ -547,14 +549,10 @@ def main(argv=None) -> int:
                 seg = recorder.segments[-1]
                 print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r}: "
                       f"{len(seg.goals)} goals", flush=True)
-                above_since = None
+                hold_rule.reset(now)
             c = monitor.completion
             if monitor.goal_sets and c is not None:
-                if c >= threshold:
-                    above_since = above_since or now
-                else:
-                    above_since = None
-                if above_since and now - above_since >= hold / rate_factor:
+                if hold_rule.update(c, now):
                     seg = recorder.segments[-1]
                     if seg.formed_wall is None:
                         seg.formed_wall = now

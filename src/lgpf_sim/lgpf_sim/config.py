@@ -79,6 +79,16 @@ class WorldConfig:
         """Velocity change per step per unit of u: s dt / m."""
         return self.sensitivity * self.dt / self.mass
 
+    @classmethod
+    def from_mapping(cls, values: dict, source: str = "WorldConfig") -> "WorldConfig":
+        """A config from a mapping (a YAML block, KEY=VALUE overrides); unknown keys are an error
+        that names the known ones, not a TypeError from the constructor."""
+        known = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise ValueError(f"unknown world option(s) {unknown} in {source}; known: {', '.join(known)}")
+        return cls(**values)
+
     def replace(self, **changes) -> "WorldConfig":
         """A copy with some fields changed (validated again).
 
