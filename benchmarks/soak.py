@@ -121,6 +121,9 @@ def main(argv=None) -> int:
     p.add_argument("--checkpoint", default=None, help="actor .npz or shipped name (default: config/policy.yaml)")
     p.add_argument("--rate-factor", type=float, default=1.0, help="simulated seconds per wall second")
     p.add_argument("--shield", action="store_true", help="sim node shield on")
+    p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
+                   help="sim node finishing assist on: robots off every goal for PATIENCE simulated s (default 10) "
+                        "are pulled to the uncovered goals")
     p.add_argument("--lockstep", action="store_true",
                    help="sim steps wait for every policy's answer (bounded): a loaded machine slows the sim "
                         "(real-time factor) instead of missing cycles")
@@ -131,8 +134,8 @@ def main(argv=None) -> int:
 
     cdir = config_dir()
     files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
-    sim_overrides = {**({"shield": True} if ns.shield else {}), **({"lockstep": True} if ns.lockstep else {})}
-    plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, sim_overrides=sim_overrides)
+    plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, lockstep=ns.lockstep,
+                     shield=ns.shield, assist=ns.assist)
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-soak-"))
     log_dir = ns.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -142,7 +145,8 @@ def main(argv=None) -> int:
     minutes = max(1, int(round(ns.minutes)))
     print(f"# soak: {ns.robots} robots, {minutes} simulated minute(s) at {ns.rate_factor:g}x real time, "
           f"a new prompt every simulated minute; checkpoint {ns.checkpoint or '(config/policy.yaml)'}; "
-          f"shield {'on' if ns.shield else 'off'}{'; lockstep' if ns.lockstep else ''}; "
+          f"shield {'on' if ns.shield else 'off'}; "
+          f"assist {'off' if ns.assist is None else f'after {ns.assist:g} s'}{'; lockstep' if ns.lockstep else ''}; "
           f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; logs {log_dir}",
           flush=True)
 

@@ -13,6 +13,8 @@ bridge_node:
     tick_rate: 100.0          # Hz of halts, watchdog and cmd_vel updates
     diagnostics_period: 1.0
     shield: false             # filter each policy offset through lgpf_sim.shield.SafetyShield (tracked neighbours)
+    assist: false             # pull robots stranded off every goal to the uncovered goals (lgpf_sim.assist)
+    assist_patience: 10.0     # s off every goal before the assist takes a robot
     # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.diff_drive)
     wheel_base: 0.1
     max_wheel_speed: 0.5

@@ -11,6 +11,8 @@ sim_node:
     marker_period: 0.1        # wall s between /lgpf/markers
     diagnostics_period: 1.0   # wall s between metrics on /diagnostics
     shield: false             # holonomic: filter the offsets through lgpf_sim.shield.SafetyShield (>= 2R apart)
+    assist: false             # holonomic: send robots stranded off every goal to the uncovered goals (lgpf_sim.assist)
+    assist_patience: 10.0     # simulated s off every goal before the assist takes a robot
     diff_drive:
       substep: 0.02                   # integration step and /clock resolution (simulated s)
       drive_input: target_position    # target_position (position-controlled robots) | cmd_vel

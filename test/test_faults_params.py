@@ -28,6 +28,8 @@ CASES = {
     "bridge negative radius": (BRIDGE + p(radius=-1.0), "radius must be a positive"),
     "bridge K = 0": (BRIDGE + p(robots=0), "robots must be an integer >= 1"),
     "bridge unknown mode": (BRIDGE + p(mode="teleport"), "mode must be one of"),
+    "bridge negative assist patience": (BRIDGE + p(assist=True, assist_patience=-1.0), "assist_patience must be >= 0"),
+    "sim negative assist patience": (SIM + p(assist=True, assist_patience=-1.0), "patience must be a finite number >= 0"),
     "synth unknown backend": (SYNTH + p(backend="gpt-17"), "backend must be one of"),
     "synth K = 0": (SYNTH + p(robots=0), "robots must be a whole number >= 1"),
     "synth negative radius": (SYNTH + p(radius=-0.15), "radius must be > 0"),

@@ -75,7 +75,30 @@ class ShieldedController:
         return self.shield.filter(pos, vel, self.inner.act(pos, vel, goals, obs))
 
 
-def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, sample: bool = True):
+class AssistedController:
+    """Wraps a controller: its offsets pass through lgpf_sim.assist.FinishingAssist (robots stranded
+    off every goal for patience seconds are pulled to the uncovered goals), as the sim node's assist."""
+
+    def __init__(self, inner, cfg, patience: float):
+        from lgpf_sim.assist import FinishingAssist
+        self.inner, self.cfg = inner, cfg
+        self.assist = FinishingAssist(cfg, patience=patience)
+        self.name = inner.name + "+assist"
+        self.steps = 0
+
+    def reset(self, starts, goals):
+        self.inner.reset(starts, goals)
+        self.assist.reset(0.0)
+        self.steps = 0
+
+    def act(self, pos, vel, goals, obs):
+        u = self.assist.apply(pos, vel, goals, self.inner.act(pos, vel, goals, obs), self.steps * self.cfg.dt)
+        self.steps += 1
+        return u
+
+
+def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, sample: bool = True,
+                    assist: float | None = None):
     if name in LEARNED:
         from .controllers import PolicyController
         ckpt = checkpoint_for(name, robots, overrides)
@@ -91,6 +114,8 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl.name = name
     else:
         raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join(LEARNED + tuple(BASELINES))}")
+    if assist is not None:
+        ctrl = AssistedController(ctrl, cfg, assist)
     return ShieldedController(ctrl, cfg) if shield else ctrl
 
 
@@ -125,7 +150,7 @@ def score_episode(trajectory, goals, radius) -> dict:
 
 
 def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
-             progress=True, sample=True):
+             progress=True, sample=True, assist=None):
     """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
     from lgpf_sim.controllers import run_episode
     overrides = overrides or {}
@@ -134,7 +159,7 @@ def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrid
         sets = episode_sets(K, episodes, cfg, shapes, seed)
         summary[K] = {}
         for name in controllers:
-            ctrl = make_controller(name, K, cfg, overrides, shield, sample)
+            ctrl = make_controller(name, K, cfg, overrides, shield, sample, assist)
             scores = []
             for e, (label, starts, goals) in enumerate(sets):
                 traj = run_episode(ctrl, starts, goals, cfg)
@@ -150,13 +175,15 @@ def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrid
     return summary, rows
 
 
-def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None) -> str:
+def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None, assist=None) -> str:
     paper = paper_table()
     spacing = 4.5 if cfg is None else cfg.goal_spacing / cfg.radius
     goals = "shapes: " + ", ".join(shapes) if shapes else f"random Poisson-disc goals ({spacing:.3g} R apart)"
     lines = []
     for K, by_ctrl in summary.items():
-        lines.append(f"### K = {K} ({episodes} episodes, {goals}{', shield on' if shield else ''}"
+        steps = f", {cfg.episode_steps} steps" if cfg is not None and cfg.episode_steps != 75 else ""
+        helped = f", assist after {assist:g} s" if assist is not None else ""
+        lines.append(f"### K = {K} ({episodes} episodes{steps}, {goals}{', shield on' if shield else ''}{helped}"
                      f"{'' if sample else ', learned policies deterministic'}; mean ± std; "
                      f"paper = Table I of the LGPF paper)")
         lines.append("")
@@ -166,7 +193,7 @@ def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None) ->
         for name, m in by_ctrl.items():
             ref = paper.get(K, {}).get(PAPER_ROWS.get(name, ""), None) if not shapes else None
             p = [f"{ref[0]:.3f}", f"{ref[1]:.2f}", f"{ref[2]:.2f}"] if ref else ["–", "–", "–"]
-            lines.append(f"| {name}{'+shield' if shield else ''} | {m['completion'][0]:.3f} ± {m['completion'][1]:.3f} "
+            lines.append(f"| {name}{'+assist' if assist is not None else ''}{'+shield' if shield else ''} | {m['completion'][0]:.3f} ± {m['completion'][1]:.3f} "
                          f"| {p[0]} | {m['collisions'][0]:.2f} ± {m['collisions'][1]:.2f} | {p[1]} "
                          f"| {m['inter_agent_distance'][0]:.2f} ± {m['inter_agent_distance'][1]:.2f} | {p[2]} "
                          f"| {m['time_to_formation'][0]:.1f} ± {m['time_to_formation'][1]:.1f} |")
@@ -245,7 +272,8 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
     imageio.mimsave(path, frames, duration=0.08, loop=0)
 
 
-def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True):
+def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True,
+                 assist=None):
     from lgpf_sim.controllers import run_episode
     try:
         label, starts, goals = episode_sets(robots, 1, cfg, [shape], seed)[0]
@@ -254,7 +282,7 @@ def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides
         label, starts, goals = episode_sets(robots, 1, cfg, [], seed)[0]
     paths = []
     for name in controllers:
-        ctrl = make_controller(name, robots, cfg, overrides, shield, sample)
+        ctrl = make_controller(name, robots, cfg, overrides, shield, sample, assist)
         traj = run_episode(ctrl, starts, goals, cfg)
         p = out_dir / f"episode_{ctrl.name}_k{robots}.gif"
         render_gif(traj, goals, cfg, p, f"{ctrl.name} K={robots} {label}")
@@ -276,6 +304,10 @@ def main(argv=None):
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
     p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
+    p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
+                   help="pass every controller through lgpf_sim.assist.FinishingAssist (before the shield): "
+                        "robots off every goal for PATIENCE s (default 10) are pulled to the uncovered goals; "
+                        "longer than the 7.5 s episode it changes nothing, so use it with --world episode_steps=600")
     p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
                    help="learned controllers act with the Gumbel-softmax samples they were trained with "
                    "(seeded; the default, as the nodes and MADDPG's reference code act) or with "
@@ -304,15 +336,16 @@ def main(argv=None):
             resolve_checkpoint(v)
             overrides[k] = v
         for c in ns.controllers:  # fail before any episode runs
-            make_controller(c, ns.robots[0], cfg, overrides, ns.shield)
+            make_controller(c, ns.robots[0], cfg, overrides, ns.shield, assist=ns.assist)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
-                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled")
-        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg)
+                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist)
+        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg,
+                                   ns.assist)
         out = Path(ns.out)
         write_outputs(out, summary, rows, markdown)
         if ns.gif_shape:
             episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield,
-                         ns.action == "sampled")
+                         ns.action == "sampled", ns.assist)
     except (EvaluationError, CheckpointError, ValueError) as e:
         print(f"lgpf-eval: error: {e}", file=sys.stderr)
         return 2

@@ -64,6 +64,10 @@ class BridgeConfig:
     models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
     robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
     are stale count as obstacles that do not move."""
+    assist: bool = False
+    """Pass each offset through lgpf_sim.assist.FinishingAssist over the tracked robots (before the
+    shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal."""
+    assist_patience: float = 10.0
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
@@ -83,6 +87,9 @@ class BridgeConfig:
             raise ValueError(f"k_nearest must be an integer >= 1, got {self.k_nearest!r}")
         if self.radius >= self.half_width:
             raise ValueError(f"radius {self.radius} leaves no room in an arena of half-width {self.half_width}")
+        if not (isinstance(self.assist_patience, (int, float)) and math.isfinite(self.assist_patience)
+                and self.assist_patience >= 0):
+            raise ValueError(f"assist_patience must be >= 0 seconds, got {self.assist_patience!r}")
         self.follower()  # validates the cmd_vel parameters
 
     def follower(self) -> DiffDriveParams:
@@ -154,6 +161,12 @@ class BridgeCore:
             self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
                                                    k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
                                                    sensitivity=cfg.gain / step ** 2))
+        self.assist = None
+        if cfg.assist:
+            from lgpf_sim.assist import FinishingAssist
+            from lgpf_sim.config import WorldConfig
+            self.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
+                                          patience=cfg.assist_patience)
 
     # ---- inputs -------------------------------------------------------------------------------
     def _robot(self, i: int) -> _Robot:
@@ -188,6 +201,8 @@ class BridgeCore:
             self.dropped_offsets += 1
             return []
         u = np.clip([ux, uy], -1.0, 1.0)
+        if self.assist is not None:
+            u = self._assisted(i, t, u)
         if self.shield is not None:
             u = self._shielded(i, r, t, u)
         cfg = self.cfg
@@ -212,11 +227,26 @@ class BridgeCore:
                                       [o.velocity if c else np.zeros(2) for o, c in zip(others, cooperative)],
                                       cooperative)
 
+    def _assisted(self, i: int, t: float, u) -> np.ndarray:
+        """Robot i's offset through the finishing assist, over every tracked robot. Only robots with a
+        fresh pose and a policy that speaks may be assisted (the watchdog holds the others, so a goal
+        assigned to one would stay empty); every tracked robot covers its goal or not."""
+        ids, pos, vel = self.tracked()
+        rows = np.zeros_like(pos)
+        n = int(np.flatnonzero(ids == i)[0])
+        rows[n] = u
+        cfg = self.cfg
+        active = np.array([not self._pose_stale(r, t) and r.offset_time is not None
+                           and t - r.offset_time <= cfg.command_timeout for r in (self.robots[j] for j in ids)])
+        return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
+
     def set_goals(self, goals) -> None:
         """A new goal set; goals that are not finite or lie outside the arena are left out."""
         g = np.asarray(goals, dtype=float).reshape(-1, 2)
         with np.errstate(invalid="ignore"):
             self.goals = g[np.all(np.abs(g) <= self.cfg.half_width, axis=1)]
+        if self.assist is not None:
+            self.assist.reset()
 
     # ---- periodic work ------------------------------------------------------------------------
     def tick(self, t: float) -> list:
@@ -293,4 +323,5 @@ class BridgeCore:
         stale = {f"robot_{i}": r.stale for i, r in enumerate(self.robots) if r.stale}
         return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
                 "halts": self.halts, "watchdog_halts": self.watchdog_halts,
-                "dropped_offsets": self.dropped_offsets, "stale": stale}
+                "dropped_offsets": self.dropped_offsets, "stale": stale,
+                **({f"assist_{k}": v for k, v in self.assist.stats.items()} if self.assist is not None else {})}

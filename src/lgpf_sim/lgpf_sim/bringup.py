@@ -104,6 +104,9 @@ class GraphPlan:
     bridge_mode: str = "target_position"
     lockstep: bool = False
     action: str | None = None
+    shield: bool = False
+    assist: float | None = None
+    """Finishing assist patience in seconds (None: off), on the sim node or, diff-drive, the bridge."""
 
     def overrides(self) -> dict:
         """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
@@ -118,14 +121,18 @@ class GraphPlan:
             sim["rate_factor"] = float(self.rate_factor)
         if self.lockstep:
             sim["lockstep"] = True
+        # the shield and the assist act where the velocity offsets are turned into motion
+        safety = {**({"shield": True} if self.shield else {}),
+                  **({"assist": True, "assist_patience": float(self.assist)} if self.assist is not None else {})}
+        bridge = {"robots": self.robots, "mode": self.bridge_mode, "use_sim_time": True}
+        (bridge if self.dynamics == "diff_drive" else sim).update(safety)
         # the sim node publishes /clock: chain hold times and bridge halts run on simulated time
         synth = {"robots": self.robots, "completion_threshold": float(self.completion_threshold),
                  "hold_time": float(self.hold_time), "use_sim_time": True}
         return {"/**": {"ros__parameters": everyone},
                 "sim_node": {"ros__parameters": sim},
                 "synth_node": {"ros__parameters": synth},
-                "bridge_node": {"ros__parameters": {"robots": self.robots, "mode": self.bridge_mode,
-                                                    "use_sim_time": True}}}
+                "bridge_node": {"ros__parameters": bridge}}
 
     def commands(self, files: list[Path], overrides_file: Path) -> list[tuple[str, list[str]]]:
         """(name, argv) of every process of the graph."""
@@ -433,6 +440,11 @@ def parse_args(argv):
     p.add_argument("--lockstep", action="store_true",
                    help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
                         "then runs slower than --rate-factor instead of delaying commands)")
+    p.add_argument("--shield", action="store_true",
+                   help="collision shield on (lgpf_sim.shield; on the sim node, or the bridge for diff_drive)")
+    p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
+                   help="finishing assist on (lgpf_sim.assist): robots off every goal for PATIENCE simulated s "
+                        "(default 10) are pulled to the uncovered goals")
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
     p.add_argument("--action", choices=("sampled", "deterministic"), default=None,
                    help="how the policies act (default: config/policy.yaml, sampled)")
@@ -455,6 +467,8 @@ def parse_args(argv):
         p.error("--rate-factor must be > 0")
     if args.formed_at is not None and not 0 < args.formed_at <= 1:
         p.error("--formed-at must lie in (0, 1]")
+    if args.assist is not None and not args.assist >= 0:
+        p.error("--assist takes a patience >= 0 seconds")
     return args
 
 
@@ -482,7 +496,7 @@ def main(argv=None) -> int:
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
                      {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                     args.lockstep, args.action)
+                     args.lockstep, args.action, args.shield, args.assist)
 
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
@@ -493,7 +507,9 @@ def main(argv=None) -> int:
     print(f"lgpf-up: {robots} robots, {args.dynamics}, policies in "
           f"{'one container' if args.processes == 'container' else f'{robots} processes'}, "
           f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
-          f"formed at completion >= {threshold:g} for {hold:g} s", flush=True)
+          f"formed at completion >= {threshold:g} for {hold:g} s"
+          f"{'; shield on' if args.shield else ''}"
+          f"{f'; assist after {args.assist:g} s' if args.assist is not None else ''}", flush=True)
     print(f"lgpf-up: parameters from {cdir} and {overrides}, node logs in {log_dir}", flush=True)
 
     import rclpy

@@ -63,6 +63,8 @@ class SimNode(Node):
         self.declare_parameter('diagnostics_period', 1.0)
         self.declare_parameter('frame_id', 'world')
         self.declare_parameter('shield', False)
+        self.declare_parameter('assist', False)
+        self.declare_parameter('assist_patience', 10.0)
         self.declare_parameter('diff_drive.substep', dd_defaults.substep)
         self.declare_parameter('diff_drive.drive_input', dd_defaults.drive_input)
         for name in DIFF_DRIVE_PARAMETERS:
@@ -85,8 +87,15 @@ class SimNode(Node):
         elif value('shield'):
             self.get_logger().warn('shield: the sim node filters velocity offsets (holonomic mode); in '
                                    'diff_drive mode set shield on bridge_node, which filters the policy offsets')
+        assist = None
+        if value('assist') and value('dynamics') == 'holonomic':
+            from lgpf_sim.assist import FinishingAssist
+            assist = FinishingAssist(cfg, patience=value('assist_patience'))
+        elif value('assist'):
+            self.get_logger().warn('assist: the sim node assists velocity offsets (holonomic mode); in '
+                                   'diff_drive mode the robots follow the bridge, which has no assist')
         self.world = SimWorld(cfg, self.start_positions(robots, cfg), value('dynamics'),
-                              value('command_timeout'), dd, shield=shield)
+                              value('command_timeout'), dd, shield=shield, assist=assist)
         self.frame_id = value('frame_id')
         self.rate_factor = value('rate_factor')
         self.publish_clock = value('publish_clock')
@@ -217,6 +226,8 @@ class SimNode(Node):
                   'missed_cycles': world.missed_cycles, 'robot_steps': world.robot_steps}
         if world.shield is not None:
             values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
+        if world.assist is not None:
+            values.update({f'assist_{k}': v for k, v in world.assist.stats.items()})
         for key, v in world.metrics().items():
             values[key] = f'{v:.3f}' if isinstance(v, float) else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')

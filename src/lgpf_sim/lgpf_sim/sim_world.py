@@ -4,8 +4,9 @@ firmware) or by cmd_vel, plus the running metrics of the current goal set.
 
 A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
 simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
-Holonomic mode may filter the offsets through a lgpf_sim.shield.SafetyShield (robots that hold still
-count as non-cooperating obstacles for it).
+Holonomic mode may pass the offsets through a lgpf_sim.assist.FinishingAssist (robots stranded off
+every goal are sent to the uncovered ones) and then a lgpf_sim.shield.SafetyShield (robots that hold
+still count as non-cooperating obstacles for it).
 """
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ class SimWorld:
 
     def __init__(self, cfg: WorldConfig, starts, dynamics: str = "holonomic", command_timeout: float = 0.25,
                  diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000,
-                 shield=None):
+                 shield=None, assist=None):
         if dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
         if not (command_timeout > 0):
@@ -61,7 +62,7 @@ class SimWorld:
         if np.any(np.abs(starts) > limit):
             raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
         self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
-        self.shield = shield
+        self.shield, self.assist = shield, assist
         self.dd = diff_drive or DiffDriveConfig()
         k = len(starts)
         self.pos = starts.copy()
@@ -118,6 +119,8 @@ class SimWorld:
         with np.errstate(invalid="ignore"):
             inside = np.all(np.abs(goals) <= self.cfg.half_width, axis=1)
         self.goals = goals[inside]
+        if self.assist is not None:
+            self.assist.reset(self.time)
         self._reset_record()
 
     # ---- stepping -----------------------------------------------------------------------------
@@ -140,6 +143,8 @@ class SimWorld:
         if self.dynamics == "holonomic":
             u = np.where(fresh[:, None], self.u, 0.0)
             vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
+            if self.assist is not None:
+                u = self.assist.apply(self.pos, vel, self.goals, u, self.time, active=fresh)
             if self.shield is not None:
                 u = self.shield.filter(self.pos, vel, u, cooperative=fresh)
             self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)

@@ -1,0 +1,127 @@
+"""lgpf_sim.assist.FinishingAssist: robots off every goal for the patience are pulled to the uncovered
+goals; everything else keeps the policy's offsets; in the sim world, the bridge core and lgpf-eval."""
+import numpy as np
+import pytest
+
+from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
+from lgpf_sim.assist import FinishingAssist
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.controllers import Controller, run_episode
+from lgpf_sim.metrics import completion_rate
+from lgpf_sim.sim_world import SimWorld
+
+CFG = WorldConfig()
+R = CFG.radius
+
+
+class Hover(Controller):
+    """A policy that never moves: the worst case of a stranded robot."""
+
+    def __init__(self, assist=None):
+        self.assist, self.t = assist, 0.0
+
+    def reset(self, starts, goals):
+        self.t = 0.0
+        if self.assist:
+            self.assist.reset(0.0)
+
+    def act(self, pos, vel, goals, obs):
+        u = np.zeros_like(pos)
+        if self.assist:
+            u = self.assist.apply(pos, vel, goals, u, self.t)
+        self.t += CFG.dt
+        return u
+
+
+def test_offsets_untouched_on_goals_and_within_the_patience():
+    assist = FinishingAssist(CFG, patience=2.0)
+    goals = np.array([[0.0, 0.0], [1.5, 0.0]])
+    pos = np.array([[0.05, 0.0], [-1.5, 1.0]])       # robot 0 on a goal, robot 1 off every goal
+    u = np.array([[0.3, -0.2], [0.1, 0.7]])
+    for t in np.arange(0.0, 2.0, 0.1):
+        out = assist.apply(pos, np.zeros_like(pos), goals, u, t)
+        assert np.array_equal(out, u)
+    out = assist.apply(pos, np.zeros_like(pos), goals, u, 2.0)
+    assert np.array_equal(out[0], u[0])              # on its goal: the policy's own offset
+    assert out[1, 0] == 1.0 and out[1, 1] < 0        # stranded: pulled towards the free goal (1.5, 0)
+    assert assist.target[1] == 1 and assist.stats["assigned_now"] == 1
+
+
+def test_stranded_robots_fill_every_goal_after_the_patience():
+    rng = np.random.default_rng(3)
+    goals = rng.uniform(-2.5, 2.5, (8, 2))
+    starts = rng.uniform(-2.5, 2.5, (8, 2))
+    assert completion_rate(starts, goals, R) < 0.5
+    alone = run_episode(Hover(), starts, goals, CFG, steps=200)
+    assert completion_rate(alone[-1], goals, R) == completion_rate(starts, goals, R)
+    helped = run_episode(Hover(FinishingAssist(CFG, patience=3.0)), starts, goals, CFG, steps=200)
+    assert np.allclose(helped[:29], starts)           # nothing moves within the 3 s patience
+    assert completion_rate(helped[-1], goals, R) == 1.0
+
+
+def test_silent_robots_are_not_assisted_and_a_new_goal_set_restarts_the_patience():
+    assist = FinishingAssist(CFG, patience=1.0)
+    goals = np.array([[1.0, 1.0], [-1.0, -1.0]])
+    pos = np.array([[0.0, 0.0], [2.0, -2.0]])
+    zero = np.zeros((2, 2))
+    assist.reset(0.0)
+    out = assist.apply(pos, zero, goals, zero, 1.5, active=np.array([True, False]))
+    assert np.any(out[0] != 0) and np.array_equal(out[1], [0.0, 0.0])
+    moved = goals + 0.5                                   # another goal set: patience from now
+    out = assist.apply(pos, zero, moved, zero, 1.6)
+    assert np.array_equal(out, zero)
+    assert np.any(assist.apply(pos, zero, moved, zero, 2.6) != 0)
+
+
+def test_assignment_ends_when_another_robot_covers_the_goal():
+    assist = FinishingAssist(CFG, patience=0.0)
+    goals = np.array([[0.0, 0.0], [2.0, 2.0]])
+    pos = np.array([[0.0, 0.0], [-2.0, -2.0], [1.0, 1.0]])
+    zero = np.zeros((3, 2))
+    assist.apply(pos, zero, goals, zero, 0.0)
+    holder = int(np.flatnonzero(assist.target == 1)[0])
+    assert holder == 2                                    # the nearer stranded robot takes (2, 2)
+    pos[1] = goals[1]                                     # the other one gets there first
+    out = assist.apply(pos, zero, goals, zero, 0.1)
+    assert assist.target[holder] == -1 and np.array_equal(out[holder], [0.0, 0.0])
+
+
+@pytest.mark.parametrize("kwargs", [dict(patience=-1.0), dict(gain=0.0), dict(damping_gain=float("nan"))])
+def test_bad_settings_raise(kwargs):
+    with pytest.raises(ValueError, match="FinishingAssist"):
+        FinishingAssist(CFG, **kwargs)
+
+
+def test_sim_world_assists_fresh_robots_and_holds_silent_ones():
+    world = SimWorld(CFG, [[-2.0, 0.0], [2.0, 0.0]], assist=FinishingAssist(CFG, patience=0.5))
+    world.set_goals([[0.0, 1.0], [0.0, -1.0]])
+    for _ in range(80):
+        world.set_offset(0, (0.0, 0.0))                   # robot 0's policy answers "stay"; robot 1 is silent
+        world.step()
+    assert np.linalg.norm(world.pos[0] - [0.0, 1.0]) < R or np.linalg.norm(world.pos[0] - [0.0, -1.0]) < R
+    assert np.allclose(world.pos[1], [2.0, 0.0])
+
+
+def test_bridge_core_pulls_a_stranded_robot_towards_the_free_goal():
+    core = BridgeCore(BridgeConfig(robots=2, assist=True, assist_patience=1.0, gain=0.2))
+    core.set_goals([[0.0, 0.0], [1.0, 0.0]])
+    core.on_pose(0, 0.0, 0.0, 0.0)
+    core.on_pose(1, 0.0, -1.0, 0.0)
+    (cmd,) = core.on_offset(1, 0.5, 0.0, 0.0)
+    assert (cmd.x, cmd.y) == (-1.0, 0.0)     # the patience runs from the first offset after the goals
+    core.on_pose(0, 1.6, 0.0, 0.0)
+    core.on_pose(1, 1.6, -1.0, 0.0)
+    core.on_offset(0, 1.6, 0.0, 0.0)
+    (cmd,) = core.on_offset(1, 1.6, 0.0, 0.0)
+    assert cmd.x > -1.0 and cmd.y == pytest.approx(0.0)  # towards (1, 0), the goal robot 0 does not cover
+    assert core.status(1.6)["assist_assigned_now"] == 1
+    with pytest.raises(ValueError, match="assist_patience"):
+        BridgeConfig(assist_patience=-1.0)
+
+
+def test_lgpf_eval_assist_flag(tmp_path, capsys):
+    from lgpf_policy import evaluate
+    assert evaluate.main(["--robots", "6", "--episodes", "2", "--controllers", "greedy", "--assist", "2",
+                          "--world", "episode_steps=120", "--out", str(tmp_path), "--gif-shape", ""]) == 0
+    out = capsys.readouterr().out
+    assert "assist after 2 s" in out and "| greedy+assist |" in out
