@@ -102,10 +102,18 @@ def test_any_prompt_gives_valid_goal_sets_or_a_typed_error(prompt):
 
 
 # ---- sim node ---------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def sim(ros):
+def safety_on(on):
+    """Parameter overrides that put the shield and the finishing assist (no patience) in the path."""
+    from rclpy.parameter import Parameter
+    return [Parameter("shield", value=True), Parameter("assist", value=True),
+            Parameter("assist_patience", value=0.0)] if on else []
+
+
+@pytest.fixture(scope="module", params=[False, True], ids=["plain", "shield+assist"])
+def sim(ros, request):
     from lgpf_sim.sim_node import SimNode
-    node = SimNode()
+    node = SimNode(parameter_overrides=safety_on(request.param))
+    assert (node.world.shield is not None, node.world.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 
@@ -132,10 +140,11 @@ def test_sim_node_translates_any_offset_and_goal_message(sim, offsets, goals):
 
 
 # ---- bridge node ------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def bridge(ros):
+@pytest.fixture(scope="module", params=[False, True], ids=["plain", "shield+assist"])
+def bridge(ros, request):
     from lgpf_robot_bridge.bridge_node import BridgeNode
-    node = BridgeNode()
+    node = BridgeNode(parameter_overrides=safety_on(request.param))
+    assert (node.core.shield is not None, node.core.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 

@@ -27,8 +27,8 @@ def yaw_of(q) -> float:
 
 class BridgeNode(Node):
 
-    def __init__(self):
-        super().__init__('bridge_node')
+    def __init__(self, **node_options):
+        super().__init__('bridge_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         defaults = BridgeConfig()
         core_names = list(BridgeConfig.__dataclass_fields__)
         for name in core_names:

@@ -154,6 +154,14 @@ class GraphPlan:
         return cmds
 
 
+def interrupt_on_sigterm() -> None:
+    """SIGTERM (kill, a CI timeout) raises KeyboardInterrupt like Ctrl-C, so the caller's finally
+    stops the graph's process groups instead of leaving the nodes running."""
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, on_term)
+
+
 class ProcessSet:
     """Children in their own process groups; stop() sends SIGINT, then SIGTERM, then SIGKILL."""
 
@@ -520,6 +528,7 @@ def main(argv=None) -> int:
     interrupted = False
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
+    interrupt_on_sigterm()
     monitor = None
     try:
         for name, argv_ in commands:

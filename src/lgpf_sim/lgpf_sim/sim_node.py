@@ -42,8 +42,8 @@ def sim_stamp(seconds: float) -> Time:
 
 class SimNode(Node):
 
-    def __init__(self):
-        super().__init__('sim_node')
+    def __init__(self, **node_options):
+        super().__init__('sim_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         world_defaults = WorldConfig()
         dd_defaults = DiffDriveConfig()
         robot_defaults = DiffDriveParams()
