@@ -167,3 +167,25 @@ def test_bad_inputs_raise_readable_errors():
         SafetyShield(CFG, margin=-1.0)
     with pytest.raises(ShieldError, match="sensing_radius"):
         SafetyShield(CFG, sensing_radius=0.1)
+
+
+def test_robots_pressed_into_the_arena_wall_keep_2r():
+    """The sim clips robot centres to the wall; a robot stopped by the clip no longer moves as the pair
+    rows assume, so the wall must be a row of its own (a soak collided here before it was)."""
+    from lgpf_sim.sim_world import SimWorld
+    hw = CFG.half_width
+
+    def nearest(walls):
+        world = SimWorld(CFG, [[0.0, -hw + 0.4], [0.08, -hw + 0.8]], shield=SafetyShield(CFG, walls=walls))
+        world.set_goals([[0.0, -hw]])
+        closest = np.inf
+        for _ in range(60):
+            world.set_offset(0, (-0.3, -1.0))        # into the wall, sliding along it
+            world.set_offset(1, (-0.5, -1.0))        # following it down
+            world.step()
+            closest = min(closest, np.linalg.norm(world.pos[0] - world.pos[1]))
+        assert np.all(np.abs(world.pos) <= hw)
+        return closest
+
+    assert nearest(walls=False) < 2 * R, "the scenario must collide when the shield ignores the wall"
+    assert nearest(walls=True) >= 2 * R

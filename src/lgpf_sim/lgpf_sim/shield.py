@@ -21,6 +21,12 @@ that does not cooperate (holds still: no fresh command) the other takes all of b
 set's boundary (robots already closer than 2R + margin, or closing fast) can make a QP infeasible: a
 slack with an exact penalty then keeps it solvable with the least violation (counted in ``stats``).
 
+The arena wall is one more obstacle that never moves: the simulator clips robot centres to |x|, |y| <=
+half_width, and a robot pressed into the wall by a clip no longer moves as the pair rows assume (a
+30-robot soak with the shield had 8 collision pair-steps next to the wall before walls were rows). For
+each wall, with distance s = half_width - x (along its inward normal) and speed towards it c, the same
+argument gives the row  g (-u_x) >= a c - (1 - a) s / dt  (robot alone responsible), so no clip happens.
+
 Each robot needs only neighbours within ``sensing_radius``: beyond it, with the fastest closing
 speed the dynamics reach, no half-plane can bind any command of the box. ``filter`` runs every
 robot's QP from its own neighbourhood (one block-diagonal OSQP call, identical to K separate solves);
@@ -47,6 +53,7 @@ class SafetyShield:
 
     cfg: the world (radius, dt, damping, mass, sensitivity). margin: extra distance kept beyond 2R
     (world units; default R / 10, absorbs solver tolerance and velocity estimates off the model).
+    walls: also keep every robot's centre inside the arena wall |x|, |y| <= half_width (module docstring).
     sensing_radius: neighbours farther than this are ignored (default: the smallest radius beyond
     which no half-plane can bind). responsibility: each robot's share of a pair's avoidance when both
     cooperate (1/2 = reciprocal). slack_weight: cost per unit of half-plane violation (an exact
@@ -56,8 +63,9 @@ class SafetyShield:
 
     def __init__(self, cfg: WorldConfig | None = None, margin: float | None = None,
                  sensing_radius: float | None = None, responsibility: float = 0.5,
-                 slack_weight: float = 100.0):
+                 slack_weight: float = 100.0, walls: bool = True):
         self.cfg = cfg or WorldConfig()
+        self.walls = bool(walls)
         r = self.cfg.radius
         self.margin = 0.1 * r if margin is None else float(margin)
         if not (math.isfinite(self.margin) and self.margin >= 0):
@@ -120,6 +128,23 @@ class SafetyShield:
                 else np.asarray(neighbor_cooperative, dtype=bool).reshape(-1))
         return n, self._bound(c, gap, coop)
 
+    _WALL_NORMALS = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])   # inward, walls +x -x +y -y
+
+    def wall_half_planes(self, pos, vel):
+        """(robot index [m], inward normals [m, 2], bounds [m]) of the arena-wall rows that some command
+        of the box could violate; empty when walls is off. pos, vel [K, 2]."""
+        if not self.walls:
+            return np.zeros(0, int), np.zeros((0, 2)), np.zeros(0)
+        k = len(pos)
+        normal = np.tile(self._WALL_NORMALS, (k, 1))
+        robot = np.repeat(np.arange(k), 4)
+        # distance to each wall along its inward normal, and speed towards it
+        gap = self.cfg.half_width + (normal * pos[robot]).sum(axis=1)
+        c = -(normal * vel[robot]).sum(axis=1)
+        bound = self._bound(c, gap, np.zeros(len(gap), bool))
+        keep = bound > -1.0
+        return robot[keep], normal[keep], bound[keep]
+
     # ---- filtering ----------------------------------------------------------------------------------
     def filter(self, pos, vel, u, cooperative=None) -> np.ndarray:
         """Safe offsets [K, 2] for all robots, each from its own neighbours within sensing_radius.
@@ -133,21 +158,21 @@ class SafetyShield:
         coop = np.ones(k, bool) if cooperative is None else np.asarray(cooperative, dtype=bool).reshape(k)
         u_nom = np.clip(u, -1.0, 1.0)
         self.stats["steps"] += 1
-        if k < 2:
-            return u_nom
-        pairs = cKDTree(pos).query_pairs(self.sensing_radius, output_type="ndarray")
-        if len(pairs) == 0:
-            return u_nom
+        pairs = (cKDTree(pos).query_pairs(self.sensing_radius, output_type="ndarray") if k >= 2
+                 else np.zeros((0, 2), int))
         i, j = pairs[:, 0], pairs[:, 1]
         n, c, gap = self._pair_terms(pos[i] - pos[j], vel[i] - vel[j])
         # each pair gives robot i the row n . u_i >= rho b and robot j the row -n . u_j >= rho b
-        robot = np.concatenate([i, j])
-        other = np.concatenate([j, i])
-        normal = np.concatenate([n, -n])
-        bound = self._bound(np.concatenate([c, c]), np.concatenate([gap, gap]), coop[other])
+        wall_robot, wall_normal, wall_bound = self.wall_half_planes(pos, vel)
+        robot = np.concatenate([i, j, wall_robot])
+        normal = np.concatenate([n, -n, wall_normal])
+        bound = np.concatenate([self._bound(np.concatenate([c, c]), np.concatenate([gap, gap]),
+                                            coop[np.concatenate([j, i])]), wall_bound])
         # rows of robots that do not cooperate, and rows no command of the box can violate, drop out
         keep = coop[robot] & (bound > -np.abs(normal).sum(axis=1))
         robot, normal, bound = robot[keep], normal[keep], bound[keep]
+        if len(bound) == 0:
+            return u_nom
         violated = bound - (normal * u_nom[robot]).sum(axis=1) > 0
         if not violated.any():
             return u_nom
@@ -171,6 +196,8 @@ class SafetyShield:
         coop = None if neighbor_cooperative is None else np.asarray(neighbor_cooperative, bool).reshape(-1)[near]
         normal, bound = self.half_planes(pos_i, vel_i, neighbor_pos[near],
                                          np.asarray(neighbor_vel, dtype=np.float64).reshape(-1, 2)[near], coop)
+        _, wall_normal, wall_bound = self.wall_half_planes(pos_i[None], np.asarray(vel_i, np.float64).reshape(1, 2))
+        normal, bound = np.concatenate([normal, wall_normal]), np.concatenate([bound, wall_bound])
         self.stats["steps"] += 1
         if len(bound) == 0 or np.all(normal @ u_nom[0] >= bound):
             return u_nom[0]
