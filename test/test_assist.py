@@ -104,7 +104,7 @@ def test_sim_world_assists_fresh_robots_and_holds_silent_ones():
 
 def test_bridge_core_pulls_a_stranded_robot_towards_the_free_goal():
     core = BridgeCore(BridgeConfig(robots=2, assist=True, assist_patience=1.0, gain=0.2))
-    core.set_goals([[0.0, 0.0], [1.0, 0.0]])
+    core.set_goals([[0.0, 0.0], [-1.0, 1.0]])
     core.on_pose(0, 0.0, 0.0, 0.0)
     core.on_pose(1, 0.0, -1.0, 0.0)
     (cmd,) = core.on_offset(1, 0.5, 0.0, 0.0)
@@ -113,7 +113,7 @@ def test_bridge_core_pulls_a_stranded_robot_towards_the_free_goal():
     core.on_pose(1, 1.6, -1.0, 0.0)
     core.on_offset(0, 1.6, 0.0, 0.0)
     (cmd,) = core.on_offset(1, 1.6, 0.0, 0.0)
-    assert cmd.x > -1.0 and cmd.y == pytest.approx(0.0)  # towards (1, 0), the goal robot 0 does not cover
+    assert cmd.y > 0.0 and cmd.x == pytest.approx(-1.0)  # towards (-1, 1), the goal robot 0 does not cover
     assert core.status(1.6)["assist_assigned_now"] == 1
     with pytest.raises(ValueError, match="assist_patience"):
         BridgeConfig(assist_patience=-1.0)
@@ -125,3 +125,22 @@ def test_lgpf_eval_assist_flag(tmp_path, capsys):
                           "--world", "episode_steps=120", "--out", str(tmp_path), "--gif-shape", ""]) == 0
     out = capsys.readouterr().out
     assert "assist after 2 s" in out and "| greedy+assist |" in out
+
+
+def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
+    """Seated robots 3.6 R apart leave no gap to pass; the shield would stop a straight pull in front of
+    them, the detour takes the robot round the end of the row."""
+    from lgpf_sim.shield import SafetyShield
+    row = [[x, 0.0] for x in np.linspace(-1.08, 1.08, 5)]
+    world = SimWorld(CFG, row + [[0.05, -1.0]], shield=SafetyShield(CFG),
+                     assist=FinishingAssist(CFG, patience=0.5))
+    world.set_goals(row + [[0.0, 1.0]])
+    closest = np.inf
+    for _ in range(400):
+        world.set_offset(5, (0.0, 0.0))      # only the stranded robot's policy speaks; the row holds still
+        world.step()
+        d = np.linalg.norm(world.pos[:5] - world.pos[5], axis=1).min()
+        closest = min(closest, d)
+    assert closest >= 2 * R
+    assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.assist.stats)
+    assert world.assist.stats["detours"] >= 1

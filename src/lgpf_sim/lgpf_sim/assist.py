@@ -14,7 +14,13 @@ matched to the goals no robot covers and no assisted robot is heading to (Hungar
 distance, scipy.optimize.linear_sum_assignment), and while assigned their velocity offset is replaced
 by a PD pull towards that goal, u = clip(gain (g - p) - damping_gain v, -1, 1). An assignment ends when
 the robot covers its goal (the policy takes over again: that goal is now its nearest) or another robot
-covers it first (the robot is stranded again after a new patience). Robots on goals and robots still
+covers it first (the robot is stranded again after a new patience). The straight pull can be blocked:
+robots seated on a stroke 3.6 R apart leave no gap a robot can pass (it needs 2R + margin from each),
+and the shield then stops it dead in front of them (seen: two assisted robots at rest 4 and 12 R from
+their goals for 60 s). So an assisted robot that has not come 0.5 R closer for ``stall_time`` seconds
+sidesteps: a full push perpendicular to its line to the goal, backing off a little, until no robot sits
+within 2R + margin of that line; it keeps one side and takes the other when it has not moved 0.5 R in
+``stall_time`` seconds (a wall, a corner). Robots on goals and robots still
 within patience keep the policy's offsets bit for bit. Put the collision shield after the assist
 (as the sim node and lgpf-eval do): the assisted robots cross the formation.
 """
@@ -35,18 +41,22 @@ class FinishingAssist:
     cfg: the world (radius R). patience: seconds off every goal before a robot is stranded.
     gain: offset per unit of distance to the assigned goal (2: full speed beyond half a unit).
     damping_gain: offset per unit of velocity subtracted, so the robot arrives instead of overshooting.
+    stall_time: seconds without 0.5 R of progress before an assisted robot sidesteps, and that a
+    sidestepping robot may stay within 0.5 R before it turns to the other side.
     """
 
     def __init__(self, cfg: WorldConfig | None = None, patience: float = 10.0, gain: float = 2.0,
-                 damping_gain: float = 0.5):
+                 damping_gain: float = 0.5, stall_time: float = 2.0):
         self.cfg = cfg or WorldConfig()
-        for name, value in (("patience", patience), ("gain", gain), ("damping_gain", damping_gain)):
+        for name, value in (("patience", patience), ("gain", gain), ("damping_gain", damping_gain),
+                            ("stall_time", stall_time)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"FinishingAssist.{name} must be a finite number >= 0, got {value!r}")
         if gain == 0:
             raise ValueError("FinishingAssist.gain must be > 0 (a zero pull moves no robot)")
         self.patience, self.gain, self.damping_gain = float(patience), float(gain), float(damping_gain)
-        self.stats = {"assigned_now": 0, "assignments": 0, "arrivals": 0}
+        self.stall_time = float(stall_time)
+        self.stats = {"assigned_now": 0, "assignments": 0, "arrivals": 0, "detours": 0}
         self.reset()
 
     def reset(self, now: float | None = None) -> None:
@@ -75,6 +85,11 @@ class FinishingAssist:
             start = now if self._reset_at is None else self._reset_at
             self._off_since = np.full(k, float(start))
             self.target = np.full(k, -1)
+            self._side = np.zeros(k)                  # detour: 0 none, +1 / -1 perpendicular side
+            self._best = np.full(k, np.inf)          # closest to the target since the last progress
+            self._best_at = np.full(k, float(start))
+            self._anchor = np.zeros((k, 2))           # where a detouring robot last moved 0.5 R from
+            self._anchor_at = np.full(k, float(start))
         if len(goals) == 0:
             self.stats["assigned_now"] = 0
             return u
@@ -92,15 +107,58 @@ class FinishingAssist:
             elif covered[g] or not active[i]:
                 self.target[i] = -1
                 self._off_since[i] = now
-        stranded = np.flatnonzero(active & ~on_goal & (self.target < 0) & (now - self._off_since >= self.patience))
-        free = np.setdiff1d(np.flatnonzero(~covered), self.target[self.target >= 0])
-        if len(stranded) and len(free):
-            rows, cols = linear_sum_assignment(dist[np.ix_(stranded, free)])
-            self.target[stranded[rows]] = free[cols]
-            self.stats["assignments"] += len(rows)
+        # the assisted and the newly stranded robots are matched again every step: a goal freed later
+        # (its robot pushed off) would otherwise leave two assignments crossed for good
+        stranded = active & ~on_goal & (self.target < 0) & (now - self._off_since >= self.patience)
+        candidates = np.flatnonzero(stranded | (self.target >= 0))
+        free = np.flatnonzero(~covered)
+        if len(candidates):
+            new_target = np.full(len(candidates), -1)
+            if len(free):
+                rows, cols = linear_sum_assignment(dist[np.ix_(candidates, free)])
+                new_target[rows] = free[cols]
+            changed = candidates[new_target != self.target[candidates]]
+            self.stats["assignments"] += int(np.count_nonzero(new_target[np.isin(candidates, changed)] >= 0))
+            self.target[candidates] = new_target
+            self._side[changed], self._best[changed], self._best_at[changed] = 0.0, np.inf, now
+            self._off_since[candidates[new_target < 0]] = np.minimum(
+                self._off_since[candidates[new_target < 0]], now)
         assigned = np.flatnonzero(self.target >= 0)
         if len(assigned):
-            pull = self.gain * (goals[self.target[assigned]] - pos[assigned]) - self.damping_gain * vel[assigned]
+            to_goal = goals[self.target[assigned]] - pos[assigned]
+            d = np.linalg.norm(to_goal, axis=1)
+            unit = to_goal / np.maximum(d, 1e-12)[:, None]
+            pull = self.gain * to_goal - self.damping_gain * vel[assigned]
+            for n, i in enumerate(assigned):
+                if d[n] < self._best[i] - 0.5 * self.cfg.radius:
+                    self._best[i], self._best_at[i] = d[n], now
+                if self._side[i] == 0 and now - self._best_at[i] < self.stall_time:
+                    continue                                   # making progress: the straight pull
+                if self._side[i] != 0 and not self._line_blocked(i, pos, unit[n], d[n]):
+                    self._side[i], self._best[i], self._best_at[i] = 0.0, d[n], now   # past the blockers
+                    continue
+                self._detour_side(i, pos[i], now)
+                # sideways along the blocking robots, backing off a little so as not to wedge between two
+                side = self._side[i] * np.array([-unit[n, 1], unit[n, 0]])
+                pull[n] = side - 0.3 * unit[n] - self.damping_gain * vel[i]
             u[assigned] = np.clip(pull, -1.0, 1.0)
         self.stats["assigned_now"] = int(len(assigned))
         return u
+
+    def _line_blocked(self, i, pos, unit, length) -> bool:
+        """Does another robot sit within 2R + margin of robot i's straight line to its goal?"""
+        rel = np.delete(pos, i, axis=0) - pos[i]
+        along = rel @ unit
+        across = np.abs(rel[:, 0] * unit[1] - rel[:, 1] * unit[0])
+        clearance = 2.1 * self.cfg.radius
+        return bool(np.any((along > 0) & (along < length + clearance) & (across < clearance)))
+
+    def _detour_side(self, i, p, now) -> None:
+        """Keep robot i's detour side; start one (+1), or turn when it has not moved 0.5 R for stall_time."""
+        if self._side[i] == 0:
+            self._side[i], self._anchor[i], self._anchor_at[i] = 1.0, p, now
+            self.stats["detours"] += 1
+        elif np.linalg.norm(p - self._anchor[i]) >= 0.5 * self.cfg.radius:
+            self._anchor[i], self._anchor_at[i] = p, now
+        elif now - self._anchor_at[i] >= self.stall_time:
+            self._side[i], self._anchor[i], self._anchor_at[i] = -self._side[i], p, now
