@@ -65,6 +65,7 @@ class FinishingAssist:
         self._off_since = None
         self._reset_at = now
         self._goals = None
+        self._matched = None
         self.target = None
 
     def apply(self, pos, vel, goals, u, now: float, active=None) -> np.ndarray:
@@ -107,12 +108,15 @@ class FinishingAssist:
             elif covered[g] or not active[i]:
                 self.target[i] = -1
                 self._off_since[i] = now
-        # the assisted and the newly stranded robots are matched again every step: a goal freed later
-        # (its robot pushed off) would otherwise leave two assignments crossed for good
+        # the assisted and the newly stranded robots are matched again whenever either set changes: a
+        # goal freed later (its robot pushed off) would otherwise leave two assignments crossed for good;
+        # matching only then keeps robots from swapping targets back and forth on the way
         stranded = active & ~on_goal & (self.target < 0) & (now - self._off_since >= self.patience)
         candidates = np.flatnonzero(stranded | (self.target >= 0))
         free = np.flatnonzero(~covered)
-        if len(candidates):
+        key = (tuple(candidates), tuple(free))
+        if len(candidates) and key != self._matched:
+            self._matched = key
             new_target = np.full(len(candidates), -1)
             if len(free):
                 rows, cols = linear_sum_assignment(dist[np.ix_(candidates, free)])
@@ -121,8 +125,6 @@ class FinishingAssist:
             self.stats["assignments"] += int(np.count_nonzero(new_target[np.isin(candidates, changed)] >= 0))
             self.target[candidates] = new_target
             self._side[changed], self._best[changed], self._best_at[changed] = 0.0, np.inf, now
-            self._off_since[candidates[new_target < 0]] = np.minimum(
-                self._off_since[candidates[new_target < 0]], now)
         assigned = np.flatnonzero(self.target >= 0)
         if len(assigned):
             to_goal = goals[self.target[assigned]] - pos[assigned]
