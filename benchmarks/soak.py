@@ -14,6 +14,7 @@ DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, a per-run RO
 Run: python benchmarks/soak.py                      # 3 simulated minutes (the short default)
      python benchmarks/soak.py --minutes 30         # the long soak
      python benchmarks/soak.py --checkpoint runs/pic_k30/best.npz --shield --lockstep
+     python benchmarks/soak.py --minutes 30 --assist --shield   # the safe configuration (docs/RELIABILITY.md)
 Exit status 0 when every criterion holds, 1 otherwise, 2 when the graph could not run.
 """
 from __future__ import annotations
