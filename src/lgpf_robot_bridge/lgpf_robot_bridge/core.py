@@ -217,12 +217,10 @@ class BridgeCore:
 
     def _shielded(self, i: int, r: _Robot, t: float, u) -> np.ndarray:
         """Robot i's offset through the shield, from the robots tracked now (decentralized form)."""
-        cfg = self.cfg
         others = [o for n, o in enumerate(self.robots) if n != i and o.position is not None]
         if not others:
             return u
-        cooperative = [not self._pose_stale(o, t) and o.offset_time is not None
-                       and t - o.offset_time <= cfg.command_timeout for o in others]
+        cooperative = [self._speaks(o, t) for o in others]
         return self.shield.filter_one(r.position, r.velocity, u, [o.position for o in others],
                                       [o.velocity if c else np.zeros(2) for o, c in zip(others, cooperative)],
                                       cooperative)
@@ -235,9 +233,7 @@ class BridgeCore:
         rows = np.zeros_like(pos)
         n = int(np.flatnonzero(ids == i)[0])
         rows[n] = u
-        cfg = self.cfg
-        active = np.array([not self._pose_stale(r, t) and r.offset_time is not None
-                           and t - r.offset_time <= cfg.command_timeout for r in (self.robots[j] for j in ids)])
+        active = np.array([self._speaks(self.robots[j], t) for j in ids])
         return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
 
     def set_goals(self, goals) -> None:
@@ -278,6 +274,11 @@ class BridgeCore:
             elif cfg.mode == "cmd_vel":
                 out.append(self._drive(i, r))
         return out
+
+    def _speaks(self, r: _Robot, t: float) -> bool:
+        """A fresh pose and an offset within command_timeout: the robot's policy is steering it."""
+        return (not self._pose_stale(r, t) and r.offset_time is not None
+                and t - r.offset_time <= self.cfg.command_timeout)
 
     def _pose_stale(self, r: _Robot, t: float) -> bool:
         return r.pose_time is None or t - r.pose_time > self.cfg.pose_timeout

@@ -93,7 +93,7 @@ class SimNode(Node):
             assist = FinishingAssist(cfg, patience=value('assist_patience'))
         elif value('assist'):
             self.get_logger().warn('assist: the sim node assists velocity offsets (holonomic mode); in '
-                                   'diff_drive mode the robots follow the bridge, which has no assist')
+                                   'diff_drive mode set assist on bridge_node, which assists the policy offsets')
         self.world = SimWorld(cfg, self.start_positions(robots, cfg), value('dynamics'),
                               value('command_timeout'), dd, shield=shield, assist=assist)
         self.frame_id = value('frame_id')
