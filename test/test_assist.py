@@ -144,3 +144,29 @@ def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
     assert closest >= 2 * R
     assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.assist.stats)
     assert world.assist.stats["detours"] >= 1
+
+
+@pytest.mark.parametrize("blocker_cost, fills", [(2.0, True), (0.0, False)])
+def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(blocker_cost, fills):
+    """A 2 x 5 block of goals 3.6 R apart against the bottom wall, the free goal in the middle of the
+    wall row: no robot can get in (gaps of 3.6 R, the wall behind), so the block's robots slide one goal
+    along the row and the stranded robot takes the goal freed at the block's end. Priced by distance
+    alone (blocker_cost 0), the stranded robot is sent straight at the goal and never gets there."""
+    from lgpf_sim.shield import SafetyShield
+    xs = np.linspace(-1.08, 1.08, 5)
+    wall_row = [[x, -2.85] for x in xs]
+    inner_row = [[x, -2.31] for x in xs]
+    goals = wall_row + inner_row
+    seated = [g for n, g in enumerate(goals) if n != 2]                  # (0, -2.85) is free
+    world = SimWorld(CFG, seated + [[0.0, -1.0]], shield=SafetyShield(CFG),
+                     assist=FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost))
+    world.set_goals(goals)
+    closest = np.inf
+    for _ in range(300):
+        for i in range(len(goals)):
+            world.set_offset(i, (0.0, 0.0))   # every policy answers "stay": all may be moved
+        world.step()
+        closest = min(closest, min(np.linalg.norm(world.pos[i] - world.pos[j])
+                                   for i in range(10) for j in range(i)))
+    assert closest >= 2 * R
+    assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.assist.stats

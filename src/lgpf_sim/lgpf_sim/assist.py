@@ -9,20 +9,25 @@ the bridge with motion capture) does know.
 
 The rule. A robot is stranded when it has been farther than R from every goal for ``patience``
 seconds (counted from the goal set's arrival, or from when it last left a goal), so the policy
-gets the time it was trained for (7.5 s episodes) before anything changes. Stranded robots are
-matched to the goals no robot covers and no assisted robot is heading to (Hungarian assignment on
-distance, scipy.optimize.linear_sum_assignment), and while assigned their velocity offset is replaced
-by a PD pull towards that goal, u = clip(gain (g - p) - damping_gain v, -1, 1). An assignment ends when
-the robot covers its goal (the policy takes over again: that goal is now its nearest) or another robot
-covers it first (the robot is stranded again after a new patience). The straight pull can be blocked:
-robots seated on a stroke 3.6 R apart leave no gap a robot can pass (it needs 2R + margin from each),
-and the shield then stops it dead in front of them (seen: two assisted robots at rest 4 and 12 R from
-their goals for 60 s). So an assisted robot that has not come 0.5 R closer for ``stall_time`` seconds
-sidesteps: a full push perpendicular to its line to the goal, backing off a little, until no robot sits
-within 2R + margin of that line; it keeps one side and takes the other when it has not moved 0.5 R in
-``stall_time`` seconds (a wall, a corner). Robots on goals and robots still
-within patience keep the policy's offsets bit for bit. Put the collision shield after the assist
-(as the sim node and lgpf-eval do): the assisted robots cross the formation.
+gets the time it was trained for (7.5 s episodes) before anything changes. Stranded robots are then
+matched to the goals no robot holds (Hungarian assignment, scipy.optimize.linear_sum_assignment), and
+the seated robots take part in that matching: a seated robot may stay (cost 0) or move up to another
+goal, and a path costs its length plus ``blocker_cost`` for every seated robot it would have to pass.
+In open space that sends the stranded robot straight to the free goal; when the free goal lies inside
+a dense stroke (the inner corner of a thick L, a row against the wall: neighbours 3.6 R apart, a robot
+needs 2 R from each to pass) the stroke's robots slide one goal along it each and the stranded robot
+takes the goal freed at the stroke's open end (a shift chain). While assigned, a robot's velocity
+offset is replaced by a PD pull towards its goal, u = clip(gain (g - p) - damping_gain v, -1, 1). An
+assignment ends when the robot covers its goal (the policy takes over again: that goal is now its
+nearest) or another robot that is staying there covers it first (the robot is stranded again after a
+new patience). A pull can still be blocked (a robot left off a seat crossing a moving crowd; a
+robot in the way that the matching did not price, such as one that has not yet arrived): an assisted
+robot that has not come 0.5 R closer for ``stall_time`` seconds sidesteps, a full push perpendicular
+to its line to the goal, backing off a little, until no robot the assist is not moving sits within
+2R + margin of that line; it keeps one side and takes the other when it has not moved 0.5 R in
+``stall_time`` seconds (a wall, a corner). Until some robot is stranded, and for every robot the
+matching leaves where it is, the policy's offsets pass bit for bit. Put the collision shield after
+the assist (as the sim node and lgpf-eval do): the assisted robots cross the formation.
 """
 from __future__ import annotations
 
@@ -43,19 +48,21 @@ class FinishingAssist:
     damping_gain: offset per unit of velocity subtracted, so the robot arrives instead of overshooting.
     stall_time: seconds without 0.5 R of progress before an assisted robot sidesteps, and that a
     sidestepping robot may stay within 0.5 R before it turns to the other side.
+    blocker_cost: world units added to a path's length in the matching for each seated robot it
+    passes within 2R + margin of (2.0: three goal spacings; 0 prices paths by length alone).
     """
 
     def __init__(self, cfg: WorldConfig | None = None, patience: float = 10.0, gain: float = 2.0,
-                 damping_gain: float = 0.5, stall_time: float = 2.0):
+                 damping_gain: float = 0.5, stall_time: float = 2.0, blocker_cost: float = 2.0):
         self.cfg = cfg or WorldConfig()
         for name, value in (("patience", patience), ("gain", gain), ("damping_gain", damping_gain),
-                            ("stall_time", stall_time)):
+                            ("stall_time", stall_time), ("blocker_cost", blocker_cost)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"FinishingAssist.{name} must be a finite number >= 0, got {value!r}")
         if gain == 0:
             raise ValueError("FinishingAssist.gain must be > 0 (a zero pull moves no robot)")
         self.patience, self.gain, self.damping_gain = float(patience), float(gain), float(damping_gain)
-        self.stall_time = float(stall_time)
+        self.stall_time, self.blocker_cost = float(stall_time), float(blocker_cost)
         self.stats = {"assigned_now": 0, "assignments": 0, "arrivals": 0, "detours": 0}
         self.reset()
 
@@ -96,16 +103,22 @@ class FinishingAssist:
             return u
         radius = self.cfg.radius
         dist = cdist(pos, goals)
-        on_goal = (dist < radius).any(axis=1)
-        covered = (dist < radius).any(axis=0)
+        near = dist < radius
+        on_goal = near.any(axis=1)
         self._off_since[on_goal] = now
-        # end assignments: arrived, taken by another robot, or the robot's policy went silent
+        # end assignments: arrived, or the robot's policy went silent
         for i in np.flatnonzero(self.target >= 0):
-            g = self.target[i]
-            if dist[i, g] < radius:
+            if near[i, self.target[i]]:
                 self.stats["arrivals"] += 1
                 self.target[i] = -1
-            elif covered[g] or not active[i]:
+            elif not active[i]:
+                self.target[i] = -1
+                self._off_since[i] = now
+        # a goal is held by a robot on it that is not being moved to another goal; an assignment to a goal
+        # someone else now holds (a policy robot got there first) ends
+        held = (near & (self.target < 0)[:, None]).any(axis=0)
+        for i in np.flatnonzero(self.target >= 0):
+            if held[self.target[i]]:
                 self.target[i] = -1
                 self._off_since[i] = now
         # the assisted and the newly stranded robots are matched again whenever either set changes: a
@@ -113,18 +126,11 @@ class FinishingAssist:
         # matching only then keeps robots from swapping targets back and forth on the way
         stranded = active & ~on_goal & (self.target < 0) & (now - self._off_since >= self.patience)
         candidates = np.flatnonzero(stranded | (self.target >= 0))
-        free = np.flatnonzero(~covered)
+        free = np.flatnonzero(~held)
         key = (tuple(candidates), tuple(free))
         if len(candidates) and key != self._matched:
             self._matched = key
-            new_target = np.full(len(candidates), -1)
-            if len(free):
-                rows, cols = linear_sum_assignment(dist[np.ix_(candidates, free)])
-                new_target[rows] = free[cols]
-            changed = candidates[new_target != self.target[candidates]]
-            self.stats["assignments"] += int(np.count_nonzero(new_target[np.isin(candidates, changed)] >= 0))
-            self.target[candidates] = new_target
-            self._side[changed], self._best[changed], self._best_at[changed] = 0.0, np.inf, now
+            self._match(pos, goals, dist, near, active, candidates, now)
         assigned = np.flatnonzero(self.target >= 0)
         if len(assigned):
             to_goal = goals[self.target[assigned]] - pos[assigned]
@@ -147,9 +153,57 @@ class FinishingAssist:
         self.stats["assigned_now"] = int(len(assigned))
         return u
 
+    def _match(self, pos, goals, dist, near, active, candidates, now) -> None:
+        """Assign goals to the candidates, letting seated robots move up one goal (a shift chain).
+
+        A free goal inside a dense stroke (the inner corner of a thick L, a row against the wall) has no
+        straight way in: its neighbours sit 3.6 R apart and a robot needs 2R from each to pass. So the
+        seated robots take part in the matching too, each free to stay (cost 0) or move to another goal,
+        and a path costs its length plus ``blocker_cost`` for every seated robot within 2R + margin of
+        the segment (the robot on the destination goal excepted: it moves on in the same matching).
+        In open space the direct pull is cheapest; behind a stroke, the stroke's robots slide one goal
+        along it each and the stranded robot takes the goal freed at the stroke's open end."""
+        on_goal = near.any(axis=1)
+        seated = np.flatnonzero(active & on_goal & (self.target < 0))
+        rows = np.union1d(candidates, seated)
+        # goals held by silent robots stay theirs; the sim or the bridge holds those robots still
+        silent_held = (near & ~active[:, None]).any(axis=0)
+        cols = np.flatnonzero(~silent_held)
+        cost = dist[np.ix_(rows, cols)] + self.blocker_cost * self._blockers(pos, goals, near, rows, cols)
+        own = near[np.ix_(rows, cols)]
+        cost[own] = 0.0                                  # staying on its own goal is free
+        new_target = np.full(len(rows), -1)
+        r, c = linear_sum_assignment(cost)
+        new_target[r] = cols[c]
+        stays = np.array([t >= 0 and near[i, t] for i, t in zip(rows, new_target)], dtype=bool)
+        new_target[stays] = -1
+        changed = rows[new_target != self.target[rows]]
+        self.stats["assignments"] += int(np.count_nonzero((new_target >= 0) & (new_target != self.target[rows])))
+        self.target[rows] = new_target
+        self._side[changed], self._best[changed], self._best_at[changed] = 0.0, np.inf, now
+
+    def _blockers(self, pos, goals, near, rows, cols) -> np.ndarray:
+        """[len(rows), len(cols)]: seated robots within 2R + margin of each row's segment to each goal,
+        not counting the robot itself or the robots on the destination goal."""
+        seated = np.flatnonzero(near.any(axis=1))
+        clearance = 2.1 * self.cfg.radius
+        start = pos[rows][:, None, :]                          # [r, 1, 2]
+        seg = goals[cols][None, :, :] - start                  # [r, c, 2]
+        length = np.linalg.norm(seg, axis=2)
+        unit = seg / np.maximum(length, 1e-12)[..., None]
+        rel = pos[seated][None, None, :, :] - start[:, :, None, :]      # [r, 1, s, 2]
+        along = np.einsum("rcsk,rck->rcs", np.broadcast_to(rel, (len(rows), len(cols), len(seated), 2)), unit)
+        across = np.abs(rel[..., 0] * unit[..., 1:2] - rel[..., 1] * unit[..., 0:1])
+        blocking = (along > 0) & (along < length[..., None]) & (across < clearance)
+        blocking &= seated[None, None, :] != rows[:, None, None]
+        blocking &= ~near[seated][:, cols].T[None, :, :]       # the destination's own robot moves on
+        return blocking.sum(axis=2)
+
     def _line_blocked(self, i, pos, unit, length) -> bool:
-        """Does another robot sit within 2R + margin of robot i's straight line to its goal?"""
-        rel = np.delete(pos, i, axis=0) - pos[i]
+        """Does a robot the assist is not moving sit within 2R + margin of robot i's straight line to its
+        goal? (The assisted ones ahead of it in a shift chain are leaving.)"""
+        others = (np.arange(len(pos)) != i) & (self.target < 0)
+        rel = pos[others] - pos[i]
         along = rel @ unit
         across = np.abs(rel[:, 0] * unit[1] - rel[:, 1] * unit[0])
         clearance = 2.1 * self.cfg.radius
