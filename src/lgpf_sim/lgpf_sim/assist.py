@@ -142,7 +142,7 @@ class FinishingAssist:
                     self._best[i], self._best_at[i] = d[n], now
                 if self._side[i] == 0 and now - self._best_at[i] < self.stall_time:
                     continue                                   # making progress: the straight pull
-                if self._side[i] != 0 and not self._line_blocked(i, pos, unit[n], d[n]):
+                if self._side[i] != 0 and not self._line_blocked(i, pos, goals[self.target[i]]):
                     self._side[i], self._best[i], self._best_at[i] = 0.0, d[n], now   # past the blockers
                     continue
                 self._detour_side(i, pos[i], now)
@@ -175,8 +175,7 @@ class FinishingAssist:
         new_target = np.full(len(rows), -1)
         r, c = linear_sum_assignment(cost)
         new_target[r] = cols[c]
-        stays = np.array([t >= 0 and near[i, t] for i, t in zip(rows, new_target)], dtype=bool)
-        new_target[stays] = -1
+        new_target[(new_target >= 0) & near[rows, np.maximum(new_target, 0)]] = -1   # stays: the policy's
         changed = rows[new_target != self.target[rows]]
         self.stats["assignments"] += int(np.count_nonzero((new_target >= 0) & (new_target != self.target[rows])))
         self.target[rows] = new_target
@@ -186,28 +185,30 @@ class FinishingAssist:
         """[len(rows), len(cols)]: seated robots within 2R + margin of each row's segment to each goal,
         not counting the robot itself or the robots on the destination goal."""
         seated = np.flatnonzero(near.any(axis=1))
-        clearance = 2.1 * self.cfg.radius
-        start = pos[rows][:, None, :]                          # [r, 1, 2]
-        seg = goals[cols][None, :, :] - start                  # [r, c, 2]
-        length = np.linalg.norm(seg, axis=2)
-        unit = seg / np.maximum(length, 1e-12)[..., None]
-        rel = pos[seated][None, None, :, :] - start[:, :, None, :]      # [r, 1, s, 2]
-        along = np.einsum("rcsk,rck->rcs", np.broadcast_to(rel, (len(rows), len(cols), len(seated), 2)), unit)
-        across = np.abs(rel[..., 0] * unit[..., 1:2] - rel[..., 1] * unit[..., 0:1])
-        blocking = (along > 0) & (along < length[..., None]) & (across < clearance)
+        ends = np.broadcast_to(goals[cols][None, :, :], (len(rows), len(cols), 2))
+        blocking = self._in_the_way(pos[rows], ends, pos[seated])
         blocking &= seated[None, None, :] != rows[:, None, None]
         blocking &= ~near[seated][:, cols].T[None, :, :]       # the destination's own robot moves on
         return blocking.sum(axis=2)
 
-    def _line_blocked(self, i, pos, unit, length) -> bool:
+    def _line_blocked(self, i, pos, goal) -> bool:
         """Does a robot the assist is not moving sit within 2R + margin of robot i's straight line to its
-        goal? (The assisted ones ahead of it in a shift chain are leaving.)"""
+        goal, or just beyond it? (The assisted ones ahead of it in a shift chain are leaving.)"""
         others = (np.arange(len(pos)) != i) & (self.target < 0)
-        rel = pos[others] - pos[i]
-        along = rel @ unit
-        across = np.abs(rel[:, 0] * unit[1] - rel[:, 1] * unit[0])
+        return bool(self._in_the_way(pos[i][None], goal[None, None], pos[others], beyond=True).any())
+
+    def _in_the_way(self, starts, ends, points, beyond: bool = False) -> np.ndarray:
+        """[A, B, P] bool: points within 2R + margin of the segment from starts[a] [A, 2] to ends[a, b]
+        [A, B, 2], ahead of the start and short of the end (or up to 2R + margin past it, ``beyond``)."""
         clearance = 2.1 * self.cfg.radius
-        return bool(np.any((along > 0) & (along < length + clearance) & (across < clearance)))
+        seg = ends - starts[:, None, :]
+        length = np.linalg.norm(seg, axis=2)
+        unit = seg / np.maximum(length, 1e-12)[..., None]
+        rel = points[None, :, :] - starts[:, None, :]                      # [A, P, 2]
+        along = np.einsum("apk,abk->abp", rel, unit)
+        across = np.abs(rel[:, None, :, 0] * unit[..., 1:2] - rel[:, None, :, 1] * unit[..., 0:1])
+        reach = length[..., None] + (clearance if beyond else 0.0)
+        return (along > 0) & (along < reach) & (across < clearance)
 
     def _detour_side(self, i, p, now) -> None:
         """Keep robot i's detour side; start one (+1), or turn when it has not moved 0.5 R for stall_time."""
