@@ -182,7 +182,8 @@ def main(argv=None) -> int:
                          "rtf": v.get("real_time_factor", "?"), "collisions": v.get("collisions", "?")})
             if label is not None:
                 shapes.append({"minute": minute, "prompt": label, "formed_at": formed_at, "best": best,
-                               "synth": monitor.synth_message, "collisions": v.get("collisions")})
+                               "synth": monitor.synth_message,
+                               "collisions": None if v.get("collisions") is None else int(float(v["collisions"]))})
 
         sample(0, None, None, None)
         for minute in range(1, minutes + 1):
@@ -241,7 +242,7 @@ def main(argv=None) -> int:
     for s in shapes:
         t = "-" if s["formed_at"] is None else f"{s['formed_at']:.1f}"
         print(f"| {s['minute']} | {s['prompt']} | {'yes' if s['formed_at'] is not None else 'no'} | {t} "
-              f"| {s['best']:.2f} | {'?' if s['collisions'] is None else int(float(s['collisions']))} |")
+              f"| {s['best']:.2f} | {'?' if s['collisions'] is None else s['collisions']} |")
     ok_mem = worst <= ns.rss_growth_mb
     ok_missed = share <= ns.missed_bound
     ok_formed = formed == len(shapes)
@@ -252,7 +253,7 @@ def main(argv=None) -> int:
           f"sim real-time factor at the end {rows[-1]['rtf']}")
     print(f"formation: {formed} of {len(shapes)} shapes formed -> {'ok' if ok_formed else 'NOT all formed'}; "
           f"collision pair-steps over all goal sets (sim metric, as last reported in each minute): "
-          f"{sum(int(float(s['collisions'])) for s in shapes if s['collisions'] is not None)}")
+          f"{sum(s['collisions'] for s in shapes if s['collisions'] is not None)}")
     return 0 if ok_mem and ok_missed and ok_formed else 1
 
 

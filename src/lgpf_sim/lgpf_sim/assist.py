@@ -130,7 +130,7 @@ class FinishingAssist:
         key = (tuple(candidates), tuple(free))
         if len(candidates) and key != self._matched:
             self._matched = key
-            self._match(pos, goals, dist, near, active, candidates, now)
+            self._match(pos, goals, dist, near, on_goal, active, candidates, now)
         assigned = np.flatnonzero(self.target >= 0)
         if len(assigned):
             to_goal = goals[self.target[assigned]] - pos[assigned]
@@ -153,7 +153,7 @@ class FinishingAssist:
         self.stats["assigned_now"] = int(len(assigned))
         return u
 
-    def _match(self, pos, goals, dist, near, active, candidates, now) -> None:
+    def _match(self, pos, goals, dist, near, on_goal, active, candidates, now) -> None:
         """Assign goals to the candidates, letting seated robots move up one goal (a shift chain).
 
         A free goal inside a dense stroke (the inner corner of a thick L, a row against the wall) has no
@@ -163,28 +163,28 @@ class FinishingAssist:
         the segment (the robot on the destination goal excepted: it moves on in the same matching).
         In open space the direct pull is cheapest; behind a stroke, the stroke's robots slide one goal
         along it each and the stranded robot takes the goal freed at the stroke's open end."""
-        on_goal = near.any(axis=1)
         seated = np.flatnonzero(active & on_goal & (self.target < 0))
         rows = np.union1d(candidates, seated)
         # goals held by silent robots stay theirs; the sim or the bridge holds those robots still
         silent_held = (near & ~active[:, None]).any(axis=0)
         cols = np.flatnonzero(~silent_held)
-        cost = dist[np.ix_(rows, cols)] + self.blocker_cost * self._blockers(pos, goals, near, rows, cols)
+        cost = dist[np.ix_(rows, cols)] + self.blocker_cost * self._blockers(pos, goals, near, on_goal, rows, cols)
         own = near[np.ix_(rows, cols)]
         cost[own] = 0.0                                  # staying on its own goal is free
         new_target = np.full(len(rows), -1)
         r, c = linear_sum_assignment(cost)
         new_target[r] = cols[c]
         new_target[(new_target >= 0) & near[rows, np.maximum(new_target, 0)]] = -1   # stays: the policy's
-        changed = rows[new_target != self.target[rows]]
-        self.stats["assignments"] += int(np.count_nonzero((new_target >= 0) & (new_target != self.target[rows])))
+        moved = new_target != self.target[rows]
+        changed = rows[moved]
+        self.stats["assignments"] += int(np.count_nonzero(moved & (new_target >= 0)))
         self.target[rows] = new_target
         self._side[changed], self._best[changed], self._best_at[changed] = 0.0, np.inf, now
 
-    def _blockers(self, pos, goals, near, rows, cols) -> np.ndarray:
+    def _blockers(self, pos, goals, near, on_goal, rows, cols) -> np.ndarray:
         """[len(rows), len(cols)]: seated robots within 2R + margin of each row's segment to each goal,
         not counting the robot itself or the robots on the destination goal."""
-        seated = np.flatnonzero(near.any(axis=1))
+        seated = np.flatnonzero(on_goal)
         ends = np.broadcast_to(goals[cols][None, :, :], (len(rows), len(cols), 2))
         blocking = self._in_the_way(pos[rows], ends, pos[seated])
         blocking &= seated[None, None, :] != rows[:, None, None]
