@@ -16,23 +16,25 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.config import WorldConfig
+from lgpf_sim.diff_drive import DiffDriveParams
+from lgpf_sim.goal_sets import check_goal_set
+from lgpf_sim.node_params import Param, declare_parameters, field_docs
 from lgpf_sim.node_runner import run_nodes
 from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.sim_world import DiffDriveConfig, SimWorld
+from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force')
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
+MAX_ROBOTS = 1000
 
 
 def sim_stamp(seconds: float) -> Time:
@@ -40,67 +42,72 @@ def sim_stamp(seconds: float) -> Time:
     return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
 
 
+def parameter_table() -> dict[str, Param]:
+    """The sim node's parameters (config/swarm.yaml and config/sim.yaml)."""
+    world, world_doc = WorldConfig(), field_docs(WorldConfig)
+    dd, dd_doc = DiffDriveConfig(), field_docs(DiffDriveConfig)
+    robot, robot_doc = DiffDriveParams(), field_docs(DiffDriveParams)
+    positive = dict(low=0.0, low_open=True)
+    table = {
+        'robots': Param(10, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
+        'half_width': Param(world.half_width, world_doc['half_width'], **positive),
+        'radius': Param(world.radius, world_doc['radius'], **positive),
+        'dt': Param(world.dt, world_doc['dt'], **positive),
+        'damping': Param(world.damping, world_doc['damping'], low=0.0, low_open=True, high=1.0),
+        'mass': Param(world.mass, 'robot mass of the MPE dynamics', **positive),
+        'sensitivity': Param(world.sensitivity, world_doc['sensitivity'], **positive),
+        'k_nearest': Param(world.k_nearest, world_doc['k_nearest'], low=1),
+        'contact_force': Param(world.contact_force, world_doc['contact_force']),
+        'start_positions': Param(None, 'start positions [x0, y0, x1, y1, ...] (2 x robots numbers); '
+                                       'unset: Poisson-disc from start_seed'),
+        'start_seed': Param(0, 'seed of the Poisson-disc start positions', low=0),
+        'dynamics': Param('holonomic', 'holonomic (MPE robots, velocity offsets) or diff_drive (bridge end to end)',
+                          choices=DYNAMICS),
+        'rate_factor': Param(1.0, 'simulated seconds per wall second (1 = real time)', low=0.0, low_open=True,
+                             high=100.0, dynamic=True),
+        'command_timeout': Param(0.25, 'simulated s; a robot without a newer command holds still',
+                                 dynamic=True, **positive),
+        'lockstep': Param(False, "holonomic: each step waits for every policy's answer"),
+        'lockstep_timeout': Param(0.5, 'lockstep: longest wall-clock wait for the answers (s)',
+                                  dynamic=True, **positive),
+        'pose_period': Param(0.05, 'diff_drive: simulated s between pose messages', **positive),
+        'publish_clock': Param(True, '/clock in simulated time', dynamic=True),
+        'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
+        'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
+        'frame_id': Param('world', 'frame of poses and markers'),
+        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.shield.SafetyShield', dynamic=True),
+        'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
+                        dynamic=True),
+        'assist_patience': Param(10.0, 'simulated s off every goal before the assist takes a robot',
+                                 low=0.0, dynamic=True),
+        'diff_drive.substep': Param(dd.substep, dd_doc['substep'], **positive),
+        'diff_drive.drive_input': Param(dd.drive_input, dd_doc['drive_input'], choices=DRIVE_INPUTS),
+    }
+    for name in DIFF_DRIVE_PARAMETERS:
+        table['diff_drive.' + name] = Param(float(getattr(robot, name)), robot_doc.get(name, name.replace('_', ' ')),
+                                            **positive)
+    return table
+
+
 class SimNode(Node):
 
     def __init__(self, **node_options):
         super().__init__('sim_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
-        world_defaults = WorldConfig()
-        dd_defaults = DiffDriveConfig()
-        robot_defaults = DiffDriveParams()
-        self.declare_parameter('robots', 10)
-        for name in WORLD_PARAMETERS:
-            self.declare_parameter(name, getattr(world_defaults, name))
-        self.declare_parameter('start_positions', Parameter.Type.DOUBLE_ARRAY)
-        self.declare_parameter('start_seed', 0)
-        self.declare_parameter('dynamics', 'holonomic')
-        self.declare_parameter('rate_factor', 1.0)
-        self.declare_parameter('command_timeout', 0.25)
-        self.declare_parameter('lockstep', False)
-        self.declare_parameter('lockstep_timeout', 0.5)
-        self.declare_parameter('pose_period', 0.05)
-        self.declare_parameter('publish_clock', True)
-        self.declare_parameter('marker_period', 0.1)
-        self.declare_parameter('diagnostics_period', 1.0)
-        self.declare_parameter('frame_id', 'world')
-        self.declare_parameter('shield', False)
-        self.declare_parameter('assist', False)
-        self.declare_parameter('assist_patience', 10.0)
-        self.declare_parameter('diff_drive.substep', dd_defaults.substep)
-        self.declare_parameter('diff_drive.drive_input', dd_defaults.drive_input)
-        for name in DIFF_DRIVE_PARAMETERS:
-            self.declare_parameter('diff_drive.' + name, getattr(robot_defaults, name))
-
-        value = lambda name: self.get_parameter(name).value  # noqa: E731
-        robots = value('robots')
-        if robots < 1:
-            raise ValueError(f'robots must be >= 1, got {robots}')
-        cfg = WorldConfig(**{name: value(name) for name in WORLD_PARAMETERS})
-        dd = DiffDriveConfig(value('diff_drive.substep'), value('diff_drive.drive_input'),
-                             DiffDriveParams(**{name: value('diff_drive.' + name) for name in DIFF_DRIVE_PARAMETERS}))
-        for name in ('rate_factor', 'pose_period', 'marker_period', 'diagnostics_period'):
-            if not value(name) > 0:
-                raise ValueError(f'{name} must be > 0, got {value(name)!r}')
-        shield = None
-        if value('shield') and value('dynamics') == 'holonomic':
-            from lgpf_sim.shield import SafetyShield
-            shield = SafetyShield(cfg)
-        elif value('shield'):
-            self.get_logger().warn('shield: the sim node filters velocity offsets (holonomic mode); in '
-                                   'diff_drive mode set shield on bridge_node, which filters the policy offsets')
-        assist = None
-        if value('assist') and value('dynamics') == 'holonomic':
-            from lgpf_sim.assist import FinishingAssist
-            assist = FinishingAssist(cfg, patience=value('assist_patience'))
-        elif value('assist'):
-            self.get_logger().warn('assist: the sim node assists velocity offsets (holonomic mode); in '
-                                   'diff_drive mode set assist on bridge_node, which assists the policy offsets')
-        self.world = SimWorld(cfg, self.start_positions(robots, cfg), value('dynamics'),
-                              value('command_timeout'), dd, shield=shield, assist=assist)
-        self.frame_id = value('frame_id')
-        self.rate_factor = value('rate_factor')
-        self.publish_clock = value('publish_clock')
+        p = declare_parameters(self, parameter_table(), self.apply_parameters)
+        self.parameters = p
+        robots = p['robots']
+        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
+        dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
+                             DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
+        self.world = SimWorld(cfg, self.start_positions(robots, cfg, p), p['dynamics'],
+                              p['command_timeout'], dd)
+        self.set_safety(p['shield'], p['assist'], p['assist_patience'])
+        self.goal_problem = ''
+        self.frame_id = p['frame_id']
+        self.rate_factor = p['rate_factor']
+        self.publish_clock = p['publish_clock']
         holonomic = self.world.dynamics == 'holonomic'
-        self.pose_every = 1 if holonomic else max(1, round(value('pose_period') / dd.substep))
+        self.pose_every = 1 if holonomic else max(1, round(p['pose_period'] / dd.substep))
 
         self.pose_pubs, self.obs_pubs = [], []
         for i in range(robots):
@@ -127,13 +134,13 @@ class SimNode(Node):
         self.wall = wall
         # lockstep (holonomic): a step waits for every robot's answer to the last observation, at most
         # lockstep_timeout wall seconds, so a loaded machine slows the sim instead of delaying commands
-        self.lockstep = value('lockstep') and holonomic
-        self.lockstep_timeout = value('lockstep_timeout')
+        self.lockstep = p['lockstep'] and holonomic
+        self.lockstep_timeout = p['lockstep_timeout']
         self.step_period = self.world.step_dt / self.rate_factor
         self._last_step_ns = wall.now().nanoseconds
-        self.create_timer(self.step_period / (4 if self.lockstep else 1), self.on_step, clock=wall)
-        self.create_timer(value('marker_period'), self.on_markers, clock=wall)
-        self.create_timer(value('diagnostics_period'), self.on_diagnostics, clock=wall)
+        self.step_timer = self.create_timer(self.step_period / (4 if self.lockstep else 1), self.on_step, clock=wall)
+        self.create_timer(p['marker_period'], self.on_markers, clock=wall)
+        self.create_timer(p['diagnostics_period'], self.on_diagnostics, clock=wall)
         self._rate_window = (wall.now().nanoseconds, self.world.time)
         driven = '' if holonomic else f' driven by {dd.drive_input}'
         driven += ' in lockstep with the policies' if self.lockstep else ''
@@ -141,22 +148,64 @@ class SimNode(Node):
             f'simulating {robots} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
             f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
 
-    def start_positions(self, robots, cfg):
-        try:
-            flat = list(self.get_parameter('start_positions').value)
-        except rclpy.exceptions.ParameterUninitializedException:
-            flat = []
+    @staticmethod
+    def start_positions(robots, cfg, p):
+        flat = p['start_positions']
         if flat:
             if len(flat) != 2 * robots:
                 raise ValueError(f'start_positions needs 2 x robots = {2 * robots} numbers [x0, y0, x1, y1, ...], '
                                  f'got {len(flat)}')
             return np.reshape(flat, (robots, 2))
-        rng = np.random.default_rng(self.get_parameter('start_seed').value)
+        rng = np.random.default_rng(p['start_seed'])
         return poisson_disc(robots, cfg.start_spacing, cfg.half_width - cfg.radius, rng)
 
+    def set_safety(self, shield: bool, assist: bool, patience: float) -> None:
+        """Puts the shield and the assist in the holonomic offsets' path, or takes them out."""
+        world = self.world
+        if (shield or assist) and world.dynamics != 'holonomic':
+            raise ValueError('shield and assist act on velocity offsets (holonomic mode); in diff_drive mode '
+                             'set them on bridge_node, which filters the policy offsets')
+        if not shield:
+            world.shield = None
+        elif world.shield is None:
+            from lgpf_sim.shield import SafetyShield
+            world.shield = SafetyShield(world.cfg)
+        if not assist:
+            world.assist = None
+        elif world.assist is None or world.assist.patience != patience:
+            from lgpf_sim.assist import FinishingAssist
+            world.assist = FinishingAssist(world.cfg, patience=patience)
+            world.assist.reset(world.time)
+
+    def apply_parameters(self, changes: dict) -> None:
+        """A `ros2 param set` of a dynamic parameter (node_params): takes effect now or raises ValueError."""
+        p = {**self.parameters, **changes}
+        if {'shield', 'assist', 'assist_patience'} & set(changes):
+            self.set_safety(p['shield'], p['assist'], p['assist_patience'])
+        self.world.command_timeout = p['command_timeout']
+        self.lockstep_timeout = p['lockstep_timeout']
+        self.publish_clock = p['publish_clock']
+        if p['rate_factor'] != self.rate_factor:
+            self.rate_factor = p['rate_factor']
+            self.step_period = self.world.step_dt / self.rate_factor
+            self.destroy_timer(self.step_timer)
+            self.step_timer = self.create_timer(self.step_period / (4 if self.lockstep else 1), self.on_step,
+                                                clock=self.wall)
+        self.parameters = p
+
     def on_goals(self, msg):
-        self.world.set_goals([(p.position.x, p.position.y) for p in msg.poses])
-        self.get_logger().info(f'following {len(self.world.goals)} goals')
+        check = check_goal_set([(q.position.x, q.position.y) for q in msg.poses],
+                               self.world.cfg.half_width, self.world.cfg.radius)
+        self.goal_problem = check.problem
+        if check.refused:
+            self.get_logger().warn(f'goal set of {len(msg.poses)} refused, keeping the previous '
+                                   f'{len(self.world.goals)} goals: {check.problem}')
+            return
+        self.world.set_goals(check.goals)
+        if check.problem:
+            self.get_logger().warn(f'following {len(check.goals)} goals; {check.problem}')
+        else:
+            self.get_logger().info(f'following {len(self.world.goals)} goals')
 
     def on_step(self):
         world = self.world
@@ -231,14 +280,24 @@ class SimNode(Node):
         for key, v in world.metrics().items():
             values[key] = f'{v:.3f}' if isinstance(v, float) else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
-        slow = real_time_factor < 0.8 * self.rate_factor
+        problems = []
+        if real_time_factor < 0.8 * self.rate_factor:
+            problems.append(f'running at {real_time_factor:.2f}x of requested {self.rate_factor:g}x')
+        silent = np.flatnonzero(~world.fresh()) if len(world.goals) and world.dynamics == 'holonomic' else []
+        values['silent_robots'] = ','.join(f'robot_{i}' for i in silent)
+        if len(silent):
+            names = ', '.join(f'robot_{i}' for i in silent[:8]) + (' ...' if len(silent) > 8 else '')
+            problems.append(f'{len(silent)} of {world.num_robots} robots hold still without a fresh command '
+                            f'(no velocity offset for {world.command_timeout:g} s): {names}')
         # any goal set is followed; completion is the share of goals covered (below 1 with more
         # goals than robots), so a set of another size than the swarm is worth a warning
-        mismatch = len(world.goals) and len(world.goals) != world.num_robots
-        status.level = DiagnosticStatus.WARN if slow or mismatch else DiagnosticStatus.OK
-        status.message = (f'running at {real_time_factor:.2f}x of requested {self.rate_factor:g}x' if slow
-                          else f'{len(world.goals)} goals for {world.num_robots} robots: completion is the share '
-                               f'of goals covered' if mismatch
+        if len(world.goals) and len(world.goals) != world.num_robots:
+            problems.append(f'{len(world.goals)} goals for {world.num_robots} robots: completion is the share '
+                            f'of goals covered')
+        if self.goal_problem:
+            problems.append(f'last goal set: {self.goal_problem}')
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = ('; '.join(problems) if problems
                           else 'waiting for goals' if not len(world.goals) else 'following goals')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
