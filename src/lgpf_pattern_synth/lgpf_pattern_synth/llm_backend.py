@@ -5,6 +5,7 @@ from .llm_client import complete_structured
 from .parser import parse_reply
 from .prompt_template import (BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template,
                               retry_message)
+from .synthesis import shorten
 
 
 def request_points(shape, client, boxes=None, structured="auto", template_path=None):
@@ -33,6 +34,6 @@ def request_points(shape, client, boxes=None, structured="auto", template_path=N
             return parse_reply(second_reply)
         except LLMReplyError as second:
             raise LLMReplyError(
-                f"the LLM gave no usable coordinates for {shape!r} in two tries (first: {first}; "
+                f"the LLM gave no usable coordinates for {shorten(shape)!r} in two tries (first: {first}; "
                 f"then: {second}) — try a stronger model, a lower temperature, or the builtin "
                 f"backend") from None

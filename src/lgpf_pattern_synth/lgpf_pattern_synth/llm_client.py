@@ -1,5 +1,8 @@
 """A small client for OpenAI-compatible chat-completions servers (OpenAI, vLLM, Ollama,
-llama.cpp server) on httpx, with retries, backoff and optional structured output."""
+llama.cpp server) on httpx, with retries, backoff (or the server's Retry-After), an optional
+deadline over all attempts, a listener that sees every attempt, and optional structured output."""
+import email.utils
+import math
 import os
 import time
 
@@ -29,10 +32,22 @@ class OpenAIChatClient:
     base_url: up to and including the API version, e.g. "https://api.openai.com/v1" or
     "http://127.0.0.1:8080/v1". The API key is read from the environment variable api_key_env
     at each request; when it is unset or empty no Authorization header is sent (local servers).
+
+    timeout: seconds per attempt. retries: extra attempts after a connection error, a timeout, 408,
+    409, 425, 429 or 5xx; before each the client waits backoff seconds (doubling), or as long as the
+    server's Retry-After header says. deadline: seconds for one request over all its attempts and
+    waits (None: no limit beyond the attempts); an attempt never runs past it, and a Retry-After
+    is capped at what is left of it (at timeout without a deadline).
+
+    listener: None or a callable(event, **details), called on the calling thread:
+      "attempt"  before each HTTP request: attempt, attempts (1-based), timeout (this attempt's)
+      "retry"    an attempt failed and another follows: attempt, attempts, problem, wait (seconds)
+      "gave_up"  the last attempt failed (or the deadline left no room): attempt, attempts, problem
+      "answered" the server answered (any HTTP status not retried): attempt, attempts, status
     """
 
     def __init__(self, base_url, model, api_key_env="OPENAI_API_KEY", temperature=0.2, timeout=60.0,
-                 retries=2, backoff=1.0, max_tokens=None, transport=None):
+                 retries=2, backoff=1.0, max_tokens=None, transport=None, deadline=None, listener=None):
         if not base_url:
             raise LLMConnectionError("no LLM server configured: set base_url (e.g. http://127.0.0.1:8080/v1)")
         self.base_url = base_url.rstrip("/")
@@ -43,6 +58,8 @@ class OpenAIChatClient:
         self.retries = int(retries)
         self.backoff = backoff
         self.max_tokens = max_tokens
+        self.deadline = deadline
+        self.listener = listener
         # Remembered once a server has said it does not understand a structured-output field,
         # so later calls go straight to the plain request.
         self.unsupported = set()
@@ -95,27 +112,60 @@ class OpenAIChatClient:
             raise LLMConnectionError(self._status_message(response))
         return self._content(response)
 
+    def _notify(self, event, **details):
+        if self.listener is not None:
+            self.listener(event, **details)
+
     def _post_with_retries(self, body):
+        attempts = self.retries + 1
+        end = None if self.deadline is None else time.monotonic() + self.deadline
         delay = self.backoff
-        last_problem = None
-        for attempt in range(self.retries + 1):
-            if attempt:
-                time.sleep(delay)
-                delay *= 2.0
+        made, problem, out_of_time = 0, None, False
+        while made < attempts:
+            attempt_timeout = self.timeout
+            if end is not None:
+                attempt_timeout = min(attempt_timeout, end - time.monotonic())
+                if attempt_timeout <= 0:
+                    out_of_time = True
+                    break
+            made += 1
+            self._notify("attempt", attempt=made, attempts=attempts, timeout=attempt_timeout)
+            retry_after = None
             try:
-                response = self._http.post(self.url, json=body, headers=self._headers())
+                response = self._http.post(self.url, json=body, headers=self._headers(),
+                                           timeout=httpx.Timeout(attempt_timeout))
             except httpx.TimeoutException:
-                last_problem = f"no reply within {self.timeout:g} s"
-                continue
+                problem = f"no reply within {_seconds(attempt_timeout)} s"
             except httpx.TransportError as exc:
-                last_problem = f"cannot connect ({type(exc).__name__}: {exc})"
-                continue
-            if response.status_code in RETRY_STATUS:
-                last_problem = self._status_message(response)
-                continue
-            return response
+                problem = f"cannot connect ({type(exc).__name__}: {exc})"
+            else:
+                if response.status_code not in RETRY_STATUS:
+                    self._notify("answered", attempt=made, attempts=attempts, status=response.status_code)
+                    return response
+                problem = self._status_message(response)
+                retry_after = parse_retry_after(response.headers.get("Retry-After"))
+            if made == attempts:
+                break
+            wait, delay = (delay if retry_after is None else retry_after), delay * 2.0
+            left = self.timeout if end is None else end - time.monotonic()
+            if retry_after is not None and retry_after > left:
+                problem += f"; it asked to retry after {_seconds(retry_after)} s"
+                if end is not None:
+                    out_of_time = True   # no room for another attempt: say so now, not at the deadline
+                    break
+                wait = left              # no deadline: wait at most one timeout
+            elif end is not None and wait >= left:
+                out_of_time = True
+                break
+            self._notify("retry", attempt=made, attempts=attempts, problem=problem, wait=wait)
+            time.sleep(wait)
+        if problem is None:
+            problem = "no time for an attempt"
+        if out_of_time:
+            problem += f" (the {_seconds(self.deadline)} s deadline leaves no room for attempt {made + 1} of {attempts})"
+        self._notify("gave_up", attempt=made, attempts=attempts, problem=problem)
         raise LLMConnectionError(
-            f"LLM server {self.url}: {last_problem} after {self.retries + 1} attempt(s) — check that "
+            f"LLM server {self.url}: {problem} after {made} attempt(s) — check that "
             f"the server runs and base_url is right, raise timeout, or use the builtin backend")
 
     def _status_message(self, response):
@@ -140,3 +190,27 @@ class OpenAIChatClient:
         if not isinstance(content, str) or not content.strip():
             raise LLMReplyError(f"LLM server {self.url} answered an empty message")
         return content
+
+
+def parse_retry_after(value):
+    """Seconds from a Retry-After header (delta-seconds or an HTTP date); None when absent or unreadable."""
+    if value is None:
+        return None
+    value = value.strip()
+    try:
+        seconds = float(value)
+    except ValueError:
+        try:
+            when = email.utils.parsedate_to_datetime(value)
+        except (TypeError, ValueError, IndexError):
+            return None
+        if when is None:
+            return None
+        seconds = when.timestamp() - time.time()
+    if not math.isfinite(seconds):
+        return None
+    return max(0.0, seconds)
+
+
+def _seconds(value):
+    return f"{round(value, 2):g}"

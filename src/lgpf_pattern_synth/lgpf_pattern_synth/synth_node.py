@@ -1,6 +1,7 @@
 """synth_node: /lgpf/prompt (std_msgs/String) -> /lgpf/goals (geometry_msgs/PoseArray, frame
 world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion."""
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import rclpy
@@ -14,12 +15,14 @@ from std_msgs.msg import Float32, String
 
 from .chain import ChainSequencer
 from .config import SynthConfig
-from .errors import SynthesisError
-from .synthesis import split_chain, synthesize_chain
+from .errors import LLMConnectionError, LLMReplyError, SynthesisError
+from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
 
 GOALS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATUS_NAME = "lgpf_pattern_synth: synth_node"
+# An LLM request outstanding this long (or half the timeout, if less) turns the status WARN.
+LLM_WAIT_WARN_S = 5.0
 
 # name -> default; every one is a ROS parameter (config/synth.yaml) and most a SynthConfig field.
 _DEFAULTS = SynthConfig()
@@ -59,6 +62,7 @@ class SynthNode(Node):
         self.request_id = 0
         self.sequencer = ChainSequencer()
         self.level, self.message, self.extra = DiagnosticStatus.OK, "waiting for a prompt on /lgpf/prompt", {}
+        self.llm_wait = None   # the LLM request in flight (llm_listener), for the WARN in publish_status
 
     def config(self):
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
@@ -76,34 +80,73 @@ class SynthNode(Node):
         with self.lock:
             self.request_id += 1
             request = self.request_id
-        self.set_status(DiagnosticStatus.OK, f"synthesizing {msg.data!r}", {"prompt": msg.data})
+        self.set_status(DiagnosticStatus.OK, f"synthesizing {shorten(msg.data)!r}", {"prompt": shorten(msg.data)})
         self.worker.submit(self.synthesize, msg.data, request)
 
     def synthesize(self, prompt, request):
+        shown, client, cfg = shorten(prompt), None, None
         try:
             cfg = self.config()
-            goal_sets = synthesize_chain(prompt, cfg)
+            if cfg.backend != "builtin":
+                client = llm_client(cfg, listener=self.llm_listener(cfg.base_url, cfg.timeout))
+            goal_sets = synthesize_chain(prompt, cfg, client)
         except (SynthesisError, ValueError) as exc:
             # The last valid goals stay published (transient local): robots never see a broken set.
-            self.set_status(DiagnosticStatus.ERROR, f"{type(exc).__name__}: {exc}",
-                            {"prompt": prompt, "error": type(exc).__name__})
-            self.get_logger().error(f"synthesis failed for {prompt!r}: {exc}")
+            text = _error_text(exc, prompt)
+            if isinstance(exc, (LLMConnectionError, LLMReplyError)) and cfg and cfg.base_url not in text:
+                text += f" (LLM at {cfg.base_url})"
+            self.set_status(DiagnosticStatus.ERROR, f"{type(exc).__name__}: {text}",
+                            {"prompt": shown, "error": type(exc).__name__})
+            self.get_logger().error(f"synthesis failed for {shown!r}: {text}")
             return
         except Exception as exc:  # a bug must not kill the worker silently
-            self.set_status(DiagnosticStatus.ERROR, f"internal error: {exc!r}", {"prompt": prompt})
-            self.get_logger().error(f"internal error for {prompt!r}: {exc!r}")
+            text = shorten(_error_text(exc, prompt), 400)
+            self.set_status(DiagnosticStatus.ERROR, f"internal error: {type(exc).__name__}: {text}",
+                            {"prompt": shown})
+            self.get_logger().error(f"internal error for {shown!r}: {type(exc).__name__}: {text}")
             return
+        finally:
+            with self.lock:
+                self.llm_wait = None
+            if client is not None:
+                client.close()
         with self.lock:
             if request != self.request_id:
                 return  # a newer prompt arrived meanwhile; its result wins
             goals = self.sequencer.start(goal_sets, split_chain(prompt), self.now())
         self.publish_goals(goals)
         self.set_status(DiagnosticStatus.OK, self.shape_message(),
-                        {"prompt": prompt, "backend": cfg.backend, "robots": str(cfg.robots)})
+                        {"prompt": shown, "backend": cfg.backend, "robots": str(cfg.robots)})
+
+    def llm_listener(self, base_url, timeout):
+        """The client's listener: keeps self.llm_wait (what publish_status turns into a WARN) and
+        logs a WARN for every failed attempt, naming the server and the attempt."""
+        warn_after = min(LLM_WAIT_WARN_S, timeout / 2)
+        log = self.get_logger()
+
+        def listen(event, attempt, attempts, **details):
+            now = time.monotonic()
+            with self.lock:
+                if event == "attempt":
+                    if attempt == 1 or self.llm_wait is None:
+                        self.llm_wait = {"url": base_url, "since": now, "warn_after": warn_after, "problem": None}
+                    self.llm_wait.update(attempt=attempt, attempts=attempts, retry_at=None)
+                elif event == "retry" and self.llm_wait is not None:
+                    self.llm_wait.update(problem=details["problem"], retry_at=now + details["wait"])
+                elif event in ("answered", "gave_up"):
+                    self.llm_wait = None
+            if event == "retry":
+                log.warn(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
+                         f"{shorten(details['problem'], 300)}; attempt {attempt + 1} in {details['wait']:.1f} s")
+                self.publish_status()
+            elif event == "gave_up":
+                log.warn(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
+                         f"{shorten(details['problem'], 300)}; giving up")
+        return listen
 
     def shape_message(self):
         s = self.sequencer
-        return f"publishing shape {s.index + 1}/{len(s.goal_sets)}: {s.prompts[s.index]!r}"
+        return f"publishing shape {s.index + 1}/{len(s.goal_sets)}: {shorten(s.prompts[s.index])!r}"
 
     def on_completion(self, msg):
         self.sequencer.threshold = float(self.get_parameter("completion_threshold").value)
@@ -135,6 +178,9 @@ class SynthNode(Node):
             level, message, extra = self.level, self.message, dict(self.extra)
             s = self.sequencer
             extra.update({"shape": str(s.index + 1), "shapes": str(len(s.goal_sets))})
+            wait = dict(self.llm_wait) if self.llm_wait else None
+        if wait:
+            level, message = _llm_wait_status(wait, time.monotonic(), level, message, extra)
         status = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id="lgpf")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         array = DiagnosticArray(status=[status])
@@ -144,6 +190,38 @@ class SynthNode(Node):
     def destroy_node(self):
         self.worker.shutdown(wait=False, cancel_futures=True)
         return super().destroy_node()
+
+
+def _llm_wait_status(wait, now, level, message, extra):
+    """WARN 'waiting 12 s for the LLM at URL (attempt 2 of 3)' once a request has been outstanding
+    wait['warn_after'] seconds or an attempt has failed; else (level, message) unchanged."""
+    waited = now - wait["since"]
+    if waited < wait["warn_after"] and not wait["problem"]:
+        return level, message
+    where = f"attempt {wait['attempt']} of {wait['attempts']}"
+    if wait["retry_at"] is not None:
+        where += f" failed; attempt {wait['attempt'] + 1} in {max(0.0, wait['retry_at'] - now):.0f} s"
+    extra.update({"llm_server": wait["url"], "attempt": str(wait["attempt"]), "attempts": str(wait["attempts"]),
+                  "waiting_s": f"{waited:.1f}"})
+    if wait["problem"]:
+        extra["last_problem"] = shorten(wait["problem"], 300)
+    return DiagnosticStatus.WARN, f"waiting {waited:.0f} s for the LLM at {wait['url']} ({where})"
+
+
+def _error_text(exc, prompt):
+    """str(exc) with the prompt (or a chained part of it), where it is long, shortened."""
+    text = str(exc)
+    if len(prompt) <= PROMPT_SHOWN:
+        return text
+    try:
+        parts = split_chain(prompt)
+    except SynthesisError:
+        parts = []
+    for part in sorted({prompt, prompt.strip(), *parts}, key=len, reverse=True):
+        for form in (part, repr(part)[1:-1]):
+            if len(form) > PROMPT_SHOWN and form in text:
+                text = text.replace(form, shorten(form))
+    return text
 
 
 def main(args=None):

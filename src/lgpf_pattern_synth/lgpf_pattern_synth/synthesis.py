@@ -18,6 +18,18 @@ _CHAIN_SPLIT = re.compile(r"\s*(?:,\s*(?:and\s+)?then\b|\band\s+then\b|\bthen\b|
                           r"|;|->|→)\s*", re.IGNORECASE)
 
 
+PROMPT_SHOWN = 80   # characters of a prompt that logs, errors and /diagnostics show
+
+
+def shorten(text, limit=PROMPT_SHOWN):
+    """text itself when it has at most limit characters, else its first limit characters and how
+    long it was: 'the letter R the letter R … (104000 characters)'. For logs and diagnostics."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text)} characters)"
+
+
 @dataclass
 class SynthResult:
     prompt: str
@@ -57,7 +69,7 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
         # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
         needed = cfg.radius + (cfg.arena_limit) * cfg.robots / largest * 1.05
         raise ShapeDoesNotFit(
-            f"{prompt!r} for {cfg.robots} robots: {exc} (half_width >= {needed:.1f} for "
+            f"{shorten(prompt)!r} for {cfg.robots} robots: {exc} (half_width >= {needed:.1f} for "
             f"{cfg.robots} robots at spacing {cfg.min_spacing:.2f})", largest_k=exc.largest_k) from None
     half_extent = float(np.abs(goals).max()) if len(goals) else 0.0
     scale = max(1.0, half_extent / nominal_half) if nominal_half > 0 else 1.0
@@ -71,11 +83,16 @@ def _boxes_along(strokes_image):
     return resample_to_k(strokes_image, count, min_spacing=20.0, max_scale=1.0)
 
 
-def _llm_client(cfg):
+def llm_client(cfg, listener=None, deadline=None):
+    """The OpenAIChatClient the openai backend uses for cfg (listener, deadline: see the client)."""
     from .llm_client import OpenAIChatClient
     return OpenAIChatClient(cfg.base_url, cfg.model, api_key_env=cfg.api_key_env,
                             temperature=cfg.temperature, timeout=cfg.timeout,
-                            retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens)
+                            retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens,
+                            deadline=deadline, listener=listener)
+
+
+_llm_client = llm_client   # the name synth_eval.py imports
 
 
 def _check_length(prompt, cfg):
@@ -94,8 +111,14 @@ def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) 
         strokes_image = strokes_for(spec)
         goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=spec.size)
         return SynthResult(prompt, "builtin", goals, None, strokes_image, scale)
+    if client is None:
+        with llm_client(cfg) as own:
+            return _synthesize_llm(prompt, cfg, own)
+    return _synthesize_llm(prompt, cfg, client)
+
+
+def _synthesize_llm(prompt, cfg, client):
     from .llm_backend import request_points
-    client = client or _llm_client(cfg)
     if cfg.llm_mode == "program":
         from .shape_program import request_strokes
         strokes_image, _ = request_strokes(prompt, client, structured=cfg.structured)
@@ -116,9 +139,11 @@ def synthesize(prompt, cfg: Optional[SynthConfig] = None, client=None) -> np.nda
 def synthesize_chain_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) -> List[SynthResult]:
     cfg = cfg or SynthConfig()
     _check_length(prompt, cfg)
+    parts = split_chain(prompt)
     if cfg.backend != "builtin" and client is None:
-        client = _llm_client(cfg)
-    return [synthesize_detailed(part, cfg, client) for part in split_chain(prompt)]
+        with llm_client(cfg) as own:   # one client (one connection pool) for the whole chain
+            return [synthesize_detailed(part, cfg, own) for part in parts]
+    return [synthesize_detailed(part, cfg, client) for part in parts]
 
 
 def synthesize_chain(prompt, cfg: Optional[SynthConfig] = None, client=None) -> List[np.ndarray]:
