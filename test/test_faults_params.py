@@ -20,16 +20,20 @@ def p(**params):
 
 
 CASES = {
-    "sim negative radius": (SIM + p(radius=-0.15), "radius must be a positive"),
+    "sim negative radius": (SIM + p(radius=-0.15), "radius must be > 0, got -0.15"),
     "sim K = 0": (SIM + p(robots=0), "robots must be >= 1"),
     "sim arena too small for K": (SIM + p(robots=400), "use fewer robots"),
     "sim unknown dynamics": (SIM + p(dynamics="hovercraft"), "dynamics must be one of"),
     "sim radius of the wrong type": (SIM + p(radius="wide"), "radius"),
-    "bridge negative radius": (BRIDGE + p(radius=-1.0), "radius must be a positive"),
-    "bridge K = 0": (BRIDGE + p(robots=0), "robots must be an integer >= 1"),
+    "bridge negative radius": (BRIDGE + p(radius=-1.0), "radius must be > 0"),
+    "bridge K = 0": (BRIDGE + p(robots=0), "robots must be >= 1"),
     "bridge unknown mode": (BRIDGE + p(mode="teleport"), "mode must be one of"),
     "bridge negative assist patience": (BRIDGE + p(assist=True, assist_patience=-1.0), "assist_patience must be >= 0"),
-    "sim negative assist patience": (SIM + p(assist=True, assist_patience=-1.0), "patience must be a finite number >= 0"),
+    "sim negative assist patience": (SIM + p(assist=True, assist_patience=-1.0), "assist_patience must be >= 0"),
+    "sim infinite rate factor": (SIM + p(rate_factor=".inf"), "rate_factor must be a finite number"),
+    "sim negative lockstep timeout": (SIM + p(lockstep_timeout=-1.0), "lockstep_timeout must be > 0"),
+    "sim robots of the wrong type": (SIM + p(robots="banana"), "robots must be an integer, got 'banana'"),
+    "bridge zero tick rate": (BRIDGE + p(tick_rate=0.0), "tick_rate must be > 0"),
     "synth unknown backend": (SYNTH + p(backend="gpt-17"), "backend must be one of"),
     "synth K = 0": (SYNTH + p(robots=0), "robots must be a whole number >= 1"),
     "synth negative radius": (SYNTH + p(radius=-0.15), "radius must be > 0"),
@@ -38,13 +42,34 @@ CASES = {
     "policy missing checkpoint": (POLICY + p(robot_id=0, checkpoint="/nonexistent/actor.npz"), "no actor checkpoint"),
     "policy checkpoint spec mismatch": (POLICY + p(robot_id=0, checkpoint="ACTOR", k_nearest=3), "k_nearest is 3"),
     "policy checkpoint arena mismatch": (POLICY + p(robot_id=0, checkpoint="ACTOR", half_width=5.0), "half_width"),
+    "policy zero diagnostics period": (POLICY + p(robot_id=0, checkpoint="ACTOR", diagnostics_period=0.0),
+                                       "diagnostics_period must be > 0"),
+    "policy negative diagnostics period": (POLICY + p(robot_id=0, checkpoint="ACTOR", diagnostics_period=-1.0),
+                                           "diagnostics_period must be > 0"),
+    "policy NaN checkpoint": (POLICY + p(robot_id=0, checkpoint="NAN_ACTOR"), "NaN or infinite values"),
     "policy unknown action": (POLICY + p(robot_id=0, checkpoint="ACTOR", action="greedy"), "action must be one of"),
 }
 
 
+def nan_weights_actor(path):
+    """The hand-built actor with one NaN weight, written as a checkpoint file bypassing load checks."""
+    import json
+    import numpy as np
+    good = np.load(goal_seeking_actor(path.with_name("good_actor")), allow_pickle=False)
+    arrays = {k: good[k] for k in good.files}
+    arrays["l1.weight"] = arrays["l1.weight"].copy()
+    arrays["l1.weight"][0, 0] = np.nan
+    json.loads(str(arrays["spec"]))
+    out = path.with_suffix(".npz")
+    np.savez(out, **arrays)
+    return str(out)
+
+
 def test_bad_parameters_fail_at_start_up_with_a_readable_message(processes, ros_domain, tmp_path):
     actor = goal_seeking_actor(tmp_path / "actor")
-    started = {name: processes.start([a.replace("ACTOR", actor) for a in argv], name=name.replace(" ", "_"))
+    nan_actor = nan_weights_actor(tmp_path / "nan_actor")
+    started = {name: processes.start([a.replace("NAN_ACTOR", nan_actor).replace("ACTOR", actor) for a in argv],
+                                     name=name.replace(" ", "_"))
                for name, (argv, _) in CASES.items()}
     wait_for(lambda: all(proc.poll() is not None for proc in started.values()), timeout=120,
              message="every node with bad parameters to exit")

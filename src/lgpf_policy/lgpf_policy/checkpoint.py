@@ -87,6 +87,10 @@ class NumpyActor:
             raise CheckpointError(
                 f"checkpoint arrays do not fit its spec: l0.weight {self._w[0].shape}, obs_scale "
                 f"{self._scale.shape}, l2.weight {self._w[2].shape}, spec obs_dim {d}")
+        for name, array in self.weights().items():
+            if not np.all(np.isfinite(array)):
+                raise CheckpointError(f"checkpoint array {name} holds {int((~np.isfinite(array)).sum())} NaN or "
+                                      f"infinite values: the actor would answer NaN offsets")
 
     def weights(self) -> dict:
         """The arrays of the checkpoint (l0..l2 weight/bias, obs_scale), float32."""

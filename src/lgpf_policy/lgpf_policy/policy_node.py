@@ -17,6 +17,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
+from lgpf_sim.config import WorldConfig
+from lgpf_sim.node_params import Param, declare_parameters, field_docs
 from lgpf_sim.node_runner import run_nodes
 
 ACTIONS = ('sampled', 'deterministic')
@@ -24,26 +26,30 @@ BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def declare_world_and_checkpoint(node: Node) -> None:
-    node.declare_parameter('checkpoint', '')
-    if not node.has_parameter('robots'):
-        node.declare_parameter('robots', 10)
-    node.declare_parameter('half_width', 3.0)
-    node.declare_parameter('radius', 0.15)
-    node.declare_parameter('k_nearest', 5)
-    node.declare_parameter('diagnostics_period', 1.0)
+def world_and_checkpoint_table() -> dict[str, Param]:
+    """The parameters every policy node and the container read (config/swarm.yaml, config/policy.yaml)."""
+    world, doc = WorldConfig(), field_docs(WorldConfig)
+    return {
+        'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor "
+                                "trained nearest to robots"),
+        'robots': Param(10, 'K: robots in the swarm (config/swarm.yaml)', low=1),
+        'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
+        'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),
+        'k_nearest': Param(world.k_nearest, doc['k_nearest'], low=1),
+        'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', low=0.0, low_open=True),
+    }
 
 
 def load_configured_actor(node: Node):
     """The actor named by the 'checkpoint' parameter ('' = the shipped PIC actor trained nearest to
     'robots'), checked against the world parameters (raises CheckpointError / CheckpointMismatch)."""
-    name = node.get_parameter('checkpoint').value
+    name = node.parameters['checkpoint']
     if not name:
         try:
-            name = default_checkpoint(node.get_parameter('robots').value)
+            name = default_checkpoint(node.parameters['robots'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
-    world = {k: node.get_parameter(k).value for k in ('half_width', 'radius', 'k_nearest')}
+    world = {k: node.parameters[k] for k in ('half_width', 'radius', 'k_nearest')}
     return load_actor(name, cfg=world)
 
 
@@ -54,20 +60,18 @@ class PolicyNode(Node):
         overrides = [] if robot_id is None else [Parameter('robot_id', value=int(robot_id))]
         super().__init__('policy' if robot_id is None else f'policy_{robot_id}',
                          parameter_overrides=overrides, **kwargs)
-        self.declare_parameter('robot_id', -1)
-        self.declare_parameter('action', 'sampled')
-        self.declare_parameter('seed', -1)
-        declare_world_and_checkpoint(self)
-        self.robot_id = self.get_parameter('robot_id').value
+        self.parameters = declare_parameters(self, {
+            'robot_id': Param(-1, 'this robot: robot_<robot_id> (>= 0)', low=-1),
+            'action': Param('sampled', 'sampled (the Gumbel-softmax policy as trained) or deterministic (softmax)',
+                            choices=ACTIONS, dynamic=True),
+            'seed': Param(-1, 'sampled: this robot draws from seed + robot_id; -1 = fresh entropy', low=-1,
+                          dynamic=True),
+            **world_and_checkpoint_table(),
+        }, self.apply_parameters)
+        self.robot_id = self.parameters['robot_id']
         if self.robot_id < 0:
             raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3)')
-        action, seed = self.get_parameter('action').value, self.get_parameter('seed').value
-        if action not in ACTIONS:
-            raise ValueError(f"action must be one of {', '.join(ACTIONS)}, got {action!r}")
-        # sampled: the Gumbel-softmax policy as trained (its noise breaks ties between two robots
-        # heading for one goal and moves robots parked just outside a goal); seed -1 = fresh entropy
-        self.rng = None if action == 'deterministic' else np.random.default_rng(
-            None if seed < 0 else seed + self.robot_id)
+        self.set_action(self.parameters['action'], self.parameters['seed'])
         self.actor = actor if actor is not None else load_configured_actor(self)
         ns = f'/robot_{self.robot_id}'
         self.pub = self.create_publisher(TwistStamped, ns + '/velocity_offset', BEST_EFFORT)
@@ -78,8 +82,18 @@ class PolicyNode(Node):
         self.last_error = ''
         if actor is None:  # a stand-alone node reports its own health
             self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-            self.create_timer(self.get_parameter('diagnostics_period').value, self.on_diagnostics)
+            self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics)
             self.get_logger().info(f'robot_{self.robot_id}: {self.actor}')
+
+    def set_action(self, action: str, seed: int) -> None:
+        # sampled: the Gumbel-softmax policy as trained (its noise breaks ties between two robots
+        # heading for one goal and moves robots parked just outside a goal); seed -1 = fresh entropy
+        self.rng = None if action == 'deterministic' else np.random.default_rng(
+            None if seed < 0 else seed + self.robot_id)
+
+    def apply_parameters(self, changes: dict) -> None:
+        self.parameters = {**self.parameters, **changes}
+        self.set_action(self.parameters['action'], self.parameters['seed'])
 
     def on_observation(self, msg):
         obs = np.frombuffer(msg.data, dtype=np.float32) if len(msg.data) else np.zeros(0, np.float32)
@@ -91,6 +105,10 @@ class PolicyNode(Node):
         start = time.perf_counter()
         u = self.actor.offset(obs[None, :], self.rng)[0]
         self.inference_s += time.perf_counter() - start
+        if not np.all(np.isfinite(u)):
+            self.rejected += 1
+            self.last_error = 'the actor answered a non-finite offset; nothing sent'
+            return
         out = TwistStamped()
         out.header.stamp = self.get_clock().now().to_msg()
         out.header.frame_id = 'world'
@@ -119,21 +137,20 @@ class PolicyContainer(Node):
 
     def __init__(self):
         super().__init__('policy_container')
-        self.declare_parameter('robots', 10)
-        self.declare_parameter('robot_ids', Parameter.Type.INTEGER_ARRAY)
-        declare_world_and_checkpoint(self)
-        try:
-            ids = list(self.get_parameter('robot_ids').value)
-        except rclpy.exceptions.ParameterUninitializedException:
-            ids = []
-        robots = self.get_parameter('robots').value
+        self.parameters = declare_parameters(self, {
+            'robot_ids': Param(None, 'the robots hosted here; unset = 0 .. robots-1'),
+            **world_and_checkpoint_table(),
+        })
+        ids = [int(i) for i in self.parameters['robot_ids']]
+        robots = self.parameters['robots']
         self.robot_ids = ids or list(range(robots))
-        if not self.robot_ids or min(self.robot_ids) < 0:
-            raise ValueError(f'robots must be >= 1 and robot_ids >= 0, got robots={robots}, robot_ids={ids}')
+        if not self.robot_ids or min(self.robot_ids) < 0 or any(i != int(i) for i in self.parameters['robot_ids']):
+            raise ValueError(f'robots must be >= 1 and robot_ids whole numbers >= 0, got robots={robots}, '
+                             f'robot_ids={self.parameters["robot_ids"]}')
         self.actor = load_configured_actor(self)
         self.policies = []
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self.create_timer(self.get_parameter('diagnostics_period').value, self.on_diagnostics)
+        self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics)
         self.get_logger().info(f'hosting {len(self.robot_ids)} policy nodes with {self.actor}')
 
     def on_diagnostics(self):

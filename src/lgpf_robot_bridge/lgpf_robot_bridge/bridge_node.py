@@ -12,7 +12,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
-from lgpf_robot_bridge.core import BridgeConfig, BridgeCore, TargetCommand
+from lgpf_robot_bridge.core import MODES, BridgeConfig, BridgeCore, TargetCommand
+from lgpf_sim.node_params import Param, declare_parameters, field_docs
 from lgpf_sim.node_runner import run_nodes
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -25,38 +26,47 @@ def yaw_of(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def parameter_table() -> dict[str, Param]:
+    """The bridge's parameters (config/swarm.yaml and config/bridge.yaml): BridgeConfig's fields, which
+    change live (the core is reconfigured), and the node's rates, which are fixed at start."""
+    defaults, doc = BridgeConfig(), field_docs(BridgeConfig)
+    positive = dict(low=0.0, low_open=True)
+    bounds = {'robots': dict(low=1), 'k_nearest': dict(low=1), 'halt_after': dict(low=0.0),
+              'assist_patience': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
+              'mode': dict(choices=MODES), 'heading_tolerance': dict(low=0.0), 'arrive_tolerance': dict(low=0.0)}
+    fixed = ('robots', 'half_width', 'radius', 'k_nearest')
+    table = {}
+    for name in BridgeConfig.__dataclass_fields__:
+        default = getattr(defaults, name)
+        limits = bounds.get(name, positive if isinstance(default, float) else {})
+        table[name] = Param(default, doc.get(name, name.replace('_', ' ')), dynamic=name not in fixed, **limits)
+    table.update({
+        'control_rate': Param(10.0, 'Hz of observations and completion (the policy step)', **positive),
+        'tick_rate': Param(100.0, 'Hz of halts, watchdog and cmd_vel updates', **positive),
+        'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', **positive),
+        'frame_id': Param('world', 'frame of the position targets'),
+    })
+    return table
+
+
 class BridgeNode(Node):
 
     def __init__(self, **node_options):
         super().__init__('bridge_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
-        defaults = BridgeConfig()
-        core_names = list(BridgeConfig.__dataclass_fields__)
-        for name in core_names:
-            self.declare_parameter(name, getattr(defaults, name))
-        self.declare_parameter('control_rate', 10.0)
-        self.declare_parameter('tick_rate', 100.0)
-        self.declare_parameter('diagnostics_period', 1.0)
-        self.declare_parameter('frame_id', 'world')
-        p = {name: self.get_parameter(name).value
-             for name in core_names + ['control_rate', 'tick_rate', 'diagnostics_period', 'frame_id']}
-        for name in ('control_rate', 'tick_rate', 'diagnostics_period'):
-            if not p[name] > 0:
-                raise ValueError(f'{name} must be > 0, got {p[name]!r}')
-        self.core = BridgeCore(BridgeConfig(**{k: p[k] for k in core_names}))
+        p = declare_parameters(self, parameter_table(), self.apply_parameters)
+        self.parameters = p
+        self.core = BridgeCore(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
         self.frame_id = p['frame_id']
         cfg = self.core.cfg
 
-        self.target_pubs, self.cmd_pubs, self.obs_pubs = [], [], []
+        self.target_pubs, self.cmd_pubs, self.obs_pubs = {}, {}, []
         for i in range(cfg.robots):
             ns = f'/robot_{i}'
             self.create_subscription(PoseStamped, ns + '/pose', lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
             self.create_subscription(TwistStamped, ns + '/velocity_offset',
                                      lambda m, i=i: self.on_offset(i, m), BEST_EFFORT)
             self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
-            if cfg.mode == 'target_position':
-                self.target_pubs.append(self.create_publisher(PointStamped, ns + '/target_position', RELIABLE))
-            else:
-                self.cmd_pubs.append(self.create_publisher(TwistStamped, ns + '/cmd_vel', RELIABLE))
+        self.create_command_publishers(cfg.mode)
         self.create_subscription(PoseArray, '/lgpf/goals', self.on_goals, LATCHED)
         self.completion_pub = self.create_publisher(Float32, '/lgpf/completion', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
@@ -65,6 +75,20 @@ class BridgeNode(Node):
         self.create_timer(p['diagnostics_period'], self.on_diagnostics)
         self.get_logger().info(
             f'bridging {cfg.robots} robots in {cfg.mode} mode: gain {cfg.gain}, halt after {cfg.halt_after} s')
+
+    def create_command_publishers(self, mode):
+        pubs, kind, topic = ((self.target_pubs, PointStamped, 'target_position') if mode == 'target_position'
+                             else (self.cmd_pubs, TwistStamped, 'cmd_vel'))
+        for i in range(self.core.cfg.robots):
+            if i not in pubs:
+                pubs[i] = self.create_publisher(kind, f'/robot_{i}/{topic}', RELIABLE)
+
+    def apply_parameters(self, changes: dict) -> None:
+        """A `ros2 param set` (node_params): the core takes the new BridgeConfig, or ValueError says why not."""
+        p = {**self.parameters, **changes}
+        self.core.reconfigure(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
+        self.create_command_publishers(p['mode'])
+        self.parameters = p
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -77,8 +101,13 @@ class BridgeNode(Node):
         self.send(self.core.on_offset(i, self.now(), msg.twist.linear.x, msg.twist.linear.y))
 
     def on_goals(self, msg):
-        self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses])
-        self.get_logger().info(f'following {len(self.core.goals)} goals')
+        if not self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses]):
+            self.get_logger().warn(f'goal set of {len(msg.poses)} refused, keeping the previous '
+                                   f'{len(self.core.goals)} goals: {self.core.goal_problem}')
+        elif self.core.goal_problem:
+            self.get_logger().warn(f'following {len(self.core.goals)} goals; {self.core.goal_problem}')
+        else:
+            self.get_logger().info(f'following {len(self.core.goals)} goals')
 
     def on_tick(self):
         self.send(self.core.tick(self.now()))
@@ -113,9 +142,13 @@ class BridgeNode(Node):
     def on_diagnostics(self):
         s = self.core.status(self.now())
         status = DiagnosticStatus(name='lgpf_robot_bridge', hardware_id='bridge_node')
-        status.level = DiagnosticStatus.WARN if s['stale'] else DiagnosticStatus.OK
-        status.message = ('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items())
-                          if s['stale'] else f"{s['tracked']}/{s['robots']} robots tracked")
+        problems = []
+        if s['stale']:
+            problems.append('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items()))
+        if self.core.goal_problem:
+            problems.append(f'last goal set: {self.core.goal_problem}')
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = '; '.join(problems) or f"{s['tracked']}/{s['robots']} robots tracked"
         completion = self.core.completion()
         values = {k: v for k, v in s.items() if k != 'stale'}
         values['completion'] = 'n/a' if completion is None else f'{completion:.3f}'

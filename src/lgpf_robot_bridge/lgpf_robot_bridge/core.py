@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lgpf_sim.goal_sets import check_goal_set
 from lgpf_sim.metrics import completion_rate
 from lgpf_sim.observation import observe
 from lgpf_sim.diff_drive import DiffDriveParams, position_target_command
@@ -146,25 +147,35 @@ class BridgeCore:
     """Per-robot state of the bridge; the node feeds it messages and publishes what it returns."""
 
     def __init__(self, cfg: BridgeConfig):
-        self.cfg = cfg
         self.robots = [_Robot() for _ in range(cfg.robots)]
         self.goals = np.zeros((0, 2))
+        self.goal_problem = ""
         self.halts = 0
         self.watchdog_halts = 0
         self.dropped_offsets = 0
+        self.shield = self.assist = None
+        self.cfg = None
+        self.reconfigure(cfg)
+
+    def reconfigure(self, cfg: BridgeConfig) -> None:
+        """New parameters for the same robots (their tracked state is kept)."""
+        if self.cfg is not None and cfg.robots != self.cfg.robots:
+            raise ValueError("robots cannot change while the bridge runs")
+        old, self.cfg = self.cfg, cfg
         self._follower = cfg.follower()
-        self.shield = None
-        if cfg.shield:
-            from lgpf_sim.config import WorldConfig
+        from lgpf_sim.config import WorldConfig
+        if not cfg.shield:
+            self.shield = None
+        elif self.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
             from lgpf_sim.shield import SafetyShield
             step = 0.1  # the shield's result does not depend on it when damping -> 1
             self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
                                                    k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
                                                    sensitivity=cfg.gain / step ** 2))
-        self.assist = None
-        if cfg.assist:
+        if not cfg.assist:
+            self.assist = None
+        elif self.assist is None or old.assist_patience != cfg.assist_patience:
             from lgpf_sim.assist import FinishingAssist
-            from lgpf_sim.config import WorldConfig
             self.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
                                           patience=cfg.assist_patience)
 
@@ -236,13 +247,17 @@ class BridgeCore:
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
         return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
 
-    def set_goals(self, goals) -> None:
-        """A new goal set; goals that are not finite or lie outside the arena are left out."""
-        g = np.asarray(goals, dtype=float).reshape(-1, 2)
-        with np.errstate(invalid="ignore"):
-            self.goals = g[np.all(np.abs(g) <= self.cfg.half_width, axis=1)]
+    def set_goals(self, goals) -> bool:
+        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        hold refused: the previous goals stay); goal_problem says what was wrong. True when taken."""
+        check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
+        self.goal_problem = check.problem
+        if check.refused:
+            return False
+        self.goals = check.goals
         if self.assist is not None:
             self.assist.reset()
+        return True
 
     # ---- periodic work ------------------------------------------------------------------------
     def tick(self, t: float) -> list:

@@ -121,17 +121,24 @@ def declare_parameters(node, table: dict[str, Param],
     the checked new values; it makes them take effect or raises ValueError to refuse the change."""
     values = {}
     for name, spec in table.items():
+        full = spec.descriptor(name)
         if spec.default is None:
-            descriptor = spec.descriptor(name)
-            descriptor.dynamic_typing = False   # rclpy: a typed, unset parameter cannot be dynamic
-            node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)
+            full.dynamic_typing = False   # rclpy: a typed, unset parameter cannot be dynamic
+            node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, full)
             try:
                 raw = node.get_parameter(name).value
             except Exception:  # rclpy: ParameterUninitializedException for an unset optional list
                 raw = None
-        else:
-            raw = node.declare_parameter(name, spec.default, spec.descriptor(name)).value
-        values[name] = spec.check(name, raw)
+            values[name] = spec.check(name, raw)
+            continue
+        # declared writable and without ranges first, so a bad value gets this module's message
+        # (naming the parameter) and an integer can be stored as the float it means
+        raw = node.declare_parameter(name, spec.default, ParameterDescriptor(
+            name=name, description=spec.description, dynamic_typing=True)).value
+        values[name] = value = spec.check(name, raw)
+        if type(value) is not type(raw):
+            node.set_parameters([Parameter(name, value=value)])
+        node.set_descriptor(name, full)
 
     def on_set(params) -> SetParametersResult:
         changes = {}
