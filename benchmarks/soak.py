@@ -40,7 +40,7 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
 
 from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
 from lgpf_sim.bringup import (PARAMETER_FILES, BringupError, GraphPlan, ProcessSet, config_dir,  # noqa: E402
-                              interrupt_on_sigterm, tail)
+                              interrupt_on_signals, tail)
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
            "the letter L", "an ellipse", "the letter Z"]
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
     from rclpy.signals import SignalHandlerOptions
     procs = ProcessSet(log_dir, dict(os.environ))
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
-    interrupt_on_sigterm()
+    interrupt_on_signals()
     monitor = None
     rows, shapes = [], []
     try:

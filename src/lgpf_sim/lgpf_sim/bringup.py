@@ -52,7 +52,11 @@ class BringupError(RuntimeError):
 def config_dir(explicit: str | None = None) -> Path:
     """Where the parameter files are: --config-dir, else the installed share/lgpf_sim/config, else
     the source checkout's config/."""
-    candidates = [Path(explicit)] if explicit else []
+    if explicit:
+        if not (Path(explicit) / "swarm.yaml").is_file():
+            raise BringupError(f"--config-dir {explicit}: no swarm.yaml there")
+        return Path(explicit)
+    candidates = []
     try:
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory("lgpf_sim")) / "config")
@@ -154,12 +158,14 @@ class GraphPlan:
         return cmds
 
 
-def interrupt_on_sigterm() -> None:
-    """SIGTERM (kill, a CI timeout) raises KeyboardInterrupt like Ctrl-C, so the caller's finally
-    stops the graph's process groups instead of leaving the nodes running."""
-    def on_term(signum, frame):
+def interrupt_on_signals() -> None:
+    """SIGINT (Ctrl-C) and SIGTERM (kill, a CI timeout) raise KeyboardInterrupt, so the caller's finally
+    stops the graph's process groups instead of leaving the nodes running. Installed explicitly: a
+    process started in the background by a shell inherits SIGINT ignored, and Python then keeps it so."""
+    def on_signal(signum, frame):
         raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
 
 
 class ProcessSet:
@@ -369,7 +375,8 @@ class GraphMonitor:
             self.node.create_subscription(PoseStamped, f"/robot_{i}/pose",
                                           lambda m, i=i: self.on_pose(i, m), poses)
         self.String = String
-        self.ERROR = DiagnosticStatus.ERROR
+        self.ERROR, self.OK = DiagnosticStatus.ERROR, DiagnosticStatus.OK
+        self.problems: dict[str, str] = {}
 
     def on_pose(self, i, msg):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -386,6 +393,11 @@ class GraphMonitor:
 
     def on_diagnostics(self, msg):
         for s in msg.status:
+            # the newest word of each node that is not OK (cleared when it reports OK again)
+            if s.level == self.OK:
+                self.problems.pop(s.name, None)
+            else:
+                self.problems[s.name] = s.message
             if s.name == "lgpf_sim":
                 self.sim_status = {kv.key: kv.value for kv in s.values}
             if s.name.startswith("lgpf_pattern_synth") and s.level >= self.ERROR:
@@ -469,14 +481,18 @@ def parse_args(argv):
     args = p.parse_args(argv)
     if args.robots is not None and args.robots < 1:
         p.error("--robots must be >= 1")
-    if args.timeout is not None and args.timeout <= 0:
-        p.error("--timeout must be > 0 seconds")
-    if args.rate_factor is not None and args.rate_factor <= 0:
-        p.error("--rate-factor must be > 0")
-    if args.formed_at is not None and not 0 < args.formed_at <= 1:
-        p.error("--formed-at must lie in (0, 1]")
-    if args.assist is not None and not args.assist >= 0:
-        p.error("--assist takes a patience >= 0 seconds")
+    checks = {"--timeout": (args.timeout, 0.0, True), "--rate-factor": (args.rate_factor, 0.0, True),
+              "--formed-at": (args.formed_at, 0.0, True), "--hold": (args.hold, 0.0, False),
+              "--assist": (args.assist, 0.0, False), "--startup-timeout": (args.startup_timeout, 0.0, True)}
+    for flag, (value, low, open_) in checks.items():
+        if value is None:
+            continue
+        if not math.isfinite(value):
+            p.error(f"{flag} must be a finite number, got {value}")
+        if value < low or (open_ and value == low):
+            p.error(f"{flag} must be {'>' if open_ else '>='} {low:g}, got {value:g}")
+    if args.formed_at is not None and args.formed_at > 1:
+        p.error(f"--formed-at must lie in (0, 1], got {args.formed_at:g}")
     return args
 
 
@@ -491,7 +507,11 @@ def main(argv=None) -> int:
     from lgpf_pattern_synth.chain import FormationHold
     from lgpf_pattern_synth.synthesis import split_chain
 
-    cdir = config_dir(args.config_dir)
+    try:
+        cdir = config_dir(args.config_dir)
+    except BringupError as e:
+        print(f"lgpf-up: {e}", file=sys.stderr)
+        return 2
     files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
     swarm = read_parameters(cdir / "swarm.yaml", "sim_node")
     synth = read_parameters(cdir / "synth.yaml", "synth_node") if (cdir / "synth.yaml").is_file() else {}
@@ -506,10 +526,10 @@ def main(argv=None) -> int:
                      {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
                      args.lockstep, args.action, args.shield, args.assist)
 
-    tmp = Path(tempfile.mkdtemp(prefix="lgpf-up-"))
+    tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
-    overrides = tmp / "lgpf_up_overrides.yaml"
+    overrides = log_dir / "lgpf_up_overrides.yaml"
     overrides.write_text(yaml.safe_dump(plan.overrides(), sort_keys=False))
     commands = plan.commands(files, overrides)
     print(f"lgpf-up: {robots} robots, {args.dynamics}, policies in "
@@ -528,8 +548,9 @@ def main(argv=None) -> int:
     interrupted = False
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
-    interrupt_on_sigterm()
+    interrupt_on_signals()
     monitor = None
+    dead_policies: set = set()
     try:
         for name, argv_ in commands:
             procs.start(name, argv_)
@@ -540,7 +561,7 @@ def main(argv=None) -> int:
         startup_deadline = time.monotonic() + startup
         missing = monitor.graph_ready()
         while missing:
-            _check_alive(procs)
+            _check_alive(procs, dead_policies)
             now = time.monotonic()
             if now > startup_deadline or (deadline and now > deadline):
                 raise BringupError(f"the graph did not come up within {startup:.0f} s; still missing: "
@@ -554,11 +575,16 @@ def main(argv=None) -> int:
         # the synth node's rule on wall time: a stale report about the previous set does not count
         hold_rule = FormationHold(threshold, hold / rate_factor)
         shown_sets = 0
+        shown_problems, problem_time = {}, {}
         cpu0 = cpu_seconds(procs.pids())
         while True:
             monitor.spin_once(0.05)
             now = time.monotonic()
-            _check_alive(procs)
+            _check_alive(procs, dead_policies)
+            for name, message in monitor.problems.items():
+                if shown_problems.get(name) != message and now - problem_time.get(name, -math.inf) > 5.0:
+                    shown_problems[name], problem_time[name] = message, now
+                    print(f"[{now - t_start:6.1f} s] {name}: {message}", flush=True)
             if monitor.synth_error and monitor.goal_sets == 0:
                 raise BringupError(f"synthesis failed: {monitor.synth_error}")
             if monitor.goal_sets == 0 and now - prompt_time > 10.0:
@@ -595,6 +621,9 @@ def main(argv=None) -> int:
             if deadline and now > deadline:
                 formed = monitor.goal_sets >= len(labels) and recorder.segments[-1].formed_wall is not None
                 status, reason = (0, "formed") if formed else (1, "timeout")   # formed: --stay ran out
+                if not formed and monitor.problems:
+                    print("lgpf-up: timed out; what the nodes last reported:\n" + "\n".join(
+                        f"  {name}: {message}" for name, message in monitor.problems.items()), file=sys.stderr)
                 break
         graph_cpu = cpu_seconds(procs.pids()) - cpu0
         graph_wall = time.monotonic() - prompt_time
@@ -636,17 +665,27 @@ def main(argv=None) -> int:
     if args.record and recorder.segments:
         for path in write_recording(recorder, args.record, half_width, radius):
             print(f"lgpf-up: recording written to {path}")
-    if args.log_dir is None and status in (0, 1, 130):
+    if tmp is not None and status in (0, 1, 130):   # after a failure its node logs are kept for reading
         shutil.rmtree(tmp, ignore_errors=True)
     if interrupted:
         print("lgpf-up: interrupted, graph stopped")
     return status
 
 
-def _check_alive(procs: ProcessSet) -> None:
+def _check_alive(procs: ProcessSet, reported: set) -> None:
+    """Raises BringupError when a process the graph cannot do without has exited. A robot's own policy
+    process (per-robot mode) may die: that robot holds still (the sim's command timeout) and the others
+    carry on, as in a hand-started graph; it is reported once, and only all of them dead is fatal."""
     dead = procs.dead()
-    if dead:
-        name, code, log = dead[0]
+    policies = [name for name, _, _ in procs.procs if name.startswith("policy_") and name != "policy_container"]
+    some_policies_alive = sum(name in policies for name, _, _ in dead) < len(policies)
+    for name, code, log in dead:
+        if name in policies and some_policies_alive:
+            if name not in reported:
+                reported.add(name)
+                print(f"lgpf-up: {name} exited with status {code} (log: {log}); robot_{name.split('_')[1]} "
+                      f"holds still, the others carry on", file=sys.stderr, flush=True)
+            continue
         raise BringupError(f"{name} exited with status {code} (log: {log})")
 
 

@@ -283,12 +283,12 @@ class SimNode(Node):
         problems = []
         if real_time_factor < 0.8 * self.rate_factor:
             problems.append(f'running at {real_time_factor:.2f}x of requested {self.rate_factor:g}x')
-        silent = np.flatnonzero(~world.fresh()) if len(world.goals) and world.dynamics == 'holonomic' else []
+        silent = world.silent() if world.dynamics == 'holonomic' else []
         values['silent_robots'] = ','.join(f'robot_{i}' for i in silent)
         if len(silent):
             names = ', '.join(f'robot_{i}' for i in silent[:8]) + (' ...' if len(silent) > 8 else '')
-            problems.append(f'{len(silent)} of {world.num_robots} robots hold still without a fresh command '
-                            f'(no velocity offset for {world.command_timeout:g} s): {names}')
+            problems.append(f'{len(silent)} of {world.num_robots} robots hold still: no velocity offset '
+                            f'for over {max(1.0, world.command_timeout):g} s from {names}')
         # any goal set is followed; completion is the share of goals covered (below 1 with more
         # goals than robots), so a set of another size than the swarm is worth a warning
         if len(world.goals) and len(world.goals) != world.num_robots:

@@ -79,6 +79,7 @@ class SimWorld:
         self.missed_cycles = 0      # ... and those whose latest command was older than one step
         self._observed = False      # observations went out after the last step (it had goals)
         self.goals = np.zeros((0, 2))
+        self.goals_time = 0.0
         self.max_record_steps = max_record_steps
         self._reset_record()
 
@@ -119,6 +120,7 @@ class SimWorld:
         with np.errstate(invalid="ignore"):
             inside = np.all(np.abs(goals) <= self.cfg.half_width, axis=1)
         self.goals = goals[inside]
+        self.goals_time = self.time
         if self.assist is not None:
             self.assist.reset(self.time)
         self._reset_record()
@@ -131,6 +133,14 @@ class SimWorld:
     def fresh(self) -> np.ndarray:
         """bool [K]: robots whose latest command is not older than command_timeout."""
         return self.time - self.command_time <= self.command_timeout + 1e-9
+
+    def silent(self, grace: float = 1.0) -> np.ndarray:
+        """Indices of robots that have sent no command for max(grace, command_timeout) seconds while
+        there were goals to follow (a dead or stuck policy; they hold still)."""
+        if len(self.goals) == 0:
+            return np.zeros(0, int)
+        since = np.maximum(self.command_time, self.goals_time)
+        return np.flatnonzero(self.time - since > max(grace, self.command_timeout))
 
     def step(self) -> None:
         fresh = self.fresh()
