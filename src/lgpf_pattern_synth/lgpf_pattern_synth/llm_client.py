@@ -142,7 +142,7 @@ class OpenAIChatClient:
                 if response.status_code not in RETRY_STATUS:
                     self._notify("answered", attempt=made, attempts=attempts, status=response.status_code)
                     return response
-                problem = self._status_message(response)
+                problem = self._status_problem(response, hint=False)
                 retry_after = parse_retry_after(response.headers.get("Retry-After"))
             if made == attempts:
                 break
@@ -168,13 +168,18 @@ class OpenAIChatClient:
             f"LLM server {self.url}: {problem} after {made} attempt(s) — check that "
             f"the server runs and base_url is right, raise timeout, or use the builtin backend")
 
-    def _status_message(self, response):
+    def _status_problem(self, response, hint=True):
         detail = response.text.strip().replace("\n", " ")[:300]
-        hint = {401: f"the API key was refused: set ${self.api_key_env}",
-                403: f"the API key has no access to model {self.model!r}",
-                404: "wrong base_url (it should end in /v1) or unknown model"}.get(
-                    response.status_code, "see the server's log")
-        return f"LLM server {self.url} answered HTTP {response.status_code} ({detail}); {hint}"
+        problem = f"answered HTTP {response.status_code} ({detail})"
+        if hint:
+            problem += "; " + {401: f"the API key was refused: set ${self.api_key_env}",
+                               403: f"the API key has no access to model {self.model!r}",
+                               404: "wrong base_url (it should end in /v1) or unknown model"}.get(
+                                   response.status_code, "see the server's log")
+        return problem
+
+    def _status_message(self, response):
+        return f"LLM server {self.url} {self._status_problem(response)}"
 
     def _content(self, response):
         try:

@@ -136,11 +136,11 @@ class SynthNode(Node):
                 elif event in ("answered", "gave_up"):
                     self.llm_wait = None
             if event == "retry":
-                log.warn(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
+                log.warning(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
                          f"{shorten(details['problem'], 300)}; attempt {attempt + 1} in {details['wait']:.1f} s")
                 self.publish_status()
             elif event == "gave_up":
-                log.warn(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
+                log.warning(f"LLM at {base_url}: attempt {attempt} of {attempts} failed: "
                          f"{shorten(details['problem'], 300)}; giving up")
         return listen
 
