@@ -1,9 +1,11 @@
 """Faults of the LLM path over real DDS, against a real OpenAI-compatible HTTP server on 127.0.0.1
-that this test runs: unreachable, slow past the timeout, garbage, HTTP 500 mid-chain, hostile prompts.
-After each fault the last valid goals stay published, the error is on /diagnostics, and the next good
-prompt works."""
+that this test runs: unreachable, slow past the timeout, silent (accepts and never answers), busy
+(429/503 with Retry-After), garbage, HTTP 500 mid-chain, hostile and 100 kB prompts. After each fault
+the last valid goals stay published, the error is on /diagnostics (naming the server), and the next
+good prompt works."""
 import json
 import math
+import re
 import struct
 import threading
 import time
@@ -36,8 +38,10 @@ class FakeLLM(ThreadingHTTPServer):
 
     def __init__(self):
         super().__init__(("127.0.0.1", 0), Handler)
-        self.modes, self.requests, self.lock = [], [], threading.Lock()
+        self.modes, self.requests, self.times, self.lock = [], [], [], threading.Lock()
         self.default = "good"
+        self.retry_after = "2"              # the Retry-After header of the "429"/"503" modes
+        self.release = threading.Event()    # set at close: a "hang" handler returns then
         self.thread = threading.Thread(target=self.serve_forever, daemon=True)
         self.thread.start()
 
@@ -50,6 +54,7 @@ class FakeLLM(ThreadingHTTPServer):
             return self.modes.pop(0) if self.modes else self.default
 
     def close(self):
+        self.release.set()
         self.shutdown()
         self.server_close()
 
@@ -63,9 +68,18 @@ class Handler(BaseHTTPRequestHandler):
         server = self.server
         with server.lock:
             server.requests.append(len(body))
+            server.times.append(time.monotonic())
         mode = server.next_mode()
         if mode == "500":
             return self.reply(500, {"error": {"message": "internal server error (injected)"}})
+        if mode in ("429", "503"):
+            return self.reply(int(mode), {"error": {"message": "busy (injected)"}},
+                              {"Retry-After": server.retry_after})
+        if mode == "hang":
+            # the connection is accepted and the request read, and then nothing: no status line, no
+            # bytes, no close, until the test ends
+            server.release.wait()
+            return
         if mode == "slow":
             time.sleep(4.0)
         if mode == "garbage":
@@ -82,13 +96,18 @@ class Handler(BaseHTTPRequestHandler):
                          "choices": [{"index": 0, "finish_reason": "stop",
                                       "message": {"role": "assistant", "content": content}}]})
 
-    def reply(self, status, payload):
+    def reply(self, status, payload, headers=None):
         data = json.dumps(payload).encode()
-        self.send_response(status)
-        self.send_header("Content-Type", "application/json")
-        self.send_header("Content-Length", str(len(data)))
-        self.end_headers()
-        self.wfile.write(data)
+        try:
+            self.send_response(status)
+            self.send_header("Content-Type", "application/json")
+            self.send_header("Content-Length", str(len(data)))
+            for name, value in (headers or {}).items():
+                self.send_header(name, value)
+            self.end_headers()
+            self.wfile.write(data)
+        except (BrokenPipeError, ConnectionResetError):
+            pass   # the client gave up (timeout)
 
 
 @pytest.fixture
@@ -102,9 +121,9 @@ def goals_of(msg):
     return np.array([[p.position.x, p.position.y] for p in msg.poses])
 
 
-def start_synth(processes, base_url, backend="openai"):
+def start_synth(processes, base_url, backend="openai", timeout=1.0):
     return processes.start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", "--ros-args",
-                            "-p", f"backend:={backend}", "-p", f"base_url:={base_url}", "-p", "timeout:=1.0",
+                            "-p", f"backend:={backend}", "-p", f"base_url:={base_url}", "-p", f"timeout:={timeout}",
                             "-p", f"robots:={K}", "-p", "structured:=json_schema"], name="synth_node")
 
 
@@ -213,15 +232,6 @@ def test_hostile_prompts_give_validated_bounded_output(ros_domain, processes, ll
 
         s.expect_error("", "empty")
 
-        huge = "the letter R " * 8000                          # ~100 kB
-        requests_before = len(llm.requests)
-        s.send(huge)
-        errors = wait_for(lambda: [x for x in probe.diagnostics("synth_node")
-                                   if x.level == DiagnosticStatus.ERROR and "long" in x.message]
-                          or node.poll() is not None, 30, message="a 'too long' error for a 100 kB prompt")
-        assert node.poll() is None and errors
-        assert max(llm.requests[requests_before:], default=0) < 20_000, "the 100 kB prompt reached the LLM"
-
         # bytes that are not UTF-8, published raw (a non-Python publisher could send them)
         payload = b"\xff\xfe the letter \xc3( R \x80"
         raw = serialize_message(String(data="x"))[:4] + struct.pack("<I", len(payload) + 1) + payload + b"\x00"
@@ -247,5 +257,123 @@ def test_hostile_prompts_give_validated_bounded_output(ros_domain, processes, ll
 
         llm.default = "good2"
         s.expect_goals("a ring again", len(s.goals))
+    finally:
+        probe.close()
+
+
+def log_lines(processes, node, level):
+    """The node's log lines at level ("WARN", "ERROR", ...), as rcutils prints them."""
+    return [line for line in processes.log(node).splitlines() if line.startswith(f"[{level}]")]
+
+
+def test_a_silent_llm_server_is_a_warn_naming_it_then_an_error(ros_domain, processes, llm):
+    """The server accepts the connection and never answers: while the node waits, its status is a WARN
+    naming the server, how long and which attempt; every timed-out attempt is a WARN log line; after the
+    last one an ERROR naming the server and the cause; the last valid goals stay."""
+    node = start_synth(processes, llm.base_url, timeout=2.0)    # 3 attempts of 2 s, backoff 1 s then 2 s
+    probe = Probe()
+    try:
+        s = SynthSession(probe, node)
+        first = s.expect_goals("a ring", 0)
+        requests_before = len(llm.requests)
+        llm.modes = ["hang"] * 3
+        prompt = "a ring nobody answers"
+        s.send(prompt)
+
+        def warns(pattern):
+            return [x for x in s.status_for(prompt) if x.level == DiagnosticStatus.WARN
+                    and re.fullmatch(pattern, x.message)] or node.poll() is not None
+        url = re.escape(llm.base_url)
+        first_warn = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3\)"), 10,
+                              message="a WARN naming the server during attempt 1")[0]
+        assert node.poll() is None
+        assert values(first_warn)["llm_server"] == llm.base_url and values(first_warn)["attempts"] == "3"
+        assert 1.0 <= float(values(first_warn)["waiting_s"]) < 2.5          # half the timeout, then WARN
+        wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3 failed; attempt 2 in \d+ s\)"),
+                 10, message="a WARN between attempts 1 and 2")
+        late = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 3 of 3\)"), 15,
+                        message="a WARN during attempt 3")[-1]
+        assert int(re.match(r"waiting (\d+) s", late.message).group(1)) >= 5   # counted from attempt 1
+        assert "no reply within 2 s" in values(late)["last_problem"]
+
+        error = s.expect_error(prompt, "LLMConnectionError", timeout=15, send=False)
+        assert llm.base_url in error.message and "no reply within 2 s after 3 attempt(s)" in error.message
+        assert len(llm.requests) - requests_before == 3
+        # the status stays at ERROR (the heartbeat repeats it) and shows no more waiting
+        count = len(s.status_for(prompt))
+        wait_for(lambda: len(s.status_for(prompt)) >= count + 2, 5, message="two more heartbeats")
+        assert all(x.level == DiagnosticStatus.ERROR for x in s.status_for(prompt)[count:])
+
+        warned = wait_for(lambda: [line for line in log_lines(processes, node, "WARN") if llm.base_url in line
+                                   and "no reply within 2 s" in line] if "giving up" in processes.log(node) else [],
+                          5, message="a WARN log line per timed-out attempt")
+        for attempt, tail in ((1, "attempt 2 in 1.0 s"), (2, "attempt 3 in 2.0 s"), (3, "giving up")):
+            assert any(f"attempt {attempt} of 3 failed: no reply within 2 s; {tail}" in line for line in warned), warned
+        assert any(llm.base_url in line for line in log_lines(processes, node, "ERROR"))
+        assert np.array_equal(goals_of(s.goals[-1]), first)
+
+        llm.default = "good2"
+        s.expect_goals("a ring again", len(s.goals))
+    finally:
+        probe.close()
+
+
+def test_a_busy_llm_server_is_asked_again_after_its_retry_after(ros_domain, processes, llm):
+    """503 with Retry-After: 2 -> the node waits the server's 2 s (not its 1 s backoff), shows a WARN
+    naming the server meanwhile, and then succeeds; 429 on every attempt -> an ERROR naming the server."""
+    node = start_synth(processes, llm.base_url, timeout=3.0)
+    probe = Probe()
+    try:
+        s = SynthSession(probe, node)
+        llm.modes = ["503", "good"]
+        first = s.expect_goals("a busy ring", 0)
+        assert llm.times[1] - llm.times[0] >= 1.9, "the Retry-After of 2 s was not waited for"
+        waiting = [x for x in s.status_for("a busy ring") if x.level == DiagnosticStatus.WARN]
+        assert waiting and llm.base_url in waiting[0].message and "attempt 2 in 2 s" in waiting[0].message
+        assert "HTTP 503" in values(waiting[0])["last_problem"]
+        assert s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK
+
+        llm.retry_after = "1"
+        llm.modes = ["429"] * 3
+        error = s.expect_error("a throttled ring", "LLMConnectionError", timeout=20)
+        assert llm.base_url in error.message and "HTTP 429" in error.message
+        assert np.array_equal(goals_of(s.goals[-1]), first)
+        line = wait_for(lambda: [x for x in log_lines(processes, node, "WARN") if "attempt 1 of 3 failed" in x
+                                 and "HTTP 429" in x and "attempt 2 in 1.0 s" in x], 5,
+                        message="a WARN log line for the throttled attempt")[0]
+        assert llm.base_url in line
+    finally:
+        probe.close()
+
+
+def test_a_100_kB_prompt_is_refused_in_short_log_lines_and_diagnostics(ros_domain, processes, llm):
+    """The refusal names the problem (the length, the limit), but neither the log nor /diagnostics
+    (which repeats the status every second) carries the prompt itself."""
+    node = start_synth(processes, llm.base_url)
+    probe = Probe()
+    try:
+        s = SynthSession(probe, node)
+        first = s.expect_goals("a ring", 0)
+        huge = "the letter R " * 8000                          # 104,000 characters
+        requests_before = len(llm.requests)
+        s.send(huge)
+        error = wait_for(lambda: [x for x in probe.diagnostics("synth_node")
+                                  if x.level == DiagnosticStatus.ERROR and "long" in x.message]
+                         or node.poll() is not None, 30, message="a 'too long' error for a 100 kB prompt")[0]
+        assert node.poll() is None
+        assert "104000 characters long" in error.message and "max_prompt_chars" in error.message
+        assert values(error)["prompt"] == huge[:80] + "… (104000 characters)"
+        assert max(llm.requests[requests_before:], default=0) < 20_000, "the 100 kB prompt reached the LLM"
+        count = len(probe.diagnostics("synth_node"))
+        wait_for(lambda: len(probe.diagnostics("synth_node")) >= count + 2, 5, message="two more heartbeats")
+        for status in probe.diagnostics("synth_node"):
+            assert len(status.message) < 500, status.message[:200]
+            assert all(len(v) < 500 for v in values(status).values()), values(status)
+        logged = wait_for(lambda: [x for x in log_lines(processes, node, "ERROR") if "104000 characters long" in x],
+                          5, message="the refusal in the log")
+        assert "(104000 characters)" in logged[0]
+        longest = max(processes.log(node).splitlines(), key=len)
+        assert len(longest) < 500, longest[:200]
+        assert np.array_equal(goals_of(s.goals[-1]), first)
     finally:
         probe.close()

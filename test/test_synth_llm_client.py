@@ -1,6 +1,9 @@
 """The OpenAI-compatible client and the LLM backend against a real HTTP server on loopback:
-good replies, garbage, slow replies past the timeout, server errors, connection refused."""
+good replies, garbage, slow replies past the timeout, server errors, Retry-After, the deadline over
+all attempts, connection refused."""
+import email.utils
 import json
+import re
 import socket
 import threading
 import time
@@ -12,7 +15,7 @@ import pytest
 from lgpf_pattern_synth import (LLMConnectionError, LLMReplyError, SynthConfig, SynthesisError,
                                 synthesize, synthesize_chain)
 from lgpf_pattern_synth.geometry import min_pairwise_distance
-from lgpf_pattern_synth.llm_client import OpenAIChatClient
+from lgpf_pattern_synth.llm_client import OpenAIChatClient, parse_retry_after
 from lgpf_pattern_synth.prompt_template import BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template
 
 CIRCLE = [[256 + round(180 * np.cos(a)), 256 + round(180 * np.sin(a))]
@@ -27,11 +30,13 @@ def chat_body(content):
 class FakeLLMServer:
     """A real HTTP server; each request takes the next scripted answer (the last one repeats).
 
-    An answer is (status, body-or-text, delay seconds) or a callable(request_json) -> such a tuple.
+    An answer is (status, body-or-text, delay seconds[, headers]) or a callable(request_json) -> such
+    a tuple. times: when each request arrived (time.monotonic()).
     """
 
     def __init__(self):
         self.requests = []
+        self.times = []
         self.headers = []
         self.script = []
         self.release = threading.Event()
@@ -44,12 +49,13 @@ class FakeLLMServer:
             def do_POST(self):
                 length = int(self.headers.get("Content-Length", 0))
                 request = json.loads(self.rfile.read(length) or b"{}")
+                server.times.append(time.monotonic())
                 server.requests.append((self.path, request))
                 server.headers.append(dict(self.headers))
                 answer = server.script[min(len(server.requests) - 1, len(server.script) - 1)]
                 if callable(answer):
                     answer = answer(request)
-                status, body, delay = answer
+                status, body, delay, *more = answer
                 if delay:
                     server.release.wait(delay)   # released at shutdown so the test never hangs
                 payload = body.encode() if isinstance(body, str) else json.dumps(body).encode()
@@ -57,6 +63,8 @@ class FakeLLMServer:
                     self.send_response(status)
                     self.send_header("Content-Type", "application/json")
                     self.send_header("Content-Length", str(len(payload)))
+                    for name, value in (more[0] if more else {}).items():
+                        self.send_header(name, value)
                     self.end_headers()
                     self.wfile.write(payload)
                 except (BrokenPipeError, ConnectionResetError):
@@ -178,6 +186,86 @@ def test_a_refused_key_is_not_retried_and_names_the_variable(server):
     with client_for(server, api_key_env="MY_LLM_KEY") as client, pytest.raises(LLMConnectionError, match=r"\$MY_LLM_KEY"):
         client.complete(MESSAGES)
     assert len(server.requests) == 1
+
+
+def test_retry_after_replaces_the_backoff(server):
+    ok = (200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 0)
+    server.script = [(503, {"error": "busy"}, 0, {"Retry-After": "1"}), ok]
+    with client_for(server, retries=2, backoff=0.01) as client:
+        assert client.complete(MESSAGES) == "[[1, 2], [3, 4], [5, 6]]"
+    assert server.times[1] - server.times[0] >= 0.95          # the server's 1 s, not the 0.01 s backoff
+
+    server.requests.clear(), server.times.clear()
+    server.script = [(429, {"error": "slow down"}, 0, {"Retry-After": "0"}), ok]
+    with client_for(server, retries=2, backoff=30.0) as client:
+        started = time.monotonic()
+        client.complete(MESSAGES)
+        assert time.monotonic() - started < 5.0                # "retry now" beats a 30 s backoff
+
+
+def test_a_retry_after_past_the_deadline_gives_up_at_once_and_says_why(server):
+    server.script = [(429, {"error": "quota"}, 0, {"Retry-After": "120"})]
+    events = []
+    with client_for(server, retries=3, deadline=5.0,
+                    listener=lambda event, **d: events.append((event, d))) as client:
+        started = time.monotonic()
+        with pytest.raises(LLMConnectionError) as info:
+            client.complete(MESSAGES)
+        assert time.monotonic() - started < 2.0
+    message = str(info.value)
+    assert "HTTP 429" in message and "retry after 120 s" in message and "5 s deadline" in message
+    assert server.base_url in message and "after 1 attempt(s)" in message
+    assert len(server.requests) == 1
+    assert [e for e, _ in events] == ["attempt", "gave_up"]
+
+
+def test_without_a_deadline_a_long_retry_after_waits_one_timeout(server):
+    server.script = [(503, {"error": "busy"}, 0, {"Retry-After": "3600"}),
+                     (200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 0)]
+    with client_for(server, timeout=0.5, retries=1) as client:
+        client.complete(MESSAGES)
+    assert 0.45 <= server.times[1] - server.times[0] < 3.0
+
+
+def test_the_deadline_bounds_all_attempts_together(server):
+    server.script = [(200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 30.0)]   # never in time
+    started = time.monotonic()
+    with client_for(server, timeout=1.0, retries=10, backoff=0.01, deadline=1.6) as client, \
+            pytest.raises(LLMConnectionError, match="1.6 s deadline") as info:
+        client.complete(MESSAGES)
+    assert time.monotonic() - started < 3.0
+    assert len(server.requests) == 2                            # 1 s, then what was left of 1.6 s
+    assert re.search(r"no reply within 0\.[4-6]\d* s", str(info.value)), str(info.value)
+
+
+def test_the_listener_sees_every_attempt(server):
+    events = []
+
+    def listener(event, **details):
+        events.append((event, details))
+    server.script = [(200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 30.0)]
+    with client_for(server, timeout=0.3, retries=1, backoff=0.05, listener=listener) as client, \
+            pytest.raises(LLMConnectionError):
+        client.complete(MESSAGES)
+    assert [e for e, _ in events] == ["attempt", "retry", "attempt", "gave_up"]
+    assert events[0][1] == {"attempt": 1, "attempts": 2, "timeout": 0.3}
+    assert events[1][1]["problem"] == "no reply within 0.3 s" and events[1][1]["wait"] == 0.05
+    assert events[3][1]["attempt"] == 2 and "no reply" in events[3][1]["problem"]
+
+    events.clear()
+    server.script = [(200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 0)]
+    server.requests.clear()
+    with client_for(server, listener=listener) as client:
+        client.complete(MESSAGES)
+    assert [e for e, _ in events] == ["attempt", "answered"] and events[1][1]["status"] == 200
+
+
+def test_retry_after_values():
+    assert parse_retry_after(None) is None and parse_retry_after("soon") is None
+    assert parse_retry_after(" 7 ") == 7.0 and parse_retry_after("-3") == 0.0 and parse_retry_after("inf") is None
+    in_a_minute = email.utils.formatdate(time.time() + 60, usegmt=True)
+    assert 58 <= parse_retry_after(in_a_minute) <= 61
+    assert parse_retry_after(email.utils.formatdate(time.time() - 60, usegmt=True)) == 0.0
 
 
 def test_connection_refused_is_a_connection_error():
