@@ -122,13 +122,8 @@ def declare_parameters(node, table: dict[str, Param],
     values = {}
     for name, spec in table.items():
         full = spec.descriptor(name)
-        if spec.default is None:
-            full.dynamic_typing = False   # rclpy: a typed, unset parameter cannot be dynamic
-            node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, full)
-            try:
-                raw = node.get_parameter(name).value
-            except Exception:  # rclpy: ParameterUninitializedException for an unset optional list
-                raw = None
+        if spec.default is None:   # an optional list: unset, or numbers of either type
+            raw = node.declare_parameter(name, None, full).value
             values[name] = spec.check(name, raw)
             continue
         # declared writable and without ranges first, so a bad value gets this module's message
