@@ -193,3 +193,27 @@ def test_lgpf_up_per_robot_survives_a_dead_policy_and_leaves_no_temp_folder(ros_
     assert "lgpf-up: formed" in log
     assert not list(tmp.glob("lgpf-up-*")), "lgpf-up left a temporary folder behind"
     assert (logs / "policy_2.log").is_file() and (logs / "lgpf_up_overrides.yaml").is_file()
+
+
+def test_synth_parameter_sets_are_checked_and_taken_at_the_next_prompt(ros_domain, processes):
+    from std_msgs.msg import String
+    synth = processes.start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", "--ros-args", "-p", "robots:=10"],
+                            name="synth_node")
+    probe = Probe()
+    try:
+        goals = probe.subscribe("/lgpf/goals", PoseArray, LATCHED)
+        for name, value, words in [("robots", "banana", "robots must be an integer"),
+                                   ("completion_threshold", 5.0, "completion_threshold"),
+                                   ("hold_time", -1.0, "hold_time"), ("backend", "gpt-17", "backend must be one of"),
+                                   ("robots", 500, "use fewer robots")]:
+            [(ok, reason)] = set_parameters(probe, "synth_node", **{name: value})
+            assert not ok and words in reason, (name, reason)
+        [(ok, reason)] = set_parameters(probe, "synth_node", robots=6)
+        assert ok, reason
+        prompts = probe.publisher("/lgpf/prompt", String)
+        wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1, 20, message="the synth node subscribed")
+        prompts.publish(String(data="a circle"))
+        wait_for(lambda: goals and len(goals[-1].poses) == 6, 20, message="6 goals after robots:=6")
+        assert synth.poll() is None
+    finally:
+        probe.close()

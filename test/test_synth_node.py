@@ -153,7 +153,8 @@ def test_a_slow_llm_does_not_block_the_executor(ros_domain, processes):
         # While the request hangs, the 1 Hz heartbeat keeps coming: the executor is free.
         seen = len(probe.diagnostics)
         wait_for(lambda: len(probe.diagnostics) >= seen + 2, timeout=10, message="heartbeats during the LLM call")
-        assert not probe.received("early") and "synthesizing" in probe.diagnostics[-1].message
+        message = probe.diagnostics[-1].message   # OK while short, a WARN naming the server once it waits
+        assert not probe.received("early") and ("synthesizing" in message or " for the LLM at " in message)
         server.release.set()
         wait_for(lambda: probe.received("early"), timeout=20, message="goals after the LLM answered")
         assert probe.received("early")[0].shape == (8, 2)

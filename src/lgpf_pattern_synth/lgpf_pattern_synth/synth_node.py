@@ -4,17 +4,14 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-import rclpy
-import rclpy.executors
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
 
 from .chain import ChainSequencer
-from .config import SynthConfig
+from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
 from .errors import LLMConnectionError, LLMReplyError, SynthesisError
 from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
 
@@ -24,33 +21,40 @@ STATUS_NAME = "lgpf_pattern_synth: synth_node"
 # An LLM request outstanding this long (or half the timeout, if less) turns the status WARN.
 LLM_WAIT_WARN_S = 5.0
 
-# name -> default; every one is a ROS parameter (config/synth.yaml) and most a SynthConfig field.
-_DEFAULTS = SynthConfig()
-PARAMETERS = {
-    "backend": _DEFAULTS.backend,
-    "base_url": _DEFAULTS.base_url,
-    "model": _DEFAULTS.model,
-    "api_key_env": _DEFAULTS.api_key_env,
-    "temperature": _DEFAULTS.temperature,
-    "timeout": _DEFAULTS.timeout,
-    "structured": _DEFAULTS.structured,
-    "llm_mode": _DEFAULTS.llm_mode,
-    "max_tokens": 0,          # 0: the server's default (a ROS parameter cannot be None)
-    "robots": _DEFAULTS.robots,
-    "half_width": _DEFAULTS.half_width,
-    "radius": _DEFAULTS.radius,
-    "completion_threshold": 0.95,
-    "hold_time": 1.0,
-}
+
+
+def parameter_table():
+    """The synth node's parameters (config/synth.yaml; K and the arena from config/swarm.yaml). Every
+    one is read at each prompt, so each may change while the node runs; SynthConfig checks the whole."""
+    from lgpf_sim.node_params import Param, field_docs
+
+    d, doc = SynthConfig(), field_docs(SynthConfig)
+    positive = dict(low=0.0, low_open=True, dynamic=True)
+    return {
+        "backend": Param(d.backend, doc["backend"], choices=BACKENDS, dynamic=True),
+        "base_url": Param(d.base_url, doc["base_url"], dynamic=True),
+        "model": Param(d.model, doc["model"], dynamic=True),
+        "api_key_env": Param(d.api_key_env, doc["api_key_env"], dynamic=True),
+        "temperature": Param(d.temperature, "LLM sampling temperature", low=0.0, high=2.0, dynamic=True),
+        "timeout": Param(d.timeout, doc["timeout"], **positive),
+        "structured": Param(d.structured, doc["structured"], choices=STRUCTURED_MODES, dynamic=True),
+        "llm_mode": Param(d.llm_mode, doc["llm_mode"], choices=LLM_MODES, dynamic=True),
+        "max_tokens": Param(0, "cap on the LLM reply in tokens; 0 = the server's default", low=0, dynamic=True),
+        "robots": Param(d.robots, "K: goals per shape, one per robot (config/swarm.yaml)", low=1, dynamic=True),
+        "half_width": Param(d.half_width, doc["half_width"], **positive),
+        "radius": Param(d.radius, doc["radius"], **positive),
+        "completion_threshold": Param(0.95, "a chain moves on when /lgpf/completion stays >= this ...",
+                                      low=0.0, low_open=True, high=1.0, dynamic=True),
+        "hold_time": Param(1.0, "... for this many seconds", low=0.0, dynamic=True),
+    }
 
 
 class SynthNode(Node):
     def __init__(self):
         super().__init__("synth_node")
-        # Dynamic typing: "temperature: 0" or "-p half_width:=5" must not kill the node over int
-        # vs float; config() converts, and SynthConfig rejects what makes no sense.
-        for name, default in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
+        from lgpf_sim.node_params import declare_parameters
+        self.parameters = declare_parameters(self, parameter_table(), self.apply_parameters)
+        self.config()  # bad parameters fail here, at start-up, not at the first prompt
         self.goals_pub = self.create_publisher(PoseArray, "/lgpf/goals", GOALS_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(String, "/lgpf/prompt", self.on_prompt, 10)
@@ -64,14 +68,19 @@ class SynthNode(Node):
         self.level, self.message, self.extra = DiagnosticStatus.OK, "waiting for a prompt on /lgpf/prompt", {}
         self.llm_wait = None   # the LLM request in flight (llm_listener), for the WARN in publish_status
 
-    def config(self):
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
-        return SynthConfig(robots=int(p["robots"]), half_width=float(p["half_width"]),
-                           radius=float(p["radius"]), backend=p["backend"], base_url=p["base_url"],
-                           model=p["model"], api_key_env=p["api_key_env"],
-                           temperature=float(p["temperature"]), timeout=float(p["timeout"]),
-                           structured=p["structured"], llm_mode=p["llm_mode"],
-                           max_tokens=int(p["max_tokens"]) or None)
+    def config(self, p=None):
+        """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense."""
+        p = self.parameters if p is None else p
+        return SynthConfig(robots=p["robots"], half_width=p["half_width"], radius=p["radius"],
+                           backend=p["backend"], base_url=p["base_url"], model=p["model"],
+                           api_key_env=p["api_key_env"], temperature=p["temperature"], timeout=p["timeout"],
+                           structured=p["structured"], llm_mode=p["llm_mode"], max_tokens=p["max_tokens"] or None)
+
+    def apply_parameters(self, changes):
+        """A `ros2 param set` (lgpf_sim.node_params): taken at the next prompt, if SynthConfig accepts it."""
+        p = {**self.parameters, **changes}
+        self.config(p)
+        self.parameters = p
 
     def now(self):
         return self.get_clock().now().nanoseconds * 1e-9
@@ -149,8 +158,8 @@ class SynthNode(Node):
         return f"publishing shape {s.index + 1}/{len(s.goal_sets)}: {shorten(s.prompts[s.index])!r}"
 
     def on_completion(self, msg):
-        self.sequencer.threshold = float(self.get_parameter("completion_threshold").value)
-        self.sequencer.hold_time = float(self.get_parameter("hold_time").value)
+        self.sequencer.threshold = self.parameters["completion_threshold"]
+        self.sequencer.hold_time = self.parameters["hold_time"]
         with self.lock:
             goals = self.sequencer.on_completion(float(msg.data), self.now())
         if goals is not None:
@@ -225,22 +234,8 @@ def _error_text(exc, prompt):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = SynthNode()
-        node.config()  # bad parameters fail here, at start-up, not at the first prompt
-    except (ValueError, rclpy.exceptions.InvalidParameterTypeException) as exc:
-        rclpy.logging.get_logger("synth_node").fatal(f"bad parameters: {exc}")
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    from lgpf_sim.node_runner import run_nodes
+    run_nodes("synth_node", lambda: [SynthNode()], args=args)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,7 @@
 """The life cycle every LGPF node executable shares: init, build, spin, destroy, shutdown.
 
 A bad parameter is a start-up error: one readable fatal log line and exit status 2, never a
-traceback or a crash at the first message. (lgpf_pattern_synth keeps its own copy of this block:
-it depends on no other lgpf package.)
+traceback or a crash at the first message.
 """
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
