@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
-from test_graph_support import (PYTHON, REPO, Probe, diag_values, goals_msg, lgpf_up, node_cmd, qos,
-                                write_greedy_checkpoint, write_random_checkpoint)
+from test_graph_support import (POLICY_SEED, PYTHON, REPO, Probe, diag_values, goals_msg, lgpf_up, node_cmd, qos,
+                                seeded_config, write_greedy_checkpoint, write_random_checkpoint)
 
 
 @pytest.fixture
@@ -28,7 +28,8 @@ def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ro
                                    str(_sim_overrides(tmp_path, rate_factor=4.0, diagnostics_period=0.25))),
                           name="sim_node")
     container = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p",
-                                         f"checkpoint:={greedy}", container=True), name="policy_container")
+                                         f"checkpoint:={greedy}", "-p", f"seed:={POLICY_SEED}", container=True),
+                                name="policy_container")
     probe = Probe()
     try:
         goals_pub = probe.node.create_publisher(PoseArray, "/lgpf/goals", qos(latched=True, depth=1))
@@ -48,26 +49,46 @@ def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ro
         wait_for(lambda: completion and completion[-1][1].data >= 0.4, 40,
                  message="completion >= 0.4 with the nearest-goal actor")
 
-        def sim_diag():
-            for _, m in reversed(diags):
+        def sim_diag(fresh=None):
+            """The newest sim diagnostic about these goals (with fresh_commands == fresh, if given)."""
+            with probe.lock:
+                recent = list(diags)
+            for _, m in reversed(recent):
                 v = diag_values(m, "lgpf_sim")
                 if v and v.get("goals") == str(k):
-                    return v
-        values = wait_for(sim_diag, 5, message="sim metrics on /diagnostics")
+                    return v if fresh is None or v.get("fresh_commands") == fresh else None
+        # the first report after the goals came may predate every answer (fresh_commands 0.00): wait
+        # for one from after the policies answered, not "the newest one"
+        values = wait_for(lambda: sim_diag("1.00"), 10,
+                          message="a sim diagnostic with goals 10 and fresh_commands 1.00")
         assert {"completion", "collisions", "inter_agent_distance", "time_to_formation"} <= set(values)
-        assert values["fresh_commands"] == "1.00"
-        marks = {m.ns: m for m in markers[-1][1].markers}
+
+        def newest_marks():
+            with probe.lock:
+                latest = markers[-1][1] if markers else None
+            marks = {m.ns: m for m in latest.markers} if latest else {}
+            return marks if "goals" in marks and len(marks["goals"].points) == k else None
+        marks = wait_for(newest_marks, 10, message="markers of the 10 goals")
         assert len(marks["robots"].points) == k and len(marks["goals"].points) == k
-        assert np.abs(_positions(poses) - start).max() > 0.5       # the robots moved
+        assert wait_for(lambda: np.abs(_positions(poses) - start).max() > 0.5, 10,
+                        message="the robots moved more than 0.5")
 
         processes.stop(container)                                  # every policy goes silent
-        wait_for(lambda: (v := sim_diag()) and v["fresh_commands"] == "0.00", 10, message="no fresh commands")
+        silent = wait_for(lambda: sim_diag("0.00"), 10, message="no fresh commands")
+        # a step without one fresh command moves no robot: the poses from that step on are the held ones
+        since = float(silent["sim_time"]) - 0.005
+        wait_for(lambda: all(p and _sec(p[-1][1]) >= since for p in poses), 10,
+                 message="poses from the silent step on")
         held = _positions(poses)
-        stamp = poses[0][-1][1].header.stamp.sec
-        wait_for(lambda: poses[0][-1][1].header.stamp.sec >= stamp + 2, 10, message="2 more simulated seconds")
+        stamp = _sec(poses[0][-1][1])
+        wait_for(lambda: _sec(poses[0][-1][1]) >= stamp + 2, 10, message="2 more simulated seconds")
         np.testing.assert_array_equal(_positions(poses), held)     # held still, no coasting
     finally:
         probe.close()
+
+
+def _sec(pose):
+    return pose.header.stamp.sec + 1e-9 * pose.header.stamp.nanosec
 
 
 def _sim_overrides(tmp_path, **values):
@@ -129,7 +150,7 @@ def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):
 
 def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
     cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
-           "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs")]
+           "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs"), "--config-dir", str(seeded_config(tmp_path))]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     lines, overrides = [], None
@@ -174,6 +195,6 @@ def test_policy_nodes_run_on_numpy_alone():
 def test_sim_and_bridge_nodes_run_on_numpy_alone(module):
     # torch costs seconds of start-up and hundreds of MB per process; only training needs it
     code = (f"import sys, numpy as np, {module}; from lgpf_sim.observation import observe; "
-            "observe(np.random.rand(12, 2), np.zeros((12, 2)), np.random.rand(12, 2), 5); "
+            "rng = np.random.default_rng(0); observe(rng.random((12, 2)), np.zeros((12, 2)), rng.random((12, 2)), 5); "
             "sys.exit(1 if 'torch' in sys.modules else 0)")
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, f"{module} imported torch"

@@ -2,6 +2,7 @@
 lgpf_policy.checkpoint, a probe node spinning in a thread, and the parameter-file arguments."""
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -9,8 +10,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
-from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, make_spec, save_actor
+from lgpf_policy.checkpoint import default_checkpoint, make_spec, save_actor
 from lgpf_sim.config import WorldConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -58,11 +60,9 @@ def write_random_checkpoint(path, seed=0):
 
 
 def shipped_checkpoint(robots=10):
-    """Name of the shipped trained PIC checkpoint the nodes pick by default, or None when none is shipped."""
-    try:
-        return default_checkpoint(robots)
-    except CheckpointError:
-        return None
+    """Name of the shipped trained PIC checkpoint the nodes pick by default (lgpf_policy/data/checkpoints;
+    a CheckpointError when it is missing: the graph tests need it, they do not skip without it)."""
+    return default_checkpoint(robots)
 
 
 class Probe:
@@ -135,9 +135,41 @@ def diag_values(msg, name_prefix):
     return None
 
 
+POLICY_SEED = 0
+"""The policies' sampling seed in every graph test (config/policy.yaml ships -1, fresh entropy)."""
+
+
+def seeded_config(tmp_path, seed=POLICY_SEED):
+    """A copy of config/ whose policy.yaml samples from a fixed seed (robot i from seed + i), for lgpf-up's
+    --config-dir: the graph tests' policies draw the same actions on every run."""
+    out = Path(tmp_path) / "config"
+    out.mkdir(exist_ok=True)
+    for f in CONFIG.glob("*.yaml"):
+        (out / f.name).write_text(f.read_text())
+    policy = yaml.safe_load((CONFIG / "policy.yaml").read_text())
+    policy["/**"]["ros__parameters"]["seed"] = int(seed)
+    (out / "policy.yaml").write_text(yaml.safe_dump(policy, sort_keys=False))
+    return out
+
+
 def lgpf_up(tmp_path, *args, timeout=150):
+    """lgpf-up with the seeded copy of config/ (unless args name a --config-dir). Past timeout it gets
+    Ctrl-C first (it stops its graph then: no node outlives the test on its domain id), SIGKILL after 30 s."""
+    config = [] if "--config-dir" in args else ["--config-dir", str(seeded_config(tmp_path))]
     cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--metrics-json", str(tmp_path / "metrics.json"),
-           "--log-dir", str(tmp_path / "logs"), *args]
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, start_new_session=True)
+           "--log-dir", str(tmp_path / "logs"), *config, *args]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, err = proc.communicate()
+        raise AssertionError(f"lgpf-up ran past {timeout} s:\n{out}\n{err}") from None
+    result = subprocess.CompletedProcess(cmd, proc.returncode, out, err)
     metrics = json.loads((tmp_path / "metrics.json").read_text()) if (tmp_path / "metrics.json").exists() else None
-    return proc, metrics
+    return result, metrics
