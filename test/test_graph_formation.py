@@ -1,6 +1,6 @@
 """Formation quality of the full graph with the shipped trained checkpoint, through lgpf-up over real
 DDS: K = 10 forms a letter to completion >= 0.9; the graph scores what the offline episode scores; a chained prompt reaches its last shape; the
-diff-drive robots behind the bridge (both bridge modes, finishing assist on) form every goal of a circle. Skipped until a trained checkpoint is shipped.
+diff-drive robots behind the bridge (both bridge modes, finishing assist on) form every goal of a circle.
 The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands."""
 import numpy as np
 import pytest
@@ -14,9 +14,7 @@ from lgpf_sim.controllers import run_episode
 from lgpf_sim.metrics import collisions, completion_rate
 from lgpf_sim.sampling import poisson_disc
 
-CHECKPOINT = shipped_checkpoint()
-pytestmark = pytest.mark.skipif(CHECKPOINT is None, reason="no trained PIC checkpoint shipped "
-                                "in lgpf_policy/data/checkpoints yet")
+CHECKPOINT = shipped_checkpoint()   # lgpf_policy/data/checkpoints/pic_k10: shipped, so these tests always run
 
 
 def test_full_graph_k10_forms_a_letter(ros_domain, tmp_path):
