@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_policy.checkpoint import load_actor
+from lgpf_policy.checkpoint import load_actor, load_training_info
 from lgpf_policy.networks import Actor
 from lgpf_policy.train import load_args, main, train
 
@@ -47,16 +47,35 @@ def test_resume_continues_where_it_stopped(tmp_path):
     base = dict(TINY, exp_name="resume", runs_dir=str(tmp_path), shape_fraction=0.0)
     run_dir = train(load_args(None, dict(base, total_env_steps=400 + 200 * 4)), progress=False)
     first = torch.load(run_dir / "state.pt", weights_only=False)
-    assert first["updates"] == 200
-    # a second invocation with a larger budget picks up the counters, weights and CSV
-    run_dir = train(load_args(None, dict(base, total_env_steps=400 + 200 * 4 + 400 + 100 * 4)), progress=False)
+    assert first["updates"] == 200 and first["env_steps"] == 400 + 200 * 4
+    assert load_training_info(run_dir / "latest.npz")["training"]["updates"] == 200
+    # a second invocation with a larger budget picks up the counters, weights and CSV (the replay
+    # buffer is refilled first: learning_starts more steps, then 100 more updates)
+    budget = 400 + 200 * 4 + 400 + 100 * 4
+    run_dir = train(load_args(None, dict(base, total_env_steps=budget)), progress=False)
     second = torch.load(run_dir / "state.pt", weights_only=False)
-    assert second["updates"] == 300
+    assert second["updates"] == 300 and second["env_steps"] == budget
     assert second["cpu_minutes"] > first["cpu_minutes"]
-    assert [int(r["updates"]) for r in rows(run_dir)] == [100, 200, 300]
-    # resume=False starts over
-    train(load_args(None, dict(base, exp_name="fresh", total_env_steps=400 + 100 * 4, resume=False)),
-          progress=False)
+    log = rows(run_dir)
+    assert [int(r["updates"]) for r in log] == [100, 200, 300]
+    assert [int(r["env_steps"]) for r in log] == [400 + 100 * 4, 400 + 200 * 4, budget]
+    assert all(np.isfinite(float(r[c])) for r in log for c in ("losses/critic_loss", "losses/actor_loss",
+                                                                "eval/completion", "eval/score"))
+    latest = load_actor(run_dir / "latest.npz")
+    assert latest.spec["trained_robots"] == [4]
+    assert load_training_info(run_dir / "latest.npz")["training"]["updates"] == 300
+    # resume=False in the same run folder starts over: fresh counters and weights, not the saved ones
+    run_dir = train(load_args(None, dict(base, total_env_steps=400 + 100 * 4, resume=False)), progress=False)
+    fresh = torch.load(run_dir / "state.pt", weights_only=False)
+    assert fresh["updates"] == 100 and fresh["env_steps"] == 400 + 100 * 4
+    assert fresh["cpu_minutes"] < second["cpu_minutes"]
+    assert not torch.equal(fresh["actor"]["l0.weight"], second["actor"]["l0.weight"])
+    assert load_training_info(run_dir / "latest.npz")["training"]["updates"] == 100
+    # ... and the same as a run that never had a predecessor (same seed, same updates)
+    other = train(load_args(None, dict(base, exp_name="fresh", total_env_steps=400 + 100 * 4)), progress=False)
+    alone = torch.load(other / "state.pt", weights_only=False)
+    for key, value in alone["actor"].items():
+        torch.testing.assert_close(fresh["actor"][key], value)
 
 
 def test_cli_rejects_unknown_options(tmp_path):
