@@ -1,5 +1,8 @@
 """lgpf_sim.shield.SafetyShield on the MPE double integrator: pairs never closer than 2R, dense
-swarms without collisions, safe commands untouched, the decentralized form equal to the batch one."""
+swarms without collisions, safe commands untouched, the decentralized form equal to the batch one,
+and both equal to an independent exact solution of each robot's QP."""
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -10,7 +13,7 @@ from lgpf_sim.config import WorldConfig
 from lgpf_sim.controllers import Controller, run_episode
 from lgpf_sim.dynamics import mpe_step, offset_for_velocity
 from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.shield import SafetyShield, ShieldError
+from lgpf_sim.shield import SafetyShield, ShieldError, _exact_qp
 
 CFG = WorldConfig()
 R = CFG.radius
@@ -128,23 +131,173 @@ def test_change_is_the_smallest_one():
     assert np.array_equal(out[1], u[1])
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 10_000), st.integers(2, 12))
-def test_filter_is_bounded_and_decentralized(seed, robots):
+def random_case(seed, robots):
+    """Robots 2.05 R apart within radius 1, random velocities and commands (many QPs are infeasible)."""
     rng = np.random.default_rng(seed)
     pos = poisson_disc(robots, 2.05 * R, 1.0, rng)
-    vel = rng.uniform(-2, 2, pos.shape)
-    u = rng.uniform(-1.5, 1.5, pos.shape)
+    return pos, rng.uniform(-2, 2, pos.shape), rng.uniform(-1.5, 1.5, pos.shape)
+
+
+@settings(max_examples=600, deadline=None, derandomize=True)
+@given(st.integers(0, 10_000), st.integers(2, 12))
+def test_filter_is_bounded_and_decentralized(seed, robots):
+    pos, vel, u = random_case(seed, robots)
     shield = SafetyShield(CFG)
     out = shield.filter(pos, vel, u)
     assert out.shape == u.shape and np.all(np.abs(out) <= 1.0)
     for i in range(robots):
         others = np.arange(robots) != i
         one = shield.filter_one(pos[i], vel[i], u[i], pos[others], vel[others])
-        assert np.allclose(one, out[i], atol=2e-3)  # OSQP's tolerance
+        assert np.array_equal(one, out[i])  # the same rows, sorted, through the same elementwise steps
         normal, bound = shield.half_planes(pos[i], vel[i], pos[others], vel[others])
         if np.all(normal @ np.clip(u[i], -1, 1) >= bound):
             assert np.array_equal(out[i], np.clip(u[i], -1, 1))
+
+
+# ---- the QP solver against an independent exact reference ---------------------------------------------
+_BOX_ROWS = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def reference_qp(normal, bound, u_nom, weight, hard=False):
+    """min |u - u_nom|^2 / 2 + weight t  s.t.  normal . u + t >= bound, t >= 0 (t = 0 if hard),
+    u in [-1, 1]^2, over z = (u, t), by brute-force KKT enumeration: every set of 1-3 constraints taken
+    as equalities whose KKT system is regular gives that face's optimum; the best feasible one is the
+    QP's optimum."""
+    m = len(bound)
+    A = np.vstack([np.column_stack([normal, np.ones(m)]), _BOX_ROWS] + ([[[0.0, 0.0, -1.0]]] if hard else []))
+    h = np.concatenate([bound, [-1.0, -1.0, -1.0, -1.0, 0.0]] + ([[0.0]] if hard else []))   # A z >= h
+    q = np.array([-u_nom[0], -u_nom[1], weight])
+    best, best_u = np.inf, None
+    for size in (1, 2, 3):
+        sets = np.array(list(itertools.combinations(range(len(h)), size)))
+        K = np.zeros((len(sets), 3 + size, 3 + size))
+        K[:, 0, 0] = K[:, 1, 1] = 1.0
+        K[:, :3, 3:] = -A[sets].transpose(0, 2, 1)
+        K[:, 3:, :3] = A[sets]
+        rhs = np.concatenate([np.broadcast_to(-q, (len(sets), 3)), h[sets]], axis=1)
+        regular = np.abs(np.linalg.det(K)) > 1e-12
+        if not regular.any():
+            continue
+        z = np.linalg.solve(K[regular], rhs[regular][..., None])[:, :3, 0]
+        z = z[np.all(z @ A.T >= h - 1e-9, axis=1)]
+        if len(z):
+            value = 0.5 * ((z[:, :2] - u_nom) ** 2).sum(axis=1) + weight * z[:, 2]
+            if value.min() < best:
+                best, best_u = value.min(), z[value.argmin(), :2]
+    return best_u
+
+
+def shield_reference(normal, bound, u_nom, weight):
+    """The shield's answer by the references: the nearest command meeting every row where one exists,
+    else the slack problem's minimizer."""
+    return reference_qp(normal, bound, u_nom, weight, hard=violation_free_exists(normal, bound))
+
+
+def violation_free_exists(normal, bound):
+    """Whether some u in the box meets every row: the polygon, if not empty, has a vertex where two of
+    the lines (rows and box edges) cross."""
+    lines = np.vstack([normal, [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]])
+    rhs = np.concatenate([bound, [-1.0, -1.0, -1.0, -1.0]])
+    i, j = np.array(list(itertools.combinations(range(len(rhs)), 2))).T
+    det = lines[i, 0] * lines[j, 1] - lines[i, 1] * lines[j, 0]
+    ok = np.abs(det) > 1e-12
+    i, j, det = i[ok], j[ok], det[ok]
+    points = np.column_stack([(rhs[i] * lines[j, 1] - rhs[j] * lines[i, 1]) / det,
+                              (lines[i, 0] * rhs[j] - lines[j, 0] * rhs[i]) / det])
+    return bool(np.any(np.all(points @ lines.T >= rhs - 1e-9, axis=1)))
+
+
+def robot_rows(shield, pos, vel, i):
+    """Robot i's rows (neighbours and walls) from the public half-plane methods."""
+    others = np.arange(len(pos)) != i
+    normal, bound = shield.half_planes(pos[i], vel[i], pos[others], vel[others])
+    _, wall_normal, wall_bound = shield.wall_half_planes(pos[i][None], vel[i][None])
+    return np.concatenate([normal, wall_normal]), np.concatenate([bound, wall_bound])
+
+
+def check_against_reference(cases):
+    """Batch, single-robot and reference answers for every robot the shield changes in `cases`
+    ((seed, robots) pairs of random_case). Returns the largest disagreement, the largest violation
+    where a violation-free command exists, and the number of QPs solved."""
+    disagreement = violation = 0.0
+    solved = 0
+    for seed, robots in cases:
+        pos, vel, u = random_case(seed, robots)
+        shield = SafetyShield(CFG)
+        out = shield.filter(pos, vel, u)
+        counted, infeasible = shield.stats["infeasible"], 0
+        for i in range(robots):
+            normal, bound = robot_rows(shield, pos, vel, i)
+            u_nom = np.clip(u[i], -1, 1)
+            if np.all(normal @ u_nom >= bound):
+                continue
+            solved += 1
+            others = np.arange(robots) != i
+            one = shield.filter_one(pos[i], vel[i], u[i], pos[others], vel[others])
+            ref = shield_reference(normal, bound, u_nom, shield.slack_weight)
+            disagreement = max(disagreement, np.abs(out[i] - ref).max(), np.abs(one - ref).max(),
+                               np.abs(out[i] - one).max())
+            if violation_free_exists(normal, bound):
+                violation = max(violation, float((bound - normal @ out[i]).max()))
+            else:
+                infeasible += 1
+        # 'infeasible' counts the robots whose rows admit no violation-free command, no others
+        assert counted == infeasible, (seed, robots)
+    return disagreement, violation, solved
+
+
+@pytest.mark.parametrize("seed, robots", [(6105, 12), (1068, 10), (9275, 12), (2652, 10), (7759, 8)])
+def test_cases_an_iterative_solver_left_unfinished(seed, robots):
+    """Cases where OSQP stopped at its iteration limit on a single-robot solve (up to 0.11 off the
+    batch answer, seed 9275): batch, single and reference now agree."""
+    disagreement, violation, _ = check_against_reference([(seed, robots)])
+    assert disagreement < 1e-6 and violation < 1e-6
+
+
+def test_a_command_meeting_every_row_is_returned_even_in_a_thin_wedge():
+    """Seed 4926, robot 0: its commands meeting every row form a sliver between one row and the box
+    edge u_y = 1 (normals 0.57 degrees apart), so the nearest one, (0.5, 1), has a multiplier of 151 on
+    that row; the slack problem's optimum at weight 100 would break the row by 0.005 instead."""
+    pos, vel, u = random_case(4926, 9)
+    shield = SafetyShield(CFG)
+    out = shield.filter(pos, vel, u)
+    normal, bound = robot_rows(shield, pos, vel, 0)
+    assert np.all(normal @ out[0] >= bound - 1e-12)
+    assert np.abs(out[0] - [0.5, 1.0]).max() < 1e-4
+    slack_answer = reference_qp(normal, bound, np.clip(u[0], -1, 1), shield.slack_weight)
+    assert (bound - normal @ slack_answer).max() > 4e-3
+    disagreement, violation, _ = check_against_reference([(4926, 9)])
+    assert disagreement < 1e-6 and violation < 1e-6
+
+
+def test_batch_single_and_reference_agree_on_random_cases():
+    rng = np.random.default_rng(20_261_215)
+    cases = zip(rng.integers(0, 10_001, 1000).tolist(), rng.integers(2, 13, 1000).tolist())
+    disagreement, violation, solved = check_against_reference(cases)
+    assert solved > 4000
+    assert disagreement < 1e-6
+    assert violation < 1e-6   # a command that meets every row, where one exists, is the answer
+
+
+def test_exact_qp_on_degenerate_rows():
+    """The solver alone on rows the dynamics rarely produce: parallel, opposite, duplicated and
+    axis-aligned normals, infeasible strips, several slack weights, u_nom on the box."""
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(400):
+        m = int(rng.integers(1, 9))
+        angle = rng.uniform(0, 2 * np.pi, m)
+        if rng.random() < 0.4:
+            angle = np.round(angle / (np.pi / 4)) * (np.pi / 4)
+        normal = np.column_stack([np.cos(angle), np.sin(angle)])
+        bound = rng.uniform(-1.6, 1.0, m)
+        if m > 2 and rng.random() < 0.3:
+            normal[1], bound[1] = normal[0], bound[0]
+        u_nom = np.clip(rng.uniform(-1.3, 1.3, 2), -1, 1)
+        weight = float(rng.choice([1.0, 5.0, 100.0, 1000.0]))
+        got = _exact_qp(np.zeros(m, int), normal, bound, u_nom[None], weight)[0]
+        worst = max(worst, np.abs(got - shield_reference(normal, bound, u_nom, weight)).max())
+    assert worst < 1e-6
 
 
 def test_neighbours_beyond_the_sensing_radius_never_bind():
