@@ -38,13 +38,15 @@ def flat(points):
 
 def policy(processes, actor, robot, name=None):
     return processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--ros-args", "-p", f"robot_id:={robot}",
+                            "-p", "seed:=0",
                             "-p", f"checkpoint:={actor}", "-r", f"__node:=policy_{robot}"],
                            name=name or f"policy_{robot}")
 
 
 def container(processes, actor, ids, robots):
     return processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--container", "--ros-args",
-                            "-p", f"robots:={robots}", "-p", f"robot_ids:=[{', '.join(map(str, ids))}]",
+                            "-p", "seed:=0", "-p", f"robots:={robots}",
+                            "-p", f"robot_ids:=[{', '.join(map(str, ids))}]",
                             "-p", f"checkpoint:={actor}"], name="policy_container")
 
 

@@ -128,7 +128,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
     bridge = processes.start([PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args", "-p", "robots:=2"],
                              name="bridge_node")
     policy = processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--ros-args", "-p", "robot_id:=1",
-                              "-p", f"checkpoint:={actor}", "-r", "__node:=policy_1"], name="policy_1")
+                              "-p", "seed:=0", "-p", f"checkpoint:={actor}", "-r", "__node:=policy_1"], name="policy_1")
     probe = Probe()
     try:
         [(ok, reason)] = set_parameters(probe, "bridge_node", mode="nonsense")
@@ -152,7 +152,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
         probe.close()
 
 
-LGPF_UP = [PYTHON, "-m", "lgpf_sim.bringup", "--prompt", "a circle"]
+LGPF_UP = [PYTHON, "-m", "lgpf_sim.bringup", "--seed", "0", "--prompt", "a circle"]
 
 
 @pytest.mark.parametrize("flags, message", [
@@ -217,3 +217,24 @@ def test_synth_parameter_sets_are_checked_and_taken_at_the_next_prompt(ros_domai
         assert synth.poll() is None
     finally:
         probe.close()
+
+
+def test_lgpf_up_does_not_count_foreign_goal_sets_as_its_shapes(ros_domain, processes, tmp_path):
+    up = processes.start(LGPF_UP[:-2] + ["--prompt", "a circle, then a circle", "--robots", "8",
+                                         "--timeout", "120", "--log-dir", str(tmp_path / "logs")], name="lgpf_up")
+    wait_for(lambda: "shape 1/2 'a circle': 8 goals" in processes.log(up) or up.poll() is not None, 90,
+             message="lgpf-up's first shape")
+    probe = Probe(name="someone_else")
+    try:
+        pub = probe.publisher("/lgpf/goals", PoseArray, LATCHED)
+        wait_for(lambda: probe.subscribers("/lgpf/goals") >= 2, 20, message="sim and lgpf-up subscribed")
+        pub.publish(goal_array([[-1.5, -1.5], [1.5, -1.5], [-1.5, 1.5], [1.5, 1.5]]))
+        wait_for(lambda: "that the synth node did not publish" in processes.log(up) or up.poll() is not None, 30,
+                 message="lgpf-up's warning about the foreign goal set")
+        assert "/someone_else" in processes.log(up)
+    finally:
+        probe.close()
+    wait_for(lambda: up.poll() is not None, 130, message="lgpf-up to finish")
+    log = processes.log(up)
+    assert "shape 3/" not in log and "shape 2/2 'a circle': 8 goals" in log, log
+    assert up.returncode == 0, log

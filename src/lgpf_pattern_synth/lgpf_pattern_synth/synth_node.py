@@ -66,7 +66,8 @@ class SynthNode(Node):
         self.request_id = 0
         self.sequencer = ChainSequencer()
         self.level, self.message, self.extra = DiagnosticStatus.OK, "waiting for a prompt on /lgpf/prompt", {}
-        self.llm_wait = None   # the LLM request in flight (llm_listener), for the WARN in publish_status
+        self.llm_wait = None
+        self.goals_stamp = ""   # header stamp of the last goal set published, "sec.nanosec"   # the LLM request in flight (llm_listener), for the WARN in publish_status
 
     def config(self, p=None):
         """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense."""
@@ -175,6 +176,8 @@ class SynthNode(Node):
             pose.position.x, pose.position.y = float(x), float(y)
             pose.orientation.w = 1.0
             msg.poses.append(pose)
+        with self.lock:   # on /diagnostics too, so a listener can tell this node's sets from others'
+            self.goals_stamp = f"{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}"
         self.goals_pub.publish(msg)
 
     def set_status(self, level, message, extra):
@@ -186,7 +189,7 @@ class SynthNode(Node):
         with self.lock:
             level, message, extra = self.level, self.message, dict(self.extra)
             s = self.sequencer
-            extra.update({"shape": str(s.index + 1), "shapes": str(len(s.goal_sets))})
+            extra.update({"shape": str(s.index + 1), "shapes": str(len(s.goal_sets)), "goals_stamp": self.goals_stamp})
             wait = dict(self.llm_wait) if self.llm_wait else None
         if wait:
             level, message = _llm_wait_status(wait, time.monotonic(), level, message, extra)

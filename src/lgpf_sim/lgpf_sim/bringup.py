@@ -108,6 +108,8 @@ class GraphPlan:
     bridge_mode: str = "target_position"
     lockstep: bool = False
     action: str | None = None
+    seed: int | None = None
+    """Sampled policies: robot i draws from seed + i (None: config/policy.yaml)."""
     shield: bool = False
     assist: float | None = None
     """Finishing assist patience in seconds (None: off), on the sim node or, diff-drive, the bridge."""
@@ -119,6 +121,8 @@ class GraphPlan:
             everyone["checkpoint"] = self.checkpoint
         if self.action:
             everyone["action"] = self.action
+        if self.seed is not None:
+            everyone["seed"] = self.seed
         sim = {"robots": self.robots, "dynamics": self.dynamics, "diff_drive": {"drive_input": self.bridge_mode},
                **self.sim_overrides}
         if self.rate_factor is not None:
@@ -377,16 +381,39 @@ class GraphMonitor:
         self.String = String
         self.ERROR, self.OK = DiagnosticStatus.ERROR, DiagnosticStatus.OK
         self.problems: dict[str, str] = {}
+        self.pending: dict[str, tuple] = {}     # goal sets by header stamp, until the synth node names them
+        self.synth_stamps: set[str] = set()
 
     def on_pose(self, i, msg):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         self.recorder.on_pose(i, stamp, msg.pose.position.x, msg.pose.position.y)
 
     def on_goals(self, msg):
-        label = self.labels[min(self.goal_sets, len(self.labels) - 1)]
-        self.goal_sets += 1
-        self.completion = None
-        self.recorder.on_goals([(p.position.x, p.position.y) for p in msg.poses], label, time.monotonic())
+        # a goal set counts as a shape of this prompt only once the synth node's status names its stamp
+        stamp = f"{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}"
+        self.pending[stamp] = ([(p.position.x, p.position.y) for p in msg.poses], time.monotonic())
+        self._accept(stamp)
+
+    def _accept(self, stamp):
+        if stamp in self.pending and stamp in self.synth_stamps:
+            goals, wall = self.pending.pop(stamp)
+            label = self.labels[min(self.goal_sets, len(self.labels) - 1)]
+            self.goal_sets += 1
+            self.completion = None
+            self.recorder.on_goals(goals, label, wall)
+
+    def foreign_goal_sets(self, age: float = 3.0) -> list[str]:
+        """Goal sets the synth node did not publish (no status of its named them within age seconds),
+        described for a warning; they are dropped."""
+        now, out = time.monotonic(), []
+        for stamp, (goals, wall) in list(self.pending.items()):
+            if now - wall > age:
+                del self.pending[stamp]
+                others = sorted({f"{e.node_namespace.rstrip('/')}/{e.node_name}"
+                                 for e in self.node.get_publishers_info_by_topic("/lgpf/goals")} - {"/synth_node"})
+                out.append(f"a goal set of {len(goals)} goals on /lgpf/goals that the synth node did not publish "
+                           f"(other publishers: {', '.join(others) or 'gone'}); not counted as a shape")
+        return out
 
     def on_completion(self, msg):
         self.completion = float(msg.data)
@@ -400,6 +427,11 @@ class GraphMonitor:
                 self.problems[s.name] = s.message
             if s.name == "lgpf_sim":
                 self.sim_status = {kv.key: kv.value for kv in s.values}
+            if s.name.startswith("lgpf_pattern_synth"):
+                stamp = next((kv.value for kv in s.values if kv.key == "goals_stamp"), "")
+                if stamp and stamp not in self.synth_stamps:
+                    self.synth_stamps.add(stamp)
+                    self._accept(stamp)
             if s.name.startswith("lgpf_pattern_synth") and s.level >= self.ERROR:
                 self.synth_error = s.message
 
@@ -468,6 +500,8 @@ def parse_args(argv):
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
     p.add_argument("--action", choices=("sampled", "deterministic"), default=None,
                    help="how the policies act (default: config/policy.yaml, sampled)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="sampled policies: robot i draws from SEED + i, for a repeatable run (default: config/policy.yaml)")
     p.add_argument("--formed-at", type=float, default=None,
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
     p.add_argument("--hold", type=float, default=None,
@@ -481,6 +515,8 @@ def parse_args(argv):
     args = p.parse_args(argv)
     if args.robots is not None and args.robots < 1:
         p.error("--robots must be >= 1")
+    if args.seed is not None and args.seed < 0:
+        p.error("--seed must be >= 0")
     checks = {"--timeout": (args.timeout, 0.0, True), "--rate-factor": (args.rate_factor, 0.0, True),
               "--formed-at": (args.formed_at, 0.0, True), "--hold": (args.hold, 0.0, False),
               "--assist": (args.assist, 0.0, False), "--startup-timeout": (args.startup_timeout, 0.0, True)}
@@ -524,7 +560,7 @@ def main(argv=None) -> int:
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
                      {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                     args.lockstep, args.action, args.shield, args.assist)
+                     args.lockstep, args.action, args.seed, args.shield, args.assist)
 
     tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
@@ -585,6 +621,8 @@ def main(argv=None) -> int:
                 if shown_problems.get(name) != message and now - problem_time.get(name, -math.inf) > 5.0:
                     shown_problems[name], problem_time[name] = message, now
                     print(f"[{now - t_start:6.1f} s] {name}: {message}", flush=True)
+            for warning in monitor.foreign_goal_sets():
+                print(f"[{now - t_start:6.1f} s] lgpf-up: {warning}", file=sys.stderr, flush=True)
             if monitor.synth_error and monitor.goal_sets == 0:
                 raise BringupError(f"synthesis failed: {monitor.synth_error}")
             if monitor.goal_sets == 0 and now - prompt_time > 10.0:
