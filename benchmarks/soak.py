@@ -26,7 +26,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(5 + os.getpid() % 90))
@@ -39,7 +38,7 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
 from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
-from lgpf_sim.bringup import (PARAMETER_FILES, BringupError, GraphPlan, ProcessSet, config_dir,  # noqa: E402
+from lgpf_sim.bringup import (BringupError, GraphPlan, ProcessSet, config_dir, node_commands,  # noqa: E402
                               interrupt_on_signals, tail)
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
@@ -135,15 +134,12 @@ def main(argv=None) -> int:
     ns = p.parse_args(argv)
 
     cdir = config_dir()
-    files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
     plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, lockstep=ns.lockstep,
                      shield=ns.shield, assist=ns.assist)
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-soak-"))
     log_dir = ns.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
-    overrides = tmp / "soak_overrides.yaml"
-    overrides.write_text(yaml.safe_dump(plan.overrides(), sort_keys=False))
-    commands = plan.commands(files, overrides)
+    commands = node_commands(plan.nodes(cdir), log_dir)
     minutes = max(1, int(round(ns.minutes)))
     print(f"# soak: {ns.robots} robots, {minutes} simulated minute(s) at {ns.rate_factor:g}x real time, "
           f"a new prompt every simulated minute; checkpoint {ns.checkpoint or '(config/policy.yaml)'}; "

@@ -39,7 +39,7 @@ def flat(points):
 def policy(processes, actor, robot, name=None):
     return processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--ros-args", "-p", f"robot_id:={robot}",
                             "-p", "seed:=0",
-                            "-p", f"checkpoint:={actor}", "-r", f"__node:=policy_{robot}"],
+                            "-p", f"checkpoint:={actor}"],
                            name=name or f"policy_{robot}")
 
 

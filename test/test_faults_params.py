@@ -35,7 +35,7 @@ CASES = {
     "sim robots of the wrong type": (SIM + p(robots="banana"), "robots must be an integer, got 'banana'"),
     "bridge zero tick rate": (BRIDGE + p(tick_rate=0.0), "tick_rate must be > 0"),
     "synth unknown backend": (SYNTH + p(backend="gpt-17"), "backend must be one of"),
-    "synth K = 0": (SYNTH + p(robots=0), "robots must be >= 1, got 0"),
+    "synth K = -1": (SYNTH + p(robots=-1), "robots must be >= 0, got -1"),
     "synth negative radius": (SYNTH + p(radius=-0.15), "radius must be > 0"),
     "synth completion threshold above 1": (SYNTH + p(completion_threshold=5.0), "completion_threshold must be <= 1"),
     "synth negative hold time": (SYNTH + p(hold_time=-1.0), "hold_time must be >= 0"),

@@ -128,7 +128,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
     bridge = processes.start([PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args", "-p", "robots:=2"],
                              name="bridge_node")
     policy = processes.start([PYTHON, "-m", "lgpf_policy.policy_node", "--ros-args", "-p", "robot_id:=1",
-                              "-p", "seed:=0", "-p", f"checkpoint:={actor}", "-r", "__node:=policy_1"], name="policy_1")
+                              "-p", "seed:=0", "-p", f"checkpoint:={actor}"], name="policy_1")
     probe = Probe()
     try:
         [(ok, reason)] = set_parameters(probe, "bridge_node", mode="nonsense")
@@ -140,13 +140,13 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
         assert ok, reason
         [(ok, reason)] = set_parameters(probe, "bridge_node", robots=7)
         assert not ok and "robots" in reason
-        [(ok, reason)] = set_parameters(probe, "policy_1", robot_id=7)
+        [(ok, reason)] = set_parameters(probe, "/robot_1/policy", robot_id=7)
         assert not ok and "robot_id" in reason
-        [(ok, reason)] = set_parameters(probe, "policy_1", action="greedy")
+        [(ok, reason)] = set_parameters(probe, "/robot_1/policy", action="greedy")
         assert not ok and "action must be one of" in reason
-        [(ok, reason)] = set_parameters(probe, "policy_1", action="deterministic")
+        [(ok, reason)] = set_parameters(probe, "/robot_1/policy", action="deterministic")
         assert ok, reason
-        assert get_parameter(probe, "policy_1", "robot_id") == 1
+        assert get_parameter(probe, "/robot_1/policy", "robot_id") == 1
         assert bridge.poll() is None and policy.poll() is None
     finally:
         probe.close()
@@ -179,8 +179,8 @@ def test_lgpf_up_per_robot_survives_a_dead_policy_and_leaves_no_temp_folder(ros_
                          name="lgpf_up", env={"TMPDIR": str(tmp)})
     wait_for(lambda: "graph up" in processes.log(up) or up.poll() is not None, 90, message="lgpf-up's graph up")
     assert up.poll() is None, processes.log(up)
-    # robot 2's own policy process, found by the overrides file only this lgpf-up passes
-    found = subprocess.run(["pgrep", "-f", f"{logs}/lgpf_up_overrides.yaml.*robot_id:=2"],
+    # robot 2's own policy process, found by the parameter file only this lgpf-up writes
+    found = subprocess.run(["pgrep", "-f", f"{logs}/policy_2.params.yaml"],
                            capture_output=True, text=True)
     pids = [int(p) for p in found.stdout.split()]
     assert pids, "policy_2's process not found"
@@ -192,7 +192,7 @@ def test_lgpf_up_per_robot_survives_a_dead_policy_and_leaves_no_temp_folder(ros_
     assert "policy_2 exited" in log and "robot_2 holds still" in log
     assert "lgpf-up: formed" in log
     assert not list(tmp.glob("lgpf-up-*")), "lgpf-up left a temporary folder behind"
-    assert (logs / "policy_2.log").is_file() and (logs / "lgpf_up_overrides.yaml").is_file()
+    assert (logs / "policy_2.log").is_file() and (logs / "policy_2.params.yaml").is_file()
 
 
 def test_synth_parameter_sets_are_checked_and_taken_at_the_next_prompt(ros_domain, processes):

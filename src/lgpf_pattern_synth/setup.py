@@ -13,7 +13,6 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         # The workspace's parameter file, so the launch file finds it in an installed tree too.
-        ('share/' + package_name + '/config', glob('../../config/synth.yaml')),
     ],
     include_package_data=True,
     package_data={package_name: ['data/*', 'data/**/*']},

@@ -12,8 +12,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        # The workspace's shared parameter files travel with lgpf_sim so launch files find them.
-        ('share/' + package_name + '/config', glob('../../config/*.yaml')),
+        # The swarm's parameter files (config/ at the workspace root links to them), for every package's launch.
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
     include_package_data=True,
     package_data={package_name: ['data/*', 'data/**/*']},

@@ -1,4 +1,8 @@
-"""Starts synth_node with config/synth.yaml; `backend:=openai robots:=30 ...` override single values."""
+"""Starts synth_node with config/swarm.yaml and config/synth.yaml; `backend:=openai robots:=30 ...`
+override single values (an empty argument leaves the files' value).
+
+    ros2 launch lgpf_pattern_synth synth.launch.py backend:=openai base_url:=http://127.0.0.1:8080/v1
+"""
 import os
 
 from ament_index_python.packages import get_package_share_directory
@@ -7,34 +11,32 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-# launch argument -> how to read it; an empty argument leaves the parameter file's value.
-OVERRIDES = {"backend": str, "base_url": str, "model": str, "robots": int, "half_width": float,
+# launch argument -> how to read it
+OVERRIDES = {"backend": str, "base_url": str, "model": str, "llm_mode": str, "robots": int, "half_width": float,
              "radius": float, "completion_threshold": float, "hold_time": float}
 
 
-def _default_params_file():
-    installed = os.path.join(get_package_share_directory("lgpf_pattern_synth"), "config", "synth.yaml")
-    if os.path.exists(installed):
-        return installed
-    # A source checkout: the workspace's config/ folder.
-    here = os.path.dirname(os.path.realpath(__file__))
-    return os.path.normpath(os.path.join(here, "..", "..", "..", "config", "synth.yaml"))
-
-
 def _synth_node(context):
-    overrides = {}
+    overrides = {"use_sim_time": LaunchConfiguration("use_sim_time").perform(context).lower() == "true"}
     for name, kind in OVERRIDES.items():
         value = LaunchConfiguration(name).perform(context)
         if value != "":
-            overrides[name] = kind(value)
-    params_file = LaunchConfiguration("params_file").perform(context)
-    return [Node(package="lgpf_pattern_synth", executable="synth_node", name="synth_node",
-                 output="screen", parameters=[params_file, overrides])]
+            try:
+                overrides[name] = kind(value)
+            except ValueError:
+                raise RuntimeError(f"launch argument {name}:={value!r} is not a {kind.__name__}") from None
+    config_dir = LaunchConfiguration("config_dir").perform(context)
+    files = [os.path.join(config_dir, f) for f in ("swarm.yaml", "synth.yaml")]
+    ns = LaunchConfiguration("namespace").perform(context).strip("/")
+    return [Node(package="lgpf_pattern_synth", executable="synth_node", output="screen", namespace="/" + ns,
+                 parameters=[*files, overrides])]
 
 
 def generate_launch_description():
-    args = [DeclareLaunchArgument("params_file", default_value=_default_params_file(),
-                                  description="ros__parameters file for synth_node")]
-    args += [DeclareLaunchArgument(name, default_value="", description=f"{name} (empty: from params_file)")
+    args = [DeclareLaunchArgument("config_dir", default_value=os.path.join(
+                get_package_share_directory("lgpf_sim"), "config"), description="swarm.yaml and synth.yaml"),
+            DeclareLaunchArgument("namespace", default_value="", description="the swarm namespace"),
+            DeclareLaunchArgument("use_sim_time", default_value="false", description="true beside a simulator")]
+    args += [DeclareLaunchArgument(name, default_value="", description=f"{name} (empty: from the files)")
              for name in OVERRIDES]
     return LaunchDescription(args + [OpaqueFunction(function=_synth_node)])

@@ -40,7 +40,8 @@ def parameter_table():
         "structured": Param(d.structured, doc["structured"], choices=STRUCTURED_MODES, dynamic=True),
         "llm_mode": Param(d.llm_mode, doc["llm_mode"], choices=LLM_MODES, dynamic=True),
         "max_tokens": Param(0, "cap on the LLM reply in tokens; 0 = the server's default", low=0, dynamic=True),
-        "robots": Param(d.robots, "K: goals per shape, one per robot (config/swarm.yaml)", low=1, dynamic=True),
+        "robots": Param(0, "K: goals per shape, one per robot (config/swarm.yaml); 0 = the running swarm's, "
+                           "as the sim node or the bridge reports it on diagnostics", low=0, dynamic=True),
         "half_width": Param(d.half_width, doc["half_width"], **positive),
         "radius": Param(d.radius, doc["radius"], **positive),
         "completion_threshold": Param(0.95, "a chain moves on when /lgpf/completion stays >= this ...",
@@ -53,12 +54,14 @@ class SynthNode(Node):
     def __init__(self):
         super().__init__("synth_node")
         from lgpf_sim.node_params import declare_parameters
+        self.swarm_robots = 0   # K as the running sim node or bridge reports it
         self.parameters = declare_parameters(self, parameter_table(), self.apply_parameters)
         self.config()  # bad parameters fail here, at start-up, not at the first prompt
-        self.goals_pub = self.create_publisher(PoseArray, "/lgpf/goals", GOALS_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(String, "/lgpf/prompt", self.on_prompt, 10)
-        self.create_subscription(Float32, "/lgpf/completion", self.on_completion, 10)
+        self.goals_pub = self.create_publisher(PoseArray, "lgpf/goals", GOALS_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(String, "lgpf/prompt", self.on_prompt, 10)
+        self.create_subscription(Float32, "lgpf/completion", self.on_completion, 10)
+        self.create_subscription(DiagnosticArray, "diagnostics", self.on_swarm_diagnostics, 10)
         self.create_timer(1.0, self.publish_status)
         # LLM calls take seconds: they run on this worker, never on the executor's thread.
         self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="synth")
@@ -69,13 +72,27 @@ class SynthNode(Node):
         self.llm_wait = None
         self.goals_stamp = ""   # header stamp of the last goal set published, "sec.nanosec"   # the LLM request in flight (llm_listener), for the WARN in publish_status
 
-    def config(self, p=None):
-        """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense."""
+    def config(self, p=None, need_robots=False):
+        """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense.
+        K is the robots parameter, else the running swarm's; need_robots: ValueError when neither is known."""
         p = self.parameters if p is None else p
-        return SynthConfig(robots=p["robots"], half_width=p["half_width"], radius=p["radius"],
+        robots = p["robots"] or self.swarm_robots
+        if not robots and need_robots:
+            raise ValueError("K is not known: robots is 0 and no sim node or bridge has reported its robots on "
+                             "diagnostics yet; set -p robots:=K or give --params-file swarm.yaml")
+        return SynthConfig(robots=robots or 1, half_width=p["half_width"], radius=p["radius"],
                            backend=p["backend"], base_url=p["base_url"], model=p["model"],
                            api_key_env=p["api_key_env"], temperature=p["temperature"], timeout=p["timeout"],
                            structured=p["structured"], llm_mode=p["llm_mode"], max_tokens=p["max_tokens"] or None)
+
+    def on_swarm_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name in ("lgpf_sim", "lgpf_robot_bridge"):
+                robots = next((kv.value for kv in status.values if kv.key == "robots"), "")
+                if robots.isdigit() and int(robots) != self.swarm_robots:
+                    self.swarm_robots = int(robots)
+                    if not self.parameters["robots"]:
+                        self.get_logger().info(f"K = {self.swarm_robots}: the robots of {status.hardware_id}")
 
     def apply_parameters(self, changes):
         """A `ros2 param set` (lgpf_sim.node_params): taken at the next prompt, if SynthConfig accepts it."""
@@ -96,7 +113,7 @@ class SynthNode(Node):
     def synthesize(self, prompt, request):
         shown, client, cfg = shorten(prompt), None, None
         try:
-            cfg = self.config()
+            cfg = self.config(need_robots=True)
             if cfg.backend != "builtin":
                 client = llm_client(cfg, listener=self.llm_listener(cfg.base_url, cfg.timeout))
             goal_sets = synthesize_chain(prompt, cfg, client)

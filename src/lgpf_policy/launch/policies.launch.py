@@ -1,4 +1,5 @@
-"""K policy nodes on a ROS 2 host: one process per robot (the deployment default) or one container.
+"""K policy nodes on a ROS 2 host (/robot_<i>/policy): one process per robot (the deployment default)
+or one container process.
 
     ros2 launch lgpf_policy policies.launch.py robots:=10
     ros2 launch lgpf_policy policies.launch.py robots:=10 processes:=container checkpoint:=/path/actor.npz
@@ -6,36 +7,54 @@ Use with the sim node (lgpf_sim sim.launch.py) or with the bridge on real robots
 """
 import os
 
+import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from lgpf_sim.graph import NODE_FILES, SWARM_FILE
+
+ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
+    'robots': ('', 'K robots (default: swarm.yaml)'),
+    'processes': ('per-robot', 'per-robot | container'),
+    'checkpoint': ('', 'actor checkpoint name or .npz (default: policy.yaml)'),
+    'action': ('', 'sampled | deterministic (default: policy.yaml)'),
+    'seed': ('', 'sampled: robot i draws from seed + i (default: policy.yaml)'),
+    'use_sim_time': ('false', 'true when a simulator publishes the clock'),
+    'namespace': ('', 'the swarm namespace (policies at /<namespace>/robot_<i>/policy)'),
+    'config_dir': (os.path.join(get_package_share_directory('lgpf_sim'), 'config'), 'swarm.yaml and policy.yaml'),
+}
+
 
 def policies(context):
-    arg = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
-    robots = int(arg('robots'))
-    config_dir = arg('config_dir')
-    files = [os.path.join(config_dir, f) for f in ('swarm.yaml', 'policy.yaml')]
-    everyone = {'robots': robots, 'use_sim_time': arg('use_sim_time').lower() == 'true'}
-    if arg('checkpoint'):
-        everyone['checkpoint'] = arg('checkpoint')
-    if arg('processes') == 'container':
-        return [Node(package='lgpf_policy', executable='policy_container', name='policy_container',
-                     output='screen', parameters=[*files, everyone])]
-    if arg('processes') != 'per-robot':
-        raise RuntimeError(f"processes must be per-robot or container, got {arg('processes')!r}")
-    return [Node(package='lgpf_policy', executable='policy_node', name=f'policy_{i}', output='screen',
-                 parameters=[*files, everyone, {'robot_id': i}]) for i in range(robots)]
+    arg = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
+    files = [os.path.join(arg['config_dir'], f) for f in (SWARM_FILE, NODE_FILES['policy_node'])]
+    try:
+        if arg['robots']:
+            robots = int(arg['robots'])
+        else:
+            with open(files[0]) as f:
+                robots = int((yaml.safe_load(f) or {})['/**']['ros__parameters']['robots'])
+        values = {'robots': robots, 'use_sim_time': arg['use_sim_time'].lower() == 'true'}
+        if arg['seed']:
+            values['seed'] = int(arg['seed'])
+    except (ValueError, KeyError, OSError) as error:
+        raise RuntimeError(f'robots:={arg["robots"]!r} seed:={arg["seed"]!r}: {error}') from None
+    for name in ('checkpoint', 'action'):
+        if arg[name]:
+            values[name] = arg[name]
+    ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
+    if arg['processes'] == 'container':
+        return [Node(package='lgpf_policy', executable='policy_container', output='screen', namespace=ns or '/',
+                     parameters=[*files, values])]
+    if arg['processes'] != 'per-robot':
+        raise RuntimeError(f"processes must be per-robot or container, got {arg['processes']!r}")
+    return [Node(package='lgpf_policy', executable='policy_node', output='screen', namespace=f'{ns}/robot_{i}',
+                 parameters=[*files, values, {'robot_id': i}]) for i in range(robots)]
 
 
 def generate_launch_description():
-    return LaunchDescription([
-        DeclareLaunchArgument('robots', default_value='10'),
-        DeclareLaunchArgument('processes', default_value='per-robot', description='per-robot | container'),
-        DeclareLaunchArgument('checkpoint', default_value=''),
-        DeclareLaunchArgument('use_sim_time', default_value='false'),
-        DeclareLaunchArgument('config_dir', default_value=os.path.join(get_package_share_directory('lgpf_sim'), 'config')),
-        OpaqueFunction(function=policies),
-    ])
+    return LaunchDescription([DeclareLaunchArgument(name, default_value=default, description=text)
+                              for name, (default, text) in ARGUMENTS.items()] + [OpaqueFunction(function=policies)])

@@ -4,11 +4,11 @@
 hosts K policy nodes in one process and one executor, sharing one loaded actor (for simulation).
 No torch at run time: lgpf_policy.checkpoint.load_actor is numpy only.
 """
+import re
 import sys
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
@@ -56,10 +56,16 @@ def load_configured_actor(node: Node):
 class PolicyNode(Node):
     """One robot's decentralized policy."""
 
-    def __init__(self, actor=None, robot_id=None, **kwargs):
+    def __init__(self, actor=None, robot_id=None, namespace=None, name='policy', **kwargs):
+        """robot_id and namespace: where this node lives (robot_node_place; namespace None with a robot_id:
+        /robot_<robot_id>); both None: the command line's."""
         overrides = [] if robot_id is None else [Parameter('robot_id', value=int(robot_id))]
-        super().__init__('policy' if robot_id is None else f'policy_{robot_id}',
-                         parameter_overrides=overrides, **kwargs)
+        if namespace is None and robot_id is not None:
+            namespace = f'/robot_{int(robot_id)}'
+        # a node-local remap wins over the process-wide one, so K hosted nodes of one process each
+        # get their own full name (/robot_<i>/policy), whatever __ns or __node the process was given
+        cli = [] if namespace is None else ['--ros-args', '-r', f'__ns:={namespace}', '-r', f'__node:={name}']
+        super().__init__(name, parameter_overrides=overrides, cli_args=cli, **kwargs)
         self.parameters = declare_parameters(self, {
             'robot_id': Param(-1, 'this robot: robot_<robot_id> (>= 0)', low=-1),
             'action': Param('sampled', 'sampled (the Gumbel-softmax policy as trained) or deterministic (softmax)',
@@ -73,15 +79,14 @@ class PolicyNode(Node):
             raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3)')
         self.set_action(self.parameters['action'], self.parameters['seed'])
         self.actor = actor if actor is not None else load_configured_actor(self)
-        ns = f'/robot_{self.robot_id}'
-        self.pub = self.create_publisher(TwistStamped, ns + '/velocity_offset', BEST_EFFORT)
-        self.create_subscription(Float32MultiArray, ns + '/observation', self.on_observation, BEST_EFFORT)
+        self.pub = self.create_publisher(TwistStamped, 'velocity_offset', BEST_EFFORT)
+        self.create_subscription(Float32MultiArray, 'observation', self.on_observation, BEST_EFFORT)
         self.answered = 0
         self.rejected = 0
         self.inference_s = 0.0
         self.last_error = ''
         if actor is None:  # a stand-alone node reports its own health
-            self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+            self.diag_pub = self.create_publisher(DiagnosticArray, swarm_topic(self, 'diagnostics'), RELIABLE)
             self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics)
             self.get_logger().info(f'robot_{self.robot_id}: {self.actor}')
 
@@ -117,7 +122,8 @@ class PolicyNode(Node):
         self.answered += 1
 
     def status(self) -> DiagnosticStatus:
-        status = DiagnosticStatus(name=f'lgpf_policy robot_{self.robot_id}', hardware_id=self.get_name())
+        status = DiagnosticStatus(name=f'lgpf_policy robot_{self.robot_id}',
+                                  hardware_id=self.get_fully_qualified_name())
         status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
         status.message = self.last_error or f"answering with {self.actor.spec.get('name', 'actor')}"
         mean_ms = 1e3 * self.inference_s / max(self.answered, 1)
@@ -149,7 +155,7 @@ class PolicyContainer(Node):
                              f'robot_ids={self.parameters["robot_ids"]}')
         self.actor = load_configured_actor(self)
         self.policies = []
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
         self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics)
         self.get_logger().info(f'hosting {len(self.robot_ids)} policy nodes with {self.actor}')
 
@@ -159,14 +165,56 @@ class PolicyContainer(Node):
         self.diag_pub.publish(msg)
 
 
+def swarm_topic(node: Node, name: str) -> str:
+    """A swarm-level topic for a node in a robot namespace: <swarm namespace>/<name>, where the swarm
+    namespace is the node's without its last robot_<i> part (/swarm_a/robot_3 -> /swarm_a/diagnostics)."""
+    ns = node.get_namespace()
+    if re.fullmatch(r'robot_\d+', ns.rsplit('/', 1)[-1]):
+        ns = ns.rsplit('/', 1)[0]
+    return f"{ns.rstrip('/')}/{name}"
+
+
+def robot_node_place(namespace: str, robot_id: int) -> tuple[int, str]:
+    """(robot_id, namespace) of a robot's node from the namespace it was started in and its robot_id
+    parameter (-1: unset): `-r __ns:=/robot_3` implies robot 3, `-p robot_id:=3` implies /robot_3 (under the
+    given namespace, e.g. /swarm_a/robot_3). ValueError when neither is given or they disagree."""
+    last = namespace.rsplit('/', 1)[-1]
+    match = re.fullmatch(r'robot_(\d+)', last)
+    if match:
+        implied = int(match.group(1))
+        if robot_id >= 0 and robot_id != implied:
+            raise ValueError(f'robot_id {robot_id} disagrees with the namespace {namespace} (robot {implied})')
+        return implied, namespace
+    if robot_id < 0:
+        raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3, or the '
+                         'namespace: -r __ns:=/robot_3)')
+    return robot_id, f"{namespace.rstrip('/')}/robot_{robot_id}"
+
+
+def _policy_node():
+    # where the command line puts this node, read by a short-lived node before the real one is built
+    # (a node's namespace is fixed when it is created)
+    probe = Node('policy', start_parameter_services=False, automatically_declare_parameters_from_overrides=True)
+    try:
+        name, namespace = probe.get_name(), probe.get_namespace()
+        robot_id = probe.get_parameter('robot_id').value if probe.has_parameter('robot_id') else -1
+    finally:
+        probe.destroy_node()
+    if isinstance(robot_id, bool) or not isinstance(robot_id, int):
+        raise ValueError(f'robot_id must be an integer, got {robot_id!r}')
+    robot_id, namespace = robot_node_place(namespace, robot_id)
+    return PolicyNode(robot_id=robot_id, namespace=namespace, name=name)
+
+
 def main(args=None):
-    run_nodes('policy_node', lambda: [PolicyNode()], start_up_errors=(CheckpointError,), args=args)
+    run_nodes('policy_node', lambda: [_policy_node()], start_up_errors=(CheckpointError,), args=args)
 
 
 def _container_nodes():
     container = PolicyContainer()
+    ns = container.get_namespace().rstrip('/')
     # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
-    container.policies = [PolicyNode(container.actor, i, start_parameter_services=False)
+    container.policies = [PolicyNode(container.actor, i, namespace=f'{ns}/robot_{i}', start_parameter_services=False)
                           for i in container.robot_ids]
     return [container, *container.policies]
 

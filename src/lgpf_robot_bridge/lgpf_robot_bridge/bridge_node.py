@@ -61,15 +61,15 @@ class BridgeNode(Node):
 
         self.target_pubs, self.cmd_pubs, self.obs_pubs = {}, {}, []
         for i in range(cfg.robots):
-            ns = f'/robot_{i}'
+            ns = f'robot_{i}'
             self.create_subscription(PoseStamped, ns + '/pose', lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
             self.create_subscription(TwistStamped, ns + '/velocity_offset',
                                      lambda m, i=i: self.on_offset(i, m), BEST_EFFORT)
             self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
         self.create_command_publishers(cfg.mode)
-        self.create_subscription(PoseArray, '/lgpf/goals', self.on_goals, LATCHED)
-        self.completion_pub = self.create_publisher(Float32, '/lgpf/completion', RELIABLE)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
+        self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
         self.create_timer(1.0 / p['control_rate'], self.on_control)
         self.create_timer(1.0 / p['tick_rate'], self.on_tick)
         self.create_timer(p['diagnostics_period'], self.on_diagnostics)
@@ -81,7 +81,7 @@ class BridgeNode(Node):
                              else (self.cmd_pubs, TwistStamped, 'cmd_vel'))
         for i in range(self.core.cfg.robots):
             if i not in pubs:
-                pubs[i] = self.create_publisher(kind, f'/robot_{i}/{topic}', RELIABLE)
+                pubs[i] = self.create_publisher(kind, f'robot_{i}/{topic}', RELIABLE)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` (node_params): the core takes the new BridgeConfig, or ValueError says why not."""

@@ -1,65 +1,76 @@
 """The whole simulated LGPF graph on a ROS 2 host: synth node, sim node, policy nodes, and (with
-dynamics:=diff_drive) the robot bridge. The same executables and parameter files as `lgpf-up`.
+dynamics:=diff_drive) the robot bridge, as lgpf_sim.graph.GraphPlan describes it (lgpf-up starts the
+same processes with the same parameters).
 
     ros2 launch lgpf_sim sim.launch.py robots:=20
     ros2 launch lgpf_sim sim.launch.py robots:=10 dynamics:=diff_drive processes:=per-robot rate_factor:=2.0
+    ros2 launch lgpf_sim sim.launch.py namespace:=swarm_a      # a second swarm beside the first
     ros2 topic pub --once /lgpf/prompt std_msgs/String "data: 'the letter R, then a heart'"
 """
 import os
 
+import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-PARAMETER_FILES = ('swarm.yaml', 'synth.yaml', 'sim.yaml', 'policy.yaml', 'bridge.yaml')
+from lgpf_sim.graph import SWARM_FILE, GraphPlan
+
+ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
+    'robots': ('', 'K robots (default: robots in config_dir/swarm.yaml)'),
+    'dynamics': ('holonomic', 'holonomic (MPE robots) | diff_drive (robots behind the bridge)'),
+    'processes': ('container', 'container (K policy nodes in one process) | per-robot (one process each)'),
+    'mode': ('target_position', 'diff_drive: the bridge sends target_position | cmd_vel'),
+    'rate_factor': ('', 'simulated s per wall s (default: sim.yaml)'),
+    'checkpoint': ('', 'actor checkpoint name or .npz (default: policy.yaml)'),
+    'action': ('', 'sampled | deterministic (default: policy.yaml)'),
+    'seed': ('', 'sampled policies: robot i draws from seed + i (default: policy.yaml)'),
+    'shield': ('false', 'collision shield on the sim node (holonomic) or the bridge (diff_drive)'),
+    'assist': ('', 'finishing assist patience in s on the sim node or the bridge ("" = off)'),
+    'namespace': ('', 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)'),
+    'config_dir': (os.path.join(get_package_share_directory('lgpf_sim'), 'config'),
+                   'directory of swarm.yaml, sim.yaml, synth.yaml, policy.yaml, bridge.yaml'),
+}
 
 
-def parameter_files(config_dir):
-    return [os.path.join(config_dir, f) for f in PARAMETER_FILES if os.path.isfile(os.path.join(config_dir, f))]
+def _number(kind, name, text):
+    try:
+        return kind(text)
+    except ValueError:
+        raise RuntimeError(f'launch argument {name}:={text!r} is not a {kind.__name__}') from None
 
 
 def graph(context):
-    arg = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
-    robots = int(arg('robots'))
-    dynamics, processes = arg('dynamics'), arg('processes')
-    if dynamics not in ('holonomic', 'diff_drive'):
-        raise RuntimeError(f"dynamics must be holonomic or diff_drive, got {dynamics!r}")
-    if processes not in ('container', 'per-robot'):
-        raise RuntimeError(f"processes must be container or per-robot, got {processes!r}")
-    files = parameter_files(arg('config_dir'))
-    everyone = {'robots': robots}
-    if arg('checkpoint'):
-        everyone['checkpoint'] = arg('checkpoint')
-    sim_time = {'use_sim_time': True}    # the sim node publishes /clock
-    nodes = [
-        Node(package='lgpf_pattern_synth', executable='synth_node', name='synth_node', output='screen',
-             parameters=[*files, everyone, sim_time]),
-        Node(package='lgpf_sim', executable='sim_node', name='sim_node', output='screen',
-             parameters=[*files, everyone, {'dynamics': dynamics, 'rate_factor': float(arg('rate_factor'))}]),
-    ]
-    if processes == 'container':
-        nodes.append(Node(package='lgpf_policy', executable='policy_container', name='policy_container',
-                          output='screen', parameters=[*files, everyone]))
-    else:
-        nodes += [Node(package='lgpf_policy', executable='policy_node', name=f'policy_{i}', output='screen',
-                       parameters=[*files, everyone, {'robot_id': i}]) for i in range(robots)]
-    if dynamics == 'diff_drive':
-        nodes.append(Node(package='lgpf_robot_bridge', executable='bridge_node', name='bridge_node',
-                          output='screen', parameters=[*files, everyone, sim_time]))
-    return nodes
+    arg = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
+    config_dir = arg['config_dir']
+    if not os.path.isfile(os.path.join(config_dir, SWARM_FILE)):
+        raise RuntimeError(f'config_dir:={config_dir}: no {SWARM_FILE} there')
+    with open(os.path.join(config_dir, SWARM_FILE)) as f:
+        swarm = (yaml.safe_load(f) or {}).get('/**', {}).get('ros__parameters', {})
+    if arg['shield'].lower() not in ('true', 'false'):
+        raise RuntimeError(f"launch argument shield:={arg['shield']!r} must be true or false")
+    try:
+        plan = GraphPlan(
+            robots=_number(int, 'robots', arg['robots']) if arg['robots'] else int(swarm.get('robots', 10)),
+            dynamics=arg['dynamics'], processes=arg['processes'], bridge_mode=arg['mode'],
+            rate_factor=_number(float, 'rate_factor', arg['rate_factor']) if arg['rate_factor'] else None,
+            checkpoint=arg['checkpoint'] or None, action=arg['action'] or None,
+            seed=_number(int, 'seed', arg['seed']) if arg['seed'] else None,
+            shield=arg['shield'].lower() == 'true',
+            assist=_number(float, 'assist', arg['assist']) if arg['assist'] else None)
+    except ValueError as error:
+        raise RuntimeError(str(error)) from None
+    graph_ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
+    # nodes on sim time follow this graph's clock (<namespace>/clock), not another swarm's
+    remaps = [('/clock', f'{graph_ns}/clock')] if graph_ns else []
+    return [Node(package=n.package, executable=n.executable, output='screen',
+                 namespace=f'{graph_ns}/{n.namespace}'.rstrip('/') or '/',
+                 parameters=[*map(str, n.files), n.parameters], remappings=remaps)
+            for n in plan.nodes(config_dir)]
 
 
 def generate_launch_description():
-    return LaunchDescription([
-        DeclareLaunchArgument('robots', default_value='10', description='K robots'),
-        DeclareLaunchArgument('dynamics', default_value='holonomic', description='holonomic | diff_drive'),
-        DeclareLaunchArgument('processes', default_value='container',
-                              description='container (K policy nodes in one process) | per-robot'),
-        DeclareLaunchArgument('rate_factor', default_value='1.0', description='simulated s per wall s'),
-        DeclareLaunchArgument('checkpoint', default_value='', description='actor checkpoint name or .npz'),
-        DeclareLaunchArgument('config_dir', default_value=os.path.join(get_package_share_directory('lgpf_sim'), 'config'),
-                              description='directory of swarm.yaml, sim.yaml, ...'),
-        OpaqueFunction(function=graph),
-    ])
+    return LaunchDescription([DeclareLaunchArgument(name, default_value=default, description=text)
+                              for name, (default, text) in ARGUMENTS.items()] + [OpaqueFunction(function=graph)])

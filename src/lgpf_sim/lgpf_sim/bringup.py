@@ -19,18 +19,18 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from lgpf_sim.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan
 from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-REPO_CONFIG = PACKAGE_DIR.parents[2] / "config"     # the workspace's config/ (source checkout)
+REPO_CONFIG = PACKAGE_DIR.parent / "config"     # the package's parameter files (source checkout)
 REPO_INSTALL = PACKAGE_DIR.parents[2] / "install"
-PARAMETER_FILES = ("swarm.yaml", "synth.yaml", "sim.yaml", "policy.yaml", "bridge.yaml")
 
 # executable -> (package, python -m module [, extra argument]) for hosts without the install tree
 EXECUTABLES = {
@@ -69,13 +69,13 @@ def config_dir(explicit: str | None = None) -> Path:
     raise BringupError(f"no swarm.yaml in {', '.join(map(str, candidates))}; pass --config-dir")
 
 
-def read_parameters(path: Path, node: str) -> dict:
-    """ros__parameters of one node from a parameter file ('/**' merged under the node's own)."""
+def read_parameters(path: Path) -> dict:
+    """The `/**` ros__parameters of a parameter file ({} when the file is absent)."""
+    if not path.is_file():
+        return {}
     with open(path) as f:
         data = yaml.safe_load(f) or {}
-    merged = dict((data.get("/**") or {}).get("ros__parameters") or {})
-    merged.update((data.get(node) or {}).get("ros__parameters") or {})
-    return merged
+    return dict((data.get("/**") or {}).get("ros__parameters") or {})
 
 
 def executable(name: str) -> list[str]:
@@ -95,71 +95,31 @@ def executable(name: str) -> list[str]:
     return [sys.executable, "-m", *module]
 
 
-@dataclass
-class GraphPlan:
-    robots: int
-    dynamics: str = "holonomic"
-    processes: str = "container"
-    rate_factor: float | None = None
-    checkpoint: str | None = None
-    completion_threshold: float = 0.95
-    hold_time: float = 1.0
-    sim_overrides: dict = field(default_factory=dict)
-    bridge_mode: str = "target_position"
-    lockstep: bool = False
-    action: str | None = None
-    seed: int | None = None
-    """Sampled policies: robot i draws from seed + i (None: config/policy.yaml)."""
-    shield: bool = False
-    assist: float | None = None
-    """Finishing assist patience in seconds (None: off), on the sim node or, diff-drive, the bridge."""
+def nested(parameters: dict) -> dict:
+    """{'diff_drive.substep': 0.02} -> {'diff_drive': {'substep': 0.02}} (the parameter-file layout)."""
+    out: dict = {}
+    for name, value in parameters.items():
+        *path, last = name.split(".")
+        d = out
+        for part in path:
+            d = d.setdefault(part, {})
+        d[last] = value
+    return out
 
-    def overrides(self) -> dict:
-        """The parameters lgpf-up sets on top of the files (as one more, last, parameter file)."""
-        everyone = {"robots": self.robots}
-        if self.checkpoint:
-            everyone["checkpoint"] = self.checkpoint
-        if self.action:
-            everyone["action"] = self.action
-        if self.seed is not None:
-            everyone["seed"] = self.seed
-        sim = {"robots": self.robots, "dynamics": self.dynamics, "diff_drive": {"drive_input": self.bridge_mode},
-               **self.sim_overrides}
-        if self.rate_factor is not None:
-            sim["rate_factor"] = float(self.rate_factor)
-        if self.lockstep:
-            sim["lockstep"] = True
-        # the shield and the assist act where the velocity offsets are turned into motion
-        safety = {**({"shield": True} if self.shield else {}),
-                  **({"assist": True, "assist_patience": float(self.assist)} if self.assist is not None else {})}
-        bridge = {"robots": self.robots, "mode": self.bridge_mode, "use_sim_time": True}
-        (bridge if self.dynamics == "diff_drive" else sim).update(safety)
-        # the sim node publishes /clock: chain hold times and bridge halts run on simulated time
-        synth = {"robots": self.robots, "completion_threshold": float(self.completion_threshold),
-                 "hold_time": float(self.hold_time), "use_sim_time": True}
-        return {"/**": {"ros__parameters": everyone},
-                "sim_node": {"ros__parameters": sim},
-                "synth_node": {"ros__parameters": synth},
-                "bridge_node": {"ros__parameters": bridge}}
 
-    def commands(self, files: list[Path], overrides_file: Path) -> list[tuple[str, list[str]]]:
-        """(name, argv) of every process of the graph."""
-        params = []
-        for f in [*files, overrides_file]:
-            params += ["--params-file", str(f)]
-
-        def node(exe, *extra):
-            return executable(exe) + ["--ros-args", *params, *extra]
-
-        cmds = [("synth_node", node("synth_node")), ("sim_node", node("sim_node"))]
-        if self.processes == "container":
-            cmds.append(("policy_container", node("policy_container")))
-        else:
-            cmds += [(f"policy_{i}", node("policy_node", "-r", f"__node:=policy_{i}", "-p", f"robot_id:={i}"))
-                     for i in range(self.robots)]
-        if self.dynamics == "diff_drive":
-            cmds.append(("bridge_node", node("bridge_node")))
-        return cmds
+def node_commands(nodes: list[GraphNode], log_dir: Path) -> list[tuple[str, list[str]]]:
+    """(label, argv) of each node process: its files, then its values in <log_dir>/<label>.params.yaml."""
+    cmds = []
+    for node in nodes:
+        values = log_dir / f"{node.label}.params.yaml"
+        values.write_text(yaml.safe_dump({"/**": {"ros__parameters": nested(node.parameters)}}, sort_keys=False))
+        argv = executable(node.executable) + ["--ros-args"]
+        if node.namespace:
+            argv += ["-r", f"__ns:=/{node.namespace}"]
+        for f in [*node.files, values]:
+            argv += ["--params-file", str(f)]
+        cmds.append((node.label, argv))
+    return cmds
 
 
 def interrupt_on_signals() -> None:
@@ -441,7 +401,7 @@ class GraphMonitor:
         missing = []
         if self.prompt_pub.get_subscription_count() < 1:
             missing.append("synth node (/lgpf/prompt)")
-        names = set(n.get_node_names())
+        names = {f"{ns.rstrip('/')}/{name}" for name, ns in n.get_node_names_and_namespaces()}
         for name in self.required_nodes:
             if name not in names:
                 missing.append(name)
@@ -548,10 +508,9 @@ def main(argv=None) -> int:
     except BringupError as e:
         print(f"lgpf-up: {e}", file=sys.stderr)
         return 2
-    files = [cdir / f for f in PARAMETER_FILES if (cdir / f).is_file()]
-    swarm = read_parameters(cdir / "swarm.yaml", "sim_node")
-    synth = read_parameters(cdir / "synth.yaml", "synth_node") if (cdir / "synth.yaml").is_file() else {}
-    sim = read_parameters(cdir / "sim.yaml", "sim_node") if (cdir / "sim.yaml").is_file() else {}
+    swarm = read_parameters(cdir / SWARM_FILE)
+    synth = read_parameters(cdir / NODE_FILES["synth_node"])
+    sim = read_parameters(cdir / NODE_FILES["sim_node"])
     robots = args.robots or int(swarm.get("robots", 10))
     dt, radius, half_width = float(swarm.get("dt", 0.1)), float(swarm.get("radius", 0.15)), float(swarm.get("half_width", 3.0))
     threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
@@ -565,16 +524,14 @@ def main(argv=None) -> int:
     tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
-    overrides = log_dir / "lgpf_up_overrides.yaml"
-    overrides.write_text(yaml.safe_dump(plan.overrides(), sort_keys=False))
-    commands = plan.commands(files, overrides)
+    commands = node_commands(plan.nodes(cdir), log_dir)
     print(f"lgpf-up: {robots} robots, {args.dynamics}, policies in "
           f"{'one container' if args.processes == 'container' else f'{robots} processes'}, "
           f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
           f"formed at completion >= {threshold:g} for {hold:g} s"
           f"{'; shield on' if args.shield else ''}"
           f"{f'; assist after {args.assist:g} s' if args.assist is not None else ''}", flush=True)
-    print(f"lgpf-up: parameters from {cdir} and {overrides}, node logs in {log_dir}", flush=True)
+    print(f"lgpf-up: parameters from {cdir} and <node>.params.yaml, node logs in {log_dir}", flush=True)
 
     import rclpy
     procs = ProcessSet(log_dir, env)
@@ -590,8 +547,7 @@ def main(argv=None) -> int:
     try:
         for name, argv_ in commands:
             procs.start(name, argv_)
-        monitor = GraphMonitor(robots, recorder, labels,
-                               ["sim_node", "synth_node"] + (["bridge_node"] if args.dynamics == "diff_drive" else []))
+        monitor = GraphMonitor(robots, recorder, labels, plan.required_nodes())
         deadline = None if args.timeout is None else t_start + args.timeout
         startup = args.startup_timeout or 30.0 + 0.5 * len(commands)
         startup_deadline = time.monotonic() + startup

@@ -10,7 +10,6 @@ import array
 import math
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, TwistStamped
@@ -111,7 +110,7 @@ class SimNode(Node):
 
         self.pose_pubs, self.obs_pubs = [], []
         for i in range(robots):
-            ns = f'/robot_{i}'
+            ns = f'robot_{i}'
             self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
             if holonomic:
                 self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
@@ -125,11 +124,11 @@ class SimNode(Node):
                 self.create_subscription(TwistStamped, ns + '/cmd_vel',
                                          lambda m, i=i: self.world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
                                          RELIABLE)
-        self.create_subscription(PoseArray, '/lgpf/goals', self.on_goals, LATCHED)
-        self.completion_pub = self.create_publisher(Float32, '/lgpf/completion', RELIABLE) if holonomic else None
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', RELIABLE)
-        self.marker_pub = self.create_publisher(MarkerArray, '/lgpf/markers', RELIABLE)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
+        self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE) if holonomic else None
+        self.clock_pub = self.create_publisher(ClockMsg, 'clock', RELIABLE)
+        self.marker_pub = self.create_publisher(MarkerArray, 'lgpf/markers', RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         # lockstep (holonomic): a step waits for every robot's answer to the last observation, at most

@@ -1,0 +1,7 @@
+# The policy nodes (lgpf_policy policy_node / policy_container). Only policy nodes declare these
+# names, so they are given to every node. World and swarm: config/swarm.yaml.
+/**:
+  ros__parameters:
+    checkpoint: ''            # a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor trained nearest to `robots`
+    action: sampled           # sampled (the Gumbel-softmax policy as trained, as lgpf-eval) | deterministic (softmax)
+    seed: -1                  # sampled: robot i draws from seed + i; -1 = fresh entropy

@@ -1,0 +1,20 @@
+# The swarm and its world, described once for every node (Crazyswarm2 style: one file is the swarm).
+# Each node reads the names it declares: sim node, bridge, policy nodes and synth node alike, so the
+# simulator and the real-robot bridge see the same robots and the same arena.
+# lgpf-up --robots K overrides `robots`; any entry can be overridden with --ros-args -p name:=value.
+/**:
+  ros__parameters:
+    robots: 10              # robot_0 .. robot_<robots-1>; topics /robot_<i>/...
+    half_width: 3.0         # square arena [-3, 3]^2, frame `world`, x right, y up
+    radius: 0.15            # robot radius R (collision: closer than 2R)
+    k_nearest: 5            # observation: the 5 nearest goals and 5 nearest other robots
+    dt: 0.1                 # MPE step (seconds of simulated time)
+    damping: 0.25
+    mass: 1.0
+    sensitivity: 5.0        # force per unit of velocity offset
+    contact_force: false
+    frame_id: world
+    # Start positions of the simulated robots: Poisson-disc at 2.1 R from this seed, unless
+    # start_positions lists 2 x robots numbers [x0, y0, x1, y1, ...].
+    start_seed: 0
+    # start_positions: [-1.0, 0.0, 1.0, 0.0]

@@ -1,0 +1,110 @@
+"""The simulated LGPF graph described once (ROS-free): which node processes run, their names and
+namespaces, their parameter files and the values set on top. `lgpf-up` turns it into command lines,
+`ros2 launch lgpf_sim sim.launch.py` into launch_ros Node actions, so the two cannot drift.
+
+Every parameter file holds one `/**` section and each node is given the swarm file and its own file,
+then the values set here: within `/**` the later file wins and `-p name:=value` wins over all files.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SWARM_FILE = "swarm.yaml"
+NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
+              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml"}
+PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
+            "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge"}
+DYNAMICS = ("holonomic", "diff_drive")
+PROCESSES = ("container", "per-robot")
+BRIDGE_MODES = ("target_position", "cmd_vel")
+
+
+@dataclass
+class GraphNode:
+    """One process of the graph."""
+    label: str
+    """Unique within the graph (log file names): synth_node, sim_node, policy_3, policy_container, ..."""
+    executable: str
+    namespace: str
+    """Relative to the graph's namespace: '' (swarm level) or 'robot_<i>'."""
+    files: list[Path]
+    parameters: dict
+
+    @property
+    def package(self) -> str:
+        return PACKAGES[self.executable]
+
+
+@dataclass
+class GraphPlan:
+    robots: int
+    dynamics: str = "holonomic"
+    processes: str = "container"
+    rate_factor: float | None = None
+    checkpoint: str | None = None
+    completion_threshold: float | None = None
+    hold_time: float | None = None
+    sim_overrides: dict = field(default_factory=dict)
+    bridge_mode: str = "target_position"
+    lockstep: bool = False
+    action: str | None = None
+    seed: int | None = None
+    """Sampled policies: robot i draws from seed + i (None: the parameter file's)."""
+    shield: bool = False
+    assist: float | None = None
+    """Finishing assist patience in seconds (None: off), on the sim node or, diff-drive, the bridge."""
+
+    def __post_init__(self):
+        if not (isinstance(self.robots, int) and self.robots >= 1):
+            raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
+        for name, value, allowed in (("dynamics", self.dynamics, DYNAMICS), ("processes", self.processes, PROCESSES),
+                                     ("bridge_mode", self.bridge_mode, BRIDGE_MODES)):
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+
+    def nodes(self, config_dir: Path) -> list[GraphNode]:
+        """Every process of the graph, with the parameter files of config_dir it reads."""
+        config_dir = Path(config_dir)
+
+        def files(executable):
+            return [p for p in (config_dir / SWARM_FILE, config_dir / NODE_FILES[executable]) if p.is_file()]
+
+        robots = {"robots": self.robots}
+        policy = dict(robots)
+        for name, value in (("checkpoint", self.checkpoint), ("action", self.action), ("seed", self.seed)):
+            if value not in (None, ""):
+                policy[name] = value
+        sim = {**robots, "dynamics": self.dynamics, "diff_drive.drive_input": self.bridge_mode, **self.sim_overrides}
+        if self.rate_factor is not None:
+            sim["rate_factor"] = float(self.rate_factor)
+        if self.lockstep:
+            sim["lockstep"] = True
+        # the shield and the assist act where the velocity offsets are turned into motion
+        safety = {**({"shield": True} if self.shield else {}),
+                  **({"assist": True, "assist_patience": float(self.assist)} if self.assist is not None else {})}
+        bridge = {**robots, "mode": self.bridge_mode, "use_sim_time": True}
+        (bridge if self.dynamics == "diff_drive" else sim).update(safety)
+        # the sim node publishes the clock: chain hold times and bridge halts run on simulated time
+        synth = {**robots, "use_sim_time": True}
+        if self.completion_threshold is not None:
+            synth["completion_threshold"] = float(self.completion_threshold)
+        if self.hold_time is not None:
+            synth["hold_time"] = float(self.hold_time)
+
+        out = [GraphNode("synth_node", "synth_node", "", files("synth_node"), synth),
+               GraphNode("sim_node", "sim_node", "", files("sim_node"), sim)]
+        if self.processes == "container":
+            out.append(GraphNode("policy_container", "policy_container", "", files("policy_container"), policy))
+        else:
+            out += [GraphNode(f"policy_{i}", "policy_node", f"robot_{i}", files("policy_node"),
+                              {**policy, "robot_id": i}) for i in range(self.robots)]
+        if self.dynamics == "diff_drive":
+            out.append(GraphNode("bridge_node", "bridge_node", "", files("bridge_node"), bridge))
+        return out
+
+    def required_nodes(self) -> list[str]:
+        """Full names (no graph namespace) of the nodes a running graph must show."""
+        names = ["/synth_node", "/sim_node"] + (["/bridge_node"] if self.dynamics == "diff_drive" else [])
+        names += [f"/robot_{i}/policy" for i in range(self.robots)]
+        return names
