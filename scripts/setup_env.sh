@@ -27,5 +27,10 @@ if [ ! -f .venv/.lgpf-editable ]; then
   pip install -q --no-deps --no-build-isolation -e src/lgpf_pattern_synth -e src/lgpf_sim -e src/lgpf_policy -e src/lgpf_robot_bridge >/dev/null 2>&1
   touch .venv/.lgpf-editable
 fi
+# The ROS 2 CLI (ros2 launch/run/topic/param) where this workplace ships it beside the checkout: the
+# tests of the README's ROS-host commands use it (test/test_ros_cli.py skips without it).
+if [ -x ../shared/ros2cli/install.sh ] && [ ! -f .venv/opt/ros2cli/setup.bash ]; then
+  ../shared/ros2cli/install.sh >/dev/null
+fi
 export AMENT_PREFIX_PATH="$VIRTUAL_ENV"
 colcon build --symlink-install --event-handlers console_direct- >/dev/null 2>build.log || { cat build.log; exit 1; }
