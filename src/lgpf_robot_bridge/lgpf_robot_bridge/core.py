@@ -65,9 +65,14 @@ class BridgeConfig:
     models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
     robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
     are stale count as obstacles that do not move."""
-    assist: bool = False
+    assist: bool = True
     """Pass each offset through lgpf_sim.assist.FinishingAssist over the tracked robots (before the
-    shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal."""
+    shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal; the
+    others' offsets pass unchanged. On by default behind the bridge: the policy, trained on holonomic
+    MPE robots, leaves a differential-drive robot that ends up inside a K = 10 circle wandering there
+    (about 20 mm per 0.1 s step back and forth, under 1 cm net in 10 s, while an MPE robot from the
+    same state reaches the free goal in about 5 s), so without it 5 (target_position) and 6 (cmd_vel)
+    of 10 circles formed within 60 s (benchmarks/results/bench_diff_drive.txt)."""
     assist_patience: float = 10.0
 
     def __post_init__(self):
