@@ -23,9 +23,12 @@ if [ ! -f "$llm_stamp" ]; then
   touch "$llm_stamp"
 fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
-if [ ! -f .venv/.lgpf-editable ]; then
-  pip install -q --no-deps --no-build-isolation -e src/lgpf_pattern_synth -e src/lgpf_sim -e src/lgpf_policy -e src/lgpf_robot_bridge >/dev/null 2>&1
-  touch .venv/.lgpf-editable
+packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
+editable_stamp=.venv/.lgpf-editable-$(echo "$packages" | sha1sum | cut -c1-12)
+if [ ! -f "$editable_stamp" ]; then
+  # shellcheck disable=SC2086
+  pip install -q --no-deps --no-build-isolation $(printf -- '-e %s ' $packages) >/dev/null 2>&1
+  touch "$editable_stamp"
 fi
 # The ROS 2 CLI (ros2 launch/run/topic/param) where this workplace ships it beside the checkout: the
 # tests of the README's ROS-host commands use it (test/test_ros_cli.py skips without it).

@@ -103,10 +103,12 @@ def test_any_prompt_gives_valid_goal_sets_or_a_typed_error(prompt):
 
 # ---- sim node ---------------------------------------------------------------------------------------
 def safety_on(on):
-    """Parameter overrides that put the shield and the finishing assist (no patience) in the path."""
+    """Parameter overrides that put the shield and the finishing assist (no patience) in the path, or
+    take both out (the bridge's assist is on by default)."""
     from rclpy.parameter import Parameter
-    return [Parameter("shield", value=True), Parameter("assist", value=True),
-            Parameter("assist_patience", value=0.0)] if on else []
+    return ([Parameter("shield", value=True), Parameter("assist", value=True),
+             Parameter("assist_patience", value=0.0)] if on
+            else [Parameter("shield", value=False), Parameter("assist", value=False)])
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["plain", "shield+assist"])

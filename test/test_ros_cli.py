@@ -72,6 +72,17 @@ def param(cli_env, node, name):
     return result[1].strip().split("value is: ")[-1]
 
 
+def param_set(cli_env, node, name, value):
+    """`ros2 param set` (retried while discovery of the node's services is still under way): its output."""
+    result = []
+
+    def answered():
+        result[:] = [ros2(cli_env, "param", "set", "--no-daemon", "--spin-time", "2", node, name, value)[1]]
+        return "Node not found" not in result[0]
+    wait_for(answered, 30, interval=0.5, message=f"ros2 param set {node} {name} {value}")
+    return result[0]
+
+
 def start(processes, cli_env, *args, name):
     env = {**cli_env, "ROS_DOMAIN_ID": os.environ["ROS_DOMAIN_ID"], "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     return processes.start(["ros2", *args], name=name, env=env)
@@ -155,9 +166,9 @@ def test_ros2_run_of_each_node_with_the_parameter_files_and_p_overrides(ros_doma
                                      ("/other/bridge_node", "mode", "nonsense", "mode must be one of"),
                                      ("/robot_1/policy", "robot_id", "7", "read-only"),
                                      ("/synth_node", "robots", "banana", "robots must be an integer")]:
-        code, out = ros2(cli_env, "param", "set", "--no-daemon", "--spin-time", "2", node, name, value)
+        out = param_set(cli_env, node, name, value)
         assert "Setting parameter failed" in out and words in out, (node, name, out)
-    code, out = ros2(cli_env, "param", "set", "--no-daemon", "--spin-time", "2", "/sim_node", "rate_factor", "3")
+    out = param_set(cli_env, "/sim_node", "rate_factor", "3")
     assert "Set parameter successful" in out, out
     assert param(cli_env, "/sim_node", "rate_factor") == "3.0"
     assert param(cli_env, "/sim_node", "robots") == "6"

@@ -10,6 +10,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
 
+from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_runner import run_nodes
+
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
 from .errors import LLMConnectionError, LLMReplyError, SynthesisError
@@ -26,8 +29,6 @@ LLM_WAIT_WARN_S = 5.0
 def parameter_table():
     """The synth node's parameters (config/synth.yaml; K and the arena from config/swarm.yaml). Every
     one is read at each prompt, so each may change while the node runs; SynthConfig checks the whole."""
-    from lgpf_sim.node_params import Param, field_docs
-
     d, doc = SynthConfig(), field_docs(SynthConfig)
     positive = dict(low=0.0, low_open=True, dynamic=True)
     return {
@@ -53,7 +54,6 @@ def parameter_table():
 class SynthNode(Node):
     def __init__(self):
         super().__init__("synth_node")
-        from lgpf_sim.node_params import declare_parameters
         self.swarm_robots = 0   # K as the running sim node or bridge reports it
         self.parameters = declare_parameters(self, parameter_table(), self.apply_parameters)
         self.config()  # bad parameters fail here, at start-up, not at the first prompt
@@ -95,7 +95,7 @@ class SynthNode(Node):
                         self.get_logger().info(f"K = {self.swarm_robots}: the robots of {status.hardware_id}")
 
     def apply_parameters(self, changes):
-        """A `ros2 param set` (lgpf_sim.node_params): taken at the next prompt, if SynthConfig accepts it."""
+        """A `ros2 param set` (lgpf_ros.node_params): taken at the next prompt, if SynthConfig accepts it."""
         p = {**self.parameters, **changes}
         self.config(p)
         self.parameters = p
@@ -254,7 +254,6 @@ def _error_text(exc, prompt):
 
 
 def main(args=None):
-    from lgpf_sim.node_runner import run_nodes
     run_nodes("synth_node", lambda: [SynthNode()], args=args)
 
 

@@ -18,8 +18,8 @@ from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.config import WorldConfig
-from lgpf_sim.node_params import Param, declare_parameters, field_docs
-from lgpf_sim.node_runner import run_nodes
+from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_runner import run_nodes
 
 ACTIONS = ('sampled', 'deterministic')
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)

@@ -13,8 +13,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import MODES, BridgeConfig, BridgeCore, TargetCommand
-from lgpf_sim.node_params import Param, declare_parameters, field_docs
-from lgpf_sim.node_runner import run_nodes
+from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_runner import run_nodes
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

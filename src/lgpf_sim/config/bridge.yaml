@@ -13,7 +13,7 @@
     tick_rate: 100.0          # Hz of halts, watchdog and cmd_vel updates
     diagnostics_period: 1.0
     shield: false             # filter each policy offset through lgpf_sim.shield.SafetyShield (tracked neighbours)
-    assist: false             # pull robots stranded off every goal to the uncovered goals (lgpf_sim.assist)
+    assist: true              # pull robots stranded off every goal to the uncovered goals (lgpf_sim.assist): a policy trained on holonomic robots leaves a diff-drive robot stranded (benchmarks/results/bench_diff_drive.txt)
     assist_patience: 10.0     # s off every goal before the assist takes a robot
     # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.diff_drive)
     wheel_base: 0.1

@@ -23,8 +23,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from lgpf_sim.config import WorldConfig
 from lgpf_sim.diff_drive import DiffDriveParams
 from lgpf_sim.goal_sets import check_goal_set
-from lgpf_sim.node_params import Param, declare_parameters, field_docs
-from lgpf_sim.node_runner import run_nodes
+from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_runner import run_nodes
 from lgpf_sim.sampling import poisson_disc
 from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
