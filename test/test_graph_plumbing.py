@@ -153,12 +153,10 @@ def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
            "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs"), "--config-dir", str(seeded_config(tmp_path))]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
-    lines, overrides = [], None
+    lines = []
     try:
         for line in proc.stdout:
             lines.append(line)
-            if " and /" in line and "overrides.yaml" in line:
-                overrides = line.split(" and ")[1].split(",")[0]
             if "graph up" in line:
                 break
         proc.send_signal(signal.SIGINT)
@@ -168,8 +166,9 @@ def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
             proc.kill()
     assert proc.returncode == 130, "".join(lines) + out
     assert "interrupted, graph stopped" in out
-    # every node of this run was started with this run's overrides file: none may be left
-    assert overrides and subprocess.run(["pgrep", "-f", overrides], capture_output=True).returncode == 1
+    # every node of this run was started with a parameter file in this run's log dir: none may be left
+    assert list((tmp_path / "logs").glob("*.params.yaml"))
+    assert subprocess.run(["pgrep", "-f", str(tmp_path / "logs")], capture_output=True).returncode == 1
 
 
 def test_bad_parameters_are_clear_start_up_errors(ros_domain, processes, tmp_path, greedy):

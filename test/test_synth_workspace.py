@@ -51,7 +51,8 @@ def test_synth_executables_run(ament_env):
     assert run.returncode == 0 and '"goals"' in run.stdout, run.stderr
     share = get_package_share_directory("lgpf_pattern_synth")
     assert os.path.exists(os.path.join(share, "launch", "synth.launch.py"))
-    assert os.path.exists(os.path.join(share, "config", "synth.yaml"))
+    config = os.path.join(get_package_share_directory("lgpf_sim"), "config")   # the swarm's files
+    assert os.path.exists(os.path.join(config, "synth.yaml")) and os.path.exists(os.path.join(config, "swarm.yaml"))
 
 
 def test_the_launch_file_starts_synth_node_with_the_parameter_file():
@@ -63,8 +64,10 @@ def test_the_launch_file_starts_synth_node_with_the_parameter_file():
     functions = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
     assert "generate_launch_description" in functions
     strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
-    assert {"lgpf_pattern_synth", "synth_node", "synth.yaml", "params_file"} <= strings
+    assert {"lgpf_pattern_synth", "synth_node", "synth.yaml", "swarm.yaml", "config_dir"} <= strings
     names = {k.value for n in ast.walk(tree) if isinstance(n, ast.Dict) for k in n.keys if isinstance(k, ast.Constant)}
     import yaml
-    params = yaml.safe_load(open(os.path.join(REPO, "config", "synth.yaml")))["synth_node"]["ros__parameters"]
-    assert names <= set(params), f"launch overrides {names - set(params)} that config/synth.yaml lacks"
+    from lgpf_pattern_synth.synth_node import parameter_table
+    declared = set(parameter_table())
+    assert names - {"use_sim_time"} <= declared, f"launch overrides {names - declared} the synth node lacks"
+    assert set(yaml.safe_load(open(os.path.join(REPO, "config", "synth.yaml")))["/**"]["ros__parameters"]) <= declared
