@@ -4,7 +4,7 @@ VENV := .venv
 ROBOTS ?= 20
 PROMPT ?= the letter R, then a heart
 
-.PHONY: setup demo test clean
+.PHONY: setup demo test test-fast clean
 
 setup:
 	./scripts/setup_env.sh
@@ -16,6 +16,10 @@ demo: setup
 test: setup
 	source $(VENV)/bin/activate && source scripts/ros_env.sh && export ROS_PYTHON_CHECK_FIELDS=1 && \
 	  python -m pytest test -q -p no:cacheprovider
+
+test-fast: setup   # the suite without the real-ROS-CLI group (test/test_ros_cli.py, marker ros_cli)
+	source $(VENV)/bin/activate && source scripts/ros_env.sh && export ROS_PYTHON_CHECK_FIELDS=1 && \
+	  python -m pytest test -q -p no:cacheprovider -m "not ros_cli"
 
 clean:
 	rm -rf build install log out
