@@ -90,7 +90,7 @@ def start_policies(k, mode, ckpt, log_dir):
     if mode == "container":
         cmds = [[sys.executable, "-m", "lgpf_policy.policy_node", "--container", *params]]
     else:
-        cmds = [[sys.executable, "-m", "lgpf_policy.policy_node", *params, "-r", f"__node:=policy_{i}",
+        cmds = [[sys.executable, "-m", "lgpf_policy.policy_node", *params, "-r", f"__ns:=/robot_{i}",
                  "-p", f"robot_id:={i}"] for i in range(k)]
     procs = []
     for n, cmd in enumerate(cmds):

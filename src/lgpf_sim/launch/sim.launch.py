@@ -27,6 +27,7 @@ ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files'
     'checkpoint': ('', 'actor checkpoint name or .npz (default: policy.yaml)'),
     'action': ('', 'sampled | deterministic (default: policy.yaml)'),
     'seed': ('', 'sampled policies: robot i draws from seed + i (default: policy.yaml)'),
+    'start_seed': ('', 'seed of the Poisson-disc start positions (default: swarm.yaml)'),
     'shield': ('false', 'collision shield on the sim node (holonomic) or the bridge (diff_drive)'),
     'assist': ('', 'finishing assist patience in s on the sim node or the bridge ("" = off)'),
     'namespace': ('', 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)'),
@@ -59,6 +60,7 @@ def graph(context):
             checkpoint=arg['checkpoint'] or None, action=arg['action'] or None,
             seed=_number(int, 'seed', arg['seed']) if arg['seed'] else None,
             shield=arg['shield'].lower() == 'true',
+            sim_overrides={'start_seed': _number(int, 'start_seed', arg['start_seed'])} if arg['start_seed'] else {},
             assist=_number(float, 'assist', arg['assist']) if arg['assist'] else None)
     except ValueError as error:
         raise RuntimeError(str(error)) from None
