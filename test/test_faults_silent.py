@@ -131,13 +131,12 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
                               "-p", "seed:=0", "-p", f"checkpoint:={actor}"], name="policy_1")
     probe = Probe()
     try:
-        [(ok, reason)] = set_parameters(probe, "bridge_node", mode="nonsense")
-        assert not ok and "mode must be one of" in reason
-        [(ok, reason)] = set_parameters(probe, "bridge_node", mode="cmd_vel")
-        assert ok, reason
-        wait_for(lambda: probe.publishers("/robot_1/cmd_vel") >= 1, 10, message="the bridge's cmd_vel publishers")
-        [(ok, reason)] = set_parameters(probe, "bridge_node", shield=True)
-        assert ok, reason
+        [(ok, reason)] = set_parameters(probe, "bridge_node", mode="cmd_vel")   # a base mid-motion would keep
+        assert not ok and "read-only parameter: mode" in reason                # its last cmd_vel
+        [(ok, reason)] = set_parameters(probe, "bridge_node", gain=-1.0)
+        assert not ok and "gain" in reason
+        results = set_parameters(probe, "bridge_node", shield=True, gain=0.3)
+        assert all(ok for ok, _ in results), results
         [(ok, reason)] = set_parameters(probe, "bridge_node", robots=7)
         assert not ok and "robots" in reason
         [(ok, reason)] = set_parameters(probe, "/robot_1/policy", robot_id=7)

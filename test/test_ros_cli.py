@@ -102,6 +102,8 @@ def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domai
     assert param(cli_env, "/sim_node", "rate_factor") == "2.0"
     assert param(cli_env, "/sim_node", "robots") == "6"
     assert param(cli_env, "/synth_node", "robots") == "6"
+    out = param_set(cli_env, "/policy_container", "action", "deterministic")   # for every hosted robot
+    assert "Set parameter successful" in out, out
     probe = Probe()
     try:
         completion = probe.subscribe("/lgpf/completion", Float32, RELIABLE)
@@ -163,7 +165,8 @@ def test_ros2_run_of_each_node_with_the_parameter_files_and_p_overrides(ros_doma
     for node, name, value, words in [("/sim_node", "robots", "50", "read-only"),
                                      ("/sim_node", "rate_factor", "-5.0", "rate_factor"),
                                      ("/sim_node", "dynamics", "warp", "read-only"),
-                                     ("/other/bridge_node", "mode", "nonsense", "mode must be one of"),
+                                     ("/other/bridge_node", "mode", "cmd_vel", "read-only"),
+                                     ("/other/bridge_node", "velocity_smoothing", "2.0", "velocity_smoothing"),
                                      ("/robot_1/policy", "robot_id", "7", "read-only"),
                                      ("/synth_node", "robots", "banana", "robots must be an integer")]:
         out = param_set(cli_env, node, name, value)
@@ -190,6 +193,8 @@ def test_each_package_launch_file_and_its_arguments(ros_domain, processes, cli_e
     assert param(cli_env, "/robot_2/policy", "action") == "deterministic"
     assert param(cli_env, "/synth_node", "robots") == "7"
     assert param(cli_env, "/synth_node", "hold_time") == "2.0"
+    out = param_set(cli_env, "/bridge_node", "assist_patience", "3")       # takes effect live
+    assert "Set parameter successful" in out, out
 
 
 def test_two_namespaced_swarms_side_by_side(ros_domain, processes, cli_env):

@@ -91,8 +91,12 @@ class SynthNode(Node):
                 robots = next((kv.value for kv in status.values if kv.key == "robots"), "")
                 if robots.isdigit() and int(robots) != self.swarm_robots:
                     self.swarm_robots = int(robots)
-                    if not self.parameters["robots"]:
+                    k = self.parameters["robots"]
+                    if not k:
                         self.get_logger().info(f"K = {self.swarm_robots}: the robots of {status.hardware_id}")
+                    elif k != self.swarm_robots:
+                        self.get_logger().warning(f"robots is {k} but {status.hardware_id} runs {self.swarm_robots} "
+                                                  f"robots: goal sets will not fit the swarm")
 
     def apply_parameters(self, changes):
         """A `ros2 param set` (lgpf_ros.node_params): taken at the next prompt, if SynthConfig accepts it."""
@@ -210,6 +214,11 @@ class SynthNode(Node):
             wait = dict(self.llm_wait) if self.llm_wait else None
         if wait:
             level, message = _llm_wait_status(wait, time.monotonic(), level, message, extra)
+        k, swarm = self.parameters["robots"], self.swarm_robots
+        if k and swarm and k != swarm:
+            level = max(level, DiagnosticStatus.WARN)
+            message = f"robots is {k} but the running swarm has {swarm} robots; {message}"
+        extra["swarm_robots"] = str(swarm)
         status = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id="lgpf")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         array = DiagnosticArray(status=[status])

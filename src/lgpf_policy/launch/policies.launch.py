@@ -45,14 +45,17 @@ def policies(context):
     for name in ('checkpoint', 'action'):
         if arg[name]:
             values[name] = arg[name]
+    if robots < 1:
+        raise RuntimeError(f'robots:={robots} must be >= 1')
     ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
+    remaps = [('/clock', f'{ns}/clock')] if ns else []   # on sim time, this swarm's clock
     if arg['processes'] == 'container':
         return [Node(package='lgpf_policy', executable='policy_container', output='screen', namespace=ns or '/',
-                     parameters=[*files, values])]
+                     parameters=[*files, values], remappings=remaps)]
     if arg['processes'] != 'per-robot':
         raise RuntimeError(f"processes must be per-robot or container, got {arg['processes']!r}")
     return [Node(package='lgpf_policy', executable='policy_node', output='screen', namespace=f'{ns}/robot_{i}',
-                 parameters=[*files, values, {'robot_id': i}]) for i in range(robots)]
+                 parameters=[*files, values, {'robot_id': i}], remappings=remaps) for i in range(robots)]
 
 
 def generate_launch_description():

@@ -26,6 +26,15 @@ BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def action_table() -> dict[str, Param]:
+    """How a policy acts; both change live (on a container: for every robot it hosts)."""
+    return {
+        'action': Param('sampled', 'sampled (the Gumbel-softmax policy as trained) or deterministic (softmax)',
+                        choices=ACTIONS, dynamic=True),
+        'seed': Param(-1, 'sampled: robot i draws from seed + i; -1 = fresh entropy', low=-1, dynamic=True),
+    }
+
+
 def world_and_checkpoint_table() -> dict[str, Param]:
     """The parameters every policy node and the container read (config/swarm.yaml, config/policy.yaml)."""
     world, doc = WorldConfig(), field_docs(WorldConfig)
@@ -68,10 +77,7 @@ class PolicyNode(Node):
         super().__init__(name, parameter_overrides=overrides, cli_args=cli, **kwargs)
         self.parameters = declare_parameters(self, {
             'robot_id': Param(-1, 'this robot: robot_<robot_id> (>= 0)', low=-1),
-            'action': Param('sampled', 'sampled (the Gumbel-softmax policy as trained) or deterministic (softmax)',
-                            choices=ACTIONS, dynamic=True),
-            'seed': Param(-1, 'sampled: this robot draws from seed + robot_id; -1 = fresh entropy', low=-1,
-                          dynamic=True),
+            **action_table(),
             **world_and_checkpoint_table(),
         }, self.apply_parameters)
         self.robot_id = self.parameters['robot_id']
@@ -143,21 +149,30 @@ class PolicyContainer(Node):
 
     def __init__(self):
         super().__init__('policy_container')
+        # hosted nodes have no parameter services (one executor, K x 6 services): `ros2 param set
+        # /policy_container action deterministic` sets it for all of them
         self.parameters = declare_parameters(self, {
             'robot_ids': Param(None, 'the robots hosted here; unset = 0 .. robots-1'),
+            **action_table(),
             **world_and_checkpoint_table(),
-        })
+        }, self.apply_parameters)
         ids = [int(i) for i in self.parameters['robot_ids']]
         robots = self.parameters['robots']
         self.robot_ids = ids or list(range(robots))
-        if not self.robot_ids or min(self.robot_ids) < 0 or any(i != int(i) for i in self.parameters['robot_ids']):
-            raise ValueError(f'robots must be >= 1 and robot_ids whole numbers >= 0, got robots={robots}, '
+        if (not self.robot_ids or min(self.robot_ids) < 0 or len(set(self.robot_ids)) != len(self.robot_ids)
+                or any(i != int(i) for i in self.parameters['robot_ids'])):
+            raise ValueError(f'robots must be >= 1 and robot_ids distinct whole numbers >= 0, got robots={robots}, '
                              f'robot_ids={self.parameters["robot_ids"]}')
         self.actor = load_configured_actor(self)
         self.policies = []
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
         self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics)
         self.get_logger().info(f'hosting {len(self.robot_ids)} policy nodes with {self.actor}')
+
+    def apply_parameters(self, changes: dict) -> None:
+        for policy in self.policies:
+            policy.apply_parameters(changes)
+        self.parameters = {**self.parameters, **changes}
 
     def on_diagnostics(self):
         msg = DiagnosticArray(status=[p.status() for p in self.policies])

@@ -46,8 +46,11 @@ def bridge(context):
     if 'assist' in values:
         values['assist_patience'], values['assist'] = values['assist'], True
     files = [os.path.join(arg['config_dir'], f) for f in (SWARM_FILE, NODE_FILES['bridge_node'])]
+    ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
+    # on sim time, this swarm's clock (<namespace>/clock) as sim.launch.py publishes it
+    remaps = [('/clock', f'{ns}/clock')] if ns else []
     return [Node(package='lgpf_robot_bridge', executable='bridge_node', output='screen',
-                 namespace='/' + arg['namespace'].strip('/'), parameters=[*files, values])]
+                 namespace=ns or '/', parameters=[*files, values], remappings=remaps)]
 
 
 def generate_launch_description():

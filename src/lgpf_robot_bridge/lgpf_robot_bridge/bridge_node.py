@@ -34,7 +34,8 @@ def parameter_table() -> dict[str, Param]:
     bounds = {'robots': dict(low=1), 'k_nearest': dict(low=1), 'halt_after': dict(low=0.0),
               'assist_patience': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
               'mode': dict(choices=MODES), 'heading_tolerance': dict(low=0.0), 'arrive_tolerance': dict(low=0.0)}
-    fixed = ('robots', 'half_width', 'radius', 'k_nearest')
+    # mode is fixed: a velocity base switched to position targets mid-motion would keep its last cmd_vel
+    fixed = ('robots', 'half_width', 'radius', 'k_nearest', 'mode')
     table = {}
     for name in BridgeConfig.__dataclass_fields__:
         default = getattr(defaults, name)
@@ -80,14 +81,12 @@ class BridgeNode(Node):
         pubs, kind, topic = ((self.target_pubs, PointStamped, 'target_position') if mode == 'target_position'
                              else (self.cmd_pubs, TwistStamped, 'cmd_vel'))
         for i in range(self.core.cfg.robots):
-            if i not in pubs:
-                pubs[i] = self.create_publisher(kind, f'robot_{i}/{topic}', RELIABLE)
+            pubs[i] = self.create_publisher(kind, f'robot_{i}/{topic}', RELIABLE)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` (node_params): the core takes the new BridgeConfig, or ValueError says why not."""
         p = {**self.parameters, **changes}
         self.core.reconfigure(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
-        self.create_command_publishers(p['mode'])
         self.parameters = p
 
     def now(self) -> float:
@@ -145,6 +144,9 @@ class BridgeNode(Node):
         problems = []
         if s['stale']:
             problems.append('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items()))
+        goals, robots = len(self.core.goals), self.core.cfg.robots
+        if goals and goals != robots:
+            problems.append(f'{goals} goals for {robots} robots: completion is the share of goals covered')
         if self.core.goal_problem:
             problems.append(f'last goal set: {self.core.goal_problem}')
         status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK

@@ -86,7 +86,7 @@ class Param:
         elif kind is list:
             if value is None:
                 return []
-            if isinstance(value, (str, bytes)) or not all(
+            if isinstance(value, (str, bytes, bool, int, float)) or not all(
                     isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
                 raise ValueError(f"{name} must be a list of finite numbers, got {value!r}")
             return [float(v) for v in value]
@@ -99,14 +99,20 @@ class Param:
         return value
 
 
+class _Docs(dict):
+    def __missing__(self, name):   # no docstring (or no source to read it from): the name in words
+        return name.replace("_", " ")
+
+
 def field_docs(cls) -> dict[str, str]:
-    """The attribute docstrings of a dataclass (the string under each field), by field name."""
+    """The attribute docstrings of a dataclass (the string under each field), by field name; a field
+    without one reads as its name in words."""
+    docs = _Docs()
     try:
         tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
     except (OSError, TypeError, SyntaxError):
-        return {}
+        return docs
     body = tree.body[0].body
-    docs = {}
     for stmt, nxt in zip(body, body[1:]):
         if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name) and isinstance(nxt, ast.Expr)
                 and isinstance(nxt.value, ast.Constant) and isinstance(nxt.value.value, str)):

@@ -29,7 +29,8 @@ ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files'
     'seed': ('', 'sampled policies: robot i draws from seed + i (default: policy.yaml)'),
     'start_seed': ('', 'seed of the Poisson-disc start positions (default: swarm.yaml)'),
     'shield': ('false', 'collision shield on the sim node (holonomic) or the bridge (diff_drive)'),
-    'assist': ('', 'finishing assist patience in s on the sim node or the bridge ("" = off)'),
+    'assist': ('', 'finishing assist on the sim node or the bridge: a patience in s, true, or false '
+                   '("" = the files: on behind the bridge, off on the sim node)'),
     'namespace': ('', 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)'),
     'config_dir': (os.path.join(get_package_share_directory('lgpf_sim'), 'config'),
                    'directory of swarm.yaml, sim.yaml, synth.yaml, policy.yaml, bridge.yaml'),
@@ -41,6 +42,12 @@ def _number(kind, name, text):
         return kind(text)
     except ValueError:
         raise RuntimeError(f'launch argument {name}:={text!r} is not a {kind.__name__}') from None
+
+
+def _assist(text):
+    if text.lower() in ('', 'true', 'false'):
+        return {'': None, 'true': True, 'false': False}[text.lower()]
+    return _number(float, 'assist', text)
 
 
 def graph(context):
@@ -61,7 +68,7 @@ def graph(context):
             seed=_number(int, 'seed', arg['seed']) if arg['seed'] else None,
             shield=arg['shield'].lower() == 'true',
             sim_overrides={'start_seed': _number(int, 'start_seed', arg['start_seed'])} if arg['start_seed'] else {},
-            assist=_number(float, 'assist', arg['assist']) if arg['assist'] else None)
+            assist=_assist(arg['assist']))
     except ValueError as error:
         raise RuntimeError(str(error)) from None
     graph_ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''

@@ -456,7 +456,9 @@ def parse_args(argv):
                    help="collision shield on (lgpf_sim.shield; on the sim node, or the bridge for diff_drive)")
     p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
                    help="finishing assist on (lgpf_sim.assist): robots off every goal for PATIENCE simulated s "
-                        "(default 10) are pulled to the uncovered goals")
+                        "(default 10) are pulled to the uncovered goals (default: config/sim.yaml, off; behind "
+                        "the bridge config/bridge.yaml, on)")
+    p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
     p.add_argument("--action", choices=("sampled", "deterministic"), default=None,
                    help="how the policies act (default: config/policy.yaml, sampled)")
@@ -479,7 +481,8 @@ def parse_args(argv):
         p.error("--seed must be >= 0")
     checks = {"--timeout": (args.timeout, 0.0, True), "--rate-factor": (args.rate_factor, 0.0, True),
               "--formed-at": (args.formed_at, 0.0, True), "--hold": (args.hold, 0.0, False),
-              "--assist": (args.assist, 0.0, False), "--startup-timeout": (args.startup_timeout, 0.0, True)}
+              "--assist": (args.assist if isinstance(args.assist, float) else None, 0.0, False),
+              "--startup-timeout": (args.startup_timeout, 0.0, True)}
     for flag, (value, low, open_) in checks.items():
         if value is None:
             continue
@@ -508,18 +511,22 @@ def main(argv=None) -> int:
     except BringupError as e:
         print(f"lgpf-up: {e}", file=sys.stderr)
         return 2
-    swarm = read_parameters(cdir / SWARM_FILE)
-    synth = read_parameters(cdir / NODE_FILES["synth_node"])
-    sim = read_parameters(cdir / NODE_FILES["sim_node"])
-    robots = args.robots or int(swarm.get("robots", 10))
-    dt, radius, half_width = float(swarm.get("dt", 0.1)), float(swarm.get("radius", 0.15)), float(swarm.get("half_width", 3.0))
-    threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
-    hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
-    rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
-    labels = split_chain(args.prompt)
-    plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
-                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                     args.lockstep, args.action, args.seed, args.shield, args.assist)
+    try:
+        swarm = read_parameters(cdir / SWARM_FILE)
+        synth = read_parameters(cdir / NODE_FILES["synth_node"])
+        sim = read_parameters(cdir / NODE_FILES["sim_node"])
+        robots = args.robots or int(swarm.get("robots", 10))
+        dt, radius, half_width = (float(swarm.get(k, d)) for k, d in (("dt", 0.1), ("radius", 0.15), ("half_width", 3.0)))
+        threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
+        hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
+        rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
+        labels = split_chain(args.prompt)
+        plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
+                         {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
+                         args.lockstep, args.action, args.seed, args.shield, args.assist)
+    except (ValueError, TypeError, yaml.YAMLError) as e:
+        print(f"lgpf-up: the parameter files in {cdir} or the flags make no graph: {e}", file=sys.stderr)
+        return 2
 
     tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
@@ -530,7 +537,8 @@ def main(argv=None) -> int:
           f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
           f"formed at completion >= {threshold:g} for {hold:g} s"
           f"{'; shield on' if args.shield else ''}"
-          f"{f'; assist after {args.assist:g} s' if args.assist is not None else ''}", flush=True)
+          f"{'; assist off' if args.assist is False else ''}"
+          f"{f'; assist after {args.assist:g} s' if isinstance(args.assist, float) else ''}", flush=True)
     print(f"lgpf-up: parameters from {cdir} and <node>.params.yaml, node logs in {log_dir}", flush=True)
 
     import rclpy

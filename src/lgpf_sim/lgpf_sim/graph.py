@@ -7,6 +7,7 @@ then the values set here: within `/**` the later file wins and `-p name:=value` 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,8 +53,9 @@ class GraphPlan:
     seed: int | None = None
     """Sampled policies: robot i draws from seed + i (None: the parameter file's)."""
     shield: bool = False
-    assist: float | None = None
-    """Finishing assist patience in seconds (None: off), on the sim node or, diff-drive, the bridge."""
+    assist: float | bool | None = None
+    """Finishing assist on the sim node or, diff-drive, the bridge: a patience in seconds turns it on,
+    False off, None leaves the parameter files' choice (bridge.yaml: on; sim.yaml: off)."""
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and self.robots >= 1):
@@ -62,6 +64,12 @@ class GraphPlan:
                                      ("bridge_mode", self.bridge_mode, BRIDGE_MODES)):
             if value not in allowed:
                 raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+        if self.rate_factor is not None and not (math.isfinite(self.rate_factor) and self.rate_factor > 0):
+            raise ValueError(f"rate_factor must be a finite number > 0, got {self.rate_factor!r}")
+        if self.assist not in (None, False, True) and not (math.isfinite(self.assist) and self.assist >= 0):
+            raise ValueError(f"assist patience must be a finite number >= 0 seconds, got {self.assist!r}")
+        if self.seed is not None and self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed!r}")
 
     def nodes(self, config_dir: Path) -> list[GraphNode]:
         """Every process of the graph, with the parameter files of config_dir it reads."""
@@ -81,8 +89,12 @@ class GraphPlan:
         if self.lockstep:
             sim["lockstep"] = True
         # the shield and the assist act where the velocity offsets are turned into motion
-        safety = {**({"shield": True} if self.shield else {}),
-                  **({"assist": True, "assist_patience": float(self.assist)} if self.assist is not None else {})}
+        safety = {"shield": True} if self.shield else {}
+        if self.assist is False:
+            safety["assist"] = False
+        elif self.assist is not None:
+            safety.update({"assist": True} if self.assist is True
+                          else {"assist": True, "assist_patience": float(self.assist)})
         bridge = {**robots, "mode": self.bridge_mode, "use_sim_time": True}
         (bridge if self.dynamics == "diff_drive" else sim).update(safety)
         # the sim node publishes the clock: chain hold times and bridge halts run on simulated time

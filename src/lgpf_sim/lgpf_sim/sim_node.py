@@ -70,7 +70,7 @@ def parameter_table() -> dict[str, Param]:
         'lockstep_timeout': Param(0.5, 'lockstep: longest wall-clock wait for the answers (s)',
                                   dynamic=True, **positive),
         'pose_period': Param(0.05, 'diff_drive: simulated s between pose messages', **positive),
-        'publish_clock': Param(True, '/clock in simulated time', dynamic=True),
+        'publish_clock': Param(True, 'clock in simulated time (nodes on sim time follow it)'),
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
@@ -183,7 +183,6 @@ class SimNode(Node):
             self.set_safety(p['shield'], p['assist'], p['assist_patience'])
         self.world.command_timeout = p['command_timeout']
         self.lockstep_timeout = p['lockstep_timeout']
-        self.publish_clock = p['publish_clock']
         if p['rate_factor'] != self.rate_factor:
             self.rate_factor = p['rate_factor']
             self.step_period = self.world.step_dt / self.rate_factor
