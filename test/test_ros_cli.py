@@ -130,8 +130,10 @@ def test_sim_launch_diff_drive_per_robot_behind_the_bridge(ros_domain, processes
     assert param(cli_env, "/sim_node", "shield") == "False"     # in diff_drive the bridge shields
     for topic in ("/robot_0/observation", "/lgpf/completion", "/robot_0/cmd_vel"):
         info = []
+        # discovery of every endpoint takes a while on a loaded machine: wait for one publisher at least
         wait_for(lambda: info.append(ros2(cli_env, "topic", "info", "--no-daemon", "--spin-time", "2", topic))
-                 or info[-1][0] == 0, 30, interval=0.5, message=f"ros2 topic info {topic}")
+                 or (info[-1][0] == 0 and "Publisher count: 0" not in info[-1][1]), 30, interval=0.5,
+                 message=f"ros2 topic info {topic} to show its publisher")
         assert "Publisher count: 1" in info[-1][1], (topic, info[-1])   # the bridge alone
 
 
