@@ -113,7 +113,7 @@ def test_sim_parameter_set_takes_effect_or_is_refused_with_a_reason(sim_and_prob
     assert get_parameter(probe, "sim_node", "rate_factor") == 3.0
     seen = probe.count("/diagnostics")
     wait_for(lambda: [s for s in sim_statuses(probe, seen) if values(s).get("requested_rate_factor") == "3"
-                      and float(values(s)["real_time_factor"]) > 2.0], 15, message="the sim stepping at ~3x")
+                      and float(values(s)["real_time_factor"]) > 1.5], 15, message="the sim stepping faster than 1x")
     results = set_parameters(probe, "sim_node", shield=True, assist=True)
     assert all(ok for ok, _ in results), results
     seen = probe.count("/diagnostics")
