@@ -108,7 +108,8 @@ def test_killed_policy_robot_holds_still_others_carry_on_restart_rejoins(ros_dom
         still = [p for t, p in poses.history(0, killed_at + 0.5)]
         assert len(still) > 5 and np.ptp(np.array(still), axis=0).max() < 1e-9
         assert poses.distance_to(0, GOALS[0]) > R
-        assert 0.74 < completion[-1].data < 0.76
+        # the three form (a sampled policy may jitter a robot out of its goal for a step): 3 of 4 covered
+        wait_for(lambda: 0.74 < completion[-1].data < 0.76, 10, message="completion 0.75 without robot 0")
         wait_for(lambda: any(values(s).get("fresh_commands") == "0.75" for s in probe.diagnostics("lgpf_sim")),
                  10, message="the sim reporting 3/4 fresh commands")
         # ... and the sim names it: a WARN status, not an OK one with a number in its values
