@@ -11,6 +11,8 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from lgpf_ros.launch_support import swarm_namespace
+
 # launch argument -> how to read it
 OVERRIDES = {"backend": str, "base_url": str, "model": str, "llm_mode": str, "robots": int, "half_width": float,
              "radius": float, "completion_threshold": float, "hold_time": float}
@@ -41,9 +43,8 @@ def _synth_node(context):
     missing = [f for f in files if not os.path.isfile(f)]
     if missing:
         raise RuntimeError(f"config_dir:={config_dir}: no {', '.join(map(os.path.basename, missing))} there")
-    ns = LaunchConfiguration("namespace").perform(context).strip("/")
-    remaps = [("/clock", f"/{ns}/clock")] if ns else []   # on sim time, this swarm's clock
-    return [Node(package="lgpf_pattern_synth", executable="synth_node", output="screen", namespace="/" + ns,
+    ns, remaps = swarm_namespace(LaunchConfiguration("namespace").perform(context))
+    return [Node(package="lgpf_pattern_synth", executable="synth_node", output="screen", namespace=ns or "/",
                  parameters=[*files, overrides], remappings=remaps)]
 
 

@@ -7,14 +7,14 @@ Use with the sim node (lgpf_sim sim.launch.py) or with the bridge on real robots
 """
 import os
 
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from lgpf_sim.graph import NODE_FILES, SWARM_FILE
+from lgpf_ros.launch_support import swarm_namespace
+from lgpf_sim.graph import NODE_FILES, SWARM_FILE, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: swarm.yaml)'),
@@ -32,11 +32,7 @@ def policies(context):
     arg = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     files = [os.path.join(arg['config_dir'], f) for f in (SWARM_FILE, NODE_FILES['policy_node'])]
     try:
-        if arg['robots']:
-            robots = int(arg['robots'])
-        else:
-            with open(files[0]) as f:
-                robots = int((yaml.safe_load(f) or {})['/**']['ros__parameters']['robots'])
+        robots = int(arg['robots'] or read_parameters(files[0])['robots'])
         values = {'robots': robots, 'use_sim_time': arg['use_sim_time'].lower() == 'true'}
         if arg['seed']:
             values['seed'] = int(arg['seed'])
@@ -47,8 +43,7 @@ def policies(context):
             values[name] = arg[name]
     if robots < 1:
         raise RuntimeError(f'robots:={robots} must be >= 1')
-    ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
-    remaps = [('/clock', f'{ns}/clock')] if ns else []   # on sim time, this swarm's clock
+    ns, remaps = swarm_namespace(arg['namespace'])
     if arg['processes'] == 'container':
         return [Node(package='lgpf_policy', executable='policy_container', output='screen', namespace=ns or '/',
                      parameters=[*files, values], remappings=remaps)]

@@ -13,6 +13,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from lgpf_ros.launch_support import swarm_namespace
 from lgpf_sim.graph import NODE_FILES, SWARM_FILE
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
@@ -46,9 +47,7 @@ def bridge(context):
     if 'assist' in values:
         values['assist_patience'], values['assist'] = values['assist'], True
     files = [os.path.join(arg['config_dir'], f) for f in (SWARM_FILE, NODE_FILES['bridge_node'])]
-    ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
-    # on sim time, this swarm's clock (<namespace>/clock) as sim.launch.py publishes it
-    remaps = [('/clock', f'{ns}/clock')] if ns else []
+    ns, remaps = swarm_namespace(arg['namespace'])
     return [Node(package='lgpf_robot_bridge', executable='bridge_node', output='screen',
                  namespace=ns or '/', parameters=[*files, values], remappings=remaps)]
 

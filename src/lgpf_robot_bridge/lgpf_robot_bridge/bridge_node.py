@@ -13,6 +13,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import MODES, BridgeConfig, BridgeCore, TargetCommand
+from lgpf_sim.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 
@@ -100,13 +101,12 @@ class BridgeNode(Node):
         self.send(self.core.on_offset(i, self.now(), msg.twist.linear.x, msg.twist.linear.y))
 
     def on_goals(self, msg):
-        if not self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses]):
-            self.get_logger().warn(f'goal set of {len(msg.poses)} refused, keeping the previous '
-                                   f'{len(self.core.goals)} goals: {self.core.goal_problem}')
-        elif self.core.goal_problem:
-            self.get_logger().warn(f'following {len(self.core.goals)} goals; {self.core.goal_problem}')
+        check = self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses])
+        line = check.log_line(len(msg.poses), len(self.core.goals))
+        if check.problem:   # (rclpy: one call site, one severity)
+            self.get_logger().warn(line)
         else:
-            self.get_logger().info(f'following {len(self.core.goals)} goals')
+            self.get_logger().info(line)
 
     def on_tick(self):
         self.send(self.core.tick(self.now()))
@@ -144,9 +144,8 @@ class BridgeNode(Node):
         problems = []
         if s['stale']:
             problems.append('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items()))
-        goals, robots = len(self.core.goals), self.core.cfg.robots
-        if goals and goals != robots:
-            problems.append(f'{goals} goals for {robots} robots: completion is the share of goals covered')
+        mismatch = goal_count_warning(len(self.core.goals), self.core.cfg.robots)
+        problems += [mismatch] if mismatch else []
         if self.core.goal_problem:
             problems.append(f'last goal set: {self.core.goal_problem}')
         status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lgpf_sim.goal_sets import check_goal_set
+from lgpf_sim.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.metrics import completion_rate
 from lgpf_sim.observation import observe
 from lgpf_sim.diff_drive import DiffDriveParams, position_target_command
@@ -252,17 +252,17 @@ class BridgeCore:
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
         return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
 
-    def set_goals(self, goals) -> bool:
+    def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
-        hold refused: the previous goals stay); goal_problem says what was wrong. True when taken."""
+        hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
         check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
         self.goal_problem = check.problem
         if check.refused:
-            return False
+            return check
         self.goals = check.goals
         if self.assist is not None:
             self.assist.reset()
-        return True
+        return check
 
     # ---- periodic work ------------------------------------------------------------------------
     def tick(self, t: float) -> list:

@@ -9,14 +9,14 @@ same processes with the same parameters).
 """
 import os
 
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from lgpf_sim.graph import SWARM_FILE, GraphPlan
+from lgpf_ros.launch_support import swarm_namespace
+from lgpf_sim.graph import SWARM_FILE, GraphPlan, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: robots in config_dir/swarm.yaml)'),
@@ -55,8 +55,7 @@ def graph(context):
     config_dir = arg['config_dir']
     if not os.path.isfile(os.path.join(config_dir, SWARM_FILE)):
         raise RuntimeError(f'config_dir:={config_dir}: no {SWARM_FILE} there')
-    with open(os.path.join(config_dir, SWARM_FILE)) as f:
-        swarm = (yaml.safe_load(f) or {}).get('/**', {}).get('ros__parameters', {})
+    swarm = read_parameters(os.path.join(config_dir, SWARM_FILE))
     if arg['shield'].lower() not in ('true', 'false'):
         raise RuntimeError(f"launch argument shield:={arg['shield']!r} must be true or false")
     try:
@@ -71,9 +70,7 @@ def graph(context):
             assist=_assist(arg['assist']))
     except ValueError as error:
         raise RuntimeError(str(error)) from None
-    graph_ns = '/' + arg['namespace'].strip('/') if arg['namespace'].strip('/') else ''
-    # nodes on sim time follow this graph's clock (<namespace>/clock), not another swarm's
-    remaps = [('/clock', f'{graph_ns}/clock')] if graph_ns else []
+    graph_ns, remaps = swarm_namespace(arg['namespace'])
     return [Node(package=n.package, executable=n.executable, output='screen',
                  namespace=f'{graph_ns}/{n.namespace}'.rstrip('/') or '/',
                  parameters=[*map(str, n.files), n.parameters], remappings=remaps)

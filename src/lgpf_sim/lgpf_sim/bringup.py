@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from lgpf_sim.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan
+from lgpf_sim.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
 from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -67,15 +67,6 @@ def config_dir(explicit: str | None = None) -> Path:
         if (c / "swarm.yaml").is_file():
             return c
     raise BringupError(f"no swarm.yaml in {', '.join(map(str, candidates))}; pass --config-dir")
-
-
-def read_parameters(path: Path) -> dict:
-    """The `/**` ros__parameters of a parameter file ({} when the file is absent)."""
-    if not path.is_file():
-        return {}
-    with open(path) as f:
-        data = yaml.safe_load(f) or {}
-    return dict((data.get("/**") or {}).get("ros__parameters") or {})
 
 
 def executable(name: str) -> list[str]:

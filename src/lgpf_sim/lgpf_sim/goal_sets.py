@@ -22,6 +22,21 @@ class GoalSetCheck:
     refused: bool = False
     """True: nothing of the set may be followed; keep the previous goals."""
 
+    def log_line(self, received: int, kept: int) -> str:
+        """What a node logs on a goal set of `received` goals (a warning when problem is set); kept: the
+        goals followed after it."""
+        if self.refused:
+            return f"goal set of {received} refused, keeping the previous {kept} goals: {self.problem}"
+        return f"following {kept} goals" + (f"; {self.problem}" if self.problem else "")
+
+
+def goal_count_warning(goals: int, robots: int) -> str:
+    """'' or the warning for a goal set of another size than the swarm (completion is then the share of
+    goals covered: below 1 with more goals than robots)."""
+    if goals and goals != robots:
+        return f"{goals} goals for {robots} robots: completion is the share of goals covered"
+    return ""
+
 
 def check_goal_set(goals, half_width: float, radius: float) -> GoalSetCheck:
     g = np.asarray(goals, dtype=np.float64).reshape(-1, 2)

@@ -11,14 +11,26 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
+from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS
+
 SWARM_FILE = "swarm.yaml"
 NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
               "policy_container": "policy.yaml", "bridge_node": "bridge.yaml"}
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
             "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge"}
-DYNAMICS = ("holonomic", "diff_drive")
 PROCESSES = ("container", "per-robot")
-BRIDGE_MODES = ("target_position", "cmd_vel")
+BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
+
+
+def read_parameters(path: Path) -> dict:
+    """The `/**` ros__parameters of a parameter file ({} when the file is absent)."""
+    if not Path(path).is_file():
+        return {}
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    return dict((data.get("/**") or {}).get("ros__parameters") or {})
 
 
 @dataclass

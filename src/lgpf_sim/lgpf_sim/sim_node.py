@@ -22,7 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.config import WorldConfig
 from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.goal_sets import check_goal_set
+from lgpf_sim.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 from lgpf_sim.sampling import poisson_disc
@@ -83,7 +83,7 @@ def parameter_table() -> dict[str, Param]:
         'diff_drive.drive_input': Param(dd.drive_input, dd_doc['drive_input'], choices=DRIVE_INPUTS),
     }
     for name in DIFF_DRIVE_PARAMETERS:
-        table['diff_drive.' + name] = Param(float(getattr(robot, name)), robot_doc.get(name, name.replace('_', ' ')),
+        table['diff_drive.' + name] = Param(float(getattr(robot, name)), robot_doc[name],
                                             **positive)
     return table
 
@@ -101,7 +101,6 @@ class SimNode(Node):
         self.world = SimWorld(cfg, self.start_positions(robots, cfg, p), p['dynamics'],
                               p['command_timeout'], dd)
         self.set_safety(p['shield'], p['assist'], p['assist_patience'])
-        self.goal_problem = ''
         self.frame_id = p['frame_id']
         self.rate_factor = p['rate_factor']
         self.publish_clock = p['publish_clock']
@@ -192,18 +191,12 @@ class SimNode(Node):
         self.parameters = p
 
     def on_goals(self, msg):
-        check = check_goal_set([(q.position.x, q.position.y) for q in msg.poses],
-                               self.world.cfg.half_width, self.world.cfg.radius)
-        self.goal_problem = check.problem
-        if check.refused:
-            self.get_logger().warn(f'goal set of {len(msg.poses)} refused, keeping the previous '
-                                   f'{len(self.world.goals)} goals: {check.problem}')
-            return
-        self.world.set_goals(check.goals)
-        if check.problem:
-            self.get_logger().warn(f'following {len(check.goals)} goals; {check.problem}')
+        check = self.world.set_goals([(q.position.x, q.position.y) for q in msg.poses])
+        line = check.log_line(len(msg.poses), len(self.world.goals))
+        if check.problem:   # (rclpy: one call site, one severity)
+            self.get_logger().warn(line)
         else:
-            self.get_logger().info(f'following {len(self.world.goals)} goals')
+            self.get_logger().info(line)
 
     def on_step(self):
         world = self.world
@@ -287,13 +280,10 @@ class SimNode(Node):
             names = ', '.join(f'robot_{i}' for i in silent[:8]) + (' ...' if len(silent) > 8 else '')
             problems.append(f'{len(silent)} of {world.num_robots} robots hold still: no velocity offset '
                             f'for over {max(1.0, world.command_timeout):g} s from {names}')
-        # any goal set is followed; completion is the share of goals covered (below 1 with more
-        # goals than robots), so a set of another size than the swarm is worth a warning
-        if len(world.goals) and len(world.goals) != world.num_robots:
-            problems.append(f'{len(world.goals)} goals for {world.num_robots} robots: completion is the share '
-                            f'of goals covered')
-        if self.goal_problem:
-            problems.append(f'last goal set: {self.goal_problem}')
+        mismatch = goal_count_warning(len(world.goals), world.num_robots)
+        problems += [mismatch] if mismatch else []
+        if world.goal_problem:
+            problems.append(f'last goal set: {world.goal_problem}')
         status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
         status.message = ('; '.join(problems) if problems
                           else 'waiting for goals' if not len(world.goals) else 'following goals')

@@ -18,6 +18,7 @@ import numpy as np
 from .config import WorldConfig
 from .diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
 from .dynamics import mpe_step
+from .goal_sets import GoalSetCheck, check_goal_set
 from .metrics import completion_rate, inter_agent_distance
 from .observation import observe
 
@@ -80,6 +81,7 @@ class SimWorld:
         self._observed = False      # observations went out after the last step (it had goals)
         self.goals = np.zeros((0, 2))
         self.goals_time = 0.0
+        self.goal_problem = ""      # what was wrong with the last goal set received ('' when nothing)
         self.max_record_steps = max_record_steps
         self._reset_record()
 
@@ -113,17 +115,20 @@ class SimWorld:
             self.command[i] = (linear, angular)
             self.command_time[i] = self.time
 
-    def set_goals(self, goals) -> None:
-        """A new goal set: the metrics start again from the current state. Goals that are not finite
-        or lie outside the arena (no robot can reach them) are left out."""
-        goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        with np.errstate(invalid="ignore"):
-            inside = np.all(np.abs(goals) <= self.cfg.half_width, axis=1)
-        self.goals = goals[inside]
+    def set_goals(self, goals) -> GoalSetCheck:
+        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        hold refused: the previous goals stay); the metrics start again from the current state when it
+        is taken. Returns the check (goal_problem keeps what was wrong)."""
+        check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
+        self.goal_problem = check.problem
+        if check.refused:
+            return check
+        self.goals = check.goals
         self.goals_time = self.time
         if self.assist is not None:
             self.assist.reset(self.time)
         self._reset_record()
+        return check
 
     # ---- stepping -----------------------------------------------------------------------------
     def answered(self) -> np.ndarray:
