@@ -112,3 +112,33 @@ def test_controllers_receive_the_shared_observation():
     run_episode(Recorder(), np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0]]), CFG, steps=3)
     assert len(seen) == 3 and seen[0].shape == (2, 4 + 4 * CFG.k_nearest)
     np.testing.assert_allclose(seen[0][0, 4:6], [0.0, 1.0])
+
+
+def test_local_assignment_with_everyone_sensed_is_the_optimal_assignment():
+    from lgpf_sim.baselines import local_assignment, sensed_neighbours
+    rng = np.random.default_rng(3)
+    pos = poisson_disc(8, 4.5 * R, 3.0, rng)
+    goals = poisson_disc(8, 4.5 * R, 3.0, rng)
+    chosen = local_assignment(pos, goals, sensed_neighbours(pos, 7, np.inf))
+    np.testing.assert_array_equal(chosen, optimal_assignment(pos, goals))
+
+
+def test_local_assignment_sees_only_the_sensed_robots():
+    from lgpf_sim.baselines import local_assignment, sensed_neighbours
+    # two robots far apart, one goal between them nearer to robot 0: with nothing sensed both pick it;
+    # sensing each other, only the nearer robot keeps it (the other has no goal left)
+    pos = np.array([[-2.0, 0.0], [2.5, 0.0]])
+    goals = np.array([[0.0, 0.0]])
+    blind = sensed_neighbours(pos, 5, sensing_radius=1.0)
+    assert [len(n) for n in blind] == [0, 0]
+    np.testing.assert_array_equal(local_assignment(pos, goals, blind), [0, 0])
+    np.testing.assert_array_equal(local_assignment(pos, goals, sensed_neighbours(pos, 5, np.inf)), [0, -1])
+
+
+def test_local_orca_reaches_goals_on_an_easy_case_without_collisions():
+    from lgpf_sim.baselines import LocalOrcaController
+    starts = np.array([[-1.0, -1.0], [1.0, -1.0], [0.0, 1.5]])
+    goals = np.array([[1.0, 1.0], [-1.0, 1.0], [0.0, -1.5]])
+    traj = run_episode(LocalOrcaController(CFG), starts, goals, CFG, steps=150)
+    assert metrics.completion_rate(traj[-1], goals, R) == 1.0
+    assert metrics.collisions(traj, R) == 0

@@ -1,7 +1,7 @@
 """Table I of the paper, reproduced: the learned policies and the classical baselines on the same
 fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ours.
 
-    lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg orca capt greedy
+    lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg local_orca orca capt greedy
     lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
     lgpf-eval ... --json     # only {"<K>": {"<controller>": {metric: mean}}} on stdout
 
@@ -25,7 +25,8 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = ("pic", "maddpg")
-BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController"}
+BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
+             "local_orca": "LocalOrcaController"}
 
 
 class EvaluationError(Exception):
@@ -299,8 +300,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="lgpf-eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
-    p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "orca", "capt", "greedy"],
-                   help="pic, maddpg (shipped checkpoints), orca, capt, greedy (lgpf_sim.baselines)")
+    p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "local_orca", "orca", "capt", "greedy"],
+                   help="pic, maddpg (shipped checkpoints), local_orca (decentralized), orca, capt, greedy (lgpf_sim.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
     p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")

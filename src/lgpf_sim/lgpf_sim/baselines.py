@@ -1,11 +1,16 @@
-"""Classical team controllers to compare the learned policy with: ORCA, CAPT and greedy.
+"""Classical team controllers to compare the learned policy with: ORCA, CAPT, greedy and a
+decentralized ORCA with local assignment.
 
-All three drive the same MPE double integrator through velocity offsets u in [-1, 1]^2:
+All four drive the same MPE double integrator through velocity offsets u in [-1, 1]^2:
 - ORCA (RVO2 through ``pyrvo``): each robot heads for its goal from an optimal assignment; ORCA's
   collision-free velocity is turned into the u that reaches it in one step (as far as |u| <= 1 lets).
 - CAPT (Turpin et al. 2014): Hungarian assignment on squared distances, then every robot moves on a
   straight line with one common time profile, so all robots arrive together.
 - Greedy: each robot to its nearest goal at the start, no coordination.
+- Local ORCA (decentralized): each robot knows what the learned actor knows (its own state, the
+  shared goal list, the k nearest robots it senses); every step it solves the assignment among itself
+  and the robots it senses, heads for its own goal of that assignment and avoids with ORCA among the
+  robots it senses. No central matching and no messages.
 """
 from __future__ import annotations
 
@@ -163,6 +168,74 @@ class OrcaController(Controller):
 
     def act(self, pos, vel, goals, obs):
         preferred = arrival_velocity(pos, self.targets, self.cfg)
+        for i in range(len(pos)):
+            self.sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
+            self.sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
+            self.sim.set_agent_pref_velocity(i, (float(preferred[i, 0]), float(preferred[i, 1])))
+        self.sim.do_step()
+        new_vel = np.array([self.sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
+        return offset_for_velocity(vel, new_vel, self.cfg)
+
+
+def sensed_neighbours(pos: np.ndarray, k: int, sensing_radius: float) -> list[np.ndarray]:
+    """For each robot, the indices of the (at most k) nearest other robots within sensing_radius,
+    nearest first: the robots the learned actor's observation holds."""
+    distance = cdist(pos, pos)
+    np.fill_diagonal(distance, np.inf)
+    order = np.argsort(distance, axis=1, kind="stable")[:, :k]
+    return [row[distance[i, row] <= sensing_radius] for i, row in enumerate(order)]
+
+
+def local_assignment(pos: np.ndarray, goals: np.ndarray, neighbours: list[np.ndarray]) -> np.ndarray:
+    """Goal index [K] each robot picks from the optimal assignment (squared distances) among itself
+    and its sensed neighbours over the whole goal list; robots far apart may pick the same goal until
+    they sense each other. -1 where no goal is left for a robot (more robots than goals)."""
+    cost = cdist(pos, goals, "sqeuclidean")
+    chosen = np.full(len(pos), -1)
+    for i, near in enumerate(neighbours):
+        group = np.concatenate(([i], near))
+        rows, cols = linear_sum_assignment(cost[group])
+        mine = np.flatnonzero(rows == 0)
+        if len(mine):
+            chosen[i] = cols[mine[0]]
+    return chosen
+
+
+class LocalOrcaController(Controller):
+    """Decentralized classical baseline: local assignment among sensed robots, then ORCA.
+
+    A robot senses the k nearest robots within sensing_radius (k = the actor's k_nearest; radius
+    infinite by default, as in the paper's observation). A neighbour's velocity is what two successive
+    sensed frames give: in this world's integrator (p' = p + v' dt) that is its true velocity, so the
+    RVO2 agents take the true velocities, and ORCA considers only the sensed robots (max_neighbors k,
+    neighbour distance bounded by the sensing radius).
+    """
+
+    name = "local_orca"
+
+    def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
+                 sensing_radius: float = float("inf"), k: int | None = None):
+        self.cfg = cfg or WorldConfig()
+        self.time_horizon = time_horizon
+        self.sensing_radius = float(sensing_radius)
+        self.k = self.cfg.k_nearest if k is None else int(k)
+        self.neighbor_distance = min(2 * self.cfg.terminal_speed * time_horizon, self.sensing_radius)
+
+    def reset(self, starts, goals):
+        import pyrvo
+
+        starts = np.asarray(starts, dtype=np.float64)
+        self.sim = pyrvo.RVOSimulator(self.cfg.dt, self.neighbor_distance, max(self.k, 1),
+                                      self.time_horizon, self.time_horizon, self.cfg.radius,
+                                      self.cfg.terminal_speed)
+        for p in starts:
+            self.sim.add_agent((float(p[0]), float(p[1])))
+
+    def act(self, pos, vel, goals, obs):
+        goals = np.asarray(goals, dtype=np.float64)
+        chosen = local_assignment(pos, goals, sensed_neighbours(pos, self.k, self.sensing_radius))
+        targets = np.where(chosen[:, None] >= 0, goals[np.maximum(chosen, 0)], pos)
+        preferred = arrival_velocity(pos, targets, self.cfg)
         for i in range(len(pos)):
             self.sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
             self.sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
