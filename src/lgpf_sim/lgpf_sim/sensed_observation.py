@@ -1,0 +1,126 @@
+"""The sensed observation (actor spec ``sensed/1``): what a robot knows from the shared goal list and
+the robots within its sensing radius, one implementation for numpy and torch.
+
+The paper's observation (``lgpf_sim.observation``) gives a robot its k nearest goals and robots but
+not whether a goal is already held, so a robot whose nearest goals are all held hovers beside them
+while a free goal further off stays empty. This observation adds what the robot can see about that,
+and nothing it cannot: a goal counts as held when a robot the observer senses (within
+``sensing_radius``, itself excluded) is closer than R to it. Goals beyond what it senses are not known
+to be held. Positions are divided by the arena's half-width, so one actor can serve arenas scaled
+with K.
+
+Layout per robot, D = 7 + 6k (sensed_obs_dim):
+- own velocity (2), own position / half_width (2);
+- the k nearest goals: goal - own position (2k, nearest first), held flags (k: 1 held, 0 not known held);
+- the k nearest sensed robots: other - own position (2k, nearest first), presence flags (k); slots
+  beyond the robots sensed are zero;
+- the nearest goal not known to be held: goal - own position (2) and a flag (1) that one exists.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .array_backend import concat, eye_mask_inf, is_torch, pairwise_distances, smallest_k, torch
+
+SPEC = "sensed/1"
+
+
+def sensed_obs_dim(k: int) -> int:
+    """Length of one robot's sensed observation for k nearest goals and k sensed robots."""
+    return 7 + 6 * k
+
+
+def _where(mask, a, b):
+    if is_torch(mask):
+        return torch.where(mask, a, b)
+    return np.where(mask, a, b)
+
+
+def _take(values, index):
+    """values [..., N, M] gathered along the last axis by index [..., N, j] -> [..., N, j]."""
+    if is_torch(values):
+        return torch.gather(values, -1, index)
+    return np.take_along_axis(values, index, axis=-1)
+
+
+def _gather_relative(points, index, pos):
+    """points [..., M, 2] at index [..., N, j] minus pos [..., N, 2] -> [..., N, j, 2]."""
+    if is_torch(points):
+        lead = index.shape[:-2]
+        n, j = index.shape[-2:]
+        flat = index.reshape(*lead, n * j, 1).expand(*lead, n * j, 2)
+        picked = torch.gather(points.expand(*lead, points.shape[-2], 2), -2, flat).reshape(*lead, n, j, 2)
+    else:
+        picked = np.take_along_axis(points[..., None, :, :], index[..., None], axis=-2)
+    return picked - pos[..., :, None, :]
+
+
+def _infinite_like(x):
+    return torch.full_like(x, float("inf")) if is_torch(x) else np.full_like(x, np.inf)
+
+
+def _as_float(mask, ref):
+    return mask.to(ref.dtype) if is_torch(mask) else mask.astype(ref.dtype)
+
+
+def _pad(x, slots: int, axis: int):
+    """x padded with zeros to `slots` entries along axis (counted from the end, -2 or -1)."""
+    missing = slots - x.shape[axis]
+    if missing <= 0:
+        return x
+    shape = list(x.shape)
+    shape[axis] = missing
+    zeros = torch.zeros(shape, dtype=x.dtype, device=x.device) if is_torch(x) else np.zeros(shape, x.dtype)
+    return concat([x, zeros], axis=axis)
+
+
+def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
+    """[..., K, G] booleans: goal g is known held by robot i (a robot i senses is closer than R to g).
+
+    goal_dist [..., K, G]; robot_dist [..., K, K] with +inf on the diagonal (a robot does not sense
+    itself, so its own goal is never held for it)."""
+    sensed = _as_float(robot_dist <= sensing_radius, goal_dist)
+    occupied = _as_float(goal_dist < radius, goal_dist)
+    return (sensed @ occupied) > 0.5
+
+
+def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float):
+    """Sensed observations [..., K, 7 + 6k] of every robot (layout in the module docstring).
+
+    pos, vel [..., K, 2]; goals [..., G, 2]. Dense distances: fine to a few hundred robots."""
+    if pos.shape[-1] != 2 or vel.shape != pos.shape or goals.shape[-1] != 2:
+        raise ValueError(f"observe_sensed expects pos and vel [..., K, 2] and goals [..., G, 2]; got pos "
+                         f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
+    if k < 1 or not sensing_radius > 0 or not half_width > 0:
+        raise ValueError(f"need k >= 1, sensing_radius > 0 and half_width > 0; got {k}, {sensing_radius}, "
+                         f"{half_width}")
+    lead = pos.shape[:-1]
+    n_robots, n_goals = pos.shape[-2], goals.shape[-2]
+    goal_dist = pairwise_distances(pos, goals)
+    robot_dist = pairwise_distances(pos, pos) + eye_mask_inf(pos, n_robots)
+    held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
+
+    take_goals = min(k, n_goals)
+    goal_index = smallest_k(goal_dist, take_goals)
+    goal_rel = _pad(_gather_relative(goals, goal_index, pos), k, -2)
+    goal_held = _pad(_as_float(_take(held, goal_index), pos), k, -1)
+
+    inf = float("inf")
+    sensed_dist = _where(robot_dist <= sensing_radius, robot_dist, _infinite_like(robot_dist))
+    take_robots = min(k, n_robots - 1)
+    if take_robots > 0:
+        robot_index = smallest_k(sensed_dist, take_robots)
+        present = _take(sensed_dist, robot_index) < inf
+        robot_rel = _gather_relative(pos, robot_index, pos) * _as_float(present, pos)[..., None]
+        robot_rel, present = _pad(robot_rel, k, -2), _pad(_as_float(present, pos), k, -1)
+    else:
+        robot_rel = _pad(pos[..., :, None, :][..., :0, :], k, -2)
+        present = _pad(pos[..., :0], k, -1)
+
+    free_dist = _where(held, _infinite_like(goal_dist), goal_dist)
+    free_index = smallest_k(free_dist, 1)
+    free_exists = _take(free_dist, free_index) < inf
+    free_rel = _gather_relative(goals, free_index, pos)[..., 0, :] * _as_float(free_exists, pos)
+
+    return concat([vel, pos / half_width, goal_rel.reshape(*lead, 2 * k), goal_held,
+                   robot_rel.reshape(*lead, 2 * k), present, free_rel, _as_float(free_exists, pos)], axis=-1)

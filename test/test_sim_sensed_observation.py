@@ -1,0 +1,102 @@
+"""The sensed observation (actor spec sensed/1): held goals, sensed robots, the nearest goal not known
+held, and numpy and torch agreeing."""
+import numpy as np
+import pytest
+import torch
+
+from lgpf_sim.sensed_observation import held_goals, observe_sensed, sensed_obs_dim
+
+R, HW = 0.15, 3.0
+
+
+def slots(obs, k):
+    """Split one robot's observation into its named parts."""
+    o = np.asarray(obs)
+    parts, i = {}, 0
+    for name, n in (("vel", 2), ("pos", 2), ("goal_rel", 2 * k), ("goal_held", k), ("robot_rel", 2 * k),
+                    ("present", k), ("free_rel", 2), ("free_exists", 1)):
+        parts[name] = o[..., i:i + n]
+        i += n
+    assert i == o.shape[-1] == sensed_obs_dim(k)
+    return parts
+
+
+def observe(pos, vel, goals, k=2, sensing=1.0):
+    return observe_sensed(np.asarray(pos, float), np.asarray(vel, float), np.asarray(goals, float), k,
+                          radius=R, half_width=HW, sensing_radius=sensing)
+
+
+def test_a_goal_held_by_a_sensed_robot_is_flagged_and_the_free_goal_points_past_it():
+    # robot 0 at the origin; robot 1 sits on goal A (0.3, 0); goal B (2, 0) is free and far
+    pos = [[0.0, 0.0], [0.3, 0.0]]
+    goals = [[0.3, 0.0], [2.0, 0.0]]
+    p = slots(observe(pos, np.zeros((2, 2)), goals)[0], 2)
+    np.testing.assert_allclose(p["goal_rel"], [0.3, 0.0, 2.0, 0.0])
+    np.testing.assert_array_equal(p["goal_held"], [1.0, 0.0])
+    np.testing.assert_allclose(p["robot_rel"], [0.3, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(p["present"], [1.0, 0.0])
+    np.testing.assert_allclose(p["free_rel"], [2.0, 0.0])
+    assert p["free_exists"][0] == 1.0
+    # robot 1 is on goal A itself: its own goal is not held for it
+    q = slots(observe(pos, np.zeros((2, 2)), goals)[1], 2)
+    np.testing.assert_array_equal(q["goal_held"], [0.0, 0.0])
+    np.testing.assert_allclose(q["free_rel"], [0.0, 0.0])
+
+
+def test_robots_beyond_the_sensing_radius_are_neither_seen_nor_hold_goals():
+    pos = [[0.0, 0.0], [1.5, 0.0]]
+    goals = [[1.5, 0.0], [-1.0, 0.0]]
+    p = slots(observe(pos, np.zeros((2, 2)), goals, sensing=1.0)[0], 2)
+    np.testing.assert_array_equal(p["present"], [0.0, 0.0])
+    np.testing.assert_allclose(p["robot_rel"], 0.0)
+    np.testing.assert_array_equal(p["goal_held"], [0.0, 0.0])      # nearest first: (-1,0) then (1.5,0)
+    np.testing.assert_allclose(p["free_rel"], [-1.0, 0.0])
+    seen = slots(observe(pos, np.zeros((2, 2)), goals, sensing=2.0)[0], 2)
+    np.testing.assert_array_equal(seen["goal_held"], [0.0, 1.0])
+    np.testing.assert_array_equal(seen["present"], [1.0, 0.0])
+
+
+def test_when_every_goal_is_known_held_no_free_goal_is_given():
+    pos = [[0.0, 0.0], [0.3, 0.0], [-0.3, 0.0]]
+    goals = [[0.3, 0.0], [-0.3, 0.0]]
+    p = slots(observe(pos, np.zeros((3, 2)), goals)[0], 2)
+    np.testing.assert_array_equal(p["goal_held"], [1.0, 1.0])
+    assert p["free_exists"][0] == 0.0
+    np.testing.assert_allclose(p["free_rel"], 0.0)
+
+
+def test_position_is_scaled_by_the_half_width_and_velocity_kept():
+    p = slots(observe([[1.5, -3.0]], [[0.2, -0.1]], [[0.0, 0.0]], k=1), 1)
+    np.testing.assert_allclose(p["pos"], [[0.5, -1.0]])
+    np.testing.assert_allclose(p["vel"], [[0.2, -0.1]])
+    np.testing.assert_array_equal(p["present"], [[0.0]])          # alone: no robot slot filled
+
+
+def test_held_goals_ignores_the_observer_itself():
+    goal_dist = np.array([[0.0], [1.0]])
+    robot_dist = np.array([[np.inf, 0.5], [0.5, np.inf]])
+    np.testing.assert_array_equal(held_goals(goal_dist, robot_dist, R, 1.0), [[False], [True]])
+
+
+@pytest.mark.parametrize("k", [1, 5])
+def test_numpy_and_torch_agree_batched(k):
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(-HW, HW, (4, 12, 2))
+    vel = rng.normal(0, 0.3, (4, 12, 2))
+    goals = pos[:, :10] + rng.normal(0, 0.05, (4, 10, 2))    # many goals held
+    kw = dict(radius=R, half_width=HW, sensing_radius=1.5)
+    a = observe_sensed(pos, vel, goals, k, **kw)
+    b = observe_sensed(torch.from_numpy(pos), torch.from_numpy(vel), torch.from_numpy(goals), k, **kw).numpy()
+    assert a.shape == (4, 12, sensed_obs_dim(k))
+    np.testing.assert_allclose(a, b, atol=1e-12)
+    for e in range(4):   # the batch is the same as one team at a time
+        np.testing.assert_allclose(a[e], observe_sensed(pos[e], vel[e], goals[e], k, **kw), atol=1e-12)
+    assert slots(a, k)["goal_held"].sum() > 0
+
+
+def test_bad_shapes_and_values_are_refused():
+    with pytest.raises(ValueError, match="pos and vel"):
+        observe_sensed(np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((2, 2)), 2, radius=R, half_width=HW,
+                       sensing_radius=1.0)
+    with pytest.raises(ValueError, match="sensing_radius"):
+        observe(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), sensing=0.0)
