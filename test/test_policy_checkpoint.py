@@ -87,3 +87,41 @@ def test_sampled_offsets_follow_the_training_distribution(saved):
     many = actor.probabilities(np.repeat(obs[:1], 4000, 0), np.random.default_rng(0))
     freq = np.bincount(many.argmax(-1), minlength=5) / 4000
     np.testing.assert_allclose(freq, actor.probabilities(obs[:1])[0], atol=0.03)
+
+
+def test_a_sensed_actor_declares_its_observation_and_is_checked_against_the_world(tmp_path):
+    from lgpf_sim.sensed_observation import sensed_obs_dim
+    world = WorldConfig(observation="sensed", sensing_radius=1.2)
+    d = sensed_obs_dim(world.k_nearest)
+    spec = make_spec(world, d, 16, [10, 50], name="s")
+    path = save_actor(tmp_path / "s", actor_weights(Actor(d, 16)), spec)
+    actor = load_actor(path, world)
+    assert actor.spec["format"] == "lgpf-actor/2"
+    assert actor.observation == "sensed/1" and actor.spec["sensing_radius"] == 1.2
+    # positions are scaled by the half-width: any arena is fine, the observation kind and radius are not
+    actor.check_compatible(world.replace(half_width=5.0))
+    with pytest.raises(CheckpointMismatch, match="reads sensed/1"):
+        actor.check_compatible(WorldConfig())
+    with pytest.raises(CheckpointMismatch, match="sensing_radius"):
+        actor.check_compatible(world.replace(sensing_radius=2.0))
+    with pytest.raises(CheckpointMismatch, match=f"trained on {d} \\(sensed/1"):
+        actor.offset(np.zeros((2, 24)))
+
+
+def test_format_1_files_are_paper_actors(saved, tmp_path):
+    _, path = saved
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    spec = json.loads(str(arrays.pop("spec")))
+    spec.pop("observation")
+    spec["format"] = "lgpf-actor/1"
+    old = tmp_path / "old.npz"
+    np.savez(old, spec=np.array(json.dumps(spec)), **arrays)
+    actor = load_actor(old, WorldConfig())
+    assert actor.observation == "paper/1"
+    with pytest.raises(CheckpointMismatch, match="'sensed' observation"):
+        actor.check_compatible(WorldConfig(observation="sensed"))
+    spec["format"] = "lgpf-actor/9"
+    np.savez(old, spec=np.array(json.dumps(spec)), **arrays)
+    with pytest.raises(CheckpointError, match="lgpf-actor/9"):
+        load_actor(old)

@@ -117,3 +117,34 @@ def test_fine_tune_from_an_actor_alone_counts_its_training_time(tmp_path):
     inherited = json.loads((run_dir / "latest.json").read_text())["training"]["cpu_minutes_inherited"]
     assert source["cpu_minutes"] > 0
     assert inherited == round(source["cpu_minutes"] + source.get("cpu_minutes_inherited", 0.0), 2)
+
+
+def test_one_actor_trains_across_robot_counts_on_the_sensed_observation(tmp_path):
+    args = load_args(None, dict(TINY, exp_name="multi", runs_dir=str(tmp_path), robot_counts=[3, 5],
+                                density_robots=3, reward_per_robot=True, world={"observation": "sensed"},
+                                total_env_steps=400 + 200 * 4))
+    run_dir = train(args, progress=False)
+    log = rows(run_dir)
+    assert [int(r["updates"]) for r in log] == [100, 200]
+    # evaluated at each K, and the mean of them
+    for K in (3, 5):
+        assert log[-1][f"eval/completion_k{K}"] != ""
+    per_k = [float(log[-1][f"eval/completion_k{K}"]) for K in (3, 5)]
+    assert float(log[-1]["eval/completion"]) == pytest.approx(np.mean(per_k))
+    actor = load_actor(run_dir / "latest.npz")
+    assert actor.spec["trained_robots"] == [3, 5]
+    assert actor.observation == "sensed/1" and actor.obs_dim == 7 + 6 * 5
+
+
+def test_the_arena_grows_with_k_beyond_the_density_count():
+    from lgpf_sim.config import WorldConfig
+    from lgpf_policy.train import world_for
+    cfg = WorldConfig()
+    assert world_for(cfg, 30, 30) is cfg and world_for(cfg, 10, 30) is cfg
+    assert world_for(cfg, 120, 30).half_width == pytest.approx(6.0)
+
+
+def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):
+    args = load_args(None, dict(TINY, runs_dir=str(tmp_path), robot_counts=[3, 5], critic="maddpg"))
+    with pytest.raises(ValueError, match="PIC critic"):
+        train(args, progress=False)

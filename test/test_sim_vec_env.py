@@ -139,3 +139,36 @@ def test_env_step_is_permutation_equivariant():
     torch.testing.assert_close(reward_p, reward)
     torch.testing.assert_close(info_p["completion"], info["completion"])
     torch.testing.assert_close(info_p["collisions"], info["collisions"])
+
+
+def test_the_env_computes_the_observation_its_world_names():
+    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.sensed_observation import observe_sensed, sensed_obs_dim
+    cfg = WorldConfig(observation="sensed", sensing_radius=1.0)
+    env = VecFormationEnv(num_envs=3, num_robots=6, cfg=cfg, seed=2)
+    obs = env.reset()
+    assert env.obs_dim == sensed_obs_dim(5) and obs.shape == (3, 6, env.obs_dim)
+    next_obs, _, _, info = env.step(torch.full((3, 6, 5), 0.2))
+    expected = observe_sensed(info["positions"], env.velocities, env.goals, 5, radius=cfg.radius,
+                              half_width=cfg.half_width, sensing_radius=1.0)
+    torch.testing.assert_close(next_obs, expected)
+    torch.testing.assert_close(info["positions"], env.positions)
+
+
+def test_info_keeps_the_terminal_positions_across_the_auto_reset():
+    from lgpf_sim.config import WorldConfig
+    env = VecFormationEnv(num_envs=2, num_robots=4, cfg=WorldConfig(episode_steps=3), seed=0)
+    env.reset()
+    for _ in range(3):
+        next_obs, _, done, info = env.step(torch.full((2, 4, 5), 0.2))
+    assert done.all()
+    torch.testing.assert_close(info["positions"], next_obs[..., 2:4])      # paper obs: own position
+    assert not torch.equal(info["positions"], env.positions)                # env.positions: new episode
+
+
+def test_world_config_refuses_an_unknown_observation():
+    from lgpf_sim.config import WorldConfig
+    with pytest.raises(ValueError, match="observation must be one of paper, sensed"):
+        WorldConfig(observation="lidar")
+    with pytest.raises(ValueError, match="sensing_radius"):
+        WorldConfig(sensing_radius=0)

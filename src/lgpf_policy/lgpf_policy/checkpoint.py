@@ -1,10 +1,13 @@
 """Actor checkpoints: weights + observation spec in one .npz (with a readable .json beside it),
 loadable with numpy alone so the policy nodes do not need torch.
 
-Format (``lgpf-actor/1``): the .npz holds float32 arrays ``l0.weight [H, D]``, ``l0.bias [H]``,
+Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, ``l0.bias [H]``,
 ``l1.weight [H, H]``, ``l1.bias [H]``, ``l2.weight [5, H]``, ``l2.bias [5]``, ``obs_scale [D]`` and
 ``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
-(command, config, CPU-minutes, metrics) for people; loading reads the .npz only.
+(command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
+observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
+``sensed/1``, lgpf_sim.sensed_observation, with its ``sensing_radius``); ``lgpf-actor/1`` files, which
+predate that field, are paper/1 actors.
 """
 from __future__ import annotations
 
@@ -14,7 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-FORMAT = "lgpf-actor/1"
+FORMAT = "lgpf-actor/2"
+READABLE_FORMATS = ("lgpf-actor/1", FORMAT)
+OBS_LAYOUTS = {
+    "paper/1": "own vel (2), own pos (2), k nearest goals - own pos (2k), k nearest robots - own pos (2k)",
+    "sensed/1": ("own vel (2), own pos / half_width (2), k nearest goals - own pos (2k), their held flags (k), "
+                 "k nearest sensed robots - own pos (2k), their presence flags (k), nearest goal not known "
+                 "held - own pos (2), its flag (1)"),
+}
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
 ACTION_NAMES = ("idle", "right", "left", "up", "down")
@@ -80,6 +90,10 @@ class NumpyActor:
             self._b = [np.asarray(weights[f"{n}.bias"], dtype=np.float32) for n in LAYERS]
         except KeyError as e:
             raise CheckpointError(f"checkpoint lacks the array {e.args[0]!r}") from None
+        self.spec.setdefault("observation", "paper/1")
+        if self.spec["observation"] not in OBS_LAYOUTS:
+            raise CheckpointError(f"checkpoint observation {self.spec['observation']!r} is not one this code "
+                                  f"computes ({', '.join(OBS_LAYOUTS)})")
         d = int(self.spec["obs_dim"])
         scale = weights.get("obs_scale")
         self._scale = np.ones(d, np.float32) if scale is None else np.asarray(scale, np.float32)
@@ -103,12 +117,17 @@ class NumpyActor:
     def obs_dim(self) -> int:
         return int(self.spec["obs_dim"])
 
+    @property
+    def observation(self) -> str:
+        """The observation spec the actor reads: 'paper/1' or 'sensed/1'."""
+        return self.spec["observation"]
+
     def logits(self, obs) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)
         if x.shape[-1] != self.obs_dim:
             raise CheckpointMismatch(
                 f"observation has {x.shape[-1]} values but this actor was trained on {self.obs_dim} "
-                f"(k_nearest={self.spec.get('k_nearest')}: 4 + 4k values)")
+                f"({self.observation}, k_nearest={self.spec.get('k_nearest')})")
         x = x * self._scale
         x = np.maximum(x @ self._w[0].T + self._b[0], 0.0)
         x = np.maximum(x @ self._w[1].T + self._b[1], 0.0)
@@ -132,13 +151,22 @@ class NumpyActor:
 
     def check_compatible(self, cfg) -> None:
         """Raises CheckpointMismatch when cfg (a WorldConfig, a dict or anything with the attributes
-        k_nearest, radius, half_width) differs from what the actor was trained on."""
+        k_nearest, radius, half_width, observation, sensing_radius) differs from what the actor was
+        trained on. A sensed/1 actor sees positions scaled by the half-width, so any arena suits it."""
         problems = []
+        kind = _get(cfg, "observation")
+        if kind is not None and {"paper": "paper/1", "sensed": "sensed/1"}.get(kind, kind) != self.observation:
+            problems.append(f"the world computes the {kind!r} observation but the actor reads {self.observation}")
+        sensing = _get(cfg, "sensing_radius")
+        if self.observation == "sensed/1" and sensing is not None and not np.isclose(
+                float(sensing), float(self.spec["sensing_radius"]), rtol=1e-6):
+            problems.append(f"sensing_radius is {sensing} but the actor was trained with "
+                            f"sensing_radius={self.spec['sensing_radius']}")
         k = _get(cfg, "k_nearest")
         if k is not None and int(k) != int(self.spec["k_nearest"]):
             problems.append(f"k_nearest is {k} but the actor observes the {self.spec['k_nearest']} nearest "
                             f"goals and robots")
-        for key in ("radius", "half_width"):
+        for key in ("radius",) if self.observation == "sensed/1" else ("radius", "half_width"):
             v = _get(cfg, key)
             if v is not None and not np.isclose(float(v), float(self.spec[key]), rtol=1e-6, atol=1e-9):
                 problems.append(f"{key} is {v} but the actor was trained with {key}={self.spec[key]}")
@@ -156,14 +184,18 @@ class NumpyActor:
 def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None) -> dict:
     """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict)."""
     dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
+    observation = {"paper": "paper/1", "sensed": "sensed/1"}[_get(world_cfg, "observation") or "paper"]
+    extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation == "sensed/1" else {}
     return {
         "format": FORMAT,
         "name": name,
+        "observation": observation,
+        **extra,
         "k_nearest": int(_get(world_cfg, "k_nearest")),
         "radius": float(_get(world_cfg, "radius")),
         "half_width": float(_get(world_cfg, "half_width")),
         "obs_dim": int(obs_dim),
-        "obs_layout": "own vel (2), own pos (2), k nearest goals - own pos (2k), k nearest robots - own pos (2k)",
+        "obs_layout": OBS_LAYOUTS[observation],
         "action_dim": 5,
         "actions": list(ACTION_NAMES),
         "hidden": [int(hidden), int(hidden)],
@@ -218,8 +250,9 @@ def load_actor(path_or_name: str | os.PathLike, cfg=None) -> NumpyActor:
         spec = json.loads(str(arrays.pop("spec")))
     except json.JSONDecodeError as e:
         raise CheckpointError(f"{p}: the spec is not valid JSON ({e})") from e
-    if spec.get("format") != FORMAT:
-        raise CheckpointError(f"{p} has format {spec.get('format')!r}; this code reads {FORMAT!r}")
+    if spec.get("format") not in READABLE_FORMATS:
+        raise CheckpointError(f"{p} has format {spec.get('format')!r}; this code reads "
+                              f"{' and '.join(READABLE_FORMATS)}")
     actor = NumpyActor(arrays, spec)
     if cfg is not None:
         actor.check_compatible(cfg)

@@ -59,6 +59,12 @@ class Args:
     # --- environment (lgpf_sim) ---
     robots: int = 10
     """K, robots (and goals) per episode"""
+    robot_counts: list = field(default_factory=list)
+    """train one actor across these K (one env and one replay buffer each, updates take them in turn);
+    empty: `robots` only"""
+    density_robots: int = 30
+    """for K above this the arena's half-width grows as sqrt(K / density_robots) (the density of world's
+    arena at this K); K at or below it use world.half_width"""
     num_envs: int = 32
     """parallel episodes in the vectorized env"""
     world: dict = field(default_factory=dict)
@@ -73,6 +79,8 @@ class Args:
     """training-only shaping: + coverage_bonus per goal whose nearest robot is closer than R (0 = paper's reward)"""
     reward_scale: float = 0.1
     """the reward is multiplied by this before it enters the TD target (changes no optimum)"""
+    reward_per_robot: bool = False
+    """divide the team reward by K before reward_scale, so one critic sees one scale at every K"""
 
     # --- algorithm ---
     critic: str = "pic"
@@ -141,6 +149,23 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
 def world_config(args: Args):
     from lgpf_sim.config import WorldConfig
     return WorldConfig.from_mapping(args.world, "the training config's world block")
+
+
+def robot_counts(args: Args) -> list[int]:
+    """The K the run trains at."""
+    counts = [int(k) for k in (args.robot_counts or [args.robots])]
+    if not counts or min(counts) < 1:
+        raise ValueError(f"robot_counts must be robot counts >= 1, got {args.robot_counts!r}")
+    if len(counts) > 1 and args.critic != "pic":
+        raise ValueError(f"training across robot counts needs the PIC critic (it serves any K); got {args.critic!r}")
+    return counts
+
+
+def world_for(cfg, robots: int, density_robots: int):
+    """cfg with the arena for K robots: cfg's own up to density_robots, then the same density."""
+    if robots <= density_robots:
+        return cfg
+    return cfg.replace(half_width=cfg.half_width * math.sqrt(robots / density_robots))
 
 
 def make_goal_sampler(args: Args, cfg, robots: int):
@@ -212,8 +237,8 @@ def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, se
     trajectory = []
     for _ in range(cfg.episode_steps):
         act, _ = actor(obs)
-        next_obs, _, _, _ = env.step(act)
-        trajectory.append(next_obs[..., 2:4].cpu().numpy())  # own position, before any auto-reset
+        _, _, _, info = env.step(act)
+        trajectory.append(info["positions"].cpu().numpy())  # before any auto-reset
         obs = env.obs
     traj = np.stack(trajectory, axis=1)  # [B, T, K, 2]
     out = {"completion": [], "collisions": [], "inter_agent_distance": [], "time_to_formation": []}
@@ -223,6 +248,18 @@ def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, se
         out["inter_agent_distance"].append(metrics.inter_agent_distance(traj[b], cfg.radius))
         out["time_to_formation"].append(metrics.time_to_formation(traj[b], goals[b], cfg.radius))
     return {k: float(np.mean(v)) for k, v in out.items()}
+
+
+def evaluate_counts(actor: Actor, args: Args, worlds: dict, device) -> tuple[dict, float]:
+    """evaluate_actor at every trained K: the metrics averaged over K (and per K when there are
+    several, as '<metric>_k<K>'), and the selection score completion - collision_weight * collisions."""
+    per_k = {K: evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
+             for K, cfg in worlds.items()}
+    mean = {name: float(np.mean([m[name] for m in per_k.values()])) for name in next(iter(per_k.values()))}
+    if len(per_k) > 1:
+        mean.update({f"{name}_k{K}": value for K, m in per_k.items() for name, value in m.items()
+                     if name in ("completion", "collisions")})
+    return mean, mean["completion"] - args.collision_weight * mean["collisions"]
 
 
 # ----------------------------------------------------------------------------- checkpoints
@@ -268,7 +305,7 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | No
 # ----------------------------------------------------------------------------- training
 
 def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
-    from lgpf_sim.observation import obs_dim as observation_dim
+    from lgpf_sim.observation import world_obs_dim
     from lgpf_sim.vec_env import VecFormationEnv
 
     torch.set_num_threads(args.torch_threads)
@@ -276,6 +313,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     if device.type == "cuda" and not torch.cuda.is_available():
         raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
     cfg = world_config(args)   # a bad world block fails here, before a run folder is made
+    counts = robot_counts(args)
     run_dir = Path(args.runs_dir) / args.exp_name
     run_dir.mkdir(parents=True, exist_ok=True)
     with open(run_dir / "config.yaml", "w") as f:
@@ -286,13 +324,17 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     torch.manual_seed(args.seed)
     gen = torch.Generator(device=device).manual_seed(args.seed)
 
-    K = args.robots
-    D = observation_dim(cfg.k_nearest)
-    env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
-                          goal_sampler=make_goal_sampler(args, cfg, K), device=device, seed=args.seed)
+    D = world_obs_dim(cfg)
+    worlds = {K: world_for(cfg, K, args.density_robots) for K in counts}
+
+    def make_envs(seed):
+        return {K: VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=worlds[K],
+                                   goal_sampler=make_goal_sampler(args, worlds[K], K), device=device,
+                                   seed=seed + i) for i, K in enumerate(counts)}
+    envs = make_envs(args.seed)
 
     actor = Actor(D, args.hidden).to(device)
-    critic = make_critic(args.critic, D, K, args.hidden).to(device)
+    critic = make_critic(args.critic, D, counts[0], args.hidden).to(device)
     inherited_cpu_minutes = 0.0  # CPU-minutes of the run this one was fine-tuned from
     if args.init_state:  # fine-tuning: actor and critic of another run (the targets start as copies)
         init = torch.load(args.init_state, map_location=device, weights_only=False)
@@ -310,7 +352,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     actor_target, critic_target = copy.deepcopy(actor), copy.deepcopy(critic)
     actor_opt = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
     critic_opt = torch.optim.Adam(critic.parameters(), lr=args.critic_lr)
-    rb = ReplayBuffer(args.buffer_size, K, D, device)
+    buffers = {K: ReplayBuffer(args.buffer_size // len(counts), K, D, device) for K in counts}
 
     # counters survive resume; the replay buffer is not saved (hundreds of MB) and is refilled
     env_steps, updates, cpu_before, best_score = 0, 0, 0.0, -math.inf
@@ -323,9 +365,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         env_steps, updates, cpu_before, best_score = st["env_steps"], st["updates"], st["cpu_minutes"], st["best_score"]
         torch.set_rng_state(st["torch_rng"])
         np.random.set_state(st["numpy_rng"])
-        env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
-                              goal_sampler=make_goal_sampler(args, cfg, K), device=device,
-                              seed=args.seed + 1000 * (updates + 1))
+        envs = make_envs(args.seed + 1000 * (updates + 1))
         print(f"[lgpf-train] resumed {run_dir} at {env_steps} env steps, {updates} updates, "
               f"{cpu_before:.1f} CPU-min", file=sys.stderr)
     refill_until = env_steps + args.learning_starts if env_steps else args.learning_starts
@@ -335,6 +375,8 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                "losses/logit_reg", "charts/q_mean", "charts/train_reward", "charts/train_completion",
                "charts/SPS", "eval/completion", "eval/collisions", "eval/inter_agent_distance",
                "eval/time_to_formation", "eval/score"]
+    if len(counts) > 1:
+        columns += [f"eval/{name}_k{K}" for K in counts for name in ("completion", "collisions")]
     new_csv = not csv_path.exists()
     csv_file = open(csv_path, "a", newline="")
     writer = csv.DictWriter(csv_file, fieldnames=columns)
@@ -371,7 +413,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                     "env_steps": env_steps, "updates": updates, "eval": eval_metrics or {},
                     "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
                                                  if args.coverage_bonus else "")}
-        save_actor(run_dir / tag, actor_weights(actor), spec_for(args, cfg, actor, [K]), training)
+        save_actor(run_dir / tag, actor_weights(actor), spec_for(args, cfg, actor, counts), training)
 
     def save_resume_point():
         save_state(state_path, actor=actor.state_dict(), critic=critic.state_dict(),
@@ -384,35 +426,40 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     from tqdm import tqdm
     bar = tqdm(total=args.total_env_steps, initial=env_steps, unit="step", disable=not progress,
                dynamic_ncols=True, mininterval=2.0)
-    obs = env.reset()
+    obs = {K: env.reset() for K, env in envs.items()}
+    steps_per_round = args.num_envs * len(counts)
     stats = {"critic_loss": 0.0, "actor_loss": 0.0, "logit_reg": 0.0, "q": 0.0}
     ep_reward, ep_completion = [], []
     sps_t, sps_steps = time.time(), env_steps
     pending_updates = 0.0
     try:
         while env_steps < args.total_env_steps and not stop["flag"]:
-            # ---- rollout: every robot acts on its own observation z_i with the shared actor
-            with torch.no_grad():
-                act, _ = actor(obs, explore=True, temperature=args.temperature)
-            next_obs, reward, done, info = env.step(act)
-            completion = info["completion"].to(reward.dtype)
-            r = reward + args.coverage_bonus * completion * K
-            # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
-            rb.add(obs, act, r * args.reward_scale, next_obs)
-            obs = env.obs
-            env_steps += args.num_envs
-            bar.update(args.num_envs)
-            if done.any():
-                ep_completion.extend(completion[done].tolist())
-                env.refresh_pools()  # fresh Poisson-disc starts/goals (about 1 ms per set)
-            ep_reward.append(float(reward.mean()))
+            # ---- rollout: every robot acts on its own observation z_i with the shared actor (each K)
+            for K, env in envs.items():
+                with torch.no_grad():
+                    act, _ = actor(obs[K], explore=True, temperature=args.temperature)
+                next_obs, reward, done, info = env.step(act)
+                completion = info["completion"].to(reward.dtype)
+                r = reward + args.coverage_bonus * completion * K
+                if args.reward_per_robot:
+                    r = r / K
+                # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
+                buffers[K].add(obs[K], act, r * args.reward_scale, next_obs)
+                obs[K] = env.obs
+                if done.any():
+                    ep_completion.extend(completion[done].tolist())
+                    env.refresh_pools()  # fresh Poisson-disc starts/goals (about 1 ms per set)
+                ep_reward.append(float(reward.mean()))
+            env_steps += steps_per_round
+            bar.update(steps_per_round)
 
             if env_steps <= refill_until:
                 continue
-            pending_updates += args.num_envs / args.transitions_per_update
+            pending_updates += steps_per_round / args.transitions_per_update
             while pending_updates >= 1.0:
                 pending_updates -= 1.0
-                z, a, r_b, z_next = rb.sample(args.batch_size, gen)
+                # the robot counts take turns, one minibatch of one K per update
+                z, a, r_b, z_next = buffers[counts[updates % len(counts)]].sample(args.batch_size, gen)
                 # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
                 with torch.no_grad(), autocast():
                     a_next, _ = actor_target(z_next, explore=True, temperature=args.temperature)
@@ -459,8 +506,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                     sps_t, sps_steps = now, env_steps
                     ep_reward, ep_completion = ep_reward[-50:], ep_completion[-64:]
                 if updates % args.eval_every_updates == 0:
-                    m = evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
-                    score = m["completion"] - args.collision_weight * m["collisions"]
+                    m, score = evaluate_counts(actor, args, worlds, device)
                     row = row or {"env_steps": env_steps, "updates": updates,
                                   "cpu_minutes": round(cpu_minutes(), 3), "wall_s": round(time.time() - wall0, 1)}
                     row.update({f"eval/{k}": v for k, v in m.items()}, **{"eval/score": score})

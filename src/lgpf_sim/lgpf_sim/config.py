@@ -6,6 +6,9 @@ import math
 from dataclasses import dataclass
 
 
+OBSERVATIONS = ("paper", "sensed")
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Parameters of the arena, the robots and the MPE double-integrator dynamics.
@@ -27,6 +30,11 @@ class WorldConfig:
     """Force per unit of velocity offset u (MPE's agent accel)."""
     k_nearest: int = 5
     """How many nearest goals and nearest other robots each observation holds."""
+    observation: str = "paper"
+    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.observation) or 'sensed'
+    (lgpf_sim.sensed_observation: held goals, sensed robots, the nearest goal not known held)."""
+    sensing_radius: float = 1.5
+    """How far a robot senses other robots (world units); used by the 'sensed' observation only."""
     episode_steps: int = 75
     contact_force: bool = False
     """Add MPE's soft contact force between overlapping robots."""
@@ -54,6 +62,11 @@ class WorldConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise ValueError(f"WorldConfig.{name} must be an integer >= 1, got {value!r}")
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"WorldConfig.observation must be one of {', '.join(OBSERVATIONS)}, got "
+                             f"{self.observation!r}")
+        if not (isinstance(self.sensing_radius, (int, float)) and self.sensing_radius > 0):
+            raise ValueError(f"WorldConfig.sensing_radius must be a positive number, got {self.sensing_radius!r}")
         if not (isinstance(self.alpha, (int, float)) and math.isfinite(self.alpha) and self.alpha >= 0):
             raise ValueError(f"WorldConfig.alpha must be a finite number >= 0, got {self.alpha!r}")
         if self.radius * 2 >= self.half_width * 2:

@@ -6,7 +6,7 @@ import numpy as np
 
 from .config import WorldConfig
 from .dynamics import mpe_step
-from .observation import observe
+from .observation import observe_world
 
 
 class Controller:
@@ -42,7 +42,7 @@ def run_episode(controller: Controller, starts, goals, cfg: WorldConfig | None =
     controller.reset(pos.copy(), goals.copy())
     trajectory = np.empty((steps, len(pos), 2))
     for t in range(steps):
-        obs = observe(pos, vel, goals, cfg.k_nearest)
+        obs = observe_world(pos, vel, goals, cfg)
         u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, obs), dtype=np.float64)
         if u.shape != pos.shape:
             raise ValueError(f"{type(controller).__name__}.act returned shape {u.shape}, expected {pos.shape}")

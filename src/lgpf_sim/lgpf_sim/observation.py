@@ -12,6 +12,9 @@ import numpy as np
 from .array_backend import (concat, eye_mask_inf, gather_points, is_torch, pairwise_distances,
                             smallest_k, zeros_like_shape)
 
+PAPER_SPEC = "paper/1"
+"""The observation of the paper (this module), as actor specs name it."""
+
 # Above this many robot-goal distance entries per call numpy (and torch on CPU) uses a KD-tree and
 # torch on CUDA works on blocks of robots, so K = 1000 does not build huge dense matrices.
 DENSE_LIMIT = 1 << 22
@@ -158,3 +161,30 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None):
     goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist)
     robot_rel = nearest_relative(pos, pos, k, exclude_self=True, dist=robot_dist)
     return concat([vel, pos, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
+
+
+def world_obs_dim(cfg) -> int:
+    """Length of one robot's observation in a world configured by cfg (a WorldConfig)."""
+    if cfg.observation == "sensed":
+        from .sensed_observation import sensed_obs_dim
+        return sensed_obs_dim(cfg.k_nearest)
+    return obs_dim(cfg.k_nearest)
+
+
+def observation_spec(cfg) -> str:
+    """The name of cfg's observation as actor specs declare it and observation messages carry it."""
+    if cfg.observation == "sensed":
+        from .sensed_observation import SPEC
+        return SPEC
+    return PAPER_SPEC
+
+
+def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None):
+    """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names.
+
+    goal_dist / robot_dist (precomputed distances) serve the paper observation only."""
+    if cfg.observation == "sensed":
+        from .sensed_observation import observe_sensed
+        return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
+                              sensing_radius=cfg.sensing_radius)
+    return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist)

@@ -20,7 +20,7 @@ from .diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, po
 from .dynamics import mpe_step
 from .goal_sets import GoalSetCheck, check_goal_set
 from .metrics import completion_rate, inter_agent_distance
-from .observation import observe
+from .observation import observe_world
 
 DYNAMICS = ("holonomic", "diff_drive")
 DRIVE_INPUTS = ("target_position", "cmd_vel")
@@ -188,8 +188,8 @@ class SimWorld:
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
-        """[K, 4 + 4k] observations (lgpf_sim.observation.observe) of the current state."""
-        return np.asarray(observe(self.pos, self.vel, self.goals, self.cfg.k_nearest), dtype=np.float32)
+        """[K, D] observations (lgpf_sim.observation.observe_world: the kind cfg.observation names)."""
+        return np.asarray(observe_world(self.pos, self.vel, self.goals, self.cfg), dtype=np.float32)
 
     def completion(self) -> float | None:
         if len(self.goals) == 0:

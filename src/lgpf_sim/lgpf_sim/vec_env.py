@@ -15,7 +15,7 @@ import torch
 
 from .config import WorldConfig
 from .dynamics import actions_to_offset, mpe_step
-from .observation import DENSE_LIMIT, mask_own_entries, observe, observe_rows, row_chunk
+from .observation import DENSE_LIMIT, mask_own_entries, observe_rows, observe_world, row_chunk, world_obs_dim
 from .reward import formation_reward_from_terms
 from .sampling import poisson_disc
 
@@ -96,7 +96,8 @@ class VecFormationEnv:
     reset() -> obs [B, K, D]; step(actions) -> (next_obs, reward [B], done [B], info) where
     next_obs is the observation before any auto-reset and ``self.obs`` the one after it.
     info: "completion" [B] (fraction of goals with a robot closer than R), "collisions" [B]
-    (pairs closer than 2R this step). Episodes last cfg.episode_steps steps.
+    (pairs closer than 2R this step), "positions" [B, K, 2] (before any auto-reset). Episodes last
+    cfg.episode_steps steps.
     """
 
     def __init__(self, num_envs: int, num_robots: int, cfg: WorldConfig | None = None,
@@ -130,12 +131,15 @@ class VecFormationEnv:
         self._t_host = np.zeros(num_envs, dtype=np.int64)
         self.obs = None
         self._dense = num_envs * num_robots * num_robots <= DENSE_LIMIT
+        if self.cfg.observation == "sensed" and not self._dense:
+            raise ValueError(f"the sensed observation is computed from dense distances: num_envs * K^2 must stay "
+                             f"<= {DENSE_LIMIT}, got {num_envs} x {num_robots}^2; use fewer envs")
         # large K: KD-trees on CPU (far faster there), blocks of dense rows on CUDA
         self._large_path = "kdtree" if self.device.type == "cpu" else "blocks"
 
     @property
     def obs_dim(self) -> int:
-        return 4 + 4 * self.cfg.k_nearest
+        return world_obs_dim(self.cfg)
 
     def refresh_pools(self):
         """Sample new pools of start sets and goal sets (numpy, then moved to the device once)."""
@@ -170,12 +174,12 @@ class VecFormationEnv:
         if self.obs is None or count == self.num_envs:
             self.obs = self.observe()
         elif count:
-            self.obs[env_ids] = observe(self.positions[env_ids], self.velocities[env_ids],
-                                        self.goals[env_ids], self.cfg.k_nearest)
+            self.obs[env_ids] = observe_world(self.positions[env_ids], self.velocities[env_ids],
+                                              self.goals[env_ids], self.cfg)
         return self.obs
 
     def observe(self) -> torch.Tensor:
-        return observe(self.positions, self.velocities, self.goals, self.cfg.k_nearest)
+        return observe_world(self.positions, self.velocities, self.goals, self.cfg)
 
     def set_state(self, positions, goals, velocities=None):
         """Place robots and goals by hand (tests, evaluation on fixed sets); t restarts at 0."""
@@ -201,8 +205,8 @@ class VecFormationEnv:
             # +inf on the diagonal: a robot is not its own neighbour (observe and reward add +inf
             # there again, which leaves it +inf)
             robot_dist.diagonal(dim1=1, dim2=2).fill_(float("inf"))
-            next_obs = observe(self.positions, self.velocities, self.goals, cfg.k_nearest,
-                               goal_dist=goal_dist, robot_dist=robot_dist)
+            next_obs = observe_world(self.positions, self.velocities, self.goals, cfg,
+                                     goal_dist=goal_dist, robot_dist=robot_dist)
             nearest_robot_to_goal = goal_dist.min(dim=1).values
             # ordered pairs count twice: the 1/2 of eq. (9)
             within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
@@ -215,9 +219,10 @@ class VecFormationEnv:
         completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
         done_host = self._t_host >= cfg.episode_steps
         done = torch.from_numpy(done_host).to(self.device, non_blocking=True)
-        info = {"completion": completion, "collisions": collisions}
+        info = {"completion": completion, "collisions": collisions, "positions": self.positions}
         self.obs = next_obs
         if done_host.any():
+            info["positions"] = self.positions.clone()   # reset writes into self.positions
             self.obs = next_obs.clone()   # reset writes into self.obs; next_obs must stay terminal
             self.reset(torch.from_numpy(np.flatnonzero(done_host)).to(self.device))
         return next_obs, reward, done, info
