@@ -215,6 +215,21 @@ def test_policy_node_translates_any_observation(policy, values):
     node.status()
 
 
+def test_policy_node_refuses_an_observation_labelled_for_another_actor(policy):
+    from std_msgs.msg import MultiArrayDimension
+    node, sent = policy
+    before_sent, before_rejected = len(sent), node.rejected
+    m = Float32MultiArray()
+    m.data = [0.0] * node.actor.obs_dim
+    m.layout.dim = [MultiArrayDimension(label="sensed/1", size=node.actor.obs_dim, stride=node.actor.obs_dim)]
+    callbacks(node)["/robot_0/observation"](m)
+    assert len(sent) == before_sent and node.rejected == before_rejected + 1
+    assert "labelled sensed/1 but the actor reads paper/1" in node.last_error
+    m.layout.dim[0].label = "paper/1"
+    callbacks(node)["/robot_0/observation"](m)
+    assert len(sent) == before_sent + 1
+
+
 # ---- synth node ---------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def synth(ros):

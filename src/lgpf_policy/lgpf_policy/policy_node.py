@@ -16,8 +16,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
-from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
-from lgpf_sim.config import WorldConfig
+from lgpf_policy.checkpoint import OBS_LAYOUTS, CheckpointError, default_checkpoint, load_actor
+from lgpf_sim.config import OBSERVATIONS, WorldConfig
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 
@@ -45,6 +45,8 @@ def world_and_checkpoint_table() -> dict[str, Param]:
         'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
         'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),
         'k_nearest': Param(world.k_nearest, doc['k_nearest'], low=1),
+        'observation': Param(world.observation, doc['observation'], choices=OBSERVATIONS),
+        'sensing_radius': Param(world.sensing_radius, doc['sensing_radius'], low=0.0, low_open=True),
         'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', low=0.0, low_open=True),
     }
 
@@ -58,7 +60,7 @@ def load_configured_actor(node: Node):
             name = default_checkpoint(node.parameters['robots'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
-    world = {k: node.parameters[k] for k in ('half_width', 'radius', 'k_nearest')}
+    world = {k: node.parameters[k] for k in ('half_width', 'radius', 'k_nearest', 'observation', 'sensing_radius')}
     return load_actor(name, cfg=world)
 
 
@@ -108,6 +110,12 @@ class PolicyNode(Node):
 
     def on_observation(self, msg):
         obs = np.frombuffer(msg.data, dtype=np.float32) if len(msg.data) else np.zeros(0, np.float32)
+        label = msg.layout.dim[0].label if msg.layout.dim else ''
+        if label in OBS_LAYOUTS and label != self.actor.observation:
+            self.rejected += 1
+            self.last_error = (f'observation labelled {label} but the actor reads {self.actor.observation}; set '
+                               f'the world parameter observation to match the checkpoint on every node')
+            return
         if obs.shape[0] != self.actor.obs_dim or not np.all(np.isfinite(obs)):
             self.rejected += 1
             self.last_error = (f'observation with {obs.shape[0]} values (finite: {bool(np.all(np.isfinite(obs)))}); '

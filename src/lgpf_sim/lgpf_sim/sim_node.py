@@ -20,7 +20,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lgpf_sim.config import WorldConfig
+from lgpf_sim.config import OBSERVATIONS, WorldConfig
+from lgpf_sim.observation import observation_spec
 from lgpf_sim.diff_drive import DiffDriveParams
 from lgpf_sim.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
@@ -31,7 +32,8 @@ from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force')
+WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force',
+                    'observation', 'sensing_radius')
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 MAX_ROBOTS = 1000
 
@@ -56,6 +58,8 @@ def parameter_table() -> dict[str, Param]:
         'mass': Param(world.mass, 'robot mass of the MPE dynamics', **positive),
         'sensitivity': Param(world.sensitivity, world_doc['sensitivity'], **positive),
         'k_nearest': Param(world.k_nearest, world_doc['k_nearest'], low=1),
+        'observation': Param(world.observation, world_doc['observation'], choices=OBSERVATIONS),
+        'sensing_radius': Param(world.sensing_radius, world_doc['sensing_radius'], **positive),
         'contact_force': Param(world.contact_force, world_doc['contact_force']),
         'start_positions': Param(None, 'start positions [x0, y0, x1, y1, ...] (2 x robots numbers); '
                                        'unset: Poisson-disc from start_seed'),
@@ -221,9 +225,10 @@ class SimNode(Node):
                 msg.pose.orientation.w = math.cos(world.yaw[i] / 2)
                 pub.publish(msg)
         if self.obs_pubs and len(world.goals):
+            spec = observation_spec(world.cfg)   # the label tells each policy which observation it gets
             for pub, row in zip(self.obs_pubs, world.observations()):
                 msg = Float32MultiArray()
-                msg.layout.dim = [MultiArrayDimension(label='observation', size=len(row), stride=len(row))]
+                msg.layout.dim = [MultiArrayDimension(label=spec, size=len(row), stride=len(row))]
                 msg.data = array.array('f', row.tobytes())
                 pub.publish(msg)
             self.completion_pub.publish(Float32(data=world.completion()))
