@@ -138,10 +138,9 @@ def test_one_actor_trains_across_robot_counts_on_the_sensed_observation(tmp_path
 
 def test_the_arena_grows_with_k_beyond_the_density_count():
     from lgpf_sim.config import WorldConfig
-    from lgpf_policy.train import world_for
     cfg = WorldConfig()
-    assert world_for(cfg, 30, 30) is cfg and world_for(cfg, 10, 30) is cfg
-    assert world_for(cfg, 120, 30).half_width == pytest.approx(6.0)
+    assert cfg.for_robots(30, 30) is cfg and cfg.for_robots(10, 30) is cfg
+    assert cfg.for_robots(120, 30).half_width == pytest.approx(6.0)
 
 
 def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):

@@ -43,12 +43,15 @@ def shipped_checkpoints() -> list[str]:
     return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
 
 
-def default_checkpoint(robots: int | None = None, kind: str = "pic") -> str:
-    """The shipped <kind>_* checkpoint for K robots: <kind>_k<K> when shipped, else the one trained
-    at the nearest robot count (the PIC actor by default; 'maddpg' for the baseline)."""
-    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")]
+def default_checkpoint(robots: int | None = None, kind: str = "pic", observation: str = "paper/1") -> str:
+    """The shipped <kind>_* checkpoint for K robots that reads `observation` (paper/1 or sensed/1;
+    'paper' and 'sensed' name them too): <kind>_k<K> when shipped, else the one trained at the nearest
+    robot count (the PIC actor by default; 'maddpg' for the baseline)."""
+    observation = {"paper": "paper/1", "sensed": "sensed/1"}.get(observation, observation)
+    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
+             and load_training_info(n).get("spec", {}).get("observation", "paper/1") == observation]
     if not names:
-        raise CheckpointError(f"no shipped {kind} checkpoint in {CHECKPOINT_DIR}")
+        raise CheckpointError(f"no shipped {kind} checkpoint reading the {observation} observation in {CHECKPOINT_DIR}")
     if robots is None or f"{kind}_k{robots}" in names:
         return f"{kind}_k{robots}" if robots is not None else (f"{kind}_k10" if f"{kind}_k10" in names else names[0])
 

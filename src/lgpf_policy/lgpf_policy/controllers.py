@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from lgpf_sim.controllers import Controller
+from lgpf_sim.observation import observe_world
 
 from .checkpoint import NumpyActor, load_actor
 
@@ -11,17 +12,24 @@ from .checkpoint import NumpyActor, load_actor
 class PolicyController(Controller):
     """Velocity offsets u [K, 2] from a NumpyActor (or a checkpoint path / shipped name).
 
-    With cfg (a WorldConfig), the checkpoint is checked against it (CheckpointMismatch). With
-    sample_seed, robots act with the Gumbel-softmax samples of training instead of the deterministic
+    With cfg (a WorldConfig), the checkpoint is checked against it (CheckpointMismatch) and the robots
+    get the observation the actor reads (paper/1 or sensed/1, whatever cfg.observation says), computed
+    from the positions, so actors of both kinds can be compared on the same episodes. With sample_seed, robots act with the Gumbel-softmax samples of training instead of the deterministic
     softmax (one generator seeded once, so a fixed sequence of episodes is reproducible)."""
 
     def __init__(self, actor: NumpyActor | str, cfg=None, name: str | None = None,
                  sample_seed: int | None = None):
         self.actor = actor if isinstance(actor, NumpyActor) else load_actor(actor)
         self.rng = None if sample_seed is None else np.random.default_rng(sample_seed)
+        self.world = None
         if cfg is not None:
-            self.actor.check_compatible(cfg)
+            sensed = self.actor.observation == "sensed/1"
+            self.world = cfg.replace(observation="sensed" if sensed else "paper",
+                                     sensing_radius=self.actor.spec["sensing_radius"] if sensed else cfg.sensing_radius)
+            self.actor.check_compatible(self.world)
         self.name = name or self.actor.spec.get("name") or "policy"
 
     def act(self, pos, vel, goals, obs) -> np.ndarray:
+        if self.world is not None and self.world.observation != "paper":
+            obs = observe_world(pos, vel, goals, self.world)
         return self.actor.offset(obs, self.rng).astype(np.float64)

@@ -24,7 +24,8 @@ METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formatio
 HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
-LEARNED = ("pic", "maddpg")
+LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "pic_sensed": ("pic", "sensed/1")}
+"""controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
 BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
              "local_orca": "LocalOrcaController"}
 
@@ -41,15 +42,16 @@ def paper_table() -> dict:
 
 
 def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
-    """The shipped checkpoint of a learned controller at K robots: <kind>_k<K> when shipped,
-    else the <kind>_* checkpoint trained at the nearest robot count."""
+    """The shipped checkpoint of a learned controller at K robots: of its family and observation,
+    <family>_k<K> when shipped, else the one trained at the nearest robot count."""
     if kind in overrides:
         return overrides[kind]
+    family, observation = LEARNED[kind]
     try:
-        return default_checkpoint(robots, kind)
+        return default_checkpoint(robots, family, observation)
     except CheckpointError:
-        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {kind}_k*.npz in "
-                              f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
+        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {family}_*.npz reading "
+                              f"{observation} in lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
 
 
 class ShieldedController:
@@ -114,7 +116,7 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl = cls(cfg)
         ctrl.name = name
     else:
-        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join(LEARNED + tuple(BASELINES))}")
+        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join((*LEARNED, *BASELINES))}")
     if assist is not None:
         ctrl = AssistedController(ctrl, cfg, assist)
     return ShieldedController(ctrl, cfg) if shield else ctrl
@@ -150,13 +152,15 @@ def score_episode(trajectory, goals, radius) -> dict:
             "time_to_formation": float(metrics.time_to_formation(trajectory, goals, radius))}
 
 
-def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
-             progress=True, sample=True, assist=None):
-    """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
+def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overrides=None, shield=False,
+             progress=True, sample=True, assist=None, density_robots=0):
+    """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows). density_robots > 0:
+    K above it run in an arena grown to the density world has at that K (WorldConfig.for_robots)."""
     from lgpf_sim.controllers import run_episode
     overrides = overrides or {}
     summary, rows = {}, []
     for K in robots_list:
+        cfg = world.for_robots(K, density_robots) if density_robots else world
         sets = episode_sets(K, episodes, cfg, shapes, seed)
         summary[K] = {}
         for name in controllers:
@@ -320,6 +324,9 @@ def main(argv=None):
     p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE", help="WorldConfig overrides")
+    p.add_argument("--density-robots", type=int, default=0, metavar="N",
+                   help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
+                        "0: every K in the same arena")
     ns = p.parse_args(argv)
     import yaml
     from lgpf_sim.config import WorldConfig
@@ -339,7 +346,8 @@ def main(argv=None):
         for c in ns.controllers:  # fail before any episode runs
             make_controller(c, ns.robots[0], cfg, overrides, ns.shield, assist=ns.assist)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
-                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist)
+                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist,
+                                 density_robots=ns.density_robots)
         markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg,
                                    ns.assist)
         out = Path(ns.out)

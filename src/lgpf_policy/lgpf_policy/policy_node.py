@@ -57,7 +57,7 @@ def load_configured_actor(node: Node):
     name = node.parameters['checkpoint']
     if not name:
         try:
-            name = default_checkpoint(node.parameters['robots'])
+            name = default_checkpoint(node.parameters['robots'], observation=node.parameters['observation'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
     world = {k: node.parameters[k] for k in ('half_width', 'radius', 'k_nearest', 'observation', 'sensing_radius')}

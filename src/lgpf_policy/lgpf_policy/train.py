@@ -161,12 +161,6 @@ def robot_counts(args: Args) -> list[int]:
     return counts
 
 
-def world_for(cfg, robots: int, density_robots: int):
-    """cfg with the arena for K robots: cfg's own up to density_robots, then the same density."""
-    if robots <= density_robots:
-        return cfg
-    return cfg.replace(half_width=cfg.half_width * math.sqrt(robots / density_robots))
-
 
 def make_goal_sampler(args: Args, cfg, robots: int):
     """Poisson-disc random goals mixed with built-in shapes resampled to K goals."""
@@ -325,7 +319,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     gen = torch.Generator(device=device).manual_seed(args.seed)
 
     D = world_obs_dim(cfg)
-    worlds = {K: world_for(cfg, K, args.density_robots) for K in counts}
+    worlds = {K: cfg.for_robots(K, args.density_robots) for K in counts}
 
     def make_envs(seed):
         return {K: VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=worlds[K],

@@ -102,6 +102,13 @@ class WorldConfig:
             raise ValueError(f"unknown world option(s) {unknown} in {source}; known: {', '.join(known)}")
         return cls(**values)
 
+    def for_robots(self, robots: int, density_robots: int) -> "WorldConfig":
+        """This world for K robots: unchanged up to density_robots, beyond that an arena grown to the
+        density this one has at density_robots (half-width times sqrt(K / density_robots))."""
+        if robots <= density_robots:
+            return self
+        return self.replace(half_width=self.half_width * math.sqrt(robots / density_robots))
+
     def replace(self, **changes) -> "WorldConfig":
         """A copy with some fields changed (validated again).
 
