@@ -1,4 +1,4 @@
-"""ORCA, CAPT and greedy on the same fixed-seed start/goal sets, scored with lgpf_sim.metrics and
+"""ORCA, CAPT and greedy on the same fixed-seed start/goal sets, scored with lgpf_sim.world.metrics and
 printed next to the paper's Table I (../shared/reference/paper_results.yaml).
 
 Episodes: starts Poisson-disc at 2.1 R, goals Poisson-disc at 4.5 R (the authors' random training
@@ -20,11 +20,11 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "lgpf_sim"))
-from lgpf_sim import metrics  # noqa: E402
-from lgpf_sim.baselines import CaptController, GreedyController, OrcaController  # noqa: E402
-from lgpf_sim.config import WorldConfig  # noqa: E402
-from lgpf_sim.controllers import run_episode  # noqa: E402
-from lgpf_sim.sampling import poisson_disc  # noqa: E402
+from lgpf_sim.world import metrics  # noqa: E402
+from lgpf_sim.world.baselines import CaptController, GreedyController, OrcaController  # noqa: E402
+from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.controllers import run_episode  # noqa: E402
+from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
 
 CONTROLLERS = {"ORCA": OrcaController, "CAPT": CaptController, "Greedy": GreedyController}
 

@@ -22,8 +22,8 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src", "lgpf_sim"))
-from lgpf_sim.config import WorldConfig  # noqa: E402
-from lgpf_sim.vec_env import VecFormationEnv  # noqa: E402
+from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.vec_env import VecFormationEnv  # noqa: E402
 
 
 class CellTimeout(Exception):

@@ -8,7 +8,7 @@ Columns:
   lat_med/p99_ms  observation -> velocity offset latency over DDS at a 10 Hz control rate
   cpu_%      CPU of the policy processes during the measurement (100 % = one core), the driver's own in ()
   rss_MB     resident memory of the policy processes
-Observations are real ones (lgpf_sim.observation.observe of Poisson-disc robots and goals). DDS stays on
+Observations are real ones (lgpf_sim.world.observation.observe of Poisson-disc robots and goals). DDS stays on
 this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 
     python benchmarks/bench_graph.py [--robots 10 30 100] [--max-per-robot 30] [--seconds 4]
@@ -35,7 +35,7 @@ CONFIG = REPO / "config"
 def checkpoint(tmp):
     """The shipped checkpoint, or (said in the output) an untrained one of the same shape."""
     from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, make_spec, save_actor
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     try:
         name = default_checkpoint(10)
         return name, name
@@ -49,9 +49,9 @@ def checkpoint(tmp):
 
 
 def world_observations(k, rng):
-    from lgpf_sim.config import WorldConfig
-    from lgpf_sim.observation import observe
-    from lgpf_sim.sampling import poisson_disc
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.observation import observe
+    from lgpf_sim.world.sampling import poisson_disc
     cfg = WorldConfig(half_width=max(3.0, 0.5 * np.sqrt(k)))
     pos = poisson_disc(k, cfg.start_spacing, cfg.half_width - cfg.radius, rng)
     goals = poisson_disc(k, cfg.goal_spacing, cfg.half_width - cfg.radius, rng)

@@ -1,4 +1,4 @@
-"""The safety shield (lgpf_sim.shield.SafetyShield) measured: the same fixed-seed episodes with and
+"""The safety shield (lgpf_sim.safety.shield.SafetyShield) measured: the same fixed-seed episodes with and
 without it, at K = 10, 20, 30 and 100, through lgpf-eval's own machinery (lgpf_policy.evaluate, the
 code path of `lgpf-eval --shield`). Prints one table: collisions (pair-steps), completion, time to
 formation (steps), the completion lost to the shield, and the shield's cost per step.
@@ -31,8 +31,8 @@ for pkg in ("lgpf_sim", "lgpf_policy"):
 
 from lgpf_policy.checkpoint import CheckpointMismatch, shipped_checkpoints  # noqa: E402
 from lgpf_policy.evaluate import ShieldedController, episode_sets, make_controller, score_episode  # noqa: E402
-from lgpf_sim.config import WorldConfig  # noqa: E402
-from lgpf_sim.controllers import run_episode  # noqa: E402
+from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.controllers import run_episode  # noqa: E402
 
 
 def arena_half_width(k: int) -> float:

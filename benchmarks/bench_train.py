@@ -10,8 +10,8 @@ import torch
 import torch.nn.functional as F
 
 from lgpf_policy.networks import Actor, make_critic
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.vec_env import VecFormationEnv
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.vec_env import VecFormationEnv
 
 
 def update_seconds(critic_kind, robots, batch, bf16, repeats, device="cpu"):

@@ -22,11 +22,11 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth", "lgpf_ros"):
 from lgpf_pattern_synth import SynthConfig, synthesize  # noqa: E402
 from lgpf_policy.checkpoint import default_checkpoint  # noqa: E402
 from lgpf_policy.controllers import PolicyController  # noqa: E402
-from lgpf_sim.assist import FinishingAssist  # noqa: E402
-from lgpf_sim.config import WorldConfig  # noqa: E402
-from lgpf_sim.sampling import poisson_disc  # noqa: E402
-from lgpf_sim.shield import SafetyShield  # noqa: E402
-from lgpf_sim.sim_world import SimWorld  # noqa: E402
+from lgpf_sim.safety.assist import FinishingAssist  # noqa: E402
+from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
+from lgpf_sim.safety.shield import SafetyShield  # noqa: E402
+from lgpf_sim.node.sim_world import SimWorld  # noqa: E402
 
 SHAPES = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
           "the letter L", "an ellipse", "the letter Z"]

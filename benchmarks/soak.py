@@ -38,7 +38,7 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
 from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
-from lgpf_sim.bringup import (BringupError, GraphPlan, ProcessSet, config_dir, node_commands,  # noqa: E402
+from lgpf_sim.system.bringup import (BringupError, GraphPlan, ProcessSet, config_dir, node_commands,  # noqa: E402
                               interrupt_on_signals, tail)
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",

@@ -105,7 +105,7 @@ def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: flo
     deterministic policy, whether or not a trained checkpoint has been shipped yet."""
     import numpy as np
     from lgpf_policy.checkpoint import make_spec, save_actor
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
 
     d = 4 + 4 * k_nearest
     hidden = 8

@@ -1,14 +1,14 @@
-"""lgpf_sim.assist.FinishingAssist: robots off every goal for the patience are pulled to the uncovered
+"""lgpf_sim.safety.assist.FinishingAssist: robots off every goal for the patience are pulled to the uncovered
 goals; everything else keeps the policy's offsets; in the sim world, the bridge core and lgpf-eval."""
 import numpy as np
 import pytest
 
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
-from lgpf_sim.assist import FinishingAssist
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import Controller, run_episode
-from lgpf_sim.metrics import completion_rate
-from lgpf_sim.sim_world import SimWorld
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import Controller, run_episode
+from lgpf_sim.world.metrics import completion_rate
+from lgpf_sim.node.sim_world import SimWorld
 
 CFG = WorldConfig()
 R = CFG.radius
@@ -130,7 +130,7 @@ def test_lgpf_eval_assist_flag(tmp_path, capsys):
 def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
     """Seated robots 3.6 R apart leave no gap to pass; the shield would stop a straight pull in front of
     them, the detour takes the robot round the end of the row."""
-    from lgpf_sim.shield import SafetyShield
+    from lgpf_sim.safety.shield import SafetyShield
     row = [[x, 0.0] for x in np.linspace(-1.08, 1.08, 5)]
     world = SimWorld(CFG, row + [[0.05, -1.0]], shield=SafetyShield(CFG),
                      assist=FinishingAssist(CFG, patience=0.5))
@@ -152,7 +152,7 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
     wall row: no robot can get in (gaps of 3.6 R, the wall behind), so the block's robots slide one goal
     along the row and the stranded robot takes the goal freed at the block's end. Priced by distance
     alone (blocker_cost 0), the stranded robot is sent straight at the goal and never gets there."""
-    from lgpf_sim.shield import SafetyShield
+    from lgpf_sim.safety.shield import SafetyShield
     xs = np.linspace(-1.08, 1.08, 5)
     wall_row = [[x, -2.85] for x in xs]
     inner_row = [[x, -2.31] for x in xs]

@@ -1,5 +1,5 @@
 """Unit tests of the ROS-free bridge core: scaling, the 0.1 s halt, cmd_vel driving, the watchdog,
-observations built with lgpf_sim.observation.observe."""
+observations built with lgpf_sim.world.observation.observe."""
 import math
 
 import numpy as np
@@ -7,7 +7,7 @@ import pytest
 
 from lgpf_robot_bridge.core import (BridgeConfig, BridgeCore, TargetCommand, VelocityCommand,
                                     velocity_offset_to_target)
-from lgpf_sim.observation import observe
+from lgpf_sim.world.observation import observe
 
 
 def test_offset_scaled_by_gain_and_clipped_to_arena():

@@ -7,7 +7,7 @@ import yaml
 from conftest import wait_for
 from test_graph_support import Probe, diag_values, goals_msg, node_cmd, qos
 
-from lgpf_sim.observation import observe
+from lgpf_sim.world.observation import observe
 
 
 def start_bridge(processes, tmp_path, **overrides):

@@ -113,7 +113,7 @@ def safety_on(on):
 
 @pytest.fixture(scope="module", params=[False, True], ids=["plain", "shield+assist"])
 def sim(ros, request):
-    from lgpf_sim.sim_node import SimNode
+    from lgpf_sim.node.sim_node import SimNode
     node = SimNode(parameter_overrides=safety_on(request.param))
     assert (node.world.shield is not None, node.world.assist is not None) == (request.param,) * 2
     yield node

@@ -77,7 +77,7 @@ def alive(*procs):
 
 
 def test_killed_policy_robot_holds_still_others_carry_on_restart_rejoins(ros_domain, processes, actor):
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=4",
                            "-p", f"start_positions:={flat(STARTS)}", "-p", "rate_factor:=1.0"], name="sim_node")
     p0 = policy(processes, actor, 0)
     rest = container(processes, actor, [1, 2, 3], 4)
@@ -197,7 +197,7 @@ def test_bridge_watchdog_halts_robot_of_killed_policy_and_stale_pose(ros_domain,
 def test_goal_sets_of_another_size_than_the_swarm(ros_domain, processes, actor, goals):
     """Defined behaviour: the sim node follows any goal set; observations keep their size (the k
     nearest goals, zero-padded), completion is the share of *goals* covered, and /diagnostics warns."""
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=4",
                            "-p", f"start_positions:={flat(STARTS)}", "-p", "rate_factor:=2.0"], name="sim_node")
     rest = container(processes, actor, [0, 1, 2, 3], 4)
     probe = Probe()
@@ -229,7 +229,7 @@ def test_new_prompt_mid_formation_replaces_the_goals(ros_domain, processes, acto
     from std_msgs.msg import String
     synth = processes.start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", "--ros-args", "-p", "robots:=4",
                              "-p", "backend:=builtin"], name="synth_node")
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=4",
                            "-p", f"start_positions:={flat(STARTS)}", "-p", "rate_factor:=1.0"], name="sim_node")
     rest = container(processes, actor, [0, 1, 2, 3], 4)
     probe = Probe()

@@ -6,7 +6,7 @@ import pytest
 from conftest import PYTHON, wait_for
 from fault_probe import goal_seeking_actor
 
-SIM = [PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args"]
+SIM = [PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args"]
 BRIDGE = [PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args"]
 POLICY = [PYTHON, "-m", "lgpf_policy.policy_node", "--ros-args"]
 SYNTH = [PYTHON, "-m", "lgpf_pattern_synth.synth_node", "--ros-args"]

@@ -25,7 +25,7 @@ def sim_statuses(probe, since=0):
 
 @pytest.fixture
 def sim_and_probe(ros_domain, processes):
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=4",
                            "-p", f"start_positions:={flat(STARTS)}", "-p", "diagnostics_period:=0.2"],
                           name="sim_node")
     probe = Probe()
@@ -151,7 +151,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
         probe.close()
 
 
-LGPF_UP = [PYTHON, "-m", "lgpf_sim.bringup", "--seed", "0", "--prompt", "a circle"]
+LGPF_UP = [PYTHON, "-m", "lgpf_sim.system.bringup", "--seed", "0", "--prompt", "a circle"]
 
 
 @pytest.mark.parametrize("flags, message", [

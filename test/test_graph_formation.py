@@ -9,10 +9,10 @@ from test_graph_support import lgpf_up, shipped_checkpoint
 from lgpf_pattern_synth import SynthConfig, synthesize
 from lgpf_policy.checkpoint import load_actor
 from lgpf_policy.controllers import PolicyController
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import run_episode
-from lgpf_sim.metrics import collisions, completion_rate
-from lgpf_sim.sampling import poisson_disc
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import run_episode
+from lgpf_sim.world.metrics import collisions, completion_rate
+from lgpf_sim.world.sampling import poisson_disc
 
 CHECKPOINT = shipped_checkpoint()   # lgpf_policy/data/checkpoints/pic_k10: shipped, so these tests always run
 

@@ -24,7 +24,7 @@ def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ro
     from visualization_msgs.msg import MarkerArray
 
     k = 10
-    sim = processes.start(node_cmd("lgpf_sim.sim_node", "-p", f"robots:={k}", "--params-file",
+    sim = processes.start(node_cmd("lgpf_sim.node.sim_node", "-p", f"robots:={k}", "--params-file",
                                    str(_sim_overrides(tmp_path, rate_factor=4.0, diagnostics_period=0.25))),
                           name="sim_node")
     container = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p",
@@ -149,7 +149,7 @@ def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):
 
 
 def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
-    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
+    cmd = [PYTHON, "-m", "lgpf_sim.system.bringup", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
            "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs"), "--config-dir", str(seeded_config(tmp_path))]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
@@ -172,7 +172,7 @@ def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
 
 
 def test_bad_parameters_are_clear_start_up_errors(ros_domain, processes, tmp_path, greedy):
-    bad_sim = processes.start(node_cmd("lgpf_sim.sim_node", "--params-file",
+    bad_sim = processes.start(node_cmd("lgpf_sim.node.sim_node", "--params-file",
                                        str(_sim_overrides(tmp_path, dynamics="teleport"))), name="sim_bad")
     no_id = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"checkpoint:={greedy}"), name="policy_no_id")
     mismatch = processes.start(node_cmd("lgpf_policy.policy_node", "-p", "robot_id:=0", "-p", f"checkpoint:={greedy}",
@@ -190,10 +190,10 @@ def test_policy_nodes_run_on_numpy_alone():
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, "the policy node imported torch"
 
 
-@pytest.mark.parametrize("module", ["lgpf_sim.sim_node", "lgpf_robot_bridge.bridge_node"])
+@pytest.mark.parametrize("module", ["lgpf_sim.node.sim_node", "lgpf_robot_bridge.bridge_node"])
 def test_sim_and_bridge_nodes_run_on_numpy_alone(module):
     # torch costs seconds of start-up and hundreds of MB per process; only training needs it
-    code = (f"import sys, numpy as np, {module}; from lgpf_sim.observation import observe; "
+    code = (f"import sys, numpy as np, {module}; from lgpf_sim.world.observation import observe; "
             "rng = np.random.default_rng(0); observe(rng.random((12, 2)), np.zeros((12, 2)), rng.random((12, 2)), 5); "
             "sys.exit(1 if 'torch' in sys.modules else 0)")
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, f"{module} imported torch"

@@ -3,12 +3,12 @@ robots' position control, metrics per goal set."""
 import numpy as np
 import pytest
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.dynamics import mpe_step
-from lgpf_sim.metrics import collisions, inter_agent_distance
-from lgpf_sim.observation import observe
-from lgpf_sim.sim_world import DiffDriveConfig, SimWorld
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams
+from lgpf_sim.world.dynamics import mpe_step
+from lgpf_sim.world.metrics import collisions, inter_agent_distance
+from lgpf_sim.world.observation import observe
+from lgpf_sim.node.sim_world import DiffDriveConfig, SimWorld
 
 CFG = WorldConfig()
 

@@ -7,8 +7,8 @@ import torch
 from lgpf_policy.checkpoint import (CheckpointError, CheckpointMismatch, load_actor, make_spec,
                                     save_actor)
 from lgpf_policy.networks import Actor, actor_from_weights, actor_weights
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.observation import observe
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.observation import observe
 
 
 @pytest.fixture

@@ -10,8 +10,8 @@ from lgpf_policy import evaluate
 from lgpf_policy.checkpoint import make_spec, save_actor
 from lgpf_policy.controllers import PolicyController
 from lgpf_policy.networks import Actor, actor_weights
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import run_episode
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import run_episode
 
 
 @pytest.fixture
@@ -76,8 +76,8 @@ def test_errors_are_readable(ckpt, tmp_path, capsys):
     assert "no actor checkpoint" in capsys.readouterr().err
     rc = evaluate.main(["--robots", "4", "--episodes", "1", "--controllers", "greedy", "--shield",
                         "--out", str(tmp_path), "--gif-shape", ""])
-    if importlib.util.find_spec("lgpf_sim.shield") is None:
-        assert rc == 2 and "lgpf_sim.shield.SafetyShield" in capsys.readouterr().err
+    if importlib.util.find_spec("lgpf_sim.safety.shield") is None:
+        assert rc == 2 and "lgpf_sim.safety.shield.SafetyShield" in capsys.readouterr().err
     else:
         assert rc == 0
 

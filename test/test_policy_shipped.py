@@ -4,8 +4,8 @@ import numpy as np
 from lgpf_policy import evaluate
 from lgpf_policy.checkpoint import load_actor
 from lgpf_policy.controllers import PolicyController
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import run_episode
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import run_episode
 
 
 def test_shipped_pic_k10_keeps_completion():

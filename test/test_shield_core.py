@@ -1,4 +1,4 @@
-"""lgpf_sim.shield.SafetyShield on the MPE double integrator: pairs never closer than 2R, dense
+"""lgpf_sim.safety.shield.SafetyShield on the MPE double integrator: pairs never closer than 2R, dense
 swarms without collisions, safe commands untouched, the decentralized form equal to the batch one,
 and both equal to an independent exact solution of each robot's QP."""
 import itertools
@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from lgpf_sim import metrics
-from lgpf_sim.baselines import arrival_velocity
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import Controller, run_episode
-from lgpf_sim.dynamics import mpe_step, offset_for_velocity
-from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.shield import SafetyShield, ShieldError, _exact_qp
+from lgpf_sim.world import metrics
+from lgpf_sim.world.baselines import arrival_velocity
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import Controller, run_episode
+from lgpf_sim.world.dynamics import mpe_step, offset_for_velocity
+from lgpf_sim.world.sampling import poisson_disc
+from lgpf_sim.safety.shield import SafetyShield, ShieldError, _exact_qp
 
 CFG = WorldConfig()
 R = CFG.radius
@@ -325,7 +325,7 @@ def test_bad_inputs_raise_readable_errors():
 def test_robots_pressed_into_the_arena_wall_keep_2r():
     """The sim clips robot centres to the wall; a robot stopped by the clip no longer moves as the pair
     rows assume, so the wall must be a row of its own (a soak collided here before it was)."""
-    from lgpf_sim.sim_world import SimWorld
+    from lgpf_sim.node.sim_world import SimWorld
     hw = CFG.half_width
 
     def nearest(walls):

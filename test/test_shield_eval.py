@@ -1,9 +1,9 @@
-"""`lgpf-eval --shield` runs every controller through lgpf_sim.shield.SafetyShield: the same
+"""`lgpf-eval --shield` runs every controller through lgpf_sim.safety.shield.SafetyShield: the same
 episodes, zero collisions with it where the controller collides without it."""
 import json
 
 from lgpf_policy.evaluate import evaluate, main
-from lgpf_sim.config import WorldConfig
+from lgpf_sim.world.config import WorldConfig
 
 
 def test_evaluate_with_shield_removes_the_collisions_of_greedy():

@@ -13,7 +13,7 @@ R = 0.15
 
 @pytest.mark.parametrize("shield", [False, True])
 def test_sim_node_shield_keeps_a_head_on_pair_apart(ros_domain, processes, shield):
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=2",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=2",
                            "-p", "start_positions:=[-1.0, 0.0, 1.0, 0.0]", "-p", "rate_factor:=2.0",
                            "-p", f"shield:={'true' if shield else 'false'}"], name="sim_node")
     probe = Probe()

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from lgpf_sim import metrics
-from lgpf_sim.baselines import (CaptController, GreedyController, OrcaController, optimal_assignment,
+from lgpf_sim.world import metrics
+from lgpf_sim.world.baselines import (CaptController, GreedyController, OrcaController, optimal_assignment,
                                 synchronized_profile)
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import Controller, run_episode
-from lgpf_sim.metrics import nearest_other_distances
-from lgpf_sim.sampling import poisson_disc
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import Controller, run_episode
+from lgpf_sim.world.metrics import nearest_other_distances
+from lgpf_sim.world.sampling import poisson_disc
 
 CFG = WorldConfig()
 R = CFG.radius

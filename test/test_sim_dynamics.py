@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.diff_drive import (DiffDriveParams, diff_drive_step, follow_position_target,
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.diff_drive import (DiffDriveParams, diff_drive_step, follow_position_target,
                                  limit_wheel_speeds, unicycle_to_wheels)
-from lgpf_sim.dynamics import actions_to_offset, contact_forces, mpe_step, offset_for_velocity
+from lgpf_sim.world.dynamics import actions_to_offset, contact_forces, mpe_step, offset_for_velocity
 
 
 def test_actions_to_offset_is_right_minus_left_and_up_minus_down():

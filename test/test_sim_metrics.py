@@ -1,8 +1,8 @@
-"""Hand-made cases for the four metrics of DESIGN.md (lgpf_sim.metrics)."""
+"""Hand-made cases for the four metrics of DESIGN.md (lgpf_sim.world.metrics)."""
 import numpy as np
 import pytest
 
-from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+from lgpf_sim.world.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
 
 R = 0.15
 

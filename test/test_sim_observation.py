@@ -5,10 +5,10 @@ import pytest
 import torch
 from hypothesis import given, settings, strategies as st
 
-import lgpf_sim.observation as observation
-from lgpf_sim import metrics
-from lgpf_sim.observation import obs_dim, observe
-from lgpf_sim.reward import formation_reward
+import lgpf_sim.world.observation as observation
+from lgpf_sim.world import metrics
+from lgpf_sim.world.observation import obs_dim, observe
+from lgpf_sim.world.reward import formation_reward
 
 R = 0.15
 

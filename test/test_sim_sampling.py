@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist
 
-from lgpf_sim.sampling import SamplingError, poisson_disc
+from lgpf_sim.world.sampling import SamplingError, poisson_disc
 
 
 @pytest.mark.parametrize("n, spacing, half_width",

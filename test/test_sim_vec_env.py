@@ -5,14 +5,14 @@ import pytest
 import torch
 from scipy.spatial.distance import pdist
 
-import lgpf_sim.observation as observation
-import lgpf_sim.vec_env as vec_env
-from lgpf_sim import metrics
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.dynamics import actions_to_offset, mpe_step
-from lgpf_sim.observation import observe
-from lgpf_sim.reward import formation_reward
-from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler, VecFormationEnv
+import lgpf_sim.world.observation as observation
+import lgpf_sim.world.vec_env as vec_env
+from lgpf_sim.world import metrics
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.dynamics import actions_to_offset, mpe_step
+from lgpf_sim.world.observation import observe
+from lgpf_sim.world.reward import formation_reward
+from lgpf_sim.world.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler, VecFormationEnv
 
 CFG = WorldConfig(episode_steps=5)
 

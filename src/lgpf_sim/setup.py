@@ -25,8 +25,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = lgpf_sim.sim_node:main',
-            'lgpf-up = lgpf_sim.bringup:main',
+            'sim_node = lgpf_sim.node.sim_node:main',
+            'lgpf-up = lgpf_sim.system.bringup:main',
         ],
     },
 )

@@ -14,7 +14,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
-from lgpf_sim.graph import NODE_FILES, SWARM_FILE, read_parameters
+from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: swarm.yaml)'),

@@ -3,7 +3,7 @@ observation (decentralized; positions and goals beyond the observation are not u
 from __future__ import annotations
 
 import numpy as np
-from lgpf_sim.controllers import Controller
+from lgpf_sim.world.controllers import Controller
 
 from .checkpoint import NumpyActor, load_actor
 

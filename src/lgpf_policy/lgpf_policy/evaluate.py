@@ -1,5 +1,5 @@
 """Table I of the paper, reproduced: the learned policies and the classical baselines on the same
-fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ours.
+fixed-seed episodes, scored with lgpf_sim.world.metrics, the paper's figures beside ours.
 
     lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg orca capt greedy
     lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
@@ -52,19 +52,19 @@ def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
 
 
 class ShieldedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.shield.SafetyShield.filter(pos, vel, u)."""
+    """Wraps a controller: its offsets pass through lgpf_sim.safety.shield.SafetyShield.filter(pos, vel, u)."""
 
     def __init__(self, inner, cfg):
         try:
-            from lgpf_sim.shield import SafetyShield
+            from lgpf_sim.safety.shield import SafetyShield
         except ImportError as e:
             raise EvaluationError(
-                "--shield needs lgpf_sim.shield.SafetyShield, which this checkout does not have yet "
+                "--shield needs lgpf_sim.safety.shield.SafetyShield, which this checkout does not have yet "
                 f"({e}); run without --shield") from None
         self.inner, self.shield = inner, SafetyShield(cfg)
         self.name = inner.name + "+shield"
         if not hasattr(self.shield, "filter"):
-            raise EvaluationError("lgpf_sim.shield.SafetyShield has no filter(pos, vel, u) method")
+            raise EvaluationError("lgpf_sim.safety.shield.SafetyShield has no filter(pos, vel, u) method")
 
     def reset(self, starts, goals):
         self.inner.reset(starts, goals)
@@ -76,11 +76,11 @@ class ShieldedController:
 
 
 class AssistedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.assist.FinishingAssist (robots stranded
+    """Wraps a controller: its offsets pass through lgpf_sim.safety.assist.FinishingAssist (robots stranded
     off every goal for patience seconds are pulled to the uncovered goals), as the sim node's assist."""
 
     def __init__(self, inner, cfg, patience: float):
-        from lgpf_sim.assist import FinishingAssist
+        from lgpf_sim.safety.assist import FinishingAssist
         self.inner, self.cfg = inner, cfg
         self.assist = FinishingAssist(cfg, patience=patience)
         self.name = inner.name + "+assist"
@@ -106,10 +106,10 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl.name = name + ("" if sample else "(deterministic)")
     elif name in BASELINES:
         try:
-            import lgpf_sim.baselines as baselines
+            import lgpf_sim.world.baselines as baselines
             cls = getattr(baselines, BASELINES[name])
         except (ImportError, AttributeError) as e:
-            raise EvaluationError(f"controller {name!r} needs lgpf_sim.baselines.{BASELINES[name]} ({e})") from None
+            raise EvaluationError(f"controller {name!r} needs lgpf_sim.world.baselines.{BASELINES[name]} ({e})") from None
         ctrl = cls(cfg)
         ctrl.name = name
     else:
@@ -123,7 +123,7 @@ def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
     """[(label, starts [K, 2], goals [K, 2])] for the episodes: random Poisson-disc goals (4.5 R
     apart, as the authors trained) or, with shapes, the synthesized goal sets in turn. Fixed seeds,
     the same for every controller."""
-    from lgpf_sim.sampling import poisson_disc
+    from lgpf_sim.world.sampling import poisson_disc
     shape_goals = []
     if shapes:
         from lgpf_pattern_synth import SynthConfig, synthesize
@@ -142,7 +142,7 @@ def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
 
 
 def score_episode(trajectory, goals, radius) -> dict:
-    from lgpf_sim import metrics
+    from lgpf_sim.world import metrics
     return {"completion": float(metrics.completion_rate(trajectory[-1], goals, radius)),
             "collisions": float(metrics.collisions(trajectory, radius)),
             "inter_agent_distance": float(metrics.inter_agent_distance(trajectory, radius)),
@@ -152,7 +152,7 @@ def score_episode(trajectory, goals, radius) -> dict:
 def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
              progress=True, sample=True, assist=None):
     """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
-    from lgpf_sim.controllers import run_episode
+    from lgpf_sim.world.controllers import run_episode
     overrides = overrides or {}
     summary, rows = {}, []
     for K in robots_list:
@@ -274,7 +274,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
 
 def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True,
                  assist=None):
-    from lgpf_sim.controllers import run_episode
+    from lgpf_sim.world.controllers import run_episode
     try:
         label, starts, goals = episode_sets(robots, 1, cfg, [shape], seed)[0]
     except Exception as e:  # synthesis unavailable or the shape does not fit: a random goal set
@@ -300,12 +300,12 @@ def main(argv=None):
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "orca", "capt", "greedy"],
-                   help="pic, maddpg (shipped checkpoints), orca, capt, greedy (lgpf_sim.baselines)")
+                   help="pic, maddpg (shipped checkpoints), orca, capt, greedy (lgpf_sim.world.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
-    p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
+    p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.safety.shield.SafetyShield")
     p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
-                   help="pass every controller through lgpf_sim.assist.FinishingAssist (before the shield): "
+                   help="pass every controller through lgpf_sim.safety.assist.FinishingAssist (before the shield): "
                         "robots off every goal for PATIENCE s (default 10) are pulled to the uncovered goals; "
                         "longer than the 7.5 s episode it changes nothing, so use it with --world episode_steps=600")
     p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
@@ -321,7 +321,7 @@ def main(argv=None):
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE", help="WorldConfig overrides")
     ns = p.parse_args(argv)
     import yaml
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     try:
         bad = [kv for kv in ns.world if "=" not in kv]
         if bad:

@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
-from lgpf_sim.config import WorldConfig
+from lgpf_sim.world.config import WorldConfig
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 

@@ -62,7 +62,7 @@ class Args:
     num_envs: int = 32
     """parallel episodes in the vectorized env"""
     world: dict = field(default_factory=dict)
-    """lgpf_sim.config.WorldConfig overrides (half_width, radius, episode_steps, alpha, ...)"""
+    """lgpf_sim.world.config.WorldConfig overrides (half_width, radius, episode_steps, alpha, ...)"""
     shape_fraction: float = 0.5
     """fraction of training goal sets drawn from lgpf_pattern_synth's built-in shapes (rest: Poisson-disc)"""
     shapes: list = field(default_factory=list)
@@ -108,7 +108,7 @@ class Args:
 
     # --- evaluation, logging, checkpoints ---
     eval_every_updates: int = 1000
-    """updates between evaluations (deterministic actor, lgpf_sim.metrics)"""
+    """updates between evaluations (deterministic actor, lgpf_sim.world.metrics)"""
     eval_episodes: int = 32
     """fixed-seed episodes per evaluation"""
     eval_seed: int = 12345
@@ -139,13 +139,13 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
 
 
 def world_config(args: Args):
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     return WorldConfig.from_mapping(args.world, "the training config's world block")
 
 
 def make_goal_sampler(args: Args, cfg, robots: int):
     """Poisson-disc random goals mixed with built-in shapes resampled to K goals."""
-    from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler
+    from lgpf_sim.world.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler
     random_goals = RandomGoalSampler(cfg)
     if args.shape_fraction <= 0:
         return random_goals
@@ -203,8 +203,8 @@ class ReplayBuffer:
 @torch.no_grad()
 def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, seed: int, device) -> dict:
     """Deterministic actor on fixed-seed episodes; the lgpf_sim metrics, mean over episodes."""
-    from lgpf_sim import metrics
-    from lgpf_sim.vec_env import VecFormationEnv
+    from lgpf_sim.world import metrics
+    from lgpf_sim.world.vec_env import VecFormationEnv
     env = VecFormationEnv(num_envs=episodes, num_robots=robots, cfg=cfg,
                           goal_sampler=make_goal_sampler(args, cfg, robots), device=device, seed=seed)
     obs = env.reset()
@@ -268,8 +268,8 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | No
 # ----------------------------------------------------------------------------- training
 
 def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
-    from lgpf_sim.observation import obs_dim as observation_dim
-    from lgpf_sim.vec_env import VecFormationEnv
+    from lgpf_sim.world.observation import obs_dim as observation_dim
+    from lgpf_sim.world.vec_env import VecFormationEnv
 
     torch.set_num_threads(args.torch_threads)
     device = torch.device(args.device)

@@ -13,7 +13,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import MODES, BridgeConfig, BridgeCore, TargetCommand
-from lgpf_sim.goal_sets import goal_count_warning
+from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 

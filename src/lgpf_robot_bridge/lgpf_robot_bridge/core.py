@@ -5,7 +5,7 @@ velocity offset u (policy) x gain -> position target relative to the tracked pos
 position-controlled robots, or unicycle velocity commands (cmd_vel) that drive a velocity-controlled
 differential-drive base to the target and are zeroed after ``halt_after``. A watchdog halts a robot
 whose commands or poses go stale. Observations for the policy are built from the tracked poses with
-``lgpf_sim.observation.observe`` (the one observation function of the project).
+``lgpf_sim.world.observation.observe`` (the one observation function of the project).
 
 All times are seconds on one clock chosen by the caller (the node passes its ROS clock).
 """
@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lgpf_sim.goal_sets import GoalSetCheck, check_goal_set
-from lgpf_sim.metrics import completion_rate
-from lgpf_sim.observation import observe
-from lgpf_sim.diff_drive import DiffDriveParams, position_target_command
+from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
+from lgpf_sim.world.metrics import completion_rate
+from lgpf_sim.world.observation import observe
+from lgpf_sim.world.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
 
@@ -47,12 +47,12 @@ class BridgeConfig:
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
     """Weight of the newest finite-difference velocity in the tracked velocity (1 = no smoothing)."""
-    # cmd_vel mode: the robot's geometry and the unicycle follower (lgpf_sim.diff_drive)
+    # cmd_vel mode: the robot's geometry and the unicycle follower (lgpf_sim.world.diff_drive)
     wheel_base: float = 0.1
     max_wheel_speed: float = 0.5
     """Largest rim speed commanded to either wheel (world units / s)."""
     linear_gain: float = 5.0
-    """Forward speed per unit of distance to the target (lgpf_sim.diff_drive.DiffDriveParams). Half the
+    """Forward speed per unit of distance to the target (lgpf_sim.world.diff_drive.DiffDriveParams). Half the
     simulated firmware's 1/dt: this follower steers on tracked poses (motion capture, 20 Hz in the sim),
     not on the robot's own odometry (10 /s: 2 of 3 circles formed in 120 s; 5 /s: 6 of 6)."""
     angular_gain: float = 4.0
@@ -60,13 +60,13 @@ class BridgeConfig:
     """Heading error (rad) above which the robot turns on the spot before driving."""
     arrive_tolerance: float = 1e-3
     shield: bool = False
-    """Filter each velocity offset through lgpf_sim.shield.SafetyShield against the tracked robots.
+    """Filter each velocity offset through lgpf_sim.safety.shield.SafetyShield against the tracked robots.
     A position-controlled robot moves at most gain * u towards its target before the halt: the shield
     models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
     robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
     are stale count as obstacles that do not move."""
     assist: bool = True
-    """Pass each offset through lgpf_sim.assist.FinishingAssist over the tracked robots (before the
+    """Pass each offset through lgpf_sim.safety.assist.FinishingAssist over the tracked robots (before the
     shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal; the
     others' offsets pass unchanged. On by default behind the bridge: the policy, trained on holonomic
     MPE robots, leaves a differential-drive robot that ends up inside a K = 10 circle wandering there
@@ -168,11 +168,11 @@ class BridgeCore:
             raise ValueError("robots cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
         self._follower = cfg.follower()
-        from lgpf_sim.config import WorldConfig
+        from lgpf_sim.world.config import WorldConfig
         if not cfg.shield:
             self.shield = None
         elif self.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
-            from lgpf_sim.shield import SafetyShield
+            from lgpf_sim.safety.shield import SafetyShield
             step = 0.1  # the shield's result does not depend on it when damping -> 1
             self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
                                                    k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
@@ -180,7 +180,7 @@ class BridgeCore:
         if not cfg.assist:
             self.assist = None
         elif self.assist is None or old.assist_patience != cfg.assist_patience:
-            from lgpf_sim.assist import FinishingAssist
+            from lgpf_sim.safety.assist import FinishingAssist
             self.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
                                           patience=cfg.assist_patience)
 
@@ -253,7 +253,7 @@ class BridgeCore:
         return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
 
     def set_goals(self, goals) -> GoalSetCheck:
-        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
         check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
         self.goal_problem = check.problem

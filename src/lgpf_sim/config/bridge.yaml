@@ -12,10 +12,10 @@
     control_rate: 10.0        # Hz of observations and completion (the policy's 0.1 s step)
     tick_rate: 100.0          # Hz of halts, watchdog and cmd_vel updates
     diagnostics_period: 1.0
-    shield: false             # filter each policy offset through lgpf_sim.shield.SafetyShield (tracked neighbours)
-    assist: true              # pull robots stranded off every goal to the uncovered goals (lgpf_sim.assist): a policy trained on holonomic robots leaves a diff-drive robot stranded (benchmarks/results/bench_diff_drive.txt)
+    shield: false             # filter each policy offset through lgpf_sim.safety.shield.SafetyShield (tracked neighbours)
+    assist: true              # pull robots stranded off every goal to the uncovered goals (lgpf_sim.safety.assist): a policy trained on holonomic robots leaves a diff-drive robot stranded (benchmarks/results/bench_diff_drive.txt)
     assist_patience: 10.0     # s off every goal before the assist takes a robot
-    # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.diff_drive)
+    # cmd_vel mode: the robots' geometry and the unicycle follower (lgpf_sim.world.diff_drive)
     wheel_base: 0.1
     max_wheel_speed: 0.5
     linear_gain: 5.0          # /s; half the firmware's 1/dt: it steers on tracked poses (20 Hz), not its own

@@ -10,13 +10,13 @@
     publish_clock: true       # /clock in simulated time (other nodes may use_sim_time)
     marker_period: 0.1        # wall s between /lgpf/markers
     diagnostics_period: 1.0   # wall s between metrics on /diagnostics
-    shield: false             # holonomic: filter the offsets through lgpf_sim.shield.SafetyShield (>= 2R apart)
-    assist: false             # holonomic: send robots stranded off every goal to the uncovered goals (lgpf_sim.assist)
+    shield: false             # holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield (>= 2R apart)
+    assist: false             # holonomic: send robots stranded off every goal to the uncovered goals (lgpf_sim.safety.assist)
     assist_patience: 10.0     # simulated s off every goal before the assist takes a robot
     diff_drive:
       substep: 0.02                   # integration step and /clock resolution (simulated s)
       drive_input: target_position    # target_position (position-controlled robots) | cmd_vel
-      wheel_base: 0.1                 # lgpf_sim.diff_drive.DiffDriveParams
+      wheel_base: 0.1                 # lgpf_sim.world.diff_drive.DiffDriveParams
       max_wheel_speed: 0.5            # world units / s per wheel
       linear_gain: 10.0               # the robots' own position controller: 1 / dt, an MPE robot's speed
       angular_gain: 4.0

@@ -1,5 +1,5 @@
 """The whole simulated LGPF graph on a ROS 2 host: synth node, sim node, policy nodes, and (with
-dynamics:=diff_drive) the robot bridge, as lgpf_sim.graph.GraphPlan describes it (lgpf-up starts the
+dynamics:=diff_drive) the robot bridge, as lgpf_sim.system.graph.GraphPlan describes it (lgpf-up starts the
 same processes with the same parameters).
 
     ros2 launch lgpf_sim sim.launch.py robots:=20
@@ -16,7 +16,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
-from lgpf_sim.graph import SWARM_FILE, GraphPlan, read_parameters
+from lgpf_sim.system.graph import SWARM_FILE, GraphPlan, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: robots in config_dir/swarm.yaml)'),

@@ -4,7 +4,7 @@ Starts the same executables `ros2 launch lgpf_sim sim.launch.py` starts (synth n
 nodes in one container or one process per robot, and the bridge in diff-drive mode), with the same
 parameter files, each in its own process group; waits for the graph; publishes the prompt; prints
 completion over time; exits 0 once the (last) shape of the chain is formed (1 on timeout), writing the
-metrics (lgpf_sim.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
+metrics (lgpf_sim.world.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
 from the same topics. Ctrl-C stops everything.
 """
 from __future__ import annotations
@@ -25,17 +25,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from lgpf_sim.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
-from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
+from lgpf_sim.world.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parents[1]   # lgpf_sim/
 REPO_CONFIG = PACKAGE_DIR.parent / "config"     # the package's parameter files (source checkout)
 REPO_INSTALL = PACKAGE_DIR.parents[2] / "install"
 
 # executable -> (package, python -m module [, extra argument]) for hosts without the install tree
 EXECUTABLES = {
     "synth_node": ("lgpf_pattern_synth", ["lgpf_pattern_synth.synth_node"]),
-    "sim_node": ("lgpf_sim", ["lgpf_sim.sim_node"]),
+    "sim_node": ("lgpf_sim", ["lgpf_sim.node.sim_node"]),
     "policy_node": ("lgpf_policy", ["lgpf_policy.policy_node"]),
     "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
@@ -444,9 +444,9 @@ def parse_args(argv):
                    help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
                         "then runs slower than --rate-factor instead of delaying commands)")
     p.add_argument("--shield", action="store_true",
-                   help="collision shield on (lgpf_sim.shield; on the sim node, or the bridge for diff_drive)")
+                   help="collision shield on (lgpf_sim.safety.shield; on the sim node, or the bridge for diff_drive)")
     p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
-                   help="finishing assist on (lgpf_sim.assist): robots off every goal for PATIENCE simulated s "
+                   help="finishing assist on (lgpf_sim.safety.assist): robots off every goal for PATIENCE simulated s "
                         "(default 10) are pulled to the uncovered goals (default: config/sim.yaml, off; behind "
                         "the bridge config/bridge.yaml, on)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")

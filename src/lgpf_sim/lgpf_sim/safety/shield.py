@@ -57,7 +57,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .config import WorldConfig
+from lgpf_sim.world.config import WorldConfig
 
 
 class ShieldError(ValueError):

@@ -4,8 +4,8 @@ firmware) or by cmd_vel, plus the running metrics of the current goal set.
 
 A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
 simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
-Holonomic mode may pass the offsets through a lgpf_sim.assist.FinishingAssist (robots stranded off
-every goal are sent to the uncovered ones) and then a lgpf_sim.shield.SafetyShield (robots that hold
+Holonomic mode may pass the offsets through a lgpf_sim.safety.assist.FinishingAssist (robots stranded off
+every goal are sent to the uncovered ones) and then a lgpf_sim.safety.shield.SafetyShield (robots that hold
 still count as non-cooperating obstacles for it).
 """
 from __future__ import annotations
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import WorldConfig
-from .diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
-from .dynamics import mpe_step
-from .goal_sets import GoalSetCheck, check_goal_set
-from .metrics import completion_rate, inter_agent_distance
-from .observation import observe
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
+from lgpf_sim.world.dynamics import mpe_step
+from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
+from lgpf_sim.world.metrics import completion_rate, inter_agent_distance
+from lgpf_sim.world.observation import observe
 
 DYNAMICS = ("holonomic", "diff_drive")
 DRIVE_INPUTS = ("target_position", "cmd_vel")
@@ -28,13 +28,13 @@ DRIVE_INPUTS = ("target_position", "cmd_vel")
 
 @dataclass(frozen=True)
 class DiffDriveConfig:
-    """How the diff-drive mode runs the robots of lgpf_sim.diff_drive (world units, seconds)."""
+    """How the diff-drive mode runs the robots of lgpf_sim.world.diff_drive (world units, seconds)."""
 
     substep: float = 0.02
     """Integration step (also the /clock resolution of the diff-drive mode)."""
     drive_input: str = "target_position"
     """'target_position': robots drive themselves to /robot_<i>/target_position (position-control
-    firmware, lgpf_sim.diff_drive.position_target_command); 'cmd_vel': robots follow /robot_<i>/cmd_vel."""
+    firmware, lgpf_sim.world.diff_drive.position_target_command); 'cmd_vel': robots follow /robot_<i>/cmd_vel."""
     robot: DiffDriveParams = DiffDriveParams()
     """Wheel base, wheel-speed limit and the firmware's follower gains."""
 
@@ -116,7 +116,7 @@ class SimWorld:
             self.command_time[i] = self.time
 
     def set_goals(self, goals) -> GoalSetCheck:
-        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay); the metrics start again from the current state when it
         is taken. Returns the check (goal_problem keeps what was wrong)."""
         check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
@@ -188,7 +188,7 @@ class SimWorld:
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
-        """[K, 4 + 4k] observations (lgpf_sim.observation.observe) of the current state."""
+        """[K, 4 + 4k] observations (lgpf_sim.world.observation.observe) of the current state."""
         return np.asarray(observe(self.pos, self.vel, self.goals, self.cfg.k_nearest), dtype=np.float32)
 
     def completion(self) -> float | None:

@@ -4,7 +4,7 @@ holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pos
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers and /diagnostics (metrics) out.
-The work is lgpf_sim.sim_world.SimWorld; this file translates messages and parameters.
+The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
 import array
 import math
@@ -20,13 +20,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.goal_sets import goal_count_warning
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams
+from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
-from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
+from lgpf_sim.world.sampling import poisson_disc
+from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -74,7 +74,7 @@ def parameter_table() -> dict[str, Param]:
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
-        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.shield.SafetyShield', dynamic=True),
+        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield', dynamic=True),
         'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
                         dynamic=True),
         'assist_patience': Param(10.0, 'simulated s off every goal before the assist takes a robot',
@@ -166,12 +166,12 @@ class SimNode(Node):
         if not shield:
             world.shield = None
         elif world.shield is None:
-            from lgpf_sim.shield import SafetyShield
+            from lgpf_sim.safety.shield import SafetyShield
             world.shield = SafetyShield(world.cfg)
         if not assist:
             world.assist = None
         elif world.assist is None or world.assist.patience != patience:
-            from lgpf_sim.assist import FinishingAssist
+            from lgpf_sim.safety.assist import FinishingAssist
             world.assist = FinishingAssist(world.cfg, patience=patience)
             world.assist.reset(world.time)
 

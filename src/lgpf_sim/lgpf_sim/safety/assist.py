@@ -37,7 +37,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-from .config import WorldConfig
+from lgpf_sim.world.config import WorldConfig
 
 
 class FinishingAssist:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS
+from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS
 
 SWARM_FILE = "swarm.yaml"
 NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",

@@ -1,7 +1,7 @@
 """B parallel formation environments of K robots as batched torch tensors (CPU or CUDA).
 
 The training env of the paper's MPE simple-spread setting: MPE dynamics, the shared reward
-r = r_p + alpha r_c, the observation of ``lgpf_sim.observation``, fixed-length episodes with
+r = r_p + alpha r_c, the observation of ``lgpf_sim.world.observation``, fixed-length episodes with
 per-environment auto-reset. New start and goal sets come from pools sampled up front (Poisson-disc
 sampling is slow next to a step), drawn with a random symmetry of the square so pools go further
 (goal sets only when their sampler is symmetric: shapes keep their orientation).

@@ -1,0 +1,1 @@
+"""The sim node (rclpy) and SimWorld, the ROS-free simulated swarm it steps."""
