@@ -30,7 +30,7 @@ for pkg in ("lgpf_sim", "lgpf_policy"):
     sys.path.insert(0, os.path.join(ROOT, "src", pkg))
 
 from lgpf_policy.checkpoint import CheckpointMismatch, shipped_checkpoints  # noqa: E402
-from lgpf_policy.evaluate import ShieldedController, episode_sets, make_controller, score_episode  # noqa: E402
+from lgpf_policy.evaluate import SafeController, episode_sets, make_controller, score_episode  # noqa: E402
 from lgpf_sim.world.config import WorldConfig  # noqa: E402
 from lgpf_sim.world.controllers import run_episode  # noqa: E402
 
@@ -54,8 +54,8 @@ def run(controller, sets, cfg):
         seconds += time.perf_counter() - start
         steps += len(trajectory)
         scores.append(score_episode(trajectory, goals, cfg.radius))
-        if isinstance(controller, ShieldedController):
-            s = controller.shield.stats
+        if isinstance(controller, SafeController) and controller.safety.shield is not None:
+            s = controller.safety.shield.stats
             stats["robots_changed"] += s["robots_changed"]
             stats["infeasible"] += s["infeasible"]
             stats["max_violation"] = max(stats["max_violation"], s["max_violation"])

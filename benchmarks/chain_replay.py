@@ -22,10 +22,9 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth", "lgpf_ros"):
 from lgpf_pattern_synth import SynthConfig, synthesize  # noqa: E402
 from lgpf_policy.checkpoint import default_checkpoint  # noqa: E402
 from lgpf_policy.controllers import PolicyController  # noqa: E402
-from lgpf_sim.safety.assist import FinishingAssist  # noqa: E402
+from lgpf_sim.safety.pipeline import SafetyPipeline  # noqa: E402
 from lgpf_sim.world.config import WorldConfig  # noqa: E402
 from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
-from lgpf_sim.safety.shield import SafetyShield  # noqa: E402
 from lgpf_sim.node.sim_world import SimWorld  # noqa: E402
 
 SHAPES = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
@@ -47,8 +46,8 @@ def main(argv=None) -> int:
     cfg = WorldConfig()
     K = ns.robots
     starts = poisson_disc(K, cfg.start_spacing, cfg.half_width - cfg.radius, np.random.default_rng(ns.seed))
-    world = SimWorld(cfg, starts, shield=None if ns.no_shield else SafetyShield(cfg),
-                     assist=None if ns.no_assist else FinishingAssist(cfg, patience=10.0))
+    world = SimWorld(cfg, starts, safety=SafetyPipeline.build(cfg, shield=not ns.no_shield,
+                                                             assist=None if ns.no_assist else 10.0))
     ctrl = PolicyController(default_checkpoint(K, "pic"), cfg, sample_seed=ns.seed)
     synth = SynthConfig(robots=K, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
     print(f"# chain replay: K={K}, {ns.steps} steps per goal set, shield {'off' if ns.no_shield else 'on'}, "

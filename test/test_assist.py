@@ -5,6 +5,7 @@ import pytest
 
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
 from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.controllers import Controller, run_episode
 from lgpf_sim.world.metrics import completion_rate
@@ -93,7 +94,7 @@ def test_bad_settings_raise(kwargs):
 
 
 def test_sim_world_assists_fresh_robots_and_holds_silent_ones():
-    world = SimWorld(CFG, [[-2.0, 0.0], [2.0, 0.0]], assist=FinishingAssist(CFG, patience=0.5))
+    world = SimWorld(CFG, [[-2.0, 0.0], [2.0, 0.0]], safety=SafetyPipeline(assist=FinishingAssist(CFG, patience=0.5)))
     world.set_goals([[0.0, 1.0], [0.0, -1.0]])
     for _ in range(80):
         world.set_offset(0, (0.0, 0.0))                   # robot 0's policy answers "stay"; robot 1 is silent
@@ -132,8 +133,8 @@ def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
     them, the detour takes the robot round the end of the row."""
     from lgpf_sim.safety.shield import SafetyShield
     row = [[x, 0.0] for x in np.linspace(-1.08, 1.08, 5)]
-    world = SimWorld(CFG, row + [[0.05, -1.0]], shield=SafetyShield(CFG),
-                     assist=FinishingAssist(CFG, patience=0.5))
+    world = SimWorld(CFG, row + [[0.05, -1.0]], safety=SafetyPipeline(SafetyShield(CFG),
+                                                                 FinishingAssist(CFG, patience=0.5)))
     world.set_goals(row + [[0.0, 1.0]])
     closest = np.inf
     for _ in range(400):
@@ -142,8 +143,8 @@ def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
         d = np.linalg.norm(world.pos[:5] - world.pos[5], axis=1).min()
         closest = min(closest, d)
     assert closest >= 2 * R
-    assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.assist.stats)
-    assert world.assist.stats["detours"] >= 1
+    assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.safety.assist.stats)
+    assert world.safety.assist.stats["detours"] >= 1
 
 
 @pytest.mark.parametrize("blocker_cost, fills", [(2.0, True), (0.0, False)])
@@ -158,8 +159,8 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
     inner_row = [[x, -2.31] for x in xs]
     goals = wall_row + inner_row
     seated = [g for n, g in enumerate(goals) if n != 2]                  # (0, -2.85) is free
-    world = SimWorld(CFG, seated + [[0.0, -1.0]], shield=SafetyShield(CFG),
-                     assist=FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost))
+    world = SimWorld(CFG, seated + [[0.0, -1.0]], safety=SafetyPipeline(
+        SafetyShield(CFG), FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost)))
     world.set_goals(goals)
     closest = np.inf
     for _ in range(300):
@@ -169,4 +170,4 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
         closest = min(closest, min(np.linalg.norm(world.pos[i] - world.pos[j])
                                    for i in range(10) for j in range(i)))
     assert closest >= 2 * R
-    assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.assist.stats
+    assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.safety.assist.stats

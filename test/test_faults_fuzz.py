@@ -115,7 +115,7 @@ def safety_on(on):
 def sim(ros, request):
     from lgpf_sim.node.sim_node import SimNode
     node = SimNode(parameter_overrides=safety_on(request.param))
-    assert (node.world.shield is not None, node.world.assist is not None) == (request.param,) * 2
+    assert (node.world.safety.shield is not None, node.world.safety.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 
@@ -146,7 +146,7 @@ def test_sim_node_translates_any_offset_and_goal_message(sim, offsets, goals):
 def bridge(ros, request):
     from lgpf_robot_bridge.bridge_node import BridgeNode
     node = BridgeNode(parameter_overrides=safety_on(request.param))
-    assert (node.core.shield is not None, node.core.assist is not None) == (request.param,) * 2
+    assert (node.core.safety.shield is not None, node.core.safety.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 

@@ -1,5 +1,4 @@
 """lgpf-eval: the DESIGN.md JSON shape, tables and files, PolicyController, readable errors."""
-import importlib.util
 import json
 
 import numpy as np
@@ -76,10 +75,7 @@ def test_errors_are_readable(ckpt, tmp_path, capsys):
     assert "no actor checkpoint" in capsys.readouterr().err
     rc = evaluate.main(["--robots", "4", "--episodes", "1", "--controllers", "greedy", "--shield",
                         "--out", str(tmp_path), "--gif-shape", ""])
-    if importlib.util.find_spec("lgpf_sim.safety.shield") is None:
-        assert rc == 2 and "lgpf_sim.safety.shield.SafetyShield" in capsys.readouterr().err
-    else:
-        assert rc == 0
+    assert rc == 0
 
 
 def test_world_overrides_are_checked(tmp_path, capsys):

@@ -13,6 +13,7 @@ from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.controllers import Controller, run_episode
 from lgpf_sim.world.dynamics import mpe_step, offset_for_velocity
 from lgpf_sim.world.sampling import poisson_disc
+from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield, ShieldError, _exact_qp
 
 CFG = WorldConfig()
@@ -329,7 +330,7 @@ def test_robots_pressed_into_the_arena_wall_keep_2r():
     hw = CFG.half_width
 
     def nearest(walls):
-        world = SimWorld(CFG, [[0.0, -hw + 0.4], [0.08, -hw + 0.8]], shield=SafetyShield(CFG, walls=walls))
+        world = SimWorld(CFG, [[0.0, -hw + 0.4], [0.08, -hw + 0.8]], safety=SafetyPipeline(SafetyShield(CFG, walls=walls)))
         world.set_goals([[0.0, -hw]])
         closest = np.inf
         for _ in range(60):

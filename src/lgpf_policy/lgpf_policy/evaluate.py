@@ -17,10 +17,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.world import baselines
+from lgpf_sim.world.metrics import METRICS, colliding_robots, formation_metrics
 
 from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
 
-METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
 HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
@@ -51,48 +53,26 @@ def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
                               f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
 
 
-class ShieldedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.safety.shield.SafetyShield.filter(pos, vel, u)."""
+class SafeController:
+    """Wraps a controller: its offsets pass through lgpf_sim.safety.pipeline.SafetyPipeline (the
+    finishing assist, then the shield), as on the sim node."""
 
-    def __init__(self, inner, cfg):
-        try:
-            from lgpf_sim.safety.shield import SafetyShield
-        except ImportError as e:
-            raise EvaluationError(
-                "--shield needs lgpf_sim.safety.shield.SafetyShield, which this checkout does not have yet "
-                f"({e}); run without --shield") from None
-        self.inner, self.shield = inner, SafetyShield(cfg)
-        self.name = inner.name + "+shield"
-        if not hasattr(self.shield, "filter"):
-            raise EvaluationError("lgpf_sim.safety.shield.SafetyShield has no filter(pos, vel, u) method")
-
-    def reset(self, starts, goals):
-        self.inner.reset(starts, goals)
-        if hasattr(self.shield, "reset"):
-            self.shield.reset(starts, goals)
-
-    def act(self, pos, vel, goals, obs):
-        return self.shield.filter(pos, vel, self.inner.act(pos, vel, goals, obs))
-
-
-class AssistedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.safety.assist.FinishingAssist (robots stranded
-    off every goal for patience seconds are pulled to the uncovered goals), as the sim node's assist."""
-
-    def __init__(self, inner, cfg, patience: float):
-        from lgpf_sim.safety.assist import FinishingAssist
+    def __init__(self, inner, cfg, shield: bool, assist: float | None):
         self.inner, self.cfg = inner, cfg
-        self.assist = FinishingAssist(cfg, patience=patience)
-        self.name = inner.name + "+assist"
+        self.safety = SafetyPipeline.build(cfg, shield=shield, assist=assist)
+        self.name = inner.name + ("+assist" if assist is not None else "") + ("+shield" if shield else "")
         self.steps = 0
 
     def reset(self, starts, goals):
+        """A new episode: the assist starts again, the shield's counters count this episode."""
         self.inner.reset(starts, goals)
-        self.assist.reset(0.0)
+        self.safety.new_goals(0.0)
+        if self.safety.shield is not None:
+            self.safety.shield.reset()
         self.steps = 0
 
     def act(self, pos, vel, goals, obs):
-        u = self.assist.apply(pos, vel, goals, self.inner.act(pos, vel, goals, obs), self.steps * self.cfg.dt)
+        u = self.safety.team(pos, vel, goals, self.inner.act(pos, vel, goals, obs), self.steps * self.cfg.dt)
         self.steps += 1
         return u
 
@@ -105,18 +85,11 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl = PolicyController(ckpt, cfg, sample_seed=robots if sample else None)
         ctrl.name = name + ("" if sample else "(deterministic)")
     elif name in BASELINES:
-        try:
-            import lgpf_sim.world.baselines as baselines
-            cls = getattr(baselines, BASELINES[name])
-        except (ImportError, AttributeError) as e:
-            raise EvaluationError(f"controller {name!r} needs lgpf_sim.world.baselines.{BASELINES[name]} ({e})") from None
-        ctrl = cls(cfg)
+        ctrl = getattr(baselines, BASELINES[name])(cfg)
         ctrl.name = name
     else:
         raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join(LEARNED + tuple(BASELINES))}")
-    if assist is not None:
-        ctrl = AssistedController(ctrl, cfg, assist)
-    return ShieldedController(ctrl, cfg) if shield else ctrl
+    return SafeController(ctrl, cfg, shield, assist) if shield or assist is not None else ctrl
 
 
 def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
@@ -142,11 +115,8 @@ def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
 
 
 def score_episode(trajectory, goals, radius) -> dict:
-    from lgpf_sim.world import metrics
-    return {"completion": float(metrics.completion_rate(trajectory[-1], goals, radius)),
-            "collisions": float(metrics.collisions(trajectory, radius)),
-            "inter_agent_distance": float(metrics.inter_agent_distance(trajectory, radius)),
-            "time_to_formation": float(metrics.time_to_formation(trajectory, goals, radius))}
+    """lgpf_sim.world.metrics.formation_metrics as floats (the per-episode rows of episodes.csv)."""
+    return {k: float(v) for k, v in formation_metrics(trajectory, goals, radius).items()}
 
 
 def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
@@ -257,8 +227,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
         img = Image.new("RGB", (size, size + 18), "white")
         d = ImageDraw.Draw(img)
         pos = trajectory[t]
-        dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 1e9
-        hit = (dist < 2 * R).any(axis=1)
+        hit = colliding_robots(pos, R)
         for p, h in zip(pos, hit):
             x, y = px(p)
             r = R * scale

@@ -216,12 +216,8 @@ def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, se
         trajectory.append(next_obs[..., 2:4].cpu().numpy())  # own position, before any auto-reset
         obs = env.obs
     traj = np.stack(trajectory, axis=1)  # [B, T, K, 2]
-    out = {"completion": [], "collisions": [], "inter_agent_distance": [], "time_to_formation": []}
-    for b in range(episodes):
-        out["completion"].append(metrics.completion_rate(traj[b, -1], goals[b], cfg.radius))
-        out["collisions"].append(metrics.collisions(traj[b], cfg.radius))
-        out["inter_agent_distance"].append(metrics.inter_agent_distance(traj[b], cfg.radius))
-        out["time_to_formation"].append(metrics.time_to_formation(traj[b], goals[b], cfg.radius))
+    scores = [metrics.formation_metrics(traj[b], goals[b], cfg.radius) for b in range(episodes)]
+    out = {k: [m[k] for m in scores] for k in metrics.METRICS}
     return {k: float(np.mean(v)) for k, v in out.items()}
 
 

@@ -16,6 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.safety.shield import SafetyShield
+from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
 from lgpf_sim.world.observation import observe
@@ -158,7 +162,7 @@ class BridgeCore:
         self.halts = 0
         self.watchdog_halts = 0
         self.dropped_offsets = 0
-        self.shield = self.assist = None
+        self.safety = SafetyPipeline()
         self.cfg = None
         self.reconfigure(cfg)
 
@@ -168,20 +172,18 @@ class BridgeCore:
             raise ValueError("robots cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
         self._follower = cfg.follower()
-        from lgpf_sim.world.config import WorldConfig
+        safety = self.safety
         if not cfg.shield:
-            self.shield = None
-        elif self.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
-            from lgpf_sim.safety.shield import SafetyShield
+            safety.shield = None
+        elif safety.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
             step = 0.1  # the shield's result does not depend on it when damping -> 1
-            self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
+            safety.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
                                                    k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
                                                    sensitivity=cfg.gain / step ** 2))
         if not cfg.assist:
-            self.assist = None
-        elif self.assist is None or old.assist_patience != cfg.assist_patience:
-            from lgpf_sim.safety.assist import FinishingAssist
-            self.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
+            safety.assist = None
+        elif safety.assist is None or old.assist_patience != cfg.assist_patience:
+            safety.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
                                           patience=cfg.assist_patience)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -217,10 +219,8 @@ class BridgeCore:
             self.dropped_offsets += 1
             return []
         u = np.clip([ux, uy], -1.0, 1.0)
-        if self.assist is not None:
-            u = self._assisted(i, t, u)
-        if self.shield is not None:
-            u = self._shielded(i, r, t, u)
+        if self.safety.active:
+            u = self._safe(i, t, u)
         cfg = self.cfg
         r.target = velocity_offset_to_target(r.position, u, cfg.gain,
                                              cfg.half_width if cfg.clip_to_arena else None, cfg.radius)
@@ -231,26 +231,15 @@ class BridgeCore:
             return [TargetCommand(i, float(r.target[0]), float(r.target[1]))]
         return [self._drive(i, r)]
 
-    def _shielded(self, i: int, r: _Robot, t: float, u) -> np.ndarray:
-        """Robot i's offset through the shield, from the robots tracked now (decentralized form)."""
-        others = [o for n, o in enumerate(self.robots) if n != i and o.position is not None]
-        if not others:
-            return u
-        cooperative = [self._speaks(o, t) for o in others]
-        return self.shield.filter_one(r.position, r.velocity, u, [o.position for o in others],
-                                      [o.velocity if c else np.zeros(2) for o, c in zip(others, cooperative)],
-                                      cooperative)
-
-    def _assisted(self, i: int, t: float, u) -> np.ndarray:
-        """Robot i's offset through the finishing assist, over every tracked robot. Only robots with a
-        fresh pose and a policy that speaks may be assisted (the watchdog holds the others, so a goal
-        assigned to one would stay empty); every tracked robot covers its goal or not."""
+    def _safe(self, i: int, t: float, u) -> np.ndarray:
+        """Robot i's offset through the safety pipeline (lgpf_sim.safety), over every tracked robot (a
+        robot with a stale pose is an obstacle at its last position). Only robots with a fresh pose and a
+        policy that speaks may be assisted (the watchdog holds the others, so a goal assigned to one
+        would stay empty) or count as moving for the shield."""
         ids, pos, vel = self.tracked()
-        rows = np.zeros_like(pos)
         n = int(np.flatnonzero(ids == i)[0])
-        rows[n] = u
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
-        return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
+        return self.safety.robot(n, pos, vel, self.goals, u, t, active)
 
     def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
@@ -260,8 +249,7 @@ class BridgeCore:
         if check.refused:
             return check
         self.goals = check.goals
-        if self.assist is not None:
-            self.assist.reset()
+        self.safety.new_goals()
         return check
 
     # ---- periodic work ------------------------------------------------------------------------
@@ -345,4 +333,4 @@ class BridgeCore:
         return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
                 "halts": self.halts, "watchdog_halts": self.watchdog_halts,
                 "dropped_offsets": self.dropped_offsets, "stale": stale,
-                **({f"assist_{k}": v for k, v in self.assist.stats.items()} if self.assist is not None else {})}
+                **{k: v for k, v in self.safety.stats().items() if k.startswith("assist_")}}

@@ -20,6 +20,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.shield import SafetyShield
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.diff_drive import DiffDriveParams
 from lgpf_sim.world.goal_sets import goal_count_warning
@@ -163,17 +165,16 @@ class SimNode(Node):
         if (shield or assist) and world.dynamics != 'holonomic':
             raise ValueError('shield and assist act on velocity offsets (holonomic mode); in diff_drive mode '
                              'set them on bridge_node, which filters the policy offsets')
+        safety = world.safety
         if not shield:
-            world.shield = None
-        elif world.shield is None:
-            from lgpf_sim.safety.shield import SafetyShield
-            world.shield = SafetyShield(world.cfg)
+            safety.shield = None
+        elif safety.shield is None:
+            safety.shield = SafetyShield(world.cfg)
         if not assist:
-            world.assist = None
-        elif world.assist is None or world.assist.patience != patience:
-            from lgpf_sim.safety.assist import FinishingAssist
-            world.assist = FinishingAssist(world.cfg, patience=patience)
-            world.assist.reset(world.time)
+            safety.assist = None
+        elif safety.assist is None or safety.assist.patience != patience:
+            safety.assist = FinishingAssist(world.cfg, patience=patience)
+            safety.assist.reset(world.time)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` of a dynamic parameter (node_params): takes effect now or raises ValueError."""
@@ -264,12 +265,9 @@ class SimNode(Node):
                   'requested_rate_factor': f'{self.rate_factor:g}', 'robots': world.num_robots,
                   'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}',
                   'missed_cycles': world.missed_cycles, 'robot_steps': world.robot_steps}
-        if world.shield is not None:
-            values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
-        if world.assist is not None:
-            values.update({f'assist_{k}': v for k, v in world.assist.stats.items()})
+        values.update(world.safety.stats())
         for key, v in world.metrics().items():
-            values[key] = f'{v:.3f}' if isinstance(v, float) else v
+            values[key] = f'{v:.3f}' if isinstance(v, float) else 'nan' if v is None else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
         problems = []
         if real_time_factor < 0.8 * self.rate_factor:

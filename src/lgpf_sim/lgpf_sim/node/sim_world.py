@@ -4,9 +4,9 @@ firmware) or by cmd_vel, plus the running metrics of the current goal set.
 
 A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
 simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
-Holonomic mode may pass the offsets through a lgpf_sim.safety.assist.FinishingAssist (robots stranded off
-every goal are sent to the uncovered ones) and then a lgpf_sim.safety.shield.SafetyShield (robots that hold
-still count as non-cooperating obstacles for it).
+Holonomic mode passes the offsets through a lgpf_sim.safety.pipeline.SafetyPipeline (the finishing
+assist, then the shield, either may be off; robots that hold still are not assisted and count as
+non-cooperating obstacles for the shield).
 """
 from __future__ import annotations
 
@@ -15,11 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
 from lgpf_sim.world.dynamics import mpe_step
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
-from lgpf_sim.world.metrics import completion_rate, inter_agent_distance
+from lgpf_sim.world.metrics import FormationRecord, colliding_pairs, completion_rate
 from lgpf_sim.world.observation import observe
 
 DYNAMICS = ("holonomic", "diff_drive")
@@ -51,7 +52,7 @@ class SimWorld:
 
     def __init__(self, cfg: WorldConfig, starts, dynamics: str = "holonomic", command_timeout: float = 0.25,
                  diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000,
-                 shield=None, assist=None):
+                 safety: SafetyPipeline | None = None):
         if dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
         if not (command_timeout > 0):
@@ -63,7 +64,7 @@ class SimWorld:
         if np.any(np.abs(starts) > limit):
             raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
         self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
-        self.shield, self.assist = shield, assist
+        self.safety = safety or SafetyPipeline()
         self.dd = diff_drive or DiffDriveConfig()
         k = len(starts)
         self.pos = starts.copy()
@@ -125,8 +126,7 @@ class SimWorld:
             return check
         self.goals = check.goals
         self.goals_time = self.time
-        if self.assist is not None:
-            self.assist.reset(self.time)
+        self.safety.new_goals(self.time)
         self._reset_record()
         return check
 
@@ -158,10 +158,7 @@ class SimWorld:
         if self.dynamics == "holonomic":
             u = np.where(fresh[:, None], self.u, 0.0)
             vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
-            if self.assist is not None:
-                u = self.assist.apply(self.pos, vel, self.goals, u, self.time, active=fresh)
-            if self.shield is not None:
-                u = self.shield.filter(self.pos, vel, u, cooperative=fresh)
+            u = self.safety.team(self.pos, vel, self.goals, u, self.time, active=fresh)
             self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)
             self.vel = np.where(fresh[:, None], self.vel, 0.0)
         else:
@@ -198,37 +195,20 @@ class SimWorld:
 
     def colliding_pairs(self) -> np.ndarray:
         """[n, 2] index pairs of robots closer than 2R now."""
-        diff = self.pos[:, None, :] - self.pos[None, :, :]
-        close = np.sqrt((diff ** 2).sum(-1)) < 2 * self.cfg.radius
-        i, j = np.nonzero(np.triu(close, 1))
-        return np.column_stack([i, j])
+        return colliding_pairs(self.pos, self.cfg.radius)
 
     def _reset_record(self) -> None:
-        self.trajectory = []
-        self.collisions = 0
-        self.formed_step = None
+        self.record = FormationRecord(self.goals, self.cfg.radius, self.max_record_steps)
 
     def _record(self) -> None:
         """One metrics step every cfg.dt of simulated time (so metrics count steps as in training)."""
-        if len(self.goals) == 0:
-            return
-        if len(self.trajectory) >= self.max_record_steps:
-            self.trajectory.pop(0)
-        self.trajectory.append(self.pos.copy())
-        self.collisions += len(self.colliding_pairs())
-        if self.formed_step is None and self.completion() == 1.0:
-            self.formed_step = len(self.trajectory) - 1
+        if len(self.goals):
+            self.record.add(self.pos)
 
     def metrics(self) -> dict:
-        """The DESIGN.md metrics of the current goal set so far (None before goals arrive)."""
-        if len(self.goals) == 0 or not self.trajectory:
-            return {}
-        steps = len(self.trajectory)
-        return {
-            "completion": self.completion(),
-            "collisions": self.collisions,
-            "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.cfg.radius)
-                                     if self.num_robots > 1 else float("nan")),
-            "time_to_formation": steps if self.formed_step is None else self.formed_step,
-            "steps": steps,
-        }
+        """The DESIGN.md metrics of the current goal set so far ({} before goals arrive), with completion
+        of the robots as they stand now (a diff-drive world records one step per cfg.dt)."""
+        m = self.record.summary()
+        if m:
+            m["completion"] = self.completion()
+        return m

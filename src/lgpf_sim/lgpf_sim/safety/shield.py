@@ -107,8 +107,8 @@ class SafetyShield:
         self.reset()
 
     # ---- bookkeeping ------------------------------------------------------------------------------
-    def reset(self, starts=None, goals=None) -> None:
-        """Start a new episode: clears the counters in ``stats``."""
+    def reset(self) -> None:
+        """Clears the counters in ``stats``."""
         self.stats = {"steps": 0, "robots_changed": 0, "infeasible": 0, "max_violation": 0.0,
                       "max_change": 0.0}
 

@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
-from lgpf_sim.world.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+from lgpf_sim.world.metrics import colliding_robots, completion_rate, formation_metrics
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]   # lgpf_sim/
 REPO_CONFIG = PACKAGE_DIR.parent / "config"     # the package's parameter files (source checkout)
@@ -225,10 +225,7 @@ class TrajectoryRecorder:
             "shape": seg.label,
             "goals": int(len(seg.goals)),
             "steps": int(len(traj)),
-            "completion": completion_rate(traj[-1], seg.goals, radius),
-            "collisions": collisions(traj, radius),
-            "inter_agent_distance": inter_agent_distance(traj, radius) if self.robots > 1 else None,
-            "time_to_formation": time_to_formation(traj, seg.goals, radius),
+            **formation_metrics(traj, seg.goals, radius),
             "formed": seg.formed_wall is not None,
             "wall_seconds": None if seg.formed_wall is None else round(seg.formed_wall - seg.wall_start, 2),
         }
@@ -250,8 +247,7 @@ def draw_frame(goals, pos, caption: str, half_width: float, radius: float, size:
     for gx, gy in goals:
         cx, cy = px(gx, gy)
         d.ellipse([cx - r, cy - r, cx + r, cy + r], outline=(20, 150, 40), width=2)
-    dist = np.sqrt(((pos[:, None] - pos[None]) ** 2).sum(-1)) + np.eye(len(pos)) * 1e9
-    hit = (dist < 2 * radius).any(axis=1)
+    hit = colliding_robots(pos, radius)
     for (x, y), h in zip(pos, hit):
         cx, cy = px(x, y)
         d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 30, 30) if h else (40, 90, 220))

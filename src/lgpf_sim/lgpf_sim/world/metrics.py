@@ -1,7 +1,9 @@
-"""The four pattern-formation metrics of DESIGN.md, computed from a recorded trajectory.
+"""The four pattern-formation metrics of DESIGN.md and the tests they are made of, in one place.
 
 Plain numpy functions so that any controller (learned, classical, real robots from a bag of poses)
-is scored by the same code. "Closer than" is strict (<) everywhere.
+and every consumer (lgpf-eval, the trainer's evaluation, the sim node's live figures, lgpf-up) is
+scored by the same code. "Closer than" is strict (<) everywhere: a goal is covered by a robot closer
+than R, two robots collide when closer than 2R.
 """
 from __future__ import annotations
 
@@ -22,6 +24,41 @@ def _goal_coverage(positions, goals, radius):
     return cdist(goals, positions).min(axis=1) < radius
 
 
+METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
+"""The four metrics, in the order every table prints them."""
+
+
+def goals_covered(positions, goals, radius) -> np.ndarray:
+    """bool [G]: goals whose nearest robot is closer than R."""
+    return _goal_coverage(_as_points("positions", positions, 2), _as_points("goals", goals, 2), radius)
+
+
+def is_formed(positions, goals, radius) -> bool:
+    """Every goal covered (completion 1.0)."""
+    return bool(goals_covered(positions, goals, radius).all())
+
+
+def _close(step, radius) -> np.ndarray:
+    """Condensed (pdist order) bool: robot pairs of one step closer than 2R."""
+    return pdist(step) < 2 * radius
+
+
+def colliding_pairs(positions, radius) -> np.ndarray:
+    """[n, 2] index pairs (i < j) of robots closer than 2R."""
+    positions = _as_points("positions", positions, 2)
+    i, j = np.triu_indices(len(positions), 1)
+    close = _close(positions, radius)
+    return np.column_stack([i[close], j[close]])
+
+
+def colliding_robots(positions, radius) -> np.ndarray:
+    """bool [K]: robots closer than 2R to some other robot (drawn red in recordings)."""
+    positions = _as_points("positions", positions, 2)
+    hit = np.zeros(len(positions), dtype=bool)
+    hit[colliding_pairs(positions, radius).ravel()] = True
+    return hit
+
+
 def completion_rate(final_positions, goals, radius) -> float:
     """Fraction of goals whose nearest robot (at the last step) is closer than R."""
     final_positions = _as_points("final_positions", final_positions, 2)
@@ -34,7 +71,7 @@ def completion_rate(final_positions, goals, radius) -> float:
 def collisions(trajectory, radius) -> int:
     """Robot pairs closer than 2R, summed over every step (pair-steps; a pair counts once a step)."""
     trajectory = _as_points("trajectory", trajectory, 3)
-    return int(sum(int((pdist(step) < 2 * radius).sum()) for step in trajectory))
+    return int(sum(int(_close(step, radius).sum()) for step in trajectory))
 
 
 def nearest_other_distances(trajectory) -> np.ndarray:
@@ -63,3 +100,49 @@ def time_to_formation(trajectory, goals, radius) -> int:
         if _goal_coverage(step, goals, radius).all():
             return t
     return len(trajectory)
+
+
+def formation_metrics(trajectory, goals, radius) -> dict:
+    """The four metrics of one recorded goal set, {name: value} in METRICS order; inter_agent_distance
+    is None for a single robot (it has no neighbour)."""
+    trajectory = _as_points("trajectory", trajectory, 3)
+    return {"completion": completion_rate(trajectory[-1], goals, radius),
+            "collisions": collisions(trajectory, radius),
+            "inter_agent_distance": inter_agent_distance(trajectory, radius) if trajectory.shape[1] > 1 else None,
+            "time_to_formation": time_to_formation(trajectory, goals, radius)}
+
+
+class FormationRecord:
+    """The four metrics of a goal set while it runs: positions are added a step at a time, collisions
+    and the formation step counted as they come (so a record capped at max_steps still counts every
+    step), the distance metric over the steps kept."""
+
+    def __init__(self, goals, radius: float, max_steps: int | None = None):
+        self.goals = _as_points("goals", goals, 2)
+        self.radius, self.max_steps = float(radius), max_steps
+        self.trajectory: list[np.ndarray] = []
+        self.collisions = 0
+        self.formed_step: int | None = None
+
+    def add(self, positions) -> None:
+        positions = _as_points("positions", positions, 2).copy()
+        if self.max_steps is not None and len(self.trajectory) >= self.max_steps:
+            self.trajectory.pop(0)
+        self.trajectory.append(positions)
+        self.collisions += int(_close(positions, self.radius).sum())
+        if self.formed_step is None and is_formed(positions, self.goals, self.radius):
+            self.formed_step = len(self.trajectory) - 1
+
+    def summary(self) -> dict:
+        """{} before the first step; else the four metrics (time_to_formation: the steps so far while not
+        formed) and steps."""
+        if not self.trajectory:
+            return {}
+        steps = len(self.trajectory)
+        last = self.trajectory[-1]
+        return {"completion": completion_rate(last, self.goals, self.radius),
+                "collisions": self.collisions,
+                "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.radius)
+                                         if len(last) > 1 else None),
+                "time_to_formation": steps if self.formed_step is None else self.formed_step,
+                "steps": steps}
