@@ -1,5 +1,5 @@
-"""ORCA, CAPT and greedy on the same fixed-seed start/goal sets, scored with lgpf_sim.world.metrics and
-printed next to the paper's Table I (../shared/reference/paper_results.yaml).
+"""ORCA, CAPT and greedy on lgpf-eval's fixed-seed episodes (lgpf_sim.world.episodes), scored with
+lgpf_sim.world.metrics and printed next to the paper's Table I (lgpf_policy.evaluate.paper_table).
 
 Episodes: starts Poisson-disc at 2.1 R, goals Poisson-disc at 4.5 R (the authors' random training
 goals) or, with --shapes, built-in shapes from lgpf_pattern_synth; 75 steps of the MPE dynamics.
@@ -11,7 +11,6 @@ Run: python benchmarks/bench_baselines.py [--episodes 20] [--shapes "the letter 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -19,48 +18,16 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "src" / "lgpf_sim"))
-from lgpf_sim.world import metrics  # noqa: E402
+for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
+    sys.path.insert(0, str(REPO / "src" / pkg))
+from lgpf_policy.evaluate import paper_table, shape_goal_sets  # noqa: E402
 from lgpf_sim.world.baselines import CaptController, GreedyController, OrcaController  # noqa: E402
 from lgpf_sim.world.config import WorldConfig  # noqa: E402
 from lgpf_sim.world.controllers import run_episode  # noqa: E402
-from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
+from lgpf_sim.world.episodes import episode_sets  # noqa: E402
+from lgpf_sim.world.metrics import METRICS, formation_metrics  # noqa: E402
 
 CONTROLLERS = {"ORCA": OrcaController, "CAPT": CaptController, "Greedy": GreedyController}
-
-
-def paper_table_1():
-    """Table I of the paper as {K: {method: (completion, collisions, distance_R)}}, or {} if absent."""
-    shared = Path(os.environ.get("LGPF_SHARED", REPO.parent / "shared"))
-    path = shared / "reference" / "paper_results.yaml"
-    try:
-        import yaml
-        table = yaml.safe_load(path.read_text())["table_1"]
-    except (OSError, KeyError, ImportError, ValueError) as error:
-        print(f"# paper Table I not available ({type(error).__name__}: {error}); printing ours only")
-        return {}
-    return {int(key[1:]): {m: tuple(v) for m, v in row.items()}
-            for key, row in table.items() if key.startswith("K")}
-
-
-def episode_sets(k, episodes, cfg, shapes):
-    """The fixed-seed (starts, goals) pairs for K robots: the same for every controller."""
-    sets = []
-    for e in range(episodes):
-        rng = np.random.default_rng(10_000 * k + e)
-        starts = poisson_disc(k, cfg.start_spacing, cfg.half_width, rng)
-        if shapes:
-            goals = shapes[e % len(shapes)]
-        else:
-            goals = poisson_disc(k, cfg.goal_spacing, cfg.half_width, rng)
-        sets.append((starts, goals))
-    return sets
-
-
-def shape_goals(prompts, k, cfg):
-    from lgpf_pattern_synth import SynthConfig, synthesize
-    synth = SynthConfig(robots=k, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
-    return [np.asarray(synthesize(p, synth)) for p in prompts]
 
 
 def main():
@@ -70,7 +37,7 @@ def main():
     parser.add_argument("--shapes", nargs="*", default=None, help="prompts for lgpf_pattern_synth (builtin)")
     args = parser.parse_args()
     cfg = WorldConfig()
-    paper = paper_table_1()
+    paper = paper_table()
 
     goals_note = f"shapes {args.shapes}" if args.shapes else "random Poisson-disc goals at 4.5R"
     print(f"{args.episodes} episodes per K, {cfg.episode_steps} steps, starts Poisson-disc at 2.1R, "
@@ -80,16 +47,12 @@ def main():
     print(header)
     print("-" * len(header))
     for k in args.robots:
-        shapes = shape_goals(args.shapes, k, cfg) if args.shapes else None
-        sets = episode_sets(k, args.episodes, cfg, shapes)
+        sets = episode_sets(k, args.episodes, cfg, 0, shape_goal_sets(args.shapes, k, cfg))
         for name, make in CONTROLLERS.items():
             scores, start = [], time.perf_counter()
-            for starts, goals in sets:
-                traj = run_episode(make(cfg), starts, goals, cfg)
-                scores.append((metrics.completion_rate(traj[-1], goals, cfg.radius),
-                               metrics.collisions(traj, cfg.radius),
-                               metrics.inter_agent_distance(traj, cfg.radius),
-                               metrics.time_to_formation(traj, goals, cfg.radius)))
+            for _, starts, goals in sets:
+                m = formation_metrics(run_episode(make(cfg), starts, goals, cfg), goals, cfg.radius)
+                scores.append([m[key] for key in METRICS])
             seconds = (time.perf_counter() - start) / len(sets)
             c, n, d, t = np.mean(scores, axis=0)
             ref = paper.get(k, {}).get(name)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world import baselines
+from lgpf_sim.world import episodes as lgpf_episodes
 from lgpf_sim.world.metrics import METRICS, colliding_robots, formation_metrics
 
 from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
@@ -93,25 +94,18 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
 
 
 def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
-    """[(label, starts [K, 2], goals [K, 2])] for the episodes: random Poisson-disc goals (4.5 R
-    apart, as the authors trained) or, with shapes, the synthesized goal sets in turn. Fixed seeds,
-    the same for every controller."""
-    from lgpf_sim.world.sampling import poisson_disc
-    shape_goals = []
-    if shapes:
-        from lgpf_pattern_synth import SynthConfig, synthesize
-        synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
-        shape_goals = [(s, np.asarray(synthesize(s, synth), dtype=np.float64)) for s in shapes]
-    out = []
-    for e in range(episodes):
-        rng = np.random.default_rng([seed, robots, e])
-        starts = poisson_disc(robots, cfg.start_spacing, cfg.half_width, rng)
-        if shape_goals:
-            label, goals = shape_goals[e % len(shape_goals)]
-        else:
-            label, goals = "random", poisson_disc(robots, cfg.goal_spacing, cfg.half_width, rng)
-        out.append((label, starts, goals))
-    return out
+    """lgpf_sim.world.episodes.episode_sets: random Poisson-disc goals (4.5 R apart, as the authors
+    trained) or, with shapes, the built-in synthesizer's goal sets of those prompts in turn."""
+    return lgpf_episodes.episode_sets(robots, episodes, cfg, seed, shape_goal_sets(shapes, robots, cfg))
+
+
+def shape_goal_sets(prompts, robots: int, cfg) -> list:
+    """[(prompt, goals [K, 2])] from lgpf_pattern_synth's built-in backend in cfg's arena."""
+    if not prompts:
+        return []
+    from lgpf_pattern_synth import SynthConfig, synthesize
+    synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
+    return [(p, np.asarray(synthesize(p, synth), dtype=np.float64)) for p in prompts]
 
 
 def score_episode(trajectory, goals, radius) -> dict:

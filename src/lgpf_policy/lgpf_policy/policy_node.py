@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
-from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.config import ROBOTS, WorldConfig
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 
@@ -41,7 +41,7 @@ def world_and_checkpoint_table() -> dict[str, Param]:
     return {
         'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor "
                                 "trained nearest to robots"),
-        'robots': Param(10, 'K: robots in the swarm (config/swarm.yaml)', low=1),
+        'robots': Param(ROBOTS, 'K: robots in the swarm (config/swarm.yaml)', low=1),
         'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
         'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),
         'k_nearest': Param(world.k_nearest, doc['k_nearest'], low=1),

@@ -158,12 +158,8 @@ def make_goal_sampler(args: Args, cfg, robots: int):
 
 def builtin_goal_sets(names, cfg, robots: int) -> list:
     """[G, 2] goal sets of the built-in shapes that fit K robots (shapes too small are skipped)."""
-    try:
-        from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
-        from lgpf_pattern_synth.builtin_shapes import builtin_shape_names
-    except ImportError as e:
-        print(f"[lgpf-train] lgpf_pattern_synth unavailable ({e}); training on random goals only", file=sys.stderr)
-        return []
+    from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
+    from lgpf_pattern_synth.builtin_shapes import builtin_shape_names
     sets = []
     synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
     for name in (names or builtin_shape_names()):

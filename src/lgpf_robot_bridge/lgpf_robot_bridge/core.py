@@ -19,20 +19,21 @@ import numpy as np
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.config import ROBOTS, WorldConfig
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
 from lgpf_sim.world.observation import observe
 from lgpf_sim.world.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
+WORLD = WorldConfig()   # the world defaults (config/swarm.yaml holds the same)
 
 
 @dataclass(frozen=True)
 class BridgeConfig:
     """Parameters of the bridge (ROS parameters of the same names in config/bridge.yaml)."""
 
-    robots: int = 10
+    robots: int = ROBOTS
     """Robots robot_0 .. robot_<robots-1>."""
     mode: str = "target_position"
     """'target_position' (position-controlled robots) or 'cmd_vel' (velocity-controlled bases)."""
@@ -44,9 +45,9 @@ class BridgeConfig:
     """A robot whose last velocity offset is older than this is halted by the watchdog."""
     pose_timeout: float = 0.5
     """A robot whose last tracked pose is older than this is halted and gets no observation."""
-    half_width: float = 3.0
-    radius: float = 0.15
-    k_nearest: int = 5
+    half_width: float = WORLD.half_width
+    radius: float = WORLD.radius
+    k_nearest: int = WORLD.k_nearest
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5

@@ -17,6 +17,7 @@ from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
 from lgpf_sim.system.graph import SWARM_FILE, GraphPlan, read_parameters
+from lgpf_sim.world.config import ROBOTS
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: robots in config_dir/swarm.yaml)'),
@@ -60,7 +61,7 @@ def graph(context):
         raise RuntimeError(f"launch argument shield:={arg['shield']!r} must be true or false")
     try:
         plan = GraphPlan(
-            robots=_number(int, 'robots', arg['robots']) if arg['robots'] else int(swarm.get('robots', 10)),
+            robots=_number(int, 'robots', arg['robots']) if arg['robots'] else int(swarm.get('robots', ROBOTS)),
             dynamics=arg['dynamics'], processes=arg['processes'], bridge_mode=arg['mode'],
             rate_factor=_number(float, 'rate_factor', arg['rate_factor']) if arg['rate_factor'] else None,
             checkpoint=arg['checkpoint'] or None, action=arg['action'] or None,

@@ -22,7 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.config import ROBOTS, WorldConfig
 from lgpf_sim.world.diff_drive import DiffDriveParams
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
@@ -50,7 +50,7 @@ def parameter_table() -> dict[str, Param]:
     robot, robot_doc = DiffDriveParams(), field_docs(DiffDriveParams)
     positive = dict(low=0.0, low_open=True)
     table = {
-        'robots': Param(10, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
+        'robots': Param(ROBOTS, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
         'half_width': Param(world.half_width, world_doc['half_width'], **positive),
         'radius': Param(world.radius, world_doc['radius'], **positive),
         'dt': Param(world.dt, world_doc['dt'], **positive),

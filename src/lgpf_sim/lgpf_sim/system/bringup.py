@@ -26,8 +26,10 @@ import numpy as np
 import yaml
 
 from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
+from lgpf_sim.world.config import ROBOTS, WorldConfig
 from lgpf_sim.world.metrics import colliding_robots, completion_rate, formation_metrics
 
+WORLD = WorldConfig()   # the world defaults where swarm.yaml leaves one out
 PACKAGE_DIR = Path(__file__).resolve().parents[1]   # lgpf_sim/
 REPO_CONFIG = PACKAGE_DIR.parent / "config"     # the package's parameter files (source checkout)
 REPO_INSTALL = PACKAGE_DIR.parents[2] / "install"
@@ -502,8 +504,8 @@ def main(argv=None) -> int:
         swarm = read_parameters(cdir / SWARM_FILE)
         synth = read_parameters(cdir / NODE_FILES["synth_node"])
         sim = read_parameters(cdir / NODE_FILES["sim_node"])
-        robots = args.robots or int(swarm.get("robots", 10))
-        dt, radius, half_width = (float(swarm.get(k, d)) for k, d in (("dt", 0.1), ("radius", 0.15), ("half_width", 3.0)))
+        robots = args.robots or int(swarm.get("robots", ROBOTS))
+        dt, radius, half_width = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius", "half_width"))
         threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
         hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
         rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))

@@ -6,6 +6,10 @@ import math
 from dataclasses import dataclass
 
 
+ROBOTS = 10
+"""K where nothing names it: the swarm of config/swarm.yaml, and every node's and tool's default."""
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Parameters of the arena, the robots and the MPE double-integrator dynamics.
