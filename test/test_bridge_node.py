@@ -5,7 +5,7 @@ import math
 import numpy as np
 import yaml
 from conftest import wait_for
-from test_graph_support import Probe, diag_values, goals_msg, node_cmd, qos
+from helpers import Probe, diag_values, goals_msg, node_cmd, qos
 
 from lgpf_sim.world.observation import observe
 

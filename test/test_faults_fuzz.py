@@ -14,7 +14,7 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from hypothesis import HealthCheck, given, settings, strategies as st
 from std_msgs.msg import Float32, Float32MultiArray, String
 
-from fault_probe import goal_seeking_actor
+from helpers import goal_seeking_actor
 from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize_chain
 from lgpf_pattern_synth.errors import LLMReplyError
 from lgpf_pattern_synth.parser import parse_reply

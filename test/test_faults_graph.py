@@ -10,7 +10,7 @@ from geometry_msgs.msg import PointStamped, Pose, PoseArray, PoseStamped
 from std_msgs.msg import Float32, Float32MultiArray
 
 from conftest import PYTHON, wait_for
-from fault_probe import BEST_EFFORT, LATCHED, RELIABLE, Probe, goal_seeking_actor, values
+from helpers import BEST_EFFORT, LATCHED, RELIABLE, Probe, goal_seeking_actor, values
 
 R = 0.15
 STARTS = [[-2.0, -2.0], [2.0, -2.0], [-2.0, 2.0], [2.0, 2.0]]

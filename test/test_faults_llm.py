@@ -19,7 +19,7 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from conftest import PYTHON, wait_for
-from fault_probe import LATCHED, RELIABLE, Probe, values
+from helpers import LATCHED, RELIABLE, Probe, values
 
 K = 10
 R = 0.15

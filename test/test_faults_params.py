@@ -4,7 +4,7 @@ parallel (each process is real: rclpy, parameters from the command line)."""
 import pytest
 
 from conftest import PYTHON, wait_for
-from fault_probe import goal_seeking_actor
+from helpers import goal_seeking_actor
 
 SIM = [PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args"]
 BRIDGE = [PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args"]

@@ -13,7 +13,7 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.parameter import Parameter
 
 from conftest import PYTHON, wait_for
-from fault_probe import BEST_EFFORT, LATCHED, Probe, values
+from helpers import BEST_EFFORT, LATCHED, Probe, values
 from test_faults_graph import STARTS, flat, goal_array
 
 GOALS = [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]]
@@ -123,7 +123,7 @@ def test_sim_parameter_set_takes_effect_or_is_refused_with_a_reason(sim_and_prob
 
 
 def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
-    from fault_probe import goal_seeking_actor
+    from helpers import goal_seeking_actor
     actor = goal_seeking_actor(tmp_path / "actor")
     bridge = processes.start([PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args", "-p", "robots:=2"],
                              name="bridge_node")

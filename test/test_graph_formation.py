@@ -4,7 +4,7 @@ diff-drive robots behind the bridge (both bridge modes, finishing assist on) for
 The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands."""
 import numpy as np
 import pytest
-from test_graph_support import lgpf_up, shipped_checkpoint
+from helpers import lgpf_up, shipped_checkpoint
 
 from lgpf_pattern_synth import SynthConfig, synthesize
 from lgpf_policy.checkpoint import load_actor

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
-from test_graph_support import (POLICY_SEED, PYTHON, REPO, Probe, diag_values, goals_msg, lgpf_up, node_cmd, qos,
+from helpers import (POLICY_SEED, PYTHON, REPO, Probe, diag_values, goals_msg, lgpf_up, node_cmd, qos,
                                 seeded_config, write_greedy_checkpoint, write_random_checkpoint)
 
 

@@ -12,7 +12,7 @@ from geometry_msgs.msg import PoseArray
 from std_msgs.msg import Float32
 
 from conftest import REPO, wait_for
-from fault_probe import LATCHED, RELIABLE, Probe
+from helpers import LATCHED, RELIABLE, Probe
 
 pytestmark = pytest.mark.ros_cli
 ROS2CLI = Path(REPO).parent / "shared" / "ros2cli"

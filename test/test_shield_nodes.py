@@ -5,7 +5,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
 from conftest import PYTHON, wait_for
-from fault_probe import BEST_EFFORT, Probe
+from helpers import BEST_EFFORT, Probe
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
 
 R = 0.15
