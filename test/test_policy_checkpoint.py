@@ -7,8 +7,8 @@ import torch
 from lgpf_policy.checkpoint import (CheckpointError, CheckpointMismatch, load_actor, make_spec,
                                     save_actor)
 from lgpf_policy.networks import Actor, actor_from_weights, actor_weights
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.observation import observe
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.observation import observe
 
 
 @pytest.fixture
@@ -90,7 +90,7 @@ def test_sampled_offsets_follow_the_training_distribution(saved):
 
 
 def test_a_sensed_actor_declares_its_observation_and_is_checked_against_the_world(tmp_path):
-    from lgpf_sim.sensed_observation import sensed_obs_dim
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
     world = WorldConfig(observation="sensed", sensing_radius=1.2)
     d = sensed_obs_dim(world.k_nearest)
     spec = make_spec(world, d, 16, [10, 50], name="s")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.sensed_observation import held_goals, observe_sensed, sensed_obs_dim
+from lgpf_sim.world.sensed_observation import held_goals, observe_sensed, sensed_obs_dim
 
 R, HW = 0.15, 3.0
 

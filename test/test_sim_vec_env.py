@@ -5,14 +5,14 @@ import pytest
 import torch
 from scipy.spatial.distance import pdist
 
-import lgpf_sim.observation as observation
-import lgpf_sim.vec_env as vec_env
-from lgpf_sim import metrics
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.dynamics import actions_to_offset, mpe_step
-from lgpf_sim.observation import observe
-from lgpf_sim.reward import formation_reward
-from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler, VecFormationEnv
+import lgpf_sim.world.observation as observation
+import lgpf_sim.world.vec_env as vec_env
+from lgpf_sim.world import metrics
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.dynamics import actions_to_offset, mpe_step
+from lgpf_sim.world.observation import observe
+from lgpf_sim.world.reward import formation_reward
+from lgpf_sim.world.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler, VecFormationEnv
 
 CFG = WorldConfig(episode_steps=5)
 
@@ -142,8 +142,8 @@ def test_env_step_is_permutation_equivariant():
 
 
 def test_the_env_computes_the_observation_its_world_names():
-    from lgpf_sim.config import WorldConfig
-    from lgpf_sim.sensed_observation import observe_sensed, sensed_obs_dim
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import observe_sensed, sensed_obs_dim
     cfg = WorldConfig(observation="sensed", sensing_radius=1.0)
     env = VecFormationEnv(num_envs=3, num_robots=6, cfg=cfg, seed=2)
     obs = env.reset()
@@ -156,7 +156,7 @@ def test_the_env_computes_the_observation_its_world_names():
 
 
 def test_info_keeps_the_terminal_positions_across_the_auto_reset():
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     env = VecFormationEnv(num_envs=2, num_robots=4, cfg=WorldConfig(episode_steps=3), seed=0)
     env.reset()
     for _ in range(3):
@@ -167,7 +167,7 @@ def test_info_keeps_the_terminal_positions_across_the_auto_reset():
 
 
 def test_world_config_refuses_an_unknown_observation():
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     with pytest.raises(ValueError, match="observation must be one of paper, sensed"):
         WorldConfig(observation="lidar")
     with pytest.raises(ValueError, match="sensing_radius"):

@@ -1,5 +1,5 @@
 # One actor for every K (issue 15): the sensed/1 observation (held goals, sensed robots, the nearest goal
-# not known held; lgpf_sim.sensed_observation) trained across K = 10, 20, 30 in the paper's arena and
+# not known held; lgpf_sim.world.sensed_observation) trained across K = 10, 20, 30 in the paper's arena and
 # K = 50 in an arena grown to the density of K = 30 (half-width 3 sqrt(50/30)). PIC critic (any K), one
 # env and replay buffer per K, updates take the robot counts in turn; the team reward divided by K so the
 # critic sees one scale. Otherwise as pic_k10_b256 (minibatch 256, coverage bonus 1 per goal, training

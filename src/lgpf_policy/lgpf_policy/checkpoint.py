@@ -6,7 +6,7 @@ Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, `
 ``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
 (command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
 observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
-``sensed/1``, lgpf_sim.sensed_observation, with its ``sensing_radius``); ``lgpf-actor/1`` files, which
+``sensed/1``, lgpf_sim.world.sensed_observation, with its ``sensing_radius``); ``lgpf-actor/1`` files, which
 predate that field, are paper/1 actors.
 """
 from __future__ import annotations

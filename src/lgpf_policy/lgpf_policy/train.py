@@ -68,7 +68,7 @@ class Args:
     num_envs: int = 32
     """parallel episodes in the vectorized env"""
     world: dict = field(default_factory=dict)
-    """lgpf_sim.config.WorldConfig overrides (half_width, radius, episode_steps, alpha, ...)"""
+    """lgpf_sim.world.config.WorldConfig overrides (half_width, radius, episode_steps, alpha, ...)"""
     shape_fraction: float = 0.5
     """fraction of training goal sets drawn from lgpf_pattern_synth's built-in shapes (rest: Poisson-disc)"""
     shapes: list = field(default_factory=list)
@@ -116,7 +116,7 @@ class Args:
 
     # --- evaluation, logging, checkpoints ---
     eval_every_updates: int = 1000
-    """updates between evaluations (deterministic actor, lgpf_sim.metrics)"""
+    """updates between evaluations (deterministic actor, lgpf_sim.world.metrics)"""
     eval_episodes: int = 32
     """fixed-seed episodes per evaluation"""
     eval_seed: int = 12345
@@ -147,7 +147,7 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
 
 
 def world_config(args: Args):
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     return WorldConfig.from_mapping(args.world, "the training config's world block")
 
 
@@ -164,7 +164,7 @@ def robot_counts(args: Args) -> list[int]:
 
 def make_goal_sampler(args: Args, cfg, robots: int):
     """Poisson-disc random goals mixed with built-in shapes resampled to K goals."""
-    from lgpf_sim.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler
+    from lgpf_sim.world.vec_env import MixedGoalSampler, RandomGoalSampler, ShapeGoalSampler
     random_goals = RandomGoalSampler(cfg)
     if args.shape_fraction <= 0:
         return random_goals
@@ -177,12 +177,8 @@ def make_goal_sampler(args: Args, cfg, robots: int):
 
 def builtin_goal_sets(names, cfg, robots: int) -> list:
     """[G, 2] goal sets of the built-in shapes that fit K robots (shapes too small are skipped)."""
-    try:
-        from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
-        from lgpf_pattern_synth.builtin_shapes import builtin_shape_names
-    except ImportError as e:
-        print(f"[lgpf-train] lgpf_pattern_synth unavailable ({e}); training on random goals only", file=sys.stderr)
-        return []
+    from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
+    from lgpf_pattern_synth.builtin_shapes import builtin_shape_names
     sets = []
     synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
     for name in (names or builtin_shape_names()):
@@ -222,8 +218,8 @@ class ReplayBuffer:
 @torch.no_grad()
 def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, seed: int, device) -> dict:
     """Deterministic actor on fixed-seed episodes; the lgpf_sim metrics, mean over episodes."""
-    from lgpf_sim import metrics
-    from lgpf_sim.vec_env import VecFormationEnv
+    from lgpf_sim.world import metrics
+    from lgpf_sim.world.vec_env import VecFormationEnv
     env = VecFormationEnv(num_envs=episodes, num_robots=robots, cfg=cfg,
                           goal_sampler=make_goal_sampler(args, cfg, robots), device=device, seed=seed)
     obs = env.reset()
@@ -235,12 +231,8 @@ def evaluate_actor(actor: Actor, args: Args, cfg, robots: int, episodes: int, se
         trajectory.append(info["positions"].cpu().numpy())  # before any auto-reset
         obs = env.obs
     traj = np.stack(trajectory, axis=1)  # [B, T, K, 2]
-    out = {"completion": [], "collisions": [], "inter_agent_distance": [], "time_to_formation": []}
-    for b in range(episodes):
-        out["completion"].append(metrics.completion_rate(traj[b, -1], goals[b], cfg.radius))
-        out["collisions"].append(metrics.collisions(traj[b], cfg.radius))
-        out["inter_agent_distance"].append(metrics.inter_agent_distance(traj[b], cfg.radius))
-        out["time_to_formation"].append(metrics.time_to_formation(traj[b], goals[b], cfg.radius))
+    scores = [metrics.formation_metrics(traj[b], goals[b], cfg.radius) for b in range(episodes)]
+    out = {k: [m[k] for m in scores] for k in metrics.METRICS}
     return {k: float(np.mean(v)) for k, v in out.items()}
 
 
@@ -299,8 +291,8 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | No
 # ----------------------------------------------------------------------------- training
 
 def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
-    from lgpf_sim.observation import world_obs_dim
-    from lgpf_sim.vec_env import VecFormationEnv
+    from lgpf_sim.world.observation import world_obs_dim
+    from lgpf_sim.world.vec_env import VecFormationEnv
 
     torch.set_num_threads(args.torch_threads)
     device = torch.device(args.device)

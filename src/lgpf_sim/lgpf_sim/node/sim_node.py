@@ -4,7 +4,7 @@ holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pos
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers and /diagnostics (metrics) out.
-The work is lgpf_sim.sim_world.SimWorld; this file translates messages and parameters.
+The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
 import array
 import math
@@ -20,14 +20,16 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lgpf_sim.config import OBSERVATIONS, WorldConfig
-from lgpf_sim.observation import observation_spec
-from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.goal_sets import goal_count_warning
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.shield import SafetyShield
+from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams
+from lgpf_sim.world.goal_sets import goal_count_warning
+from lgpf_sim.world.observation import observation_spec
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
-from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
+from lgpf_sim.world.sampling import poisson_disc
+from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -50,7 +52,7 @@ def parameter_table() -> dict[str, Param]:
     robot, robot_doc = DiffDriveParams(), field_docs(DiffDriveParams)
     positive = dict(low=0.0, low_open=True)
     table = {
-        'robots': Param(10, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
+        'robots': Param(ROBOTS, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
         'half_width': Param(world.half_width, world_doc['half_width'], **positive),
         'radius': Param(world.radius, world_doc['radius'], **positive),
         'dt': Param(world.dt, world_doc['dt'], **positive),
@@ -78,7 +80,7 @@ def parameter_table() -> dict[str, Param]:
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
-        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.shield.SafetyShield', dynamic=True),
+        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield', dynamic=True),
         'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
                         dynamic=True),
         'assist_patience': Param(10.0, 'simulated s off every goal before the assist takes a robot',
@@ -167,17 +169,16 @@ class SimNode(Node):
         if (shield or assist) and world.dynamics != 'holonomic':
             raise ValueError('shield and assist act on velocity offsets (holonomic mode); in diff_drive mode '
                              'set them on bridge_node, which filters the policy offsets')
+        safety = world.safety
         if not shield:
-            world.shield = None
-        elif world.shield is None:
-            from lgpf_sim.shield import SafetyShield
-            world.shield = SafetyShield(world.cfg)
+            safety.shield = None
+        elif safety.shield is None:
+            safety.shield = SafetyShield(world.cfg)
         if not assist:
-            world.assist = None
-        elif world.assist is None or world.assist.patience != patience:
-            from lgpf_sim.assist import FinishingAssist
-            world.assist = FinishingAssist(world.cfg, patience=patience)
-            world.assist.reset(world.time)
+            safety.assist = None
+        elif safety.assist is None or safety.assist.patience != patience:
+            safety.assist = FinishingAssist(world.cfg, patience=patience)
+            safety.assist.reset(world.time)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` of a dynamic parameter (node_params): takes effect now or raises ValueError."""
@@ -269,12 +270,9 @@ class SimNode(Node):
                   'requested_rate_factor': f'{self.rate_factor:g}', 'robots': world.num_robots,
                   'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}',
                   'missed_cycles': world.missed_cycles, 'robot_steps': world.robot_steps}
-        if world.shield is not None:
-            values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
-        if world.assist is not None:
-            values.update({f'assist_{k}': v for k, v in world.assist.stats.items()})
+        values.update(world.safety.stats())
         for key, v in world.metrics().items():
-            values[key] = f'{v:.3f}' if isinstance(v, float) else v
+            values[key] = f'{v:.3f}' if isinstance(v, float) else 'nan' if v is None else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
         problems = []
         if real_time_factor < 0.8 * self.rate_factor:

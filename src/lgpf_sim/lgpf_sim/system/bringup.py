@@ -4,7 +4,7 @@ Starts the same executables `ros2 launch lgpf_sim sim.launch.py` starts (synth n
 nodes in one container or one process per robot, and the bridge in diff-drive mode), with the same
 parameter files, each in its own process group; waits for the graph; publishes the prompt; prints
 completion over time; exits 0 once the (last) shape of the chain is formed (1 on timeout), writing the
-metrics (lgpf_sim.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
+metrics (lgpf_sim.world.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
 from the same topics. Ctrl-C stops everything.
 """
 from __future__ import annotations
@@ -25,17 +25,19 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from lgpf_sim.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
-from lgpf_sim.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, GraphNode, GraphPlan, read_parameters
+from lgpf_sim.world.config import ROBOTS, WorldConfig
+from lgpf_sim.world.metrics import colliding_robots, completion_rate, formation_metrics
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+WORLD = WorldConfig()   # the world defaults where swarm.yaml leaves one out
+PACKAGE_DIR = Path(__file__).resolve().parents[1]   # lgpf_sim/
 REPO_CONFIG = PACKAGE_DIR.parent / "config"     # the package's parameter files (source checkout)
 REPO_INSTALL = PACKAGE_DIR.parents[2] / "install"
 
 # executable -> (package, python -m module [, extra argument]) for hosts without the install tree
 EXECUTABLES = {
     "synth_node": ("lgpf_pattern_synth", ["lgpf_pattern_synth.synth_node"]),
-    "sim_node": ("lgpf_sim", ["lgpf_sim.sim_node"]),
+    "sim_node": ("lgpf_sim", ["lgpf_sim.node.sim_node"]),
     "policy_node": ("lgpf_policy", ["lgpf_policy.policy_node"]),
     "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
@@ -225,10 +227,7 @@ class TrajectoryRecorder:
             "shape": seg.label,
             "goals": int(len(seg.goals)),
             "steps": int(len(traj)),
-            "completion": completion_rate(traj[-1], seg.goals, radius),
-            "collisions": collisions(traj, radius),
-            "inter_agent_distance": inter_agent_distance(traj, radius) if self.robots > 1 else None,
-            "time_to_formation": time_to_formation(traj, seg.goals, radius),
+            **formation_metrics(traj, seg.goals, radius),
             "formed": seg.formed_wall is not None,
             "wall_seconds": None if seg.formed_wall is None else round(seg.formed_wall - seg.wall_start, 2),
         }
@@ -250,8 +249,7 @@ def draw_frame(goals, pos, caption: str, half_width: float, radius: float, size:
     for gx, gy in goals:
         cx, cy = px(gx, gy)
         d.ellipse([cx - r, cy - r, cx + r, cy + r], outline=(20, 150, 40), width=2)
-    dist = np.sqrt(((pos[:, None] - pos[None]) ** 2).sum(-1)) + np.eye(len(pos)) * 1e9
-    hit = (dist < 2 * radius).any(axis=1)
+    hit = colliding_robots(pos, radius)
     for (x, y), h in zip(pos, hit):
         cx, cy = px(x, y)
         d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 30, 30) if h else (40, 90, 220))
@@ -444,9 +442,9 @@ def parse_args(argv):
                    help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
                         "then runs slower than --rate-factor instead of delaying commands)")
     p.add_argument("--shield", action="store_true",
-                   help="collision shield on (lgpf_sim.shield; on the sim node, or the bridge for diff_drive)")
+                   help="collision shield on (lgpf_sim.safety.shield; on the sim node, or the bridge for diff_drive)")
     p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
-                   help="finishing assist on (lgpf_sim.assist): robots off every goal for PATIENCE simulated s "
+                   help="finishing assist on (lgpf_sim.safety.assist): robots off every goal for PATIENCE simulated s "
                         "(default 10) are pulled to the uncovered goals (default: config/sim.yaml, off; behind "
                         "the bridge config/bridge.yaml, on)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
@@ -506,8 +504,8 @@ def main(argv=None) -> int:
         swarm = read_parameters(cdir / SWARM_FILE)
         synth = read_parameters(cdir / NODE_FILES["synth_node"])
         sim = read_parameters(cdir / NODE_FILES["sim_node"])
-        robots = args.robots or int(swarm.get("robots", 10))
-        dt, radius, half_width = (float(swarm.get(k, d)) for k, d in (("dt", 0.1), ("radius", 0.15), ("half_width", 3.0)))
+        robots = args.robots or int(swarm.get("robots", ROBOTS))
+        dt, radius, half_width = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius", "half_width"))
         threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
         hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
         rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))

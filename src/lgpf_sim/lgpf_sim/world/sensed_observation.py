@@ -1,7 +1,7 @@
 """The sensed observation (actor spec ``sensed/1``): what a robot knows from the shared goal list and
 the robots within its sensing radius, one implementation for numpy and torch.
 
-The paper's observation (``lgpf_sim.observation``) gives a robot its k nearest goals and robots but
+The paper's observation (``lgpf_sim.world.observation``) gives a robot its k nearest goals and robots but
 not whether a goal is already held, so a robot whose nearest goals are all held hovers beside them
 while a free goal further off stays empty. This observation adds what the robot can see about that,
 and nothing it cannot: a goal counts as held when a robot the observer senses (within

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 
 OBSERVATIONS = ("paper", "sensed")
+ROBOTS = 10
+"""K where nothing names it: the swarm of config/swarm.yaml, and every node's and tool's default."""
 
 
 @dataclass(frozen=True)
@@ -31,8 +33,8 @@ class WorldConfig:
     k_nearest: int = 5
     """How many nearest goals and nearest other robots each observation holds."""
     observation: str = "paper"
-    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.observation) or 'sensed'
-    (lgpf_sim.sensed_observation: held goals, sensed robots, the nearest goal not known held)."""
+    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation) or 'sensed'
+    (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held)."""
     sensing_radius: float = 1.5
     """How far a robot senses other robots (world units); used by the 'sensed' observation only."""
     episode_steps: int = 75
