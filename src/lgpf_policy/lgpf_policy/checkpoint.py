@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+from lgpf_sim.world.dynamics import actions_to_offset
 
 FORMAT = "lgpf-actor/1"
 LAYERS = ("l0", "l1", "l2")
@@ -127,8 +128,7 @@ class NumpyActor:
     def offset(self, obs, rng: np.random.Generator | None = None) -> np.ndarray:
         """obs [K, D] (or [..., D]) -> u [K, 2] in [-1, 1]^2. Deterministic unless rng is given
         (then the exploration policy of training: a Gumbel-softmax sample per robot)."""
-        p = self.probabilities(obs, rng)
-        return np.stack([p[..., 1] - p[..., 2], p[..., 3] - p[..., 4]], axis=-1)
+        return actions_to_offset(self.probabilities(obs, rng))
 
     def check_compatible(self, cfg) -> None:
         """Raises CheckpointMismatch when cfg (a WorldConfig, a dict or anything with the attributes
