@@ -48,7 +48,7 @@ class Args:
     device: str = "cpu"
     """'cpu' or 'cuda' (or 'cuda:N')"""
     torch_threads: int = 1
-    """torch.set_num_threads; one thread beat two in the prototype"""
+    """torch.set_num_threads"""
     resume: bool = True
     """continue from <run>/state.pt when it exists"""
     init_state: str = ""
@@ -257,40 +257,54 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | No
     plt.close(fig)
 
 
-# ----------------------------------------------------------------------------- training
+# ----------------------------------------------------------------------------- run bookkeeping
 
-def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
-    from lgpf_sim.world.observation import obs_dim as observation_dim
-    from lgpf_sim.world.vec_env import VecFormationEnv
+LOG_COLUMNS = ["env_steps", "updates", "cpu_minutes", "wall_s", "losses/critic_loss", "losses/actor_loss",
+               "losses/logit_reg", "charts/q_mean", "charts/train_reward", "charts/train_completion",
+               "charts/SPS", "eval/completion", "eval/collisions", "eval/inter_agent_distance",
+               "eval/time_to_formation", "eval/score"]
 
-    torch.set_num_threads(args.torch_threads)
-    device = torch.device(args.device)
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
-    cfg = world_config(args)   # a bad world block fails here, before a run folder is made
-    run_dir = Path(args.runs_dir) / args.exp_name
-    run_dir.mkdir(parents=True, exist_ok=True)
-    with open(run_dir / "config.yaml", "w") as f:
-        yaml.safe_dump(dataclasses.asdict(args), f, sort_keys=False)
 
-    random.seed(args.seed)
-    np.random.seed(args.seed)
-    torch.manual_seed(args.seed)
-    gen = torch.Generator(device=device).manual_seed(args.seed)
+@dataclass
+class Learner:
+    """The shared actor, the critic, their delayed copies and their optimizers."""
+    actor: Actor
+    critic: torch.nn.Module
+    actor_target: Actor
+    critic_target: torch.nn.Module
+    actor_opt: torch.optim.Optimizer
+    critic_opt: torch.optim.Optimizer
+    inherited_cpu_minutes: float = 0.0
+    """CPU-minutes of the run (or actor) this one was fine-tuned from."""
 
-    K = args.robots
-    D = observation_dim(cfg.k_nearest)
-    env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
-                          goal_sampler=make_goal_sampler(args, cfg, K), device=device, seed=args.seed)
+    PARTS = ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt")
 
-    actor = Actor(D, args.hidden).to(device)
-    critic = make_critic(args.critic, D, K, args.hidden).to(device)
-    inherited_cpu_minutes = 0.0  # CPU-minutes of the run this one was fine-tuned from
-    if args.init_state:  # fine-tuning: actor and critic of another run (the targets start as copies)
+    @classmethod
+    def create(cls, args: Args, cfg, obs_dim: int, robots: int, device) -> "Learner":
+        actor = Actor(obs_dim, args.hidden).to(device)
+        critic = make_critic(args.critic, obs_dim, robots, args.hidden).to(device)
+        inherited = initial_weights(args, cfg, actor, critic, device)
+        return cls(actor, critic, copy.deepcopy(actor), copy.deepcopy(critic),
+                   torch.optim.Adam(actor.parameters(), lr=args.actor_lr),
+                   torch.optim.Adam(critic.parameters(), lr=args.critic_lr), inherited)
+
+    def state_dicts(self) -> dict:
+        return {k: getattr(self, k).state_dict() for k in self.PARTS}
+
+    def load_state_dicts(self, state: dict) -> None:
+        for k in self.PARTS:
+            getattr(self, k).load_state_dict(state[k])
+
+
+def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
+    """Fine-tuning: init_state's actor and critic (the PIC critic serves any K), then init_actor's
+    actor. Returns the CPU-minutes they were trained for."""
+    inherited = 0.0
+    if args.init_state:
         init = torch.load(args.init_state, map_location=device, weights_only=False)
-        inherited_cpu_minutes = float(init.get("cpu_minutes", 0.0))
+        inherited = float(init.get("cpu_minutes", 0.0))
         actor.load_state_dict(init["actor"])
-        if args.critic == init["args"]["critic"] == "pic":  # the PIC critic serves any K
+        if args.critic == init["args"]["critic"] == "pic":
             critic.load_state_dict(init["critic"])
     if args.init_actor:  # after init_state, so a run's best actor can go with its critic
         from .checkpoint import load_actor, load_training_info
@@ -298,195 +312,278 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         actor.load_state_dict(actor_from_weights(init.weights()).to(device).state_dict())
         if not args.init_state:  # the actor's own training time counts, as init_state's does
             info = load_training_info(args.init_actor).get("training", {})
-            inherited_cpu_minutes = float(info.get("cpu_minutes", 0.0)) + float(info.get("cpu_minutes_inherited", 0.0))
-    actor_target, critic_target = copy.deepcopy(actor), copy.deepcopy(critic)
-    actor_opt = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
-    critic_opt = torch.optim.Adam(critic.parameters(), lr=args.critic_lr)
-    rb = ReplayBuffer(args.buffer_size, K, D, device)
+            inherited = float(info.get("cpu_minutes", 0.0)) + float(info.get("cpu_minutes_inherited", 0.0))
+    return inherited
 
-    # counters survive resume; the replay buffer is not saved (hundreds of MB) and is refilled
-    env_steps, updates, cpu_before, best_score = 0, 0, 0.0, -math.inf
-    state_path = run_dir / "state.pt"
-    if args.resume and state_path.exists():
-        st = torch.load(state_path, map_location=device, weights_only=False)
-        for m, k in ((actor, "actor"), (critic, "critic"), (actor_target, "actor_target"),
-                     (critic_target, "critic_target"), (actor_opt, "actor_opt"), (critic_opt, "critic_opt")):
-            m.load_state_dict(st[k])
-        env_steps, updates, cpu_before, best_score = st["env_steps"], st["updates"], st["cpu_minutes"], st["best_score"]
+
+class RunBook:
+    """A run's folder and counters: log.csv (+ TensorBoard), evaluations, actor checkpoints
+    (latest.npz, best.npz), and the resume point state.pt (the replay buffer is not saved: hundreds of
+    MB; it is refilled)."""
+
+    def __init__(self, args: Args, config_path: str | None, cfg, run_dir: Path, learner: Learner, device):
+        self.args, self.config_path, self.cfg, self.dir, self.learner = args, config_path, cfg, run_dir, learner
+        self.device = device
+        self.state_path = run_dir / "state.pt"
+        self.env_steps, self.updates, self.cpu_before, self.best_score = 0, 0, 0.0, -math.inf
+        self.ep_reward, self.ep_completion = [], []
+        self.csv_path = run_dir / "log.csv"
+        self.csv_file = self.writer = self.tb = None
+
+    def resume(self) -> bool:
+        """Counters, networks and RNG states from state.pt when resuming is on and it exists."""
+        if not (self.args.resume and self.state_path.exists()):
+            return False
+        st = torch.load(self.state_path, map_location=self.device, weights_only=False)
+        self.learner.load_state_dicts(st)
+        self.env_steps, self.updates, self.cpu_before, self.best_score = (
+            st["env_steps"], st["updates"], st["cpu_minutes"], st["best_score"])
         torch.set_rng_state(st["torch_rng"])
         np.random.set_state(st["numpy_rng"])
-        env = VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
-                              goal_sampler=make_goal_sampler(args, cfg, K), device=device,
-                              seed=args.seed + 1000 * (updates + 1))
-        print(f"[lgpf-train] resumed {run_dir} at {env_steps} env steps, {updates} updates, "
-              f"{cpu_before:.1f} CPU-min", file=sys.stderr)
-    refill_until = env_steps + args.learning_starts if env_steps else args.learning_starts
+        print(f"[lgpf-train] resumed {self.dir} at {self.env_steps} env steps, {self.updates} updates, "
+              f"{self.cpu_before:.1f} CPU-min", file=sys.stderr)
+        return True
 
-    csv_path = run_dir / "log.csv"
-    columns = ["env_steps", "updates", "cpu_minutes", "wall_s", "losses/critic_loss", "losses/actor_loss",
-               "losses/logit_reg", "charts/q_mean", "charts/train_reward", "charts/train_completion",
-               "charts/SPS", "eval/completion", "eval/collisions", "eval/inter_agent_distance",
-               "eval/time_to_formation", "eval/score"]
-    new_csv = not csv_path.exists()
-    csv_file = open(csv_path, "a", newline="")
-    writer = csv.DictWriter(csv_file, fieldnames=columns)
-    if new_csv:
-        writer.writeheader()
-    tb = None
-    if args.tensorboard:
-        try:
-            from torch.utils.tensorboard import SummaryWriter
-            tb = SummaryWriter(str(run_dir / "tb"))
-        except Exception:  # tensorboard not installed: CSV only
-            tb = None
+    def open_log(self) -> None:
+        new_csv = not self.csv_path.exists()
+        self.csv_file = open(self.csv_path, "a", newline="")
+        self.writer = csv.DictWriter(self.csv_file, fieldnames=LOG_COLUMNS)
+        if new_csv:
+            self.writer.writeheader()
+        if self.args.tensorboard:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+                self.tb = SummaryWriter(str(self.dir / "tb"))
+            except Exception:  # tensorboard not installed: CSV only
+                self.tb = None
+        self.cpu0, self.wall0 = time.process_time(), time.time()
+        self.sps_t, self.sps_steps = time.time(), self.env_steps
 
-    stop = {"flag": False}
+    def cpu_minutes(self) -> float:
+        return self.cpu_before + (time.process_time() - self.cpu0) / 60.0
 
-    def _stop(signum, frame):
-        stop["flag"] = True
-    old_handlers = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    def out_of_budget(self) -> bool:
+        return bool(self.args.max_cpu_minutes) and self.cpu_minutes() >= self.args.max_cpu_minutes
 
-    cpu0, wall0 = time.process_time(), time.time()
+    def on_rollout(self, reward, completion, done) -> None:
+        if done.any():
+            self.ep_completion.extend(completion[done].tolist())
+        self.ep_reward.append(float(reward.mean()))
 
-    def cpu_minutes():
-        return cpu_before + (time.process_time() - cpu0) / 60.0
+    def after_update(self, stats: dict, evaluate, bar) -> None:
+        """Every 100 updates a log row; every eval_every_updates an evaluation (evaluate() -> metrics)
+        and the actor checkpoints; every save_every_updates the resume point and the curve."""
+        args, row = self.args, None
+        if self.updates % 100 == 0:
+            row = self._training_row(stats)
+        if self.updates % args.eval_every_updates == 0:
+            m = evaluate()
+            score = m["completion"] - args.collision_weight * m["collisions"]
+            row = row or self._row()
+            row.update({f"eval/{k}": v for k, v in m.items()}, **{"eval/score": score})
+            self.save_actor("latest", m)
+            if score > self.best_score:
+                self.best_score = score
+                self.save_actor("best", m)
+            bar.set_postfix(comp=f"{m['completion']:.3f}", coll=f"{m['collisions']:.2f}",
+                            best=f"{self.best_score:.3f}", refresh=False)
+        if row is not None:
+            self._write(row)
+        if self.updates % args.save_every_updates == 0:
+            self.save_resume_point()
+            plot_curve(self.csv_path, self.dir / "curve.png", args.exp_name)
 
-    def autocast():
-        if args.autocast_bf16:
-            return torch.autocast(device.type, dtype=torch.bfloat16)
-        return torch.autocast(device.type, enabled=False)
+    def _row(self) -> dict:
+        return {"env_steps": self.env_steps, "updates": self.updates,
+                "cpu_minutes": round(self.cpu_minutes(), 3), "wall_s": round(time.time() - self.wall0, 1)}
 
-    def checkpoint(tag: str, eval_metrics: dict | None = None):
-        training = {"command": " ".join(["lgpf-train", "--config", config_path or "(defaults)"]),
-                    "config": dataclasses.asdict(args), "cpu_minutes": round(cpu_minutes(), 2),
-                    "cpu_minutes_inherited": round(inherited_cpu_minutes, 2),
-                    "env_steps": env_steps, "updates": updates, "eval": eval_metrics or {},
+    def _training_row(self, stats: dict) -> dict:
+        now = time.time()
+        row = {"env_steps": self.env_steps, "updates": self.updates, "cpu_minutes": round(self.cpu_minutes(), 3),
+               "wall_s": round(now - self.wall0, 1), "losses/critic_loss": stats["critic_loss"],
+               "losses/actor_loss": stats["actor_loss"], "losses/logit_reg": stats["logit_reg"],
+               "charts/q_mean": stats["q"],
+               "charts/train_reward": float(np.mean(self.ep_reward)) if self.ep_reward else "",
+               "charts/train_completion": float(np.mean(self.ep_completion)) if self.ep_completion else "",
+               "charts/SPS": round((self.env_steps - self.sps_steps) / max(now - self.sps_t, 1e-9), 1)}
+        self.sps_t, self.sps_steps = now, self.env_steps
+        self.ep_reward, self.ep_completion = self.ep_reward[-50:], self.ep_completion[-64:]
+        return row
+
+    def _write(self, row: dict) -> None:
+        self.writer.writerow(row)
+        self.csv_file.flush()
+        if self.tb is not None:
+            for k, v in row.items():
+                if "/" in k and v != "":
+                    self.tb.add_scalar(k, float(v), self.env_steps)
+
+    def save_actor(self, tag: str, eval_metrics: dict | None = None) -> None:
+        args = self.args
+        training = {"command": " ".join(["lgpf-train", "--config", self.config_path or "(defaults)"]),
+                    "config": dataclasses.asdict(args), "cpu_minutes": round(self.cpu_minutes(), 2),
+                    "cpu_minutes_inherited": round(self.learner.inherited_cpu_minutes, 2),
+                    "env_steps": self.env_steps, "updates": self.updates, "eval": eval_metrics or {},
                     "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
                                                  if args.coverage_bonus else "")}
-        save_actor(run_dir / tag, actor_weights(actor), spec_for(args, cfg, actor, [K]), training)
+        actor = self.learner.actor
+        save_actor(self.dir / tag, actor_weights(actor), spec_for(args, self.cfg, actor, [args.robots]), training)
 
-    def save_resume_point():
-        save_state(state_path, actor=actor.state_dict(), critic=critic.state_dict(),
-                   actor_target=actor_target.state_dict(), critic_target=critic_target.state_dict(),
-                   actor_opt=actor_opt.state_dict(), critic_opt=critic_opt.state_dict(),
-                   env_steps=env_steps, updates=updates, cpu_minutes=cpu_minutes(), best_score=best_score,
+    def save_resume_point(self) -> None:
+        save_state(self.state_path, **self.learner.state_dicts(), env_steps=self.env_steps, updates=self.updates,
+                   cpu_minutes=self.cpu_minutes(), best_score=self.best_score,
                    torch_rng=torch.get_rng_state(), numpy_rng=np.random.get_state(),
-                   args=dataclasses.asdict(args))
+                   args=dataclasses.asdict(self.args))
 
-    from tqdm import tqdm
-    bar = tqdm(total=args.total_env_steps, initial=env_steps, unit="step", disable=not progress,
-               dynamic_ncols=True, mininterval=2.0)
-    obs = env.reset()
-    stats = {"critic_loss": 0.0, "actor_loss": 0.0, "logit_reg": 0.0, "q": 0.0}
-    ep_reward, ep_completion = [], []
-    sps_t, sps_steps = time.time(), env_steps
-    pending_updates = 0.0
-    try:
-        while env_steps < args.total_env_steps and not stop["flag"]:
-            # ---- rollout: every robot acts on its own observation z_i with the shared actor
-            with torch.no_grad():
-                act, _ = actor(obs, explore=True, temperature=args.temperature)
-            next_obs, reward, done, info = env.step(act)
-            completion = info["completion"].to(reward.dtype)
-            r = reward + args.coverage_bonus * completion * K
-            # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
-            rb.add(obs, act, r * args.reward_scale, next_obs)
-            obs = env.obs
-            env_steps += args.num_envs
-            bar.update(args.num_envs)
-            if done.any():
-                ep_completion.extend(completion[done].tolist())
-                env.refresh_pools()  # fresh Poisson-disc starts/goals (about 1 ms per set)
-            ep_reward.append(float(reward.mean()))
+    def close(self) -> None:
+        """The resume point, the latest actor, the log and the curve, however the run ends."""
+        self.save_resume_point()
+        self.save_actor("latest")
+        self.csv_file.close()
+        if self.tb is not None:
+            self.tb.close()
+        plot_curve(self.csv_path, self.dir / "curve.png", self.args.exp_name)
 
-            if env_steps <= refill_until:
-                continue
-            pending_updates += args.num_envs / args.transitions_per_update
-            while pending_updates >= 1.0:
-                pending_updates -= 1.0
-                z, a, r_b, z_next = rb.sample(args.batch_size, gen)
-                # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
-                with torch.no_grad(), autocast():
-                    a_next, _ = actor_target(z_next, explore=True, temperature=args.temperature)
-                    y = r_b + args.gamma * critic_target(z_next, a_next).float()
-                with autocast():
-                    q = critic(z, a).float()
-                critic_loss = F.mse_loss(q, y)
-                critic_opt.zero_grad(set_to_none=True)
-                critic_loss.backward()
-                torch.nn.utils.clip_grad_norm_(critic.parameters(), args.grad_clip)
-                critic_opt.step()
 
-                # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
-                critic.requires_grad_(False)
-                with autocast():
-                    a_pi, logits = actor(z, explore=True, temperature=args.temperature)
-                    q_pi = critic(z, a_pi).float()
-                actor_objective = -q_pi.mean()
-                logit_reg = (logits.float() ** 2).mean()
-                actor_loss = actor_objective + args.logit_reg * logit_reg
-                actor_opt.zero_grad(set_to_none=True)
-                actor_loss.backward()
-                torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
-                actor_opt.step()
-                critic.requires_grad_(True)
+class StopOnSignals:
+    """SIGINT / SIGTERM ask the loop to stop after the current step (the run is then saved)."""
 
-                # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
-                soft_update(critic_target, critic, args.tau)
-                soft_update(actor_target, actor, args.tau)
-                updates += 1
-                stats = {"critic_loss": critic_loss.item(), "actor_loss": actor_objective.item(),
-                         "logit_reg": logit_reg.item(), "q": q.mean().item()}
+    def __enter__(self):
+        self.requested = False
+        self.old = {s: signal.signal(s, self._stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
 
-                row = None
-                if updates % 100 == 0:
-                    now = time.time()
-                    row = {"env_steps": env_steps, "updates": updates, "cpu_minutes": round(cpu_minutes(), 3),
-                           "wall_s": round(now - wall0, 1), "losses/critic_loss": stats["critic_loss"],
-                           "losses/actor_loss": stats["actor_loss"], "losses/logit_reg": stats["logit_reg"],
-                           "charts/q_mean": stats["q"],
-                           "charts/train_reward": float(np.mean(ep_reward)) if ep_reward else "",
-                           "charts/train_completion": float(np.mean(ep_completion)) if ep_completion else "",
-                           "charts/SPS": round((env_steps - sps_steps) / max(now - sps_t, 1e-9), 1)}
-                    sps_t, sps_steps = now, env_steps
-                    ep_reward, ep_completion = ep_reward[-50:], ep_completion[-64:]
-                if updates % args.eval_every_updates == 0:
-                    m = evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
-                    score = m["completion"] - args.collision_weight * m["collisions"]
-                    row = row or {"env_steps": env_steps, "updates": updates,
-                                  "cpu_minutes": round(cpu_minutes(), 3), "wall_s": round(time.time() - wall0, 1)}
-                    row.update({f"eval/{k}": v for k, v in m.items()}, **{"eval/score": score})
-                    checkpoint("latest", m)
-                    if score > best_score:
-                        best_score = score
-                        checkpoint("best", m)
-                    bar.set_postfix(comp=f"{m['completion']:.3f}", coll=f"{m['collisions']:.2f}",
-                                    best=f"{best_score:.3f}", refresh=False)
-                if row is not None:
-                    writer.writerow(row)
-                    csv_file.flush()
-                    if tb is not None:
-                        for k, v in row.items():
-                            if "/" in k and v != "":
-                                tb.add_scalar(k, float(v), env_steps)
-                if updates % args.save_every_updates == 0:
-                    save_resume_point()
-                    plot_curve(csv_path, run_dir / "curve.png", args.exp_name)
-                if args.max_cpu_minutes and cpu_minutes() >= args.max_cpu_minutes:
-                    stop["flag"] = True
-                    break
-    finally:
-        bar.close()
-        save_resume_point()
-        checkpoint("latest")
-        csv_file.close()
-        if tb is not None:
-            tb.close()
-        plot_curve(csv_path, run_dir / "curve.png", args.exp_name)
-        for s, h in old_handlers.items():
+    def _stop(self, signum, frame):
+        self.requested = True
+
+    def __exit__(self, *exc):
+        for s, h in self.old.items():
             signal.signal(s, h)
-    print(f"[lgpf-train] {run_dir}: {env_steps} env steps, {updates} updates, {cpu_minutes():.1f} CPU-min, "
-          f"best score {best_score:.3f}", file=sys.stderr)
+
+
+def prepare_run(args: Args) -> tuple:
+    """(device, world config, run folder with config.yaml); a bad world block fails before the folder."""
+    torch.set_num_threads(args.torch_threads)
+    device = torch.device(args.device)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
+    cfg = world_config(args)
+    run_dir = Path(args.runs_dir) / args.exp_name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with open(run_dir / "config.yaml", "w") as f:
+        yaml.safe_dump(dataclasses.asdict(args), f, sort_keys=False)
+    return device, cfg, run_dir
+
+
+def seed_everything(seed: int, device) -> torch.Generator:
+    """Python's, numpy's and torch's global generators; returns the replay buffer's sampling generator."""
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    return torch.Generator(device=device).manual_seed(seed)
+
+
+def autocast(args: Args, device):
+    if args.autocast_bf16:
+        return torch.autocast(device.type, dtype=torch.bfloat16)
+    return torch.autocast(device.type, enabled=False)
+
+
+# ----------------------------------------------------------------------------- training
+
+def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
+    from tqdm import tqdm
+    from lgpf_sim.world.observation import obs_dim as observation_dim
+    from lgpf_sim.world.vec_env import VecFormationEnv
+
+    device, cfg, run_dir = prepare_run(args)
+    gen = seed_everything(args.seed, device)
+    K, D = args.robots, observation_dim(cfg.k_nearest)
+
+    def make_env(seed):
+        return VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=cfg,
+                               goal_sampler=make_goal_sampler(args, cfg, K), device=device, seed=seed)
+    env = make_env(args.seed)
+    nets = Learner.create(args, cfg, D, K, device)
+    actor, critic, actor_target, critic_target = nets.actor, nets.critic, nets.actor_target, nets.critic_target
+    rb = ReplayBuffer(args.buffer_size, K, D, device)
+    run = RunBook(args, config_path, cfg, run_dir, nets, device)
+    if run.resume():
+        env = make_env(args.seed + 1000 * (run.updates + 1))
+    refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
+    run.open_log()
+
+    def evaluate():
+        return evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
+
+    with StopOnSignals() as stop:
+        bar = tqdm(total=args.total_env_steps, initial=run.env_steps, unit="step", disable=not progress,
+                   dynamic_ncols=True, mininterval=2.0)
+        obs = env.reset()
+        pending_updates = 0.0
+        try:
+            while run.env_steps < args.total_env_steps and not stop.requested:
+                # ---- rollout: every robot acts on its own observation z_i with the shared actor
+                with torch.no_grad():
+                    act, _ = actor(obs, explore=True, temperature=args.temperature)
+                next_obs, reward, done, info = env.step(act)
+                completion = info["completion"].to(reward.dtype)
+                r = reward + args.coverage_bonus * completion * K
+                # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
+                rb.add(obs, act, r * args.reward_scale, next_obs)
+                obs = env.obs
+                run.env_steps += args.num_envs
+                bar.update(args.num_envs)
+                run.on_rollout(reward, completion, done)
+                if done.any():
+                    env.refresh_pools()  # fresh Poisson-disc starts/goals
+                if run.env_steps <= refill_until:
+                    continue
+                pending_updates += args.num_envs / args.transitions_per_update
+                while pending_updates >= 1.0:
+                    pending_updates -= 1.0
+                    z, a, r_b, z_next = rb.sample(args.batch_size, gen)
+                    # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
+                    with torch.no_grad(), autocast(args, device):
+                        a_next, _ = actor_target(z_next, explore=True, temperature=args.temperature)
+                        y = r_b + args.gamma * critic_target(z_next, a_next).float()
+                    with autocast(args, device):
+                        q = critic(z, a).float()
+                    critic_loss = F.mse_loss(q, y)
+                    nets.critic_opt.zero_grad(set_to_none=True)
+                    critic_loss.backward()
+                    torch.nn.utils.clip_grad_norm_(critic.parameters(), args.grad_clip)
+                    nets.critic_opt.step()
+
+                    # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
+                    critic.requires_grad_(False)
+                    with autocast(args, device):
+                        a_pi, logits = actor(z, explore=True, temperature=args.temperature)
+                        q_pi = critic(z, a_pi).float()
+                    actor_objective = -q_pi.mean()
+                    logit_reg = (logits.float() ** 2).mean()
+                    actor_loss = actor_objective + args.logit_reg * logit_reg
+                    nets.actor_opt.zero_grad(set_to_none=True)
+                    actor_loss.backward()
+                    torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
+                    nets.actor_opt.step()
+                    critic.requires_grad_(True)
+
+                    # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
+                    soft_update(critic_target, critic, args.tau)
+                    soft_update(actor_target, actor, args.tau)
+                    run.updates += 1
+                    stats = {"critic_loss": critic_loss.item(), "actor_loss": actor_objective.item(),
+                             "logit_reg": logit_reg.item(), "q": q.mean().item()}
+                    run.after_update(stats, evaluate, bar)
+                    if run.out_of_budget():
+                        stop.requested = True
+                        break
+        finally:
+            bar.close()
+            run.close()
+    print(f"[lgpf-train] {run_dir}: {run.env_steps} env steps, {run.updates} updates, {run.cpu_minutes():.1f} "
+          f"CPU-min, best score {run.best_score:.3f}", file=sys.stderr)
     return run_dir
 
 
