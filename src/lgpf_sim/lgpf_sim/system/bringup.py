@@ -484,162 +484,195 @@ def parse_args(argv):
     return args
 
 
-def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    t_start = time.monotonic()
+@dataclass
+class RunSetup:
+    """What the parameter files and the flags make of a run."""
+    config_dir: Path
+    robots: int
+    dt: float
+    radius: float
+    half_width: float
+    threshold: float
+    """completion that counts as formed (also the chain's threshold)"""
+    hold: float
+    """simulated seconds completion must stay at the threshold"""
+    rate_factor: float
+    labels: list
+    """the chain's shapes, in order"""
+    plan: GraphPlan
+
+
+def read_setup(args, cdir: Path) -> RunSetup:
+    """Raises ValueError, TypeError or yaml.YAMLError when the files or the flags make no graph."""
+    from lgpf_pattern_synth.synthesis import split_chain
+
+    swarm = read_parameters(cdir / SWARM_FILE)
+    synth = read_parameters(cdir / NODE_FILES["synth_node"])
+    sim = read_parameters(cdir / NODE_FILES["sim_node"])
+    robots = args.robots or int(swarm.get("robots", ROBOTS))
+    dt, radius, half_width = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius", "half_width"))
+    threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
+    hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
+    rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
+    labels = split_chain(args.prompt)
+    plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
+                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
+                     args.lockstep, args.action, args.seed, args.shield, args.assist)
+    return RunSetup(cdir, robots, dt, radius, half_width, threshold, hold, rate_factor, labels, plan)
+
+
+def local_dds_environment() -> dict:
+    """The environment of the nodes: DDS on this machine, this run's domain id (also set here)."""
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on this machine
     env.setdefault("ROS_DOMAIN_ID", str(5 + os.getpid() % 90))
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    return env
 
-    from lgpf_pattern_synth.chain import FormationHold
-    from lgpf_pattern_synth.synthesis import split_chain
 
-    try:
-        cdir = config_dir(args.config_dir)
-    except BringupError as e:
-        print(f"lgpf-up: {e}", file=sys.stderr)
-        return 2
-    try:
-        swarm = read_parameters(cdir / SWARM_FILE)
-        synth = read_parameters(cdir / NODE_FILES["synth_node"])
-        sim = read_parameters(cdir / NODE_FILES["sim_node"])
-        robots = args.robots or int(swarm.get("robots", ROBOTS))
-        dt, radius, half_width = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius", "half_width"))
-        threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
-        hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
-        rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
-        labels = split_chain(args.prompt)
-        plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
-                         {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                         args.lockstep, args.action, args.seed, args.shield, args.assist)
-    except (ValueError, TypeError, yaml.YAMLError) as e:
-        print(f"lgpf-up: the parameter files in {cdir} or the flags make no graph: {e}", file=sys.stderr)
-        return 2
-
-    tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
-    log_dir = args.log_dir or tmp
-    log_dir.mkdir(parents=True, exist_ok=True)
-    commands = node_commands(plan.nodes(cdir), log_dir)
-    print(f"lgpf-up: {robots} robots, {args.dynamics}, policies in "
-          f"{'one container' if args.processes == 'container' else f'{robots} processes'}, "
-          f"{rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
-          f"formed at completion >= {threshold:g} for {hold:g} s"
+def announce(args, run: RunSetup, processes: int, log_dir: Path) -> None:
+    labels = run.labels
+    print(f"lgpf-up: {run.robots} robots, {args.dynamics}, policies in "
+          f"{'one container' if args.processes == 'container' else f'{run.robots} processes'}, "
+          f"{run.rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
+          f"formed at completion >= {run.threshold:g} for {run.hold:g} s"
           f"{'; shield on' if args.shield else ''}"
           f"{'; assist off' if args.assist is False else ''}"
           f"{f'; assist after {args.assist:g} s' if isinstance(args.assist, float) else ''}", flush=True)
-    print(f"lgpf-up: parameters from {cdir} and <node>.params.yaml, node logs in {log_dir}", flush=True)
+    print(f"lgpf-up: parameters from {run.config_dir} and <node>.params.yaml, node logs in {log_dir}", flush=True)
 
+
+def wait_for_graph(monitor, procs, dead_policies, processes: int, args, t_start: float) -> None:
+    """Until every node is up and connected; BringupError past the start-up time or the timeout."""
+    deadline = None if args.timeout is None else t_start + args.timeout
+    startup = args.startup_timeout or 30.0 + 0.5 * processes
+    startup_deadline = time.monotonic() + startup
+    missing = monitor.graph_ready()
+    while missing:
+        _check_alive(procs, dead_policies)
+        now = time.monotonic()
+        if now > startup_deadline or (deadline and now > deadline):
+            raise BringupError(f"the graph did not come up within {startup:.0f} s; still missing: "
+                               f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
+        monitor.spin_once(0.1)
+        missing = monitor.graph_ready()
+
+
+class FormationWatch:
+    """Publishes the prompt, then follows the chain shape by shape: prints the nodes' problems, new goal
+    sets and completion; says when the last shape is formed (the synth node's hold rule, on wall time:
+    a stale report about the previous set does not count) or the timeout has passed."""
+
+    def __init__(self, args, run: RunSetup, monitor, recorder, t_start: float):
+        from lgpf_pattern_synth.chain import FormationHold
+
+        self.args, self.run, self.monitor, self.recorder, self.t_start = args, run, monitor, recorder, t_start
+        self.deadline = None if args.timeout is None else t_start + args.timeout
+        monitor.publish_prompt(args.prompt)
+        self.prompt_time = self.last_print = time.monotonic()
+        self.hold_rule = FormationHold(run.threshold, run.hold / run.rate_factor)
+        self.shown_sets = 0
+        self.shown_problems, self.problem_time = {}, {}
+
+    def say(self, now: float, text: str, **kw) -> None:
+        print(f"[{now - self.t_start:6.1f} s] {text}", flush=True, **kw)
+
+    def step(self, now: float):
+        """One look at the graph: (status, reason) once the run is over, else None."""
+        monitor, recorder, labels = self.monitor, self.recorder, self.run.labels
+        for name, message in monitor.problems.items():
+            if self.shown_problems.get(name) != message and now - self.problem_time.get(name, -math.inf) > 5.0:
+                self.shown_problems[name], self.problem_time[name] = message, now
+                self.say(now, f"{name}: {message}")
+        for warning in monitor.foreign_goal_sets():
+            self.say(now, f"lgpf-up: {warning}", file=sys.stderr)
+        if monitor.synth_error and monitor.goal_sets == 0:
+            raise BringupError(f"synthesis failed: {monitor.synth_error}")
+        if monitor.goal_sets == 0 and now - self.prompt_time > 10.0:
+            monitor.publish_prompt(self.args.prompt)   # the synth node may have joined after the first one
+            self.prompt_time = now
+        if monitor.goal_sets > self.shown_sets:
+            self._new_goal_sets(now)
+        c = monitor.completion
+        if monitor.goal_sets and c is not None and self.hold_rule.update(c, now):
+            seg = recorder.segments[-1]
+            if seg.formed_wall is None:
+                seg.formed_wall = now
+                self.say(now, f"shape {self.shown_sets}/{len(labels)} {seg.label!r} formed (completion {c:.2f})")
+            if monitor.goal_sets >= len(labels) and not self.args.stay:
+                return 0, "formed"
+        if now - self.last_print >= 2.0:
+            self.last_print = now
+            cstr = "n/a" if c is None else f"{c:.2f}"
+            sim_t = max(recorder.last_step, 0) * self.run.dt
+            self.say(now, f"shape {max(self.shown_sets, 1)}/{len(labels)} completion {cstr}  (sim t {sim_t:.1f} s)")
+        if self.deadline and now > self.deadline:
+            formed = monitor.goal_sets >= len(labels) and recorder.segments[-1].formed_wall is not None
+            if not formed and monitor.problems:
+                print("lgpf-up: timed out; what the nodes last reported:\n" + "\n".join(
+                    f"  {name}: {message}" for name, message in monitor.problems.items()), file=sys.stderr)
+            return (0, "formed") if formed else (1, "timeout")   # formed: --stay ran out
+        return None
+
+    def _new_goal_sets(self, now: float) -> None:
+        labels, recorder = self.run.labels, self.recorder
+        for prev in recorder.segments[self.shown_sets - 1:-1] if self.shown_sets else []:
+            if prev.formed_wall is None:   # the synth node's chain rule saw it formed first
+                prev.formed_wall = now
+                self.say(now, f"shape {self.shown_sets}/{len(labels)} {prev.label!r} formed (the chain moved on)")
+        self.shown_sets = self.monitor.goal_sets
+        seg = recorder.segments[-1]
+        self.say(now, f"shape {self.shown_sets}/{len(labels)} {seg.label!r}: {len(seg.goals)} goals")
+        self.hold_rule.reset(now)
+
+
+def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
+    """Starts the processes, waits for the graph, follows the chain. Returns (status, reason, monitor,
+    graph CPU seconds, wall seconds since the prompt); the processes are left to the caller to stop."""
     import rclpy
-    procs = ProcessSet(log_dir, env)
-    recorder = TrajectoryRecorder(robots, dt)
-    recorder.total_shapes = len(labels)
-    status, reason = 1, "timeout"
-    interrupted = False
     from rclpy.signals import SignalHandlerOptions
+
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
     interrupt_on_signals()
-    monitor = None
-    dead_policies: set = set()
+    monitor, dead_policies = None, set()
     try:
         for name, argv_ in commands:
             procs.start(name, argv_)
-        monitor = GraphMonitor(robots, recorder, labels, plan.required_nodes())
-        deadline = None if args.timeout is None else t_start + args.timeout
-        startup = args.startup_timeout or 30.0 + 0.5 * len(commands)
-        startup_deadline = time.monotonic() + startup
-        missing = monitor.graph_ready()
-        while missing:
-            _check_alive(procs, dead_policies)
-            now = time.monotonic()
-            if now > startup_deadline or (deadline and now > deadline):
-                raise BringupError(f"the graph did not come up within {startup:.0f} s; still missing: "
-                                   f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
-            monitor.spin_once(0.1)
-            missing = monitor.graph_ready()
+        monitor = GraphMonitor(run.robots, recorder, run.labels, run.plan.required_nodes())
+        wait_for_graph(monitor, procs, dead_policies, len(commands), args, t_start)
         print(f"[{time.monotonic() - t_start:6.1f} s] graph up: {len(commands)} processes; "
               f"publishing the prompt", flush=True)
-        monitor.publish_prompt(args.prompt)
-        prompt_time = last_print = time.monotonic()
-        # the synth node's rule on wall time: a stale report about the previous set does not count
-        hold_rule = FormationHold(threshold, hold / rate_factor)
-        shown_sets = 0
-        shown_problems, problem_time = {}, {}
+        watch = FormationWatch(args, run, monitor, recorder, t_start)
         cpu0 = cpu_seconds(procs.pids())
         while True:
             monitor.spin_once(0.05)
-            now = time.monotonic()
             _check_alive(procs, dead_policies)
-            for name, message in monitor.problems.items():
-                if shown_problems.get(name) != message and now - problem_time.get(name, -math.inf) > 5.0:
-                    shown_problems[name], problem_time[name] = message, now
-                    print(f"[{now - t_start:6.1f} s] {name}: {message}", flush=True)
-            for warning in monitor.foreign_goal_sets():
-                print(f"[{now - t_start:6.1f} s] lgpf-up: {warning}", file=sys.stderr, flush=True)
-            if monitor.synth_error and monitor.goal_sets == 0:
-                raise BringupError(f"synthesis failed: {monitor.synth_error}")
-            if monitor.goal_sets == 0 and now - prompt_time > 10.0:
-                monitor.publish_prompt(args.prompt)   # the synth node may have joined after the first one
-                prompt_time = now
-            if monitor.goal_sets > shown_sets:
-                for prev in recorder.segments[shown_sets - 1:-1] if shown_sets else []:
-                    if prev.formed_wall is None:   # the synth node's chain rule saw it formed first
-                        prev.formed_wall = now
-                        print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {prev.label!r} formed "
-                              f"(the chain moved on)", flush=True)
-                shown_sets = monitor.goal_sets
-                seg = recorder.segments[-1]
-                print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r}: "
-                      f"{len(seg.goals)} goals", flush=True)
-                hold_rule.reset(now)
-            c = monitor.completion
-            if monitor.goal_sets and c is not None:
-                if hold_rule.update(c, now):
-                    seg = recorder.segments[-1]
-                    if seg.formed_wall is None:
-                        seg.formed_wall = now
-                        print(f"[{now - t_start:6.1f} s] shape {shown_sets}/{len(labels)} {seg.label!r} formed "
-                              f"(completion {c:.2f})", flush=True)
-                    if monitor.goal_sets >= len(labels) and not args.stay:
-                        status, reason = 0, "formed"
-                        break
-            if now - last_print >= 2.0:
-                last_print = now
-                cstr = "n/a" if c is None else f"{c:.2f}"
-                sim_t = max(recorder.last_step, 0) * dt
-                print(f"[{now - t_start:6.1f} s] shape {max(shown_sets, 1)}/{len(labels)} completion {cstr}"
-                      f"  (sim t {sim_t:.1f} s)", flush=True)
-            if deadline and now > deadline:
-                formed = monitor.goal_sets >= len(labels) and recorder.segments[-1].formed_wall is not None
-                status, reason = (0, "formed") if formed else (1, "timeout")   # formed: --stay ran out
-                if not formed and monitor.problems:
-                    print("lgpf-up: timed out; what the nodes last reported:\n" + "\n".join(
-                        f"  {name}: {message}" for name, message in monitor.problems.items()), file=sys.stderr)
+            ended = watch.step(time.monotonic())
+            if ended:
                 break
-        graph_cpu = cpu_seconds(procs.pids()) - cpu0
-        graph_wall = time.monotonic() - prompt_time
+        return (*ended, monitor, cpu_seconds(procs.pids()) - cpu0, time.monotonic() - watch.prompt_time)
     except KeyboardInterrupt:
-        interrupted = True
-        status, reason = 130, "interrupted"
-        graph_cpu = graph_wall = None
+        return 130, "interrupted", monitor, None, None
     except BringupError as e:
         print(f"lgpf-up: {e}", file=sys.stderr, flush=True)
-        status, reason = 2, str(e)
-        graph_cpu = graph_wall = None
+        return 2, str(e), monitor, None, None
     except Exception:  # a bug here must still stop the graph and say what happened
         import traceback
         traceback.print_exc()
-        status, reason = 2, "internal error"
-        graph_cpu = graph_wall = None
+        return 2, "internal error", monitor, None, None
     finally:
         if monitor is not None:
             monitor.node.destroy_node()
         rclpy.try_shutdown()
         procs.stop()
+
+
+def report(args, run: RunSetup, status, reason, monitor, procs, recorder, t_start, graph_cpu, graph_wall) -> None:
+    """The final metrics on stdout, in --metrics-json and as the --record pictures."""
     if status == 2:
         for name, code, log in procs.dead()[:3]:
             print(f"--- {name} (exit {code}), last lines of {log}:\n{tail(log)}", file=sys.stderr)
-    result = summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu, graph_wall)
+    result = summarize(recorder, run.radius, status, reason, args, run.robots, t_start, graph_cpu, graph_wall)
     sim_status = monitor.sim_status if monitor is not None else {}
     if sim_status.get("robot_steps", "0") not in ("0", ""):
         # robot-steps whose command was not the answer to the previous observation (machine load)
@@ -654,11 +687,37 @@ def main(argv=None) -> int:
         args.metrics_json.write_text(json.dumps(result, indent=1) + "\n")
         print(f"lgpf-up: metrics written to {args.metrics_json}")
     if args.record and recorder.segments:
-        for path in write_recording(recorder, args.record, half_width, radius):
+        for path in write_recording(recorder, args.record, run.half_width, run.radius):
             print(f"lgpf-up: recording written to {path}")
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    t_start = time.monotonic()
+    env = local_dds_environment()
+    try:
+        cdir = config_dir(args.config_dir)
+    except BringupError as e:
+        print(f"lgpf-up: {e}", file=sys.stderr)
+        return 2
+    try:
+        run = read_setup(args, cdir)
+    except (ValueError, TypeError, yaml.YAMLError) as e:
+        print(f"lgpf-up: the parameter files in {cdir} or the flags make no graph: {e}", file=sys.stderr)
+        return 2
+    tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
+    log_dir = args.log_dir or tmp
+    log_dir.mkdir(parents=True, exist_ok=True)
+    commands = node_commands(run.plan.nodes(cdir), log_dir)
+    announce(args, run, len(commands), log_dir)
+    procs = ProcessSet(log_dir, env)
+    recorder = TrajectoryRecorder(run.robots, run.dt)
+    recorder.total_shapes = len(run.labels)
+    status, reason, monitor, graph_cpu, graph_wall = run_graph(args, run, commands, procs, recorder, t_start)
+    report(args, run, status, reason, monitor, procs, recorder, t_start, graph_cpu, graph_wall)
     if tmp is not None and status in (0, 1, 130):   # after a failure its node logs are kept for reading
         shutil.rmtree(tmp, ignore_errors=True)
-    if interrupted:
+    if status == 130:
         print("lgpf-up: interrupted, graph stopped")
     return status
 
