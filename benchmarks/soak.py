@@ -115,7 +115,7 @@ class SoakMonitor:
             self.rclpy.spin_once(self.node, timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
 
 
-def main(argv=None) -> int:
+def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--minutes", type=float, default=3.0, help="simulated minutes (one prompt each)")
     p.add_argument("--robots", type=int, default=30)
@@ -131,8 +131,12 @@ def main(argv=None) -> int:
     p.add_argument("--rss-growth-mb", type=float, default=20.0)
     p.add_argument("--missed-bound", type=float, default=0.01, help="largest share of robot-steps missed")
     p.add_argument("--log-dir", type=Path, default=None)
-    ns = p.parse_args(argv)
+    return p.parse_args(argv)
 
+
+def run_soak(ns):
+    """Starts the graph, sends a prompt every simulated minute and samples memory, missed cycles and
+    formation at the end of each. Returns (rows, shapes, process names), or None when the graph failed."""
     cdir = config_dir()
     plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, lockstep=ns.lockstep,
                      shield=ns.shield, assist=ns.assist)
@@ -154,7 +158,7 @@ def main(argv=None) -> int:
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     interrupt_on_signals()
     monitor = None
-    rows, shapes = [], []
+    rows, shapes, names = [], [], []
     try:
         for name, argv_ in commands:
             procs.start(name, argv_)
@@ -206,7 +210,7 @@ def main(argv=None) -> int:
         print(f"soak: {e}", file=sys.stderr)
         for name, code, log in procs.dead()[:3]:
             print(f"--- {name} (exit {code}):\n{tail(log)}", file=sys.stderr)
-        return 2
+        return None
     except KeyboardInterrupt:
         print("soak: interrupted", file=sys.stderr)
     finally:
@@ -214,10 +218,11 @@ def main(argv=None) -> int:
             monitor.node.destroy_node()
         rclpy.try_shutdown()
         procs.stop()
-    if len(rows) < 2:
-        return 2
+    return rows, shapes, names
 
-    # ---- the report ----------------------------------------------------------------------------------
+
+def report(ns, rows, shapes, names) -> int:
+    """The tables and the verdict; 0 when every criterion holds, else 1."""
     print("\n## memory (RSS, MiB) at the end of each simulated minute")
     print("| minute | sim s | wall s | " + " | ".join(names) + " |")
     print("|" + " --- |" * (3 + len(names)))
@@ -251,6 +256,14 @@ def main(argv=None) -> int:
           f"collision pair-steps over all goal sets (sim metric, as last reported in each minute): "
           f"{sum(s['collisions'] for s in shapes if s['collisions'] is not None)}")
     return 0 if ok_mem and ok_missed and ok_formed else 1
+
+
+def main(argv=None) -> int:
+    ns = parse_args(argv)
+    result = run_soak(ns)
+    if result is None or len(result[0]) < 2:
+        return 2
+    return report(ns, *result)
 
 
 if __name__ == "__main__":

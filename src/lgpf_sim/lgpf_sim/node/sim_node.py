@@ -96,45 +96,62 @@ class SimNode(Node):
         super().__init__('sim_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         p = declare_parameters(self, parameter_table(), self.apply_parameters)
         self.parameters = p
-        robots = p['robots']
-        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
-        dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
-                             DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
-        self.world = SimWorld(cfg, self.start_positions(robots, cfg, p), p['dynamics'],
-                              p['command_timeout'], dd)
+        self.world = self.build_world(p)
         self.set_safety(p['shield'], p['assist'], p['assist_patience'])
         self.frame_id = p['frame_id']
         self.rate_factor = p['rate_factor']
         self.publish_clock = p['publish_clock']
         holonomic = self.world.dynamics == 'holonomic'
-        self.pose_every = 1 if holonomic else max(1, round(p['pose_period'] / dd.substep))
-
-        self.pose_pubs, self.obs_pubs = [], []
-        for i in range(robots):
-            ns = f'robot_{i}'
-            self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
-            if holonomic:
-                self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
-                self.create_subscription(TwistStamped, ns + '/velocity_offset',
-                                         lambda m, i=i: self.world.set_offset(i, (m.twist.linear.x, m.twist.linear.y)),
-                                         BEST_EFFORT)
-            elif dd.drive_input == 'target_position':
-                self.create_subscription(PointStamped, ns + '/target_position',
-                                         lambda m, i=i: self.world.set_target(i, (m.point.x, m.point.y)), RELIABLE)
-            else:
-                self.create_subscription(TwistStamped, ns + '/cmd_vel',
-                                         lambda m, i=i: self.world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
-                                         RELIABLE)
+        self.pose_every = 1 if holonomic else max(1, round(p['pose_period'] / self.world.dd.substep))
+        self.robot_topics()
         self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
         self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE) if holonomic else None
         self.clock_pub = self.create_publisher(ClockMsg, 'clock', RELIABLE)
         self.marker_pub = self.create_publisher(MarkerArray, 'lgpf/markers', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        self.start_timers(p)
+        driven = '' if holonomic else f' driven by {self.world.dd.drive_input}'
+        driven += ' in lockstep with the policies' if self.lockstep else ''
+        self.get_logger().info(
+            f'simulating {p["robots"]} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
+            f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
+
+    @classmethod
+    def build_world(cls, p) -> SimWorld:
+        """The SimWorld of the parameters: the world, the diff-drive robots, the start positions."""
+        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
+        dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
+                             DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
+        return SimWorld(cfg, cls.start_positions(p['robots'], cfg, p), p['dynamics'], p['command_timeout'], dd)
+
+    def robot_topics(self) -> None:
+        """Per robot: its pose out; holonomic: its observation out, its velocity offset in; diff-drive:
+        its position target or cmd_vel in."""
+        world = self.world
+        self.pose_pubs, self.obs_pubs = [], []
+        for i in range(world.num_robots):
+            ns = f'robot_{i}'
+            self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
+            if world.dynamics == 'holonomic':
+                self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
+                self.create_subscription(TwistStamped, ns + '/velocity_offset',
+                                         lambda m, i=i: world.set_offset(i, (m.twist.linear.x, m.twist.linear.y)),
+                                         BEST_EFFORT)
+            elif world.dd.drive_input == 'target_position':
+                self.create_subscription(PointStamped, ns + '/target_position',
+                                         lambda m, i=i: world.set_target(i, (m.point.x, m.point.y)), RELIABLE)
+            else:
+                self.create_subscription(TwistStamped, ns + '/cmd_vel',
+                                         lambda m, i=i: world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
+                                         RELIABLE)
+
+    def start_timers(self, p) -> None:
+        """The step, marker and diagnostics timers, on the steady wall clock. Lockstep (holonomic): a
+        step waits for every robot's answer to the last observation, at most lockstep_timeout wall
+        seconds, so a loaded machine slows the sim instead of delaying commands."""
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
-        # lockstep (holonomic): a step waits for every robot's answer to the last observation, at most
-        # lockstep_timeout wall seconds, so a loaded machine slows the sim instead of delaying commands
-        self.lockstep = p['lockstep'] and holonomic
+        self.lockstep = p['lockstep'] and self.world.dynamics == 'holonomic'
         self.lockstep_timeout = p['lockstep_timeout']
         self.step_period = self.world.step_dt / self.rate_factor
         self._last_step_ns = wall.now().nanoseconds
@@ -142,11 +159,6 @@ class SimNode(Node):
         self.create_timer(p['marker_period'], self.on_markers, clock=wall)
         self.create_timer(p['diagnostics_period'], self.on_diagnostics, clock=wall)
         self._rate_window = (wall.now().nanoseconds, self.world.time)
-        driven = '' if holonomic else f' driven by {dd.drive_input}'
-        driven += ' in lockstep with the policies' if self.lockstep else ''
-        self.get_logger().info(
-            f'simulating {robots} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
-            f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
 
     @staticmethod
     def start_positions(robots, cfg, p):
