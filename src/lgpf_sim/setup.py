@@ -16,7 +16,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
     include_package_data=True,
-    package_data={package_name: ['data/*', 'data/**/*']},
+    package_data={package_name: ['data/*', 'data/**/*', 'web/*']},
     install_requires=['numpy', 'scipy', 'pyyaml'],
     zip_safe=False,
     maintainer='LGPF developers',
@@ -27,6 +27,8 @@ setup(
         'console_scripts': [
             'sim_node = lgpf_sim.sim_node:main',
             'lgpf-up = lgpf_sim.bringup:main',
+            'web_view = lgpf_sim.web_node:main',
+            'lgpf-replay = lgpf_sim.replay:main',
         ],
     },
 )

@@ -5,6 +5,7 @@ same processes with the same parameters).
     ros2 launch lgpf_sim sim.launch.py robots:=20
     ros2 launch lgpf_sim sim.launch.py robots:=10 dynamics:=diff_drive processes:=per-robot rate_factor:=2.0
     ros2 launch lgpf_sim sim.launch.py namespace:=swarm_a      # a second swarm beside the first
+    ros2 launch lgpf_sim sim.launch.py web:=8080               # with the live view on http://127.0.0.1:8080/
     ros2 topic pub --once /lgpf/prompt std_msgs/String "data: 'the letter R, then a heart'"
 """
 import os
@@ -31,6 +32,7 @@ ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files'
     'shield': ('false', 'collision shield on the sim node (holonomic) or the bridge (diff_drive)'),
     'assist': ('', 'finishing assist on the sim node or the bridge: a patience in s, true, or false '
                    '("" = the files: on behind the bridge, off on the sim node)'),
+    'web': ('false', 'the live web view on 127.0.0.1: true (web.yaml\'s port), false, or a port number'),
     'namespace': ('', 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)'),
     'config_dir': (os.path.join(get_package_share_directory('lgpf_sim'), 'config'),
                    'directory of swarm.yaml, sim.yaml, synth.yaml, policy.yaml, bridge.yaml'),
@@ -50,6 +52,12 @@ def _assist(text):
     return _number(float, 'assist', text)
 
 
+def _web(text):
+    if text.lower() in ('true', 'false'):
+        return text.lower() == 'true'
+    return _number(int, 'web', text)
+
+
 def graph(context):
     arg = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     config_dir = arg['config_dir']
@@ -67,7 +75,7 @@ def graph(context):
             seed=_number(int, 'seed', arg['seed']) if arg['seed'] else None,
             shield=arg['shield'].lower() == 'true',
             sim_overrides={'start_seed': _number(int, 'start_seed', arg['start_seed'])} if arg['start_seed'] else {},
-            assist=_assist(arg['assist']))
+            assist=_assist(arg['assist']), web=_web(arg['web']))
     except ValueError as error:
         raise RuntimeError(str(error)) from None
     graph_ns, remaps = swarm_namespace(arg['namespace'])

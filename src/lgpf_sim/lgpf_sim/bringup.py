@@ -39,6 +39,7 @@ EXECUTABLES = {
     "policy_node": ("lgpf_policy", ["lgpf_policy.policy_node"]),
     "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
+    "web_view": ("lgpf_sim", ["lgpf_sim.web_node"]),
 }
 
 
@@ -304,7 +305,7 @@ def write_recording(recorder: TrajectoryRecorder, path: Path, half_width: float,
 class GraphMonitor:
     """An rclpy node that publishes the prompt and records goals, completion and poses."""
 
-    def __init__(self, robots: int, recorder: TrajectoryRecorder, labels: list[str], required_nodes=()):
+    def __init__(self, robots: int, recorder: TrajectoryRecorder, labels: list[str], required_nodes=(), tap=None):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PoseArray, PoseStamped
@@ -313,6 +314,7 @@ class GraphMonitor:
 
         self.rclpy = rclpy
         self.node = rclpy.create_node("lgpf_up")
+        self.topics: list[str] = []
         self.robots, self.recorder, self.labels = robots, recorder, labels
         self.required_nodes = list(required_nodes)
         self.completion = None
@@ -323,17 +325,24 @@ class GraphMonitor:
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         poses = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", 10)
-        self.node.create_subscription(PoseArray, "/lgpf/goals", self.on_goals, latched)
-        self.node.create_subscription(Float32, "/lgpf/completion", self.on_completion, 10)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 50)
+        self.tap = tap   # tap(topic, msg) sees every message first (lgpf_sim.bag records the run)
+        subscribe = self._subscribe
+        subscribe(PoseArray, "/lgpf/goals", self.on_goals, latched)
+        subscribe(Float32, "/lgpf/completion", self.on_completion, 10)
+        subscribe(DiagnosticArray, "/diagnostics", self.on_diagnostics, 50)
         for i in range(robots):
-            self.node.create_subscription(PoseStamped, f"/robot_{i}/pose",
-                                          lambda m, i=i: self.on_pose(i, m), poses)
+            subscribe(PoseStamped, f"/robot_{i}/pose", lambda m, i=i: self.on_pose(i, m), poses)
         self.String = String
         self.ERROR, self.OK = DiagnosticStatus.ERROR, DiagnosticStatus.OK
         self.problems: dict[str, str] = {}
         self.pending: dict[str, tuple] = {}     # goal sets by header stamp, until the synth node names them
         self.synth_stamps: set[str] = set()
+
+    def _subscribe(self, msg_type, topic, callback, qos):
+        if self.tap is not None:
+            callback = (lambda m, cb=callback: (self.tap(topic, m), cb(m)))
+        self.node.create_subscription(msg_type, topic, callback, qos)
+        self.topics.append(topic)
 
     def on_pose(self, i, msg):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -409,6 +418,13 @@ class GraphMonitor:
         self.rclpy.spin_once(self.node, timeout_sec=timeout)
 
 
+def open_bag(path: Path, robots: int, dt: float, radius: float, half_width: float):
+    """The run's rosbag2 recorder (lgpf_sim.bag), its facts in metadata.yaml for lgpf-replay."""
+    from lgpf_sim.bag import GraphBagRecorder, RunBagWriter, swarm_topics
+    return GraphBagRecorder(RunBagWriter(path, swarm_topics(robots), {"robots": robots, "dt": dt, "radius": radius,
+                                                                      "half_width": half_width}))
+
+
 def cpu_seconds(pids: list[int]) -> float:
     """User + system CPU seconds of the processes (Linux /proc)."""
     total = 0.0
@@ -432,6 +448,11 @@ def parse_args(argv):
     p.add_argument("--metrics-json", type=Path, default=None, help="write the final metrics here")
     p.add_argument("--record", type=Path, default=None,
                    help="write the formation recorded from /robot_<i>/pose: out.gif (+ out.png) or out.png")
+    p.add_argument("--bag", type=Path, default=None, metavar="DIR",
+                   help="record the run's topics into the new directory DIR as a rosbag2 bag (MCAP storage; "
+                        "lgpf-replay DIR draws and scores it again)")
+    p.add_argument("--web", type=int, nargs="?", const=8080, default=None, metavar="PORT",
+                   help="serve the live web view on http://127.0.0.1:PORT/ (default 8080) while the graph runs")
     p.add_argument("--dynamics", choices=("holonomic", "diff_drive"), default="holonomic",
                    help="holonomic MPE robots, or diff-drive robots behind lgpf_robot_bridge")
     p.add_argument("--bridge-mode", choices=("target_position", "cmd_vel"), default="target_position",
@@ -483,6 +504,10 @@ def parse_args(argv):
             p.error(f"{flag} must be {'>' if open_ else '>='} {low:g}, got {value:g}")
     if args.formed_at is not None and args.formed_at > 1:
         p.error(f"--formed-at must lie in (0, 1], got {args.formed_at:g}")
+    if args.bag is not None and args.bag.exists():
+        p.error(f"--bag {args.bag}: exists; the bag is written into a new directory")
+    if args.web is not None and not 1 <= args.web <= 65535:
+        p.error(f"--web: a TCP port is 1..65535, got {args.web}")
     return args
 
 
@@ -514,7 +539,8 @@ def main(argv=None) -> int:
         labels = split_chain(args.prompt)
         plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
                          {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
-                         args.lockstep, args.action, args.seed, args.shield, args.assist)
+                         args.lockstep, args.action, args.seed, args.shield, args.assist,
+                         web=False if args.web is None else args.web)
     except (ValueError, TypeError, yaml.YAMLError) as e:
         print(f"lgpf-up: the parameter files in {cdir} or the flags make no graph: {e}", file=sys.stderr)
         return 2
@@ -541,12 +567,18 @@ def main(argv=None) -> int:
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
     interrupt_on_signals()
-    monitor = None
+    monitor = bag = None
     dead_policies: set = set()
     try:
         for name, argv_ in commands:
             procs.start(name, argv_)
-        monitor = GraphMonitor(robots, recorder, labels, plan.required_nodes())
+        if args.bag is not None:
+            bag = open_bag(args.bag, robots, dt, radius, half_width)
+        monitor = GraphMonitor(robots, recorder, labels, plan.required_nodes(), tap=bag and bag.tap)
+        if bag is not None:
+            bag.subscribe_rest(monitor.node, monitor.topics)
+        if args.web is not None:
+            print(f"lgpf-up: live view on http://127.0.0.1:{args.web}/", flush=True)
         deadline = None if args.timeout is None else t_start + args.timeout
         startup = args.startup_timeout or 30.0 + 0.5 * len(commands)
         startup_deadline = time.monotonic() + startup
@@ -638,6 +670,9 @@ def main(argv=None) -> int:
             monitor.node.destroy_node()
         rclpy.try_shutdown()
         procs.stop()
+        if bag is not None:
+            bag.writer.close()
+            print(f"lgpf-up: {bag.writer.count} messages recorded in {args.bag} (rosbag2, MCAP)")
     if status == 2:
         for name, code, log in procs.dead()[:3]:
             print(f"--- {name} (exit {code}), last lines of {log}:\n{tail(log)}", file=sys.stderr)

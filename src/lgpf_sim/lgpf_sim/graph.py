@@ -17,9 +17,9 @@ from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS
 
 SWARM_FILE = "swarm.yaml"
 NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
-              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml"}
+              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml", "web_view": "web.yaml"}
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
-            "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge"}
+            "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge", "web_view": "lgpf_sim"}
 PROCESSES = ("container", "per-robot")
 BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
 
@@ -68,6 +68,8 @@ class GraphPlan:
     assist: float | bool | None = None
     """Finishing assist on the sim node or, diff-drive, the bridge: a patience in seconds turns it on,
     False off, None leaves the parameter files' choice (bridge.yaml: on; sim.yaml: off)."""
+    web: int | bool = False
+    """The live web view (lgpf_sim.web_node): False none, True on web.yaml's port, a number that port."""
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and self.robots >= 1):
@@ -82,6 +84,8 @@ class GraphPlan:
             raise ValueError(f"assist patience must be a finite number >= 0 seconds, got {self.assist!r}")
         if self.seed is not None and self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed!r}")
+        if self.web is None or (self.web is not True and self.web is not False and not 0 <= self.web <= 65535):
+            raise ValueError(f"web must be false, true or a TCP port 0..65535, got {self.web!r}")
 
     def nodes(self, config_dir: Path) -> list[GraphNode]:
         """Every process of the graph, with the parameter files of config_dir it reads."""
@@ -125,6 +129,9 @@ class GraphPlan:
                               {**policy, "robot_id": i}) for i in range(self.robots)]
         if self.dynamics == "diff_drive":
             out.append(GraphNode("bridge_node", "bridge_node", "", files("bridge_node"), bridge))
+        if self.web is not False:
+            out.append(GraphNode("web_view", "web_view", "", files("web_view"),
+                                 {**robots, **({} if self.web is True else {"port": int(self.web)})}))
         return out
 
     def required_nodes(self) -> list[str]:

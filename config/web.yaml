@@ -1,0 +1,1 @@
+../src/lgpf_sim/config/web.yaml

@@ -1,0 +1,104 @@
+// The LGPF live view: draws the state the server pushes on /ws and sends typed prompts back.
+"use strict";
+const arena = document.getElementById("arena");
+const ctx = arena.getContext("2d");
+const answer = document.getElementById("prompt-answer");
+const link = document.getElementById("link");
+let socket = null;
+let chartShown = false;
+
+function showAnswer(state, text) {
+  answer.dataset.state = state;
+  answer.textContent = text;
+}
+
+function draw(s) {
+  const hw = s.arena.half_width, r = s.arena.radius, margin = 10;
+  const scale = (arena.width - 2 * margin) / (2 * hw);
+  const px = (x, y) => [margin + (x + hw) * scale, margin + (hw - y) * scale];
+  ctx.clearRect(0, 0, arena.width, arena.height);
+  ctx.strokeStyle = "#888";
+  ctx.strokeRect(margin, margin, 2 * hw * scale, 2 * hw * scale);
+  ctx.lineWidth = 2;
+  ctx.strokeStyle = "#149628";
+  for (const [x, y] of s.goals) {
+    const [cx, cy] = px(x, y);
+    ctx.beginPath(); ctx.arc(cx, cy, r * scale, 0, 2 * Math.PI); ctx.stroke();
+  }
+  const hit = new Set(s.collisions.flat());
+  let drawn = 0;
+  s.robots.forEach((p, i) => {
+    if (p === null) return;
+    const [cx, cy] = px(p[0], p[1]);
+    ctx.fillStyle = hit.has(i) ? "#dc1e1e" : "#285adc";
+    ctx.beginPath(); ctx.arc(cx, cy, r * scale, 0, 2 * Math.PI); ctx.fill();
+    drawn += 1;
+  });
+  ctx.strokeStyle = "#dc1e1e";
+  for (const [i, j] of s.collisions) {
+    const [ax, ay] = px(...s.robots[i]), [bx, by] = px(...s.robots[j]);
+    ctx.beginPath(); ctx.moveTo(ax, ay); ctx.lineTo(bx, by); ctx.stroke();
+  }
+  arena.dataset.robotsDrawn = drawn;
+  arena.dataset.goalsDrawn = s.goals.length;
+  arena.dataset.collisionsDrawn = s.collisions.length;
+}
+
+function chart(s) {
+  if (typeof Plotly === "undefined") return;
+  const sets = new Map();
+  for (const [t, c, k] of s.history) {
+    if (!sets.has(k)) sets.set(k, { x: [], y: [], mode: "lines", name: `goal set ${k}` });
+    sets.get(k).x.push(t); sets.get(k).y.push(c);
+  }
+  const layout = { margin: { l: 40, r: 10, t: 10, b: 35 }, yaxis: { range: [0, 1.02], title: "completion" },
+                   xaxis: { title: "s since the view started" }, showlegend: true, legend: { orientation: "h" } };
+  Plotly.react("chart", [...sets.values()], layout, { displayModeBar: false, staticPlot: true });
+  chartShown = true;
+}
+
+function health(s) {
+  const body = document.querySelector("#health tbody");
+  body.replaceChildren(...Object.entries(s.health).map(([name, h]) => {
+    const tr = document.createElement("tr");
+    for (const [text, cls] of [[name, ""], [h.level, h.level], [h.message, ""]]) {
+      const td = document.createElement("td");
+      td.textContent = text; if (cls) td.className = cls; tr.appendChild(td);
+    }
+    tr.dataset.node = name; tr.dataset.level = h.level;
+    return tr;
+  }));
+}
+
+function render(s) {
+  draw(s);
+  document.getElementById("completion").textContent = s.completion === null ? "n/a" : s.completion.toFixed(2);
+  document.getElementById("completion").dataset.value = s.completion === null ? "" : s.completion;
+  const c = s.chain;
+  document.getElementById("chain").textContent = c.shapes ? `shape ${c.shape} of ${c.shapes}: ${c.message}` : c.message;
+  document.getElementById("robot-count").textContent = s.robots.filter(p => p !== null).length;
+  document.getElementById("collisions").textContent = s.collisions.length;
+  chart(s);
+  health(s);
+}
+
+function connect() {
+  socket = new WebSocket(`ws://${location.host}/ws`);
+  socket.onopen = () => { link.textContent = "live"; link.className = "badge live"; };
+  socket.onclose = () => { link.textContent = "disconnected; retrying"; link.className = "badge"; setTimeout(connect, 1000); };
+  socket.onmessage = (event) => {
+    const m = JSON.parse(event.data);
+    if (m.type === "state") render(m);
+    else if (m.type === "prompt_sent") showAnswer("sent", `sent: "${m.prompt}"; synthesizing…`);
+    else if (m.type === "prompt_accepted") showAnswer("accepted", `"${m.prompt}": ${m.message}`);
+    else if (m.type === "prompt_error") showAnswer("error", `refused: ${m.error}`);
+  };
+}
+
+document.getElementById("prompt-form").addEventListener("submit", (event) => {
+  event.preventDefault();
+  const text = document.getElementById("prompt").value;
+  if (!socket || socket.readyState !== WebSocket.OPEN) { showAnswer("error", "not connected to the view's server"); return; }
+  socket.send(JSON.stringify({ prompt: text }));
+});
+connect();
