@@ -1,0 +1,197 @@
+"""The live web view: its core (what a typed prompt is answered with, and to whom), its real aiohttp
+server over HTTP and WebSocket, and the page in a real browser (Debian's Chromium, driven by
+playwright) on the real graph: a prompt typed in the page forms, the page shows it, and a refused
+prompt's error is shown to the page that typed it."""
+import asyncio
+import json
+import os
+import re
+import tempfile
+
+import httpx
+import numpy as np
+import pytest
+from conftest import wait_for
+from test_graph_support import POLICY_SEED, node_cmd
+
+from lgpf_sim.web_view import (PromptRefused, WebViewServer, WebViewState, check_prompt, colliding_pairs,
+                               names_prompt)
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+SYNTH = "lgpf_pattern_synth: synth_node"
+
+
+# ---- the core -----------------------------------------------------------------------------------
+def test_a_refusal_goes_to_the_page_that_typed_the_prompt_and_only_after_the_synth_took_it():
+    state = WebViewState(robots=3)
+    state.submit_prompt(1, "  a flying spaghetti monster ")
+    state.submit_prompt(2, "the letter R")
+    # a repeated status about an earlier, equal prompt (before the synth said it is working on this one)
+    state.on_status(SYNTH, 2, "UnknownShape: old", {"prompt": "a flying spaghetti monster"})
+    assert state.take_answers(1) == []
+    state.on_status(SYNTH, 0, "synthesizing 'a flying spaghetti monster'", {"prompt": "a flying spaghetti monster"})
+    state.on_status(SYNTH, 2, "UnknownShape: no built-in shape matches", {"prompt": "a flying spaghetti monster",
+                                                                           "shape": "0", "shapes": "0"})
+    assert state.take_answers(1) == [{"type": "prompt_error", "error": "UnknownShape: no built-in shape matches",
+                                      "prompt": "a flying spaghetti monster"}]
+    assert state.take_answers(2) == [] and state.take_answers(1) == []   # answered once, to its page only
+    state.on_status(SYNTH, 0, "synthesizing 'the letter R'", {"prompt": "the letter R"})
+    state.on_status(SYNTH, 0, "publishing shape 1/1: 'the letter R'",
+                    {"prompt": "the letter R", "shape": "1", "shapes": "1", "goals_stamp": "4.5"})
+    assert state.take_answers(2)[0]["type"] == "prompt_accepted"
+    assert state.snapshot()["chain"]["shape"] == 1 and state.snapshot()["chain"]["shapes"] == 1
+
+
+def test_prompts_the_page_refuses_itself_and_shortened_prompt_names():
+    with pytest.raises(PromptRefused, match="type a shape description"):
+        check_prompt("   ")
+    with pytest.raises(PromptRefused, match="2001 characters"):
+        check_prompt("x" * 2001)
+    with pytest.raises(PromptRefused):
+        check_prompt(None)
+    long = "the letter R " * 20
+    assert names_prompt(f"{long[:80]}… ({len(long)} characters)", long)
+    assert not names_prompt(f"{long[:80]}… ({len(long) + 1} characters)", long)
+    assert not names_prompt("the letter R", "the letter E")
+
+
+def test_snapshot_draws_collisions_as_the_metrics_count_them():
+    state = WebViewState(robots=3, radius=0.15)
+    state.on_goals([(0, 0), (1, 1), (2, 2)])
+    for i, (x, y) in enumerate([(0.0, 0.0), (0.29, 0.0), (2.0, 2.0)]):
+        state.on_pose(i, x, y)
+    state.on_completion(1 / 3)
+    s = state.snapshot()
+    assert s["collisions"] == [[0, 1]] and s["goal_sets"] == 1 and s["completion"] == pytest.approx(1 / 3)
+    assert colliding_pairs(np.array([[0, 0], [0.3, 0], [np.nan, np.nan]]), 0.15) == []   # exactly 2R: not closer
+    assert len(s["history"]) == 1 and s["robots"][2] == [2.0, 2.0]
+
+
+def test_a_node_silent_for_too_long_is_shown_stale():
+    now = [0.0]
+    state = WebViewState(robots=1, clock=lambda: now[0], health_stale_after=5.0)
+    state.on_status("lgpf_sim", 0, "stepping", {})
+    assert state.snapshot()["health"]["lgpf_sim"]["level"] == "OK"
+    now[0] = 6.0
+    assert state.snapshot()["health"]["lgpf_sim"]["level"] == "STALE"
+
+
+# ---- the server (real HTTP, real WebSocket) ------------------------------------------------------
+def test_the_server_serves_the_page_plotly_and_takes_prompts_over_the_websocket():
+    import aiohttp
+
+    published = []
+    state = WebViewState(robots=2)
+    server = WebViewServer(state, published.append, port=0, period=0.05)
+    port = server.start()
+    try:
+        base = f"http://127.0.0.1:{port}"
+        page = httpx.get(base + "/", timeout=10)
+        assert page.status_code == 200 and "plotly.min.js" in page.text and "<canvas" in page.text
+        js = httpx.get(base + "/plotly.min.js", timeout=30)
+        assert js.status_code == 200 and "plotly.js" in js.text[:2000] and len(js.content) > 1_000_000
+        assert httpx.get(base + "/app.js", timeout=10).headers["content-type"].startswith("text/javascript")
+
+        async def talk():
+            async with aiohttp.ClientSession() as session, session.ws_connect(base + "/ws") as ws:
+                first = json.loads((await ws.receive(timeout=10)).data)
+                await ws.send_str(json.dumps({"prompt": ""}))
+                await ws.send_str("not json")
+                await ws.send_str(json.dumps({"prompt": " a star "}))
+                got = []
+                while len([m for m in got if m["type"] != "state"]) < 3:
+                    got.append(json.loads((await ws.receive(timeout=10)).data))
+                return first, [m for m in got if m["type"] != "state"]
+
+        first, answers = asyncio.run(talk())
+        assert first["type"] == "state" and len(first["robots"]) == 2
+        assert [a["type"] for a in answers] == ["prompt_error", "prompt_error", "prompt_sent"]
+        assert "type a shape description" in answers[0]["error"]
+        assert published == ["a star"]
+    finally:
+        server.stop()
+
+
+def test_a_port_in_use_is_a_readable_error():
+    first = WebViewServer(WebViewState(robots=1), print, port=0)
+    port = first.start()
+    try:
+        with pytest.raises(OSError, match=str(port)):
+            WebViewServer(WebViewState(robots=1), print, port=port).start()
+    finally:
+        first.stop()
+
+
+# ---- the page in a real browser, on the real graph ----------------------------------------------
+@pytest.fixture
+def browser(tmp_path):
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package: scripts/setup_env.sh installs it "
+                    f"with apt-get where it runs as root)")
+    from playwright.sync_api import sync_playwright
+    with tempfile.TemporaryDirectory(prefix="lgpf-chromium-") as profile, sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True,
+                                                       args=CHROMIUM_FLAGS, viewport={"width": 1280, "height": 900})
+        try:
+            yield context
+        finally:
+            context.close()
+
+
+def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_domain, processes, tmp_path, browser):
+    k = 10
+    nodes = {
+        "synth_node": node_cmd("lgpf_pattern_synth.synth_node", "-p", f"robots:={k}"),
+        "sim_node": node_cmd("lgpf_sim.sim_node", "-p", f"robots:={k}", "-p", "rate_factor:=4.0",
+                             "-p", "lockstep:=true"),
+        "policy_container": node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p", f"seed:={POLICY_SEED}",
+                                     container=True),
+        "web_view": node_cmd("lgpf_sim.web_node", "-p", f"robots:={k}", "-p", "port:=0"),
+    }
+    procs = {name: processes.start(cmd, name=name) for name, cmd in nodes.items()}
+
+    def url():
+        for name, proc in procs.items():
+            assert proc.poll() is None, f"{name} exited:\n{processes.log(proc)}"
+        found = re.search(r"live view on (http://127\.0\.0\.1:\d+/)", processes.log(procs["web_view"]))
+        return found and found.group(1)
+    page = browser.new_page()
+    page.goto(wait_for(url, 60, message="the web view's URL in its log"))
+    page.wait_for_selector("#link.live", timeout=30_000)
+    # the graph is up when the page shows the sim's and every policy's health
+    page.wait_for_function("document.querySelectorAll('#health tr[data-node]').length >= 12", timeout=90_000)
+
+    page.fill("#prompt", "the letter L")
+    page.click("#send")
+    page.wait_for_selector("#prompt-answer[data-state='accepted']", timeout=60_000)
+    assert "the letter L" in page.inner_text("#prompt-answer")
+    page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=120_000)
+    arena = page.locator("#arena")
+    assert arena.get_attribute("data-robots-drawn") == str(k) and arena.get_attribute("data-goals-drawn") == str(k)
+    assert page.inner_text("#chain").startswith("shape 1 of 1")
+    assert page.locator("#chart .scatterlayer .trace").count() >= 1        # plotly drew the completion curve
+    levels = dict(zip(page.locator("#health tr[data-node] td:first-child").all_inner_texts(),
+                      page.locator("#health tr[data-node]").evaluate_all("rows => rows.map(r => r.dataset.level)")))
+    assert levels.get("lgpf_sim") in ("OK", "WARN") and levels.get(SYNTH) == "OK", levels
+    # robots really are on the canvas: blue pixels where the page drew them
+    blue = page.evaluate("""() => { const c = document.getElementById('arena');
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i] < 80 && d[i + 1] < 120 && d[i + 2] > 180) n++; return n; }""")
+    assert blue > 10 * k, blue
+    shot = tmp_path / "formed.png"
+    page.screenshot(path=str(shot))
+    assert shot.stat().st_size > 10_000
+
+    other = browser.new_page()        # a second viewer: the refusal is not shown to it
+    other.goto(page.url)
+    other.wait_for_selector("#link.live", timeout=30_000)
+    page.fill("#prompt", "a flying spaghetti monster")
+    page.click("#send")
+    page.wait_for_selector("#prompt-answer[data-state='error']", timeout=60_000)
+    text = page.inner_text("#prompt-answer")
+    assert text.startswith("refused: UnknownShape") and "flying spaghetti monster" in text, text
+    assert other.locator("#prompt-answer").get_attribute("data-state") == "none"
+    page.screenshot(path=str(tmp_path / "refused.png"))
+    assert page.inner_text("#chain").startswith("shape 1 of 1")   # the formed L stays the goal set
