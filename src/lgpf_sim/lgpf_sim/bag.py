@@ -106,13 +106,16 @@ def mcap_file(path: Path) -> Path:
 def read_messages(path: Path, topics=None) -> Iterator[BagMessage]:
     """Every message of the bag in log-time order, decoded by mcap-ros2-support."""
     from mcap.exceptions import McapError
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
-    try:
-        for m in read_ros2_messages(str(mcap_file(path)), topics=topics, log_time_order=True):
-            yield BagMessage(m.channel.topic, m.log_time_ns, m.ros_msg)
-    except McapError as e:
-        raise BagError(f"{path}: not a readable MCAP file: {e}") from None
+    with open(mcap_file(path), "rb") as f:
+        try:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=True):
+                yield BagMessage(channel.topic, message.log_time, decoded)
+        except McapError as e:
+            raise BagError(f"{path}: not a readable MCAP file: {e}") from None
 
 
 def read_metadata(path: Path) -> dict:

@@ -127,7 +127,8 @@ class WebViewState:
             self.health[name] = {"level": int(level), "message": message, "seen": now}
             if not name.startswith(SYNTH_STATUS_PREFIX):
                 return
-            if values.get("shape") and values.get("shapes") and level < 2:   # a refusal keeps the chain going
+            # the chain's progress: a refusal keeps the current chain going, and so does a prompt in synthesis
+            if values.get("shape") and values.get("shapes") and level < 2 and not message.startswith("synthesizing"):
                 self.chain.update(shape=int(values["shape"]), shapes=int(values["shapes"]), message=message)
             shown = values.get("prompt")
             if shown is None:
