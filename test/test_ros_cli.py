@@ -3,10 +3,12 @@
 no duplicate node names in any mode, good and bad `ros2 param set`, a prompt formed, and two namespaced
 swarms side by side without cross-talk. Marked `ros_cli`; skipped where ../shared/ros2cli is absent."""
 import os
+import socket
 import subprocess
 from collections import Counter
 from pathlib import Path
 
+import httpx
 import pytest
 from geometry_msgs.msg import PoseArray
 from std_msgs.msg import Float32
@@ -94,9 +96,12 @@ def no_duplicates(names):
 
 
 def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domain, processes, cli_env):
+    with socket.socket() as s:   # a free port for the live view
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
     start(processes, cli_env, "launch", "lgpf_sim", "sim.launch.py", "robots:=6", "rate_factor:=2.0", "seed:=0",
-          name="launch")
-    names = wait_for_nodes(cli_env, ["/sim_node", "/synth_node", "/policy_container"]
+          f"web:={port}", name="launch")
+    names = wait_for_nodes(cli_env, ["/sim_node", "/synth_node", "/policy_container", "/web_view"]
                            + [f"/robot_{i}/policy" for i in range(6)])
     no_duplicates(names)
     assert param(cli_env, "/sim_node", "rate_factor") == "2.0"
@@ -113,6 +118,8 @@ def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domai
         assert code == 0, out
         wait_for(lambda: goals and len(goals[-1].poses) == 6, 30, message="6 goals on /lgpf/goals")
         wait_for(lambda: completion and completion[-1].data == 1.0, 120, message="the circle formed")
+        view = httpx.get(f"http://127.0.0.1:{port}/state", timeout=10).json()   # the launch's web view
+        assert len(view["robots"]) == 6 and len(view["goals"]) == 6 and view["goal_sets"] >= 1, view
     finally:
         probe.close()
 

@@ -11,6 +11,7 @@ process took them (strictly increasing), so a reader that goes in log-time order
 """
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,7 +115,7 @@ def read_messages(path: Path, topics=None) -> Iterator[BagMessage]:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
             for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=True):
                 yield BagMessage(channel.topic, message.log_time, decoded)
-        except McapError as e:
+        except (McapError, struct.error, EOFError, ValueError) as e:
             raise BagError(f"{path}: not a readable MCAP file: {e}") from None
 
 
