@@ -22,6 +22,12 @@ if [ ! -f "$llm_stamp" ]; then
   pip install -q -r requirements-llm.txt
   touch "$llm_stamp"
 fi
+# Headless Chromium for the live view's browser test (test/test_web_view.py skips, saying why, without it):
+# Debian's package, installed where this runs as root with apt-get; elsewhere nothing is attempted.
+if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 \
+    || echo "setup_env.sh: apt-get could not install chromium; the browser test will be skipped" >&2
+fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
 packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
 editable_stamp=.venv/.lgpf-editable-$(echo "$packages" | sha1sum | cut -c1-12)

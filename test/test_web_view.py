@@ -195,3 +195,24 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_dom
     assert other.locator("#prompt-answer").get_attribute("data-state") == "none"
     page.screenshot(path=str(tmp_path / "refused.png"))
     assert page.inner_text("#chain").startswith("shape 1 of 1")   # the formed L stays the goal set
+
+
+# ---- wiring: the graph description and lgpf-up's flags ------------------------------------------
+def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
+    from lgpf_sim.bringup import REPO_CONFIG, node_commands, parse_args
+    from lgpf_sim.graph import GraphPlan
+
+    assert "web_view" not in [n.label for n in GraphPlan(4).nodes(REPO_CONFIG)]
+    web = [n for n in GraphPlan(4, web=8123).nodes(REPO_CONFIG) if n.label == "web_view"]
+    assert len(web) == 1 and web[0].parameters == {"robots": 4, "port": 8123} and web[0].namespace == ""
+    assert [f.name for f in web[0].files] == ["swarm.yaml", "web.yaml"]
+    assert "port" not in [n for n in GraphPlan(4, web=True).nodes(REPO_CONFIG) if n.label == "web_view"][0].parameters
+    (label, argv), = [c for c in node_commands(web, tmp_path)]
+    assert label == "web_view" and argv[-1] == str(tmp_path / "web_view.params.yaml")
+    with pytest.raises(ValueError, match="TCP port"):
+        GraphPlan(4, web=70000)
+    assert parse_args(["--prompt", "a star", "--web"]).web == 8080
+    assert parse_args(["--prompt", "a star", "--web", "9000"]).web == 9000
+    for bad in (["--web", "0"], ["--bag", str(tmp_path)]):
+        with pytest.raises(SystemExit):
+            parse_args(["--prompt", "a star", *bad])
