@@ -69,6 +69,23 @@ def test_snapshot_draws_collisions_as_the_metrics_count_them():
     assert len(s["history"]) == 1 and s["robots"][2] == [2.0, 2.0]
 
 
+def test_the_chart_keeps_one_point_per_history_step_and_a_new_one_per_goal_set():
+    now = [0.0]
+    state = WebViewState(robots=1, clock=lambda: now[0], history_step=0.5, history_seconds=10.0)
+    state.on_goals([(0, 0)])
+    for n in range(100):                  # 20 Hz for 5 s
+        now[0] = n * 0.05
+        state.on_completion(n / 100)
+    history = state.snapshot()["history"]
+    assert len(history) == 10 and history[-1][1] == 0.99 and history[0][0] == 0.0
+    state.on_goals([(1, 1)])
+    state.on_completion(0.0)
+    assert state.snapshot()["history"][-1] == [4.95, 0.0, 2]
+    now[0] = 30.0
+    state.on_completion(1.0)
+    assert state.snapshot()["history"] == [[30.0, 1.0, 2]]    # older than history_seconds: dropped
+
+
 def test_a_node_silent_for_too_long_is_shown_stale():
     now = [0.0]
     state = WebViewState(robots=1, clock=lambda: now[0], health_stale_after=5.0)

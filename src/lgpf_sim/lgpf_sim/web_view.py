@@ -83,6 +83,9 @@ class WebViewState:
     clock: Callable[[], float] = time.monotonic
     health_stale_after: float = 5.0
     """Seconds without a status from a node before the page shows it STALE."""
+    history_step: float = 0.5
+    """Seconds between the chart's points (a newer completion within it replaces the newest point's value),
+    so a page receives at most history_seconds / history_step points however fast completion comes."""
 
     def __post_init__(self):
         if not (isinstance(self.robots, int) and self.robots >= 1):
@@ -116,7 +119,11 @@ class WebViewState:
         with self.lock:
             now = self.clock() - self.t0
             self.completion = float(value)
-            self.history.append((now, float(value), self.goal_sets))
+            last = self.history[-1] if self.history else None
+            if last is not None and last[2] == self.goal_sets and now - last[0] < self.history_step:
+                self.history[-1] = (last[0], float(value), self.goal_sets)
+            else:
+                self.history.append((now, float(value), self.goal_sets))
             while self.history and self.history[0][0] < now - self.history_seconds:
                 self.history.popleft()
 
