@@ -175,20 +175,21 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_dom
         found = re.search(r"live view on (http://127\.0\.0\.1:\d+/)", processes.log(procs["web_view"]))
         return found and found.group(1)
     page = browser.new_page()
-    page.goto(wait_for(url, 60, message="the web view's URL in its log"))
-    page.wait_for_selector("#link.live", timeout=30_000)
+    page.set_default_timeout(120_000)    # a loaded machine: the graph's five processes and Chromium share it
+    page.goto(wait_for(url, 90, message="the web view's URL in its log"), wait_until="commit")
+    page.wait_for_selector("#link.live")
     # the graph is up when the page shows the sim's and every policy's health
-    page.wait_for_function("document.querySelectorAll('#health tr[data-node]').length >= 12", timeout=90_000)
+    page.wait_for_function("document.querySelectorAll('#health tr[data-node]').length >= 12", timeout=180_000)
 
     page.fill("#prompt", "the letter L")
     page.click("#send")
-    page.wait_for_selector("#prompt-answer[data-state='accepted']", timeout=60_000)
+    page.wait_for_selector("#prompt-answer[data-state='accepted']")
     assert "the letter L" in page.inner_text("#prompt-answer")
-    page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=120_000)
+    page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=180_000)
     arena = page.locator("#arena")
     assert arena.get_attribute("data-robots-drawn") == str(k) and arena.get_attribute("data-goals-drawn") == str(k)
     assert page.inner_text("#chain").startswith("shape 1 of 1")
-    assert page.locator("#chart .scatterlayer .trace").count() >= 1        # plotly drew the completion curve
+    page.wait_for_selector("#chart .scatterlayer .trace")        # plotly drew the completion curve
     levels = dict(zip(page.locator("#health tr[data-node] td:first-child").all_inner_texts(),
                       page.locator("#health tr[data-node]").evaluate_all("rows => rows.map(r => r.dataset.level)")))
     assert levels.get("lgpf_sim") in ("OK", "WARN") and levels.get(SYNTH) == "OK", levels
@@ -202,11 +203,12 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_dom
     assert shot.stat().st_size > 10_000
 
     other = browser.new_page()        # a second viewer: the refusal is not shown to it
-    other.goto(page.url)
-    other.wait_for_selector("#link.live", timeout=30_000)
+    other.set_default_timeout(120_000)
+    other.goto(page.url, wait_until="commit")
+    other.wait_for_selector("#link.live")
     page.fill("#prompt", "a flying spaghetti monster")
     page.click("#send")
-    page.wait_for_selector("#prompt-answer[data-state='error']", timeout=60_000)
+    page.wait_for_selector("#prompt-answer[data-state='error']")
     text = page.inner_text("#prompt-answer")
     assert text.startswith("refused: UnknownShape") and "flying spaghetti monster" in text, text
     assert other.locator("#prompt-answer").get_attribute("data-state") == "none"

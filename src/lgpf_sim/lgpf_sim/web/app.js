@@ -5,7 +5,6 @@ const ctx = arena.getContext("2d");
 const answer = document.getElementById("prompt-answer");
 const link = document.getElementById("link");
 let socket = null;
-let chartShown = false;
 
 function showAnswer(state, text) {
   answer.dataset.state = state;
@@ -44,8 +43,11 @@ function draw(s) {
   arena.dataset.collisionsDrawn = s.collisions.length;
 }
 
+let chartDrawn = 0;
 function chart(s) {
-  if (typeof Plotly === "undefined") return;
+  // plotly is loaded after the page (defer) and redrawn at most once a second: the arena is the live part
+  if (typeof Plotly === "undefined" || performance.now() - chartDrawn < 1000) return;
+  chartDrawn = performance.now();
   const sets = new Map();
   for (const [t, c, k] of s.history) {
     if (!sets.has(k)) sets.set(k, { x: [], y: [], mode: "lines", name: `goal set ${k}` });
@@ -54,7 +56,6 @@ function chart(s) {
   const layout = { margin: { l: 40, r: 10, t: 10, b: 35 }, yaxis: { range: [0, 1.02], title: "completion" },
                    xaxis: { title: "s since the view started" }, showlegend: true, legend: { orientation: "h" } };
   Plotly.react("chart", [...sets.values()], layout, { displayModeBar: false, staticPlot: true });
-  chartShown = true;
 }
 
 function health(s) {
