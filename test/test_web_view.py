@@ -44,6 +44,18 @@ def test_a_refusal_goes_to_the_page_that_typed_the_prompt_and_only_after_the_syn
     assert state.snapshot()["chain"]["shape"] == 1 and state.snapshot()["chain"]["shapes"] == 1
 
 
+def test_a_prompt_nobody_takes_is_answered_after_the_take_timeout():
+    now = [0.0]
+    state = WebViewState(robots=1, clock=lambda: now[0], take_timeout=20.0)
+    state.submit_prompt(7, "a star")
+    now[0] = 19.0
+    assert state.take_answers(7) == []
+    now[0] = 21.0
+    (answer,) = state.take_answers(7)
+    assert answer["type"] == "prompt_error" and "no synth node took the prompt within 20 s" in answer["error"]
+    assert state.pending == []
+
+
 def test_prompts_the_page_refuses_itself_and_shortened_prompt_names():
     with pytest.raises(PromptRefused, match="type a shape description"):
         check_prompt("   ")
@@ -100,8 +112,13 @@ def test_the_server_serves_the_page_plotly_and_takes_prompts_over_the_websocket(
     import aiohttp
 
     published = []
+
+    def publish(text):
+        if text == "nobody listens":
+            raise PromptRefused("no node subscribes to lgpf/prompt")
+        published.append(text)
     state = WebViewState(robots=2)
-    server = WebViewServer(state, published.append, port=0, period=0.05)
+    server = WebViewServer(state, publish, port=0, period=0.05)
     port = server.start()
     try:
         base = f"http://127.0.0.1:{port}"
@@ -116,16 +133,17 @@ def test_the_server_serves_the_page_plotly_and_takes_prompts_over_the_websocket(
                 first = json.loads((await ws.receive(timeout=10)).data)
                 await ws.send_str(json.dumps({"prompt": ""}))
                 await ws.send_str("not json")
+                await ws.send_str(json.dumps({"prompt": "nobody listens"}))
                 await ws.send_str(json.dumps({"prompt": " a star "}))
                 got = []
-                while len([m for m in got if m["type"] != "state"]) < 3:
+                while len([m for m in got if m["type"] != "state"]) < 4:
                     got.append(json.loads((await ws.receive(timeout=10)).data))
                 return first, [m for m in got if m["type"] != "state"]
 
         first, answers = asyncio.run(talk())
         assert first["type"] == "state" and len(first["robots"]) == 2
-        assert [a["type"] for a in answers] == ["prompt_error", "prompt_error", "prompt_sent"]
-        assert "type a shape description" in answers[0]["error"]
+        assert [a["type"] for a in answers] == ["prompt_error", "prompt_error", "prompt_error", "prompt_sent"]
+        assert "type a shape description" in answers[0]["error"] and "no node subscribes" in answers[2]["error"]
         assert published == ["a star"]
     finally:
         server.stop()

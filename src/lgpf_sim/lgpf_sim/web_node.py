@@ -13,7 +13,7 @@ from std_msgs.msg import Float32, String
 
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
-from lgpf_sim.web_view import WebViewServer, WebViewState
+from lgpf_sim.web_view import PromptRefused, WebViewServer, WebViewState
 
 GOALS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -59,6 +59,9 @@ class WebViewNode(Node):
             self.state.on_status(s.name, level, s.message, {kv.key: kv.value for kv in s.values})
 
     def publish_prompt(self, text):
+        if self.prompt_pub.get_subscription_count() == 0:
+            raise PromptRefused("no node subscribes to lgpf/prompt: is the synth node running (in this "
+                                "namespace and ROS_DOMAIN_ID)?")
         self.get_logger().info(f"prompt from the page: {text[:200]!r}")
         self.prompt_pub.publish(String(data=text))
 

@@ -83,6 +83,9 @@ class WebViewState:
     clock: Callable[[], float] = time.monotonic
     health_stale_after: float = 5.0
     """Seconds without a status from a node before the page shows it STALE."""
+    take_timeout: float = 20.0
+    """Seconds a typed prompt may wait for the synth node to say it is synthesizing it before the page
+    is told that nobody took it."""
     history_step: float = 0.5
     """Seconds between the chart's points (a newer completion within it replaces the newest point's value),
     so a page receives at most history_seconds / history_step points however fast completion comes."""
@@ -163,8 +166,24 @@ class WebViewState:
             del self.pending[:-50]   # a page that types without end cannot grow this
         return text
 
-    def take_answers(self, client: int) -> list[dict]:
+    def withdraw_prompt(self, client: int, text: str) -> None:
+        """The prompt was not published after all (the caller tells the page why)."""
         with self.lock:
+            for p in self.pending:
+                if p.client == client and p.text == text:
+                    self.pending.remove(p)
+                    break
+
+    def take_answers(self, client: int) -> list[dict]:
+        """The answers for client's prompts since the last call, including the prompts nobody took."""
+        now = self.clock()
+        with self.lock:
+            for p in [p for p in self.pending if p.client == client and not p.taken
+                      and now - p.sent > self.take_timeout]:
+                self.pending.remove(p)
+                self.answers.append((client, {"type": "prompt_error", "prompt": p.text, "error":
+                                              f"no synth node took the prompt within {self.take_timeout:g} s "
+                                              f"(is lgpf_pattern_synth's synth_node running?)"}))
             mine = [a for c, a in self.answers if c == client]
             self.answers = [(c, a) for c, a in self.answers if c != client]
         return mine
@@ -213,7 +232,8 @@ def plotly_js() -> str:
 
 class WebViewServer:
     """aiohttp on its own thread and event loop: GET / (the page), /app.js, /app.css, /plotly.min.js,
-    and the WebSocket /ws. publish(prompt) is called (from the server's thread) for each accepted prompt."""
+    /state (the snapshot as JSON) and the WebSocket /ws. publish(prompt) is called (from the server's
+    thread) for each checked prompt; it may raise PromptRefused, which the page is shown."""
 
     def __init__(self, state: WebViewState, publish: Callable[[str], None], host: str = "127.0.0.1",
                  port: int = 8080, period: float = 0.2):
@@ -283,7 +303,12 @@ class WebViewServer:
                 except PromptRefused as e:
                     await ws.send_str(json.dumps({"type": "prompt_error", "error": str(e), "prompt": typed}))
                     continue
-                self.publish(text)
+                try:
+                    self.publish(text)
+                except PromptRefused as e:
+                    self.state.withdraw_prompt(client, text)
+                    await ws.send_str(json.dumps({"type": "prompt_error", "error": str(e), "prompt": text}))
+                    continue
                 await ws.send_str(json.dumps({"type": "prompt_sent", "prompt": text}))
         finally:
             pusher.cancel()
