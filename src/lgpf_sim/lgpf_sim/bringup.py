@@ -420,9 +420,12 @@ class GraphMonitor:
 
 def open_bag(path: Path, robots: int, dt: float, radius: float, half_width: float):
     """The run's rosbag2 recorder (lgpf_sim.bag), its facts in metadata.yaml for lgpf-replay."""
-    from lgpf_sim.bag import GraphBagRecorder, RunBagWriter, swarm_topics
-    return GraphBagRecorder(RunBagWriter(path, swarm_topics(robots), {"robots": robots, "dt": dt, "radius": radius,
-                                                                      "half_width": half_width}))
+    from lgpf_sim.bag import BagError, GraphBagRecorder, RunBagWriter, swarm_topics
+    try:
+        return GraphBagRecorder(RunBagWriter(path, swarm_topics(robots), {"robots": robots, "dt": dt,
+                                                                          "radius": radius, "half_width": half_width}))
+    except (BagError, OSError) as e:
+        raise BringupError(f"--bag {path}: {e}") from None
 
 
 def cpu_seconds(pids: list[int]) -> float:
