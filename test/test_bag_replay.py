@@ -48,6 +48,12 @@ def test_a_bag_goes_into_a_new_directory_and_reads_back_field_by_field(tmp_path)
         [(0, 0.0, -1.25), (1, 0.5, -1.25), (2, 1.0, -1.25)]
     info = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["storage_identifier"] == "mcap" and info["message_count"] == 3
+    from mcap.reader import make_reader      # what Foxglove needs: ROS 2 schemas and CDR messages
+    with open(next((tmp_path / "bag").glob("*.mcap")), "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+    assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+    assert "geometry_msgs/msg/PoseStamped" in {s.name for s in summary.schemas.values()}
     with pytest.raises(BagError, match="no .mcap file"):
         list(read_messages(tmp_path))
     bad = subprocess.run([PYTHON, "-m", "lgpf_sim.replay", str(tmp_path / "nothing")], capture_output=True, text=True)
