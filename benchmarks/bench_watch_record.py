@@ -99,7 +99,7 @@ def main():
                 equal = all(again[m] == live[m] for m in METRICS)
 
             def f(v, fmt):
-                return "-" if v is None else format(v, fmt)
+                return format("-", ">" + fmt.split(".")[0].rstrip("df")) if v is None else format(v, fmt)
             print(f"{name:8} {cpu:7.1f} {f(live.get('graph_cpu_percent'), '8.1f')} {f(bag_mb, '7.2f')} "
                   f"{f(msgs, '7d')} {f(rate, '6.0f')} {f(state_bytes and state_bytes / 1e3, '8.1f')} "
                   f"{f(replay_s, '8.1f')} {'-' if equal is None else ('yes' if equal else 'no'):>5}", flush=True)
