@@ -37,7 +37,10 @@ def test_a_refusal_goes_to_the_page_that_typed_the_prompt_and_only_after_the_syn
     assert state.take_answers(1) == [{"type": "prompt_error", "error": "UnknownShape: no built-in shape matches",
                                       "prompt": "a flying spaghetti monster"}]
     assert state.take_answers(2) == [] and state.take_answers(1) == []   # answered once, to its page only
-    state.on_status(SYNTH, 0, "synthesizing 'the letter R'", {"prompt": "the letter R"})
+    state.on_status(SYNTH, 0, "synthesizing 'the letter R'", {"prompt": "the letter R", "goals_stamp": "1.0"})
+    state.on_status(SYNTH, 1, "waiting 5 s for the LLM", {"prompt": "the letter R", "goals_stamp": "1.0"})
+    state.on_status(SYNTH, 0, "synthesizing 'the letter R'", {"prompt": "the letter R", "goals_stamp": "1.0"})
+    assert state.take_answers(2) == []    # neither a WARN nor the status timer's repeat is an answer
     state.on_status(SYNTH, 0, "publishing shape 1/1: 'the letter R'",
                     {"prompt": "the letter R", "shape": "1", "shapes": "1", "goals_stamp": "4.5"})
     assert state.take_answers(2)[0]["type"] == "prompt_accepted"

@@ -71,6 +71,8 @@ class PendingPrompt:
     taken: bool = False
     """The synth node has said it is synthesizing this prompt: its next answer naming it is this one's
     (an answer to an earlier, equal prompt, repeated by the node's status timer, is not)."""
+    stamp: str | None = None
+    """The synth node's goals_stamp when it took the prompt: a newer one means its goals are published."""
 
 
 @dataclass
@@ -104,7 +106,6 @@ class WebViewState:
         self.chain = {"shape": None, "shapes": None, "message": "waiting for a prompt", "prompt": None}
         self.pending: list[PendingPrompt] = []
         self.answers: list[tuple[int, dict]] = []   # (client, answer) not yet sent
-        self.collision_steps = 0
 
     # ---- from the topics ------------------------------------------------------------------------
     def on_goals(self, goals) -> None:
@@ -144,16 +145,21 @@ class WebViewState:
             if shown is None:
                 return
             named = [p for p in self.pending if names_prompt(shown, p.text)]
+            stamp = values.get("goals_stamp")
             if level < 2 and message.startswith("synthesizing"):
                 for p in named:
-                    p.taken = True
+                    p.taken, p.stamp = True, stamp
                 return
             if level >= 2:
-                answer = {"type": "prompt_error", "error": message}
+                answer, done = {"type": "prompt_error", "error": message}, [p for p in named if p.taken]
+            elif level == 0:   # accepted once the goals are out (a WARN, e.g. waiting for the LLM, is not an answer)
+                answer, done = {"type": "prompt_accepted", "message": message}, [
+                    p for p in named if p.taken and stamp and stamp != p.stamp]
+                if done:
+                    self.chain["prompt"] = shown
             else:
-                answer = {"type": "prompt_accepted", "message": message}
-                self.chain["prompt"] = shown
-            for p in [p for p in named if p.taken]:
+                return
+            for p in done:
                 self.pending.remove(p)
                 self.answers.append((p.client, {**answer, "prompt": p.text}))
 
