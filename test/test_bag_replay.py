@@ -19,6 +19,7 @@ from test_graph_support import PYTHON, REPO, seeded_config
 from lgpf_pattern_synth import SynthConfig, synthesize
 from lgpf_sim.bag import BagError, RunBagWriter, read_messages, swarm_topics
 
+BIN = os.path.dirname(PYTHON)   # the console scripts lgpf-up and lgpf-replay, as a user runs them
 METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
 
 
@@ -56,7 +57,7 @@ def test_a_bag_goes_into_a_new_directory_and_reads_back_field_by_field(tmp_path)
     assert "geometry_msgs/msg/PoseStamped" in {s.name for s in summary.schemas.values()}
     with pytest.raises(BagError, match="no .mcap file"):
         list(read_messages(tmp_path))
-    bad = subprocess.run([PYTHON, "-m", "lgpf_sim.replay", str(tmp_path / "nothing")], capture_output=True, text=True)
+    bad = subprocess.run([os.path.join(BIN, "lgpf-replay"), str(tmp_path / "nothing")], capture_output=True, text=True)
     assert bad.returncode == 2 and "no .mcap file" in bad.stderr
 
 
@@ -74,7 +75,7 @@ def _rosbags_messages(path):
 
 def test_a_recorded_run_reads_back_and_replays_to_the_live_metrics(ros_domain, tmp_path):
     k, bag, port = 10, tmp_path / "run_bag", free_port()
-    cmd = [PYTHON, "-m", "lgpf_sim.bringup", "--robots", str(k), "--prompt", "a circle", "--formed-at", "0.8",
+    cmd = [os.path.join(BIN, "lgpf-up"), "--robots", str(k), "--prompt", "a circle", "--formed-at", "0.8",
            "--rate-factor", "4", "--lockstep", "--timeout", "90", "--config-dir", str(seeded_config(tmp_path)),
            "--metrics-json", str(tmp_path / "live.json"), "--log-dir", str(tmp_path / "logs"),
            "--bag", str(bag), "--web", str(port)]
@@ -122,7 +123,7 @@ def test_a_recorded_run_reads_back_and_replays_to_the_live_metrics(ros_domain, t
             if t["message_count"]} == {t: len(v) for t, v in mcap.items()}
 
     # lgpf-replay: the same four metrics, per shape, and the drawing
-    replay = subprocess.run([PYTHON, "-m", "lgpf_sim.replay", str(bag), "--json", "--record", str(tmp_path / "r.gif")],
+    replay = subprocess.run([os.path.join(BIN, "lgpf-replay"), str(bag), "--json", "--record", str(tmp_path / "r.gif")],
                             cwd=REPO, capture_output=True, text=True, timeout=300)
     assert replay.returncode == 0, replay.stderr
     again = json.loads(replay.stdout)

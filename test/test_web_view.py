@@ -12,7 +12,7 @@ import httpx
 import numpy as np
 import pytest
 from conftest import wait_for
-from test_graph_support import POLICY_SEED, node_cmd
+from test_graph_support import POLICY_SEED, PYTHON, params
 
 from lgpf_sim.web_view import (PromptRefused, WebViewServer, WebViewState, check_prompt, colliding_pairs,
                                names_prompt)
@@ -21,6 +21,11 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 SYNTH = "lgpf_pattern_synth: synth_node"
+BIN = os.path.dirname(PYTHON)   # the packages' console scripts, as a user runs them
+
+
+def node(executable, *ros_args):
+    return [os.path.join(BIN, executable), *params(), *ros_args]
 
 
 # ---- the core -----------------------------------------------------------------------------------
@@ -181,12 +186,10 @@ def browser(tmp_path):
 def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_domain, processes, tmp_path, browser):
     k = 10
     nodes = {
-        "synth_node": node_cmd("lgpf_pattern_synth.synth_node", "-p", f"robots:={k}"),
-        "sim_node": node_cmd("lgpf_sim.sim_node", "-p", f"robots:={k}", "-p", "rate_factor:=4.0",
-                             "-p", "lockstep:=true"),
-        "policy_container": node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p", f"seed:={POLICY_SEED}",
-                                     container=True),
-        "web_view": node_cmd("lgpf_sim.web_node", "-p", f"robots:={k}", "-p", "port:=0"),
+        "synth_node": node("synth_node", "-p", f"robots:={k}"),
+        "sim_node": node("sim_node", "-p", f"robots:={k}", "-p", "rate_factor:=4.0", "-p", "lockstep:=true"),
+        "policy_container": node("policy_container", "-p", f"robots:={k}", "-p", f"seed:={POLICY_SEED}"),
+        "web_view": node("web_view", "-p", f"robots:={k}", "-p", "port:=0"),
     }
     procs = {name: processes.start(cmd, name=name) for name, cmd in nodes.items()}
 
