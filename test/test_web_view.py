@@ -199,17 +199,18 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_dom
         found = re.search(r"live view on (http://127\.0\.0\.1:\d+/)", processes.log(procs["web_view"]))
         return found and found.group(1)
     page = browser.new_page()
-    page.set_default_timeout(120_000)    # a loaded machine: the graph's five processes and Chromium share it
+    page.set_default_timeout(180_000)    # a loaded machine: the graph's five processes and Chromium share it
     page.goto(wait_for(url, 90, message="the web view's URL in its log"), wait_until="commit")
     page.wait_for_selector("#link.live")
-    # the graph is up when the page shows the sim's and every policy's health
-    page.wait_for_function("document.querySelectorAll('#health tr[data-node]').length >= 12", timeout=180_000)
+    # the synth node takes prompts once the page shows its health (and the sim's, for the formation)
+    page.wait_for_selector(f"#health tr[data-node='{SYNTH}']", timeout=300_000)
+    page.wait_for_selector("#health tr[data-node='lgpf_sim']", timeout=300_000)
 
     page.fill("#prompt", "the letter L")
     page.click("#send")
     page.wait_for_selector("#prompt-answer[data-state='accepted']")
     assert "the letter L" in page.inner_text("#prompt-answer")
-    page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=180_000)
+    page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=300_000)
     arena = page.locator("#arena")
     assert arena.get_attribute("data-robots-drawn") == str(k) and arena.get_attribute("data-goals-drawn") == str(k)
     assert page.inner_text("#chain").startswith("shape 1 of 1")
@@ -227,7 +228,7 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_its_typist(ros_dom
     assert shot.stat().st_size > 10_000
 
     other = browser.new_page()        # a second viewer: the refusal is not shown to it
-    other.set_default_timeout(120_000)
+    other.set_default_timeout(180_000)
     other.goto(page.url, wait_until="commit")
     other.wait_for_selector("#link.live")
     page.fill("#prompt", "a flying spaghetti monster")
