@@ -65,3 +65,18 @@ def test_formation_hold_alone_ignores_a_stale_report_and_says_when_the_set_is_he
     assert not hold.update(0.96, now=12.0) and hold.above_since == 12.0
     assert hold.update(0.97, now=13.0)
     assert not hold.update(0.5, now=13.1) and hold.above_since is None
+
+
+def test_a_completion_that_crossed_float32_counts_for_its_threshold():
+    # 9 of 10 goals travels in std_msgs/Float32 as 0.89999998, below the float 0.9
+    nine_of_ten = float(np.float32(0.9))
+    assert nine_of_ten < 0.9
+    hold = FormationHold(threshold=0.9, hold_time=1.0)
+    hold.reset(0.0)
+    assert not hold.update(0.5, 0.1)
+    assert not hold.update(nine_of_ten, 0.2)
+    assert hold.update(nine_of_ten, 1.3)
+    # and just below it does not
+    hold.reset(2.0)
+    hold.update(0.5, 2.1)
+    assert not hold.update(float(np.float32(0.8999)), 3.5)

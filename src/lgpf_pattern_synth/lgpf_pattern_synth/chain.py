@@ -1,10 +1,18 @@
 """Stepping through a chain of goal sets: the next set is due once the completion rate has
 stayed at or above a threshold for a hold time (ROS-free, so the rule is unit-testable)."""
+import struct
+
+
+def as_float32(value: float) -> float:
+    """value rounded to a float32, as it travels in std_msgs/Float32."""
+    return struct.unpack("f", struct.pack("f", float(value)))[0]
 
 
 class FormationHold:
     """Says when one goal set is formed: completion at or above threshold for hold_time.
 
+    Completion and threshold are compared as float32, the type of /lgpf/completion (9 of 10 goals
+    arrives as 0.89999998, which must count for a threshold of 0.9).
     A completion report only counts once the set is armed: after a report below the threshold
     (the robots saw the new goals), or rearm_after seconds after the set was published (two
     identical consecutive shapes never drop below it). This stops a stale report about the
@@ -30,12 +38,13 @@ class FormationHold:
         it while completion stays up)."""
         if self.published_at is None:
             return False
+        below = as_float32(value) < as_float32(self.threshold)
         if not self.armed:
-            if value < self.threshold or now - self.published_at >= self.rearm_after:
+            if below or now - self.published_at >= self.rearm_after:
                 self.armed = True
             else:
                 return False
-        if value < self.threshold:
+        if below:
             self.above_since = None
             return False
         if self.above_since is None:
