@@ -24,7 +24,7 @@ from lgpf_pattern_synth.builtin_shapes import shape_strokes  # noqa: E402
 from lgpf_pattern_synth.geometry import min_pairwise_distance  # noqa: E402
 from lgpf_pattern_synth.llm_client import OpenAIChatClient  # noqa: E402
 from lgpf_pattern_synth.llm_serve import URL_PREFIX  # noqa: E402
-from lgpf_pattern_synth.prompt_template import BOXES_GRAMMAR  # noqa: E402
+from lgpf_pattern_synth.prompt_template import boxes_grammar, boxes_token_bound  # noqa: E402
 from lgpf_pattern_synth.quality.fidelity import fidelity  # noqa: E402
 
 SERVE = [PYTHON, "-m", "lgpf_pattern_synth.llm_serve", "--port", "0"]
@@ -77,13 +77,13 @@ def test_the_server_listens_on_loopback_only(server):
 
 
 def test_a_grammar_constrains_the_reply(server):
-    with OpenAIChatClient(server, "gemma3-270m", temperature=0.0, max_tokens=40, timeout=120) as client:
+    with OpenAIChatClient(server, "gemma3-270m", temperature=0.0, timeout=120) as client:
         reply = client.complete([{"role": "user", "content": "List three points of a circle as [[x, y], ...]."}],
-                                grammar=BOXES_GRAMMAR)
+                                grammar=boxes_grammar(3), max_tokens=boxes_token_bound(3))
         assert not client.unsupported
-    # Only what the grammar allows: brackets, digits, commas and spaces; at least one pair.
-    assert re.fullmatch(r"\[\s?\[[\d\[\], \t\n]*", reply), reply
-    assert re.search(r"\[\s*\d+\s*,\s*\d+\s*\]", reply), reply
+    # Exactly what the grammar allows: three integer pairs inside the image, within the bound.
+    pairs = json.loads(reply)
+    assert len(pairs) == 3 and all(len(p) == 2 and 0 <= min(p) and max(p) <= 512 for p in pairs), reply
 
 
 def test_a_json_schema_constrains_the_reply(server):

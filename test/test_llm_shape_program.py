@@ -1,5 +1,6 @@
-"""Shape programs (the LLM's structured output mode): schema validation with readable errors,
-rendering of every stroke type, and the synthesis path from a program to K goals."""
+"""Shape programs (the LLM's program mode) are the shape language the built-in parser writes:
+schema validation with readable errors, one executor, the prompt check that catches a program
+ignoring the prompt, and the path from a program to K goals."""
 import json
 
 import numpy as np
@@ -10,85 +11,125 @@ pytest.importorskip("jsonschema")
 from lgpf_pattern_synth import LLMReplyError, SynthConfig  # noqa: E402
 from lgpf_pattern_synth.builtin_shapes import shape_strokes  # noqa: E402
 from lgpf_pattern_synth.geometry import min_pairwise_distance  # noqa: E402
-from lgpf_pattern_synth.shape_program import (EXAMPLES, PROGRAM_GRAMMAR, build_messages,  # noqa: E402
-                                              parse_program, render_program, validate_program)
-from lgpf_pattern_synth.synthesis import _goals_from_strokes  # noqa: E402
+from lgpf_pattern_synth.phrasing import parse_shape_prompt  # noqa: E402
+from lgpf_pattern_synth.shape_language import (PROGRAM_GRAMMAR, Group, Primitive, from_json,  # noqa: E402
+                                               image_strokes, to_json)
+from lgpf_pattern_synth.shape_program import (EXAMPLES, build_messages, check_answers_prompt,  # noqa: E402
+                                              parse_program, prompt_characters, validate_program)
+from lgpf_pattern_synth.synthesis import program_result  # noqa: E402
+
+TEN = ["a diamond", "two circles", "a circle and a square", "a square rotated 45 degrees", "a smiley face",
+       "a crescent", "a zigzag", "a wave", "an arrow pointing left", "three triangles in a row"]
 
 
-def program(*strokes):
-    return {"target": "test", "strokes": list(strokes)}
+def program(node):
+    return {"target": "test", "shape": node}
 
 
-def test_every_few_shot_example_is_a_valid_program():
-    for name, strokes in EXAMPLES:
-        validate_program({"target": name, "strokes": strokes})
-        assert render_program({"strokes": strokes})
+def test_every_few_shot_example_is_a_valid_program_that_draws():
+    for name, node in EXAMPLES:
+        p = validate_program({"target": name, "shape": node})
+        assert image_strokes(p)
 
 
-def test_a_letter_is_the_builtin_glyph_placed_and_scaled():
-    strokes = render_program(program({"type": "shape", "name": "letter R", "center": [200, 300], "size": 100}))
-    ref = shape_strokes("R")
-    pts, ref_pts = np.concatenate(strokes), np.concatenate(ref)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    assert (hi - lo).max() == pytest.approx(100)
-    np.testing.assert_allclose((lo + hi) / 2, [200, 300])
-    # Same shape: the reference moved by the same similarity transform.
-    rlo, rhi = ref_pts.min(axis=0), ref_pts.max(axis=0)
-    scale = 100 / (rhi - rlo).max()
-    np.testing.assert_allclose(pts, (ref_pts - (rlo + rhi) / 2) * scale + [200, 300], atol=1e-9)
+@pytest.mark.parametrize("prompt", TEN + ["the letter R", "the word HI", "a small heart", "a circle inside a square",
+                                          "a mirrored letter R", "a row of four stars"])
+def test_what_the_parser_writes_is_a_valid_program_executed_by_the_same_code(prompt):
+    parsed = parse_shape_prompt(prompt)
+    data = json.loads(json.dumps(to_json(parsed)))
+    again = validate_program(data)          # the LLM's schema accepts what the parser writes
+    assert again == parsed
+    for a, b in zip(image_strokes(again), image_strokes(parsed)):
+        np.testing.assert_array_equal(a, b)
 
 
-def test_circle_polygon_arc_and_polyline():
-    circle, = render_program(program({"type": "circle", "center": [256, 256], "radius": 100}))
-    np.testing.assert_allclose(np.linalg.norm(circle - 256, axis=1), 100)
-    np.testing.assert_allclose(circle[0], circle[-1])
-    hexagon, = render_program(program({"type": "polygon", "center": [256, 256], "radius": 50, "sides": 6}))
-    assert len(hexagon) == 7
-    np.testing.assert_allclose(hexagon[0], [256, 206], atol=1e-9)     # a corner at the top (y down)
-    smile, = render_program(program({"type": "arc", "center": [256, 256], "radius": 100, "start": 200, "end": 340}))
-    assert (smile[:, 1] > 256).all()                                 # below the centre on the image
-    np.testing.assert_allclose(smile[len(smile) // 2], [256, 356], atol=1e-9)
-    line, = render_program(program({"type": "polyline", "points": [[0, 0], [10, 0], [10, 10]], "closed": True}))
-    np.testing.assert_allclose(line, [[0, 0], [10, 0], [10, 10], [0, 0]])
-    ellipse, = render_program(program({"type": "ellipse", "center": [256, 256], "rx": 200, "ry": 100}))
-    np.testing.assert_allclose(np.ptp(ellipse, axis=0), [400, 200], atol=1e-6)
+def test_a_text_node_is_the_builtin_glyph():
+    strokes = image_strokes(from_json(program({"draw": "text", "text": "R"})))
+    pts, ref = np.concatenate(strokes), np.concatenate(shape_strokes("R"))
+    np.testing.assert_allclose(pts, ref, atol=1e-9)   # both fitted the same way into the image
+
+
+def test_transforms_and_groups_place_the_parts():
+    row = np.concatenate(image_strokes(from_json(program({"row": [{"draw": "circle"}], "count": 3}))))
+    assert np.ptp(row[:, 0]) > 2.5 * np.ptp(row[:, 1])
+    inside = image_strokes(from_json(program({"inside": {"draw": "circle"}, "of": {"draw": "rectangle", "aspect": 1}})))
+    square, circle = inside
+    assert np.ptp(circle[:, 0]) == pytest.approx(0.5 * np.ptp(square[:, 0]))
+    turned, = image_strokes(from_json(program({"draw": "polygon", "sides": 4, "rotate": 45})))
+    upright, = image_strokes(from_json(program({"draw": "rectangle", "aspect": 1})))
+    # A diamond turned by 45 degrees is the upright square (the same corners, fitted alike).
+    assert sorted(map(tuple, np.round(turned[:-1], 6))) == sorted(map(tuple, np.round(upright[:-1], 6)))
+    left, = image_strokes(from_json(program({"draw": "text", "text": "L", "mirror": "left-right"})))[:1]
+    right, = image_strokes(from_json(program({"draw": "text", "text": "L"})))[:1]
+    np.testing.assert_allclose(left[:, 0], 512 - right[:, 0], atol=1e-9)
 
 
 @pytest.mark.parametrize("bad, words", [
-    ({"strokes": []}, "should be non-empty"),
-    ({"shapes": [{"type": "circle"}]}, "'strokes' is a required property"),
-    (program({"type": "blob", "center": [1, 2]}), "unknown stroke type 'blob'"),
-    (program({"type": "circle", "center": [256, 256]}), "circle stroke: 'radius' is a required property"),
-    (program({"type": "circle", "center": [256, 256], "radius": -3}), "circle stroke"),
-    (program({"type": "shape", "name": "letter"}), "does not match"),
-    (program({"type": "polygon", "center": [9, 9], "radius": 5, "sides": 2}), "less than the minimum"),
+    ({"shape": {"row": []}}, "should be non-empty"),
+    ({"shapes": {"draw": "circle"}}, "'shape' is a required property"),
+    (program({"draw": "blob"}), "unknown primitive 'blob'"),
+    (program({"draw": "circle", "sides": 5}), "a circle takes no sides"),
+    (program({"draw": "polygon", "sides": 2}), "a polygon has 3 to 24 sides, got 2"),
+    (program({"draw": "circle", "scale": -1}), "the schema"),
+    (program({"inside": {"draw": "circle"}}), "'of' is a required property"),
+    (program({"draw": "text", "text": "É"}), "the font has no glyph"),
 ])
 def test_invalid_programs_raise_readable_reply_errors(bad, words):
-    with pytest.raises(LLMReplyError, match="does not match the schema") as info:
-        validate_program(bad)
+    with pytest.raises(LLMReplyError) as info:
+        p = validate_program(bad)
+        image_strokes(p)
     assert words in str(info.value)
 
 
 def test_a_reply_with_chatter_and_a_code_fence_parses():
-    body = json.dumps(program({"type": "shape", "name": "heart", "center": [256, 256], "size": 300}))
-    assert parse_program(f"Sure! Here it is:\n```json\n{body}\n```\nEnjoy.")["strokes"][0]["name"] == "heart"
+    body = json.dumps(program({"draw": "heart"}))
+    assert parse_program(f"Sure! Here it is:\n```json\n{body}\n```\nEnjoy.").shape == Primitive("heart")
     with pytest.raises(LLMReplyError, match="no JSON object"):
         parse_program("I cannot draw.")
 
 
+@pytest.mark.parametrize("prompt, node", [
+    ("a circle", {"draw": "text", "text": "A"}),           # the example copied for anything
+    ("A dog", {"draw": "text", "text": "A"}),
+    ("an arrow", {"union": [{"draw": "line"}, {"draw": "text", "text": "A"}]}),
+    ("the letter R", {"draw": "text", "text": "B"}),
+    ("the word HI", {"draw": "text", "text": "HA"}),
+])
+def test_a_program_that_ignores_the_prompt_is_caught(prompt, node):
+    with pytest.raises(LLMReplyError, match="does not answer the prompt"):
+        check_answers_prompt(prompt, from_json(program(node)))
+
+
+@pytest.mark.parametrize("prompt, node", [
+    ("the letter R", {"draw": "text", "text": "R"}),
+    ("the word HI", {"row": [{"draw": "text", "text": "H"}, {"draw": "text", "text": "I"}]}),
+    ("a dog", {"union": [{"draw": "ellipse"}, {"draw": "circle", "at": [1, 0.5], "scale": 0.4}]}),
+    ("a sign that says STOP", {"draw": "text", "text": "STOP"}),
+    ("the number twelve", {"draw": "text", "text": "12"}),
+])
+def test_a_program_that_answers_the_prompt_passes(prompt, node):
+    check_answers_prompt(prompt, from_json(program(node)))
+
+
+def test_prompt_characters():
+    assert prompt_characters("a circle") == set()
+    assert prompt_characters("A house with the letter Q on it") == {"Q"}
+    assert prompt_characters("the word ros") == {"R", "O", "S"}
+
+
 def test_a_program_becomes_k_goals_at_the_spacing():
     cfg = SynthConfig(robots=20)
-    strokes = render_program(program({"type": "shape", "name": "letter H", "center": [150, 256], "size": 300},
-                                     {"type": "shape", "name": "letter I", "center": [360, 256], "size": 300}))
-    goals, _, _ = _goals_from_strokes("the word HI", strokes, cfg)
+    p = from_json(program({"row": [{"draw": "text", "text": "H"}, {"draw": "text", "text": "I"}]}))
+    goals = program_result("the word HI", p, cfg, "openai").goals
     assert goals.shape == (20, 2) and min_pairwise_distance(goals) >= cfg.min_spacing - 1e-9
     assert np.abs(goals).max() <= cfg.arena_limit
 
 
 def test_the_prompt_carries_the_examples_in_the_user_turn():
     system, user = build_messages("the letter E")
-    assert system["role"] == "system" and '"strokes"' in system["content"]
+    assert system["role"] == "system" and '"shape"' in system["content"]
     assert user["content"].endswith("Target shape: The letter E\nProgram:")
     assert user["content"].count("Target shape:") == len(EXAMPLES) + 1
     # The grammar's fixed text matches the JSON the examples are written in.
-    assert '{\\"target\\": \\"' in PROGRAM_GRAMMAR and '\\"strokes\\": [' in PROGRAM_GRAMMAR
+    assert '{\\"target\\": \\"' in PROGRAM_GRAMMAR and '\\"shape\\": ' in PROGRAM_GRAMMAR
+    assert isinstance(parse_shape_prompt("two circles").shape, Group)

@@ -9,8 +9,9 @@ import pytest
 from conftest import PYTHON
 from lgpf_pattern_synth import (ShapeDoesNotFit, SynthConfig, SynthesisError, UnknownShape,
                                 split_chain, synthesize, synthesize_chain)
-from lgpf_pattern_synth.builtin_shapes import (GEOMETRIC_SHAPES, builtin_shape_names,
-                                               parse_shape_prompt, shape_strokes)
+from lgpf_pattern_synth.builtin_shapes import GEOMETRIC_SHAPES, builtin_shape_names, shape_strokes
+from lgpf_pattern_synth.phrasing import parse_shape_prompt
+from lgpf_pattern_synth.shape_language import Group, Primitive, primitives, transformed
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 
 LETTERS_AND_DIGITS = [chr(c) for c in range(ord("A"), ord("Z") + 1)] + [str(d) for d in range(10)]
@@ -60,33 +61,111 @@ def test_letters_come_from_the_single_stroke_font():
     assert len(shape_strokes("R")) == 3
 
 
-@pytest.mark.parametrize("prompt, name, size", [
-    ("the letter R", "R", 1.0), ("a capital K", "K", 1.0), ("letter q", "Q", 1.0), ("Z", "Z", 1.0),
-    ("an uppercase M", "M", 1.0), ("a lowercase r", "r", 1.0), ("the digit 7", "7", 1.0),
-    ("the number seven", "7", 1.0), ("3", "3", 1.0), ("the word ROS", "word:ROS", 1.0),
-    ('the word "LGPF"', "word:LGPF", 1.0), ("write HI", "word:HI", 1.0), ("the number 42", "word:42", 1.0),
-    ("a five-pointed star", "star", 1.0), ("a six pointed star", "star:6", 1.0),
-    ("a star with 7 points", "star:7", 1.0), ("a big circle", "circle", 1.0),
-    ("a small circle", "circle", 0.6), ("a tiny heart", "heart", 0.4), ("an oval", "ellipse", 1.0),
-    ("a plus sign", "cross", 1.0), ("a teardrop", "drop", 1.0), ("an octagon", "polygon:8", 1.0),
-    ("a polygon with 9 sides", "polygon:9", 1.0), ("A Circle.", "circle", 1.0),
-    ("a square", "square", 1.0), ("a rectangle", "rectangle", 1.0), ("a spiral", "spiral", 1.0),
-    ("form the letter R", "R", 1.0), ("please make a heart shape", "heart", 1.0),
-    ("draw a big circle, please", "circle", 1.0), ("arrange into the shape of a star", "star", 1.0),
-    ("a square formation", "square", 1.0), ("robots, form the word ROS", "word:ROS", 1.0),
-    ("make the number 8", "8", 1.0), ("write LGPF", "word:LGPF", 1.0), ("spell ROS", "word:ROS", 1.0),
-    ("the word shape", "word:shape", 1.0),
+def text(t):
+    return Primitive("text", t)
+
+
+SQUARE = Primitive("rectangle", 1.0)
+
+
+@pytest.mark.parametrize("prompt, shape, size", [
+    ("the letter R", text("R"), 1.0), ("a capital K", text("K"), 1.0), ("letter q", text("Q"), 1.0),
+    ("Z", text("Z"), 1.0), ("an uppercase M", text("M"), 1.0), ("a lowercase r", text("r"), 1.0),
+    ("the digit 7", text("7"), 1.0), ("the number seven", text("7"), 1.0), ("3", text("3"), 1.0),
+    ("the word ROS", text("ROS"), 1.0), ('the word "LGPF"', text("LGPF"), 1.0), ("write HI", text("HI"), 1.0),
+    ("the number 42", text("42"), 1.0), ("a five-pointed star", Primitive("star", 5), 1.0),
+    ("a six pointed star", Primitive("star", 6), 1.0), ("a star with 7 points", Primitive("star", 7), 1.0),
+    ("a big circle", Primitive("circle"), 1.0), ("a small circle", Primitive("circle"), 0.6),
+    ("a tiny heart", Primitive("heart"), 0.4), ("an oval", Primitive("ellipse"), 1.0),
+    ("a plus sign", Primitive("cross"), 1.0), ("a teardrop", Primitive("drop"), 1.0),
+    ("an octagon", Primitive("polygon", 8), 1.0), ("a polygon with 9 sides", Primitive("polygon", 9), 1.0),
+    ("A Circle.", Primitive("circle"), 1.0), ("a square", SQUARE, 1.0),
+    ("a rectangle", Primitive("rectangle"), 1.0), ("a spiral", Primitive("spiral"), 1.0),
+    ("form the letter R", text("R"), 1.0), ("please make a heart shape", Primitive("heart"), 1.0),
+    ("draw a big circle, please", Primitive("circle"), 1.0),
+    ("arrange into the shape of a star", Primitive("star"), 1.0), ("a square formation", SQUARE, 1.0),
+    ("robots, form the word ROS", text("ROS"), 1.0), ("make the number 8", text("8"), 1.0),
+    ("write LGPF", text("LGPF"), 1.0), ("spell ROS", text("ROS"), 1.0), ("the word shape", text("shape"), 1.0),
+    # the issue's ten: composed from primitives, transforms and groups
+    ("a diamond", transformed(Primitive("polygon", 4), scale=(0.7, 1.0)), 1.0),
+    ("two circles", Group("row", (Primitive("circle"),), 2), 1.0),
+    ("a circle and a square", Group("row", (Primitive("circle"), SQUARE)), 1.0),
+    ("a square rotated 45 degrees", transformed(SQUARE, rotate=45.0), 1.0),
+    ("a crescent", Primitive("crescent"), 1.0), ("a zigzag", Primitive("zigzag"), 1.0), ("a wave", Primitive("wave"), 1.0),
+    ("an arrow pointing left", transformed(Primitive("arrow"), rotate=180.0), 1.0),
+    ("three triangles in a row", Group("row", (Primitive("polygon", 3),), 3), 1.0),
+    ("a circle inside a square", Group("inside", (Primitive("circle"), SQUARE)), 1.0),
+    ("a star around the letter A", Group("around", (Primitive("star"), text("A"))), 1.0),
+    ("a mirrored letter R", transformed(text("R"), mirror="left-right"), 1.0),
+    ("a triangle rotated 30 degrees clockwise", transformed(Primitive("polygon", 3), rotate=-30.0), 1.0),
+    ("a crescent moon", Primitive("crescent"), 1.0), ("a zig-zag line", Primitive("zigzag"), 1.0),
+    ("a row of four stars", Group("row", (Primitive("star"),), 4), 1.0),
+], ids=lambda v: v if isinstance(v, str) else None)
+def test_phrasings(prompt, shape, size):
+    program = parse_shape_prompt(prompt)
+    assert (program.shape, program.size) == (shape, size)
+
+
+def test_a_smiley_face_is_a_circle_two_eyes_and_a_mouth():
+    program = parse_shape_prompt("a smiley face")
+    assert primitives(program.shape) == ["circle", "dot", "dot", "arc"]
+    goals = synthesize("a smiley face", SynthConfig(robots=20))
+    radii = np.linalg.norm(goals, axis=1)
+    assert (radii > 2.0).sum() >= 12 and (radii < 1.5).sum() >= 4   # the face and what is inside it
+
+
+@pytest.mark.parametrize("prompt", [
+    "a diamond", "two circles", "a circle and a square", "a square rotated 45 degrees", "a smiley face",
+    "a crescent", "a zigzag", "a wave", "an arrow pointing left", "three triangles in a row"])
+def test_the_issues_ten_prompts_give_k_goals(prompt):
+    for k in (8, 20, 40):
+        cfg = SynthConfig(robots=k, half_width=_arena_for(k))
+        _check_goal_set(synthesize(prompt, cfg), cfg)
+
+
+def test_rotation_and_row_change_the_goals_as_said():
+    upright = synthesize("a square", SynthConfig(robots=12))
+    turned = synthesize("a square rotated 45 degrees", SynthConfig(robots=12))
+    # The upright square has corners at |x| = |y|; the turned one has them on the axes.
+    assert np.isclose(np.abs(upright[:, 0]), np.abs(upright[:, 1]), atol=1e-6).sum() >= 4
+    assert (np.isclose(turned, 0.0, atol=1e-6).any(axis=1)).sum() >= 4
+    row = synthesize("three triangles in a row", SynthConfig(robots=24))
+    assert np.ptp(row[:, 0]) > 3 * np.ptp(row[:, 1])
+    for prompt, side in (("an arrow pointing left", -1), ("an arrow", 1)):
+        goals = synthesize(prompt, SynthConfig(robots=12))
+        head = goals[np.abs(goals[:, 1]) > 0.3]     # the head's barbs, off the shaft
+        assert len(head) >= 2 and (np.sign(head[:, 0]) == side).all(), prompt
+
+
+@pytest.mark.parametrize("prompt, words", [
+    ("not a circle", "the negation 'not'"),
+    ("a circle without a square", "the negation 'without'"),
+    ("the word ÉCOLE", "'É'"),
+    ("draw a square root sign", "'root'"),
+    ("a red circle", "'red'"),
+    ("a circle and a dog", "no built-in shape matches"),
+    ("a heart star", "names several shapes"),
 ])
-def test_phrasings(prompt, name, size):
-    spec = parse_shape_prompt(prompt)
-    assert (spec.name, spec.size) == (name, size)
+def test_what_the_parser_cannot_honour_is_named(prompt, words):
+    with pytest.raises(UnknownShape) as info:
+        parse_shape_prompt(prompt)
+    assert words in str(info.value) and "LLM backend" in str(info.value)
 
 
 def test_orientation_words_rotate_the_shape():
-    assert parse_shape_prompt("a vertical line").rotation_deg == 90.0
+    assert parse_shape_prompt("a vertical line").shape == transformed(Primitive("line"), rotate=90.0)
     goals = synthesize("a vertical line", SynthConfig(robots=8))
     assert np.ptp(goals[:, 0]) < 1e-9 and np.ptp(goals[:, 1]) > 4.0
-    assert parse_shape_prompt("an upside-down triangle").rotation_deg == 180.0
+    assert parse_shape_prompt("an upside-down triangle").shape == transformed(Primitive("polygon", 3), rotate=180.0)
+
+
+def test_a_word_too_long_for_k_is_refused_with_the_k_and_arena_it_needs():
+    for prompt, k in (("the word HELLO", 40), ("the word ROBOT", 30)):
+        with pytest.raises(ShapeDoesNotFit, match=r"use at most \d+ robots.*half_width >= .*one robot thick") as info:
+            synthesize(prompt, SynthConfig(robots=k))
+        fits = info.value.largest_k
+        assert 0 < fits < k
+        _check_goal_set(synthesize(prompt, SynthConfig(robots=fits)), SynthConfig(robots=fits))
 
 
 def test_a_small_shape_is_smaller_than_a_big_one():
@@ -95,7 +174,7 @@ def test_a_small_shape_is_smaller_than_a_big_one():
     assert np.abs(small).max() == pytest.approx(0.6 * np.abs(big).max(), rel=1e-6)
 
 
-@pytest.mark.parametrize("prompt", ["a dog", "the Eiffel tower", "", "a circle inside a square",
+@pytest.mark.parametrize("prompt", ["a dog", "the Eiffel tower", "", "a circle inside a dog",
                                     "make a formation"])
 def test_unknown_shapes_suggest_the_llm_backend(prompt):
     with pytest.raises(UnknownShape) as info:

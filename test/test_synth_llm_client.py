@@ -16,7 +16,16 @@ from lgpf_pattern_synth import (LLMConnectionError, LLMReplyError, SynthConfig, 
                                 synthesize, synthesize_chain)
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 from lgpf_pattern_synth.llm_client import OpenAIChatClient, parse_retry_after
-from lgpf_pattern_synth.prompt_template import BOXES_GRAMMAR, BOXES_JSON_SCHEMA, build_messages, load_template
+from lgpf_pattern_synth.prompt_template import boxes_grammar, boxes_json_schema, build_messages, load_template
+
+BOXES_JSON_SCHEMA = boxes_json_schema(3)
+
+
+@pytest.fixture(autouse=True)
+def own_cache(tmp_path, monkeypatch):
+    """The structured-output support cache of each test in its own directory."""
+    monkeypatch.setenv("LGPF_CACHE_DIR", str(tmp_path / "cache"))
+    return tmp_path / "cache"
 
 CIRCLE = [[256 + round(180 * np.cos(a)), 256 + round(180 * np.sin(a))]
           for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)]
@@ -122,10 +131,12 @@ def test_structured_output_fields_are_sent(server):
     server.script = [(200, chat_body('{"boxes": [[1, 2], [3, 4], [5, 6]]}'), 0)]
     with client_for(server) as client:
         client.complete(MESSAGES, grammar="root ::= \"[\" \"]\"", json_schema=BOXES_JSON_SCHEMA)
-    request = server.requests[0][1]
-    assert request["grammar"].startswith("root ::=")
-    assert request["response_format"]["type"] == "json_schema"
-    assert request["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA
+        client.complete(MESSAGES, json_schema=BOXES_JSON_SCHEMA, max_tokens=77)
+    grammar, schema = server.requests[0][1], server.requests[1][1]
+    # One constraint per request: the grammar where the server takes it (this one does).
+    assert grammar["grammar"].startswith("root ::=") and "response_format" not in grammar
+    assert schema["response_format"]["type"] == "json_schema" and schema["max_tokens"] == 77
+    assert schema["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA
 
 
 def test_a_server_that_rejects_structured_output_gets_the_plain_request(server):
@@ -297,7 +308,9 @@ def test_synthesize_with_the_openai_backend(server):
     assert "512" in system["content"] and "20 by 20" in system["content"]
     assert user["content"].startswith("Target shape: a circle")
     # structured defaults to auto: the grammar first (llama.cpp servers take it).
-    assert request["grammar"] == BOXES_GRAMMAR and "response_format" not in request
+    # Exactly K = 20 pairs, and a reply bound that K pairs fit in.
+    assert request["grammar"] == boxes_grammar(20) and "response_format" not in request
+    assert "{19}" in request["grammar"] and request["max_tokens"] == 14 * 20 + 32
 
 
 def test_auto_falls_back_to_the_json_schema_where_the_grammar_is_rejected(server):
@@ -312,17 +325,17 @@ def test_auto_falls_back_to_the_json_schema_where_the_grammar_is_rejected(server
     chain = synthesize_chain("a circle, then a circle", cfg)
     assert [len(g) for g in chain] == [12, 12]
     sent = [("grammar" in r, "response_format" in r) for _, r in server.requests]
-    # The rejected grammar, its plain retry inside the client, then the JSON schema; the client
-    # remembers, so the second shape goes straight to the JSON schema.
-    assert sent[0] == (True, False) and sent[-2:] == [(False, True), (False, True)]
-    assert server.requests[-1][1]["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA
+    # The rejected grammar, then the JSON schema; the client remembers, so the second shape goes
+    # straight to the JSON schema.
+    assert sent == [(True, False), (False, True), (False, True)]
+    assert server.requests[-1][1]["response_format"]["json_schema"]["schema"] == boxes_json_schema(12)
 
 
 def test_json_schema_can_still_be_asked_for(server):
     server.script = [(200, chat_body(json.dumps({"boxes": CIRCLE})), 0)]
     synthesize("a circle", openai_cfg(server, robots=10, structured="json_schema"))
     request = server.requests[0][1]
-    assert request["response_format"]["json_schema"]["schema"] == BOXES_JSON_SCHEMA and "grammar" not in request
+    assert request["response_format"]["json_schema"]["schema"] == boxes_json_schema(10) and "grammar" not in request
 
 
 def test_a_bad_reply_is_asked_again_once_with_the_error(server):

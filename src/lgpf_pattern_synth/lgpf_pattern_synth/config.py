@@ -36,16 +36,19 @@ class SynthConfig:
     backoff: float = 1.0
     """Seconds before the first retry; doubles each time."""
     structured: str = "auto"
-    """Ask for structured output: 'auto' (the llama.cpp grammar where the server takes one; on
-    HTTP 400, e.g. OpenAI, the JSON schema; then plain), 'json_schema' (OpenAI response_format),
-    'grammar' (llama.cpp) or 'none'."""
+    """Ask for structured output: 'auto' (the llama.cpp grammar where the server takes one; where
+    it answers HTTP 400 or 422 to it, e.g. OpenAI, the JSON schema; then plain; what a server
+    refuses is remembered per base URL in a cache file, llm_client.support_cache_path), 'json_schema'
+    (OpenAI response_format), 'grammar' (llama.cpp) or 'none'."""
     llm_mode: str = "coordinates"
-    """What the LLM answers: 'coordinates' (box centres, the paper) or 'program' (a shape program
-    of strokes and built-in shapes, rendered by the built-in synthesizer; shape_program.py)."""
+    """What the LLM answers: 'coordinates' (box centres, the paper) or 'program' (a program of the
+    shape language, executed like a built-in shape; shape_program.py)."""
     max_tokens: Optional[int] = None
-    """Cap on the length of an LLM reply in tokens (None: the server's default)."""
+    """Cap on the length of an LLM reply in tokens (None: derived, enough for `boxes` pairs in
+    coordinate mode, prompt_template.boxes_token_bound, or shape_program.PROGRAM_MAX_TOKENS)."""
     boxes: Optional[int] = None
-    """Number of boxes to ask the LLM for; None leaves it to the LLM (the paper's optional part)."""
+    """Number of boxes to ask the LLM for (the grammar and schema allow exactly that many);
+    None: K (robots)."""
     template: Optional[str] = None
     """Path of a prompt template YAML; None uses the packaged data/prompt_template.yaml."""
     max_lanes: int = 3

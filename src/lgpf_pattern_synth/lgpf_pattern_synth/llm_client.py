@@ -2,6 +2,7 @@
 llama.cpp server) on httpx, with retries, backoff (or the server's Retry-After), an optional
 deadline over all attempts, a listener that sees every attempt, and optional structured output."""
 import email.utils
+import json
 import math
 import os
 import time
@@ -13,17 +14,62 @@ from .errors import LLMConnectionError, LLMReplyError
 RETRY_STATUS = {408, 409, 425, 429, 500, 502, 503, 504}
 
 
-def complete_structured(client, messages, grammar=None, json_schema=None):
-    """The reply constrained by the grammar where the server takes one (llama.cpp), else by the
-    JSON schema (OpenAI response_format), else plain: structured='auto'.
+STRUCTURED_FIELDS = ("grammar", "json_schema")
+REJECTED_STATUS = (400, 422)      # how servers refuse a request field they do not take
+SUPPORT_CACHE_MAX_AGE_S = 7 * 24 * 3600.0   # a remembered refusal is probed again after this
 
-    A server that rejects the grammar costs one extra request, once per client (it remembers)."""
-    unsupported = getattr(client, "unsupported", set())
-    if grammar is not None and "grammar" not in unsupported:
-        reply = client.complete(messages, grammar=grammar)
-        if "grammar" not in unsupported:
-            return reply
-    return client.complete(messages, json_schema=json_schema)
+
+def ask(client, messages, structured, grammar=None, json_schema=None, max_tokens=None):
+    """client.complete with the structured output `structured` asks for: 'auto' (the grammar,
+    else the JSON schema, else plain, whichever the server takes: the client probes once and
+    remembers), 'grammar', 'json_schema' or 'none'."""
+    extra = {"auto": {"grammar": grammar, "json_schema": json_schema}, "grammar": {"grammar": grammar},
+             "json_schema": {"json_schema": json_schema}}.get(structured, {})
+    return client.complete(messages, max_tokens=max_tokens, **extra)
+
+
+def support_cache_path():
+    """The file that remembers which servers refuse which structured-output field, across
+    processes: $LGPF_CACHE_DIR, else $XDG_CACHE_HOME/lgpf, else ~/.cache/lgpf, /structured_output.json."""
+    if os.environ.get("LGPF_CACHE_DIR"):
+        base = os.environ["LGPF_CACHE_DIR"]
+    else:
+        base = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "lgpf")
+    return os.path.join(base, "structured_output.json")
+
+
+def _read_support(path):
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def load_unsupported(path, base_url):
+    """The structured-output fields the cache says base_url refuses (none when unknown or old)."""
+    entry = _read_support(path).get(base_url) if path else None
+    if not isinstance(entry, dict) or time.time() - float(entry.get("at", 0)) > SUPPORT_CACHE_MAX_AGE_S:
+        return set()
+    return {f for f in entry.get("unsupported", []) if f in STRUCTURED_FIELDS}
+
+
+def save_unsupported(path, base_url, unsupported):
+    """Records base_url's refused fields (atomically: other processes may read at the same time);
+    a cache that cannot be written only costs a probe in the next process."""
+    if not path:
+        return
+    data = _read_support(path)
+    data[base_url] = {"unsupported": sorted(unsupported), "at": time.time()}
+    try:
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w") as f:
+            json.dump(data, f)
+        os.replace(tmp, path)
+    except OSError:
+        pass
 
 
 class OpenAIChatClient:
@@ -47,7 +93,8 @@ class OpenAIChatClient:
     """
 
     def __init__(self, base_url, model, api_key_env="OPENAI_API_KEY", temperature=0.2, timeout=60.0,
-                 retries=2, backoff=1.0, max_tokens=None, transport=None, deadline=None, listener=None):
+                 retries=2, backoff=1.0, max_tokens=None, transport=None, deadline=None, listener=None,
+                 support_cache=None):
         if not base_url:
             raise LLMConnectionError("no LLM server configured: set base_url (e.g. http://127.0.0.1:8080/v1)")
         self.base_url = base_url.rstrip("/")
@@ -60,9 +107,11 @@ class OpenAIChatClient:
         self.max_tokens = max_tokens
         self.deadline = deadline
         self.listener = listener
-        # Remembered once a server has said it does not understand a structured-output field,
-        # so later calls go straight to the plain request.
-        self.unsupported = set()
+        # The structured-output fields this server refuses (HTTP 400 or 422 to them, then an
+        # answer without): skipped from then on, and kept in the support_cache file (a path; None:
+        # this client only) so the next process does not probe again.
+        self.support_cache = support_cache
+        self.unsupported = load_unsupported(support_cache, self.base_url)
         self._http = httpx.Client(timeout=httpx.Timeout(timeout), transport=transport)
 
     @property
@@ -85,31 +134,35 @@ class OpenAIChatClient:
             headers["Authorization"] = f"Bearer {key}"
         return headers
 
-    def _body(self, messages, grammar, json_schema):
+    def _body(self, messages, field, value, max_tokens):
         body = {"model": self.model, "messages": list(messages), "temperature": self.temperature}
-        if self.max_tokens:
-            body["max_tokens"] = self.max_tokens
-        if grammar is not None and "grammar" not in self.unsupported:
-            body["grammar"] = grammar          # llama.cpp server's GBNF constraint
-        if json_schema is not None and "json_schema" not in self.unsupported:
-            body["response_format"] = {"type": "json_schema",
-                                       "json_schema": {"name": "reply", "schema": json_schema}}
+        if max_tokens or self.max_tokens:
+            body["max_tokens"] = int(max_tokens or self.max_tokens)
+        if field == "grammar":
+            body["grammar"] = value            # llama.cpp server's GBNF constraint
+        elif field == "json_schema":
+            body["response_format"] = {"type": "json_schema", "json_schema": {"name": "reply", "schema": value}}
         return body
 
-    def complete(self, messages, grammar=None, json_schema=None):
-        """The assistant's reply text. Raises LLMConnectionError or LLMReplyError."""
-        body = self._body(messages, grammar, json_schema)
-        response = self._post_with_retries(body)
-        if response.status_code == 400 and ("grammar" in body or "response_format" in body):
-            # Many servers reject fields they do not know with a 400: fall back to plain text.
-            if "grammar" in body:
-                self.unsupported.add("grammar")
-            if "response_format" in body:
-                self.unsupported.add("json_schema")
-            body = self._body(messages, None, None)
-            response = self._post_with_retries(body)
+    def complete(self, messages, grammar=None, json_schema=None, max_tokens=None):
+        """The assistant's reply text, constrained by the grammar, else (where the server refuses
+        it) the JSON schema, else plain. max_tokens bounds this reply (default: the client's).
+        Raises LLMConnectionError or LLMReplyError."""
+        tries = [(f, v) for f, v in (("grammar", grammar), ("json_schema", json_schema))
+                 if v is not None and f not in self.unsupported] + [(None, None)]
+        refused = []
+        for field, value in tries:
+            response = self._post_with_retries(self._body(messages, field, value, max_tokens))
+            if field is None or response.status_code not in REJECTED_STATUS:
+                break
+            refused.append(field)
         if response.status_code >= 400:
             raise LLMConnectionError(self._status_message(response))
+        if refused:
+            # Refused, and then answered without it: the field was the problem. Remembered
+            # only now, so a request that is bad for another reason teaches nothing wrong.
+            self.unsupported |= set(refused)
+            save_unsupported(self.support_cache, self.base_url, self.unsupported)
         return self._content(response)
 
     def _notify(self, event, **details):

@@ -12,21 +12,33 @@ DEFAULT_TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "dat
 REQUIRED_KEYS = ("task_definition", "content_rules", "unwanted_behaviours", "few_shot_intro",
                  "example_format", "completion", "completion_with_boxes", "retry", "examples")
 
-# Structured output: an object with one list of [x, y] pairs (OpenAI's json_schema needs an
-# object at the top), and a llama.cpp GBNF grammar for a bare list of integer pairs.
-BOXES_JSON_SCHEMA = {
-    "type": "object",
-    "properties": {"boxes": {"type": "array", "minItems": 3,
-                             "items": {"type": "array", "minItems": 2, "maxItems": 2,
-                                       "items": {"type": "number"}}}},
-    "required": ["boxes"],
-    "additionalProperties": False,
-}
-BOXES_GRAMMAR = r'''root ::= "[" ws pair (ws "," ws pair)* ws "]"
-pair ::= "[" ws int ws "," ws int ws "]"
-int ::= [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]
-ws ::= [ \t\n]?
-'''
+# Structured output for exactly k boxes: an object with one list of [x, y] pairs (OpenAI's
+# json_schema needs an object at the top), and a llama.cpp GBNF grammar for a bare list of
+# integer pairs inside the image. Without the count the grammar allowed an unbounded list, and a
+# small model wrote pairs until the timeout.
+TOKENS_PER_BOX = 14      # "[123, 456], " is 11-12 tokens where digits are single tokens (Gemma)
+TOKENS_OVERHEAD = 32
+
+
+def boxes_json_schema(k):
+    return {"type": "object",
+            "properties": {"boxes": {"type": "array", "minItems": int(k), "maxItems": int(k),
+                                     "items": {"type": "array", "minItems": 2, "maxItems": 2,
+                                               "items": {"type": "number", "minimum": 0, "maximum": 512}}}},
+            "required": ["boxes"], "additionalProperties": False}
+
+
+def boxes_grammar(k):
+    more = f' (ws "," ws pair){{{int(k) - 1}}}' if int(k) > 1 else ""
+    return (f'root ::= "[" ws pair{more} ws "]"\n'
+            'pair ::= "[" ws int ws "," ws int ws "]"\n'
+            'int ::= [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]\n'
+            'ws ::= [ \\t\\n]?\n')
+
+
+def boxes_token_bound(k):
+    """Tokens enough for k pairs in either structured form (the reply bound of coordinate mode)."""
+    return TOKENS_PER_BOX * int(k) + TOKENS_OVERHEAD
 
 
 @functools.lru_cache(maxsize=8)

@@ -1,132 +1,68 @@
 """The LLM's second output mode (beyond the paper): instead of drawing box coordinates, the model
-describes the shape as a small program of strokes and built-in primitives,
+writes the shape as a program of the shape language (shape_language.py), the same one the
+built-in phrasing parser produces,
 
-    {"target": "The letter R", "strokes": [{"type": "shape", "name": "letter R", "center": [256, 256], "size": 400}]}
+    {"target": "Two circles", "shape": {"row": [{"draw": "circle"}], "count": 2}}
 
-which is validated against PROGRAM_SCHEMA (jsonschema), rendered here to polylines in image
-coordinates (512x512, y down) with the built-in synthesizer's shapes, and resampled to K goals
-like any built-in shape. A weak model that cannot draw an "R" box by box can still name it.
-
-Stroke types: shape (a built-in shape by name: "letter R", "digit 7", "heart", ...), circle,
-ellipse, polygon, arc and polyline. Angles are degrees counter-clockwise as seen on the image (0 = right).
+validated against its JSON schema (and constrained by its llama.cpp grammar where the server takes
+one), executed by the same code as a built-in shape and resampled to K goals like one. A weak
+model that cannot draw an "R" box by box can still name it. A program that ignores the prompt
+where that can be seen (it writes a letter the prompt does not contain) is an error, not a drawing.
 """
 import json
-import math
+import re
 
 import numpy as np
 
-from .builtin_shapes import GEOMETRIC_SHAPES, shape_strokes
-from .errors import LLMReplyError, UnknownShape
+from .builtin_shapes import missing_glyphs
+from .errors import LLMReplyError, SynthesisError
+from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, from_json, image_strokes,
+                             texts)
 
-IMAGE_SIZE = 512
-MAX_STROKES = 8
-MAX_POLYLINE_POINTS = 16
-CURVE_SEGMENTS = 72      # polygon segments of a full circle or ellipse
-COORD = {"type": "number", "minimum": -256, "maximum": 768}
-LENGTH = {"type": "number", "exclusiveMinimum": 0, "maximum": 1024}
-POINT = {"type": "array", "items": COORD, "minItems": 2, "maxItems": 2}
-# A ready-made shape: a geometric one by name, or "letter X" / "digit N". Letters are shapes too,
-# so a small model only has to copy words from the request ("the letter E" -> "letter E").
-SHAPE_NAME_PATTERN = "^(" + "|".join(GEOMETRIC_SHAPES) + "|letter [A-Za-z]|digit [0-9])$"
-
-
-def _stroke(kind, properties, required):
-    return {"type": "object",
-            "properties": {"type": {"const": kind}, **properties},
-            "required": ["type"] + required,
-            "additionalProperties": False}
-
-
-STROKE_SCHEMAS = [
-    _stroke("shape", {"name": {"type": "string", "pattern": SHAPE_NAME_PATTERN}, "center": POINT,
-                      "size": LENGTH, "rotation": {"type": "number"}}, ["name"]),
-    _stroke("circle", {"center": POINT, "radius": LENGTH}, ["center", "radius"]),
-    _stroke("ellipse", {"center": POINT, "rx": LENGTH, "ry": LENGTH, "rotation": {"type": "number"}},
-            ["center", "rx", "ry"]),
-    _stroke("polygon", {"center": POINT, "radius": LENGTH,
-                        "sides": {"type": "integer", "minimum": 3, "maximum": 24},
-                        "rotation": {"type": "number"}}, ["center", "radius", "sides"]),
-    _stroke("arc", {"center": POINT, "radius": LENGTH, "start": {"type": "number"},
-                    "end": {"type": "number"}}, ["center", "radius", "start", "end"]),
-    _stroke("polyline", {"points": {"type": "array", "items": POINT, "minItems": 2,
-                                    "maxItems": MAX_POLYLINE_POINTS},
-                         "closed": {"type": "boolean"}}, ["points"]),
-]
-PROGRAM_SCHEMA = {
-    "type": "object",
-    "properties": {"target": {"type": "string", "maxLength": 80},
-                   "strokes": {"type": "array", "minItems": 1, "maxItems": MAX_STROKES,
-                               "items": {"anyOf": STROKE_SCHEMAS}}},
-    "required": ["strokes"],
-    "additionalProperties": False,
-}
-
-# The same language as a llama.cpp GBNF grammar, compact (no free whitespace: small models pad
-# JSON-schema output with it) and with integer coordinates inside the image.
-_NAMES = " | ".join(f'"{n}"' for n in GEOMETRIC_SHAPES)
-PROGRAM_GRAMMAR = rf'''root ::= "{{\"target\": \"" [^"\\\n]{{1,60}} "\", \"strokes\": [" stroke (", " stroke){{0,{MAX_STROKES - 1}}} "]}}"
-stroke ::= shape | circle | ellipse | polygon | arc | polyline
-shape ::= "{{\"type\": \"shape\", \"name\": \"" name "\", \"center\": " point ", \"size\": " len "}}"
-name ::= {_NAMES} | "letter " [A-Z] | "digit " [0-9]
-circle ::= "{{\"type\": \"circle\", \"center\": " point ", \"radius\": " len "}}"
-ellipse ::= "{{\"type\": \"ellipse\", \"center\": " point ", \"rx\": " len ", \"ry\": " len "}}"
-polygon ::= "{{\"type\": \"polygon\", \"center\": " point ", \"radius\": " len ", \"sides\": " sides "}}"
-arc ::= "{{\"type\": \"arc\", \"center\": " point ", \"radius\": " len ", \"start\": " angle ", \"end\": " angle "}}"
-polyline ::= "{{\"type\": \"polyline\", \"points\": [" point (", " point){{1,{MAX_POLYLINE_POINTS - 1}}} "], \"closed\": " ("true" | "false") "}}"
-point ::= "[" coord ", " coord "]"
-coord ::= [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]
-len ::= [1-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]
-sides ::= [3-9] | "1" [0-2]
-angle ::= "-"? ([0-9] | [1-9] [0-9] | [1-3] [0-9] [0-9])
-'''
+# A program is a few hundred characters: this bounds the reply even where no grammar does.
+PROGRAM_MAX_TOKENS = 400
 
 SYSTEM_PROMPT = """You describe shapes for a drawing program. I give you a target shape; you answer \
-with a JSON program that draws its outline (or its strokes, for letters and words) on an image of \
-512 by 512 pixels, origin at the top-left, x to the right, y downwards.
+with a JSON program {"target": "...", "shape": NODE} that draws it. A NODE is one of:
+{"draw": KIND}  a primitive; KIND is one of """ + ", ".join(KINDS) + """; \
+"polygon" takes "sides", "star", "zigzag" and "wave" take "points", "ellipse" and "rectangle" take "aspect" \
+(height / width, 0.1 to 1), "arc" takes "start" and "end" (degrees, counter-clockwise, 0 = right), \
+"text" takes "text" (a letter, digit or word, e.g. "R")
+{"row": [NODE, ...]}  parts side by side; add "count": n for a row of n copies
+{"inside": NODE, "of": NODE}  the first inside the second
+{"around": NODE, "of": NODE}  the first around the second
+{"union": [NODE, ...]}  parts drawn over each other, placed with "at"
+Any NODE may add "rotate": degrees counter-clockwise, "scale": factor, "at": [x, y] (the frame runs \
+from -1 to 1, y up), "mirror": "left-right" or "up-down".
 
-The program is {"target": "...", "strokes": [...]} with one to eight strokes. Each stroke is one of:
-{"type": "shape", "name": "heart", "center": [x, y], "size": s}  a ready-made shape s pixels \
-large: "letter A" to "letter Z", "digit 0" to "digit 9", or one of """ + ", ".join(GEOMETRIC_SHAPES) + """
-{"type": "circle", "center": [x, y], "radius": r}
-{"type": "ellipse", "center": [x, y], "rx": a, "ry": b}
-{"type": "polygon", "center": [x, y], "radius": r, "sides": n}  a regular polygon, a corner at the top
-{"type": "arc", "center": [x, y], "radius": r, "start": a1, "end": a2}  angles in degrees, \
-counter-clockwise, 0 = right
-{"type": "polyline", "points": [[x1, y1], [x2, y2], ...], "closed": false}
-
-Start with "target": the target shape in your own words. Use a ready-made shape whenever one fits; combine strokes only for other things. Make \
-the drawing large and centred. Reply with the JSON program only, no explanation."""
-
-def _shape(name, center=(256, 256), size=400):
-    return {"type": "shape", "name": name, "center": list(center), "size": size}
-
+Start with "target": the target shape in your own words. Use "text" only for letters, digits or \
+words that the target names. Reply with the JSON program only, no explanation."""
 
 # Few-shot examples; none of them is a shape of the paper's Table II (ellipse, E, K, R, Z).
 EXAMPLES = [
-    ("A circle", [{"type": "circle", "center": [256, 256], "radius": 200}]),
-    ("A house", [{"type": "polyline", "points": [[106, 456], [106, 236], [406, 236], [406, 456]],
-                  "closed": True},
-                 {"type": "polyline", "points": [[86, 236], [256, 76], [426, 236]], "closed": False}]),
-    ("The letter T", [_shape("letter T")]),
-    ("A heart", [_shape("heart")]),
-    ("The letter H", [_shape("letter H")]),
-    ("A triangle", [{"type": "polygon", "center": [256, 276], "radius": 220, "sides": 3}]),
-    ("The word HI", [_shape("letter H", (156, 256), 300), _shape("letter I", (356, 256), 300)]),
-    ("A smiling face", [{"type": "circle", "center": [256, 256], "radius": 200},
-                        {"type": "circle", "center": [186, 196], "radius": 25},
-                        {"type": "circle", "center": [326, 196], "radius": 25},
-                        {"type": "arc", "center": [256, 276], "radius": 110, "start": 200, "end": 340}]),
-    ("The letter A", [_shape("letter A")]),
-    ("A star", [_shape("star")]),
-    ("The letter O", [_shape("letter O")]),
+    ("A circle", {"draw": "circle"}),
+    ("The letter T", {"draw": "text", "text": "T"}),
+    ("A heart", {"draw": "heart"}),
+    ("A triangle", {"draw": "polygon", "sides": 3}),
+    ("The word HI", {"draw": "text", "text": "HI"}),
+    ("Two squares", {"row": [{"draw": "rectangle", "aspect": 1}], "count": 2}),
+    ("A star inside a circle", {"inside": {"draw": "star", "points": 5}, "of": {"draw": "circle"}}),
+    ("A house", {"union": [{"draw": "rectangle", "aspect": 0.7, "at": [0, -0.3]},
+                           {"draw": "polygon", "sides": 3, "scale": 0.8, "at": [0, 0.6]}]}),
+    ("A smiling face", {"union": [{"draw": "circle"}, {"draw": "dot", "at": [-0.4, 0.3]},
+                                  {"draw": "dot", "at": [0.4, 0.3]},
+                                  {"draw": "arc", "start": 200, "end": 340, "scale": 0.6}]}),
+    ("An arrow pointing up", {"draw": "arrow", "rotate": 90}),
+    ("The letter A", {"draw": "text", "text": "A"}),
+    ("A diamond", {"draw": "polygon", "sides": 4, "scale": [0.7, 1]}),
 ]
 
 
 def build_messages(shape):
     """Chat messages asking for the program of `shape`. The examples go into the first user turn,
     so servers whose chat template has no system role (Gemma's) still see everything."""
-    shots = "\n\n".join(f"Target shape: {name}\nProgram: {json.dumps({'target': name, 'strokes': strokes})}"
-                          for name, strokes in EXAMPLES)
+    shots = "\n\n".join(f"Target shape: {name}\nProgram: {json.dumps({'target': name, 'shape': node})}"
+                          for name, node in EXAMPLES)
     shape = shape.strip()
     shape = shape[:1].upper() + shape[1:]   # as the examples write it
     return [{"role": "system", "content": SYSTEM_PROMPT},
@@ -196,8 +132,46 @@ def validate_program(program):
     return program
 
 
+def validate_program(program):
+    """Raises LLMReplyError naming the first problems when the program does not match the schema
+    or the language (a parameter its primitive does not take); returns the Program."""
+    validator = _validator()
+    errors = sorted(validator.iter_errors(program), key=lambda e: list(e.absolute_path))
+    if errors:
+        details = [_explain(e) for e in errors[:3]]
+        raise LLMReplyError("the shape program does not match the schema: " + "; ".join(details))
+    try:
+        parsed = from_json(program)
+    except ValueError as exc:
+        raise LLMReplyError(f"the shape program does not match the schema: {exc}") from None
+    for text in texts(parsed.shape):
+        missing = missing_glyphs(text)
+        if missing:
+            raise LLMReplyError(f"the shape program writes {text!r}: the font has no glyph for "
+                                f"{' '.join(repr(c) for c in missing)}")
+    return parsed
+
+
+def _explain(error):
+    where = "/".join(str(p) for p in error.absolute_path) or "the program"
+    if error.validator == "anyOf" and isinstance(error.instance, dict):
+        # anyOf errors are vague: name the closest kind of node and what it lacks.
+        if "draw" in error.instance and error.instance["draw"] not in KINDS:
+            return f"{where}: unknown primitive {error.instance['draw']!r} (one of {', '.join(KINDS)})"
+        best = min((list(sub.iter_errors(error.instance)) if hasattr(sub, "iter_errors") else []
+                    for sub in _node_validators()), key=len)
+        if best:
+            return f"{where}: {best[0].message}"
+    return f"{where}: {error.message}"
+
+
+def _node_validators():
+    return [_validator({**choice, "$defs": PROGRAM_SCHEMA["$defs"]})
+            for choice in PROGRAM_SCHEMA["$defs"]["node"]["anyOf"]]
+
+
 def parse_program(reply):
-    """The reply text -> a validated program dict. Raises LLMReplyError."""
+    """The reply text -> a validated Program. Raises LLMReplyError."""
     if not isinstance(reply, str):
         raise LLMReplyError(f"the reply is not text but {type(reply).__name__}")
     program = _first_json_object(reply)
@@ -206,110 +180,75 @@ def parse_program(reply):
     return validate_program(program)
 
 
-# ---------------------------------------------------------------- rendering
+# ---------------------------------------------------------------- does it answer the prompt?
 
-def _fit(strokes, center, size, rotation_deg=0.0):
-    """Built-in strokes moved so their bounding box is centred on `center` with its larger side
-    `size` pixels, turned by rotation_deg (counter-clockwise as seen)."""
-    pts = np.concatenate(strokes)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    mid, extent = (lo + hi) / 2.0, float((hi - lo).max())
-    scale = size / extent if extent > 0 else 1.0
-    a = math.radians(rotation_deg)
-    # Image y points down: a counter-clockwise turn on screen is clockwise in (x, y).
-    rot = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-    c = np.asarray(center, dtype=float)
-    return [((s - mid) * scale) @ rot.T + c for s in strokes]
+_NAMED_TEXT = re.compile(r"\b(?:letter|capital|uppercase|lowercase|digit|number|numeral|word|text|write|spell)\s+"
+                         r"[\"'“‘]?([A-Za-z0-9]+)", re.I)
+_QUOTED = re.compile(r"[\"“‘']([^\"”’']+)[\"”’']")
+_CAPITALS = re.compile(r"\b[A-Z0-9]+\b")
 
 
-def _ellipse(center, rx, ry, rotation_deg=0.0, start=0.0, end=360.0, closed=True):
-    sweep = end - start
-    n = max(4, int(math.ceil(CURVE_SEGMENTS * abs(sweep) / 360.0)))
-    t = np.radians(start + sweep * np.arange(n + 1) / n)
-    pts = np.column_stack((rx * np.cos(t), -ry * np.sin(t)))
-    a = math.radians(rotation_deg)
-    rot = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-    pts = pts @ rot.T + np.asarray(center, dtype=float)
-    if closed:
-        pts[-1] = pts[0]
-    return pts
+def prompt_characters(prompt):
+    """The characters (upper case) a text in a program for `prompt` may write: those the
+    built-in parser reads from it, else the letters, digits and words it names ('the letter Q',
+    'the word HI', quoted text, capitals; a leading article 'A' is no letter)."""
+    from .phrasing import parse_shape_prompt
+    try:
+        return set("".join(texts(parse_shape_prompt(prompt).shape)).upper()) - {" "}
+    except SynthesisError:
+        pass
+    found = [m.group(1) for m in _NAMED_TEXT.finditer(prompt)] + _QUOTED.findall(prompt)
+    body = re.sub(r"^\s*(?:A|An|The|I)\b(?=\s+[a-z])", "", prompt.strip())
+    found += _CAPITALS.findall(body)
+    from .phrasing import NUMBER_WORDS
+    found += [str(NUMBER_WORDS[w.lower()]) for w in re.findall(r"[A-Za-z]+", prompt) if w.lower() in NUMBER_WORDS]
+    return set("".join(found).upper())
 
 
-def render_stroke(stroke):
-    """One validated stroke -> list of polylines (image coordinates)."""
-    kind = stroke["type"]
-    center = stroke.get("center", [IMAGE_SIZE / 2, IMAGE_SIZE / 2])
-    if kind == "shape":
-        name = stroke["name"]
-        if name.startswith(("letter ", "digit ")):
-            name = name.split(" ", 1)[1].upper()
-        return _fit(shape_strokes(name), center, stroke.get("size", 400.0), stroke.get("rotation", 0.0))
-    if kind == "circle":
-        return [_ellipse(center, stroke["radius"], stroke["radius"])]
-    if kind == "ellipse":
-        return [_ellipse(center, stroke["rx"], stroke["ry"], stroke.get("rotation", 0.0))]
-    if kind == "polygon":
-        n = int(stroke["sides"])
-        angles = 90.0 + stroke.get("rotation", 0.0) + 360.0 * np.arange(n + 1) / n
-        r = stroke["radius"]
-        t = np.radians(angles)
-        return [np.column_stack((center[0] + r * np.cos(t), center[1] - r * np.sin(t)))]
-    if kind == "arc":
-        start, end = float(stroke["start"]), float(stroke["end"])
-        if end <= start:
-            end += 360.0
-        return [_ellipse(center, stroke["radius"], stroke["radius"], start=start, end=end, closed=False)]
-    if kind == "polyline":
-        pts = np.asarray(stroke["points"], dtype=float)
-        if stroke.get("closed"):
-            pts = np.vstack([pts, pts[:1]])
-        return [pts]
-    raise LLMReplyError(f"unknown stroke type {kind!r}")
+def check_answers_prompt(prompt, program):
+    """Raises LLMReplyError when the program writes a character the prompt does not name (the
+    model copied an example, e.g. 'letter A' for 'a dog')."""
+    allowed = prompt_characters(prompt)
+    for text in texts(program.shape):
+        extra = sorted(set(text.upper()) - allowed - {" "})
+        if extra:
+            raise LLMReplyError(f"the shape program writes {text!r}, but {prompt!r} names no "
+                                f"{' '.join(extra)}: it does not answer the prompt")
+    return program
 
 
-def render_program(program):
-    """A validated program -> polylines in image coordinates (512x512, y down)."""
-    strokes = []
-    for stroke in program["strokes"]:
-        try:
-            strokes.extend(render_stroke(stroke))
-        except UnknownShape as exc:
-            raise LLMReplyError(f"the shape program names an unknown shape: {exc}") from None
-    pts = np.concatenate(strokes)
-    if not float(np.ptp(pts, axis=0).max()) > 0:
-        raise LLMReplyError("the shape program draws a single point")
-    return strokes
+# ---------------------------------------------------------------- the request
 
+def request_program(shape, client, structured="auto", max_tokens=None):
+    """Asks the LLM for the program of `shape`; one re-ask after a bad or off-prompt reply.
 
-def request_strokes(shape, client, structured="auto"):
-    """Asks the LLM for the program of `shape` and renders it; one re-ask after a bad reply.
-
-    client: anything with complete(messages, grammar=None, json_schema=None) -> str.
+    client: anything with complete(messages, grammar=None, json_schema=None, max_tokens=None) -> str.
     structured: 'auto' (grammar where the server takes one, else the JSON schema), 'grammar',
-    'json_schema' or 'none'. Returns (strokes in image coordinates, the program)."""
-    from .llm_client import complete_structured
-    extra = {"grammar": {"grammar": PROGRAM_GRAMMAR},
-             "json_schema": {"json_schema": PROGRAM_SCHEMA}}.get(structured, {})
+    'json_schema' or 'none'. max_tokens: the reply bound (default PROGRAM_MAX_TOKENS)."""
+    from .llm_client import ask
+    bound = max_tokens or PROGRAM_MAX_TOKENS
 
-    def ask(msgs):
-        if structured == "auto":
-            return complete_structured(client, msgs, grammar=PROGRAM_GRAMMAR, json_schema=PROGRAM_SCHEMA)
-        return client.complete(msgs, **extra)
+    def answer(msgs):
+        reply = ask(client, msgs, structured, grammar=PROGRAM_GRAMMAR, json_schema=PROGRAM_SCHEMA,
+                    max_tokens=bound)
+        program = check_answers_prompt(shape, parse_program(reply))
+        try:   # a program that draws nothing usable fails here, inside the re-ask
+            strokes = image_strokes(program)
+        except SynthesisError as exc:
+            raise LLMReplyError(f"the shape program cannot be drawn: {exc}") from None
+        if sum(len(s) for s in strokes) < 2 or not np.ptp(np.concatenate(strokes), axis=0).max() > 0:
+            raise LLMReplyError("the shape program draws a single point")
+        return program
 
     messages = build_messages(shape)
-    reply = ask(messages)
     try:
-        program = parse_program(reply)
-        return render_program(program), program
+        return answer(messages)
     except LLMReplyError as first:
-        retry = messages + [{"role": "assistant", "content": reply},
-                            {"role": "user", "content": f"That program cannot be used: {first}. Answer "
+        retry = messages + [{"role": "user", "content": f"That program cannot be used: {first}. Answer "
                              f"again for the target shape \"{shape}\" with only a JSON program "
-                             f"{{\"strokes\": [...]}} as described."}]
-        second = ask(retry)
+                             f"{{\"target\": ..., \"shape\": ...}} as described."}]
         try:
-            program = parse_program(second)
-            return render_program(program), program
+            return answer(retry)
         except LLMReplyError as again:
             raise LLMReplyError(f"the LLM gave no usable shape program for {shape!r} in two tries "
                                 f"(first: {first}; then: {again}) — try a stronger model, the "

@@ -51,9 +51,10 @@ def expand_shapes(shapes):
 
 def reference_strokes(prompt):
     """The built-in outline of the prompt's shape, or None when there is none."""
-    from .builtin_shapes import parse_shape_prompt, strokes_for
+    from .phrasing import parse_shape_prompt
+    from .shape_language import image_strokes
     try:
-        return strokes_for(parse_shape_prompt(prompt))
+        return image_strokes(parse_shape_prompt(prompt))
     except UnknownShape:
         return None
 

@@ -1,16 +1,15 @@
 """Text -> goal sets: one shape, or a chain of shapes ("a circle, then the letter E")."""
-import math
 import re
 from dataclasses import dataclass
 from typing import List, Optional
 
 import numpy as np
 
-from .builtin_shapes import parse_shape_prompt, strokes_for
 from .config import SynthConfig
 from .errors import ShapeDoesNotFit, SynthesisError
-from .geometry import (_densify, _greedy_walk, image_to_world, order_into_strokes, resample_to_k,
-                       shape_anchors)
+from .geometry import image_to_world, order_into_strokes, points_along, resample_to_k
+from .phrasing import parse_shape_prompt
+from .shape_language import image_strokes, texts
 
 BOX_SPACING_PX = 24.0   # picture of a built-in shape: 20x20 boxes with a small gap
 
@@ -57,20 +56,27 @@ def split_chain(prompt):
     return parts
 
 
-def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
+WORD_LANES = 1   # a word drawn in bold lanes is a blur of robots nobody reads: refuse instead
+
+
+def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False):
+    """Goals [K, 2] on the strokes (image coordinates); word=True (two or more characters) keeps
+    them one lane thick, so a word that needs more stroke fails naming the K or arena that fit."""
     strokes_world = image_to_world(strokes_image, cfg.half_width, cfg.margin, size=size)
     nominal_half = (cfg.half_width - cfg.margin) * size
     max_scale = max(1.0, cfg.arena_limit / nominal_half)
     try:
         goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale,
-                              max_lanes=cfg.max_lanes, limit=cfg.arena_limit)
+                              max_lanes=min(cfg.max_lanes, WORD_LANES) if word else cfg.max_lanes,
+                              limit=cfg.arena_limit)
     except ShapeDoesNotFit as exc:
         largest = max(exc.largest_k or 0, 1)
         # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
         needed = cfg.radius + (cfg.arena_limit) * cfg.robots / largest * 1.05
+        why = " (a word is drawn one robot thick to stay readable)" if word else ""
         raise ShapeDoesNotFit(
             f"{shorten(prompt)!r} for {cfg.robots} robots: {exc} (half_width >= {needed:.1f} for "
-            f"{cfg.robots} robots at spacing {cfg.min_spacing:.2f})", largest_k=exc.largest_k) from None
+            f"{cfg.robots} robots at spacing {cfg.min_spacing:.2f}){why}", largest_k=exc.largest_k) from None
     half_extent = float(np.abs(goals).max()) if len(goals) else 0.0
     scale = max(1.0, half_extent / nominal_half) if nominal_half > 0 else 1.0
     return goals, strokes_world, scale
@@ -79,17 +85,16 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0):
 def _boxes_along(strokes_image):
     """The shape as the paper draws it: as many 20x20 boxes as fit about BOX_SPACING_PX apart,
     spread evenly along the strokes (the same resampling as the goals, in image pixels)."""
-    count = len(_greedy_walk(_densify(strokes_image, math.inf), BOX_SPACING_PX, shape_anchors(strokes_image)))
-    return resample_to_k(strokes_image, count, min_spacing=20.0, max_scale=1.0)
+    return points_along(strokes_image, BOX_SPACING_PX, min_spacing=20.0)
 
 
 def llm_client(cfg, listener=None, deadline=None):
     """The OpenAIChatClient the openai backend uses for cfg (listener, deadline: see the client)."""
-    from .llm_client import OpenAIChatClient
+    from .llm_client import OpenAIChatClient, support_cache_path
     return OpenAIChatClient(cfg.base_url, cfg.model, api_key_env=cfg.api_key_env,
                             temperature=cfg.temperature, timeout=cfg.timeout,
                             retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens,
-                            deadline=deadline, listener=listener)
+                            deadline=deadline, listener=listener, support_cache=support_cache_path())
 
 
 _llm_client = llm_client   # the name synth_eval.py imports
@@ -107,25 +112,30 @@ def synthesize_detailed(prompt, cfg: Optional[SynthConfig] = None, client=None) 
     _check_length(prompt, cfg)
     prompt = prompt.strip()
     if cfg.backend == "builtin":
-        spec = parse_shape_prompt(prompt)
-        strokes_image = strokes_for(spec)
-        goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=spec.size)
-        return SynthResult(prompt, "builtin", goals, None, strokes_image, scale)
+        return program_result(prompt, parse_shape_prompt(prompt), cfg, "builtin")
     if client is None:
         with llm_client(cfg) as own:
             return _synthesize_llm(prompt, cfg, own)
     return _synthesize_llm(prompt, cfg, client)
 
 
+def program_result(prompt, program, cfg, backend):
+    """A shape-language Program -> SynthResult: the one executor both the phrasing parser's and
+    the LLM's programs go through, then the spacing and resampling rules."""
+    strokes_image = image_strokes(program)
+    word = sum(len(t.replace(" ", "")) for t in texts(program.shape)) >= 2
+    goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=program.size, word=word)
+    return SynthResult(prompt, backend, goals, None, strokes_image, scale)
+
+
 def _synthesize_llm(prompt, cfg, client):
     from .llm_backend import request_points
     if cfg.llm_mode == "program":
-        from .shape_program import request_strokes
-        strokes_image, _ = request_strokes(prompt, client, structured=cfg.structured)
-        goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg)
-        return SynthResult(prompt, cfg.backend, goals, None, strokes_image, scale)
-    points = request_points(prompt, client, boxes=cfg.boxes, structured=cfg.structured,
-                            template_path=cfg.template)
+        from .shape_program import request_program
+        program = request_program(prompt, client, structured=cfg.structured, max_tokens=cfg.max_tokens)
+        return program_result(prompt, program, cfg, cfg.backend)
+    points = request_points(prompt, client, boxes=cfg.boxes or cfg.robots, structured=cfg.structured,
+                            template_path=cfg.template, max_tokens=cfg.max_tokens)
     strokes_image = order_into_strokes(points)
     goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg)
     return SynthResult(prompt, cfg.backend, goals, points, strokes_image, scale)

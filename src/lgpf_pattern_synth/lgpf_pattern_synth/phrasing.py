@@ -1,0 +1,284 @@
+"""The built-in synthesizer's phrasing: one shape description -> a Program of the shape language.
+
+"the letter R", "a small circle", "a six-pointed star", "a square rotated 45 degrees", "two
+circles", "a circle inside a square", "three triangles in a row", "a smiley face", "an arrow
+pointing left". Every word must be understood: a word it cannot honour (a colour, "root" in
+"a square root sign"), a negation ("not a circle") or a character the font lacks ("ÉCOLE")
+raises UnknownShape naming it, instead of drawing something else.
+"""
+import re
+
+from .builtin_shapes import GEOMETRIC_SHAPES, LLM_HINT, missing_glyphs
+from .errors import UnknownShape
+from .shape_language import Group, Primitive, Program, transformed
+
+NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
+                "seven": 7, "eight": 8, "nine": 9, "ten": 10, "eleven": 11, "twelve": 12}
+SIZE_WORDS = {"tiny": 0.4, "small": 0.6, "little": 0.6, "medium": 0.8, "mid-sized": 0.8,
+              "big": 1.0, "large": 1.0, "huge": 1.0, "giant": 1.0, "full-size": 1.0}
+_POLYGON_WORDS = {"triangle": 3, "pentagon": 5, "hexagon": 6, "heptagon": 7, "octagon": 8,
+                  "nonagon": 9, "decagon": 10}
+_DIAMOND = transformed(Primitive("polygon", 4), scale=(0.7, 1.0))
+_SMILEY = Group("union", (Primitive("circle"),
+                          transformed(Primitive("dot"), at=(-0.35, 0.3)),
+                          transformed(Primitive("dot"), at=(0.35, 0.3)),
+                          transformed(Primitive("arc", (200.0, 340.0)), scale=0.55, at=(0.0, -0.05))))
+KEYWORDS = {  # word -> the node it draws
+    "circle": Primitive("circle"), "ring": Primitive("circle"), "round": Primitive("circle"),
+    "ellipse": Primitive("ellipse"), "oval": Primitive("ellipse"),
+    "square": Primitive("rectangle", 1.0), "box": Primitive("rectangle", 1.0),
+    "rectangle": Primitive("rectangle"), "oblong": Primitive("rectangle"),
+    **{w: Primitive("polygon", n) for w, n in _POLYGON_WORDS.items()},
+    "star": Primitive("star"), "heart": Primitive("heart"),
+    "drop": Primitive("drop"), "teardrop": Primitive("drop"), "raindrop": Primitive("drop"),
+    "droplet": Primitive("drop"), "tear": Primitive("drop"),
+    "cross": Primitive("cross"), "plus": Primitive("cross"),
+    "arrow": Primitive("arrow"), "line": Primitive("line"), "spiral": Primitive("spiral"),
+    "swirl": Primitive("spiral"),
+    "diamond": _DIAMOND, "rhombus": _DIAMOND, "lozenge": _DIAMOND,
+    "crescent": Primitive("crescent"), "moon": Primitive("crescent"),
+    "zigzag": Primitive("zigzag"), "wave": Primitive("wave"), "sine": Primitive("wave"),
+    "wavy": Primitive("wave"), "semicircle": Primitive("arc", (0.0, 180.0)),
+    "arc": Primitive("arc", (0.0, 180.0)), "smiley": _SMILEY,
+}
+_PHRASES = [  # several words for one shape, read before the single words
+    (re.compile(r"\b(?:smiley|smiling|happy)(?:\s+face)?\b|\bsmile\b"), "smiley"),
+    (re.compile(r"\bzig[- ]?zag\b"), "zigzag"),
+    (re.compile(r"\bhalf[- ]circle\b"), "semicircle"),
+    (re.compile(r"\bcrescent\s+moon\b"), "crescent"),
+]
+# Words that say nothing about the geometry and may stand around a shape word.
+FILLER = {"a", "an", "the", "of", "shape", "shaped", "sign", "symbol", "outline", "formation",
+          "pattern", "figure", "one", "single", "regular", "simple", "plain", "face", "line", "form",
+          "please", "moon", "sided", "pointed", "like", "some"}
+_ORIENTATION = [  # (pattern, rotation in degrees counter-clockwise)
+    (re.compile(r"\bupside[- ]down\b|\binverted\b|\bpointing\s+down(?:wards?)?\b", re.I), 180.0),
+    (re.compile(r"\bpointing\s+up(?:wards?)?\b", re.I), 90.0),
+    (re.compile(r"\bpointing\s+left(?:wards?)?\b", re.I), 180.0),
+    (re.compile(r"\bpointing\s+right(?:wards?)?\b", re.I), 0.0),
+    (re.compile(r"\bvertical\b", re.I), 90.0),
+    (re.compile(r"\bdiagonal\b", re.I), 45.0),
+]
+_ROTATED = re.compile(r"\b(?:rotated|turned|tilted)(?:\s+by)?\s+(-?\d+(?:\.\d+)?)\s*(?:degrees?|deg|°)"
+                      r"(?:\s+(counter[- ]?clockwise|anti[- ]?clockwise|clockwise))?", re.I)
+_MIRRORED = re.compile(r"\b(?:mirrored|flipped|reflected|mirror[- ]image(?:\s+of)?)"
+                       r"(?:\s+(horizontally|left[- ]to[- ]right|left[- ]right|vertically|up[- ]down))?", re.I)
+_NEGATION = re.compile(r"\b(?:not|no|without|except|but\s+not|never|non)\b", re.I)
+_ARTICLE = r"(?:(?:the|a|an)\s+)?"
+_NUM = r"(\d+|" + "|".join(NUMBER_WORDS) + r")"
+_WORD_RE = re.compile(r"^(?:(?:the|a)\s+)?(?:word|text|name|string)\s+(.+)$|^(?:write|spell)(?:\s+out)?\s+(.+)$",
+                      re.IGNORECASE)
+_QUOTED = re.compile(r"[\"“'‘](.+)[\"”'’]")
+_LETTER_RE = re.compile(_ARTICLE + r"(?:(capital|upper[- ]?case|lower[- ]?case)\s+)?(?:letter\s+)?"
+                        r"[\"'“‘]?([a-z])[\"'”’]?", re.IGNORECASE)
+_DIGIT_RE = re.compile(_ARTICLE + r"(?:(?:digit|number|numeral|figure)\s+)?[\"'“‘]?(\d+)[\"'”’]?", re.IGNORECASE)
+_DIGIT_WORD_RE = re.compile(_ARTICLE + r"(?:digit|number|numeral)\s+(" + "|".join(list(NUMBER_WORDS)[:10]) + r")",
+                            re.IGNORECASE)
+_STAR_RE = re.compile(_NUM + r"[- ]?(?:pointed|point|pointy|armed|arm)\s+stars?|stars?\s+with\s+" + _NUM +
+                      r"\s+(?:points|arms|tips)", re.IGNORECASE)
+_POLY_RE = re.compile(_NUM + r"[- ]?(?:sided\s+polygon|gon)s?\b|polygons?\s+with\s+" + _NUM +
+                      r"\s+(?:sides|corners)", re.IGNORECASE)
+_COUNT_RE = re.compile(r"^(?:a\s+row\s+of\s+)?" + _NUM + r"\s+(?!(?:pointed|point|pointy|armed|arm|sided)\b)(.+?)"
+                       r"(?:\s+(?:in\s+a\s+row|side\s+by\s+side|next\s+to\s+each\s+other))?$", re.IGNORECASE)
+_INSIDE_RE = re.compile(r"^(.+?)\s+(?:inside|within|in|inscribed\s+in|in\s+the\s+middle\s+of)\s+(.+)$", re.I)
+_AROUND_RE = re.compile(r"^(.+?)\s+(?:around|surrounding|enclosing)\s+(.+)$", re.I)
+_BESIDE_RE = re.compile(r"\s+(?:and|next\s+to|beside|alongside)\s+|\s*,\s+", re.I)
+_SIDE_BY_SIDE = re.compile(r"\s+(?:side\s+by\s+side|in\s+a\s+row|next\s+to\s+each\s+other)$", re.I)
+
+# Requests around the description: "please form the letter R", "make a heart shape",
+# "arrange into the shape of a star", "a square formation".
+_REQUEST_PREFIX = re.compile(r"^(?:(?:please|now|robots?|swarm|can you|could you)[,\s]+)*"
+                             r"(?:(?:form|make|draw|create|show|build|arrange|move|go|get)"
+                             r"(?:\s+(?:me|yourselves|themselves|up))?(?:\s+(?:in|into|as|to))?\s+)?"
+                             r"(?:(?:in\s+)?(?:the\s+|a\s+)?(?:shape|form|outline)\s+of\s+)?", re.IGNORECASE)
+_REQUEST_SUFFIX = re.compile(r"(?:[,\s]+(?:shape|formation|pattern|outline|please))+$", re.IGNORECASE)
+
+
+def _number(token):
+    token = token.lower()
+    return int(token) if token.isdigit() else NUMBER_WORDS[token]
+
+
+def _refuse(prompt, what):
+    raise UnknownShape(f"the built-in synthesizer cannot honour {what} in {prompt!r}; {LLM_HINT}")
+
+
+def parse_shape_prompt(prompt):
+    """One shape description -> Program. Raises UnknownShape saying which part it cannot draw."""
+    text = _request_removed(prompt)
+    word = _word(_request_removed(prompt, suffix=False), prompt) or _word(text, prompt)
+    if word is not None:
+        return Program(word, 1.0, prompt)
+    negation = _NEGATION.search(text)
+    if negation:
+        _refuse(prompt, f"the negation {negation.group(0)!r} (it draws what is named; say what to draw)")
+    text, size = _size_removed(text)
+    text, transform = _transform_removed(text)
+    return Program(_oriented(_composition(text, prompt), transform), size, prompt)
+
+
+def _request_removed(prompt, suffix=True):
+    text = prompt.strip().strip(".!?").strip()
+    text = _REQUEST_PREFIX.sub("", text, count=1).strip() or text
+    rest = _REQUEST_SUFFIX.sub("", text).strip() if suffix else text
+    # "a formation" is no letter A: an article alone keeps the words it stood before.
+    return text if re.fullmatch(r"(?:the|a|an)?", rest, re.I) else rest
+
+
+def _text(text, prompt):
+    missing = missing_glyphs(text)
+    if missing:
+        _refuse(prompt, f"the character(s) {' '.join(repr(c) for c in missing)} (the font has none; it "
+                        f"draws A-Z, a-z, 0-9 and punctuation)")
+    return Primitive("text", text)
+
+
+def _word(text, prompt):
+    """The word/quoted/letter/digit readings, which take the text as it is typed."""
+    m = _WORD_RE.match(text)
+    if m:
+        word = (m.group(1) or m.group(2)).strip().strip("\"'“”‘’")
+        if not word:
+            raise UnknownShape("the word to write is empty; say e.g. 'the word ROS'")
+        return _text(word, prompt)
+    quoted = _QUOTED.fullmatch(text)
+    if quoted:
+        return _text(quoted.group(1), prompt)
+    return None
+
+
+def _size_removed(text):
+    size, kept = 1.0, []
+    for w in text.split():
+        low = w.lower().strip(",")
+        if low in SIZE_WORDS:
+            size = SIZE_WORDS[low]
+        else:
+            kept.append(w)
+    return " ".join(kept), size
+
+
+def _transform_removed(text):
+    """(text without its transform phrases, (rotate, explicit, mirror, says "pointing down"))."""
+    rotate, explicit, mirror = 0.0, False, ""
+    down = bool(re.search(r"\bpointing\s+down", text, re.I))
+    m = _ROTATED.search(text)
+    if m:
+        rotate = float(m.group(1)) * (-1.0 if (m.group(2) or "").lower() == "clockwise" else 1.0)
+        explicit, text = True, (text[:m.start()] + text[m.end():]).strip()
+    m = _MIRRORED.search(text)
+    if m:
+        mirror = "up-down" if (m.group(1) or "").lower().startswith(("vert", "up")) else "left-right"
+        text = (text[:m.start()] + text[m.end():]).strip()
+    if not explicit:
+        for pattern, degrees in _ORIENTATION:
+            found = pattern.search(text)
+            if found:
+                rotate = degrees
+                text = (text[:found.start()] + text[found.end():]).strip()
+                break
+    return " ".join(text.split()), (rotate, explicit, mirror, down)
+
+
+def _oriented(node, transform):
+    rotate, explicit, mirror, down = transform
+    if not explicit and isinstance(node, Primitive):
+        # A "vertical" circle is still a circle, a square or a cross turns only diagonally,
+        # and an arrow pointing down turns clockwise.
+        if node.kind == "circle" or (node in (KEYWORDS["square"], KEYWORDS["cross"]) and rotate != 45.0):
+            rotate = 0.0
+        if node.kind == "arrow" and down:
+            rotate = -90.0
+    return transformed(node, rotate=rotate, mirror=mirror)
+
+
+def _composition(text, prompt):
+    """inside / around / side by side / a row of n, else one primitive phrase."""
+    text = _SIDE_BY_SIDE.sub("", text)
+    for pattern, op in ((_INSIDE_RE, "inside"), (_AROUND_RE, "around")):
+        m = pattern.match(text)
+        if m and not re.fullmatch(r"a\s+row", m.group(2), re.I):
+            return Group(op, (_composition(m.group(1), prompt), _composition(m.group(2), prompt)))
+    parts = [p for p in _BESIDE_RE.split(text) if p.strip()]
+    if len(parts) > 1:
+        return Group("row", tuple(_composition(p, prompt) for p in parts))
+    m = _COUNT_RE.match(text)
+    if m and not _STAR_RE.fullmatch(_strip_article(text)) and not _POLY_RE.fullmatch(_strip_article(text)):
+        count = _number(m.group(1))
+        if not 1 <= count <= 24:
+            _refuse(prompt, f"{count} copies (a row holds 1 to 24)")
+        node = _primitive_phrase(m.group(2), prompt, plural=True)
+        return node if count == 1 else Group("row", (node,), count)
+    return _primitive_phrase(text, prompt)
+
+
+def _strip_article(text):
+    return re.sub(r"^(?:the|a|an)\s+", "", text.strip(), flags=re.I)
+
+
+def _primitive_phrase(text, prompt, plural=False):
+    text = text.strip()
+    m = _LETTER_RE.fullmatch(text)
+    if m:
+        letter = m.group(2)
+        lower = m.group(1) is not None and m.group(1).lower().startswith("lower")
+        return Primitive("text", letter.lower() if lower else letter.upper())
+    m = _DIGIT_RE.fullmatch(text) or _DIGIT_WORD_RE.fullmatch(text)
+    if m:
+        digits = m.group(1)
+        return Primitive("text", digits if digits.isdigit() else str(NUMBER_WORDS[digits.lower()]))
+    m = _STAR_RE.search(text)
+    if m:
+        return _checked_rest(Primitive("star", _number(m.group(1) or m.group(2))), text, m, prompt)
+    m = _POLY_RE.search(text)
+    if m:
+        return _checked_rest(Primitive("polygon", _number(m.group(1) or m.group(2))), text, m, prompt)
+    return _keyword_phrase(text, prompt, plural)
+
+
+def _checked_rest(node, text, match, prompt):
+    _leftover((text[:match.start()] + " " + text[match.end():]).lower().split(), prompt)
+    return node
+
+
+def _singular(token):
+    for cut in ("es", "s"):
+        if token.endswith(cut) and token[:-len(cut)] in KEYWORDS:
+            return token[:-len(cut)]
+    return token
+
+
+def _keyword_phrase(text, prompt, plural):
+    lowered = text.lower()
+    found = []
+    for pattern, name in _PHRASES:
+        if pattern.search(lowered):
+            found.append(name)
+            lowered = pattern.sub(" ", lowered)
+    tokens = [_singular(t) if plural else t for t in re.findall(r"[a-z]+(?:-[a-z]+)?", lowered)]
+    found += [t for t in tokens if t in KEYWORDS and t not in FILLER]
+    if not found:   # "a line", "a moon": words that are filler beside another shape word
+        found = [t for t in tokens if t in KEYWORDS]
+    names, drawn = [], set()
+    for t in found:   # "sine wave": two words, one shape
+        if KEYWORDS[t] not in drawn:
+            drawn.add(KEYWORDS[t])
+            names.append(t)
+    if len(names) > 1:
+        raise UnknownShape(f"{prompt!r} names several shapes ({', '.join(names)}) without saying how they go "
+                           f"together; say 'a circle inside a square', 'a circle and a square' or chain "
+                           f"them with 'then', or {LLM_HINT}")
+    if not names:
+        raise UnknownShape(f"no built-in shape matches {prompt!r}; built-in shapes are "
+                           f"{', '.join(GEOMETRIC_SHAPES)}, diamond, crescent, zigzag, wave, smiley face, "
+                           f"capital letters, digits and words ('the word ROS'), composed ('two circles', "
+                           f"'a circle inside a square') — {LLM_HINT}")
+    _leftover([t for t in tokens if t not in KEYWORDS], prompt)
+    return KEYWORDS[names[0]]
+
+
+def _leftover(tokens, prompt):
+    unknown = [t for t in tokens if t and t not in FILLER and t not in KEYWORDS]
+    if unknown:
+        _refuse(prompt, f"{' '.join(repr(t) for t in unknown)} (it knows shape names, sizes, "
+                        f"'rotated N degrees', 'mirrored', 'pointing left', 'inside', 'and', 'in a row')")
