@@ -50,7 +50,29 @@ def _png_paths(path, count):
     return [f"{root}_{i + 1}{ext or '.png'}" for i in range(count)]
 
 
+def tolerant_streams():
+    """stdout and stderr write what their encoding lacks as escapes (a prompt with "É" under
+    LANG=C), instead of raising UnicodeEncodeError after the work is done."""
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+
+
+def _coordinate(value):
+    # repr round-trips the float: 4 decimals could print two goals 0.4499 apart, under 3 R.
+    return repr(float(value) + 0.0)
+
+
 def main(argv=None):
+    tolerant_streams()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("lgpf-synth: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     args = build_parser().parse_args(argv)
     try:
         cfg = SynthConfig(robots=args.robots, half_width=args.half_width, radius=args.radius,
@@ -73,16 +95,17 @@ def main(argv=None):
         for path, result in zip(_png_paths(args.png, len(results)), results):
             write_png(path, result, cfg.half_width, cfg.radius)
     if args.json:
-        out = {"goals": (results[0].goals.round(4) + 0.0).tolist(), "prompt": args.prompt, "backend": cfg.backend}
+        # Full precision (json writes floats round-trip): rounding could break the spacing.
+        out = {"goals": (results[0].goals + 0.0).tolist(), "prompt": args.prompt, "backend": cfg.backend}
         if len(results) > 1:
             # A chain: "goals" is the first shape's set, "chain" every set in order.
-            out["chain"] = [{"prompt": r.prompt, "goals": (r.goals.round(4) + 0.0).tolist()} for r in results]
+            out["chain"] = [{"prompt": r.prompt, "goals": (r.goals + 0.0).tolist()} for r in results]
         print(json.dumps(out))
     else:
         for result in results:
             print(f"# {result.prompt} ({result.backend}, {len(result.goals)} goals, world units)")
             for x, y in result.goals:
-                print(f"{x:.4f} {y:.4f}")
+                print(f"{_coordinate(x)} {_coordinate(y)}")
     return 0
 
 

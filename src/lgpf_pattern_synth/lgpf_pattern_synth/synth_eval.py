@@ -261,6 +261,16 @@ def build_parser():
 
 
 def main(argv=None):
+    from .cli import tolerant_streams
+    tolerant_streams()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("lgpf-synth-eval: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     args = build_parser().parse_args(argv)
     shapes = expand_shapes(args.shapes)
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
