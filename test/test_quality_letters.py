@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("rapidocr_onnxruntime")
 
 from lgpf_pattern_synth import SynthConfig, synthesize  # noqa: E402
-from lgpf_pattern_synth.quality.letters import (LetterRecognizer,  # noqa: E402
+from lgpf_pattern_synth.quality.letters import (DIGITS, LetterRecognizer,  # noqa: E402
                                                 _ctc_single_symbol_logprob)
 
 
@@ -35,8 +35,26 @@ def test_probabilities_cover_the_26_letters(recognizer):
     probs = recognizer.letter_probabilities(synthesize("the letter R", SynthConfig(robots=15)))
     assert sorted(probs) == list(string.ascii_uppercase)
     assert sum(probs.values()) == pytest.approx(1.0)
-    with pytest.raises(ValueError, match="A-Z"):
-        recognizer.score(np.zeros((3, 2)) + [[0, 0], [1, 0], [0, 1]], "7")
+    with pytest.raises(ValueError, match="A-Z or 0-9"):
+        recognizer.score(np.zeros((3, 2)) + [[0, 0], [1, 0], [0, 1]], "%")
+
+
+@pytest.mark.parametrize("digit", list(string.digits))
+def test_a_builtin_digit_reads_as_itself_among_the_digits(recognizer, digit):
+    goals = synthesize(f"the digit {digit}", SynthConfig(robots=20))
+    best, p = recognizer.read(goals, alphabet=DIGITS)
+    assert best == digit and recognizer.score(goals, digit) == p > 0.9
+
+
+def test_digits_are_scored_among_the_digits_only(recognizer):
+    goals = synthesize("the digit 8", SynthConfig(robots=20))
+    probs = recognizer.letter_probabilities(goals, alphabet=DIGITS)
+    assert sorted(probs) == list(string.digits) and sum(probs.values()) == pytest.approx(1.0)
+    # The same pattern as a letter is scored among A-Z: an O is not marked down for looking like 0.
+    ring = synthesize("the letter O", SynthConfig(robots=20))
+    assert recognizer.score(ring, "O") > 0.9 and recognizer.score(ring, "0") > 0.5
+    rng = np.random.default_rng(3)
+    assert np.median([recognizer.score(rng.uniform(-2.6, 2.6, (20, 2)), d) for d in "0123456789"]) < 0.3
 
 
 def test_image_points_and_world_goals_agree(recognizer):

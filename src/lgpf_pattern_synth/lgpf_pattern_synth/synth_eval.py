@@ -257,6 +257,12 @@ def build_parser():
     p.add_argument("--png", default="out/synth_eval.png", help="picture grid of the samples ('' for none)")
     p.add_argument("--seed", type=int, default=0, help="seed of the CLIP negatives")
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of tables")
+    p.add_argument("--prompts", nargs="?", const="held-out", default=None, metavar="FILE",
+                   help="judge a list of prompts instead of --shapes: the packaged held-out list "
+                        "(data/eval_prompts.yaml) or a YAML file like it; per prompt right / wrong / "
+                        "refused, letter score, Chamfer distance and coverage")
+    p.add_argument("--llm-limit", type=int, default=None, metavar="N",
+                   help="with --prompts: only the first N prompts for the LLM rows (the bundled model is slow)")
     return p
 
 
@@ -296,6 +302,9 @@ def _main(argv):
         base_url, model = server.base_url, server.model
         log(f"local LLM at {base_url}")
     try:
+        if args.prompts:
+            from .prompt_eval import run_prompt_list
+            return run_prompt_list(args, backends, modes, base_url, model, log)
         scorers = Scorers(args.clip_weights)
         notes = [scorers.clip_note, scorers.letters_note,
                  f"LLM: model {model!r} at {base_url}, temperature {args.temperature}, structured "

@@ -1,11 +1,12 @@
-"""Offline letter recognisability: RapidOCR's text-recognition network (PP-OCRv4, shipped inside
-the `rapidocr-onnxruntime` package, no download) reads a picture of the pattern in which the
-boxes are merged towards strokes (min-filter, then blur); the score is the probability it gives
-the intended capital letter among A-Z.
+"""Offline letter and digit recognisability: RapidOCR's text-recognition network (PP-OCRv4,
+shipped inside the `rapidocr-onnxruntime` package, no download) reads a picture of the pattern in
+which the boxes are merged towards strokes (min-filter, then blur); the score is the probability
+it gives the intended capital letter among A-Z, or the intended digit among 0-9.
 
-The network emits a per-column distribution over ~6600 symbols (CTC). Restricted to blank + A-Z,
-the probability of reading exactly the one-letter string "X" is summed over all CTC alignments
-(blank* X+ blank*), and normalised over the 26 letters: score(X) = P(X) / sum_Y P(Y).
+The network emits a per-column distribution over ~6600 symbols (CTC). Restricted to blank + the
+alphabet (A-Z for a letter, 0-9 for a digit: a letter is not marked down for looking like a
+digit, O and 0), the probability of reading exactly the one-symbol string "X" is summed over all
+CTC alignments (blank* X+ blank*), and normalised over the alphabet: score(X) = P(X) / sum_Y P(Y).
 """
 import functools
 import os
@@ -16,6 +17,7 @@ import numpy as np
 from .render import BOX_PX, box_image_array, fit_to_image, median_spacing
 
 LETTERS = string.ascii_uppercase
+DIGITS = string.digits
 REC_HEIGHT = 48           # the network's input height (rapidocr config rec_img_shape)
 # Chosen once on the built-in letters (K = 15, 20, 30) and random scatter; the score is sensitive
 # to them by a few hundredths near the top, so compare numbers made with the same settings.
@@ -58,7 +60,8 @@ class LetterRecognizer:
         chars = self.session.get_modelmeta().custom_metadata_map["character"].splitlines()
         # rapidocr's CTC decoder: index 0 is blank, then the dictionary, then a space.
         vocab = ["<blank>"] + chars + [" "]
-        self._columns = np.array([0] + [vocab.index(c) for c in LETTERS])
+        self._columns = {alphabet: np.array([0] + [vocab.index(c) for c in alphabet])
+                         for alphabet in (LETTERS, DIGITS)}
         self._input = self.session.get_inputs()[0].name
 
     @staticmethod
@@ -90,31 +93,34 @@ class LetterRecognizer:
         canvas.paste(img.crop((x0, y0, x1, y1)), (pad + (full - w) // 2, pad + (full - h) // 2))
         return canvas
 
-    def letter_probabilities(self, points, image_points=False):
-        """Dict letter -> probability (sums to 1) for the pattern read as one capital letter."""
+    def letter_probabilities(self, points, image_points=False, alphabet=LETTERS):
+        """Dict symbol -> probability (sums to 1) for the pattern read as one symbol of the
+        alphabet (LETTERS: one capital letter; DIGITS: one digit)."""
         img = self.stroke_image(points, image_points)
         width = max(REC_HEIGHT, int(round(img.width * REC_HEIGHT / img.height)))
         img = img.resize((width, REC_HEIGHT)).convert("RGB")
         x = np.asarray(img, dtype=np.float32).transpose(2, 0, 1) / 255.0
         x = ((x - 0.5) / 0.5)[None]
         probs = self.session.run(None, {self._input: x})[0][0]      # [T, vocab]
-        q = probs[:, self._columns].astype(np.float64)              # [T, 1 + 26]
+        q = probs[:, self._columns[alphabet]].astype(np.float64)    # [T, 1 + symbols]
         q /= np.maximum(q.sum(axis=1, keepdims=True), 1e-30)
         logp = _ctc_single_symbol_logprob(np.log(np.maximum(q, 1e-30)))
         p = np.exp(logp - logp.max())
         p /= p.sum()
-        return dict(zip(LETTERS, p.tolist()))
+        return dict(zip(alphabet, p.tolist()))
 
     def score(self, points, letter, image_points=False):
-        """Probability that the pattern reads as `letter` (one of A-Z)."""
+        """Probability that the pattern reads as `letter` (one of A-Z among the letters, or one
+        of 0-9 among the digits)."""
         letter = letter.upper()
-        if letter not in LETTERS:
-            raise ValueError(f"letter must be one of A-Z, got {letter!r}")
-        return self.letter_probabilities(points, image_points)[letter]
+        if len(letter) != 1 or letter not in LETTERS + DIGITS:
+            raise ValueError(f"letter must be one of A-Z or 0-9, got {letter!r}")
+        alphabet = DIGITS if letter in DIGITS else LETTERS
+        return self.letter_probabilities(points, image_points, alphabet)[letter]
 
-    def read(self, points, image_points=False):
-        """(most likely letter, its probability)."""
-        probs = self.letter_probabilities(points, image_points)
+    def read(self, points, image_points=False, alphabet=LETTERS):
+        """(most likely symbol of the alphabet, its probability)."""
+        probs = self.letter_probabilities(points, image_points, alphabet)
         best = max(probs, key=probs.get)
         return best, probs[best]
 

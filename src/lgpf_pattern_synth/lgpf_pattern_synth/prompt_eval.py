@@ -1,0 +1,193 @@
+"""Held-out prompt evaluation (`lgpf-synth-eval --prompts`): every prompt of a list
+(data/eval_prompts.yaml) through one backend, each answer judged against what the prompt asks for:
+
+    right      drawn, and it reads as the letter/digit (letter score >= LETTER_RIGHT) or its Chamfer
+               distance to the reference drawn with the shape language is at most CHAMFER_SLACK
+               times that of the reference's own K goals (K points can only come so close to an
+               outline) and at most CHAMFER_FLOOR more
+    wrong      drawn, but not that: wrong without an error, the failure that misleads
+    refused    a SynthesisError that says why (unknown shape, unusable reply, does not fit)
+    no server  the LLM could not be reached
+    unjudged   drawn where there is no reference (a prompt the built-in cannot draw)
+"""
+import os
+import time
+
+import yaml
+
+from .errors import LLMConnectionError, SynthesisError
+
+HELD_OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "eval_prompts.yaml")
+LETTER_RIGHT = 0.5      # the intended symbol is the likeliest reading, or close to it
+# Chamfer distances are fractions of the shape's size. At K = 20 the reference's own goals are
+# 0.012-0.038 from it, a neighbouring shape 0.04-0.15 (a hexagon from a heptagon 0.041, a
+# square from a circle 0.071, a zigzag from a wave 0.063).
+CHAMFER_SLACK = 1.5
+CHAMFER_FLOOR = 0.005
+STATUSES = ("right", "wrong", "refused", "no server", "unjudged")
+
+
+def load_prompts(path=None):
+    """[{"prompt", "kind": text|shape|none, "text" | "reference" (a Program) | "why"}] from the YAML."""
+    from .shape_language import from_json
+    path = path or HELD_OUT
+    with open(path) as f:
+        data = yaml.safe_load(f)
+    if not isinstance(data, list) or not data:
+        raise ValueError(f"{path}: expected a list of prompts")
+    out = []
+    for i, item in enumerate(data):
+        if not isinstance(item, dict) or "prompt" not in item:
+            raise ValueError(f"{path}: entry {i + 1} has no prompt")
+        if "text" in item:
+            out.append({"prompt": item["prompt"], "kind": "text", "text": str(item["text"])})
+        elif "shape" in item:
+            out.append({"prompt": item["prompt"], "kind": "shape",
+                        "reference": from_json({"shape": item["shape"]})})
+        elif "none" in item:
+            out.append({"prompt": item["prompt"], "kind": "none", "why": item["none"]})
+        else:
+            raise ValueError(f"{path}: entry {i + 1} ({item['prompt']!r}) says neither text, shape nor none")
+    return out
+
+
+def reference_strokes(entry):
+    from .shape_language import Primitive, image_strokes
+    if entry["kind"] == "shape":
+        return image_strokes(entry["reference"])
+    if entry["kind"] == "text":
+        return image_strokes(Primitive("text", entry["text"]))
+    return None
+
+
+def reference_program(entry):
+    from .shape_language import Primitive, Program
+    return entry["reference"] if entry["kind"] == "shape" else Program(Primitive("text", entry["text"]))
+
+
+def chamfer_limit(entry, cfg):
+    """The largest Chamfer distance judged right: CHAMFER_SLACK times the reference's own K goals'."""
+    from .quality.fidelity import fidelity
+    from .synthesis import program_result
+    own = program_result(entry["prompt"], reference_program(entry), cfg, "reference").goals
+    return CHAMFER_SLACK * fidelity(own, reference_strokes(entry)).chamfer + CHAMFER_FLOOR
+
+
+def judge(entry, goals, recognizer, cfg):
+    """(status, scores) of goals drawn for the entry with cfg (its K)."""
+    from .quality.fidelity import fidelity
+    scores = {}
+    reference = reference_strokes(entry)
+    if reference is not None:
+        scores.update(fidelity(goals, reference).as_dict())
+    if entry["kind"] == "none":
+        return "unjudged", scores
+    if entry["kind"] == "text" and len(entry["text"]) == 1 and recognizer is not None:
+        scores["letter"] = recognizer.score(goals, entry["text"])
+        return ("right" if scores["letter"] >= LETTER_RIGHT else "wrong"), scores
+    try:
+        limit = chamfer_limit(entry, cfg)
+    except SynthesisError:     # the reference itself does not fit K: judge by the floor alone
+        limit = CHAMFER_FLOOR * 8
+    return ("right" if scores["chamfer"] <= limit else "wrong"), scores
+
+
+def run_prompts(cfg, entries, recognizer, log, client=None):
+    """One row per prompt: prompt, status, scores, seconds, error (the first line)."""
+    from .synthesis import synthesize_detailed
+    rows = []
+    for entry in entries:
+        t0 = time.monotonic()
+        row = {"prompt": entry["prompt"], "kind": entry["kind"], "scores": {}, "error": ""}
+        try:
+            goals = synthesize_detailed(entry["prompt"], cfg, client).goals
+        except LLMConnectionError as exc:
+            row["status"], row["error"] = "no server", f"{type(exc).__name__}: {exc}"
+        except SynthesisError as exc:
+            row["status"], row["error"] = "refused", f"{type(exc).__name__}: {exc}"
+        else:
+            row["status"], row["scores"] = judge(entry, goals, recognizer, cfg)
+        row["seconds"] = time.monotonic() - t0
+        log(f"  {entry['prompt']!r}: {row['status']} ({row['seconds']:.1f} s)")
+        rows.append(row)
+    return rows
+
+
+def summary(rows):
+    """Shares of each status, and the mean letter score and coverage where measured."""
+    n = len(rows)
+    out = {"prompts": n, **{s: sum(r["status"] == s for r in rows) / n for s in STATUSES}}
+    for metric in ("letter", "coverage", "chamfer"):
+        values = [r["scores"][metric] for r in rows if metric in r["scores"]]
+        if values:
+            out[metric] = sum(values) / len(values)
+    out["seconds"] = sum(r["seconds"] for r in rows) / n
+    return out
+
+
+def format_rows(name, k, rows):
+    lines = [f"{name}, K = {k}: per prompt (letter: recognizer score of the intended letter/digit; "
+             f"chamfer and coverage against the reference)",
+             f"{'prompt':<34}{'status':<11}{'letter':>8}{'chamfer':>9}{'coverage':>10}{'s':>7}  error"]
+    for r in rows:
+        sc = r["scores"]
+        cells = [f"{sc[m]:.3f}" if m in sc else "-" for m in ("letter", "chamfer", "coverage")]
+        error = r["error"].split(";")[0][:90]
+        lines.append(f"{r['prompt'][:33]:<34}{r['status']:<11}{cells[0]:>8}{cells[1]:>9}{cells[2]:>10}"
+                     f"{r['seconds']:>7.1f}  {error}")
+    return lines
+
+
+def format_summary(name, k, s):
+    shares = ", ".join(f"{st} {s[st]:.0%}" for st in STATUSES)
+    extra = "".join(f", mean {m} {s[m]:.3f}" for m in ("letter", "coverage") if m in s)
+    return f"{name}, K = {k}, {s['prompts']} prompts: {shares}{extra}, {s['seconds']:.1f} s per prompt"
+
+
+def run_prompt_list(args, backends, modes, base_url, model, log):
+    """lgpf-synth-eval --prompts: every backend row and K over the list; prints the per-prompt
+    tables and the summary lines (or JSON). Returns the exit status."""
+    import json
+    import sys
+    from .config import SynthConfig
+    from .quality.letters import LetterRecognizer, OCRUnavailable
+    from .synthesis import llm_client
+    try:
+        entries = load_prompts(None if args.prompts == "held-out" else args.prompts)
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
+        return 2
+    try:
+        recognizer = LetterRecognizer()
+    except OCRUnavailable as exc:
+        recognizer = None
+        log(f"letter score skipped: {exc}")
+    results, lines, summaries = {}, [], []
+    for k in args.robots:
+        for backend in backends:
+            for mode in (modes if backend == "openai" else ["-"]):
+                name = "builtin" if backend == "builtin" else f"{backend}:{mode}"
+                try:
+                    cfg = SynthConfig(robots=k, backend=backend, base_url=base_url, model=model,
+                                      api_key_env=args.api_key_env, temperature=args.temperature,
+                                      timeout=args.timeout, structured=args.structured,
+                                      llm_mode=mode if backend == "openai" else "coordinates",
+                                      max_tokens=args.max_tokens, retries=1)
+                except ValueError as exc:
+                    print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
+                    return 2
+                subset = entries if backend == "builtin" or not args.llm_limit else entries[:args.llm_limit]
+                log(f"K = {k}, {name}: {len(subset)} prompts")
+                if backend == "builtin":
+                    rows = run_prompts(cfg, subset, recognizer, log)
+                else:
+                    with llm_client(cfg) as client:
+                        rows = run_prompts(cfg, subset, recognizer, log, client)
+                results[f"{name}, K = {k}"] = {"rows": rows, "summary": summary(rows)}
+                lines += format_rows(name, k, rows) + [""]
+                summaries.append(format_summary(name, k, summary(rows)))
+    if args.json:
+        print(json.dumps(results))
+    else:
+        print("\n".join(lines + summaries))
+    return 0
