@@ -95,6 +95,16 @@ def test_a_json_schema_constrains_the_reply(server):
     assert json.loads(reply)["animal"] in ("cat", "dog")
 
 
+def test_the_program_grammar_gives_valid_shape_language_programs(server):
+    from lgpf_pattern_synth.shape_language import PROGRAM_GRAMMAR
+    from lgpf_pattern_synth.shape_program import PROGRAM_MAX_TOKENS, build_messages, parse_program
+    with OpenAIChatClient(server, "gemma3-270m", temperature=0.7, timeout=120) as client:
+        for prompt in ("two circles", "a circle inside a square", "the letter K"):
+            reply = client.complete(build_messages(prompt), grammar=PROGRAM_GRAMMAR, max_tokens=PROGRAM_MAX_TOKENS)
+            parse_program(reply)   # whatever the model chose, the grammar let through only valid programs
+        assert not client.unsupported
+
+
 def program_cfg(server, robots):
     return SynthConfig(robots=robots, backend="openai", base_url=server, model="gemma3-270m",
                        llm_mode="program", structured="grammar", temperature=0.0, max_tokens=120,

@@ -1,6 +1,7 @@
 """The built-in synthesizer: every letter and digit for K from 5 to 100, geometric shapes,
 phrasing, unknown shapes, chaining and the lgpf-synth command."""
 import json
+import re
 import subprocess
 
 import numpy as np
@@ -166,6 +167,10 @@ def test_a_word_too_long_for_k_is_refused_with_the_k_and_arena_it_needs():
         fits = info.value.largest_k
         assert 0 < fits < k
         _check_goal_set(synthesize(prompt, SynthConfig(robots=fits)), SynthConfig(robots=fits))
+        # The arena it suggests holds the K asked for.
+        half_width = float(re.search(r"half_width >= ([\d.]+)", str(info.value)).group(1))
+        _check_goal_set(synthesize(prompt, SynthConfig(robots=k, half_width=half_width)),
+                        SynthConfig(robots=k, half_width=half_width))
 
 
 def test_a_small_shape_is_smaller_than_a_big_one():

@@ -22,7 +22,7 @@ LETTER_RIGHT = 0.5      # the intended symbol is the likeliest reading, or close
 # Chamfer distances are fractions of the shape's size. At K = 20 the reference's own goals are
 # 0.012-0.038 from it, a neighbouring shape 0.04-0.15 (a hexagon from a heptagon 0.041, a
 # square from a circle 0.071, a zigzag from a wave 0.063).
-CHAMFER_SLACK = 1.5
+CHAMFER_SLACK = 1.2
 CHAMFER_FLOOR = 0.005
 STATUSES = ("right", "wrong", "refused", "no server", "unjudged")
 
@@ -162,7 +162,7 @@ def run_prompt_list(args, backends, modes, base_url, model, log):
     except OCRUnavailable as exc:
         recognizer = None
         log(f"letter score skipped: {exc}")
-    results, lines, summaries = {}, [], []
+    results, summaries = {}, []
     for k in args.robots:
         for backend in backends:
             for mode in (modes if backend == "openai" else ["-"]):
@@ -184,10 +184,11 @@ def run_prompt_list(args, backends, modes, base_url, model, log):
                     with llm_client(cfg) as client:
                         rows = run_prompts(cfg, subset, recognizer, log, client)
                 results[f"{name}, K = {k}"] = {"rows": rows, "summary": summary(rows)}
-                lines += format_rows(name, k, rows) + [""]
                 summaries.append(format_summary(name, k, summary(rows)))
+                if not args.json:   # each row's table as soon as it is done: LLM rows take long
+                    print("\n".join(format_rows(name, k, rows) + [""]), flush=True)
     if args.json:
         print(json.dumps(results))
     else:
-        print("\n".join(lines + summaries))
+        print("\n".join(summaries))
     return 0

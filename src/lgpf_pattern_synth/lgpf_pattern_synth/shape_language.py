@@ -417,13 +417,14 @@ _PLAIN = " | ".join(f'"\\"{k}\\""' for k in KINDS if k not in PARAMETERS)
 PROGRAM_GRAMMAR = rf'''root ::= "{{\"target\": \"" [^"\\\n]{{1,60}} "\", \"shape\": " node "}}"
 node ::= prim | row | union | inside | around
 prim ::= "{{\"draw\": " kind xf "}}"
-kind ::= {_PLAIN} | "\"polygon\", \"sides\": " count | "\"star\", \"points\": " count | "\"zigzag\", \"points\": " count | "\"wave\", \"points\": " count | "\"ellipse\", \"aspect\": " frac | "\"rectangle\", \"aspect\": " frac | "\"crescent\", \"aspect\": " frac | "\"arc\", \"start\": " angle ", \"end\": " angle | "\"text\", \"text\": \"" [A-Za-z0-9]{{1,{MAX_TEXT}}} "\""
+kind ::= {_PLAIN} | "\"polygon\", \"sides\": " corners | "\"star\", \"points\": " corners | "\"zigzag\", \"points\": " count | "\"wave\", \"points\": " count | "\"ellipse\", \"aspect\": " frac | "\"rectangle\", \"aspect\": " frac | "\"crescent\", \"aspect\": " frac | "\"arc\", \"start\": " angle ", \"end\": " angle | "\"text\", \"text\": \"" [A-Za-z0-9]{{1,{MAX_TEXT}}} "\""
 row ::= "{{\"row\": [" node (", " node){{0,{MAX_PARTS - 1}}} "]" (", \"count\": " count)? xf "}}"
 union ::= "{{\"union\": [" node (", " node){{1,{MAX_PARTS - 1}}} "]" xf "}}"
 inside ::= "{{\"inside\": " node ", \"of\": " node xf "}}"
 around ::= "{{\"around\": " node ", \"of\": " node xf "}}"
 xf ::= (", \"rotate\": " angle)? (", \"scale\": " (scale | "[" scale ", " scale "]"))? (", \"at\": [" pos ", " pos "]")? (", \"mirror\": " ("\"left-right\"" | "\"up-down\""))?
 count ::= [1-9] | "1" [0-9] | "2" [0-4]
+corners ::= [3-9] | "1" [0-9] | "2" [0-4]
 frac ::= "0." [1-9] | "1"
 scale ::= "0." [1-9] | [1-3] ("." [0-9])?
 pos ::= "-"? [0-3] ("." [0-9])?

@@ -7,12 +7,12 @@
 # Interleaved, so the first N (--llm-limit) are a mix.
 - {prompt: "the capital letter B", text: B}
 - {prompt: "a rhombus", shape: {draw: polygon, sides: 4, scale: [0.7, 1.0]}}
-- {prompt: "a dog", none: "no built-in drawing"}
+- {prompt: "a horse", none: "no built-in drawing"}
 - {prompt: "the digit 5", text: "5"}
 - {prompt: "a heptagon", shape: {draw: polygon, sides: 7}}
 - {prompt: "letter w", text: W}
 - {prompt: "a circle next to a triangle", shape: {row: [{draw: circle}, {draw: polygon, sides: 3}]}}
-- {prompt: "not a circle", none: "a negation"}
+- {prompt: "no squares", none: "a negation"}
 - {prompt: "the word GO", text: GO}
 - {prompt: "a seven-pointed star", shape: {draw: star, points: 7}}
 - {prompt: "a big letter S", text: S}
