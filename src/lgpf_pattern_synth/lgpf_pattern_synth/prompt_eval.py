@@ -10,6 +10,7 @@
     no server  the LLM could not be reached
     unjudged   drawn where there is no reference (a prompt the built-in cannot draw)
 """
+import json
 import os
 import time
 
@@ -98,15 +99,19 @@ def run_prompts(cfg, entries, recognizer, log, client=None):
     rows = []
     for entry in entries:
         t0 = time.monotonic()
-        row = {"prompt": entry["prompt"], "kind": entry["kind"], "scores": {}, "error": ""}
+        row = {"prompt": entry["prompt"], "kind": entry["kind"], "scores": {}, "error": "", "drawn": ""}
         try:
-            goals = synthesize_detailed(entry["prompt"], cfg, client).goals
+            result = synthesize_detailed(entry["prompt"], cfg, client)
+            goals = result.goals
         except LLMConnectionError as exc:
             row["status"], row["error"] = "no server", f"{type(exc).__name__}: {exc}"
         except SynthesisError as exc:
             row["status"], row["error"] = "refused", f"{type(exc).__name__}: {exc}"
         else:
             row["status"], row["scores"] = judge(entry, goals, recognizer, cfg)
+            if result.program is not None:   # what was drawn, to see why it is wrong
+                from .shape_language import node_to_json
+                row["drawn"] = json.dumps(node_to_json(result.program.shape))
         row["seconds"] = time.monotonic() - t0
         log(f"  {entry['prompt']!r}: {row['status']} ({row['seconds']:.1f} s)")
         rows.append(row)
@@ -128,11 +133,11 @@ def summary(rows):
 def format_rows(name, k, rows):
     lines = [f"{name}, K = {k}: per prompt (letter: recognizer score of the intended letter/digit; "
              f"chamfer and coverage against the reference)",
-             f"{'prompt':<34}{'status':<11}{'letter':>8}{'chamfer':>9}{'coverage':>10}{'s':>7}  error"]
+             f"{'prompt':<34}{'status':<11}{'letter':>8}{'chamfer':>9}{'coverage':>10}{'s':>7}  error, or the program drawn"]
     for r in rows:
         sc = r["scores"]
         cells = [f"{sc[m]:.3f}" if m in sc else "-" for m in ("letter", "chamfer", "coverage")]
-        error = r["error"].split(";")[0][:90]
+        error = (r["error"].split(";")[0] or r.get("drawn", ""))[:90]
         lines.append(f"{r['prompt'][:33]:<34}{r['status']:<11}{cells[0]:>8}{cells[1]:>9}{cells[2]:>10}"
                      f"{r['seconds']:>7.1f}  {error}")
     return lines
@@ -147,7 +152,6 @@ def format_summary(name, k, s):
 def run_prompt_list(args, backends, modes, base_url, model, log):
     """lgpf-synth-eval --prompts: every backend row and K over the list; prints the per-prompt
     tables and the summary lines (or JSON). Returns the exit status."""
-    import json
     import sys
     from .config import SynthConfig
     from .quality.letters import LetterRecognizer, OCRUnavailable

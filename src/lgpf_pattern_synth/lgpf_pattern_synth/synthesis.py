@@ -37,6 +37,7 @@ class SynthResult:
     boxes: Optional[np.ndarray]  # [N, 2] box centres in the image (the LLM's); None: from the strokes
     strokes_image: list          # polylines the goals were resampled from, image coordinates
     scale: float                 # > 1 when the shape had to be enlarged for the spacing
+    program: Optional[object] = None   # the shape-language Program drawn (builtin, program mode)
 
     @property
     def image_points(self):
@@ -125,7 +126,7 @@ def program_result(prompt, program, cfg, backend):
     strokes_image = image_strokes(program)
     word = sum(len(t.replace(" ", "")) for t in texts(program.shape)) >= 2
     goals, _, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=program.size, word=word)
-    return SynthResult(prompt, backend, goals, None, strokes_image, scale)
+    return SynthResult(prompt, backend, goals, None, strokes_image, scale, program)
 
 
 def _synthesize_llm(prompt, cfg, client):
