@@ -17,7 +17,7 @@ import numpy as np
 from .builtin_shapes import missing_glyphs
 from .errors import LLMReplyError, SynthesisError
 from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, from_json, image_strokes,
-                             texts)
+                             node_to_json, primitives, texts)
 
 # A program is a few hundred characters: this bounds the reply even where no grammar does.
 PROGRAM_MAX_TOKENS = 400
@@ -43,18 +43,19 @@ EXAMPLES = [
     ("A circle", {"draw": "circle"}),
     ("The letter T", {"draw": "text", "text": "T"}),
     ("A heart", {"draw": "heart"}),
-    ("A triangle", {"draw": "polygon", "sides": 3}),
-    ("The word HI", {"draw": "text", "text": "HI"}),
     ("Two squares", {"row": [{"draw": "rectangle", "aspect": 1}], "count": 2}),
+    ("The digit 3", {"draw": "text", "text": "3"}),
     ("A star inside a circle", {"inside": {"draw": "star", "points": 5}, "of": {"draw": "circle"}}),
     ("A house", {"union": [{"draw": "rectangle", "aspect": 0.7, "at": [0, -0.3]},
                            {"draw": "polygon", "sides": 3, "scale": 0.8, "at": [0, 0.6]}]}),
+    ("The word HI", {"draw": "text", "text": "HI"}),
     ("A smiling face", {"union": [{"draw": "circle"}, {"draw": "dot", "at": [-0.4, 0.3]},
                                   {"draw": "dot", "at": [0.4, 0.3]},
                                   {"draw": "arc", "start": 200, "end": 340, "scale": 0.6}]}),
+    ("A triangle", {"draw": "polygon", "sides": 3}),
     ("An arrow pointing up", {"draw": "arrow", "rotate": 90}),
-    ("The letter A", {"draw": "text", "text": "A"}),
     ("A diamond", {"draw": "polygon", "sides": 4, "scale": [0.7, 1]}),
+    ("The capital letter A", {"draw": "text", "text": "A"}),
 ]
 
 
@@ -207,13 +208,26 @@ def prompt_characters(prompt):
 
 def check_answers_prompt(prompt, program):
     """Raises LLMReplyError when the program writes a character the prompt does not name (the
-    model copied an example, e.g. 'letter A' for 'a dog')."""
+    model copied an example, e.g. 'letter A' for 'a dog'), or, where the built-in parser reads the
+    prompt, when the program shares no primitive with that reading (a circle for 'two stars')."""
     allowed = prompt_characters(prompt)
     for text in texts(program.shape):
         extra = sorted(set(text.upper()) - allowed - {" "})
         if extra:
             raise LLMReplyError(f"the shape program writes {text!r}, but {prompt!r} names no "
                                 f"{' '.join(extra)}: it does not answer the prompt")
+    from .phrasing import parse_shape_prompt
+    try:
+        expected = parse_shape_prompt(prompt)
+    except SynthesisError:
+        return program      # nothing to compare with: the built-in cannot read the prompt
+    want, drawn = set(primitives(expected.shape)), set(primitives(program.shape))
+    if not want & drawn:
+        # The built-in reading of the prompt shares no primitive with the program (a circle
+        # for "the word GO"): the small model copied an example.
+        raise LLMReplyError(f"the shape program draws {', '.join(sorted(drawn))}, but {prompt!r} asks for "
+                            f"{', '.join(sorted(want))} (e.g. {json.dumps(node_to_json(expected.shape))}): "
+                            f"it does not answer the prompt")
     return program
 
 
