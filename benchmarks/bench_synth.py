@@ -18,7 +18,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from lgpf_pattern_synth import ShapeDoesNotFit, SynthConfig, synthesize  # noqa: E402
 
 PROMPTS = ["a circle", "a square", "a five-pointed star", "a heart", "a spiral", "an arrow",
-           "the letter R", "the letter E", "the letter I", "the digit 8", "the word ROS"]
+           "the letter R", "the letter E", "the letter I", "the digit 8", "the word ROS",
+           # composed in the shape language
+           "two circles", "a circle inside a square", "a smiley face", "three triangles in a row"]
 
 
 def arena_for(prompt, k):
