@@ -30,15 +30,19 @@ def build_parser():
                    help="environment variable with the API key (default %(default)s)")
     p.add_argument("--temperature", type=float, default=SynthConfig.temperature)
     p.add_argument("--timeout", type=float, default=SynthConfig.timeout, help="seconds per LLM request")
-    p.add_argument("--boxes", type=int, default=None, help="number of boxes to ask the LLM for")
+    p.add_argument("--boxes", type=int, default=None,
+                   help="number of boxes to ask the LLM for (coordinates mode; default K: the grammar "
+                        "and the schema allow exactly that many)")
     p.add_argument("--structured", choices=STRUCTURED_MODES, default=SynthConfig.structured,
                    help="structured output to request from the LLM server (default auto: the grammar "
-                        "where the server takes one, e.g. lgpf-llm-serve; on HTTP 400, e.g. OpenAI, the "
-                        "JSON schema; then plain)")
+                        "where the server takes one, e.g. lgpf-llm-serve; on HTTP 400 or 422, e.g. OpenAI, "
+                        "the JSON schema; then plain; remembered per server in a cache file)")
     p.add_argument("--llm-mode", choices=LLM_MODES, default=SynthConfig.llm_mode,
                    help="coordinates: the LLM lists box centres (the paper); program: it writes a "
-                        "shape program of strokes and built-in shapes")
-    p.add_argument("--max-tokens", type=int, default=None, help="cap on the LLM reply length in tokens")
+                        "program of the shape language (primitives, transforms, composition)")
+    p.add_argument("--max-tokens", type=int, default=None,
+                   help="cap on the LLM reply length in tokens (default: enough for the boxes asked "
+                        "for, 14 per box + 32; a program: 400)")
     p.add_argument("--template", default=None, help="prompt template YAML (default: the packaged one)")
     return p
 
