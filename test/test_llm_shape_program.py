@@ -94,9 +94,9 @@ def test_a_reply_with_chatter_and_a_code_fence_parses():
     ("an arrow", {"union": [{"draw": "line"}, {"draw": "text", "text": "A"}]}),
     ("the letter R", {"draw": "text", "text": "B"}),
     ("the word HI", {"draw": "text", "text": "HA"}),
-    ("the word GO", {"draw": "circle"}),                   # what the 270M model answered
-    ("two stars side by side", {"draw": "circle", "mirror": "left-right"}),
-    ("a rhombus", {"draw": "circle"}),
+    ("the word NO", {"draw": "circle"}),                   # what the 270M model answered
+    ("two hearts side by side", {"draw": "circle", "mirror": "left-right"}),
+    ("a lozenge", {"draw": "circle"}),
 ])
 def test_a_program_that_ignores_the_prompt_is_caught(prompt, node):
     with pytest.raises(LLMReplyError, match="does not answer the prompt"):
@@ -110,7 +110,7 @@ def test_a_program_that_ignores_the_prompt_is_caught(prompt, node):
     ("a sign that says STOP", {"draw": "text", "text": "STOP"}),
     ("the number twelve", {"draw": "text", "text": "12"}),
     ("a diamond", {"draw": "polygon", "sides": 4, "rotate": 90}),
-    ("two stars side by side", {"union": [{"draw": "star", "at": [-1, 0]}, {"draw": "star", "at": [1, 0]}]}),
+    ("two hearts side by side", {"union": [{"draw": "heart", "at": [-1, 0]}, {"draw": "heart", "at": [1, 0]}]}),
 ])
 def test_a_program_that_answers_the_prompt_passes(prompt, node):
     check_answers_prompt(prompt, from_json(program(node)))
