@@ -33,10 +33,13 @@ SHORT_ERRORS = {"ShapeDoesNotFit": "does not fit", "LLMReplyError": "unusable re
 
 
 def shape_prompt(shape):
-    """'ellipse' -> 'an ellipse', 'E' -> 'the letter E'; longer text is used as it is."""
+    """'ellipse' -> 'an ellipse', 'E' -> 'the letter E', '7' -> 'the digit 7'; longer text is
+    used as it is."""
     s = shape.strip()
     if len(s) == 1 and s.isalpha():
         return f"the letter {s.upper()}"
+    if len(s) == 1 and s.isdigit():
+        return f"the digit {s}"
     if " " in s:
         return s
     return f"an {s}" if s[0].lower() in "aeiou" else f"a {s}"
@@ -45,7 +48,8 @@ def shape_prompt(shape):
 def expand_shapes(shapes):
     out = []
     for s in shapes:
-        out.extend(string.ascii_uppercase if s.lower() == "letters" else [s])
+        out.extend(string.ascii_uppercase if s.lower() == "letters" else
+                   string.digits if s.lower() == "digits" else [s])
     return out
 
 
@@ -81,7 +85,7 @@ class Scorers:
         out = {}
         if self.clip is not None:
             out["clip"] = self.clip.score(goals, prompt, rng=rng)
-        if self.letters is not None and len(shape) == 1 and shape.isalpha():
+        if self.letters is not None and len(shape) == 1 and shape.isalnum() and shape.isascii():
             out["letter"] = self.letters.score(goals, shape)
         if reference is not None:
             out.update(fidelity(goals, reference).as_dict())
@@ -184,8 +188,8 @@ def format_table(k, shapes, summary, notes):
 
 def letter_target_lines(k, summary):
     lines = []
-    for row, per_shape in summary.items():
-        letters = [s for s in per_shape if len(s) == 1 and s.isalpha()]
+    for (row, per_shape), kind in [(item, kind) for item in summary.items() for kind in ("letters", "digits")]:
+        letters = [s for s in per_shape if len(s) == 1 and (s.isalpha() if kind == "letters" else s.isdigit())]
         if not letters:
             continue
         # Failed samples count as 0 here: the target is about what the robots would be given.
@@ -195,7 +199,7 @@ def letter_target_lines(k, summary):
         low = ", ".join(f"{s} {v:.3f}" for s, v in sorted(scored.items()) if v < LETTER_TARGET)
         failed = [s for s in letters if s not in scored]
         reasons = sorted({per_shape[s].get("first_error", "failed").split(":")[0] for s in failed})
-        text = (f"target letter >= {LETTER_TARGET} ({row}, K = {k}): {len(met)}/{len(letters)} letters"
+        text = (f"target letter >= {LETTER_TARGET} ({row}, K = {k}): {len(met)}/{len(letters)} {kind}"
                 + (f"; below: {low}" if low else "") + (f"; not synthesized: {' '.join(failed)} ({', '.join(reasons)})" if failed else ""))
         lines.append(text)
     return lines
@@ -237,7 +241,7 @@ def write_grid(path, shapes, results_by_k, per_cell=4, tile=112):
 def build_parser():
     p = argparse.ArgumentParser(prog="lgpf-synth-eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--shapes", nargs="+", default=["ellipse", "E", "K", "R", "Z"],
-                   help="shapes: a letter, a shape name, a phrase, or 'letters' for A-Z")
+                   help="shapes: a letter, a digit, a shape name, a phrase, 'letters' for A-Z, 'digits' for 0-9")
     p.add_argument("--samples", type=int, default=20, help="samples per shape and LLM backend")
     p.add_argument("--backends", default="builtin,openai", help="comma list of builtin, openai")
     p.add_argument("--llm-modes", default="coordinates,program",
