@@ -73,3 +73,10 @@ def test_the_command_judges_a_list_of_its_own(tmp_path):
     run = subprocess.run([PYTHON, "-m", "lgpf_pattern_synth.synth_eval", "--prompts", str(bad),
                           "--backends", "builtin"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 2 and "says neither text, shape nor none" in run.stderr
+
+
+def test_the_shape_table_scores_digits_too():
+    run = subprocess.run([PYTHON, "-m", "lgpf_pattern_synth.synth_eval", "--shapes", "7", "R", "--backends", "builtin",
+                          "-k", "20", "--png", ""], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "(builtin, K = 20): 1/1 digits" in run.stdout and "(builtin, K = 20): 1/1 letters" in run.stdout
