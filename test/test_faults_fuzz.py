@@ -63,7 +63,7 @@ class ScriptedClient:
     def __init__(self, reply):
         self.reply = reply
 
-    def complete(self, messages, grammar=None, json_schema=None):
+    def complete(self, messages, grammar=None, json_schema=None, max_tokens=None):
         return self.reply
 
 

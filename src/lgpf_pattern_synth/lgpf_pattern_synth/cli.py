@@ -30,15 +30,19 @@ def build_parser():
                    help="environment variable with the API key (default %(default)s)")
     p.add_argument("--temperature", type=float, default=SynthConfig.temperature)
     p.add_argument("--timeout", type=float, default=SynthConfig.timeout, help="seconds per LLM request")
-    p.add_argument("--boxes", type=int, default=None, help="number of boxes to ask the LLM for")
+    p.add_argument("--boxes", type=int, default=None,
+                   help="number of boxes to ask the LLM for (coordinates mode; default K: the grammar "
+                        "and the schema allow exactly that many)")
     p.add_argument("--structured", choices=STRUCTURED_MODES, default=SynthConfig.structured,
                    help="structured output to request from the LLM server (default auto: the grammar "
-                        "where the server takes one, e.g. lgpf-llm-serve; on HTTP 400, e.g. OpenAI, the "
-                        "JSON schema; then plain)")
+                        "where the server takes one, e.g. lgpf-llm-serve; on HTTP 400 or 422, e.g. OpenAI, "
+                        "the JSON schema; then plain; remembered per server in a cache file)")
     p.add_argument("--llm-mode", choices=LLM_MODES, default=SynthConfig.llm_mode,
                    help="coordinates: the LLM lists box centres (the paper); program: it writes a "
-                        "shape program of strokes and built-in shapes")
-    p.add_argument("--max-tokens", type=int, default=None, help="cap on the LLM reply length in tokens")
+                        "program of the shape language (primitives, transforms, composition)")
+    p.add_argument("--max-tokens", type=int, default=None,
+                   help="cap on the LLM reply length in tokens (default: enough for the boxes asked "
+                        "for, 14 per box + 32; a program: 400)")
     p.add_argument("--template", default=None, help="prompt template YAML (default: the packaged one)")
     return p
 
@@ -50,7 +54,29 @@ def _png_paths(path, count):
     return [f"{root}_{i + 1}{ext or '.png'}" for i in range(count)]
 
 
+def tolerant_streams():
+    """stdout and stderr write what their encoding lacks as escapes (a prompt with "É" under
+    LANG=C), instead of raising UnicodeEncodeError after the work is done."""
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+
+
+def _coordinate(value):
+    # repr round-trips the float: 4 decimals could print two goals 0.4499 apart, under 3 R.
+    return repr(float(value) + 0.0)
+
+
 def main(argv=None):
+    tolerant_streams()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("lgpf-synth: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     args = build_parser().parse_args(argv)
     try:
         cfg = SynthConfig(robots=args.robots, half_width=args.half_width, radius=args.radius,
@@ -73,16 +99,17 @@ def main(argv=None):
         for path, result in zip(_png_paths(args.png, len(results)), results):
             write_png(path, result, cfg.half_width, cfg.radius)
     if args.json:
-        out = {"goals": (results[0].goals.round(4) + 0.0).tolist(), "prompt": args.prompt, "backend": cfg.backend}
+        # Full precision (json writes floats round-trip): rounding could break the spacing.
+        out = {"goals": (results[0].goals + 0.0).tolist(), "prompt": args.prompt, "backend": cfg.backend}
         if len(results) > 1:
             # A chain: "goals" is the first shape's set, "chain" every set in order.
-            out["chain"] = [{"prompt": r.prompt, "goals": (r.goals.round(4) + 0.0).tolist()} for r in results]
+            out["chain"] = [{"prompt": r.prompt, "goals": (r.goals + 0.0).tolist()} for r in results]
         print(json.dumps(out))
     else:
         for result in results:
             print(f"# {result.prompt} ({result.backend}, {len(result.goals)} goals, world units)")
             for x, y in result.goals:
-                print(f"{x:.4f} {y:.4f}")
+                print(f"{_coordinate(x)} {_coordinate(y)}")
     return 0
 
 

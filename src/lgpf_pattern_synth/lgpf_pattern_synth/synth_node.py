@@ -40,7 +40,8 @@ def parameter_table():
         "timeout": Param(d.timeout, doc["timeout"], **positive),
         "structured": Param(d.structured, doc["structured"], choices=STRUCTURED_MODES, dynamic=True),
         "llm_mode": Param(d.llm_mode, doc["llm_mode"], choices=LLM_MODES, dynamic=True),
-        "max_tokens": Param(0, "cap on the LLM reply in tokens; 0 = the server's default", low=0, dynamic=True),
+        "max_tokens": Param(0, "cap on the LLM reply in tokens; 0 = derived from the request (SynthConfig.max_tokens)",
+                            low=0, dynamic=True),
         "robots": Param(0, "K: goals per shape, one per robot (config/swarm.yaml); 0 = the running swarm's, "
                            "as the sim node or the bridge reports it on diagnostics", low=0, dynamic=True),
         "half_width": Param(d.half_width, doc["half_width"], **positive),
