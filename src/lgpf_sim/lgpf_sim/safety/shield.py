@@ -22,8 +22,7 @@ set's boundary (robots already closer than 2R + margin, or closing fast) can mak
 slack then keeps it solvable, trading the change against the largest violation (counted in ``stats``).
 
 The arena wall is one more obstacle that never moves: the simulator clips robot centres to |x|, |y| <=
-half_width, and a robot pressed into the wall by a clip no longer moves as the pair rows assume (a
-30-robot soak with the shield had 8 collision pair-steps next to the wall before walls were rows). For
+half_width, and a robot pressed into the wall by a clip does not move as the pair rows assume. For
 each wall, with distance s = half_width - x (along its inward normal) and speed towards it c, the same
 argument gives the row  g (-u_x) >= a c - (1 - a) s / dt  (robot alone responsible), so no clip happens.
 
