@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from lgpf_sim.world.metrics import collisions, completion_rate, inter_agent_distance, time_to_formation
+from lgpf_sim.world.metrics import (METRICS, FormationRecord, colliding_pairs, colliding_robots, collisions,
+                                    completion_rate, formation_metrics, inter_agent_distance, is_formed,
+                                    time_to_formation)
 
 R = 0.15
 
@@ -78,3 +80,43 @@ def test_metrics_reject_bad_shapes():
         collisions(np.zeros((3, 2)), R)
     with pytest.raises(ValueError, match="two robots"):
         inter_agent_distance(np.zeros((3, 1, 2)), R)
+
+
+def random_walk(steps=40, robots=6, seed=0):
+    rng = np.random.default_rng(seed)
+    return np.cumsum(rng.normal(0, 0.08, (steps, robots, 2)), axis=0) + rng.uniform(-0.4, 0.4, (1, robots, 2))
+
+
+def test_colliding_pairs_and_robots_name_the_pairs_closer_than_2r():
+    pos = np.array([[0.0, 0.0], [2 * R - 1e-9, 0.0], [2.0, 0.0], [2.0, 2 * R]])   # 2R exactly: no collision
+    assert colliding_pairs(pos, R).tolist() == [[0, 1]]
+    assert colliding_robots(pos, R).tolist() == [True, True, False, False]
+    traj = random_walk()
+    assert sum(len(colliding_pairs(step, R)) for step in traj) == collisions(traj, R)
+
+
+def test_formation_metrics_and_the_running_record_agree():
+    traj = random_walk()
+    goals = traj[25] + 0.01            # all covered from step 25 on
+    m = formation_metrics(traj, goals, R)
+    assert list(m) == list(METRICS)
+    assert m == {"completion": completion_rate(traj[-1], goals, R), "collisions": collisions(traj, R),
+                 "inter_agent_distance": inter_agent_distance(traj, R),
+                 "time_to_formation": time_to_formation(traj, goals, R)}
+    record = FormationRecord(goals, R)
+    assert record.summary() == {}
+    for step in traj:
+        record.add(step)
+    assert record.summary() == {**m, "steps": len(traj)}
+    assert is_formed(traj[25], goals, R) and not is_formed(traj[0], goals, R)
+
+
+def test_a_capped_record_still_counts_every_step():
+    traj = random_walk(steps=30)
+    record = FormationRecord(traj[-1], R, max_steps=10)
+    for step in traj:
+        record.add(step)
+    s = record.summary()
+    assert s["steps"] == 10 and s["collisions"] == collisions(traj, R)
+    assert s["inter_agent_distance"] == inter_agent_distance(traj[-10:], R)
+    assert formation_metrics(traj[:, :1], traj[-1, :1], R)["inter_agent_distance"] is None   # one robot
