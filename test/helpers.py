@@ -21,6 +21,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from lgpf_policy.checkpoint import default_checkpoint, make_spec, save_actor
+from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE
 from lgpf_sim.world.config import WorldConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -31,7 +32,7 @@ PYTHON = sys.executable
 def params(*extra_files):
     """--ros-args with the workspace's parameter files (as lgpf-up and the launch files pass them)."""
     args = ["--ros-args"]
-    for name in ("swarm.yaml", "synth.yaml", "sim.yaml", "policy.yaml", "bridge.yaml", *extra_files):
+    for name in (SWARM_FILE, *dict.fromkeys(NODE_FILES.values()), *extra_files):
         args += ["--params-file", str(CONFIG / name if "/" not in str(name) else name)]
     return args
 
