@@ -227,7 +227,11 @@ def test_lgpf_up_does_not_count_foreign_goal_sets_as_its_shapes(ros_domain, proc
     try:
         pub = probe.publisher("/lgpf/goals", PoseArray, LATCHED)
         wait_for(lambda: probe.subscribers("/lgpf/goals") >= 2, 20, message="sim and lgpf-up subscribed")
-        pub.publish(goal_array([[-1.5, -1.5], [1.5, -1.5], [-1.5, 1.5], [1.5, 1.5]]))
+        foreign = goal_array([[-1.5, -1.5], [1.5, -1.5], [-1.5, 1.5], [1.5, 1.5]])
+        # a stamp of its own: the synth node's first set carries 0 when it has not heard /clock yet, and an
+        # unstamped foreign set would then share it
+        foreign.header.stamp.sec = 424242
+        pub.publish(foreign)
         wait_for(lambda: "that the synth node did not publish" in processes.log(up) or up.poll() is not None, 30,
                  message="lgpf-up's warning about the foreign goal set")
         assert "/someone_else" in processes.log(up)
