@@ -131,3 +131,34 @@ def test_cmd_vel_mode_drives_to_target_then_publishes_zero():
 def test_bad_parameters_raise_readable_errors(bad):
     with pytest.raises(ValueError, match=next(iter(bad)) if "radius" not in bad else "room"):
         BridgeConfig(**bad)
+
+
+def test_one_robot_mode_tracks_every_robot_but_drives_its_own():
+    core = BridgeCore(BridgeConfig(robots=3, robot_id=1, pose_timeout=0.5, command_timeout=0.5, assist=False))
+    for i, x in enumerate((-1.0, 0.0, 1.0)):
+        core.on_pose(i, 0.0, x, 0.0)
+    core.set_goals([[0.0, 1.0], [1.0, 1.0], [-1.0, 1.0]])
+    ids, obs = core.observations(0.1)
+    assert ids == [1]                                        # its own robot's observation only ...
+    all_pos = np.array([[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
+    expected = observe(all_pos, np.zeros((3, 2)), core.goals, 5)[1]
+    np.testing.assert_allclose(obs[0], expected, atol=1e-6)   # ... built over every tracked robot
+    (cmd,) = core.on_offset(1, 0.1, 1.0, 0.0)
+    assert cmd.robot == 1
+    with pytest.raises(IndexError, match="not driven"):
+        core.on_offset(0, 0.1, 1.0, 0.0)
+    # the others' poses go stale: only its own robot is watched and halted
+    core.on_pose(1, 0.9, 0.0, 0.0)
+    core.on_offset(1, 0.9, 0.0, 0.0)
+    assert [c.reason for c in core.tick(1.0)] == ["halt after 0.10 s"]   # robot 1 fresh; 0 and 2 not ours
+    (halt,) = core.tick(1.5)
+    assert halt.robot == 1 and halt.reason == "watchdog: pose stale"
+    assert core.untracked(1.5) == [0, 1, 2]
+
+
+def test_one_robot_mode_rejects_a_robot_id_outside_the_swarm():
+    with pytest.raises(ValueError, match="robot_id must be -1"):
+        BridgeConfig(robots=3, robot_id=3)
+    core = BridgeCore(BridgeConfig(robots=3, robot_id=0))
+    with pytest.raises(ValueError, match="robot_id cannot change"):
+        core.reconfigure(BridgeConfig(robots=3, robot_id=1))

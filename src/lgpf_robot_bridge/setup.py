@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'bridge_node = lgpf_robot_bridge.bridge_node:main',
+            'formation_node = lgpf_robot_bridge.formation_node:main',
         ],
     },
 )

@@ -1,11 +1,14 @@
 """synth_node: /lgpf/prompt (std_msgs/String) -> /lgpf/goals (geometry_msgs/PoseArray, frame
-world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion."""
+world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion; re-plans
+the current shape for the robots still live when one is lost (liveness.RobotLiveness: robot_<i>/pose
+and robot_<i>/velocity_offset silent for loss_timeout s)."""
+import dataclasses
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
@@ -16,8 +19,10 @@ from lgpf_ros.node_runner import run_nodes
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
 from .errors import LLMConnectionError, LLMReplyError, SynthesisError
+from .liveness import RobotLiveness, describe_loss
 from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
 
+WATCH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)   # poses and offsets: sensor data
 GOALS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATUS_NAME = "lgpf_pattern_synth: synth_node"
@@ -48,6 +53,9 @@ def parameter_table():
         "completion_threshold": Param(0.95, "a chain moves on when /lgpf/completion stays >= this ...",
                                       low=0.0, low_open=True, high=1.0, dynamic=True),
         "hold_time": Param(1.0, "... for this many seconds", low=0.0, dynamic=True),
+        "loss_timeout": Param(3.0, "a robot seen live whose pose or velocity offset stays away this many s is "
+                                   "lost: the shape is re-planned for the robots still live (0 = never)",
+                              low=0.0, dynamic=True),
     }
 
 
@@ -71,6 +79,12 @@ class SynthNode(Node):
         self.level, self.message, self.extra = DiagnosticStatus.OK, "waiting for a prompt on /lgpf/prompt", {}
         self.llm_wait = None
         self.goals_stamp = ""   # header stamp of the last goal set published, "sec.nanosec"   # the LLM request in flight (llm_listener), for the WARN in publish_status
+        # graceful degradation: who is live, and the chain now published with its goal sets by robot count
+        self.liveness = RobotLiveness(0, self.parameters["loss_timeout"])
+        self.lost = []
+        self.chain = None   # {"prompt", "request", "sets": {robots: goal sets}}
+        self.watch_robots()
+        self.create_timer(0.5, self.check_liveness)
 
     def config(self, p=None, need_robots=False):
         """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense.
@@ -91,6 +105,7 @@ class SynthNode(Node):
                 robots = next((kv.value for kv in status.values if kv.key == "robots"), "")
                 if robots.isdigit() and int(robots) != self.swarm_robots:
                     self.swarm_robots = int(robots)
+                    self.watch_robots()
                     k = self.parameters["robots"]
                     if not k:
                         self.get_logger().info(f"K = {self.swarm_robots}: the robots of {status.hardware_id}")
@@ -103,6 +118,74 @@ class SynthNode(Node):
         p = {**self.parameters, **changes}
         self.config(p)
         self.parameters = p
+        self.liveness.timeout = p["loss_timeout"]
+        self.watch_robots()
+
+    # ---- graceful degradation -----------------------------------------------------------------
+    def swarm_k(self):
+        return self.parameters["robots"] or self.swarm_robots
+
+    def watch_robots(self):
+        """Subscribes to the pose and velocity offset of every robot of K not yet watched."""
+        k = self.swarm_k()
+        for i in range(self.liveness.robots, k):
+            self.create_subscription(PoseStamped, f"robot_{i}/pose",
+                                     lambda m, i=i: self.liveness.on_pose(i, self.now()), WATCH_QOS)
+            self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
+                                     lambda m, i=i: self.liveness.on_offset(i, self.now()), WATCH_QOS)
+        if k > self.liveness.robots:
+            self.liveness.resize(k)
+
+    def live_robots(self):
+        """K less the robots lost now."""
+        return max(1, self.swarm_k() - len(self.lost))
+
+    def check_liveness(self):
+        lost = self.liveness.lost(self.now())
+        if lost == self.lost:
+            return
+        returned = sorted(set(self.lost) - set(lost))
+        with self.lock:
+            self.lost = lost
+            chain = self.chain
+        if lost:
+            self.get_logger().warning(describe_loss(lost, self.swarm_k(), self.liveness.timeout))
+        if returned:
+            self.get_logger().info(f"{', '.join(f'robot_{i}' for i in returned)} live again: "
+                                   f"{self.live_robots()} robots")
+        if chain is not None:
+            self.worker.submit(self.replan, chain["request"], self.live_robots())
+        self.publish_status()
+
+    def replan(self, request, robots):
+        """The current chain for `robots` robots (synthesized once per count), published at the current shape."""
+        with self.lock:
+            chain = self.chain
+        if chain is None or chain["request"] != request:
+            return
+        goal_sets = chain["sets"].get(robots)
+        if goal_sets is None:
+            client = None
+            try:
+                cfg = dataclasses.replace(self.config(need_robots=True), robots=robots)
+                if cfg.backend != "builtin":
+                    client = llm_client(cfg)
+                goal_sets = synthesize_chain(chain["prompt"], cfg, client)
+            except (SynthesisError, ValueError) as exc:
+                self.get_logger().error(f"re-planning for {robots} robots failed, goals kept: {exc}")
+                return
+            finally:
+                if client is not None:
+                    client.close()
+        with self.lock:
+            if request != self.request_id or robots != self.live_robots():
+                return   # a newer prompt, or the live robots changed again (that re-plan follows)
+            chain["sets"][robots] = goal_sets
+            self.sequencer.goal_sets = list(goal_sets)
+            self.sequencer.hold.reset(self.now())
+            goals = self.sequencer.current
+        self.publish_goals(goals)
+        self.get_logger().info(f"shape {self.sequencer.index + 1} re-planned for {robots} robots")
 
     def now(self):
         return self.get_clock().now().nanoseconds * 1e-9
@@ -118,6 +201,8 @@ class SynthNode(Node):
         shown, client, cfg = shorten(prompt), None, None
         try:
             cfg = self.config(need_robots=True)
+            live = min(cfg.robots, self.live_robots())
+            cfg = dataclasses.replace(cfg, robots=live)
             if cfg.backend != "builtin":
                 client = llm_client(cfg, listener=self.llm_listener(cfg.base_url, cfg.timeout))
             goal_sets = synthesize_chain(prompt, cfg, client)
@@ -145,6 +230,7 @@ class SynthNode(Node):
             if request != self.request_id:
                 return  # a newer prompt arrived meanwhile; its result wins
             goals = self.sequencer.start(goal_sets, split_chain(prompt), self.now())
+            self.chain = {"prompt": prompt, "request": request, "sets": {cfg.robots: goal_sets}}
         self.publish_goals(goals)
         self.set_status(DiagnosticStatus.OK, self.shape_message(),
                         {"prompt": shown, "backend": cfg.backend, "robots": str(cfg.robots)})
@@ -219,6 +305,12 @@ class SynthNode(Node):
             level = max(level, DiagnosticStatus.WARN)
             message = f"robots is {k} but the running swarm has {swarm} robots; {message}"
         extra["swarm_robots"] = str(swarm)
+        lost = list(self.lost)
+        extra["lost_robots"] = ",".join(f"robot_{i}" for i in lost)
+        extra["live_robots"] = str(self.swarm_k() - len(lost))
+        if lost:
+            level = max(level, DiagnosticStatus.WARN)
+            message = f"{describe_loss(lost, self.swarm_k(), self.liveness.timeout)}; {message}"
         status = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id="lgpf")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         array = DiagnosticArray(status=[status])

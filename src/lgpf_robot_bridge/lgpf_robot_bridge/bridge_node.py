@@ -1,10 +1,16 @@
 """ROS 2 node of the robot bridge: tracked poses + policy velocity offsets -> position targets (or
 cmd_vel) with the 0.1 s halt, observations and completion from the tracked poses.
 
+With robot_id >= 0 (or started in a namespace robot_<i>) it is the bridge of that one robot, for the
+robot's own host (docs/DEPLOYMENT.md): it runs in /<swarm>/robot_<i>, reads every robot's pose and the
+swarm's goals from the swarm namespace, and commands and observes its robot alone; /lgpf/completion is
+then the base host's (lgpf_robot_bridge formation_node).
+
 Only message and parameter translation lives here; the work is lgpf_robot_bridge.core.BridgeCore.
 """
 import array
 import math
+import re
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, TwistStamped
@@ -27,16 +33,30 @@ def yaw_of(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def robot_place(namespace: str, robot_id: int) -> tuple[int, str]:
+    """(robot_id, swarm namespace) of a bridge started in namespace with the robot_id parameter: a
+    namespace ending in robot_<i> implies one-robot mode for robot i (the swarm namespace is its parent);
+    ValueError when it disagrees with robot_id."""
+    head, _, last = namespace.rstrip('/').rpartition('/')
+    match = re.fullmatch(r'robot_(\d+)', last)
+    if not match:
+        return robot_id, namespace.rstrip('/')
+    implied = int(match.group(1))
+    if robot_id >= 0 and robot_id != implied:
+        raise ValueError(f'robot_id {robot_id} disagrees with the namespace {namespace} (robot {implied})')
+    return implied, head
+
+
 def parameter_table() -> dict[str, Param]:
     """The bridge's parameters (config/swarm.yaml and config/bridge.yaml): BridgeConfig's fields, which
     change live (the core is reconfigured), and the node's rates, which are fixed at start."""
     defaults, doc = BridgeConfig(), field_docs(BridgeConfig)
     positive = dict(low=0.0, low_open=True)
-    bounds = {'robots': dict(low=1), 'k_nearest': dict(low=1), 'halt_after': dict(low=0.0),
+    bounds = {'robots': dict(low=1), 'robot_id': dict(low=-1), 'k_nearest': dict(low=1), 'halt_after': dict(low=0.0),
               'assist_patience': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
               'mode': dict(choices=MODES), 'heading_tolerance': dict(low=0.0), 'arrive_tolerance': dict(low=0.0)}
     # mode is fixed: a velocity base switched to position targets mid-motion would keep its last cmd_vel
-    fixed = ('robots', 'half_width', 'radius', 'k_nearest', 'mode')
+    fixed = ('robots', 'robot_id', 'half_width', 'radius', 'k_nearest', 'mode')
     table = {}
     for name in BridgeConfig.__dataclass_fields__:
         default = getattr(defaults, name)
@@ -56,33 +76,46 @@ class BridgeNode(Node):
     def __init__(self, **node_options):
         super().__init__('bridge_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         p = declare_parameters(self, parameter_table(), self.apply_parameters)
-        self.parameters = p
+        robot_id, swarm = robot_place(self.get_namespace(), p['robot_id'])
+        # one-robot mode: absolute names under the swarm namespace; else relative names, as before
+        self.swarm_prefix = f'{swarm}/' if robot_id >= 0 else ''
+        self.parameters = p = {**p, 'robot_id': robot_id}
         self.core = BridgeCore(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
         self.frame_id = p['frame_id']
         cfg = self.core.cfg
+        topic = self.swarm_topic
 
-        self.target_pubs, self.cmd_pubs, self.obs_pubs = {}, {}, []
+        self.target_pubs, self.cmd_pubs, self.obs_pubs = {}, {}, {}
         for i in range(cfg.robots):
             ns = f'robot_{i}'
-            self.create_subscription(PoseStamped, ns + '/pose', lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
-            self.create_subscription(TwistStamped, ns + '/velocity_offset',
+            self.create_subscription(PoseStamped, topic(ns + '/pose'), lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
+        for i in self.core.driven:
+            ns = f'robot_{i}'
+            self.create_subscription(TwistStamped, topic(ns + '/velocity_offset'),
                                      lambda m, i=i: self.on_offset(i, m), BEST_EFFORT)
-            self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
+            self.obs_pubs[i] = self.create_publisher(Float32MultiArray, topic(ns + '/observation'), BEST_EFFORT)
         self.create_command_publishers(cfg.mode)
-        self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
-        self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE)
-        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        self.create_subscription(PoseArray, topic('lgpf/goals'), self.on_goals, LATCHED)
+        # one robot's bridge sees the same poses as the base: completion is reported there, once
+        self.completion_pub = (self.create_publisher(Float32, 'lgpf/completion', RELIABLE) if cfg.robot_id < 0
+                               else None)
+        self.diag_pub = self.create_publisher(DiagnosticArray, topic('diagnostics'), RELIABLE)
         self.create_timer(1.0 / p['control_rate'], self.on_control)
         self.create_timer(1.0 / p['tick_rate'], self.on_tick)
         self.create_timer(p['diagnostics_period'], self.on_diagnostics)
+        which = f'{cfg.robots} robots' if cfg.robot_id < 0 else f'robot_{cfg.robot_id} of {cfg.robots}'
         self.get_logger().info(
-            f'bridging {cfg.robots} robots in {cfg.mode} mode: gain {cfg.gain}, halt after {cfg.halt_after} s')
+            f'bridging {which} in {cfg.mode} mode: gain {cfg.gain}, halt after {cfg.halt_after} s')
+
+    def swarm_topic(self, name: str) -> str:
+        """A swarm-level name: relative for the swarm's bridge, under the swarm namespace for one robot's."""
+        return self.swarm_prefix + name
 
     def create_command_publishers(self, mode):
         pubs, kind, topic = ((self.target_pubs, PointStamped, 'target_position') if mode == 'target_position'
                              else (self.cmd_pubs, TwistStamped, 'cmd_vel'))
-        for i in range(self.core.cfg.robots):
-            pubs[i] = self.create_publisher(kind, f'robot_{i}/{topic}', RELIABLE)
+        for i in self.core.driven:
+            pubs[i] = self.create_publisher(kind, self.swarm_topic(f'robot_{i}/{topic}'), RELIABLE)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` (node_params): the core takes the new BridgeConfig, or ValueError says why not."""
@@ -119,7 +152,7 @@ class BridgeNode(Node):
             msg.data = array.array('f', row.tobytes())
             self.obs_pubs[i].publish(msg)
         completion = self.core.completion()
-        if completion is not None:
+        if completion is not None and self.completion_pub is not None:
             self.completion_pub.publish(Float32(data=completion))
 
     def send(self, commands):
@@ -140,7 +173,7 @@ class BridgeNode(Node):
 
     def on_diagnostics(self):
         s = self.core.status(self.now())
-        status = DiagnosticStatus(name='lgpf_robot_bridge', hardware_id='bridge_node')
+        status = DiagnosticStatus(name='lgpf_robot_bridge', hardware_id=self.get_fully_qualified_name())
         problems = []
         if s['stale']:
             problems.append('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items()))

@@ -30,6 +30,10 @@ class BridgeConfig:
 
     robots: int = 10
     """Robots robot_0 .. robot_<robots-1>."""
+    robot_id: int = -1
+    """-1: drive every robot (one bridge for the swarm); i >= 0: one-robot mode, the bridge of robot_<i>
+    alone, running on that robot's host: it tracks every robot (obstacles, the observation) but
+    commands, watches and observes robot i only."""
     mode: str = "target_position"
     """'target_position' (position-controlled robots) or 'cmd_vel' (velocity-controlled bases)."""
     gain: float = 0.2
@@ -78,6 +82,9 @@ class BridgeConfig:
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
             raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
+        if not (isinstance(self.robot_id, int) and -1 <= self.robot_id < self.robots):
+            raise ValueError(f"robot_id must be -1 (every robot) or one of 0 .. {self.robots - 1}, "
+                             f"got {self.robot_id!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius"):
@@ -164,8 +171,8 @@ class BridgeCore:
 
     def reconfigure(self, cfg: BridgeConfig) -> None:
         """New parameters for the same robots (their tracked state is kept)."""
-        if self.cfg is not None and cfg.robots != self.cfg.robots:
-            raise ValueError("robots cannot change while the bridge runs")
+        if self.cfg is not None and (cfg.robots, cfg.robot_id) != (self.cfg.robots, self.cfg.robot_id):
+            raise ValueError("robots and robot_id cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
         self._follower = cfg.follower()
         from lgpf_sim.config import WorldConfig
@@ -190,6 +197,14 @@ class BridgeCore:
             raise IndexError(f"robot {i} is not one of robot_0 .. robot_{len(self.robots) - 1}")
         return self.robots[i]
 
+    def drives(self, i: int) -> bool:
+        """True for the robots this bridge commands (all, or robot_id alone in one-robot mode)."""
+        return self.cfg.robot_id < 0 or i == self.cfg.robot_id
+
+    @property
+    def driven(self) -> list[int]:
+        return [i for i in range(len(self.robots)) if self.drives(i)]
+
     def on_pose(self, i: int, t: float, x: float, y: float, yaw: float = 0.0) -> None:
         """A tracked pose (motion capture or the simulator) of robot i at time t."""
         r = self._robot(i)
@@ -209,6 +224,8 @@ class BridgeCore:
         """A velocity offset from robot i's policy: the new target (or, in cmd_vel mode, the first
         velocity command towards it). Ignored while the robot's pose is unknown or stale."""
         r = self._robot(i)
+        if not self.drives(i):
+            raise IndexError(f"robot {i} is not driven by this bridge (robot_id {self.cfg.robot_id})")
         if not (math.isfinite(ux) and math.isfinite(uy)):
             self.dropped_offsets += 1
             return []
@@ -270,7 +287,7 @@ class BridgeCore:
         out = []
         cfg = self.cfg
         for i, r in enumerate(self.robots):
-            if r.position is None:
+            if r.position is None or not self.drives(i):
                 continue
             reason = ""
             if self._pose_stale(r, t):
@@ -296,9 +313,16 @@ class BridgeCore:
         return out
 
     def _speaks(self, r: _Robot, t: float) -> bool:
-        """A fresh pose and an offset within command_timeout: the robot's policy is steering it."""
+        """A fresh pose and an offset within command_timeout: the robot's policy is steering it. A robot
+        another host's bridge drives (one-robot mode) shows only its pose: fresh means steered."""
+        if r.offset_time is None and self.cfg.robot_id >= 0 and r is not self.robots[self.cfg.robot_id]:
+            return not self._pose_stale(r, t)
         return (not self._pose_stale(r, t) and r.offset_time is not None
                 and t - r.offset_time <= self.cfg.command_timeout)
+
+    def untracked(self, t: float) -> list[int]:
+        """Robots without a pose newer than pose_timeout at time t."""
+        return [i for i, r in enumerate(self.robots) if self._pose_stale(r, t)]
 
     def _pose_stale(self, r: _Robot, t: float) -> bool:
         return r.pose_time is None or t - r.pose_time > self.cfg.pose_timeout
@@ -322,13 +346,13 @@ class BridgeCore:
         return np.array(ids, dtype=int), pos, vel
 
     def observations(self, t: float) -> tuple[list[int], np.ndarray]:
-        """Observations of the robots with fresh poses, computed over every tracked robot (a robot
+        """Observations of the driven robots with fresh poses, computed over every tracked robot (a robot
         with a stale pose is still an obstacle at its last position). Empty before goals arrive."""
         ids, pos, vel = self.tracked()
         if len(ids) == 0 or len(self.goals) == 0:
             return [], np.zeros((0, 4 + 4 * self.cfg.k_nearest), np.float32)
         obs = observe(pos, vel, self.goals, self.cfg.k_nearest)
-        fresh = [n for n, i in enumerate(ids) if not self._pose_stale(self.robots[i], t)]
+        fresh = [n for n, i in enumerate(ids) if self.drives(int(i)) and not self._pose_stale(self.robots[i], t)]
         return [int(ids[n]) for n in fresh], np.asarray(obs[fresh], dtype=np.float32)
 
     def completion(self) -> float | None:
@@ -342,7 +366,7 @@ class BridgeCore:
         """Counters and per-robot health for /diagnostics."""
         tracked = sum(r.position is not None for r in self.robots)
         stale = {f"robot_{i}": r.stale for i, r in enumerate(self.robots) if r.stale}
-        return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
+        return {"robots": self.cfg.robots, "robot_id": self.cfg.robot_id, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
                 "halts": self.halts, "watchdog_halts": self.watchdog_halts,
                 "dropped_offsets": self.dropped_offsets, "stale": stale,
                 **({f"assist_{k}": v for k, v in self.assist.stats.items()} if self.assist is not None else {})}

@@ -39,6 +39,7 @@ EXECUTABLES = {
     "policy_node": ("lgpf_policy", ["lgpf_policy.policy_node"]),
     "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
+    "formation_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.formation_node"]),
 }
 
 

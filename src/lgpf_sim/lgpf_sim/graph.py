@@ -17,9 +17,10 @@ from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS
 
 SWARM_FILE = "swarm.yaml"
 NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
-              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml"}
+              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml", "formation_node": "bridge.yaml"}
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
-            "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge"}
+            "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge",
+            "formation_node": "lgpf_robot_bridge"}
 PROCESSES = ("container", "per-robot")
 BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
 

@@ -1,0 +1,86 @@
+"""formation_node: the base host's view of the swarm when each robot runs its own bridge
+(docs/DEPLOYMENT.md). It reads every tracked pose (robot_<i>/pose, from the tracking system or the
+sim node standing in for it) and the goals, and publishes /lgpf/completion (what a chained prompt steps
+on) and its health on /diagnostics. It commands no robot: the tracking half of the bridge
+(lgpf_robot_bridge.core.BridgeCore: the same pose checks, goal-set checks and completion rule).
+"""
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from lgpf_robot_bridge.bridge_node import BEST_EFFORT, LATCHED, RELIABLE, yaw_of
+from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
+from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_runner import run_nodes
+
+
+def parameter_table() -> dict[str, Param]:
+    """The swarm (config/swarm.yaml) and the tracking timeouts it shares with the bridge (config/bridge.yaml)."""
+    d, doc = BridgeConfig(), field_docs(BridgeConfig)
+    positive = dict(low=0.0, low_open=True)
+    return {
+        'robots': Param(d.robots, doc['robots'], low=1),
+        'half_width': Param(d.half_width, doc['half_width'], **positive),
+        'radius': Param(d.radius, doc['radius'], **positive),
+        'pose_timeout': Param(d.pose_timeout, 'a robot whose last pose is older than this (s) counts as untracked',
+                              **positive),
+        'control_rate': Param(10.0, 'Hz of /lgpf/completion', **positive),
+        'diagnostics_period': Param(1.0, 's between health reports on /diagnostics', **positive),
+    }
+
+
+class FormationNode(Node):
+
+    def __init__(self, **node_options):
+        super().__init__('formation_node', **node_options)
+        p = declare_parameters(self, parameter_table())
+        self.core = BridgeCore(BridgeConfig(robots=p['robots'], half_width=p['half_width'], radius=p['radius'],
+                                            pose_timeout=p['pose_timeout'], assist=False))
+        for i in range(p['robots']):
+            self.create_subscription(PoseStamped, f'robot_{i}/pose', lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
+        self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
+        self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        self.create_timer(1.0 / p['control_rate'], self.on_control)
+        self.create_timer(p['diagnostics_period'], self.on_diagnostics)
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_pose(self, i, msg):
+        p = msg.pose.position
+        self.core.on_pose(i, self.now(), p.x, p.y, yaw_of(msg.pose.orientation))
+
+    def on_goals(self, msg):
+        check = self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses])
+        if check.problem:
+            self.get_logger().warn(check.log_line(len(msg.poses), len(self.core.goals)))
+
+    def on_control(self):
+        completion = self.core.completion()
+        if completion is not None:
+            self.completion_pub.publish(Float32(data=completion))
+
+    def on_diagnostics(self):
+        robots = self.core.robots
+        untracked = [f'robot_{i}' for i in self.core.untracked(self.now())]
+        completion = self.core.completion()
+        status = DiagnosticStatus(name='lgpf_formation', hardware_id=self.get_fully_qualified_name())
+        status.level = DiagnosticStatus.WARN if untracked else DiagnosticStatus.OK
+        status.message = (f'no fresh pose from {", ".join(untracked)}' if untracked
+                          else f'{len(robots)}/{len(robots)} robots tracked')
+        values = {'robots': len(robots), 'untracked': ','.join(untracked), 'goals': len(self.core.goals),
+                  'completion': 'n/a' if completion is None else f'{completion:.3f}'}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    run_nodes('formation_node', lambda: [FormationNode()], args=args)
+
+
+if __name__ == '__main__':
+    main()
