@@ -1,0 +1,264 @@
+"""The swarm deployed on 11 hosts of one machine: a base host and 10 robot hosts, each a network
+namespace of its own linked to a switch namespace by a veth pair (test/netns_lab.py; nothing attached to
+the machine's own interfaces, checked), each running its own processes with their own DDS participants
+(ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET and UDPv4 only inside those namespaces). The base runs the synth
+node, the formation node and the sim node standing in for the diff-drive robots and the tracker; robot
+host i runs /robot_i/policy and its one-robot bridge. In order, on one set-up:
+
+- a chained prompt published on the base ("the letter L, then a circle") is formed by the robots;
+- with 2 % and with 10 % random loss on every robot link, a prompt is still formed;
+- one robot's link cut mid-formation: its bridge halts it within its watchdog, the base reports it lost
+  on /diagnostics and the nine others form the re-planned shape; the link restored: it rejoins (same
+  processes) and the ten form the shape again;
+- the base killed mid-formation: every robot's bridge halts its robot; the base restarted (the simulated
+  robots where they stood): the robots resume the latest goals.
+
+Times are printed (docs/DEPLOYMENT.md, benchmarks/results/multihost_test.txt). Needs root; skipped with
+the reason elsewhere. Marker: multihost.
+"""
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from netns_lab import NetnsLab
+from test_graph_support import PYTHON, seeded_config
+
+from lgpf_sim.bringup import node_commands
+from lgpf_sim.deployment import base_host_nodes, robot_host_nodes
+from lgpf_sim.metrics import completion_rate
+
+pytestmark = pytest.mark.multihost
+
+ROBOTS = 10
+LOSS_TIMEOUT = 3.0
+POSE_TIMEOUT = 0.5      # the bridges' watchdog (config/bridge.yaml)
+RADIUS = 0.15
+FORM_TIMEOUT = 180.0
+HERE = Path(__file__).resolve().parent
+
+
+class Swarm:
+    """The lab, its processes, and what the probe on the base host saw (events.jsonl)."""
+
+    def __init__(self, lab, workdir):
+        self.lab, self.dir = lab, Path(workdir)
+        self.config = seeded_config(self.dir)
+        self.logs = self.dir / "logs"
+        self.logs.mkdir()
+        self.events_path, self.commands = self.dir / "events.jsonl", self.dir / "commands.jsonl"
+        self.events, self._offset = [], 0
+        self.base, self.robots, self.probe = [], {}, None
+        self.starts = 0
+
+    def start_nodes(self, host, nodes):
+        out = []
+        for label, argv in node_commands(nodes, self.logs):
+            self.starts += 1
+            out.append(self.lab.start(host, argv, self.logs / f"{host}-{label}-{self.starts}.log"))
+        return out
+
+    def start_base(self, sim=None):
+        self.base = self.start_nodes("base", base_host_nodes(ROBOTS, self.config, synth={"loss_timeout": LOSS_TIMEOUT},
+                                                             sim=sim))
+
+    def start_robot(self, i):
+        self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, ROBOTS, self.config))
+
+    def start_probe(self):
+        self.probe = self.lab.start("base", [PYTHON, str(HERE / "multihost_probe.py"), "--robots", str(ROBOTS),
+                                             "--events", str(self.events_path), "--commands", str(self.commands)],
+                                    self.logs / "base-probe.log")
+
+    # ---- what the probe saw -------------------------------------------------------------------
+    def poll(self):
+        if not self.events_path.exists():
+            return self.events
+        with open(self.events_path) as f:
+            f.seek(self._offset)
+            chunk = f.read()
+        complete = chunk[:chunk.rfind("\n") + 1]
+        self._offset += len(complete)
+        self.events += [json.loads(line) for line in complete.splitlines() if line]
+        return self.events
+
+    def since(self, t, kind):
+        return [e for e in self.poll() if e["t"] >= t and e["kind"] == kind]
+
+    def status(self, t, name, hw=None):
+        """The newest status of that name (and hardware id) after t, or None."""
+        found = [e for e in self.since(t, "diag") if e["name"].startswith(name) and (hw is None or e["hw"] == hw)]
+        return found[-1] if found else None
+
+    def goals_after(self, t, count=None):
+        found = [e for e in self.since(t, "goals") if count is None or len(e["goals"]) == count]
+        return found[0] if found else None
+
+    def formed_after(self, t, threshold=0.95):
+        return next((e["t"] for e in self.since(t, "completion") if e["value"] >= threshold), None)
+
+    def poses(self, t):
+        snaps = [e["poses"] for e in self.since(t, "poses")]
+        return snaps[-1] if snaps else None
+
+    def prompt(self, text):
+        with open(self.commands, "a") as f:
+            f.write(json.dumps({"prompt": text}) + "\n")
+        t = time.time()
+        sent = wait(lambda: self.since(t - 1, "prompt"), 10, "the probe publishing the prompt")
+        assert sent[-1]["subscribers"] >= 1, sent
+        return t
+
+    def alive(self, procs):
+        return all(p.poll() is None for p in procs)
+
+    def log_tail(self, procs, chars=1500):
+        return "\n".join(f"--- {p.log_path}\n{Path(p.log_path).read_text()[-chars:]}" for p in procs)
+
+
+def wait(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout:.0f} s waiting for {what}")
+        time.sleep(0.2)
+
+
+def watchdog_halts(proc, robot, since):
+    """Wall times of the bridge's watchdog halts of robot (its log lines) after since."""
+    pattern = re.compile(r"\[(\d+\.\d+)\] \[[^\]]*\]: robot_%d halted: watchdog: pose stale" % robot)
+    return [float(m.group(1)) for m in pattern.finditer(Path(proc.log_path).read_text()) if float(m.group(1)) >= since]
+
+
+def form(swarm, t0, count=ROBOTS, what="the shape"):
+    """Waits for a goal set of count goals published after t0 and its formation; (goals event, formed time)."""
+    goals = wait(lambda: swarm.goals_after(t0, count), 30, f"{count} goals on the base")
+    formed = wait(lambda: swarm.formed_after(goals["t"] + 1.0), FORM_TIMEOUT, what + " formed")
+    return goals, formed
+
+
+@pytest.fixture(scope="module")
+def swarm(tmp_path_factory):
+    reason = NetnsLab.unavailable()
+    if reason:
+        pytest.skip(f"multi-host test needs network namespaces: {reason}")
+    hosts = ["base"] + [f"robot_{i}" for i in range(ROBOTS)]
+    with NetnsLab(hosts) as lab:
+        s = Swarm(lab, tmp_path_factory.mktemp("multihost"))
+        t0 = time.time()
+        s.start_probe()
+        s.start_base()
+        for i in range(ROBOTS):
+            s.start_robot(i)
+        s.t_start = t0
+        yield s
+        lab.check_isolated()      # still closed off from the machine after every fault
+
+
+def test_hosts_discover_each_other_and_form_a_chained_prompt(swarm):
+    t0 = swarm.t_start
+    wait(lambda: all(swarm.status(t0, "lgpf_robot_bridge", f"/robot_{i}/bridge_node")
+                     and swarm.status(t0, f"lgpf_policy robot_{i}") for i in range(ROBOTS))
+         and swarm.status(t0, "lgpf_pattern_synth") and swarm.status(t0, "lgpf_formation"), 240,
+         "every robot host's bridge and policy seen on the base host's /diagnostics")
+    discovered = time.time()
+    print(f"\n{ROBOTS} robot hosts + base: every participant seen on the base {discovered - t0:.1f} s after start")
+    bridge = swarm.status(t0, "lgpf_robot_bridge", "/robot_4/bridge_node")
+    assert bridge["values"]["robot_id"] == "4", bridge
+    t = swarm.prompt("the letter L, then a circle")
+    first, formed_l = form(swarm, t, what="the letter L")
+    second = wait(lambda: [e for e in swarm.since(formed_l, "goals")], 30, "the chain's second shape")[0]
+    formed_circle = wait(lambda: swarm.formed_after(second["t"] + 1.0), FORM_TIMEOUT, "the circle formed")
+    print(f"no loss: letter L formed in {formed_l - first['t']:.1f} s, then the circle in "
+          f"{formed_circle - second['t']:.1f} s")
+    assert all(swarm.alive(p) for p in [swarm.base, *swarm.robots.values()])
+
+
+@pytest.mark.parametrize("loss, prompt", [(0.02, "the letter T"), (0.10, "the letter V")])
+def test_formation_with_loss_on_every_robot_link(swarm, loss, prompt):
+    reason = NetnsLab.loss_unavailable()
+    if reason:
+        pytest.skip(reason)
+    robots = [f"robot_{i}" for i in range(ROBOTS)]
+    for host in robots:
+        swarm.lab.set_loss(host, loss)
+    try:
+        t = swarm.prompt(prompt)
+        goals, formed = form(swarm, t, what=f"{prompt} at {loss:.0%} loss")
+        dropped = sum(swarm.lab.packets_dropped(h) for h in robots)
+    finally:
+        for host in robots:
+            swarm.lab.set_loss(host, 0.0)
+    print(f"\n{loss:.0%} loss on every robot link: {prompt} formed in {formed - goals['t']:.1f} s "
+          f"({dropped} packets dropped)")
+    assert dropped > 0     # the loss was real
+
+
+def test_link_cut_halts_the_robot_and_the_others_finish_then_it_rejoins(swarm):
+    robot, host = 3, "robot_3"
+    procs = swarm.robots[robot]
+    pids = [p.pid for p in procs]
+    t = swarm.prompt("a circle")
+    goals = wait(lambda: swarm.goals_after(t, ROBOTS), 30, "10 goals")
+    wait(lambda: swarm.since(goals["t"] + 2.0, "completion"), 30, "the robots under way")
+    t_cut = time.time()
+    swarm.lab.cut(host)
+    bridge = procs[1]
+    halts = wait(lambda: watchdog_halts(bridge, robot, t_cut), 30, "robot_3's bridge halting it")
+    halt_latency = halts[0] - t_cut
+    lost = wait(lambda: (s := swarm.status(t_cut, "lgpf_pattern_synth")) and s["values"]["lost_robots"] == host and s,
+                30, "the base reporting robot_3 lost on /diagnostics")
+    assert lost["level"] >= 1 and "re-planned for 9 of 10" in lost["message"], lost
+    replanned, formed = form(swarm, t_cut, ROBOTS - 1, "the circle for 9 robots")
+    # not driven blind: robot_3 stood where its last target left it while the others formed
+    at_halt = np.array(swarm.poses(halts[0] + 0.5)[robot]) if swarm.poses(halts[0] + 0.5) else None
+    now = np.array(swarm.poses(time.time() - 1.0)[robot])
+    drift = float(np.linalg.norm(now - at_halt))
+    print(f"\nlink cut: robot_3 halted {halt_latency:.2f} s after the cut (watchdog {POSE_TIMEOUT} s), "
+          f"reported lost {lost['t'] - t_cut:.1f} s after, 9-robot circle formed {formed - t_cut:.1f} s after the cut; "
+          f"robot_3 moved {drift:.3f} after its halt")
+    assert halt_latency <= POSE_TIMEOUT + 1.0, halt_latency
+    assert drift < 0.05, drift
+
+    t_restore = time.time()
+    swarm.lab.restore(host)
+    wait(lambda: (s := swarm.status(t_restore, "lgpf_pattern_synth")) and s["values"]["lost_robots"] == "",
+         120, "robot_3 live again on the base")
+    rejoined = time.time()
+    back, formed_back = form(swarm, t_restore, ROBOTS, "the circle for 10 robots")
+    print(f"link restored: robot_3 live again after {rejoined - t_restore:.1f} s, 10-robot circle formed "
+          f"{formed_back - t_restore:.1f} s after the restore")
+    assert [p.pid for p in procs] == pids and swarm.alive(procs), swarm.log_tail(procs)
+
+
+def test_base_killed_robots_halt_then_resume_the_latest_goals(swarm):
+    t = swarm.prompt("the letter L")
+    goals = wait(lambda: swarm.goals_after(t, ROBOTS), 30, "10 goals")
+    latest = np.array(goals["goals"])
+    wait(lambda: swarm.since(goals["t"] + 2.0, "completion"), 30, "the robots under way")
+    t_kill = time.time()
+    where = swarm.poses(t_kill - 1.0)
+    for proc in swarm.base:
+        swarm.lab.stop(proc)
+    halted = wait(lambda: all(watchdog_halts(swarm.robots[i][1], i, t_kill) for i in range(ROBOTS)) and
+                  [watchdog_halts(swarm.robots[i][1], i, t_kill)[0] for i in range(ROBOTS)], 30,
+                  "every robot's bridge halting its robot")
+    print(f"\nbase killed: every robot halted within {max(halted) - t_kill:.2f} s")
+    # the base comes back; the simulated robots stand where they were (a real robot would not move)
+    where = swarm.poses(t_kill - 0.6) or where
+    t_back = time.time()
+    swarm.start_base(sim={"start_positions": [float(v) for xy in where for v in xy]})
+
+    def completion_now():
+        poses = swarm.poses(time.time() - 1.0)
+        if not poses or any(p is None for p in poses):
+            return None
+        return completion_rate(np.array(poses), latest, RADIUS) >= 0.9 and time.time()
+    resumed = wait(completion_now, FORM_TIMEOUT, "the robots resuming the latest goals (completion >= 0.9)")
+    print(f"base restarted: the robots covered 0.9 of the latest goals {resumed - t_back:.1f} s after the restart")
+    assert all(swarm.alive(p) for p in swarm.robots.values())
