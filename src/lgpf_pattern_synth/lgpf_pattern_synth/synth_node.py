@@ -1,6 +1,6 @@
 """synth_node: /lgpf/prompt (std_msgs/String) -> /lgpf/goals (geometry_msgs/PoseArray, frame
 world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion; re-plans
-the current shape for the robots still live when one is lost (liveness.RobotLiveness: robot_<i>/pose
+the current shape for the robots still live when one is lost (degradation.RobotLiveness: robot_<i>/pose
 and robot_<i>/velocity_offset silent for loss_timeout s)."""
 import dataclasses
 import threading
@@ -19,7 +19,7 @@ from lgpf_ros.node_runner import run_nodes
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
 from .errors import LLMConnectionError, LLMReplyError, SynthesisError
-from .liveness import RobotLiveness, describe_loss
+from .degradation import RobotLiveness, clear_of, describe_loss
 from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
 
 WATCH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)   # poses and offsets: sensor data
@@ -130,7 +130,8 @@ class SynthNode(Node):
         k = self.swarm_k()
         for i in range(self.liveness.robots, k):
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda m, i=i: self.liveness.on_pose(i, self.now()), WATCH_QOS)
+                                     lambda m, i=i: self.liveness.on_pose(i, self.now(), m.pose.position.x,
+                                                                          m.pose.position.y), WATCH_QOS)
             self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
                                      lambda m, i=i: self.liveness.on_offset(i, self.now()), WATCH_QOS)
         if k > self.liveness.robots:
@@ -181,7 +182,10 @@ class SynthNode(Node):
             if request != self.request_id or robots != self.live_robots():
                 return   # a newer prompt, or the live robots changed again (that re-plan follows)
             chain["sets"][robots] = goal_sets
-            self.sequencer.goal_sets = list(goal_sets)
+            # the lost robots stand where they halted: no goal next to them
+            halted = self.liveness.positions(self.lost)
+            cfg = self.config()
+            self.sequencer.goal_sets = [clear_of(g, halted, cfg.half_width, cfg.radius) for g in goal_sets]
             self.sequencer.hold.reset(self.now())
             goals = self.sequencer.current
         self.publish_goals(goals)
@@ -206,6 +210,8 @@ class SynthNode(Node):
             if cfg.backend != "builtin":
                 client = llm_client(cfg, listener=self.llm_listener(cfg.base_url, cfg.timeout))
             goal_sets = synthesize_chain(prompt, cfg, client)
+            halted = self.liveness.positions(list(self.lost))
+            placed = [clear_of(g, halted, cfg.half_width, cfg.radius) for g in goal_sets]
         except (SynthesisError, ValueError) as exc:
             # The last valid goals stay published (transient local): robots never see a broken set.
             text = _error_text(exc, prompt)
@@ -229,7 +235,7 @@ class SynthNode(Node):
         with self.lock:
             if request != self.request_id:
                 return  # a newer prompt arrived meanwhile; its result wins
-            goals = self.sequencer.start(goal_sets, split_chain(prompt), self.now())
+            goals = self.sequencer.start(placed, split_chain(prompt), self.now())
             self.chain = {"prompt": prompt, "request": request, "sets": {cfg.robots: goal_sets}}
         self.publish_goals(goals)
         self.set_status(DiagnosticStatus.OK, self.shape_message(),

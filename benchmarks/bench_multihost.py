@@ -1,0 +1,168 @@
+"""Scale of one base host when every robot runs on its own host (docs/DEPLOYMENT.md): K robot hosts and a
+base host as network namespaces of this machine (test/netns_lab.py: veth pairs to a switch namespace,
+nothing on the machine's own interfaces), each robot host running /robot_i/policy and its one-robot
+bridge, the base the synth node, the formation node and the sim node standing in for the robots and the
+tracker, DDS discovery over the links (SUBNET, UDPv4 only). Needs root.
+
+Columns:
+  start_s      wall s from starting the processes to the last of them running its node (its first
+               /diagnostics report reaching the base)
+  discovery_s  the same, counted from the moment the last process started (all participants known to the base)
+  base_cpu_%   CPU of the base host's node processes (synth, formation, sim) over --seconds after a prompt
+               (100 % = one core), with their share in ()
+  base_rss_MB  resident memory of those processes
+  robot_cpu_%  mean CPU of one robot host (policy + bridge), robot_rss_MB its memory
+  formed_s     time from the prompt's goals to completion >= 0.95 (or the completion reached in --form-timeout)
+The sim publishes every robot's pose at 20 Hz and every robot's bridge reads all of them (its observation
+needs its neighbours): K^2 * 20 pose deliveries per second leave the base.
+
+    sudo python benchmarks/bench_multihost.py [--robots 10 30 50] [--seconds 15] [--form-timeout 90]
+"""
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "test"))     # the namespace lab and the base probe the multi-host test uses
+
+import psutil  # noqa: E402
+import yaml  # noqa: E402
+from netns_lab import NetnsLab  # noqa: E402
+
+from lgpf_sim.bringup import node_commands  # noqa: E402
+from lgpf_sim.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
+
+
+def config_for(robots, tmp):
+    """config/ with an arena that holds a circle of K robots at the synthesizer's spacing, seeded policies."""
+    out = Path(tmp) / "config"
+    out.mkdir()
+    for f in (REPO / "config").glob("*.yaml"):
+        (out / f.name).write_text(f.read_text())
+    swarm = yaml.safe_load((out / "swarm.yaml").read_text())
+    # a circle of K goals 3R apart needs a circumference of 0.45 K, inside half_width - 0.4
+    swarm["/**"]["ros__parameters"]["half_width"] = max(3.0, round(0.45 * robots / 6.0 + 0.6, 1))
+    (out / "swarm.yaml").write_text(yaml.safe_dump(swarm, sort_keys=False))
+    policy = yaml.safe_load((out / "policy.yaml").read_text())
+    policy["/**"]["ros__parameters"]["seed"] = 0
+    (out / "policy.yaml").write_text(yaml.safe_dump(policy, sort_keys=False))
+    return out
+
+
+def events(path):
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines()
+    return [json.loads(line) for line in lines[:-1] if line]   # the last line may be half written
+
+
+def cpu_times(procs):
+    total = 0.0
+    for p in procs:
+        try:
+            ps = psutil.Process(p.pid)
+            for q in [ps, *ps.children(recursive=True)]:
+                t = q.cpu_times()
+                total += t.user + t.system
+        except psutil.NoSuchProcess:
+            pass
+    return total
+
+
+def rss_mb(procs):
+    total = 0
+    for p in procs:
+        try:
+            ps = psutil.Process(p.pid)
+            total += sum(q.memory_info().rss for q in [ps, *ps.children(recursive=True)])
+        except psutil.NoSuchProcess:
+            pass
+    return total / 2 ** 20
+
+
+def measure(k, seconds, form_timeout):
+    with tempfile.TemporaryDirectory(prefix="lgpf-bench-multihost-") as tmp, \
+            NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
+        tmp = Path(tmp)
+        config, logs = config_for(k, tmp), tmp / "logs"
+        logs.mkdir()
+        ev, commands = tmp / "events.jsonl", tmp / "commands.jsonl"
+        lab.start("base", [sys.executable, str(REPO / "test" / "multihost_probe.py"), "--robots", str(k), "--events",
+                           str(ev), "--commands", str(commands)], logs / "probe.log")
+
+        def start(host, nodes):
+            return [lab.start(host, argv, logs / f"{host}-{label}.log") for label, argv in node_commands(nodes, logs)]
+        t0 = time.time()
+        base = start("base", base_host_nodes(k, config))
+        robots = [start(f"robot_{i}", robot_host_nodes(i, k, config)) for i in range(k)]
+        t_started = time.time()
+
+        def seen():
+            got = {(e["name"], e["hw"]) for e in events(ev) if e["kind"] == "diag"}
+            names = {n for n, _ in got}
+            return (all(("lgpf_robot_bridge", f"/robot_{i}/bridge_node") in got for i in range(k))
+                    and all(f"lgpf_policy robot_{i}" in names for i in range(k))
+                    and {"lgpf_formation", "lgpf_pattern_synth: synth_node"} <= names)
+        deadline = time.time() + 600
+        while not seen():
+            if time.time() > deadline:
+                return {"robots": k, "error": "not every participant seen on the base in 600 s"}
+            time.sleep(0.5)
+        t_seen = time.time()
+        commands.write_text(json.dumps({"prompt": "a circle"}) + "\n")
+        time.sleep(2.0)
+        c0, r0, w0 = cpu_times(base), [cpu_times(r) for r in robots], time.time()
+        time.sleep(seconds)
+        c1, r1, w1 = cpu_times(base), [cpu_times(r) for r in robots], time.time()
+        share = {}
+        for proc in base:
+            label = Path(proc.log_path).stem.split("-", 1)[1]
+            share[label] = cpu_times([proc])
+        goals = next((e for e in events(ev) if e["kind"] == "goals" and len(e["goals"]) == k), None)
+        formed, best = None, 0.0
+        while goals and time.time() < goals["t"] + form_timeout and formed is None:
+            done = [e for e in events(ev) if e["kind"] == "completion" and e["t"] > goals["t"] + 1.0]
+            best = max([best] + [e["value"] for e in done])
+            formed = next((e["t"] for e in done if e["value"] >= 0.95), None)
+            time.sleep(1.0)
+        return {"robots": k, "start_s": t_seen - t0, "discovery_s": t_seen - t_started,
+                "base_cpu": 100 * (c1 - c0) / (w1 - w0), "base_share": share, "base_rss": rss_mb(base),
+                "robot_cpu": 100 * sum(b - a for a, b in zip(r0, r1)) / (w1 - w0) / k,
+                "robot_rss": sum(rss_mb(r) for r in robots) / k,
+                "formed": None if goals is None else (formed - goals["t"] if formed else f"not in {form_timeout:.0f} s "
+                                                                                           f"(best {best:.2f})")}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", type=int, nargs="+", default=[10, 30, 50])
+    ap.add_argument("--seconds", type=float, default=15.0)
+    ap.add_argument("--form-timeout", type=float, default=90.0)
+    args = ap.parse_args(argv)
+    reason = NetnsLab.unavailable()
+    if reason:
+        print(f"bench_multihost needs network namespaces: {reason}")
+        return 2
+    print(f"machine: {os.cpu_count()} CPUs, {psutil.virtual_memory().total / 2 ** 30:.0f} GiB, "
+          f"load {os.getloadavg()[0]:.1f} at the start")
+    print(f"{'K':>4} {'start_s':>8} {'discovery_s':>11} {'base_cpu_%':>10} {'base_rss_MB':>11} {'robot_cpu_%':>11} "
+          f"{'robot_rss_MB':>12}  formed_s")
+    for k in args.robots:
+        r = measure(k, args.seconds, args.form_timeout)
+        if "error" in r:
+            print(f"{k:>4}  {r['error']}", flush=True)
+            continue
+        formed = f"{r['formed']:.1f}" if isinstance(r["formed"], float) else str(r["formed"])
+        print(f"{k:>4} {r['start_s']:>8.1f} {r['discovery_s']:>11.1f} {r['base_cpu']:>10.0f} {r['base_rss']:>11.0f} "
+              f"{r['robot_cpu']:>11.1f} {r['robot_rss']:>12.0f}  {formed}", flush=True)
+        print("      base CPU s by process over the run: " + ", ".join(f"{n} {v:.1f}" for n, v in r["base_share"].items()),
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
