@@ -222,3 +222,21 @@ def test_two_namespaced_swarms_side_by_side(ros_domain, processes, cli_env):
         assert probe.publishers("/lgpf/goals") == 0 and probe.publishers("/robot_0/observation") == 0
     finally:
         probe.close()
+
+
+def test_robot_and_base_launch_files_of_a_per_robot_deployment(ros_domain, processes, cli_env):
+    """README: `ros2 launch lgpf_sim robot.launch.py robot_id:=3 robots:=10` on a robot's host and
+    `base.launch.py robots:=10` on the base (here both on this host, simulate:=true)."""
+    start(processes, cli_env, "launch", "lgpf_sim", "robot.launch.py", "robot_id:=3", "robots:=4", "mode:=cmd_vel",
+          name="robot")
+    start(processes, cli_env, "launch", "lgpf_sim", "base.launch.py", "robots:=4", "simulate:=true", "mode:=cmd_vel",
+          "loss_timeout:=5.0", name="base")
+    names = wait_for_nodes(cli_env, ["/robot_3/policy", "/robot_3/bridge_node", "/synth_node", "/formation_node",
+                                     "/sim_node"])
+    no_duplicates(names)
+    assert param(cli_env, "/robot_3/bridge_node", "robot_id") == "3"
+    assert param(cli_env, "/robot_3/bridge_node", "mode") == "cmd_vel"
+    assert param(cli_env, "/robot_3/bridge_node", "use_sim_time") == "False"
+    assert param(cli_env, "/sim_node", "diff_drive.drive_input") == "cmd_vel"
+    assert param(cli_env, "/synth_node", "loss_timeout") == "5.0"
+    assert param(cli_env, "/formation_node", "robots") == "4"

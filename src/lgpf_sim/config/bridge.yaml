@@ -2,6 +2,7 @@
 # World and swarm: config/swarm.yaml.
 /**:
   ros__parameters:
+    robot_id: -1              # -1: one bridge drives every robot; i: the bridge of robot_<i> alone, on its own host (docs/DEPLOYMENT.md)
     mode: target_position     # target_position (position-controlled robots) | cmd_vel (velocity-controlled bases)
     gain: 0.2                 # world units of position offset per unit of velocity offset
     halt_after: 0.1           # s a robot moves towards a new target before it is halted (0 = never)

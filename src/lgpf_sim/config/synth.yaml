@@ -13,3 +13,4 @@
     max_tokens: 0                 # cap on the reply length; 0 = the server's default
     completion_threshold: 0.95    # a chain moves on when /lgpf/completion stays >= this ...
     hold_time: 1.0                # ... for this many seconds
+    loss_timeout: 3.0             # s without a pose or velocity offset from a robot seen live: re-plan the shape for the live robots (0 = never)
