@@ -162,3 +162,24 @@ def test_one_robot_mode_rejects_a_robot_id_outside_the_swarm():
     core = BridgeCore(BridgeConfig(robots=3, robot_id=0))
     with pytest.raises(ValueError, match="robot_id cannot change"):
         core.reconfigure(BridgeConfig(robots=3, robot_id=1))
+
+
+def test_one_robot_mode_assists_only_robots_whose_policies_speak():
+    """Robot 0 (this bridge's) is stranded off every goal; robot 1, halted 0.3 from the free goal, is tracked
+    but its policy is silent: the assist must take robot 0, not robot 1. Once robot 1's offsets are heard
+    it speaks, and being nearer it is the one the assist takes."""
+    def stranded(peer_speaks):
+        core = BridgeCore(BridgeConfig(robots=2, robot_id=0, assist=True, assist_patience=0.0,
+                                       command_timeout=0.5, halt_after=0.0))
+        core.set_goals([[1.0, 0.0]])
+        for t in np.arange(0.0, 1.0, 0.1):
+            core.on_pose(0, t, -1.0, 0.0)
+            core.on_pose(1, t, 1.3, 0.0)
+            if peer_speaks:
+                core.on_peer_offset(1, t)
+            (cmd,) = core.on_offset(0, t, 0.0, 0.0)
+        return cmd.x - (-1.0)   # how far robot 0's target moved towards the goal (the policy said 0)
+    assert stranded(peer_speaks=False) > 0.05
+    assert stranded(peer_speaks=True) == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(IndexError, match="driven by this bridge"):
+        BridgeCore(BridgeConfig(robots=2, robot_id=0)).on_peer_offset(0, 0.0)

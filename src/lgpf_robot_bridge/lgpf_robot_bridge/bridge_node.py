@@ -3,7 +3,8 @@ cmd_vel) with the 0.1 s halt, observations and completion from the tracked poses
 
 With robot_id >= 0 (or started in a namespace robot_<i>) it is the bridge of that one robot, for the
 robot's own host (docs/DEPLOYMENT.md): it runs in /<swarm>/robot_<i>, reads every robot's pose and the
-swarm's goals from the swarm namespace, and commands and observes its robot alone; /lgpf/completion is
+swarm's goals from the swarm namespace, hears the others' velocity offsets (so its shield and finishing
+assist know whose policy still speaks), and commands and observes its robot alone; /lgpf/completion is
 then the base host's (lgpf_robot_bridge formation_node).
 
 Only message and parameter translation lives here; the work is lgpf_robot_bridge.core.BridgeCore.
@@ -89,6 +90,10 @@ class BridgeNode(Node):
         for i in range(cfg.robots):
             ns = f'robot_{i}'
             self.create_subscription(PoseStamped, topic(ns + '/pose'), lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
+        for i in range(cfg.robots):   # one robot's bridge hears the others' offsets: who still speaks
+            if not self.core.drives(i):
+                self.create_subscription(TwistStamped, topic(f'robot_{i}/velocity_offset'),
+                                         lambda m, i=i: self.core.on_peer_offset(i, self.now()), BEST_EFFORT)
         for i in self.core.driven:
             ns = f'robot_{i}'
             self.create_subscription(TwistStamped, topic(ns + '/velocity_offset'),

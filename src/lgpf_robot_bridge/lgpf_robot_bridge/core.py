@@ -269,6 +269,15 @@ class BridgeCore:
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
         return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
 
+    def on_peer_offset(self, i: int, t: float) -> None:
+        """One-robot mode: robot i (driven by its own host's bridge) was sent an offset at t, so its policy
+        speaks. The shield counts it as cooperative and the finishing assist may take it; a robot whose
+        host went silent is neither (measured: a 9-robot circle stuck at 8/9 while every bridge's assist
+        picked the halted robot, still tracked next to the free goal, to fill it)."""
+        if self.drives(i):
+            raise IndexError(f"robot {i} is driven by this bridge: its offsets go to on_offset")
+        self._robot(i).offset_time = t
+
     def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
@@ -313,10 +322,7 @@ class BridgeCore:
         return out
 
     def _speaks(self, r: _Robot, t: float) -> bool:
-        """A fresh pose and an offset within command_timeout: the robot's policy is steering it. A robot
-        another host's bridge drives (one-robot mode) shows only its pose: fresh means steered."""
-        if r.offset_time is None and self.cfg.robot_id >= 0 and r is not self.robots[self.cfg.robot_id]:
-            return not self._pose_stale(r, t)
+        """A fresh pose and an offset within command_timeout: the robot's policy is steering it."""
         return (not self._pose_stale(r, t) and r.offset_time is not None
                 and t - r.offset_time <= self.cfg.command_timeout)
 
