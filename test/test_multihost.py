@@ -208,6 +208,22 @@ def test_link_cut_halts_the_robot_and_the_others_finish_then_it_rejoins(swarm):
     wait(lambda: swarm.since(goals["t"] + 2.0, "completion"), 30, "the robots under way")
     t_cut = time.time()
     swarm.lab.cut(host)
+    try:
+        cut_off(swarm, procs, t_cut)
+    finally:
+        t_restore = time.time()
+        swarm.lab.restore(host)
+    wait(lambda: (s := swarm.status(t_restore, "lgpf_pattern_synth")) and s["values"]["lost_robots"] == "",
+         120, "robot_3 live again on the base")
+    rejoined = time.time()
+    back, formed_back = form(swarm, t_restore, ROBOTS, "the circle for 10 robots")
+    print(f"link restored: robot_3 live again after {rejoined - t_restore:.1f} s, 10-robot circle formed "
+          f"{formed_back - t_restore:.1f} s after the restore")
+    assert [p.pid for p in procs] == pids and swarm.alive(procs), swarm.log_tail(procs)
+
+
+def cut_off(swarm, procs, t_cut, robot=3, host="robot_3"):
+    """While robot_3's link is cut: its halt, the base's report, the nine forming the re-planned shape."""
     bridge = procs[1]
     halts = wait(lambda: watchdog_halts(bridge, robot, t_cut), 30, "robot_3's bridge halting it")
     halt_latency = halts[0] - t_cut
@@ -224,16 +240,6 @@ def test_link_cut_halts_the_robot_and_the_others_finish_then_it_rejoins(swarm):
           f"robot_3 moved {drift:.3f} after its halt")
     assert halt_latency <= POSE_TIMEOUT + 1.0, halt_latency
     assert drift < 0.05, drift
-
-    t_restore = time.time()
-    swarm.lab.restore(host)
-    wait(lambda: (s := swarm.status(t_restore, "lgpf_pattern_synth")) and s["values"]["lost_robots"] == "",
-         120, "robot_3 live again on the base")
-    rejoined = time.time()
-    back, formed_back = form(swarm, t_restore, ROBOTS, "the circle for 10 robots")
-    print(f"link restored: robot_3 live again after {rejoined - t_restore:.1f} s, 10-robot circle formed "
-          f"{formed_back - t_restore:.1f} s after the restore")
-    assert [p.pid for p in procs] == pids and swarm.alive(procs), swarm.log_tail(procs)
 
 
 def test_base_killed_robots_halt_then_resume_the_latest_goals(swarm):
