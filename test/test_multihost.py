@@ -17,7 +17,9 @@ Times are printed (docs/DEPLOYMENT.md, benchmarks/results/multihost_test.txt). N
 the reason elsewhere. Marker: multihost.
 """
 import json
+import os
 import re
+import signal
 import time
 from pathlib import Path
 
@@ -249,12 +251,15 @@ def test_base_killed_robots_halt_then_resume_the_latest_goals(swarm):
     wait(lambda: swarm.since(goals["t"] + 2.0, "completion"), 30, "the robots under way")
     t_kill = time.time()
     where = swarm.poses(t_kill - 1.0)
+    for proc in swarm.base:          # the base host dies at once: no orderly shutdown
+        os.killpg(proc.pid, signal.SIGKILL)
     for proc in swarm.base:
         swarm.lab.stop(proc)
     halted = wait(lambda: all(watchdog_halts(swarm.robots[i][1], i, t_kill) for i in range(ROBOTS)) and
                   [watchdog_halts(swarm.robots[i][1], i, t_kill)[0] for i in range(ROBOTS)], 30,
                   "every robot's bridge halting its robot")
     print(f"\nbase killed: every robot halted within {max(halted) - t_kill:.2f} s")
+    assert max(halted) - t_kill <= POSE_TIMEOUT + 1.0, halted
     # the base comes back; the simulated robots stand where they were (a real robot would not move)
     where = swarm.poses(t_kill - 0.6) or where
     t_back = time.time()
