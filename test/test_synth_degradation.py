@@ -47,6 +47,7 @@ def test_describe_loss():
     assert describe_loss([], 10, 2.0) == ""
     assert describe_loss([3], 10, 2.0) == ("robot_3 lost (no pose or offset for > 2 s): shape re-planned "
                                            "for 9 of 10 robots")
+    assert "the goals stay for 2 robots" in describe_loss([0, 1], 2, 2.0)
 
 
 def test_positions_of_lost_robots_are_their_last_tracked_poses():

@@ -109,9 +109,13 @@ def clear_of(goals, obstacles, half_width: float, radius: float, clearance: floa
 
 
 def describe_loss(lost: list[int], robots: int, timeout: float) -> str:
-    """'robot_3 lost (no pose or offset for > 2.0 s): shape re-planned for 9 of 10 robots' ('' when none)."""
+    """'robot_3 lost (no pose or offset for > 2.0 s): shape re-planned for 9 of 10 robots' ('' when none;
+    every robot lost means the base's own tracking or network is gone: no re-plan)."""
     if not lost:
         return ""
     names = ", ".join(f"robot_{i}" for i in lost)
+    if len(lost) >= robots:
+        return (f"every robot lost (no pose or offset for > {timeout:g} s): tracking or the network of the base "
+                f"is down; the goals stay for {robots} robots")
     return (f"{names} lost (no pose or offset for > {timeout:g} s): shape re-planned for "
             f"{robots - len(lost)} of {robots} robots")

@@ -130,19 +130,22 @@ class SynthNode(Node):
         k = self.swarm_k()
         for i in range(self.liveness.robots, k):
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda m, i=i: self.liveness.on_pose(i, self.now(), m.pose.position.x,
+                                     lambda m, i=i: self.liveness.on_pose(i, time.monotonic(), m.pose.position.x,
                                                                           m.pose.position.y), WATCH_QOS)
             self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
-                                     lambda m, i=i: self.liveness.on_offset(i, self.now()), WATCH_QOS)
+                                     lambda m, i=i: self.liveness.on_offset(i, time.monotonic()), WATCH_QOS)
         if k > self.liveness.robots:
             self.liveness.resize(k)
 
     def live_robots(self):
-        """K less the robots lost now."""
-        return max(1, self.swarm_k() - len(self.lost))
+        """How many robots the goals are for: K less the robots lost now. When every robot is lost the
+        base's own tracking (or simulator) is gone, not the robots: the goals stay for K."""
+        k = self.swarm_k()
+        return k - len(self.lost) if len(self.lost) < k else k
 
     def check_liveness(self):
-        lost = self.liveness.lost(self.now())
+        # on the steady clock: a simulator that runs behind real time is no robot going silent
+        lost = self.liveness.lost(time.monotonic())
         if lost == self.lost:
             return
         returned = sorted(set(self.lost) - set(lost))
