@@ -9,7 +9,7 @@ Columns:
                /diagnostics report reaching the base)
   discovery_s  the same, counted from the moment the last process started (all participants known to the base)
   base_cpu_%   CPU of the base host's node processes (synth, formation, sim) over --seconds after a prompt
-               (100 % = one core), with their share in ()
+               (100 % = one core); each one's CPU seconds over the whole run on the line below
   base_rss_MB  resident memory of those processes
   robot_cpu_%  mean CPU of one robot host (policy + bridge), robot_rss_MB its memory
   formed_s     time from the prompt's goals to completion >= 0.95 (or the completion reached in --form-timeout)
@@ -38,15 +38,12 @@ from lgpf_sim.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
 
 
 def config_for(robots, tmp):
-    """config/ with an arena that holds a circle of K robots at the synthesizer's spacing, seeded policies."""
+    """config/ with seeded policies. The arena stays the checkpoints' (half_width 3): a circle holds about 36
+    robots 3R apart there, so from K = 40 the prompt is refused (no goals; formed_s says so)."""
     out = Path(tmp) / "config"
     out.mkdir()
     for f in (REPO / "config").glob("*.yaml"):
         (out / f.name).write_text(f.read_text())
-    swarm = yaml.safe_load((out / "swarm.yaml").read_text())
-    # a circle of K goals 3R apart needs a circumference of 0.45 K, inside half_width - 0.4
-    swarm["/**"]["ros__parameters"]["half_width"] = max(3.0, round(0.45 * robots / 6.0 + 0.6, 1))
-    (out / "swarm.yaml").write_text(yaml.safe_dump(swarm, sort_keys=False))
     policy = yaml.safe_load((out / "policy.yaml").read_text())
     policy["/**"]["ros__parameters"]["seed"] = 0
     (out / "policy.yaml").write_text(yaml.safe_dump(policy, sort_keys=False))
@@ -156,7 +153,8 @@ def main(argv=None):
         if "error" in r:
             print(f"{k:>4}  {r['error']}", flush=True)
             continue
-        formed = f"{r['formed']:.1f}" if isinstance(r["formed"], float) else str(r["formed"])
+        formed = (f"{r['formed']:.1f}" if isinstance(r["formed"], float) else
+                  "no goals: the circle does not fit K robots" if r["formed"] is None else str(r["formed"]))
         print(f"{k:>4} {r['start_s']:>8.1f} {r['discovery_s']:>11.1f} {r['base_cpu']:>10.0f} {r['base_rss']:>11.0f} "
               f"{r['robot_cpu']:>11.1f} {r['robot_rss']:>12.0f}  {formed}", flush=True)
         print("      base CPU s by process over the run: " + ", ".join(f"{n} {v:.1f}" for n, v in r["base_share"].items()),

@@ -128,8 +128,7 @@ class NetnsLab:
 
     def close(self) -> None:
         """Stops every process started in the lab (by process group) and deletes its namespaces."""
-        for proc in self.procs:
-            self.stop(proc)
+        self.stop_all(self.procs)
         for ns in reversed(self.created):
             subprocess.run(["ip", "netns", "pids", ns], capture_output=True)   # (nothing else may hold it)
             for pid in subprocess.run(["ip", "netns", "pids", ns], capture_output=True,
@@ -158,6 +157,31 @@ class NetnsLab:
         proc.host = host
         self.procs.append(proc)
         return proc
+
+    @staticmethod
+    def stop_all(procs, grace=10.0) -> None:
+        """SIGINT to every process group at once, SIGKILL to what is left after grace seconds."""
+        running = [p for p in procs if p.poll() is None]
+        for proc in running:
+            try:
+                os.killpg(proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + grace
+        for proc in running:
+            try:
+                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for proc in procs:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
 
     @staticmethod
     def stop(proc, sig=signal.SIGINT, timeout=10.0) -> None:
