@@ -38,8 +38,8 @@ from lgpf_sim.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
 
 
 def config_for(robots, tmp):
-    """config/ with seeded policies. The arena stays the checkpoints' (half_width 3): a circle holds about 36
-    robots 3R apart there, so from K = 40 the prompt is refused (no goals; formed_s says so)."""
+    """config/ with seeded policies; the arena stays the checkpoints' (half_width 3: a policy node refuses a
+    world its checkpoint was not trained for)."""
     out = Path(tmp) / "config"
     out.mkdir()
     for f in (REPO / "config").glob("*.yaml"):
