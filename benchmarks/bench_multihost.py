@@ -81,7 +81,7 @@ def rss_mb(procs):
     return total / 2 ** 20
 
 
-def measure(k, seconds, form_timeout):
+def measure(k, seconds, form_timeout, wait_s=600.0):
     with tempfile.TemporaryDirectory(prefix="lgpf-bench-multihost-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         tmp = Path(tmp)
@@ -98,16 +98,19 @@ def measure(k, seconds, form_timeout):
         robots = [start(f"robot_{i}", robot_host_nodes(i, k, config)) for i in range(k)]
         t_started = time.time()
 
-        def seen():
+        def unseen():
             got = {(e["name"], e["hw"]) for e in events(ev) if e["kind"] == "diag"}
             names = {n for n, _ in got}
-            return (all(("lgpf_robot_bridge", f"/robot_{i}/bridge_node") in got for i in range(k))
-                    and all(f"lgpf_policy robot_{i}" in names for i in range(k))
-                    and {"lgpf_formation", "lgpf_pattern_synth: synth_node"} <= names)
-        deadline = time.time() + 600
-        while not seen():
+            return ([f"/robot_{i}/bridge_node" for i in range(k) if ("lgpf_robot_bridge", f"/robot_{i}/bridge_node")
+                     not in got] + [f"/robot_{i}/policy" for i in range(k) if f"lgpf_policy robot_{i}" not in names]
+                    + sorted({"lgpf_formation", "lgpf_pattern_synth: synth_node"} - names))
+        deadline = time.time() + wait_s
+        while missing := unseen():
             if time.time() > deadline:
-                return {"robots": k, "error": "not every participant seen on the base in 600 s"}
+                dead = sum(p.poll() is not None for r in robots for p in r)
+                return {"robots": k, "error": f"after {wait_s:.0f} s the base had not seen {len(missing)} of "
+                                              f"{2 * k + 2} participants ({', '.join(missing[:8])}); "
+                                              f"{dead} robot processes had exited"}
             time.sleep(0.5)
         t_seen = time.time()
         commands.write_text(json.dumps({"prompt": "a circle"}) + "\n")
