@@ -1,4 +1,4 @@
-"""The safety shield (lgpf_sim.shield.SafetyShield) measured: the same fixed-seed episodes with and
+"""The safety shield (lgpf_sim.safety.shield.SafetyShield) measured: the same fixed-seed episodes with and
 without it, at K = 10, 20, 30 and 100, through lgpf-eval's own machinery (lgpf_policy.evaluate, the
 code path of `lgpf-eval --shield`). Prints one table: collisions (pair-steps), completion, time to
 formation (steps), the completion lost to the shield, and the shield's cost per step.
@@ -30,9 +30,9 @@ for pkg in ("lgpf_sim", "lgpf_policy"):
     sys.path.insert(0, os.path.join(ROOT, "src", pkg))
 
 from lgpf_policy.checkpoint import CheckpointMismatch, shipped_checkpoints  # noqa: E402
-from lgpf_policy.evaluate import ShieldedController, episode_sets, make_controller, score_episode  # noqa: E402
-from lgpf_sim.config import WorldConfig  # noqa: E402
-from lgpf_sim.controllers import run_episode  # noqa: E402
+from lgpf_policy.evaluate import SafeController, episode_sets, make_controller, score_episode  # noqa: E402
+from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.controllers import run_episode  # noqa: E402
 
 
 def arena_half_width(k: int) -> float:
@@ -54,8 +54,8 @@ def run(controller, sets, cfg):
         seconds += time.perf_counter() - start
         steps += len(trajectory)
         scores.append(score_episode(trajectory, goals, cfg.radius))
-        if isinstance(controller, ShieldedController):
-            s = controller.shield.stats
+        if isinstance(controller, SafeController) and controller.safety.shield is not None:
+            s = controller.safety.shield.stats
             stats["robots_changed"] += s["robots_changed"]
             stats["infeasible"] += s["infeasible"]
             stats["max_violation"] = max(stats["max_violation"], s["max_violation"])

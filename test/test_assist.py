@@ -1,14 +1,15 @@
-"""lgpf_sim.assist.FinishingAssist: robots off every goal for the patience are pulled to the uncovered
+"""lgpf_sim.safety.assist.FinishingAssist: robots off every goal for the patience are pulled to the uncovered
 goals; everything else keeps the policy's offsets; in the sim world, the bridge core and lgpf-eval."""
 import numpy as np
 import pytest
 
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
-from lgpf_sim.assist import FinishingAssist
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.controllers import Controller, run_episode
-from lgpf_sim.metrics import completion_rate
-from lgpf_sim.sim_world import SimWorld
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.controllers import Controller, run_episode
+from lgpf_sim.world.metrics import completion_rate
+from lgpf_sim.node.sim_world import SimWorld
 
 CFG = WorldConfig()
 R = CFG.radius
@@ -93,7 +94,7 @@ def test_bad_settings_raise(kwargs):
 
 
 def test_sim_world_assists_fresh_robots_and_holds_silent_ones():
-    world = SimWorld(CFG, [[-2.0, 0.0], [2.0, 0.0]], assist=FinishingAssist(CFG, patience=0.5))
+    world = SimWorld(CFG, [[-2.0, 0.0], [2.0, 0.0]], safety=SafetyPipeline(assist=FinishingAssist(CFG, patience=0.5)))
     world.set_goals([[0.0, 1.0], [0.0, -1.0]])
     for _ in range(80):
         world.set_offset(0, (0.0, 0.0))                   # robot 0's policy answers "stay"; robot 1 is silent
@@ -130,10 +131,10 @@ def test_lgpf_eval_assist_flag(tmp_path, capsys):
 def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
     """Seated robots 3.6 R apart leave no gap to pass; the shield would stop a straight pull in front of
     them, the detour takes the robot round the end of the row."""
-    from lgpf_sim.shield import SafetyShield
+    from lgpf_sim.safety.shield import SafetyShield
     row = [[x, 0.0] for x in np.linspace(-1.08, 1.08, 5)]
-    world = SimWorld(CFG, row + [[0.05, -1.0]], shield=SafetyShield(CFG),
-                     assist=FinishingAssist(CFG, patience=0.5))
+    world = SimWorld(CFG, row + [[0.05, -1.0]], safety=SafetyPipeline(SafetyShield(CFG),
+                                                                 FinishingAssist(CFG, patience=0.5)))
     world.set_goals(row + [[0.0, 1.0]])
     closest = np.inf
     for _ in range(400):
@@ -142,8 +143,8 @@ def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
         d = np.linalg.norm(world.pos[:5] - world.pos[5], axis=1).min()
         closest = min(closest, d)
     assert closest >= 2 * R
-    assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.assist.stats)
-    assert world.assist.stats["detours"] >= 1
+    assert np.linalg.norm(world.pos[5] - [0.0, 1.0]) < R, (world.pos[5], world.safety.assist.stats)
+    assert world.safety.assist.stats["detours"] >= 1
 
 
 @pytest.mark.parametrize("blocker_cost, fills", [(2.0, True), (0.0, False)])
@@ -152,14 +153,14 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
     wall row: no robot can get in (gaps of 3.6 R, the wall behind), so the block's robots slide one goal
     along the row and the stranded robot takes the goal freed at the block's end. Priced by distance
     alone (blocker_cost 0), the stranded robot is sent straight at the goal and never gets there."""
-    from lgpf_sim.shield import SafetyShield
+    from lgpf_sim.safety.shield import SafetyShield
     xs = np.linspace(-1.08, 1.08, 5)
     wall_row = [[x, -2.85] for x in xs]
     inner_row = [[x, -2.31] for x in xs]
     goals = wall_row + inner_row
     seated = [g for n, g in enumerate(goals) if n != 2]                  # (0, -2.85) is free
-    world = SimWorld(CFG, seated + [[0.0, -1.0]], shield=SafetyShield(CFG),
-                     assist=FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost))
+    world = SimWorld(CFG, seated + [[0.0, -1.0]], safety=SafetyPipeline(
+        SafetyShield(CFG), FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost)))
     world.set_goals(goals)
     closest = np.inf
     for _ in range(300):
@@ -169,4 +170,4 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
         closest = min(closest, min(np.linalg.norm(world.pos[i] - world.pos[j])
                                    for i in range(10) for j in range(i)))
     assert closest >= 2 * R
-    assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.assist.stats
+    assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.safety.assist.stats

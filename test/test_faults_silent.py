@@ -13,7 +13,7 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.parameter import Parameter
 
 from conftest import PYTHON, wait_for
-from fault_probe import BEST_EFFORT, LATCHED, Probe, values
+from helpers import BEST_EFFORT, LATCHED, Probe, values
 from test_faults_graph import STARTS, flat, goal_array
 
 GOALS = [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]]
@@ -25,7 +25,7 @@ def sim_statuses(probe, since=0):
 
 @pytest.fixture
 def sim_and_probe(ros_domain, processes):
-    sim = processes.start([PYTHON, "-m", "lgpf_sim.sim_node", "--ros-args", "-p", "robots:=4",
+    sim = processes.start([PYTHON, "-m", "lgpf_sim.node.sim_node", "--ros-args", "-p", "robots:=4",
                            "-p", f"start_positions:={flat(STARTS)}", "-p", "diagnostics_period:=0.2"],
                           name="sim_node")
     probe = Probe()
@@ -123,7 +123,7 @@ def test_sim_parameter_set_takes_effect_or_is_refused_with_a_reason(sim_and_prob
 
 
 def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
-    from fault_probe import goal_seeking_actor
+    from helpers import goal_seeking_actor
     actor = goal_seeking_actor(tmp_path / "actor")
     bridge = processes.start([PYTHON, "-m", "lgpf_robot_bridge.bridge_node", "--ros-args", "-p", "robots:=2"],
                              name="bridge_node")
@@ -151,7 +151,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
         probe.close()
 
 
-LGPF_UP = [PYTHON, "-m", "lgpf_sim.bringup", "--seed", "0", "--prompt", "a circle"]
+LGPF_UP = [PYTHON, "-m", "lgpf_sim.system.bringup", "--seed", "0", "--prompt", "a circle"]
 
 
 @pytest.mark.parametrize("flags, message", [

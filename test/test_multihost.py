@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from netns_lab import NetnsLab
-from test_graph_support import PYTHON, seeded_config
+from helpers import PYTHON, seeded_config
 
-from lgpf_sim.bringup import node_commands
-from lgpf_sim.deployment import base_host_nodes, robot_host_nodes
-from lgpf_sim.metrics import completion_rate
+from lgpf_sim.system.bringup import node_commands
+from lgpf_sim.system.deployment import base_host_nodes, robot_host_nodes
+from lgpf_sim.world.metrics import completion_rate
 
 pytestmark = pytest.mark.multihost
 

@@ -1,6 +1,6 @@
 """The base host of a deployed swarm (docs/DEPLOYMENT.md): the synth node, the formation node
 (/lgpf/completion from the tracked poses) and, with simulate:=true, the sim node standing in for the
-robots and the tracking system, as lgpf_sim.deployment.base_host_nodes describes them. Each robot's host
+robots and the tracking system, as lgpf_sim.system.deployment.base_host_nodes describes them. Each robot's host
 runs robot.launch.py.
 
     ros2 launch lgpf_sim base.launch.py robots:=10 simulate:=true mode:=cmd_vel
@@ -15,8 +15,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
-from lgpf_sim.deployment import base_host_nodes
-from lgpf_sim.graph import SWARM_FILE, read_parameters
+from lgpf_sim.system.deployment import base_host_nodes
+from lgpf_sim.system.graph import SWARM_FILE, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots of the swarm (default: config_dir/swarm.yaml)'),

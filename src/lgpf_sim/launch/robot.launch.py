@@ -1,5 +1,5 @@
 """One robot's own host (docs/DEPLOYMENT.md): its policy node and its one-robot bridge, in /robot_<i>, on
-the host's wall clock, as lgpf_sim.deployment.robot_host_nodes describes them. The base host runs
+the host's wall clock, as lgpf_sim.system.deployment.robot_host_nodes describes them. The base host runs
 base.launch.py; nothing central drives this robot.
 
     ros2 launch lgpf_sim robot.launch.py robot_id:=3 robots:=10 mode:=cmd_vel
@@ -13,8 +13,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
-from lgpf_sim.deployment import robot_host_nodes
-from lgpf_sim.graph import SWARM_FILE, read_parameters
+from lgpf_sim.system.deployment import robot_host_nodes
+from lgpf_sim.system.graph import SWARM_FILE, read_parameters
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robot_id': ('', 'this robot: robot_<robot_id> (required)'),

@@ -1,5 +1,5 @@
 """The whole simulated LGPF graph on a ROS 2 host: synth node, sim node, policy nodes, and (with
-dynamics:=diff_drive) the robot bridge, as lgpf_sim.graph.GraphPlan describes it (lgpf-up starts the
+dynamics:=diff_drive) the robot bridge, as lgpf_sim.system.graph.GraphPlan describes it (lgpf-up starts the
 same processes with the same parameters).
 
     ros2 launch lgpf_sim sim.launch.py robots:=20
@@ -16,7 +16,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import swarm_namespace
-from lgpf_sim.graph import SWARM_FILE, GraphPlan, read_parameters
+from lgpf_sim.system.graph import SWARM_FILE, GraphPlan, read_parameters
+from lgpf_sim.world.config import ROBOTS
 
 ARGUMENTS = {   # name -> (default, description); '' leaves the parameter files' value
     'robots': ('', 'K robots (default: robots in config_dir/swarm.yaml)'),
@@ -60,7 +61,7 @@ def graph(context):
         raise RuntimeError(f"launch argument shield:={arg['shield']!r} must be true or false")
     try:
         plan = GraphPlan(
-            robots=_number(int, 'robots', arg['robots']) if arg['robots'] else int(swarm.get('robots', 10)),
+            robots=_number(int, 'robots', arg['robots']) if arg['robots'] else int(swarm.get('robots', ROBOTS)),
             dynamics=arg['dynamics'], processes=arg['processes'], bridge_mode=arg['mode'],
             rate_factor=_number(float, 'rate_factor', arg['rate_factor']) if arg['rate_factor'] else None,
             checkpoint=arg['checkpoint'] or None, action=arg['action'] or None,

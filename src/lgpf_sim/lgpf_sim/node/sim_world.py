@@ -4,9 +4,9 @@ firmware) or by cmd_vel, plus the running metrics of the current goal set.
 
 A robot with no fresh command holds still: its command is older than ``command_timeout`` seconds of
 simulated time (holonomic: u = 0 and v = 0; diff-drive: the target is dropped, wheels stop).
-Holonomic mode may pass the offsets through a lgpf_sim.assist.FinishingAssist (robots stranded off
-every goal are sent to the uncovered ones) and then a lgpf_sim.shield.SafetyShield (robots that hold
-still count as non-cooperating obstacles for it).
+Holonomic mode passes the offsets through a lgpf_sim.safety.pipeline.SafetyPipeline (the finishing
+assist, then the shield, either may be off; robots that hold still are not assisted and count as
+non-cooperating obstacles for the shield).
 """
 from __future__ import annotations
 
@@ -15,12 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import WorldConfig
-from .diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
-from .dynamics import mpe_step
-from .goal_sets import GoalSetCheck, check_goal_set
-from .metrics import completion_rate, inter_agent_distance
-from .observation import observe
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
+from lgpf_sim.world.dynamics import mpe_step
+from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
+from lgpf_sim.world.metrics import FormationRecord, colliding_pairs, completion_rate
+from lgpf_sim.world.observation import observe_world
 
 DYNAMICS = ("holonomic", "diff_drive")
 DRIVE_INPUTS = ("target_position", "cmd_vel")
@@ -28,13 +29,13 @@ DRIVE_INPUTS = ("target_position", "cmd_vel")
 
 @dataclass(frozen=True)
 class DiffDriveConfig:
-    """How the diff-drive mode runs the robots of lgpf_sim.diff_drive (world units, seconds)."""
+    """How the diff-drive mode runs the robots of lgpf_sim.world.diff_drive (world units, seconds)."""
 
     substep: float = 0.02
     """Integration step (also the /clock resolution of the diff-drive mode)."""
     drive_input: str = "target_position"
     """'target_position': robots drive themselves to /robot_<i>/target_position (position-control
-    firmware, lgpf_sim.diff_drive.position_target_command); 'cmd_vel': robots follow /robot_<i>/cmd_vel."""
+    firmware, lgpf_sim.world.diff_drive.position_target_command); 'cmd_vel': robots follow /robot_<i>/cmd_vel."""
     robot: DiffDriveParams = DiffDriveParams()
     """Wheel base, wheel-speed limit and the firmware's follower gains."""
 
@@ -51,7 +52,7 @@ class SimWorld:
 
     def __init__(self, cfg: WorldConfig, starts, dynamics: str = "holonomic", command_timeout: float = 0.25,
                  diff_drive: DiffDriveConfig | None = None, start_yaws=None, max_record_steps: int = 20000,
-                 shield=None, assist=None):
+                 safety: SafetyPipeline | None = None):
         if dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
         if not (command_timeout > 0):
@@ -63,7 +64,7 @@ class SimWorld:
         if np.any(np.abs(starts) > limit):
             raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
         self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
-        self.shield, self.assist = shield, assist
+        self.safety = safety or SafetyPipeline()
         self.dd = diff_drive or DiffDriveConfig()
         k = len(starts)
         self.pos = starts.copy()
@@ -116,7 +117,7 @@ class SimWorld:
             self.command_time[i] = self.time
 
     def set_goals(self, goals) -> GoalSetCheck:
-        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay); the metrics start again from the current state when it
         is taken. Returns the check (goal_problem keeps what was wrong)."""
         check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
@@ -125,8 +126,7 @@ class SimWorld:
             return check
         self.goals = check.goals
         self.goals_time = self.time
-        if self.assist is not None:
-            self.assist.reset(self.time)
+        self.safety.new_goals(self.time)
         self._reset_record()
         return check
 
@@ -158,10 +158,7 @@ class SimWorld:
         if self.dynamics == "holonomic":
             u = np.where(fresh[:, None], self.u, 0.0)
             vel = np.where(fresh[:, None], self.vel, 0.0)      # holds still, not coasting
-            if self.assist is not None:
-                u = self.assist.apply(self.pos, vel, self.goals, u, self.time, active=fresh)
-            if self.shield is not None:
-                u = self.shield.filter(self.pos, vel, u, cooperative=fresh)
+            u = self.safety.team(self.pos, vel, self.goals, u, self.time, active=fresh)
             self.pos, self.vel = mpe_step(self.pos, vel, u, self.cfg)
             self.vel = np.where(fresh[:, None], self.vel, 0.0)
         else:
@@ -188,8 +185,8 @@ class SimWorld:
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
-        """[K, 4 + 4k] observations (lgpf_sim.observation.observe) of the current state."""
-        return np.asarray(observe(self.pos, self.vel, self.goals, self.cfg.k_nearest), dtype=np.float32)
+        """[K, D] observations (lgpf_sim.world.observation.observe_world: the kind cfg.observation names)."""
+        return np.asarray(observe_world(self.pos, self.vel, self.goals, self.cfg), dtype=np.float32)
 
     def completion(self) -> float | None:
         if len(self.goals) == 0:
@@ -198,37 +195,20 @@ class SimWorld:
 
     def colliding_pairs(self) -> np.ndarray:
         """[n, 2] index pairs of robots closer than 2R now."""
-        diff = self.pos[:, None, :] - self.pos[None, :, :]
-        close = np.sqrt((diff ** 2).sum(-1)) < 2 * self.cfg.radius
-        i, j = np.nonzero(np.triu(close, 1))
-        return np.column_stack([i, j])
+        return colliding_pairs(self.pos, self.cfg.radius)
 
     def _reset_record(self) -> None:
-        self.trajectory = []
-        self.collisions = 0
-        self.formed_step = None
+        self.record = FormationRecord(self.goals, self.cfg.radius, self.max_record_steps)
 
     def _record(self) -> None:
         """One metrics step every cfg.dt of simulated time (so metrics count steps as in training)."""
-        if len(self.goals) == 0:
-            return
-        if len(self.trajectory) >= self.max_record_steps:
-            self.trajectory.pop(0)
-        self.trajectory.append(self.pos.copy())
-        self.collisions += len(self.colliding_pairs())
-        if self.formed_step is None and self.completion() == 1.0:
-            self.formed_step = len(self.trajectory) - 1
+        if len(self.goals):
+            self.record.add(self.pos)
 
     def metrics(self) -> dict:
-        """The DESIGN.md metrics of the current goal set so far (None before goals arrive)."""
-        if len(self.goals) == 0 or not self.trajectory:
-            return {}
-        steps = len(self.trajectory)
-        return {
-            "completion": self.completion(),
-            "collisions": self.collisions,
-            "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.cfg.radius)
-                                     if self.num_robots > 1 else float("nan")),
-            "time_to_formation": steps if self.formed_step is None else self.formed_step,
-            "steps": steps,
-        }
+        """The DESIGN.md metrics of the current goal set so far ({} before goals arrive), with completion
+        of the robots as they stand now (a diff-drive world records one step per cfg.dt)."""
+        m = self.record.summary()
+        if m:
+            m["completion"] = self.completion()
+        return m

@@ -4,7 +4,7 @@ holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pos
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers and /diagnostics (metrics) out.
-The work is lgpf_sim.sim_world.SimWorld; this file translates messages and parameters.
+The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
 import array
 import math
@@ -20,18 +20,22 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.diff_drive import DiffDriveParams
-from lgpf_sim.goal_sets import goal_count_warning
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.shield import SafetyShield
+from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig
+from lgpf_sim.world.diff_drive import DiffDriveParams
+from lgpf_sim.world.goal_sets import goal_count_warning
+from lgpf_sim.world.observation import observation_spec
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
-from lgpf_sim.sampling import poisson_disc
-from lgpf_sim.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
+from lgpf_sim.world.sampling import poisson_disc
+from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force')
+WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force',
+                    'observation', 'sensing_radius')
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 MAX_ROBOTS = 1000
 
@@ -48,7 +52,7 @@ def parameter_table() -> dict[str, Param]:
     robot, robot_doc = DiffDriveParams(), field_docs(DiffDriveParams)
     positive = dict(low=0.0, low_open=True)
     table = {
-        'robots': Param(10, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
+        'robots': Param(ROBOTS, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
         'half_width': Param(world.half_width, world_doc['half_width'], **positive),
         'radius': Param(world.radius, world_doc['radius'], **positive),
         'dt': Param(world.dt, world_doc['dt'], **positive),
@@ -56,6 +60,8 @@ def parameter_table() -> dict[str, Param]:
         'mass': Param(world.mass, 'robot mass of the MPE dynamics', **positive),
         'sensitivity': Param(world.sensitivity, world_doc['sensitivity'], **positive),
         'k_nearest': Param(world.k_nearest, world_doc['k_nearest'], low=1),
+        'observation': Param(world.observation, world_doc['observation'], choices=OBSERVATIONS),
+        'sensing_radius': Param(world.sensing_radius, world_doc['sensing_radius'], **positive),
         'contact_force': Param(world.contact_force, world_doc['contact_force']),
         'start_positions': Param(None, 'start positions [x0, y0, x1, y1, ...] (2 x robots numbers); '
                                        'unset: Poisson-disc from start_seed'),
@@ -74,7 +80,7 @@ def parameter_table() -> dict[str, Param]:
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
-        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.shield.SafetyShield', dynamic=True),
+        'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield', dynamic=True),
         'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
                         dynamic=True),
         'assist_patience': Param(10.0, 'simulated s off every goal before the assist takes a robot',
@@ -94,45 +100,62 @@ class SimNode(Node):
         super().__init__('sim_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         p = declare_parameters(self, parameter_table(), self.apply_parameters)
         self.parameters = p
-        robots = p['robots']
-        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
-        dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
-                             DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
-        self.world = SimWorld(cfg, self.start_positions(robots, cfg, p), p['dynamics'],
-                              p['command_timeout'], dd)
+        self.world = self.build_world(p)
         self.set_safety(p['shield'], p['assist'], p['assist_patience'])
         self.frame_id = p['frame_id']
         self.rate_factor = p['rate_factor']
         self.publish_clock = p['publish_clock']
         holonomic = self.world.dynamics == 'holonomic'
-        self.pose_every = 1 if holonomic else max(1, round(p['pose_period'] / dd.substep))
-
-        self.pose_pubs, self.obs_pubs = [], []
-        for i in range(robots):
-            ns = f'robot_{i}'
-            self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
-            if holonomic:
-                self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
-                self.create_subscription(TwistStamped, ns + '/velocity_offset',
-                                         lambda m, i=i: self.world.set_offset(i, (m.twist.linear.x, m.twist.linear.y)),
-                                         BEST_EFFORT)
-            elif dd.drive_input == 'target_position':
-                self.create_subscription(PointStamped, ns + '/target_position',
-                                         lambda m, i=i: self.world.set_target(i, (m.point.x, m.point.y)), RELIABLE)
-            else:
-                self.create_subscription(TwistStamped, ns + '/cmd_vel',
-                                         lambda m, i=i: self.world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
-                                         RELIABLE)
+        self.pose_every = 1 if holonomic else max(1, round(p['pose_period'] / self.world.dd.substep))
+        self.robot_topics()
         self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)
         self.completion_pub = self.create_publisher(Float32, 'lgpf/completion', RELIABLE) if holonomic else None
         self.clock_pub = self.create_publisher(ClockMsg, 'clock', RELIABLE)
         self.marker_pub = self.create_publisher(MarkerArray, 'lgpf/markers', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        self.start_timers(p)
+        driven = '' if holonomic else f' driven by {self.world.dd.drive_input}'
+        driven += ' in lockstep with the policies' if self.lockstep else ''
+        self.get_logger().info(
+            f'simulating {p["robots"]} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
+            f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
+
+    @classmethod
+    def build_world(cls, p) -> SimWorld:
+        """The SimWorld of the parameters: the world, the diff-drive robots, the start positions."""
+        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
+        dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
+                             DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
+        return SimWorld(cfg, cls.start_positions(p['robots'], cfg, p), p['dynamics'], p['command_timeout'], dd)
+
+    def robot_topics(self) -> None:
+        """Per robot: its pose out; holonomic: its observation out, its velocity offset in; diff-drive:
+        its position target or cmd_vel in."""
+        world = self.world
+        self.pose_pubs, self.obs_pubs = [], []
+        for i in range(world.num_robots):
+            ns = f'robot_{i}'
+            self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
+            if world.dynamics == 'holonomic':
+                self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
+                self.create_subscription(TwistStamped, ns + '/velocity_offset',
+                                         lambda m, i=i: world.set_offset(i, (m.twist.linear.x, m.twist.linear.y)),
+                                         BEST_EFFORT)
+            elif world.dd.drive_input == 'target_position':
+                self.create_subscription(PointStamped, ns + '/target_position',
+                                         lambda m, i=i: world.set_target(i, (m.point.x, m.point.y)), RELIABLE)
+            else:
+                self.create_subscription(TwistStamped, ns + '/cmd_vel',
+                                         lambda m, i=i: world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
+                                         RELIABLE)
+
+    def start_timers(self, p) -> None:
+        """The step, marker and diagnostics timers, on the steady wall clock. Lockstep (holonomic): a
+        step waits for every robot's answer to the last observation, at most lockstep_timeout wall
+        seconds, so a loaded machine slows the sim instead of delaying commands."""
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
-        # lockstep (holonomic): a step waits for every robot's answer to the last observation, at most
-        # lockstep_timeout wall seconds, so a loaded machine slows the sim instead of delaying commands
-        self.lockstep = p['lockstep'] and holonomic
+        self.lockstep = p['lockstep'] and self.world.dynamics == 'holonomic'
         self.lockstep_timeout = p['lockstep_timeout']
         self.step_period = self.world.step_dt / self.rate_factor
         self._last_step_ns = wall.now().nanoseconds
@@ -140,11 +163,6 @@ class SimNode(Node):
         self.create_timer(p['marker_period'], self.on_markers, clock=wall)
         self.create_timer(p['diagnostics_period'], self.on_diagnostics, clock=wall)
         self._rate_window = (wall.now().nanoseconds, self.world.time)
-        driven = '' if holonomic else f' driven by {dd.drive_input}'
-        driven += ' in lockstep with the policies' if self.lockstep else ''
-        self.get_logger().info(
-            f'simulating {robots} {self.world.dynamics} robots{driven} at {self.rate_factor:g}x real time '
-            f'(step {self.world.step_dt:g} s), waiting for goals on /lgpf/goals')
 
     @staticmethod
     def start_positions(robots, cfg, p):
@@ -163,17 +181,16 @@ class SimNode(Node):
         if (shield or assist) and world.dynamics != 'holonomic':
             raise ValueError('shield and assist act on velocity offsets (holonomic mode); in diff_drive mode '
                              'set them on bridge_node, which filters the policy offsets')
+        safety = world.safety
         if not shield:
-            world.shield = None
-        elif world.shield is None:
-            from lgpf_sim.shield import SafetyShield
-            world.shield = SafetyShield(world.cfg)
+            safety.shield = None
+        elif safety.shield is None:
+            safety.shield = SafetyShield(world.cfg)
         if not assist:
-            world.assist = None
-        elif world.assist is None or world.assist.patience != patience:
-            from lgpf_sim.assist import FinishingAssist
-            world.assist = FinishingAssist(world.cfg, patience=patience)
-            world.assist.reset(world.time)
+            safety.assist = None
+        elif safety.assist is None or safety.assist.patience != patience:
+            safety.assist = FinishingAssist(world.cfg, patience=patience)
+            safety.assist.reset(world.time)
 
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` of a dynamic parameter (node_params): takes effect now or raises ValueError."""
@@ -221,9 +238,10 @@ class SimNode(Node):
                 msg.pose.orientation.w = math.cos(world.yaw[i] / 2)
                 pub.publish(msg)
         if self.obs_pubs and len(world.goals):
+            spec = observation_spec(world.cfg)   # the label tells each policy which observation it gets
             for pub, row in zip(self.obs_pubs, world.observations()):
                 msg = Float32MultiArray()
-                msg.layout.dim = [MultiArrayDimension(label='observation', size=len(row), stride=len(row))]
+                msg.layout.dim = [MultiArrayDimension(label=spec, size=len(row), stride=len(row))]
                 msg.data = array.array('f', row.tobytes())
                 pub.publish(msg)
             self.completion_pub.publish(Float32(data=world.completion()))
@@ -264,12 +282,9 @@ class SimNode(Node):
                   'requested_rate_factor': f'{self.rate_factor:g}', 'robots': world.num_robots,
                   'goals': len(world.goals), 'fresh_commands': f'{world.fresh_fraction:.2f}',
                   'missed_cycles': world.missed_cycles, 'robot_steps': world.robot_steps}
-        if world.shield is not None:
-            values.update({f'shield_{k}': v for k, v in world.shield.stats.items()})
-        if world.assist is not None:
-            values.update({f'assist_{k}': v for k, v in world.assist.stats.items()})
+        values.update(world.safety.stats())
         for key, v in world.metrics().items():
-            values[key] = f'{v:.3f}' if isinstance(v, float) else v
+            values[key] = f'{v:.3f}' if isinstance(v, float) else 'nan' if v is None else v
         status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
         problems = []
         if real_time_factor < 0.8 * self.rate_factor:

@@ -6,6 +6,11 @@ import math
 from dataclasses import dataclass
 
 
+OBSERVATIONS = ("paper", "sensed")
+ROBOTS = 10
+"""K where nothing names it: the swarm of config/swarm.yaml, and every node's and tool's default."""
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Parameters of the arena, the robots and the MPE double-integrator dynamics.
@@ -27,6 +32,11 @@ class WorldConfig:
     """Force per unit of velocity offset u (MPE's agent accel)."""
     k_nearest: int = 5
     """How many nearest goals and nearest other robots each observation holds."""
+    observation: str = "paper"
+    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation) or 'sensed'
+    (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held)."""
+    sensing_radius: float = 1.5
+    """How far a robot senses other robots (world units); used by the 'sensed' observation only."""
     episode_steps: int = 75
     contact_force: bool = False
     """Add MPE's soft contact force between overlapping robots."""
@@ -54,6 +64,11 @@ class WorldConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise ValueError(f"WorldConfig.{name} must be an integer >= 1, got {value!r}")
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"WorldConfig.observation must be one of {', '.join(OBSERVATIONS)}, got "
+                             f"{self.observation!r}")
+        if not (isinstance(self.sensing_radius, (int, float)) and self.sensing_radius > 0):
+            raise ValueError(f"WorldConfig.sensing_radius must be a positive number, got {self.sensing_radius!r}")
         if not (isinstance(self.alpha, (int, float)) and math.isfinite(self.alpha) and self.alpha >= 0):
             raise ValueError(f"WorldConfig.alpha must be a finite number >= 0, got {self.alpha!r}")
         if self.radius * 2 >= self.half_width * 2:
@@ -88,6 +103,13 @@ class WorldConfig:
         if unknown:
             raise ValueError(f"unknown world option(s) {unknown} in {source}; known: {', '.join(known)}")
         return cls(**values)
+
+    def for_robots(self, robots: int, density_robots: int) -> "WorldConfig":
+        """This world for K robots: unchanged up to density_robots, beyond that an arena grown to the
+        density this one has at density_robots (half-width times sqrt(K / density_robots))."""
+        if robots <= density_robots:
+            return self
+        return self.replace(half_width=self.half_width * math.sqrt(robots / density_robots))
 
     def replace(self, **changes) -> "WorldConfig":
         """A copy with some fields changed (validated again).
