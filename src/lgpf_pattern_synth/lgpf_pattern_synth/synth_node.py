@@ -9,6 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
+from rclpy.clock import Clock
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
@@ -286,7 +287,10 @@ class SynthNode(Node):
     def publish_goals(self, goals):
         msg = PoseArray()
         msg.header.frame_id = "world"
-        msg.header.stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now()
+        if now.nanoseconds == 0:   # sim time before the first /clock: 0 would name any unstamped goal set
+            now = Clock().now()
+        msg.header.stamp = now.to_msg()
         for x, y in goals:
             pose = Pose()
             pose.position.x, pose.position.y = float(x), float(y)
