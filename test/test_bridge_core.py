@@ -131,3 +131,73 @@ def test_cmd_vel_mode_drives_to_target_then_publishes_zero():
 def test_bad_parameters_raise_readable_errors(bad):
     with pytest.raises(ValueError, match=next(iter(bad)) if "radius" not in bad else "room"):
         BridgeConfig(**bad)
+
+
+def test_one_robot_mode_tracks_every_robot_but_drives_its_own():
+    core = BridgeCore(BridgeConfig(robots=3, robot_id=1, pose_timeout=0.5, command_timeout=0.5, assist=False))
+    for i, x in enumerate((-1.0, 0.0, 1.0)):
+        core.on_pose(i, 0.0, x, 0.0)
+    core.set_goals([[0.0, 1.0], [1.0, 1.0], [-1.0, 1.0]])
+    ids, obs = core.observations(0.1)
+    assert ids == [1]                                        # its own robot's observation only ...
+    all_pos = np.array([[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
+    expected = observe(all_pos, np.zeros((3, 2)), core.goals, 5)[1]
+    np.testing.assert_allclose(obs[0], expected, atol=1e-6)   # ... built over every tracked robot
+    (cmd,) = core.on_offset(1, 0.1, 1.0, 0.0)
+    assert cmd.robot == 1
+    with pytest.raises(IndexError, match="not driven"):
+        core.on_offset(0, 0.1, 1.0, 0.0)
+    # the others' poses go stale: only its own robot is watched and halted
+    core.on_pose(1, 0.9, 0.0, 0.0)
+    core.on_offset(1, 0.9, 0.0, 0.0)
+    assert [c.reason for c in core.tick(1.0)] == ["halt after 0.10 s"]   # robot 1 fresh; 0 and 2 not ours
+    (halt,) = core.tick(1.5)
+    assert halt.robot == 1 and halt.reason == "watchdog: pose stale"
+    assert core.untracked(1.5) == [0, 1, 2]
+
+
+def test_one_robot_mode_rejects_a_robot_id_outside_the_swarm():
+    with pytest.raises(ValueError, match="robot_id must be -1"):
+        BridgeConfig(robots=3, robot_id=3)
+    core = BridgeCore(BridgeConfig(robots=3, robot_id=0))
+    with pytest.raises(ValueError, match="robot_id cannot change"):
+        core.reconfigure(BridgeConfig(robots=3, robot_id=1))
+
+
+def test_one_robot_mode_assists_only_robots_whose_policies_speak():
+    """Robot 0 (this bridge's) is stranded off every goal; robot 1, halted 0.3 from the free goal, is tracked
+    but its policy is silent: the assist must take robot 0, not robot 1. Once robot 1's offsets are heard
+    it speaks, and being nearer it is the one the assist takes."""
+    def stranded(peer_speaks):
+        core = BridgeCore(BridgeConfig(robots=2, robot_id=0, assist=True, assist_patience=0.0,
+                                       command_timeout=0.5, halt_after=0.0))
+        core.set_goals([[1.0, 0.0]])
+        for t in np.arange(0.0, 1.0, 0.1):
+            core.on_pose(0, t, -1.0, 0.0)
+            core.on_pose(1, t, 1.3, 0.0)
+            if peer_speaks:
+                core.on_peer_offset(1, t)
+            (cmd,) = core.on_offset(0, t, 0.0, 0.0)
+        return cmd.x - (-1.0)   # how far robot 0's target moved towards the goal (the policy said 0)
+    assert stranded(peer_speaks=False) > 0.05
+    assert stranded(peer_speaks=True) == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(IndexError, match="driven by this bridge"):
+        BridgeCore(BridgeConfig(robots=2, robot_id=0)).on_peer_offset(0, 0.0)
+
+
+def test_the_bridge_computes_the_observation_its_parameters_name():
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import observe_sensed, sensed_obs_dim
+    core = BridgeCore(BridgeConfig(robots=3, observation="sensed", sensing_radius=1.0))
+    for i, (x, y) in enumerate([(0.0, 0.0), (0.5, 0.0), (2.0, 1.0)]):
+        core.on_pose(i, 0.0, x, y)
+        core.on_pose(i, 0.05, x, y)
+    core.set_goals(np.array([[0.5, 0.0], [-1.0, 0.0], [1.0, 1.0]]))
+    ids, obs = core.observations(0.05)
+    assert ids == [0, 1, 2] and obs.shape == (3, sensed_obs_dim(5))
+    _, pos, vel = core.tracked()
+    expected = observe_sensed(pos, vel, core.goals, 5, radius=0.15, half_width=3.0, sensing_radius=1.0)
+    np.testing.assert_allclose(obs, expected, atol=1e-6)
+    assert core.world == WorldConfig(observation="sensed", sensing_radius=1.0)
+    with pytest.raises(ValueError, match="observation must be one of"):
+        BridgeConfig(observation="lidar")

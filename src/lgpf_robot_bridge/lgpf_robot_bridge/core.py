@@ -19,10 +19,10 @@ import numpy as np
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.config import ROBOTS, WorldConfig
+from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
-from lgpf_sim.world.observation import observe
+from lgpf_sim.world.observation import observe_world, world_obs_dim
 from lgpf_sim.world.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
@@ -35,6 +35,10 @@ class BridgeConfig:
 
     robots: int = ROBOTS
     """Robots robot_0 .. robot_<robots-1>."""
+    robot_id: int = -1
+    """-1: drive every robot (one bridge for the swarm); i >= 0: one-robot mode, the bridge of robot_<i>
+    alone, running on that robot's host: it tracks every robot (obstacles, the observation) but
+    commands, watches and observes robot i only."""
     mode: str = "target_position"
     """'target_position' (position-controlled robots) or 'cmd_vel' (velocity-controlled bases)."""
     gain: float = 0.2
@@ -48,6 +52,10 @@ class BridgeConfig:
     half_width: float = WORLD.half_width
     radius: float = WORLD.radius
     k_nearest: int = WORLD.k_nearest
+    observation: str = WORLD.observation
+    """Which observation the policies get: 'paper' or 'sensed' (lgpf_sim.world.config.WorldConfig.observation)."""
+    sensing_radius: float = WORLD.sensing_radius
+    """How far a robot senses other robots (the 'sensed' observation only)."""
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
@@ -83,6 +91,9 @@ class BridgeConfig:
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
             raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
+        if not (isinstance(self.robot_id, int) and -1 <= self.robot_id < self.robots):
+            raise ValueError(f"robot_id must be -1 (every robot) or one of 0 .. {self.robots - 1}, "
+                             f"got {self.robot_id!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius"):
@@ -96,6 +107,10 @@ class BridgeConfig:
             raise ValueError(f"velocity_smoothing must lie in (0, 1], got {self.velocity_smoothing!r}")
         if not (isinstance(self.k_nearest, int) and self.k_nearest >= 1):
             raise ValueError(f"k_nearest must be an integer >= 1, got {self.k_nearest!r}")
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {self.observation!r}")
+        if not (isinstance(self.sensing_radius, (int, float)) and self.sensing_radius > 0):
+            raise ValueError(f"sensing_radius must be a positive number, got {self.sensing_radius!r}")
         if self.radius >= self.half_width:
             raise ValueError(f"radius {self.radius} leaves no room in an arena of half-width {self.half_width}")
         if not (isinstance(self.assist_patience, (int, float)) and math.isfinite(self.assist_patience)
@@ -169,9 +184,11 @@ class BridgeCore:
 
     def reconfigure(self, cfg: BridgeConfig) -> None:
         """New parameters for the same robots (their tracked state is kept)."""
-        if self.cfg is not None and cfg.robots != self.cfg.robots:
-            raise ValueError("robots cannot change while the bridge runs")
+        if self.cfg is not None and (cfg.robots, cfg.robot_id) != (self.cfg.robots, self.cfg.robot_id):
+            raise ValueError("robots and robot_id cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
+        self.world = WorldConfig(half_width=cfg.half_width, radius=cfg.radius, k_nearest=cfg.k_nearest,
+                                 observation=cfg.observation, sensing_radius=cfg.sensing_radius)
         self._follower = cfg.follower()
         safety = self.safety
         if not cfg.shield:
@@ -193,6 +210,14 @@ class BridgeCore:
             raise IndexError(f"robot {i} is not one of robot_0 .. robot_{len(self.robots) - 1}")
         return self.robots[i]
 
+    def drives(self, i: int) -> bool:
+        """True for the robots this bridge commands (all, or robot_id alone in one-robot mode)."""
+        return self.cfg.robot_id < 0 or i == self.cfg.robot_id
+
+    @property
+    def driven(self) -> list[int]:
+        return [i for i in range(len(self.robots)) if self.drives(i)]
+
     def on_pose(self, i: int, t: float, x: float, y: float, yaw: float = 0.0) -> None:
         """A tracked pose (motion capture or the simulator) of robot i at time t."""
         r = self._robot(i)
@@ -212,6 +237,8 @@ class BridgeCore:
         """A velocity offset from robot i's policy: the new target (or, in cmd_vel mode, the first
         velocity command towards it). Ignored while the robot's pose is unknown or stale."""
         r = self._robot(i)
+        if not self.drives(i):
+            raise IndexError(f"robot {i} is not driven by this bridge (robot_id {self.cfg.robot_id})")
         if not (math.isfinite(ux) and math.isfinite(uy)):
             self.dropped_offsets += 1
             return []
@@ -242,6 +269,15 @@ class BridgeCore:
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
         return self.safety.robot(n, pos, vel, self.goals, u, t, active)
 
+    def on_peer_offset(self, i: int, t: float) -> None:
+        """One-robot mode: robot i (driven by its own host's bridge) was sent an offset at t, so its policy
+        speaks. The shield counts it as cooperative and the finishing assist may take it; a robot whose
+        host went silent is neither (measured: a 9-robot circle stuck at 8/9 while every bridge's assist
+        picked the halted robot, still tracked next to the free goal, to fill it)."""
+        if self.drives(i):
+            raise IndexError(f"robot {i} is driven by this bridge: its offsets go to on_offset")
+        self._robot(i).offset_time = t
+
     def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
@@ -259,7 +295,7 @@ class BridgeCore:
         out = []
         cfg = self.cfg
         for i, r in enumerate(self.robots):
-            if r.position is None:
+            if r.position is None or not self.drives(i):
                 continue
             reason = ""
             if self._pose_stale(r, t):
@@ -289,6 +325,10 @@ class BridgeCore:
         return (not self._pose_stale(r, t) and r.offset_time is not None
                 and t - r.offset_time <= self.cfg.command_timeout)
 
+    def untracked(self, t: float) -> list[int]:
+        """Robots without a pose newer than pose_timeout at time t."""
+        return [i for i, r in enumerate(self.robots) if self._pose_stale(r, t)]
+
     def _pose_stale(self, r: _Robot, t: float) -> bool:
         return r.pose_time is None or t - r.pose_time > self.cfg.pose_timeout
 
@@ -311,13 +351,13 @@ class BridgeCore:
         return np.array(ids, dtype=int), pos, vel
 
     def observations(self, t: float) -> tuple[list[int], np.ndarray]:
-        """Observations of the robots with fresh poses, computed over every tracked robot (a robot
+        """Observations of the driven robots with fresh poses, computed over every tracked robot (a robot
         with a stale pose is still an obstacle at its last position). Empty before goals arrive."""
         ids, pos, vel = self.tracked()
         if len(ids) == 0 or len(self.goals) == 0:
-            return [], np.zeros((0, 4 + 4 * self.cfg.k_nearest), np.float32)
-        obs = observe(pos, vel, self.goals, self.cfg.k_nearest)
-        fresh = [n for n, i in enumerate(ids) if not self._pose_stale(self.robots[i], t)]
+            return [], np.zeros((0, world_obs_dim(self.world)), np.float32)
+        obs = observe_world(pos, vel, self.goals, self.world)
+        fresh = [n for n, i in enumerate(ids) if self.drives(int(i)) and not self._pose_stale(self.robots[i], t)]
         return [int(ids[n]) for n in fresh], np.asarray(obs[fresh], dtype=np.float32)
 
     def completion(self) -> float | None:
@@ -331,7 +371,7 @@ class BridgeCore:
         """Counters and per-robot health for /diagnostics."""
         tracked = sum(r.position is not None for r in self.robots)
         stale = {f"robot_{i}": r.stale for i, r in enumerate(self.robots) if r.stale}
-        return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
+        return {"robots": self.cfg.robots, "robot_id": self.cfg.robot_id, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
                 "halts": self.halts, "watchdog_halts": self.watchdog_halts,
                 "dropped_offsets": self.dropped_offsets, "stale": stale,
                 **{k: v for k, v in self.safety.stats().items() if k.startswith("assist_")}}

@@ -42,6 +42,7 @@ EXECUTABLES = {
     "policy_container": ("lgpf_policy", ["lgpf_policy.policy_node", "--container"]),
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
     "web_view": ("lgpf_sim", ["lgpf_sim.node.web_node"]),
+    "formation_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.formation_node"]),
 }
 
 
