@@ -22,6 +22,12 @@ if [ ! -f "$llm_stamp" ]; then
   pip install -q -r requirements-llm.txt
   touch "$llm_stamp"
 fi
+# The RL extra (third-party trainers over the PettingZoo / Gymnasium interfaces): its own stamp too.
+rl_stamp=.venv/.lgpf-rl-deps-$(sha1sum requirements-rl.txt | cut -c1-12)
+if [ ! -f "$rl_stamp" ]; then
+  pip install -q -r requirements-rl.txt torch==2.13.0
+  touch "$rl_stamp"
+fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
 packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
 editable_stamp=.venv/.lgpf-editable-$(echo "$packages" | sha1sum | cut -c1-12)
