@@ -4,7 +4,8 @@ For every shape and backend (the built-in synthesizer; an OpenAI-compatible LLM 
 coordinate mode and in the shape-program mode) it synthesizes K goals N times and scores each
 pattern: the paper's CLIP score (with local weights), the offline letter score (letters), and the
 geometric fidelity to the built-in outline of the same shape. It prints mean +- std over the
-successful samples beside the paper's Table II and writes a PNG grid of the sampled patterns.
+successful samples beside the paper's Table II and writes a PNG grid of the sampled patterns and a
+one-file HTML report of both (lgpf_pattern_synth.synth_report).
 
     lgpf-synth-eval --shapes ellipse E K R Z --samples 20 --backends builtin,openai --local-llm
 """
@@ -254,6 +255,8 @@ def build_parser():
     p.add_argument("--clip-weights", default=None,
                    help="local transformers CLIP checkpoint directory (default $LGPF_CLIP_WEIGHTS)")
     p.add_argument("--png", default="out/synth_eval.png", help="picture grid of the samples ('' for none)")
+    p.add_argument("--html", default=None, help="one-file HTML report: tables, bar charts, the grid "
+                   "(default: beside --png as .html; '' for none)")
     p.add_argument("--seed", type=int, default=0, help="seed of the CLIP negatives")
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of tables")
     return p
@@ -311,6 +314,10 @@ def main(argv=None):
             results_by_k[k] = rows
             summary_by_k[k] = {row: {s: summarise(e) for s, e in per.items()} for row, per in rows.items()}
         png = write_grid(args.png, shapes, results_by_k) if args.png else None
+        html_path = args.html if args.html is not None else (os.path.splitext(args.png)[0] + ".html" if args.png else "")
+        if html_path:
+            from .synth_report import write_synth_report
+            html_path = str(write_synth_report(html_path, shapes, summary_by_k, notes, png, METRIC_LABELS))
     finally:
         if server is not None:
             server.close()
@@ -319,7 +326,7 @@ def main(argv=None):
         print(json.dumps({"shapes": shapes, "samples": args.samples,
                           "results": {str(k): v for k, v in summary_by_k.items()},
                           "paper_table_ii": {"shapes": list(TABLE_II_SHAPES), **TABLE_II},
-                          "notes": [n for n in notes if n], "png": png}))
+                          "notes": [n for n in notes if n], "png": png, "html": html_path or None}))
     else:
         for k, summary in summary_by_k.items():
             print(format_table(k, shapes, summary, notes))
@@ -328,6 +335,8 @@ def main(argv=None):
             print()
         if png:
             print(f"picture grid: {png}")
+        if html_path:
+            print(f"report: {html_path}")
     return 0
 
 

@@ -5,7 +5,7 @@ fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ou
     lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
     lgpf-eval ... --json     # only {"<K>": {"<controller>": {metric: mean}}} on stdout
 
-Writes <out>/eval.md (the tables), eval.csv (mean/std per K, controller), episodes.csv (every
+Writes <out>/eval.md (the tables), report.html (tables, bars and GIFs in one file), eval.csv (mean/std per K, controller), episodes.csv (every
 episode), bars.png, and one GIF per controller of an episode on a letter shape.
 """
 from __future__ import annotations
@@ -315,7 +315,7 @@ def main(argv=None):
     p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH",
                    help="use these checkpoints instead of the shipped ones, e.g. pic=runs/pic_k10/best.npz")
     p.add_argument("--seed", type=int, default=0, help="seed of the episode set")
-    p.add_argument("--out", default="out/eval", help="folder for eval.md, eval.csv, bars.png and GIFs")
+    p.add_argument("--out", default="out/eval", help="folder for eval.md, report.html, eval.csv, bars.png and GIFs")
     p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE", help="WorldConfig overrides")
@@ -343,9 +343,11 @@ def main(argv=None):
                                    ns.assist)
         out = Path(ns.out)
         write_outputs(out, summary, rows, markdown)
-        if ns.gif_shape:
-            episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield,
-                         ns.action == "sampled", ns.assist)
+        gifs = episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield,
+                            ns.action == "sampled", ns.assist) if ns.gif_shape else []
+        from lgpf_ros.html_report import write_markdown_report
+        write_markdown_report(out / "report.html", "lgpf-eval", markdown, [out / "bars.png", *gifs],
+                              intro=["lgpf-eval " + " ".join(argv if argv is not None else sys.argv[1:])])
     except (EvaluationError, CheckpointError, ValueError) as e:
         print(f"lgpf-eval: error: {e}", file=sys.stderr)
         return 2
@@ -354,7 +356,7 @@ def main(argv=None):
         print(markdown, file=sys.stderr)
     else:
         print(markdown)
-        print(f"(written: {out}/eval.md, eval.csv, episodes.csv, bars.png"
+        print(f"(written: {out}/eval.md, report.html, eval.csv, episodes.csv, bars.png"
               + (", episode_*.gif)" if ns.gif_shape else ")"))
     return 0
 
