@@ -244,3 +244,18 @@ def test_torchrl_gym_wrapper_runs_the_vector_env_across_an_episode_end():
     # TorchRL keeps the episode's true last observation under "next" and starts the next one after
     assert not torch.equal(td["next", "observation"][:, last], td["observation"][:, last + 1])
     assert torch.isfinite(td["next", "reward"]).all() and (td["next", "reward"] <= 0).all()
+
+
+def test_torchrl_pettingzoo_wrapper_groups_the_robots():
+    pytest.importorskip("torchrl", reason="torchrl comes with requirements-rl.txt")
+    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*tested using version.*")   # TorchRL's pettingzoo note
+        env = PettingZooWrapper(FormationParallelEnv(K, SHORT), use_mask=False)
+    assert env.group_map == {"robot": [f"robot_{i}" for i in range(K)]}, "one group: the shared policy's"
+    td = env.rollout(SHORT.episode_steps, break_when_any_done=False)
+    assert td["robot", "observation"].shape == (SHORT.episode_steps, K, 24)
+    assert td["next", "robot", "reward"].shape == (SHORT.episode_steps, K, 1)
+    reward = td["next", "robot", "reward"][..., 0]
+    assert torch.equal(reward, reward[:, :1].expand_as(reward)), "the shared team reward"
+    assert td["next", "done"][-1].all() and not td["next", "done"][:-1].any()
