@@ -259,3 +259,21 @@ def test_torchrl_pettingzoo_wrapper_groups_the_robots():
     reward = td["next", "robot", "reward"][..., 0]
     assert torch.equal(reward, reward[:, :1].expand_as(reward)), "the shared team reward"
     assert td["next", "done"][-1].all() and not td["next", "done"][:-1].any()
+
+
+# ---------------------------------------------------------------- the README's training example
+
+def test_the_sb3_example_trains_a_shared_policy_briefly(capsys):
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 comes with requirements-rl.txt")
+    pytest.importorskip("supersuit", reason="supersuit comes with requirements-rl.txt")
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "train_sb3_ppo.py"
+    spec = importlib.util.spec_from_file_location("train_sb3_ppo", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    before, after = example.main(["--robots", "3", "--steps", "512", "--copies", "1", "--episodes", "2"])
+    out = capsys.readouterr().out
+    assert "768 PPO timesteps" in out   # one rollout: 256 steps x 3 robots
+    assert all(np.isfinite(before + after)) and before[0] < 0 and after[0] < 0
+    assert before != after, "one PPO update changed the shared policy's actions"
