@@ -15,13 +15,13 @@ SKIP = ("n", "ok", "first_error")
 CHARTED = ("clip", "letter", "chamfer", "coverage")   # the scores people compare first
 
 
-def _metrics(summary) -> list[str]:
-    """Every metric some entry has, in the order they first appear."""
+def _metrics(summary, labels) -> list[str]:
+    """Every metric some entry has: in the order of labels, then the others as they first appear."""
     seen = []
     for per_shape in summary.values():
         for entry in per_shape.values():
             seen += [m for m in entry if m not in SKIP and m not in seen]
-    return seen
+    return [m for m in labels if m in seen] + [m for m in seen if m not in labels]
 
 
 def _cell(entry, metric) -> str:
@@ -29,7 +29,7 @@ def _cell(entry, metric) -> str:
 
 
 def k_section(k, shapes, summary, labels) -> Section:
-    metrics = _metrics(summary)
+    metrics = _metrics(summary, labels)
     columns = ["backend", "shape", "ok"] + [labels.get(m, m) for m in metrics]
     rows = [[row, s, f"{per[s]['ok']}/{per[s]['n']}"] + [_cell(per[s], m) for m in metrics]
             for row, per in summary.items() for s in shapes]

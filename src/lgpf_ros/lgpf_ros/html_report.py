@@ -112,7 +112,7 @@ def bar_chart_png(chart: BarChart) -> bytes:
     names = list(chart.series)
     width = 0.8 / max(1, len(names))
     x = np.arange(len(chart.groups))
-    fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(chart.groups) * max(1, len(names)) ** 0.5 + 2), 3.4))
+    fig, ax = plt.subplots(figsize=(min(12.0, max(4.0, 0.6 * len(chart.groups) * max(1, len(names)) ** 0.5 + 1.5)), 3.2))
     for i, name in enumerate(names):
         means = np.asarray(chart.series[name], dtype=float)
         stds = np.asarray(chart.errors.get(name, np.zeros_like(means)), dtype=float)
