@@ -18,8 +18,9 @@ reward, fixed-length episodes): numpy in, numpy out.
 
 Seeds: ``reset(seed=s)`` rebuilds the world with ``VecFormationEnv(..., seed=s)``, so the
 observations equal those of ``VecFormationEnv`` built with the same seed and fed the same actions.
-``reset()`` without a seed continues the world's random stream (the first one draws fresh entropy).
-Actions outside [0, 1] are clipped to the action space.
+``reset()`` without a seed continues the world's random stream (seeded from OS entropy at
+construction). Actions outside [0, 1] are clipped to the action space; reset options are not used
+(the vector env refuses any).
 """
 from __future__ import annotations
 
@@ -64,9 +65,8 @@ class WorldFactory:
         self.build = functools.partial(VecFormationEnv, num_envs, num_robots, self.cfg,
                                        goal_sampler=goal_sampler, device=device, pool_size=pool_size,
                                        symmetries=symmetries)
-        # fail at construction on bad sizes or samplers, not at the first reset
-        self.world = self.build(seed=0)
-        self.seeded = False
+        # built now, so bad sizes or samplers fail at construction; an unseeded first reset uses it
+        self.world = self.build(seed=fresh_seed())
 
     @staticmethod
     def check_seed(seed):
@@ -75,9 +75,8 @@ class WorldFactory:
 
     def reset(self, seed: int | None) -> torch.Tensor:
         self.check_seed(seed)
-        if seed is not None or not self.seeded:
-            self.world = self.build(seed=int(seed) if seed is not None else fresh_seed())
-            self.seeded = True
+        if seed is not None:
+            self.world = self.build(seed=int(seed))
         return self.world.reset()
 
     def step(self, actions) -> tuple:

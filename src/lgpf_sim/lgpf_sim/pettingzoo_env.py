@@ -11,7 +11,8 @@ MPE's cooperative simple_spread. No agent terminates; all are truncated after
 ``state()`` is the global state: positions, velocities and goals of the team, flattened.
 
 Seeds: ``reset(seed=s)`` rebuilds the world as ``VecFormationEnv(1, K, cfg, seed=s)`` (so the
-observations equal it for the same actions); ``reset()`` continues its random stream.
+observations equal it for the same actions); ``reset()`` continues its random stream (seeded from
+OS entropy at construction). Reset options are accepted and not used.
 """
 from __future__ import annotations
 
