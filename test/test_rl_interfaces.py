@@ -75,6 +75,10 @@ def test_parallel_env_rejects_bad_input():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="missing"):
         env.step({"robot_0": np.zeros(5)})
+    with pytest.raises(ValueError, match="finite"):
+        env.step({a: np.full(5, np.nan) for a in env.agents})
+    with pytest.raises(ValueError, match="int >= 0"):
+        env.reset(seed=-1)
     with pytest.raises(ValueError, match="seed must be an int"):
         env.reset(seed=[1, 2])
     with pytest.raises(ValueError, match="render_mode"):
@@ -209,6 +213,8 @@ def test_vector_env_rejects_bad_input():
         env.reset(options={"reset_mask": np.ones(2, bool)})
     with pytest.raises(ValueError, match="seed must be an int"):
         env.reset(seed=[0, 1])
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros((K, 5)))   # one team's actions for a batch of two
     with pytest.raises(ValueError, match="num_envs"):
         FormationVectorEnv(0, K)
 

@@ -51,7 +51,7 @@ def robot_action_space() -> spaces.Box:
 
 
 def fresh_seed() -> int:
-    """A seed from OS entropy, for the first reset() without one."""
+    """A seed from OS entropy: the world that reset() without a seed continues."""
     return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(2))
 
 
@@ -70,8 +70,8 @@ class WorldFactory:
 
     @staticmethod
     def check_seed(seed):
-        if seed is not None and not isinstance(seed, (int, np.integer)):
-            raise ValueError(f"seed must be an int or None (one seed for the whole batch), got {seed!r}")
+        if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
+            raise ValueError(f"seed must be an int >= 0 or None (one seed for the whole batch), got {seed!r}")
 
     def reset(self, seed: int | None) -> torch.Tensor:
         self.check_seed(seed)
@@ -80,11 +80,14 @@ class WorldFactory:
         return self.world.reset()
 
     def step(self, actions) -> tuple:
-        actions = np.clip(np.asarray(actions, dtype=np.float32), 0.0, 1.0)
+        actions = np.asarray(actions, dtype=np.float32)
         shape = (self.num_envs, self.num_robots, 5)
-        if actions.shape != shape and actions.shape != shape[1:]:
+        if actions.shape != shape and not (self.num_envs == 1 and actions.shape == shape[1:]):
             raise ValueError(f"actions must have shape {shape[1:] if self.num_envs == 1 else shape}, "
                              f"got {actions.shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError("actions must be finite numbers (got NaN or inf)")
+        actions = np.clip(actions, 0.0, 1.0)
         batch = torch.as_tensor(actions.reshape(shape), dtype=self.world.dtype, device=self.world.device)
         return self.world.step(batch)
 
