@@ -5,8 +5,9 @@ fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ou
     lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
     lgpf-eval ... --json     # only {"<K>": {"<controller>": {metric: mean}}} on stdout
 
-Writes <out>/eval.md (the tables), report.html (tables, bars and GIFs in one file), eval.csv (mean/std per K, controller), episodes.csv (every
-episode), bars.png, and one GIF per controller of an episode on a letter shape.
+Writes <out>/eval.md (the tables), eval.csv (mean/std per K, controller), episodes.csv (every
+episode), bars.png, one GIF per controller of an episode on a letter shape, and report.html (the
+tables, bars and GIFs in one file).
 """
 from __future__ import annotations
 
