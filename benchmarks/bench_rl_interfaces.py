@@ -15,9 +15,9 @@ import time
 import numpy as np
 import torch
 
-from lgpf_sim.gymnasium_env import FormationVectorEnv
-from lgpf_sim.pettingzoo_env import FormationParallelEnv
-from lgpf_sim.vec_env import VecFormationEnv
+from lgpf_sim.world.gymnasium_env import FormationVectorEnv
+from lgpf_sim.world.pettingzoo_env import FormationParallelEnv
+from lgpf_sim.world.vec_env import VecFormationEnv
 
 
 def rate(step, batch, seconds):

@@ -1,5 +1,5 @@
 """Train a shared-parameter PPO policy on the formation world with third-party libraries only:
-PettingZoo's ParallelEnv (lgpf_sim.pettingzoo_env) -> SuperSuit's vector wrappers (every robot one
+PettingZoo's ParallelEnv (lgpf_sim.world.pettingzoo_env) -> SuperSuit's vector wrappers (every robot one
 entry of a Stable-Baselines3 VecEnv, all sharing one policy) -> Stable-Baselines3 PPO.
 
     python examples/train_sb3_ppo.py --robots 3 --steps 30000
@@ -16,8 +16,8 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.utils import set_random_seed
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.pettingzoo_env import FormationParallelEnv
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.pettingzoo_env import FormationParallelEnv
 
 
 def make_vec_env(robots, cfg, copies, seed):

@@ -22,6 +22,12 @@ if [ ! -f "$llm_stamp" ]; then
   pip install -q -r requirements-llm.txt
   touch "$llm_stamp"
 fi
+# Headless Chromium for the live view's browser test (test/test_web_view.py skips, saying why, without it):
+# Debian's package, installed where this runs as root with apt-get; elsewhere nothing is attempted.
+if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 \
+    || echo "setup_env.sh: apt-get could not install chromium; the browser test will be skipped" >&2
+fi
 # The RL extra (third-party trainers over the PettingZoo / Gymnasium interfaces): its own stamp too.
 rl_stamp=.venv/.lgpf-rl-deps-$(sha1sum requirements-rl.txt | cut -c1-12)
 if [ ! -f "$rl_stamp" ]; then

@@ -14,7 +14,7 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from hypothesis import HealthCheck, given, settings, strategies as st
 from std_msgs.msg import Float32, Float32MultiArray, String
 
-from fault_probe import goal_seeking_actor
+from helpers import goal_seeking_actor
 from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize_chain
 from lgpf_pattern_synth.errors import LLMReplyError
 from lgpf_pattern_synth.parser import parse_reply
@@ -113,9 +113,9 @@ def safety_on(on):
 
 @pytest.fixture(scope="module", params=[False, True], ids=["plain", "shield+assist"])
 def sim(ros, request):
-    from lgpf_sim.sim_node import SimNode
+    from lgpf_sim.node.sim_node import SimNode
     node = SimNode(parameter_overrides=safety_on(request.param))
-    assert (node.world.shield is not None, node.world.assist is not None) == (request.param,) * 2
+    assert (node.world.safety.shield is not None, node.world.safety.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 
@@ -146,7 +146,7 @@ def test_sim_node_translates_any_offset_and_goal_message(sim, offsets, goals):
 def bridge(ros, request):
     from lgpf_robot_bridge.bridge_node import BridgeNode
     node = BridgeNode(parameter_overrides=safety_on(request.param))
-    assert (node.core.shield is not None, node.core.assist is not None) == (request.param,) * 2
+    assert (node.core.safety.shield is not None, node.core.safety.assist is not None) == (request.param,) * 2
     yield node
     node.destroy_node()
 
@@ -213,6 +213,21 @@ def test_policy_node_translates_any_observation(policy, values):
     else:
         assert len(sent) == before_sent and node.rejected == before_rejected + 1
     node.status()
+
+
+def test_policy_node_refuses_an_observation_labelled_for_another_actor(policy):
+    from std_msgs.msg import MultiArrayDimension
+    node, sent = policy
+    before_sent, before_rejected = len(sent), node.rejected
+    m = Float32MultiArray()
+    m.data = [0.0] * node.actor.obs_dim
+    m.layout.dim = [MultiArrayDimension(label="sensed/1", size=node.actor.obs_dim, stride=node.actor.obs_dim)]
+    callbacks(node)["/robot_0/observation"](m)
+    assert len(sent) == before_sent and node.rejected == before_rejected + 1
+    assert "labelled sensed/1 but the actor reads paper/1" in node.last_error
+    m.layout.dim[0].label = "paper/1"
+    callbacks(node)["/robot_0/observation"](m)
+    assert len(sent) == before_sent + 1
 
 
 # ---- synth node ---------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The standard RL interfaces of the formation world (lgpf_sim.pettingzoo_env, lgpf_sim.gymnasium_env):
+"""The standard RL interfaces of the formation world (lgpf_sim.world.pettingzoo_env, lgpf_sim.world.gymnasium_env):
 PettingZoo's and Gymnasium's own API checks, seeds, equality with VecFormationEnv, TorchRL's wrapper."""
 import warnings
 
@@ -10,10 +10,10 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from lgpf_sim.config import WorldConfig
-from lgpf_sim.gymnasium_env import ENV_ID, FormationEnv, FormationVectorEnv
-from lgpf_sim.pettingzoo_env import FormationParallelEnv
-from lgpf_sim.vec_env import ShapeGoalSampler, VecFormationEnv
+from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.gymnasium_env import ENV_ID, FormationEnv, FormationVectorEnv
+from lgpf_sim.world.pettingzoo_env import FormationParallelEnv
+from lgpf_sim.world.vec_env import ShapeGoalSampler, VecFormationEnv
 
 K = 4
 SHORT = WorldConfig(episode_steps=12)   # episodes short enough to cross several boundaries

@@ -1,7 +1,7 @@
 """Table I of the paper, reproduced: the learned policies and the classical baselines on the same
-fixed-seed episodes, scored with lgpf_sim.metrics, the paper's figures beside ours.
+fixed-seed episodes, scored with lgpf_sim.world.metrics, the paper's figures beside ours.
 
-    lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg orca capt greedy
+    lgpf-eval --robots 10 20 30 --episodes 100 --controllers pic maddpg local_orca orca capt greedy
     lgpf-eval --robots 20 --episodes 20 --controllers pic orca --shapes "the letter E" "a heart"
     lgpf-eval ... --json     # only {"<K>": {"<controller>": {metric: mean}}} on stdout
 
@@ -18,15 +18,20 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.world import baselines
+from lgpf_sim.world import episodes as lgpf_episodes
+from lgpf_sim.world.metrics import METRICS, colliding_robots, formation_metrics
 
 from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
 
-METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
 HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
-LEARNED = ("pic", "maddpg")
-BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController"}
+LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "pic_sensed": ("pic", "sensed/1")}
+"""controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
+BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
+             "local_orca": "LocalOrcaController"}
 
 
 class EvaluationError(Exception):
@@ -41,59 +46,38 @@ def paper_table() -> dict:
 
 
 def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
-    """The shipped checkpoint of a learned controller at K robots: <kind>_k<K> when shipped,
-    else the <kind>_* checkpoint trained at the nearest robot count."""
+    """The shipped checkpoint of a learned controller at K robots: of its family and observation,
+    <family>_k<K> when shipped, else the one trained at the nearest robot count."""
     if kind in overrides:
         return overrides[kind]
+    family, observation = LEARNED[kind]
     try:
-        return default_checkpoint(robots, kind)
+        return default_checkpoint(robots, family, observation)
     except CheckpointError:
-        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {kind}_k*.npz in "
-                              f"lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
+        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {family}_*.npz reading "
+                              f"{observation} in lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
 
 
-class ShieldedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.shield.SafetyShield.filter(pos, vel, u)."""
+class SafeController:
+    """Wraps a controller: its offsets pass through lgpf_sim.safety.pipeline.SafetyPipeline (the
+    finishing assist, then the shield), as on the sim node."""
 
-    def __init__(self, inner, cfg):
-        try:
-            from lgpf_sim.shield import SafetyShield
-        except ImportError as e:
-            raise EvaluationError(
-                "--shield needs lgpf_sim.shield.SafetyShield, which this checkout does not have yet "
-                f"({e}); run without --shield") from None
-        self.inner, self.shield = inner, SafetyShield(cfg)
-        self.name = inner.name + "+shield"
-        if not hasattr(self.shield, "filter"):
-            raise EvaluationError("lgpf_sim.shield.SafetyShield has no filter(pos, vel, u) method")
-
-    def reset(self, starts, goals):
-        self.inner.reset(starts, goals)
-        if hasattr(self.shield, "reset"):
-            self.shield.reset(starts, goals)
-
-    def act(self, pos, vel, goals, obs):
-        return self.shield.filter(pos, vel, self.inner.act(pos, vel, goals, obs))
-
-
-class AssistedController:
-    """Wraps a controller: its offsets pass through lgpf_sim.assist.FinishingAssist (robots stranded
-    off every goal for patience seconds are pulled to the uncovered goals), as the sim node's assist."""
-
-    def __init__(self, inner, cfg, patience: float):
-        from lgpf_sim.assist import FinishingAssist
+    def __init__(self, inner, cfg, shield: bool, assist: float | None):
         self.inner, self.cfg = inner, cfg
-        self.assist = FinishingAssist(cfg, patience=patience)
-        self.name = inner.name + "+assist"
+        self.safety = SafetyPipeline.build(cfg, shield=shield, assist=assist)
+        self.name = inner.name + ("+assist" if assist is not None else "") + ("+shield" if shield else "")
         self.steps = 0
 
     def reset(self, starts, goals):
+        """A new episode: the assist starts again, the shield's counters count this episode."""
         self.inner.reset(starts, goals)
-        self.assist.reset(0.0)
+        self.safety.new_goals(0.0)
+        if self.safety.shield is not None:
+            self.safety.shield.reset()
         self.steps = 0
 
     def act(self, pos, vel, goals, obs):
-        u = self.assist.apply(pos, vel, goals, self.inner.act(pos, vel, goals, obs), self.steps * self.cfg.dt)
+        u = self.safety.team(pos, vel, goals, self.inner.act(pos, vel, goals, obs), self.steps * self.cfg.dt)
         self.steps += 1
         return u
 
@@ -106,57 +90,42 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl = PolicyController(ckpt, cfg, sample_seed=robots if sample else None)
         ctrl.name = name + ("" if sample else "(deterministic)")
     elif name in BASELINES:
-        try:
-            import lgpf_sim.baselines as baselines
-            cls = getattr(baselines, BASELINES[name])
-        except (ImportError, AttributeError) as e:
-            raise EvaluationError(f"controller {name!r} needs lgpf_sim.baselines.{BASELINES[name]} ({e})") from None
-        ctrl = cls(cfg)
+        ctrl = getattr(baselines, BASELINES[name])(cfg)
         ctrl.name = name
     else:
-        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join(LEARNED + tuple(BASELINES))}")
-    if assist is not None:
-        ctrl = AssistedController(ctrl, cfg, assist)
-    return ShieldedController(ctrl, cfg) if shield else ctrl
+        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join((*LEARNED, *BASELINES))}")
+    return SafeController(ctrl, cfg, shield, assist) if shield or assist is not None else ctrl
 
 
 def episode_sets(robots: int, episodes: int, cfg, shapes, seed: int):
-    """[(label, starts [K, 2], goals [K, 2])] for the episodes: random Poisson-disc goals (4.5 R
-    apart, as the authors trained) or, with shapes, the synthesized goal sets in turn. Fixed seeds,
-    the same for every controller."""
-    from lgpf_sim.sampling import poisson_disc
-    shape_goals = []
-    if shapes:
-        from lgpf_pattern_synth import SynthConfig, synthesize
-        synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
-        shape_goals = [(s, np.asarray(synthesize(s, synth), dtype=np.float64)) for s in shapes]
-    out = []
-    for e in range(episodes):
-        rng = np.random.default_rng([seed, robots, e])
-        starts = poisson_disc(robots, cfg.start_spacing, cfg.half_width, rng)
-        if shape_goals:
-            label, goals = shape_goals[e % len(shape_goals)]
-        else:
-            label, goals = "random", poisson_disc(robots, cfg.goal_spacing, cfg.half_width, rng)
-        out.append((label, starts, goals))
-    return out
+    """lgpf_sim.world.episodes.episode_sets: random Poisson-disc goals (4.5 R apart, as the authors
+    trained) or, with shapes, the built-in synthesizer's goal sets of those prompts in turn."""
+    return lgpf_episodes.episode_sets(robots, episodes, cfg, seed, shape_goal_sets(shapes, robots, cfg))
+
+
+def shape_goal_sets(prompts, robots: int, cfg) -> list:
+    """[(prompt, goals [K, 2])] from lgpf_pattern_synth's built-in backend in cfg's arena."""
+    if not prompts:
+        return []
+    from lgpf_pattern_synth import SynthConfig, synthesize
+    synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
+    return [(p, np.asarray(synthesize(p, synth), dtype=np.float64)) for p in prompts]
 
 
 def score_episode(trajectory, goals, radius) -> dict:
-    from lgpf_sim import metrics
-    return {"completion": float(metrics.completion_rate(trajectory[-1], goals, radius)),
-            "collisions": float(metrics.collisions(trajectory, radius)),
-            "inter_agent_distance": float(metrics.inter_agent_distance(trajectory, radius)),
-            "time_to_formation": float(metrics.time_to_formation(trajectory, goals, radius))}
+    """lgpf_sim.world.metrics.formation_metrics as floats (the per-episode rows of episodes.csv)."""
+    return {k: float(v) for k, v in formation_metrics(trajectory, goals, radius).items()}
 
 
-def evaluate(robots_list, episodes, controllers, cfg, shapes=(), seed=0, overrides=None, shield=False,
-             progress=True, sample=True, assist=None):
-    """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows)."""
-    from lgpf_sim.controllers import run_episode
+def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overrides=None, shield=False,
+             progress=True, sample=True, assist=None, density_robots=0):
+    """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows). density_robots > 0:
+    K above it run in an arena grown to the density world has at that K (WorldConfig.for_robots)."""
+    from lgpf_sim.world.controllers import run_episode
     overrides = overrides or {}
     summary, rows = {}, []
     for K in robots_list:
+        cfg = world.for_robots(K, density_robots) if density_robots else world
         sets = episode_sets(K, episodes, cfg, shapes, seed)
         summary[K] = {}
         for name in controllers:
@@ -258,8 +227,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
         img = Image.new("RGB", (size, size + 18), "white")
         d = ImageDraw.Draw(img)
         pos = trajectory[t]
-        dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 1e9
-        hit = (dist < 2 * R).any(axis=1)
+        hit = colliding_robots(pos, R)
         for p, h in zip(pos, hit):
             x, y = px(p)
             r = R * scale
@@ -275,7 +243,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
 
 def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True,
                  assist=None):
-    from lgpf_sim.controllers import run_episode
+    from lgpf_sim.world.controllers import run_episode
     try:
         label, starts, goals = episode_sets(robots, 1, cfg, [shape], seed)[0]
     except Exception as e:  # synthesis unavailable or the shape does not fit: a random goal set
@@ -300,13 +268,13 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="lgpf-eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
-    p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "orca", "capt", "greedy"],
-                   help="pic, maddpg (shipped checkpoints), orca, capt, greedy (lgpf_sim.baselines)")
+    p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "local_orca", "orca", "capt", "greedy"],
+                   help="pic, maddpg (shipped checkpoints), local_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
-    p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.shield.SafetyShield")
+    p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.safety.shield.SafetyShield")
     p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
-                   help="pass every controller through lgpf_sim.assist.FinishingAssist (before the shield): "
+                   help="pass every controller through lgpf_sim.safety.assist.FinishingAssist (before the shield): "
                         "robots off every goal for PATIENCE s (default 10) are pulled to the uncovered goals; "
                         "longer than the 7.5 s episode it changes nothing, so use it with --world episode_steps=600")
     p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
@@ -320,9 +288,12 @@ def main(argv=None):
     p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE", help="WorldConfig overrides")
+    p.add_argument("--density-robots", type=int, default=0, metavar="N",
+                   help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
+                        "0: every K in the same arena")
     ns = p.parse_args(argv)
     import yaml
-    from lgpf_sim.config import WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     try:
         bad = [kv for kv in ns.world if "=" not in kv]
         if bad:
@@ -339,7 +310,8 @@ def main(argv=None):
         for c in ns.controllers:  # fail before any episode runs
             make_controller(c, ns.robots[0], cfg, overrides, ns.shield, assist=ns.assist)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
-                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist)
+                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist,
+                                 density_robots=ns.density_robots)
         markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg,
                                    ns.assist)
         out = Path(ns.out)

@@ -5,7 +5,7 @@ velocity offset u (policy) x gain -> position target relative to the tracked pos
 position-controlled robots, or unicycle velocity commands (cmd_vel) that drive a velocity-controlled
 differential-drive base to the target and are zeroed after ``halt_after``. A watchdog halts a robot
 whose commands or poses go stale. Observations for the policy are built from the tracked poses with
-``lgpf_sim.observation.observe`` (the one observation function of the project).
+``lgpf_sim.world.observation.observe`` (the one observation function of the project).
 
 All times are seconds on one clock chosen by the caller (the node passes its ROS clock).
 """
@@ -16,19 +16,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lgpf_sim.goal_sets import GoalSetCheck, check_goal_set
-from lgpf_sim.metrics import completion_rate
-from lgpf_sim.observation import observe
-from lgpf_sim.diff_drive import DiffDriveParams, position_target_command
+from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.safety.shield import SafetyShield
+from lgpf_sim.world.config import ROBOTS, WorldConfig
+from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
+from lgpf_sim.world.metrics import completion_rate
+from lgpf_sim.world.observation import observe
+from lgpf_sim.world.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
+WORLD = WorldConfig()   # the world defaults (config/swarm.yaml holds the same)
 
 
 @dataclass(frozen=True)
 class BridgeConfig:
     """Parameters of the bridge (ROS parameters of the same names in config/bridge.yaml)."""
 
-    robots: int = 10
+    robots: int = ROBOTS
     """Robots robot_0 .. robot_<robots-1>."""
     mode: str = "target_position"
     """'target_position' (position-controlled robots) or 'cmd_vel' (velocity-controlled bases)."""
@@ -40,19 +45,19 @@ class BridgeConfig:
     """A robot whose last velocity offset is older than this is halted by the watchdog."""
     pose_timeout: float = 0.5
     """A robot whose last tracked pose is older than this is halted and gets no observation."""
-    half_width: float = 3.0
-    radius: float = 0.15
-    k_nearest: int = 5
+    half_width: float = WORLD.half_width
+    radius: float = WORLD.radius
+    k_nearest: int = WORLD.k_nearest
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
     """Weight of the newest finite-difference velocity in the tracked velocity (1 = no smoothing)."""
-    # cmd_vel mode: the robot's geometry and the unicycle follower (lgpf_sim.diff_drive)
+    # cmd_vel mode: the robot's geometry and the unicycle follower (lgpf_sim.world.diff_drive)
     wheel_base: float = 0.1
     max_wheel_speed: float = 0.5
     """Largest rim speed commanded to either wheel (world units / s)."""
     linear_gain: float = 5.0
-    """Forward speed per unit of distance to the target (lgpf_sim.diff_drive.DiffDriveParams). Half the
+    """Forward speed per unit of distance to the target (lgpf_sim.world.diff_drive.DiffDriveParams). Half the
     simulated firmware's 1/dt: this follower steers on tracked poses (motion capture, 20 Hz in the sim),
     not on the robot's own odometry (10 /s: 2 of 3 circles formed in 120 s; 5 /s: 6 of 6)."""
     angular_gain: float = 4.0
@@ -60,13 +65,13 @@ class BridgeConfig:
     """Heading error (rad) above which the robot turns on the spot before driving."""
     arrive_tolerance: float = 1e-3
     shield: bool = False
-    """Filter each velocity offset through lgpf_sim.shield.SafetyShield against the tracked robots.
+    """Filter each velocity offset through lgpf_sim.safety.shield.SafetyShield against the tracked robots.
     A position-controlled robot moves at most gain * u towards its target before the halt: the shield
     models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
     robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
     are stale count as obstacles that do not move."""
     assist: bool = True
-    """Pass each offset through lgpf_sim.assist.FinishingAssist over the tracked robots (before the
+    """Pass each offset through lgpf_sim.safety.assist.FinishingAssist over the tracked robots (before the
     shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal; the
     others' offsets pass unchanged. On by default behind the bridge: the policy, trained on holonomic
     MPE robots, leaves a differential-drive robot that ends up inside a K = 10 circle wandering there
@@ -158,7 +163,7 @@ class BridgeCore:
         self.halts = 0
         self.watchdog_halts = 0
         self.dropped_offsets = 0
-        self.shield = self.assist = None
+        self.safety = SafetyPipeline()
         self.cfg = None
         self.reconfigure(cfg)
 
@@ -168,20 +173,18 @@ class BridgeCore:
             raise ValueError("robots cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
         self._follower = cfg.follower()
-        from lgpf_sim.config import WorldConfig
+        safety = self.safety
         if not cfg.shield:
-            self.shield = None
-        elif self.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
-            from lgpf_sim.shield import SafetyShield
+            safety.shield = None
+        elif safety.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
             step = 0.1  # the shield's result does not depend on it when damping -> 1
-            self.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
+            safety.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
                                                    k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
                                                    sensitivity=cfg.gain / step ** 2))
         if not cfg.assist:
-            self.assist = None
-        elif self.assist is None or old.assist_patience != cfg.assist_patience:
-            from lgpf_sim.assist import FinishingAssist
-            self.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
+            safety.assist = None
+        elif safety.assist is None or old.assist_patience != cfg.assist_patience:
+            safety.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
                                           patience=cfg.assist_patience)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -217,10 +220,8 @@ class BridgeCore:
             self.dropped_offsets += 1
             return []
         u = np.clip([ux, uy], -1.0, 1.0)
-        if self.assist is not None:
-            u = self._assisted(i, t, u)
-        if self.shield is not None:
-            u = self._shielded(i, r, t, u)
+        if self.safety.active:
+            u = self._safe(i, t, u)
         cfg = self.cfg
         r.target = velocity_offset_to_target(r.position, u, cfg.gain,
                                              cfg.half_width if cfg.clip_to_arena else None, cfg.radius)
@@ -231,37 +232,25 @@ class BridgeCore:
             return [TargetCommand(i, float(r.target[0]), float(r.target[1]))]
         return [self._drive(i, r)]
 
-    def _shielded(self, i: int, r: _Robot, t: float, u) -> np.ndarray:
-        """Robot i's offset through the shield, from the robots tracked now (decentralized form)."""
-        others = [o for n, o in enumerate(self.robots) if n != i and o.position is not None]
-        if not others:
-            return u
-        cooperative = [self._speaks(o, t) for o in others]
-        return self.shield.filter_one(r.position, r.velocity, u, [o.position for o in others],
-                                      [o.velocity if c else np.zeros(2) for o, c in zip(others, cooperative)],
-                                      cooperative)
-
-    def _assisted(self, i: int, t: float, u) -> np.ndarray:
-        """Robot i's offset through the finishing assist, over every tracked robot. Only robots with a
-        fresh pose and a policy that speaks may be assisted (the watchdog holds the others, so a goal
-        assigned to one would stay empty); every tracked robot covers its goal or not."""
+    def _safe(self, i: int, t: float, u) -> np.ndarray:
+        """Robot i's offset through the safety pipeline (lgpf_sim.safety), over every tracked robot (a
+        robot with a stale pose is an obstacle at its last position). Only robots with a fresh pose and a
+        policy that speaks may be assisted (the watchdog holds the others, so a goal assigned to one
+        would stay empty) or count as moving for the shield."""
         ids, pos, vel = self.tracked()
-        rows = np.zeros_like(pos)
         n = int(np.flatnonzero(ids == i)[0])
-        rows[n] = u
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
-        return self.assist.apply(pos, vel, self.goals, rows, t, active=active)[n]
+        return self.safety.robot(n, pos, vel, self.goals, u, t, active)
 
     def set_goals(self, goals) -> GoalSetCheck:
-        """A new goal set, checked by lgpf_sim.goal_sets (unusable goals left out, a set no swarm can
+        """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
         check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
         self.goal_problem = check.problem
         if check.refused:
             return check
         self.goals = check.goals
-        if self.assist is not None:
-            self.assist.reset()
+        self.safety.new_goals()
         return check
 
     # ---- periodic work ------------------------------------------------------------------------
@@ -345,4 +334,4 @@ class BridgeCore:
         return {"robots": self.cfg.robots, "tracked": tracked, "moving": sum(r.moving for r in self.robots),
                 "halts": self.halts, "watchdog_halts": self.watchdog_halts,
                 "dropped_offsets": self.dropped_offsets, "stale": stale,
-                **({f"assist_{k}": v for k, v in self.assist.stats.items()} if self.assist is not None else {})}
+                **{k: v for k, v in self.safety.stats().items() if k.startswith("assist_")}}

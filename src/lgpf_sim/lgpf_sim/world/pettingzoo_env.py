@@ -1,7 +1,7 @@
 """The formation world as a PettingZoo ParallelEnv: one agent per robot, for BenchMARL, RLlib,
 SuperSuit + Stable-Baselines3 and other multi-agent RL users.
 
-It only adapts ``lgpf_sim.vec_env.VecFormationEnv`` (one team, B = 1): agents ``robot_0`` ..
+It only adapts ``lgpf_sim.world.vec_env.VecFormationEnv`` (one team, B = 1): agents ``robot_0`` ..
 ``robot_{K-1}``; each observes the paper's local observation (``lgpf_sim.observation``, D = 4 + 4k,
 a Box of float32) and acts with MPE's five values in [0, 1] (idle, right, left, up, down; clipped to
 the space); every agent gets the shared team reward r = r_p + alpha r_c (paper eq. 7-9), as in

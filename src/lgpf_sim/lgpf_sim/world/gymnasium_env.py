@@ -1,7 +1,7 @@
 """The formation world behind Gymnasium's APIs: a vector env over VecFormationEnv's batch and a
 single-team Env, for Stable-Baselines-style, TorchRL or RLlib users.
 
-Both only adapt ``lgpf_sim.vec_env.VecFormationEnv`` (dynamics, the paper's observation and shared
+Both only adapt ``lgpf_sim.world.vec_env.VecFormationEnv`` (dynamics, the paper's observation and shared
 reward, fixed-length episodes): numpy in, numpy out.
 
 - ``FormationVectorEnv`` (``gymnasium.vector.VectorEnv``): B teams; one sub-environment is a team
@@ -98,7 +98,7 @@ def _numpy(tensor: torch.Tensor) -> np.ndarray:
 
 def render_team(goals: np.ndarray, positions: np.ndarray, t: int, cfg: WorldConfig) -> np.ndarray:
     """An RGB frame [H, W, 3] of one team: goals hollow green, robots blue (red while colliding)."""
-    from .bringup import draw_frame
+    from ..system.bringup import draw_frame   # lgpf-up's frame, so the pictures match (imported only to render)
     return np.asarray(draw_frame(goals, positions, f"t = {t}", cfg.half_width, cfg.radius))
 
 

@@ -1,0 +1,148 @@
+"""The four pattern-formation metrics of DESIGN.md and the tests they are made of, in one place.
+
+Plain numpy functions so that any controller (learned, classical, real robots from a bag of poses)
+and every consumer (lgpf-eval, the trainer's evaluation, the sim node's live figures, lgpf-up) is
+scored by the same code. "Closer than" is strict (<) everywhere: a goal is covered by a robot closer
+than R, two robots collide when closer than 2R.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.distance import cdist, pdist
+
+
+def _as_points(name, array, ndim):
+    array = np.asarray(array, dtype=np.float64)
+    if array.ndim != ndim or array.shape[-1] != 2:
+        expected = "[K, 2]" if ndim == 2 else "[T, K, 2]"
+        raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
+    return array
+
+
+def _goal_coverage(positions, goals, radius):
+    """Per goal: is its nearest robot closer than R? positions [K, 2], goals [G, 2] -> bool [G]."""
+    return cdist(goals, positions).min(axis=1) < radius
+
+
+METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
+"""The four metrics, in the order every table prints them."""
+
+
+def goals_covered(positions, goals, radius) -> np.ndarray:
+    """bool [G]: goals whose nearest robot is closer than R."""
+    return _goal_coverage(_as_points("positions", positions, 2), _as_points("goals", goals, 2), radius)
+
+
+def is_formed(positions, goals, radius) -> bool:
+    """Every goal covered (completion 1.0)."""
+    return bool(goals_covered(positions, goals, radius).all())
+
+
+def _close(step, radius) -> np.ndarray:
+    """Condensed (pdist order) bool: robot pairs of one step closer than 2R."""
+    return pdist(step) < 2 * radius
+
+
+def colliding_pairs(positions, radius) -> np.ndarray:
+    """[n, 2] index pairs (i < j) of robots closer than 2R."""
+    positions = _as_points("positions", positions, 2)
+    i, j = np.triu_indices(len(positions), 1)
+    close = _close(positions, radius)
+    return np.column_stack([i[close], j[close]])
+
+
+def colliding_robots(positions, radius) -> np.ndarray:
+    """bool [K]: robots closer than 2R to some other robot (drawn red in recordings)."""
+    positions = _as_points("positions", positions, 2)
+    hit = np.zeros(len(positions), dtype=bool)
+    hit[colliding_pairs(positions, radius).ravel()] = True
+    return hit
+
+
+def completion_rate(final_positions, goals, radius) -> float:
+    """Fraction of goals whose nearest robot (at the last step) is closer than R."""
+    final_positions = _as_points("final_positions", final_positions, 2)
+    goals = _as_points("goals", goals, 2)
+    if len(goals) == 0 or len(final_positions) == 0:
+        raise ValueError("completion_rate needs at least one robot and one goal")
+    return float(_goal_coverage(final_positions, goals, radius).mean())
+
+
+def collisions(trajectory, radius) -> int:
+    """Robot pairs closer than 2R, summed over every step (pair-steps; a pair counts once a step)."""
+    trajectory = _as_points("trajectory", trajectory, 3)
+    return int(sum(int(_close(step, radius).sum()) for step in trajectory))
+
+
+def nearest_other_distances(trajectory) -> np.ndarray:
+    """[T, K] distance of each robot to its nearest other robot at each step."""
+    trajectory = _as_points("trajectory", trajectory, 3)
+    if trajectory.shape[1] < 2:
+        raise ValueError("inter-robot distances need at least two robots")
+    diff = trajectory[:, :, None, :] - trajectory[:, None, :, :]
+    dist = np.sqrt((diff ** 2).sum(-1))
+    k = trajectory.shape[1]
+    dist[:, np.arange(k), np.arange(k)] = np.inf
+    return dist.min(axis=2)
+
+
+def inter_agent_distance(trajectory, radius) -> float:
+    """Median over robots of each robot's 25th-percentile nearest-neighbour distance, in units of R."""
+    per_robot = np.percentile(nearest_other_distances(trajectory), 25, axis=0)
+    return float(np.median(per_robot) / radius)
+
+
+def time_to_formation(trajectory, goals, radius) -> int:
+    """0-based index of the first step at which completion is 1.0; T when it never is."""
+    trajectory = _as_points("trajectory", trajectory, 3)
+    goals = _as_points("goals", goals, 2)
+    for t, step in enumerate(trajectory):
+        if _goal_coverage(step, goals, radius).all():
+            return t
+    return len(trajectory)
+
+
+def formation_metrics(trajectory, goals, radius) -> dict:
+    """The four metrics of one recorded goal set, {name: value} in METRICS order; inter_agent_distance
+    is None for a single robot (it has no neighbour)."""
+    trajectory = _as_points("trajectory", trajectory, 3)
+    return {"completion": completion_rate(trajectory[-1], goals, radius),
+            "collisions": collisions(trajectory, radius),
+            "inter_agent_distance": inter_agent_distance(trajectory, radius) if trajectory.shape[1] > 1 else None,
+            "time_to_formation": time_to_formation(trajectory, goals, radius)}
+
+
+class FormationRecord:
+    """The four metrics of a goal set while it runs: positions are added a step at a time, collisions
+    and the formation step counted as they come (so a record capped at max_steps still counts every
+    step), the distance metric over the steps kept."""
+
+    def __init__(self, goals, radius: float, max_steps: int | None = None):
+        self.goals = _as_points("goals", goals, 2)
+        self.radius, self.max_steps = float(radius), max_steps
+        self.trajectory: list[np.ndarray] = []
+        self.collisions = 0
+        self.formed_step: int | None = None
+
+    def add(self, positions) -> None:
+        positions = _as_points("positions", positions, 2).copy()
+        if self.max_steps is not None and len(self.trajectory) >= self.max_steps:
+            self.trajectory.pop(0)
+        self.trajectory.append(positions)
+        self.collisions += int(_close(positions, self.radius).sum())
+        if self.formed_step is None and is_formed(positions, self.goals, self.radius):
+            self.formed_step = len(self.trajectory) - 1
+
+    def summary(self) -> dict:
+        """{} before the first step; else the four metrics (time_to_formation: the steps so far while not
+        formed) and steps."""
+        if not self.trajectory:
+            return {}
+        steps = len(self.trajectory)
+        last = self.trajectory[-1]
+        return {"completion": completion_rate(last, self.goals, self.radius),
+                "collisions": self.collisions,
+                "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.radius)
+                                         if len(last) > 1 else None),
+                "time_to_formation": steps if self.formed_step is None else self.formed_step,
+                "steps": steps}
