@@ -28,6 +28,12 @@ if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/
   { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 \
     || echo "setup_env.sh: apt-get could not install chromium; the browser test will be skipped" >&2
 fi
+# The RL extra (third-party trainers over the PettingZoo / Gymnasium interfaces): its own stamp too.
+rl_stamp=.venv/.lgpf-rl-deps-$(sha1sum requirements-rl.txt | cut -c1-12)
+if [ ! -f "$rl_stamp" ]; then
+  pip install -q -r requirements-rl.txt torch==2.13.0
+  touch "$rl_stamp"
+fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
 packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
 editable_stamp=.venv/.lgpf-editable-$(echo "$packages" | sha1sum | cut -c1-12)
