@@ -283,3 +283,17 @@ def test_the_sb3_example_trains_a_shared_policy_briefly(capsys):
     assert "768 PPO timesteps" in out   # one rollout: 256 steps x 3 robots
     assert all(np.isfinite(before + after)) and before[0] < 0 and after[0] < 0
     assert before != after, "one PPO update changed the shared policy's actions"
+
+
+def test_the_adapters_carry_the_observation_their_world_names():
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.gymnasium_env import FormationVectorEnv
+    from lgpf_sim.world.pettingzoo_env import FormationParallelEnv
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    cfg = WorldConfig(observation="sensed")
+    env = FormationParallelEnv(num_robots=4, cfg=cfg)
+    obs, _ = env.reset(seed=1)
+    assert obs["robot_0"].shape == env.observation_space("robot_0").shape == (sensed_obs_dim(5),)
+    venv = FormationVectorEnv(num_envs=2, num_robots=4, cfg=cfg)
+    vobs, _ = venv.reset(seed=1)
+    assert vobs.shape == venv.observation_space.shape == (2, 4, sensed_obs_dim(5))

@@ -34,7 +34,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .config import WorldConfig
-from .observation import obs_dim
+from .observation import world_obs_dim
 from .vec_env import GoalSampler, VecFormationEnv
 
 RENDER_FPS = 10   # 1 / dt of the default world: frames at the simulated speed
@@ -42,7 +42,7 @@ RENDER_FPS = 10   # 1 / dt of the default world: frames at the simulated speed
 
 def robot_observation_space(cfg: WorldConfig) -> spaces.Box:
     """One robot's observation (lgpf_sim.observation): unbounded, as the arena has no walls."""
-    return spaces.Box(-np.inf, np.inf, (obs_dim(cfg.k_nearest),), np.float32)
+    return spaces.Box(-np.inf, np.inf, (world_obs_dim(cfg),), np.float32)
 
 
 def robot_action_space() -> spaces.Box:
@@ -142,7 +142,7 @@ class FormationVectorEnv(VectorEnv):
         self.num_envs, self.num_robots = num_envs, num_robots
         self.render_mode = render_mode
         self.autoreset_mode = AutoresetMode.SAME_STEP   # TorchRL reads the attribute
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (num_robots, obs_dim(self.cfg.k_nearest)),
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (num_robots, world_obs_dim(self.cfg)),
                                                    np.float32)
         self.single_action_space = spaces.Box(0.0, 1.0, (num_robots, 5), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -199,7 +199,7 @@ class FormationEnv(gym.Env):
         self.cfg = self._worlds.cfg
         self.num_robots = num_robots
         self.render_mode = render_mode
-        self.observation_space = spaces.Box(-np.inf, np.inf, (num_robots, obs_dim(self.cfg.k_nearest)),
+        self.observation_space = spaces.Box(-np.inf, np.inf, (num_robots, world_obs_dim(self.cfg)),
                                             np.float32)
         self.action_space = spaces.Box(0.0, 1.0, (num_robots, 5), np.float32)
         self._ended = True
