@@ -67,7 +67,7 @@ class BridgeConfig:
     linear_gain: float = 5.0
     """Forward speed per unit of distance to the target (lgpf_sim.world.diff_drive.DiffDriveParams). Half the
     simulated firmware's 1/dt: this follower steers on tracked poses (motion capture, 20 Hz in the sim),
-    not on the robot's own odometry (10 /s: 2 of 3 circles formed in 120 s; 5 /s: 6 of 6)."""
+    not on the robot's own odometry, which lag (lgpf_robot_bridge README: the measurements)."""
     angular_gain: float = 4.0
     heading_tolerance: float = 1.0
     """Heading error (rad) above which the robot turns on the spot before driving."""
@@ -82,10 +82,8 @@ class BridgeConfig:
     """Pass each offset through lgpf_sim.safety.assist.FinishingAssist over the tracked robots (before the
     shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal; the
     others' offsets pass unchanged. On by default behind the bridge: the policy, trained on holonomic
-    MPE robots, leaves a differential-drive robot that ends up inside a K = 10 circle wandering there
-    (about 20 mm per 0.1 s step back and forth, under 1 cm net in 10 s, while an MPE robot from the
-    same state reaches the free goal in about 5 s), so without it 5 (target_position) and 6 (cmd_vel)
-    of 10 circles formed within 60 s (benchmarks/results/bench_diff_drive.txt)."""
+    MPE robots, can leave a differential-drive robot wandering inside a formation it never joins
+    (lgpf_robot_bridge README and benchmarks/results/bench_diff_drive.txt: the measurements)."""
     assist_patience: float = 10.0
 
     def __post_init__(self):
@@ -272,8 +270,8 @@ class BridgeCore:
     def on_peer_offset(self, i: int, t: float) -> None:
         """One-robot mode: robot i (driven by its own host's bridge) was sent an offset at t, so its policy
         speaks. The shield counts it as cooperative and the finishing assist may take it; a robot whose
-        host went silent is neither (measured: a 9-robot circle stuck at 8/9 while every bridge's assist
-        picked the halted robot, still tracked next to the free goal, to fill it)."""
+        host went silent is neither (the assist would otherwise pick the halted robot, still tracked
+        next to a free goal, to fill it)."""
         if self.drives(i):
             raise IndexError(f"robot {i} is driven by this bridge: its offsets go to on_offset")
         self._robot(i).offset_time = t
