@@ -3,7 +3,7 @@
 `WebViewState` keeps the swarm as the ROS topics last described it (goals, robot poses, completion over
 time, the chain's progress, each node's health from /diagnostics) and the prompts typed in the page until
 the synth node answers them; `WebViewServer` serves one page on a loopback address with aiohttp: the page
-(`lgpf_sim/web/`), plotly.js read from the installed `plotly` package (no CDN, nothing vendored), and a
+(`lgpf_sim/node/web/`), plotly.js read from the installed `plotly` package (no CDN, nothing vendored), and a
 WebSocket `/ws` that pushes a snapshot of the state a few times a second and takes the prompts. The web
 node (`lgpf_sim.node.web_node`) only turns messages into calls on WebViewState.
 
