@@ -5,7 +5,6 @@ import pytest
 import torch
 from hypothesis import given, settings, strategies as st
 
-import lgpf_sim.world.observation as observation
 from lgpf_sim.world import metrics
 from lgpf_sim.world.observation import obs_dim, observe
 from lgpf_sim.world.reward import formation_reward
@@ -72,22 +71,27 @@ def test_float32_torch_observe_agrees_with_float64_numpy():
     np.testing.assert_allclose(got32, observe(pos, vel, goals, 5), atol=1e-5)
 
 
-def test_large_k_paths_match_the_dense_path(monkeypatch):
+def test_large_k_paths_match_the_dense_path():
     rng = np.random.default_rng(3)
     pos, vel, goals = rng.uniform(-3, 3, (2, 60, 2)), rng.normal(size=(2, 60, 2)), rng.uniform(-3, 3, (2, 45, 2))
-    dense = observe(pos, vel, goals, 5)
-    few_dense = observe(pos[:, :3], vel[:, :3], goals[:, :2], 5)
-    monkeypatch.setattr(observation, "DENSE_LIMIT", 1)   # force the KD-tree and chunked paths
-    np.testing.assert_allclose(observe(pos, vel, goals, 5), dense, atol=1e-12)
+    dense = observe(pos, vel, goals, 5, method="dense")
+    few = [a[:, :n] for a, n in ((pos, 3), (vel, 3), (goals, 2))]    # padding: 3 robots, 2 goals, k = 5
+    few_dense = observe(*few, 5, method="dense")
     tensors = [torch.tensor(a) for a in (pos, vel, goals)]
-    np.testing.assert_allclose(observe(*tensors, 5).numpy(), dense, atol=1e-12)   # torch CPU: KD-tree
-    chunked = observation._observe_chunked(*tensors, 5).numpy()                    # torch CUDA path
-    np.testing.assert_allclose(chunked, dense, atol=1e-12)
-    # padding (3 robots, 2 goals, k = 5) on the large-K paths too
-    np.testing.assert_allclose(observe(pos[:, :3], vel[:, :3], goals[:, :2], 5), few_dense)
-    few_tensors = [torch.tensor(a[:, :n]) for a, n in ((pos, 3), (vel, 3), (goals, 2))]
-    np.testing.assert_allclose(observe(*few_tensors, 5).numpy(), few_dense)
-    np.testing.assert_allclose(observation._observe_chunked(*few_tensors, 5).numpy(), few_dense)
+    few_tensors = [torch.tensor(a) for a in few]
+    np.testing.assert_allclose(observe(pos, vel, goals, 5, method="kdtree"), dense, atol=1e-12)
+    np.testing.assert_allclose(observe(*tensors, 5, method="kdtree").numpy(), dense, atol=1e-12)   # torch CPU
+    # the CUDA path, with blocks of a few robots' rows (block_entries 1: one robot a block)
+    for entries in (1, 500):
+        blocks = observe(*tensors, 5, method="blocks", block_entries=entries).numpy()
+        np.testing.assert_allclose(blocks, dense, atol=1e-12)
+    np.testing.assert_allclose(observe(*few, 5, method="kdtree"), few_dense)
+    np.testing.assert_allclose(observe(*few_tensors, 5, method="kdtree").numpy(), few_dense)
+    np.testing.assert_allclose(observe(*few_tensors, 5, method="blocks", block_entries=1).numpy(), few_dense)
+    with pytest.raises(ValueError, match="blocks method works on torch"):
+        observe(pos, vel, goals, 5, method="blocks")
+    with pytest.raises(ValueError, match="method must be one of"):
+        observe(pos, vel, goals, 5, method="fast")
 
 
 def test_reward_hand_case_uses_nearest_robot_per_goal_and_inclusive_2r():

@@ -5,8 +5,6 @@ import pytest
 import torch
 from scipy.spatial.distance import pdist
 
-import lgpf_sim.world.observation as observation
-import lgpf_sim.world.vec_env as vec_env
 from lgpf_sim.world import metrics
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.dynamics import actions_to_offset, mpe_step
@@ -84,16 +82,15 @@ def test_same_seed_same_episodes():
 
 
 @pytest.mark.parametrize("large_path", ["kdtree", "blocks"])   # CPU default, CUDA default
-def test_large_k_step_path_matches_dense(monkeypatch, large_path):
+def test_large_k_step_path_matches_dense(large_path):
     actions = torch.rand(2, 40, 5, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
     dense = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
+    assert dense.step_path == "dense"    # 'auto' at this size
     dense.reset()
-    monkeypatch.setattr(vec_env, "DENSE_LIMIT", 200)       # chunked reward/metric terms
-    monkeypatch.setattr(observation, "DENSE_LIMIT", 200)   # chunked observation
-    large = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64)
-    large._large_path = large_path
-    large.reset()
-    assert not large._dense
+    # blocks of 200 distances: a few robots' rows at a time
+    large = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=5, dtype=torch.float64,
+                            step_path=large_path, block_entries=200)
+    torch.testing.assert_close(large.reset(), dense.obs)
     a, b = dense.step(actions), large.step(actions)
     for x, y in zip(a[:3], b[:3]):
         torch.testing.assert_close(x, y)

@@ -96,15 +96,15 @@ def observe_rows(pos_rows, vel_rows, all_pos, goals, k: int, goal_dist_rows, rob
     return concat([vel_rows, pos_rows, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
 
 
-def row_chunk(batch: int, n_points: int) -> int:
-    """How many robots' distance rows fit in DENSE_LIMIT entries at once."""
-    return max(1, DENSE_LIMIT // max(1, batch * n_points))
+def row_chunk(batch: int, n_points: int, block_entries: int = DENSE_LIMIT) -> int:
+    """How many robots' distance rows fit in block_entries entries at once."""
+    return max(1, block_entries // max(1, batch * n_points))
 
 
-def _observe_chunked(pos, vel, goals, k):
+def _observe_chunked(pos, vel, goals, k, block_entries: int = DENSE_LIMIT):
     """torch (CUDA) path of observe for large K: dense distances, a block of robots at a time."""
     batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
-    chunk = row_chunk(batch, max(pos.shape[-2], goals.shape[-2]))
+    chunk = row_chunk(batch, max(pos.shape[-2], goals.shape[-2]), block_entries)
     parts = []
     for start in range(0, pos.shape[-2], chunk):
         rows = slice(start, start + chunk)
@@ -124,42 +124,58 @@ def _is_large(pos, goals) -> bool:
     return batch * pos.shape[-2] * max(pos.shape[-2], goals.shape[-2]) > DENSE_LIMIT
 
 
-def nearest_relative(points, pos, k: int, exclude_self: bool, dist=None):
+def nearest_relative(points, pos, k: int, exclude_self: bool, dist=None, method: str = "auto"):
     """Relative positions [..., K, k, 2] of each robot's k nearest points, nearest first.
 
     points [..., M, 2] are goals (exclude_self False) or the robots themselves (exclude_self True).
     dist, when given, is the precomputed [..., K, M] distance matrix (the vec env reuses it).
+    method 'dense' or 'kdtree' (numpy) forces that search; 'auto' takes KD-trees for numpy arrays
+    beyond DENSE_LIMIT distances.
     """
     if dist is not None:
         return _nearest_relative(points, pos, dist, k, exclude_self)
     batch = int(np.prod(pos.shape[:-2], dtype=np.int64)) if pos.ndim > 2 else 1
     entries = batch * pos.shape[-2] * points.shape[-2]
-    if entries <= DENSE_LIMIT or is_torch(pos):
+    kdtree = method == "kdtree" or (method == "auto" and entries > DENSE_LIMIT and not is_torch(pos))
+    if not kdtree:
         return _nearest_relative(points, pos, pairwise_distances(pos, points), k, exclude_self)
     return _nearest_relative_kdtree(points, pos, k, exclude_self)
 
 
-def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None):
+METHODS = ("auto", "dense", "kdtree", "blocks")
+"""How observe finds the nearest goals and robots (its method argument)."""
+
+
+def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method: str = "auto",
+            block_entries: int = DENSE_LIMIT):
     """Observations [..., K, 4 + 4k] of every robot.
 
     pos, vel [..., K, 2]; goals [..., G, 2]. goal_dist [..., K, G] and robot_dist [..., K, K] may
     be passed when already computed (they must be Euclidean distances of these very positions).
+    method: 'dense' (every distance at once), 'kdtree' (numpy KD-trees; tensors go through numpy,
+    sharing memory), 'blocks' (torch: dense distance rows a block of robots at a time, block_entries
+    distances per block), or 'auto': dense up to DENSE_LIMIT distances, beyond that KD-trees on the CPU
+    (an order of magnitude faster there at K = 1000) and blocks on CUDA. All give the same numbers.
     """
     if pos.shape[-1] != 2 or vel.shape != pos.shape or goals.shape[-1] != 2:
         raise ValueError(f"observe expects pos and vel [..., K, 2] and goals [..., G, 2]; got pos "
                          f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
     if k < 0:
         raise ValueError(f"k must be >= 0, got {k}")
-    if is_torch(pos) and goal_dist is None and robot_dist is None and _is_large(pos, goals):
-        if pos.device.type == "cpu":
-            # the KD-tree path beats dense torch on CPU by an order of magnitude at K = 1000;
-            # .numpy() shares memory, so this costs no copy
-            arrays = (a.detach().numpy() for a in (pos, vel, goals))
-            return torch_from_numpy(observe(*arrays, k))
-        return _observe_chunked(pos, vel, goals, k)
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "auto" and is_torch(pos) and goal_dist is None and robot_dist is None and _is_large(pos, goals):
+        method = "kdtree" if pos.device.type == "cpu" else "blocks"
+    if method == "blocks":
+        if not is_torch(pos):
+            raise ValueError("observe's blocks method works on torch tensors; numpy arrays use kdtree")
+        return _observe_chunked(pos, vel, goals, k, block_entries)
+    if method == "kdtree" and is_torch(pos):
+        arrays = (a.detach().numpy() for a in (pos, vel, goals))
+        return torch_from_numpy(observe(*arrays, k, method="kdtree"))
     lead = pos.shape[:-1]
-    goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist)
-    robot_rel = nearest_relative(pos, pos, k, exclude_self=True, dist=robot_dist)
+    goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist, method=method)
+    robot_rel = nearest_relative(pos, pos, k, exclude_self=True, dist=robot_dist, method=method)
     return concat([vel, pos, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
 
 
@@ -179,12 +195,15 @@ def observation_spec(cfg) -> str:
     return PAPER_SPEC
 
 
-def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None):
+def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, method: str = "auto",
+                  block_entries: int = DENSE_LIMIT):
     """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names.
 
-    goal_dist / robot_dist (precomputed distances) serve the paper observation only."""
+    goal_dist / robot_dist (precomputed distances), method and block_entries (observe's) serve the paper
+    observation only; the sensed one is always dense."""
     if cfg.observation == "sensed":
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                               sensing_radius=cfg.sensing_radius)
-    return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist)
+    return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
+                   block_entries=block_entries)

@@ -103,7 +103,11 @@ class VecFormationEnv:
     def __init__(self, num_envs: int, num_robots: int, cfg: WorldConfig | None = None,
                  goal_sampler: GoalSampler | None = None, device: str | torch.device = "cpu",
                  seed: int = 0, pool_size: int | None = None, dtype: torch.dtype = torch.float32,
-                 symmetries: bool = True):
+                 symmetries: bool = True, step_path: str = "auto", block_entries: int = DENSE_LIMIT):
+        """step_path: how a step finds distances, 'dense' ([B, K, K] matrices), 'kdtree' (one KD-tree per
+        env, CPU), 'blocks' (dense rows, block_entries distances at a time, without [B, K, K]), or 'auto':
+        dense up to DENSE_LIMIT distances, beyond that kdtree on the CPU (far faster there) and blocks on
+        CUDA. Every path gives the same observations, rewards and counts."""
         if num_envs < 1 or num_robots < 1:
             raise ValueError(f"need num_envs >= 1 and num_robots >= 1, got {num_envs}, {num_robots}")
         self.cfg = cfg or WorldConfig()
@@ -130,12 +134,17 @@ class VecFormationEnv:
         # a host copy of t decides the auto-resets without a device -> host sync every step
         self._t_host = np.zeros(num_envs, dtype=np.int64)
         self.obs = None
-        self._dense = num_envs * num_robots * num_robots <= DENSE_LIMIT
-        if self.cfg.observation == "sensed" and not self._dense:
+        if step_path not in ("auto", "dense", "kdtree", "blocks"):
+            raise ValueError(f"step_path must be auto, dense, kdtree or blocks, got {step_path!r}")
+        if step_path == "auto":
+            step_path = ("dense" if num_envs * num_robots * num_robots <= DENSE_LIMIT
+                         else "kdtree" if self.device.type == "cpu" else "blocks")
+        if step_path == "kdtree" and self.device.type != "cpu":
+            raise ValueError("step_path kdtree runs on the CPU; on CUDA use blocks")
+        if self.cfg.observation == "sensed" and step_path != "dense":
             raise ValueError(f"the sensed observation is computed from dense distances: num_envs * K^2 must stay "
                              f"<= {DENSE_LIMIT}, got {num_envs} x {num_robots}^2; use fewer envs")
-        # large K: KD-trees on CPU (far faster there), blocks of dense rows on CUDA
-        self._large_path = "kdtree" if self.device.type == "cpu" else "blocks"
+        self.step_path, self.block_entries = step_path, int(block_entries)
 
     @property
     def obs_dim(self) -> int:
@@ -175,11 +184,13 @@ class VecFormationEnv:
             self.obs = self.observe()
         elif count:
             self.obs[env_ids] = observe_world(self.positions[env_ids], self.velocities[env_ids],
-                                              self.goals[env_ids], self.cfg)
+                                              self.goals[env_ids], self.cfg, method=self.step_path,
+                                              block_entries=self.block_entries)
         return self.obs
 
     def observe(self) -> torch.Tensor:
-        return observe_world(self.positions, self.velocities, self.goals, self.cfg)
+        return observe_world(self.positions, self.velocities, self.goals, self.cfg, method=self.step_path,
+                             block_entries=self.block_entries)
 
     def set_state(self, positions, goals, velocities=None):
         """Place robots and goals by hand (tests, evaluation on fixed sets); t restarts at 0."""
@@ -199,7 +210,7 @@ class VecFormationEnv:
         self.t += 1
         self._t_host += 1
 
-        if self._dense:
+        if self.step_path == "dense":
             goal_dist = torch.cdist(self.positions, self.goals)
             robot_dist = torch.cdist(self.positions, self.positions)
             # +inf on the diagonal: a robot is not its own neighbour (observe and reward add +inf
@@ -212,7 +223,7 @@ class VecFormationEnv:
             within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
             reward = formation_reward_from_terms(nearest_robot_to_goal, within, cfg.alpha)
             collisions = torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2)) // 2
-        elif self._large_path == "kdtree":
+        elif self.step_path == "kdtree":
             next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms_kdtree()
         else:
             next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
@@ -253,7 +264,7 @@ class VecFormationEnv:
         robots (a running minimum) and the pair counts."""
         cfg = self.cfg
         b, k = self.num_envs, self.num_robots
-        chunk = row_chunk(b, max(k, self.goals.shape[1]))
+        chunk = row_chunk(b, max(k, self.goals.shape[1]), self.block_entries)
         nearest_robot_to_goal = torch.full((b, self.goals.shape[1]), float("inf"), dtype=self.dtype,
                                            device=self.device)
         within = torch.zeros(b, dtype=torch.long, device=self.device)   # d <= 2R, for r_c
