@@ -6,14 +6,13 @@ import os
 import signal
 import subprocess
 
-import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseArray, PoseStamped
+from geometry_msgs.msg import PoseArray
 from rclpy.parameter import Parameter
 
 from conftest import PYTHON, wait_for
-from helpers import BEST_EFFORT, LATCHED, Probe, values
+from helpers import LATCHED, Probe, values
 from test_faults_graph import STARTS, flat, goal_array
 
 GOALS = [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]]

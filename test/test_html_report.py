@@ -5,7 +5,6 @@ import csv
 import json
 from html.parser import HTMLParser
 
-import numpy as np
 import pytest
 from PIL import Image
 

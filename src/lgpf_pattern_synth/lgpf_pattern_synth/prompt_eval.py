@@ -153,7 +153,7 @@ def run_prompt_list(args, backends, modes, base_url, model, log):
     """lgpf-synth-eval --prompts: every backend row and K over the list; prints the per-prompt
     tables and the summary lines (or JSON). Returns the exit status."""
     import sys
-    from .config import SynthConfig
+    from .synth_eval import eval_config   # the rows of lgpf-synth-eval, built one way
     from .quality.letters import LetterRecognizer, OCRUnavailable
     from .synthesis import llm_client
     try:
@@ -171,14 +171,8 @@ def run_prompt_list(args, backends, modes, base_url, model, log):
         for backend in backends:
             for mode in (modes if backend == "openai" else ["-"]):
                 name = "builtin" if backend == "builtin" else f"{backend}:{mode}"
-                try:
-                    cfg = SynthConfig(robots=k, backend=backend, base_url=base_url, model=model,
-                                      api_key_env=args.api_key_env, temperature=args.temperature,
-                                      timeout=args.timeout, structured=args.structured,
-                                      llm_mode=mode if backend == "openai" else "coordinates",
-                                      max_tokens=args.max_tokens, retries=1)
-                except ValueError as exc:
-                    print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
+                cfg = eval_config(args, k, backend, mode, base_url, model)
+                if cfg is None:
                     return 2
                 subset = entries if backend == "builtin" or not args.llm_limit else entries[:args.llm_limit]
                 log(f"K = {k}, {name}: {len(subset)} prompts")

@@ -27,7 +27,7 @@ The same tree is a JSON program, {"target": "...", "shape": NODE, "size": 1.0} w
 """
 import math
 from dataclasses import dataclass, field
-from typing import Optional, Tuple, Union
+from typing import Tuple, Union
 
 import numpy as np
 

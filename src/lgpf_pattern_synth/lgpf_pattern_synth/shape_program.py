@@ -109,31 +109,6 @@ def _validator(schema=PROGRAM_SCHEMA):
 
 
 def validate_program(program):
-    """Raises LLMReplyError naming the first problems when the program does not match the schema."""
-    validator = _validator()
-    errors = sorted(validator.iter_errors(program), key=lambda e: list(e.absolute_path))
-    if errors:
-        def where(e):
-            return "/".join(str(p) for p in e.absolute_path) or "the program"
-        # anyOf errors are vague: say which stroke type was meant and what it lacks.
-        details = []
-        for e in errors[:3]:
-            if e.validator == "anyOf" and isinstance(e.instance, dict):
-                kind = e.instance.get("type")
-                match = next((s for s in STROKE_SCHEMAS if s["properties"]["type"]["const"] == kind), None)
-                if match is None:
-                    details.append(f"{where(e)}: unknown stroke type {kind!r} (one of "
-                                   f"{', '.join(s['properties']['type']['const'] for s in STROKE_SCHEMAS)})")
-                    continue
-                sub = next(iter(_validator(match).iter_errors(e.instance)), None)
-                details.append(f"{where(e)}: {kind} stroke: {sub.message if sub else e.message}")
-            else:
-                details.append(f"{where(e)}: {e.message}")
-        raise LLMReplyError("the shape program does not match the schema: " + "; ".join(details))
-    return program
-
-
-def validate_program(program):
     """Raises LLMReplyError naming the first problems when the program does not match the schema
     or the language (a parameter its primitive does not take); returns the Program."""
     validator = _validator()

@@ -273,6 +273,19 @@ def build_parser():
     return p
 
 
+def eval_config(args, robots: int, backend: str, mode: str, base_url, model) -> SynthConfig | None:
+    """The SynthConfig of one row of the evaluation (None, with the reason printed, when the flags make
+    none)."""
+    try:
+        return SynthConfig(robots=robots, backend=backend, base_url=base_url, model=model,
+                           api_key_env=args.api_key_env, temperature=args.temperature, timeout=args.timeout,
+                           structured=args.structured, llm_mode=mode if backend == "openai" else "coordinates",
+                           max_tokens=args.max_tokens, retries=1)
+    except ValueError as exc:
+        print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
+        return None
+
+
 def main(argv=None):
     from .cli import tolerant_streams
     tolerant_streams()
@@ -324,14 +337,8 @@ def _main(argv):
             for backend in backends:
                 for mode in (modes if backend == "openai" else ["-"]):
                     name = "builtin" if backend == "builtin" else f"{backend}:{mode}"
-                    try:
-                        cfg = SynthConfig(robots=k, backend=backend, base_url=base_url, model=model,
-                                          api_key_env=args.api_key_env, temperature=args.temperature,
-                                          timeout=args.timeout, structured=args.structured,
-                                          llm_mode=mode if backend == "openai" else "coordinates",
-                                          max_tokens=args.max_tokens, retries=1)
-                    except ValueError as exc:
-                        print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
+                    cfg = eval_config(args, k, backend, mode, base_url, model)
+                    if cfg is None:
                         return 2
                     log(f"K = {k}, {name}:")
                     rows[name] = run_row(name, cfg, shapes, args.samples, scorers, args.seed, log)

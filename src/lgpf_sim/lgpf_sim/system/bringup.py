@@ -797,6 +797,12 @@ def summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu
         "graph_cpu_percent": (None if not graph_wall else round(100 * graph_cpu / graph_wall, 1)),
     }
     print("lgpf-up: " + {"formed": "formed", "timeout": "timed out", "interrupted": "interrupted"}.get(reason, "failed"))
+    print_shape_metrics(shapes)
+    return result
+
+
+def print_shape_metrics(shapes: list[dict]) -> None:
+    """One line per shape of the chain: its four metrics (lgpf-up's summary and lgpf-replay's)."""
     for m in shapes:
         if m.get("completion") is None:
             print(f"  {m['shape']!r}: no steps recorded")
@@ -805,7 +811,6 @@ def summarize(recorder, radius, status, reason, args, robots, t_start, graph_cpu
         print(f"  {m['shape']!r}: completion {m['completion']:.3f}, collisions {m['collisions']}, "
               f"inter-agent distance {'n/a' if iad is None else f'{iad:.2f}'} R, time to formation "
               f"{m['time_to_formation']} of {m['steps']} steps")
-    return result
 
 
 if __name__ == "__main__":

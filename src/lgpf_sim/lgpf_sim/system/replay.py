@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from lgpf_sim.system.bag import BagError, read_messages, read_metadata
-from lgpf_sim.system.bringup import TrajectoryRecorder, write_recording
+from lgpf_sim.system.bringup import TrajectoryRecorder, print_shape_metrics, write_recording
 
 POSE_TOPIC = re.compile(r"^/robot_(\d+)/pose$")
 METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
@@ -105,14 +105,7 @@ def main(argv=None) -> int:
         print(json.dumps(result, indent=1))
     else:
         print(f"lgpf-replay: {args.bag}: {facts['robots']} robots, prompt {facts['prompt']!r}")
-        for m in result["shapes"]:
-            if m.get("completion") is None:
-                print(f"  {m['shape']!r}: no steps recorded")
-                continue
-            iad = m["inter_agent_distance"]
-            print(f"  {m['shape']!r}: completion {m['completion']:.3f}, collisions {m['collisions']}, "
-                  f"inter-agent distance {'n/a' if iad is None else f'{iad:.2f}'} R, time to formation "
-                  f"{m['time_to_formation']} of {m['steps']} steps")
+        print_shape_metrics(result["shapes"])
     if args.metrics_json:
         args.metrics_json.parent.mkdir(parents=True, exist_ok=True)
         args.metrics_json.write_text(json.dumps(result, indent=1) + "\n")

@@ -135,6 +135,17 @@ class CaptController(Controller):
         return offset_for_velocity(vel, (reference - pos) / self.cfg.dt, self.cfg)
 
 
+def orca_velocities(sim, pos, vel, preferred) -> np.ndarray:
+    """One step of an RVO2 simulator whose agents are the robots: their true positions and velocities
+    and the preferred velocities in, ORCA's collision-free velocities [K, 2] out."""
+    for i in range(len(pos)):
+        sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
+        sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
+        sim.set_agent_pref_velocity(i, (float(preferred[i, 0]), float(preferred[i, 1])))
+    sim.do_step()
+    return np.array([sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
+
+
 class OrcaController(Controller):
     """ORCA (RVO2 via pyrvo) toward optimally assigned goals, speed and radius matched to the world.
 
@@ -168,13 +179,7 @@ class OrcaController(Controller):
 
     def act(self, pos, vel, goals, obs):
         preferred = arrival_velocity(pos, self.targets, self.cfg)
-        for i in range(len(pos)):
-            self.sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
-            self.sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
-            self.sim.set_agent_pref_velocity(i, (float(preferred[i, 0]), float(preferred[i, 1])))
-        self.sim.do_step()
-        new_vel = np.array([self.sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
-        return offset_for_velocity(vel, new_vel, self.cfg)
+        return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)
 
 
 def sensed_neighbours(pos: np.ndarray, k: int, sensing_radius: float) -> list[np.ndarray]:
@@ -236,10 +241,4 @@ class LocalOrcaController(Controller):
         chosen = local_assignment(pos, goals, sensed_neighbours(pos, self.k, self.sensing_radius))
         targets = np.where(chosen[:, None] >= 0, goals[np.maximum(chosen, 0)], pos)
         preferred = arrival_velocity(pos, targets, self.cfg)
-        for i in range(len(pos)):
-            self.sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
-            self.sim.set_agent_velocity(i, (float(vel[i, 0]), float(vel[i, 1])))
-            self.sim.set_agent_pref_velocity(i, (float(preferred[i, 0]), float(preferred[i, 1])))
-        self.sim.do_step()
-        new_vel = np.array([self.sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
-        return offset_for_velocity(vel, new_vel, self.cfg)
+        return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)
