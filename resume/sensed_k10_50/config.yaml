@@ -1,0 +1,47 @@
+exp_name: sensed_k10_50
+runs_dir: /work/train/runs
+seed: 1
+device: cpu
+torch_threads: 1
+resume: true
+init_state: ''
+init_actor: ''
+robots: 10
+robot_counts:
+- 10
+- 20
+- 30
+- 50
+density_robots: 30
+num_envs: 32
+world:
+  observation: sensed
+  sensing_radius: 1.5
+  alpha: 2.0
+shape_fraction: 0.5
+shapes: []
+coverage_bonus: 1.0
+reward_scale: 1.0
+reward_per_robot: true
+critic: pic
+hidden: 128
+total_env_steps: 20000000
+buffer_size: 400000
+batch_size: 256
+gamma: 0.95
+tau: 0.01
+actor_lr: 0.01
+critic_lr: 0.01
+grad_clip: 0.5
+logit_reg: 0.001
+temperature: 1.0
+learning_starts: 40000
+transitions_per_update: 32
+autocast_bf16: false
+eval_every_updates: 1000
+eval_episodes: 16
+eval_seed: 12345
+collision_weight: 0.02
+save_every_updates: 500
+max_cpu_minutes: 120
+tensorboard: true
