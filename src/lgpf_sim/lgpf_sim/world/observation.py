@@ -199,11 +199,11 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
                   block_entries: int = DENSE_LIMIT):
     """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names.
 
-    goal_dist / robot_dist (precomputed distances), method and block_entries (observe's) serve the paper
-    observation only; the sensed one is always dense."""
+    goal_dist / robot_dist are precomputed distances (either observation uses them); method and
+    block_entries (observe's) serve the paper observation only: the sensed one is always dense."""
     if cfg.observation == "sensed":
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
-                              sensing_radius=cfg.sensing_radius)
+                              sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist)
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
                    block_entries=block_entries)

@@ -84,10 +84,12 @@ def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
     return (sensed @ occupied) > 0.5
 
 
-def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float):
+def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
+                   goal_dist=None, robot_dist=None):
     """Sensed observations [..., K, 7 + 6k] of every robot (layout in the module docstring).
 
-    pos, vel [..., K, 2]; goals [..., G, 2]. Dense distances: fine to a few hundred robots."""
+    pos, vel [..., K, 2]; goals [..., G, 2]. Dense distances: fine to a few hundred robots. goal_dist
+    [..., K, G] and robot_dist [..., K, K] may be passed when already computed (the vec env's step)."""
     if pos.shape[-1] != 2 or vel.shape != pos.shape or goals.shape[-1] != 2:
         raise ValueError(f"observe_sensed expects pos and vel [..., K, 2] and goals [..., G, 2]; got pos "
                          f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
@@ -96,8 +98,10 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
                          f"{half_width}")
     lead = pos.shape[:-1]
     n_robots, n_goals = pos.shape[-2], goals.shape[-2]
-    goal_dist = pairwise_distances(pos, goals)
-    robot_dist = pairwise_distances(pos, pos) + eye_mask_inf(pos, n_robots)
+    if goal_dist is None:
+        goal_dist = pairwise_distances(pos, goals)
+    # +inf on the diagonal: a robot does not sense itself (adding it again to a given matrix keeps it +inf)
+    robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + eye_mask_inf(pos, n_robots)
     held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
 
     take_goals = min(k, n_goals)
