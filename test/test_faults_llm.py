@@ -331,7 +331,9 @@ def test_a_busy_llm_server_is_asked_again_after_its_retry_after(ros_domain, proc
         waiting = [x for x in s.status_for("a busy ring") if x.level == DiagnosticStatus.WARN]
         assert waiting and llm.base_url in waiting[0].message and "attempt 2 in 2 s" in waiting[0].message
         assert "HTTP 503" in values(waiting[0])["last_problem"]
-        assert s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK
+        # the OK travels on /diagnostics, beside (not before) the goals on their own topic
+        wait_for(lambda: s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK, 10,
+                 message="an OK on /diagnostics for 'a busy ring' after its goals")
 
         llm.retry_after = "1"
         llm.modes = ["429"] * 3
