@@ -76,6 +76,10 @@ def test_held_goals_ignores_the_observer_itself():
     goal_dist = np.array([[0.0], [1.0]])
     robot_dist = np.array([[np.inf, 0.5], [0.5, np.inf]])
     np.testing.assert_array_equal(held_goals(goal_dist, robot_dist, R, 1.0), [[False], [True]])
+    # an infinite sensing radius senses every other robot, but still not the observer itself
+    np.testing.assert_array_equal(held_goals(goal_dist, robot_dist, R, np.inf), [[False], [True]])
+    torch_held = held_goals(torch.tensor(goal_dist), torch.tensor(robot_dist), R, float("inf"))
+    np.testing.assert_array_equal(torch_held.numpy(), [[False], [True]])
 
 
 @pytest.mark.parametrize("k", [1, 5])

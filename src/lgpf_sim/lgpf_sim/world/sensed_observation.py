@@ -79,7 +79,8 @@ def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
 
     goal_dist [..., K, G]; robot_dist [..., K, K] with +inf on the diagonal (a robot does not sense
     itself, so its own goal is never held for it)."""
-    sensed = _as_float(robot_dist <= sensing_radius, goal_dist)
+    # "< inf" as well: with an infinite sensing radius the +inf diagonal would pass "<= radius"
+    sensed = _as_float((robot_dist <= sensing_radius) & (robot_dist < float("inf")), goal_dist)
     occupied = _as_float(goal_dist < radius, goal_dist)
     return (sensed @ occupied) > 0.5
 
