@@ -142,3 +142,27 @@ def test_local_orca_reaches_goals_on_an_easy_case_without_collisions():
     traj = run_episode(LocalOrcaController(CFG), starts, goals, CFG, steps=150)
     assert metrics.completion_rate(traj[-1], goals, R) == 1.0
     assert metrics.collisions(traj, R) == 0
+
+
+def test_free_goal_orca_heads_for_the_nearest_goal_no_sensed_robot_holds():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    cfg = CFG.replace(sensing_radius=2.0)
+    ctrl = FreeGoalOrcaController(cfg)
+    pos = np.array([[0.0, 0.0], [0.5, 0.0], [-2.9, -2.9]])
+    goals = np.array([[0.5, 0.02], [-1.0, 0.0], [2.9, 2.9]])
+    # robot 0 is nearest to goal 0, but robot 1 (sensed) holds it: robot 0 heads for goal 1;
+    # robot 1 keeps goal 0 (it does not sense itself); robot 2 senses nobody and takes its nearest
+    np.testing.assert_allclose(ctrl.targets(pos, np.zeros_like(pos), goals), goals[[1, 0, 1]])
+    far = FreeGoalOrcaController(CFG.replace(sensing_radius=0.3))      # robot 1 not sensed by robot 0 now
+    np.testing.assert_allclose(far.targets(pos, np.zeros_like(pos), goals)[0], goals[0])
+
+
+def test_free_goal_orca_forms_an_easy_case_without_collisions():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    # two robots race for the same nearest goal; the one that arrives holds it and the other, which
+    # senses it there, turns to the goal left free (an exact tie would stall both: see the class)
+    starts = np.array([[-1.0, -1.0], [0.8, -1.1], [0.0, 1.5]])
+    goals = np.array([[1.0, 1.0], [-1.0, 1.0], [0.0, -1.5]])
+    traj = run_episode(FreeGoalOrcaController(CFG.replace(sensing_radius=2.5)), starts, goals, CFG, steps=150)
+    assert metrics.completion_rate(traj[-1], goals, R) == 1.0
+    assert metrics.collisions(traj, R) == 0

@@ -31,7 +31,7 @@ PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "pic_sensed": ("pic", "sensed/1")}
 """controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
 BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
-             "local_orca": "LocalOrcaController"}
+             "local_orca": "LocalOrcaController", "free_goal_orca": "FreeGoalOrcaController"}
 
 
 class EvaluationError(Exception):
@@ -269,7 +269,8 @@ def main(argv=None):
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "local_orca", "orca", "capt", "greedy"],
-                   help="pic, maddpg (shipped checkpoints), local_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines)")
+                   help="pic, maddpg, pic_sensed (shipped checkpoints), local_orca, free_goal_orca (decentralized), "
+                        "orca, capt, greedy (lgpf_sim.world.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
     p.add_argument("--shield", action="store_true", help="filter every controller through lgpf_sim.safety.shield.SafetyShield")

@@ -1,7 +1,7 @@
-"""Classical team controllers to compare the learned policy with: ORCA, CAPT, greedy and a
-decentralized ORCA with local assignment.
+"""Classical team controllers to compare the learned policy with: ORCA, CAPT, greedy and two
+decentralized ORCAs (local assignment; the nearest free goal).
 
-All four drive the same MPE double integrator through velocity offsets u in [-1, 1]^2:
+All five drive the same MPE double integrator through velocity offsets u in [-1, 1]^2:
 - ORCA (RVO2 through ``pyrvo``): each robot heads for its goal from an optimal assignment; ORCA's
   collision-free velocity is turned into the u that reaches it in one step (as far as |u| <= 1 lets).
 - CAPT (Turpin et al. 2014): Hungarian assignment on squared distances, then every robot moves on a
@@ -11,6 +11,10 @@ All four drive the same MPE double integrator through velocity offsets u in [-1,
   shared goal list, the k nearest robots it senses); every step it solves the assignment among itself
   and the robots it senses, heads for its own goal of that assignment and avoids with ORCA among the
   robots it senses. No central matching and no messages.
+- Free-goal ORCA (decentralized): each robot reads the sensed/1 observation the learned actor reads
+  (lgpf_sim.world.sensed_observation), heads for its nearest goal not known held and avoids with ORCA
+  among the robots within its sensing radius. It is also the teacher of the imitation warm start of
+  ``lgpf-train`` (lgpf_policy.imitation).
 """
 from __future__ import annotations
 
@@ -241,4 +245,30 @@ class LocalOrcaController(Controller):
         chosen = local_assignment(pos, goals, sensed_neighbours(pos, self.k, self.sensing_radius))
         targets = np.where(chosen[:, None] >= 0, goals[np.maximum(chosen, 0)], pos)
         preferred = arrival_velocity(pos, targets, self.cfg)
+        return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)
+
+
+class FreeGoalOrcaController(LocalOrcaController):
+    """Decentralized classical baseline on exactly the sensed/1 observation: each robot heads for the
+    nearest goal that no robot it senses holds (the observation's free-goal slot; a robot on a goal
+    keeps it, since it does not sense itself) and avoids with ORCA among the robots it senses.
+    sensing_radius defaults to cfg.sensing_radius, k to cfg.k_nearest. Two robots exactly as near to
+    one goal can stall R from it, each keeping the other off (nothing breaks the tie)."""
+
+    name = "free_goal_orca"
+
+    def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
+                 sensing_radius: float | None = None, k: int | None = None):
+        cfg = cfg or WorldConfig()
+        super().__init__(cfg, time_horizon, cfg.sensing_radius if sensing_radius is None else sensing_radius, k)
+
+    def targets(self, pos, vel, goals) -> np.ndarray:
+        """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
+        from .sensed_observation import observe_sensed
+        obs = observe_sensed(pos, vel, goals, self.k, radius=self.cfg.radius, half_width=self.cfg.half_width,
+                             sensing_radius=self.sensing_radius)
+        return np.where(obs[:, -1:] > 0.5, pos + obs[:, -3:-1], pos)
+
+    def act(self, pos, vel, goals, obs):
+        preferred = arrival_velocity(pos, self.targets(pos, vel, np.asarray(goals, dtype=np.float64)), self.cfg)
         return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)
