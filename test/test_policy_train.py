@@ -147,3 +147,39 @@ def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):
     args = load_args(None, dict(TINY, runs_dir=str(tmp_path), robot_counts=[3, 5], critic="maddpg"))
     with pytest.raises(ValueError, match="PIC critic"):
         train(args, progress=False)
+
+
+def test_the_imitation_warm_start_fits_the_teacher_and_waits_for_the_critic(tmp_path):
+    args = load_args(None, dict(TINY, exp_name="imitated", runs_dir=str(tmp_path), robot_counts=[3, 5],
+                                density_robots=3, reward_per_robot=True,
+                                world={"observation": "sensed", "sensing_radius": 2.5},
+                                imitation_teacher="free_goal_orca", imitation_iterations=2, imitation_episodes=4,
+                                imitation_steps=40, imitation_epochs=20, actor_delay_updates=100,
+                                total_env_steps=400 + 100 * 4))
+    run_dir = train(args, progress=False)
+    imitated, latest = load_actor(run_dir / "imitated.npz"), load_actor(run_dir / "latest.npz")
+    # the actor fits the teacher: on states it never saw its offsets point where the teacher's do
+    from lgpf_policy.imitation import make_teacher
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.observation import observe_world
+    world = WorldConfig(observation="sensed", sensing_radius=2.5)
+    rng = np.random.default_rng(7)
+    cosines = []
+    for _ in range(20):
+        pos, goals = rng.uniform(-2.5, 2.5, (3, 2)), rng.uniform(-2.5, 2.5, (3, 2))
+        teacher = make_teacher("free_goal_orca", world)
+        teacher.reset(pos, goals)
+        want = teacher.act(pos, np.zeros_like(pos), goals, None)
+        got = imitated.offset(observe_world(pos, np.zeros_like(pos), goals, world).astype(np.float32))
+        cosines += list(np.sum(want * got, -1) / (np.linalg.norm(want, axis=-1) * np.linalg.norm(got, axis=-1)))
+    assert np.mean(cosines) > 0.7, np.mean(cosines)     # 0.89 here; an untrained actor: -0.03
+    # the 100 updates were the critic's only: the actor is still the imitated one
+    obs = rng.normal(size=(5, imitated.obs_dim)).astype(np.float32)
+    np.testing.assert_allclose(latest.offset(obs), imitated.offset(obs), atol=1e-6)
+    assert json.load(open(run_dir / "best.json"))["training"]["eval"]["completion"] >= 0.0
+
+
+def test_an_unknown_imitation_teacher_is_refused(tmp_path):
+    args = load_args(None, dict(TINY, runs_dir=str(tmp_path), imitation_teacher="oracle"))
+    with pytest.raises(ValueError, match="unknown imitation teacher 'oracle'"):
+        train(args, progress=False)

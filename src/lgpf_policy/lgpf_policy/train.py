@@ -81,6 +81,22 @@ class Args:
     reward_per_robot: bool = False
     """divide the team reward by K before reward_scale, so one critic sees one scale at every K"""
 
+    # --- imitation warm start (lgpf_policy.imitation; before the first update, fresh runs only) ---
+    imitation_teacher: str = ""
+    """'' (none), 'free_goal_orca' or 'local_orca': the decentralized baseline the actor imitates first"""
+    imitation_iterations: int = 6
+    """DAgger iterations (the first rolls out the teacher, later ones the actor)"""
+    imitation_episodes: int = 12
+    """episodes per K per iteration (half random goals, half built-in shapes)"""
+    imitation_steps: int = 150
+    """steps per imitation episode"""
+    imitation_epochs: int = 4
+    """passes over the gathered samples per iteration"""
+    imitation_close_weight: float = 5.0
+    """extra weight of the steps where a sensed robot is closer than 4 R"""
+    actor_delay_updates: int = 0
+    """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
+
     # --- algorithm ---
     critic: str = "pic"
     """'pic' (permutation-invariant GCN critic, the paper's) or 'maddpg' (MLP over the concatenation)"""
@@ -492,6 +508,21 @@ class StopOnSignals:
             signal.signal(s, h)
 
 
+def warm_start(args: Args, nets: Learner, worlds: dict, device) -> None:
+    """The imitation warm start: DAgger from args.imitation_teacher (on the CPU), then the actor's
+    target copy and the actor's optimizer start from the imitated actor."""
+    from .imitation import ImitationSettings, imitate
+    settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
+                                 args.imitation_steps, args.imitation_epochs, args.imitation_close_weight)
+    shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
+              for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
+    student = copy.deepcopy(nets.actor).cpu()
+    imitate(student, settings, worlds, shapes, args.seed, log=lambda line: print(line, file=sys.stderr))
+    nets.actor.load_state_dict(student.to(device).state_dict())
+    nets.actor_target.load_state_dict(nets.actor.state_dict())
+    nets.actor_opt = torch.optim.Adam(nets.actor.parameters(), lr=args.actor_lr)
+
+
 def prepare_run(args: Args) -> tuple:
     """(device, world config, run folder with config.yaml); a bad world block fails before the folder."""
     torch.set_num_threads(args.torch_threads)
@@ -546,6 +577,14 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
     refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
     run.open_log()
+    if args.imitation_teacher and not run.env_steps:
+        warm_start(args, nets, worlds, device)
+        imitated = evaluate_counts(actor, args, worlds, device)
+        run.best_score = imitated["completion"] - args.collision_weight * imitated["collisions"]
+        run.save_actor("imitated", imitated)
+        run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher
+        print(f"[lgpf-train] imitated actor: completion {imitated['completion']:.3f}, collisions "
+              f"{imitated['collisions']:.2f}", file=sys.stderr)
     steps_per_round = args.num_envs * len(counts)
 
     def evaluate():
@@ -592,26 +631,28 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                     torch.nn.utils.clip_grad_norm_(critic.parameters(), args.grad_clip)
                     nets.critic_opt.step()
 
-                    # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
-                    critic.requires_grad_(False)
-                    with autocast(args, device):
-                        a_pi, logits = actor(z, explore=True, temperature=args.temperature)
-                        q_pi = critic(z, a_pi).float()
-                    actor_objective = -q_pi.mean()
-                    logit_reg = (logits.float() ** 2).mean()
-                    actor_loss = actor_objective + args.logit_reg * logit_reg
-                    nets.actor_opt.zero_grad(set_to_none=True)
-                    actor_loss.backward()
-                    torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
-                    nets.actor_opt.step()
-                    critic.requires_grad_(True)
+                    run.updates += 1
+                    stats = {"critic_loss": critic_loss.item(), "actor_loss": 0.0, "logit_reg": 0.0,
+                             "q": q.mean().item()}
+                    if run.updates > args.actor_delay_updates:
+                        # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
+                        critic.requires_grad_(False)
+                        with autocast(args, device):
+                            a_pi, logits = actor(z, explore=True, temperature=args.temperature)
+                            q_pi = critic(z, a_pi).float()
+                        actor_objective = -q_pi.mean()
+                        logit_reg = (logits.float() ** 2).mean()
+                        actor_loss = actor_objective + args.logit_reg * logit_reg
+                        nets.actor_opt.zero_grad(set_to_none=True)
+                        actor_loss.backward()
+                        torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)
+                        nets.actor_opt.step()
+                        critic.requires_grad_(True)
+                        soft_update(actor_target, actor, args.tau)
+                        stats.update(actor_loss=actor_objective.item(), logit_reg=logit_reg.item())
 
                     # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
                     soft_update(critic_target, critic, args.tau)
-                    soft_update(actor_target, actor, args.tau)
-                    run.updates += 1
-                    stats = {"critic_loss": critic_loss.item(), "actor_loss": actor_objective.item(),
-                             "logit_reg": logit_reg.item(), "q": q.mean().item()}
                     run.after_update(stats, evaluate, bar)
                     if run.out_of_budget():
                         stop.requested = True

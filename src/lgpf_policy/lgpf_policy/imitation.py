@@ -1,0 +1,130 @@
+"""Imitation warm start of the shared actor (DAgger, Ross et al. 2011) before MADDPG + PIC.
+
+A decentralized classical teacher (lgpf_sim.world.baselines, e.g. free_goal_orca, which acts on the
+same sensed/1 observation the actor reads) labels every state with its velocity offset u. The first
+iteration rolls out the teacher; later ones roll out the actor (the teacher with probability beta per
+step, beta falling to 0), so the actor learns on the states it visits itself. The actor's expected
+offset, actions_to_offset(softmax(logits)), is fitted to the teacher's u by mean squared error; steps
+where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
+and such steps are few.
+
+    lgpf-train --config config/train/sensed_imitation.yaml      # imitation_teacher: free_goal_orca
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .networks import Actor
+
+TEACHERS = {"free_goal_orca": "FreeGoalOrcaController", "local_orca": "LocalOrcaController"}
+_OFFSETS = torch.tensor([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+
+
+@dataclass
+class ImitationSettings:
+    """The imitation_* options of lgpf_policy.train.Args."""
+    teacher: str
+    iterations: int
+    episodes: int
+    steps: int
+    epochs: int
+    close_weight: float
+    lr: float = 1e-3
+    batch_size: int = 1024
+
+
+def make_teacher(name: str, cfg):
+    from lgpf_sim.world import baselines
+    if name not in TEACHERS:
+        raise ValueError(f"unknown imitation teacher {name!r}; choose from {sorted(TEACHERS)}")
+    return getattr(baselines, TEACHERS[name])(cfg)
+
+
+def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
+    """The offset u [..., 2] of the actor's softmax policy (what the deterministic actor applies)."""
+    return torch.softmax(actor.logits(obs), -1) @ _OFFSETS.to(obs.device, obs.dtype)
+
+
+def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
+    """Distance [N] to the nearest sensed robot in sensed/1 observations [N, 7 + 6k] (inf: none)."""
+    rel = obs[:, 4 + 3 * k: 4 + 5 * k].reshape(len(obs), k, 2)
+    present = obs[:, 4 + 5 * k: 4 + 6 * k] > 0.5
+    return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
+
+
+def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, rng) -> tuple:
+    """One episode from rest; returns (observations [T K, D], teacher offsets [T K, 2])."""
+    from lgpf_sim.world.dynamics import mpe_step
+    from lgpf_sim.world.observation import observe_world
+    pos, vel = np.array(starts, dtype=np.float64), np.zeros_like(starts, dtype=np.float64)
+    goals = np.asarray(goals, dtype=np.float64)
+    teacher.reset(pos.copy(), goals.copy())
+    xs, ys = [], []
+    for _ in range(steps):
+        obs = observe_world(pos, vel, goals, cfg).astype(np.float32)
+        label = np.clip(teacher.act(pos.copy(), vel.copy(), goals, obs), -1.0, 1.0)
+        xs.append(obs)
+        ys.append(label.astype(np.float32))
+        if rng.random() < beta:
+            u = label
+        else:
+            with torch.no_grad():
+                u = expected_offset(actor, torch.from_numpy(obs)).numpy().astype(np.float64)
+        pos, vel = mpe_step(pos, vel, u, cfg)
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def fit(actor: Actor, opt, x: torch.Tensor, y: torch.Tensor, weight: torch.Tensor, epochs: int,
+        batch_size: int, gen: torch.Generator) -> float:
+    """Weighted MSE of the expected offset against the teacher's, epochs passes; the last pass's loss."""
+    loss_sum = 0.0
+    for _ in range(epochs):
+        order = torch.randperm(len(x), generator=gen)
+        loss_sum = 0.0
+        for i in range(0, len(x), batch_size):
+            b = order[i:i + batch_size]
+            err = ((expected_offset(actor, x[b]) - y[b]) ** 2).sum(-1)
+            loss = (weight[b] * err).sum() / weight[b].sum()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            loss_sum += loss.item() * len(b)
+    return loss_sum / len(x)
+
+
+def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: dict, seed: int,
+            log=print) -> list[dict]:
+    """DAgger into actor (on the CPU, in place) at every K of worlds {K: WorldConfig}; goal_sets {K:
+    [(label, goals)]} are the shape goals mixed with random ones (half each). Returns one dict per
+    iteration: iteration, beta, samples, loss."""
+    from lgpf_sim.world.episodes import episode_sets
+    rng = np.random.default_rng(seed)
+    gen = torch.Generator().manual_seed(seed)
+    opt = torch.optim.Adam(actor.parameters(), lr=settings.lr)
+    k = next(iter(worlds.values())).k_nearest
+    close_distance = 4 * next(iter(worlds.values())).radius
+    xs, ys, history = [], [], []
+    for it in range(settings.iterations):
+        beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
+        for K, cfg in worlds.items():
+            teacher = make_teacher(settings.teacher, cfg)
+            half = settings.episodes // 2
+            sets = episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)
+            shapes = goal_sets.get(K) or []
+            if shapes:   # the next shapes in turn, so every iteration sees others
+                turn = (it * half) % len(shapes)
+                sets += episode_sets(K, half, cfg, 1000 * seed + 2 * it + 1, shapes[turn:] + shapes[:turn])
+            for _, starts, goals in sets:
+                x, y = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
+                xs.append(x)
+                ys.append(y)
+        x, y = torch.from_numpy(np.concatenate(xs)), torch.from_numpy(np.concatenate(ys))
+        weight = 1.0 + settings.close_weight * (closest_sensed(x, k) < close_distance).to(x.dtype)
+        loss = fit(actor, opt, x, y, weight, settings.epochs, settings.batch_size, gen)
+        history.append({"iteration": it, "beta": beta, "samples": len(x), "loss": loss})
+        log(f"[lgpf-train] imitation {it + 1}/{settings.iterations}: beta {beta:.1f}, {len(x)} samples, "
+            f"loss {loss:.4f}")
+    return history
