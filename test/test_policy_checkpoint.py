@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_policy.checkpoint import (CheckpointError, CheckpointMismatch, load_actor, make_spec,
+from lgpf_policy.checkpoint import (CheckpointError, CheckpointMismatch, default_checkpoint, load_actor, make_spec,
                                     save_actor)
 from lgpf_policy.networks import Actor, actor_from_weights, actor_weights
 from lgpf_sim.world.config import WorldConfig
@@ -106,6 +106,20 @@ def test_a_sensed_actor_declares_its_observation_and_is_checked_against_the_worl
         actor.check_compatible(world.replace(sensing_radius=2.0))
     with pytest.raises(CheckpointMismatch, match=f"trained on {d} \\(sensed/1"):
         actor.offset(np.zeros((2, 24)))
+
+
+def test_a_sensed_2_actor_is_told_apart_from_a_sensed_1_world(tmp_path):
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    world = WorldConfig(observation="sensed_velocities", sensing_radius=2.5)
+    d = sensed_obs_dim(world.k_nearest, velocities=True)
+    path = save_actor(tmp_path / "v", actor_weights(Actor(d, 16)), make_spec(world, d, 16, [10], name="v"))
+    actor = load_actor(path, world)
+    assert actor.observation == "sensed/2" and actor.obs_dim == 47 and "velocity" in actor.spec["obs_layout"]
+    with pytest.raises(CheckpointMismatch, match="the world computes the 'sensed' observation but the actor reads sensed/2"):
+        actor.check_compatible(world.replace(observation="sensed"))
+    assert default_checkpoint(10, "pic", "paper") == default_checkpoint(10, "pic", "paper/1") == "pic_k10"
+    with pytest.raises(ValueError, match="unknown observation 'sensed/3'"):
+        default_checkpoint(10, "pic", "sensed/3")
 
 
 def test_format_1_files_are_paper_actors(saved, tmp_path):

@@ -1,5 +1,5 @@
-"""The sensed observation (actor spec sensed/1): held goals, sensed robots, the nearest goal not known
-held, and numpy and torch agreeing."""
+"""The sensed observations (actor specs sensed/1 and sensed/2): held goals, sensed robots, the nearest
+goal not known held, the sensed robots' velocities, and numpy and torch agreeing."""
 import numpy as np
 import pytest
 import torch
@@ -9,15 +9,15 @@ from lgpf_sim.world.sensed_observation import held_goals, observe_sensed, sensed
 R, HW = 0.15, 3.0
 
 
-def slots(obs, k):
+def slots(obs, k, velocities=False):
     """Split one robot's observation into its named parts."""
     o = np.asarray(obs)
     parts, i = {}, 0
     for name, n in (("vel", 2), ("pos", 2), ("goal_rel", 2 * k), ("goal_held", k), ("robot_rel", 2 * k),
-                    ("present", k), ("free_rel", 2), ("free_exists", 1)):
+                    ("present", k), ("free_rel", 2), ("free_exists", 1)) + ((("robot_vel", 2 * k),) if velocities else ()):
         parts[name] = o[..., i:i + n]
         i += n
-    assert i == o.shape[-1] == sensed_obs_dim(k)
+    assert i == o.shape[-1] == sensed_obs_dim(k, velocities)
     return parts
 
 
@@ -96,6 +96,23 @@ def test_numpy_and_torch_agree_batched(k):
     for e in range(4):   # the batch is the same as one team at a time
         np.testing.assert_allclose(a[e], observe_sensed(pos[e], vel[e], goals[e], k, **kw), atol=1e-12)
     assert slots(a, k)["goal_held"].sum() > 0
+
+
+def test_sensed_2_adds_the_sensed_robots_velocities_relative_to_the_observer():
+    pos = [[0.0, 0.0], [0.5, 0.0], [0.0, 0.9], [2.5, 0.0]]        # robot 3 beyond the 1.0 sensing radius
+    vel = [[0.1, 0.0], [0.0, 0.3], [-0.2, 0.0], [1.0, 1.0]]
+    goals = [[1.0, 1.2], [-1.0, 1.0], [2.0, 2.0], [0.0, -2.3]]        # no two equally near: no ties to break
+    kw = dict(radius=R, half_width=HW, sensing_radius=1.0)
+    one = observe_sensed(np.array(pos), np.array(vel), np.array(goals), 3, **kw)
+    two = observe_sensed(np.array(pos), np.array(vel), np.array(goals), 3, velocities=True, **kw)
+    assert two.shape == (4, sensed_obs_dim(3, velocities=True)) == (4, 7 + 8 * 3)
+    np.testing.assert_array_equal(two[:, :one.shape[1]], one)          # sensed/1 is its prefix
+    p = slots(two[0], 3, velocities=True)
+    np.testing.assert_allclose(p["robot_rel"], [0.5, 0.0, 0.0, 0.9, 0.0, 0.0])
+    np.testing.assert_allclose(p["robot_vel"], [-0.1, 0.3, -0.3, 0.0, 0.0, 0.0])  # nearest first, empty slot 0
+    t = observe_sensed(torch.tensor(pos, dtype=torch.float64), torch.tensor(vel, dtype=torch.float64),
+                       torch.tensor(goals, dtype=torch.float64), 3, velocities=True, **kw).numpy()
+    np.testing.assert_allclose(t, two, atol=1e-12)
 
 
 def test_bad_shapes_and_values_are_refused():

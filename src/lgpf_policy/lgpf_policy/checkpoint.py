@@ -6,8 +6,8 @@ Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, `
 ``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
 (command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
 observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
-``sensed/1``, lgpf_sim.world.sensed_observation, with its ``sensing_radius``); ``lgpf-actor/1`` files, which
-predate that field, are paper/1 actors.
+``sensed/1`` / ``sensed/2``, lgpf_sim.world.sensed_observation, with their ``sensing_radius``);
+``lgpf-actor/1`` files, which predate that field, are paper/1 actors.
 """
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+from lgpf_sim.world.config import OBSERVATION_SPECS, SENSED_OBSERVATIONS, observation_kind
 from lgpf_sim.world.dynamics import actions_to_offset
 
 FORMAT = "lgpf-actor/2"
@@ -26,6 +27,8 @@ OBS_LAYOUTS = {
                  "k nearest sensed robots - own pos (2k), their presence flags (k), nearest goal not known "
                  "held - own pos (2), its flag (1)"),
 }
+OBS_LAYOUTS["sensed/2"] = OBS_LAYOUTS["sensed/1"] + ", k nearest sensed robots' velocity - own velocity (2k)"
+SENSED_SPECS = tuple(OBSERVATION_SPECS[kind] for kind in SENSED_OBSERVATIONS)
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
 ACTION_NAMES = ("idle", "right", "left", "up", "down")
@@ -45,10 +48,10 @@ def shipped_checkpoints() -> list[str]:
 
 
 def default_checkpoint(robots: int | None = None, kind: str = "pic", observation: str = "paper/1") -> str:
-    """The shipped <kind>_* checkpoint for K robots that reads `observation` (paper/1 or sensed/1;
-    'paper' and 'sensed' name them too): <kind>_k<K> when shipped, else the one trained at the nearest
+    """The shipped <kind>_* checkpoint for K robots that reads `observation` (a spec, paper/1, sensed/1
+    or sensed/2, or the kind that names it): <kind>_k<K> when shipped, else the one trained at the nearest
     robot count (the PIC actor by default; 'maddpg' for the baseline)."""
-    observation = {"paper": "paper/1", "sensed": "sensed/1"}.get(observation, observation)
+    observation = OBSERVATION_SPECS[observation_kind(observation)]
     names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
              and load_training_info(n).get("spec", {}).get("observation", "paper/1") == observation]
     if not names:
@@ -123,7 +126,7 @@ class NumpyActor:
 
     @property
     def observation(self) -> str:
-        """The observation spec the actor reads: 'paper/1' or 'sensed/1'."""
+        """The observation spec the actor reads: 'paper/1', 'sensed/1' or 'sensed/2'."""
         return self.spec["observation"]
 
     def logits(self, obs) -> np.ndarray:
@@ -155,13 +158,13 @@ class NumpyActor:
     def check_compatible(self, cfg) -> None:
         """Raises CheckpointMismatch when cfg (a WorldConfig, a dict or anything with the attributes
         k_nearest, radius, half_width, observation, sensing_radius) differs from what the actor was
-        trained on. A sensed/1 actor sees positions scaled by the half-width, so any arena suits it."""
+        trained on. A sensed actor sees positions scaled by the half-width, so any arena suits it."""
         problems = []
         kind = _get(cfg, "observation")
-        if kind is not None and {"paper": "paper/1", "sensed": "sensed/1"}.get(kind, kind) != self.observation:
+        if kind is not None and OBSERVATION_SPECS.get(kind, kind) != self.observation:
             problems.append(f"the world computes the {kind!r} observation but the actor reads {self.observation}")
         sensing = _get(cfg, "sensing_radius")
-        if self.observation == "sensed/1" and sensing is not None and not np.isclose(
+        if self.observation in SENSED_SPECS and sensing is not None and not np.isclose(
                 float(sensing), float(self.spec["sensing_radius"]), rtol=1e-6):
             problems.append(f"sensing_radius is {sensing} but the actor was trained with "
                             f"sensing_radius={self.spec['sensing_radius']}")
@@ -169,7 +172,7 @@ class NumpyActor:
         if k is not None and int(k) != int(self.spec["k_nearest"]):
             problems.append(f"k_nearest is {k} but the actor observes the {self.spec['k_nearest']} nearest "
                             f"goals and robots")
-        for key in ("radius",) if self.observation == "sensed/1" else ("radius", "half_width"):
+        for key in ("radius",) if self.observation in SENSED_SPECS else ("radius", "half_width"):
             v = _get(cfg, key)
             if v is not None and not np.isclose(float(v), float(self.spec[key]), rtol=1e-6, atol=1e-9):
                 problems.append(f"{key} is {v} but the actor was trained with {key}={self.spec[key]}")
@@ -187,8 +190,8 @@ class NumpyActor:
 def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None) -> dict:
     """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict)."""
     dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
-    observation = {"paper": "paper/1", "sensed": "sensed/1"}[_get(world_cfg, "observation") or "paper"]
-    extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation == "sensed/1" else {}
+    observation = OBSERVATION_SPECS[_get(world_cfg, "observation") or "paper"]
+    extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation in SENSED_SPECS else {}
     return {
         "format": FORMAT,
         "name": name,

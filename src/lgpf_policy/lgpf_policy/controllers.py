@@ -3,6 +3,7 @@ observation (decentralized; positions and goals beyond the observation are not u
 from __future__ import annotations
 
 import numpy as np
+from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
 from lgpf_sim.world.controllers import Controller
 from lgpf_sim.world.observation import observe_world
 
@@ -13,7 +14,7 @@ class PolicyController(Controller):
     """Velocity offsets u [K, 2] from a NumpyActor (or a checkpoint path / shipped name).
 
     With cfg (a WorldConfig), the checkpoint is checked against it (CheckpointMismatch) and the robots
-    get the observation the actor reads (paper/1 or sensed/1, whatever cfg.observation says), computed
+    get the observation the actor reads (paper/1, sensed/1 or sensed/2, whatever cfg.observation says), computed
     from the positions, so actors of both kinds can be compared on the same episodes. With sample_seed, robots act with the Gumbel-softmax samples of training instead of the deterministic
     softmax (one generator seeded once, so a fixed sequence of episodes is reproducible)."""
 
@@ -23,8 +24,9 @@ class PolicyController(Controller):
         self.rng = None if sample_seed is None else np.random.default_rng(sample_seed)
         self.world = None
         if cfg is not None:
-            sensed = self.actor.observation == "sensed/1"
-            self.world = cfg.replace(observation="sensed" if sensed else "paper",
+            kind = observation_kind(self.actor.observation)
+            sensed = kind in SENSED_OBSERVATIONS
+            self.world = cfg.replace(observation=kind,
                                      sensing_radius=self.actor.spec["sensing_radius"] if sensed else cfg.sensing_radius)
             self.actor.check_compatible(self.world)
         self.name = name or self.actor.spec.get("name") or "policy"

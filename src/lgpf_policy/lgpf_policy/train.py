@@ -29,7 +29,8 @@ import torch
 import torch.nn.functional as F
 import yaml
 
-from .checkpoint import CHECKPOINT_DIR, make_spec, save_actor
+from .checkpoint import CHECKPOINT_DIR, load_actor, make_spec, save_actor
+from .imitation import expected_offset
 from .networks import Actor, actor_from_weights, actor_weights, make_critic, soft_update
 
 
@@ -96,6 +97,10 @@ class Args:
     """extra weight of the steps where a sensed robot is closer than 4 R"""
     actor_delay_updates: int = 0
     """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
+    anchor_weight: float = 0.0
+    """> 0 with an imitation warm start: the actor loss becomes -Q / mean|Q| + anchor_weight * the mean squared
+    difference between the actor's expected offset and the imitated actor's (TD3+BC's form, alpha = 1 / weight),
+    so MADDPG improves on the imitated actor instead of leaving it wherever the young critic points"""
 
     # --- algorithm ---
     critic: str = "pic"
@@ -304,7 +309,7 @@ def plot_curve(csv_path: Path, png_path: Path, title: str = "", mark: float | No
 # ----------------------------------------------------------------------------- run bookkeeping
 
 LOG_COLUMNS = ["env_steps", "updates", "cpu_minutes", "wall_s", "losses/critic_loss", "losses/actor_loss",
-               "losses/logit_reg", "charts/q_mean", "charts/train_reward", "charts/train_completion",
+               "losses/logit_reg", "losses/anchor_drift", "charts/q_mean", "charts/train_reward", "charts/train_completion",
                "charts/SPS", "eval/completion", "eval/collisions", "eval/inter_agent_distance",
                "eval/time_to_formation", "eval/score"]
 
@@ -449,6 +454,7 @@ class RunBook:
         row = {"env_steps": self.env_steps, "updates": self.updates, "cpu_minutes": round(self.cpu_minutes(), 3),
                "wall_s": round(now - self.wall0, 1), "losses/critic_loss": stats["critic_loss"],
                "losses/actor_loss": stats["actor_loss"], "losses/logit_reg": stats["logit_reg"],
+               "losses/anchor_drift": stats.get("anchor_drift", ""),
                "charts/q_mean": stats["q"],
                "charts/train_reward": float(np.mean(self.ep_reward)) if self.ep_reward else "",
                "charts/train_completion": float(np.mean(self.ep_completion)) if self.ep_completion else "",
@@ -577,6 +583,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
     refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
     run.open_log()
+    anchor = None
     if args.imitation_teacher and not run.env_steps:
         warm_start(args, nets, worlds, device)
         imitated = evaluate_counts(actor, args, worlds, device)
@@ -585,6 +592,10 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher
         print(f"[lgpf-train] imitated actor: completion {imitated['completion']:.3f}, collisions "
               f"{imitated['collisions']:.2f}", file=sys.stderr)
+    if args.imitation_teacher and args.anchor_weight > 0:   # on a resume: the run's imitated actor
+        anchor = Actor(D, args.hidden).to(device)
+        anchor.load_state_dict(actor_from_weights(load_actor(run_dir / "imitated.npz").weights()).state_dict())
+        anchor.requires_grad_(False)
     steps_per_round = args.num_envs * len(counts)
 
     def evaluate():
@@ -643,6 +654,13 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                         actor_objective = -q_pi.mean()
                         logit_reg = (logits.float() ** 2).mean()
                         actor_loss = actor_objective + args.logit_reg * logit_reg
+                        if anchor is not None:
+                            with torch.no_grad():
+                                anchored = expected_offset(anchor, z)
+                            drift = ((expected_offset(actor, z) - anchored) ** 2).sum(-1).mean()
+                            actor_loss = (actor_objective / q_pi.abs().mean().detach().clamp_min(1e-6)
+                                          + args.anchor_weight * drift + args.logit_reg * logit_reg)
+                            stats["anchor_drift"] = drift.item()
                         nets.actor_opt.zero_grad(set_to_none=True)
                         actor_loss.backward()
                         torch.nn.utils.clip_grad_norm_(actor.parameters(), args.grad_clip)

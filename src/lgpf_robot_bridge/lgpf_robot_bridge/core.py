@@ -53,9 +53,10 @@ class BridgeConfig:
     radius: float = WORLD.radius
     k_nearest: int = WORLD.k_nearest
     observation: str = WORLD.observation
-    """Which observation the policies get: 'paper' or 'sensed' (lgpf_sim.world.config.WorldConfig.observation)."""
+    """Which observation the policies get: 'paper', 'sensed' or 'sensed_velocities'
+    (lgpf_sim.world.config.WorldConfig.observation)."""
     sensing_radius: float = WORLD.sensing_radius
-    """How far a robot senses other robots (the 'sensed' observation only)."""
+    """How far a robot senses other robots (the sensed observations only)."""
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5

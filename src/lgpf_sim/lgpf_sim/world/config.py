@@ -6,7 +6,20 @@ import math
 from dataclasses import dataclass
 
 
-OBSERVATIONS = ("paper", "sensed")
+OBSERVATION_SPECS = {"paper": "paper/1", "sensed": "sensed/1", "sensed_velocities": "sensed/2"}
+"""Observation kind (WorldConfig.observation) -> the versioned spec actors declare and messages carry."""
+OBSERVATIONS = tuple(OBSERVATION_SPECS)
+SENSED_OBSERVATIONS = ("sensed", "sensed_velocities")
+"""The kinds built from what a robot senses within sensing_radius (lgpf_sim.world.sensed_observation)."""
+
+
+def observation_kind(name: str) -> str:
+    """The observation kind a kind or a spec names ('sensed' and 'sensed/1' -> 'sensed')."""
+    for kind, spec in OBSERVATION_SPECS.items():
+        if name in (kind, spec):
+            return kind
+    raise ValueError(f"unknown observation {name!r}; known: {', '.join(OBSERVATIONS)} "
+                     f"(specs {', '.join(OBSERVATION_SPECS.values())})")
 ROBOTS = 10
 """K where nothing names it: the swarm of config/swarm.yaml, and every node's and tool's default."""
 
@@ -33,10 +46,11 @@ class WorldConfig:
     k_nearest: int = 5
     """How many nearest goals and nearest other robots each observation holds."""
     observation: str = "paper"
-    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation) or 'sensed'
-    (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held)."""
+    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation), 'sensed'
+    (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held) or
+    'sensed_velocities' (the same and the sensed robots' velocities)."""
     sensing_radius: float = 1.5
-    """How far a robot senses other robots (world units); used by the 'sensed' observation only."""
+    """How far a robot senses other robots (world units); used by the sensed observations only."""
     episode_steps: int = 75
     contact_force: bool = False
     """Add MPE's soft contact force between overlapping robots."""

@@ -11,9 +11,7 @@ import numpy as np
 
 from .array_backend import (concat, eye_mask_inf, gather_points, is_torch, pairwise_distances,
                             smallest_k, zeros_like_shape)
-
-PAPER_SPEC = "paper/1"
-"""The observation of the paper (this module), as actor specs name it."""
+from .config import OBSERVATION_SPECS, SENSED_OBSERVATIONS
 
 # Above this many robot-goal distance entries per call numpy (and torch on CPU) uses a KD-tree and
 # torch on CUDA works on blocks of robots, so K = 1000 does not build huge dense matrices.
@@ -181,18 +179,15 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
 
 def world_obs_dim(cfg) -> int:
     """Length of one robot's observation in a world configured by cfg (a WorldConfig)."""
-    if cfg.observation == "sensed":
+    if cfg.observation in SENSED_OBSERVATIONS:
         from .sensed_observation import sensed_obs_dim
-        return sensed_obs_dim(cfg.k_nearest)
+        return sensed_obs_dim(cfg.k_nearest, velocities=cfg.observation == "sensed_velocities")
     return obs_dim(cfg.k_nearest)
 
 
 def observation_spec(cfg) -> str:
     """The name of cfg's observation as actor specs declare it and observation messages carry it."""
-    if cfg.observation == "sensed":
-        from .sensed_observation import SPEC
-        return SPEC
-    return PAPER_SPEC
+    return OBSERVATION_SPECS[cfg.observation]
 
 
 def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, method: str = "auto",
@@ -200,10 +195,11 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
     """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names.
 
     goal_dist / robot_dist are precomputed distances (either observation uses them); method and
-    block_entries (observe's) serve the paper observation only: the sensed one is always dense."""
-    if cfg.observation == "sensed":
+    block_entries (observe's) serve the paper observation only: the sensed ones are always dense."""
+    if cfg.observation in SENSED_OBSERVATIONS:
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
-                              sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist)
+                              sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist,
+                              velocities=cfg.observation == "sensed_velocities")
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
                    block_entries=block_entries)

@@ -1,4 +1,4 @@
-"""The sensed observation (actor spec ``sensed/1``): what a robot knows from the shared goal list and
+"""The sensed observations (actor specs ``sensed/1`` and ``sensed/2``): what a robot knows from the shared goal list and
 the robots within its sensing radius, one implementation for numpy and torch.
 
 The paper's observation (``lgpf_sim.world.observation``) gives a robot its k nearest goals and robots but
@@ -15,6 +15,9 @@ Layout per robot, D = 7 + 6k (sensed_obs_dim):
 - the k nearest sensed robots: other - own position (2k, nearest first), presence flags (k); slots
   beyond the robots sensed are zero;
 - the nearest goal not known to be held: goal - own position (2) and a flag (1) that one exists.
+
+``sensed/2`` (velocities=True), D = 7 + 8k: the same, then the k nearest sensed robots' velocities minus
+its own (2k, zero in empty slots), what two successive sensed frames give a robot about its neighbours.
 """
 from __future__ import annotations
 
@@ -23,11 +26,12 @@ import numpy as np
 from .array_backend import concat, eye_mask_inf, is_torch, pairwise_distances, smallest_k, torch
 
 SPEC = "sensed/1"
+SPEC_VELOCITIES = "sensed/2"
 
 
-def sensed_obs_dim(k: int) -> int:
+def sensed_obs_dim(k: int, velocities: bool = False) -> int:
     """Length of one robot's sensed observation for k nearest goals and k sensed robots."""
-    return 7 + 6 * k
+    return 7 + (8 if velocities else 6) * k
 
 
 def _where(mask, a, b):
@@ -86,8 +90,9 @@ def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
 
 
 def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
-                   goal_dist=None, robot_dist=None):
-    """Sensed observations [..., K, 7 + 6k] of every robot (layout in the module docstring).
+                   goal_dist=None, robot_dist=None, velocities: bool = False):
+    """Sensed observations [..., K, sensed_obs_dim(k, velocities)] of every robot (layouts in the
+    module docstring: sensed/1, or sensed/2 with velocities).
 
     pos, vel [..., K, 2]; goals [..., G, 2]. Dense distances: fine to a few hundred robots. goal_dist
     [..., K, G] and robot_dist [..., K, K] may be passed when already computed (the vec env's step)."""
@@ -116,10 +121,13 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
     if take_robots > 0:
         robot_index = smallest_k(sensed_dist, take_robots)
         present = _take(sensed_dist, robot_index) < inf
-        robot_rel = _gather_relative(pos, robot_index, pos) * _as_float(present, pos)[..., None]
-        robot_rel, present = _pad(robot_rel, k, -2), _pad(_as_float(present, pos), k, -1)
+        mask = _as_float(present, pos)[..., None]
+        robot_rel = _gather_relative(pos, robot_index, pos) * mask
+        robot_vel = _gather_relative(vel, robot_index, vel) * mask
+        robot_rel, robot_vel = _pad(robot_rel, k, -2), _pad(robot_vel, k, -2)
+        present = _pad(_as_float(present, pos), k, -1)
     else:
-        robot_rel = _pad(pos[..., :, None, :][..., :0, :], k, -2)
+        robot_rel = robot_vel = _pad(pos[..., :, None, :][..., :0, :], k, -2)
         present = _pad(pos[..., :0], k, -1)
 
     free_dist = _where(held, _infinite_like(goal_dist), goal_dist)
@@ -127,5 +135,8 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
     free_exists = _take(free_dist, free_index) < inf
     free_rel = _gather_relative(goals, free_index, pos)[..., 0, :] * _as_float(free_exists, pos)
 
-    return concat([vel, pos / half_width, goal_rel.reshape(*lead, 2 * k), goal_held,
-                   robot_rel.reshape(*lead, 2 * k), present, free_rel, _as_float(free_exists, pos)], axis=-1)
+    parts = [vel, pos / half_width, goal_rel.reshape(*lead, 2 * k), goal_held,
+             robot_rel.reshape(*lead, 2 * k), present, free_rel, _as_float(free_exists, pos)]
+    if velocities:
+        parts.append(robot_vel.reshape(*lead, 2 * k))
+    return concat(parts, axis=-1)

@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 
-from .config import WorldConfig
+from .config import SENSED_OBSERVATIONS, WorldConfig
 from .dynamics import actions_to_offset, mpe_step
 from .observation import DENSE_LIMIT, mask_own_entries, observe_rows, observe_world, row_chunk, world_obs_dim
 from .reward import formation_reward_from_terms
@@ -141,7 +141,7 @@ class VecFormationEnv:
                          else "kdtree" if self.device.type == "cpu" else "blocks")
         if step_path == "kdtree" and self.device.type != "cpu":
             raise ValueError("step_path kdtree runs on the CPU; on CUDA use blocks")
-        if self.cfg.observation == "sensed" and step_path != "dense":
+        if self.cfg.observation in SENSED_OBSERVATIONS and step_path != "dense":
             raise ValueError(f"the sensed observation is computed from dense distances: num_envs * K^2 must stay "
                              f"<= {DENSE_LIMIT}, got {num_envs} x {num_robots}^2; use fewer envs")
         self.step_path, self.block_entries = step_path, int(block_entries)
