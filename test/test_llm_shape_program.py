@@ -8,14 +8,15 @@ import pytest
 
 pytest.importorskip("jsonschema")
 
-from lgpf_pattern_synth import LLMReplyError, SynthConfig  # noqa: E402
+from lgpf_pattern_synth import LLMReplyError, SynthConfig, SynthesisError  # noqa: E402
 from lgpf_pattern_synth.builtin_shapes import shape_strokes  # noqa: E402
 from lgpf_pattern_synth.geometry import min_pairwise_distance  # noqa: E402
 from lgpf_pattern_synth.phrasing import parse_shape_prompt  # noqa: E402
 from lgpf_pattern_synth.shape_language import (PROGRAM_GRAMMAR, Group, Primitive, from_json,  # noqa: E402
                                                image_strokes, to_json)
 from lgpf_pattern_synth.shape_program import (EXAMPLES, build_messages, check_answers_prompt,  # noqa: E402
-                                              parse_program, prompt_characters, validate_program)
+                                              parse_program, prompt_characters, request_program,
+                                              validate_program)
 from lgpf_pattern_synth.synthesis import program_result  # noqa: E402
 
 TEN = ["a diamond", "two circles", "a circle and a square", "a square rotated 45 degrees", "a smiley face",
@@ -105,15 +106,72 @@ def test_a_program_that_ignores_the_prompt_is_caught(prompt, node):
 
 @pytest.mark.parametrize("prompt, node", [
     ("the letter R", {"draw": "text", "text": "R"}),
-    ("the word HI", {"row": [{"draw": "text", "text": "H"}, {"draw": "text", "text": "I"}]}),
+    ("a sign saying HI", {"row": [{"draw": "text", "text": "H"}, {"draw": "text", "text": "I"}]}),
     ("a dog", {"union": [{"draw": "ellipse"}, {"draw": "circle", "at": [1, 0.5], "scale": 0.4}]}),
     ("a sign that says STOP", {"draw": "text", "text": "STOP"}),
     ("the number twelve", {"draw": "text", "text": "12"}),
-    ("a diamond", {"draw": "polygon", "sides": 4, "rotate": 90}),
+    ("a diamond", {"draw": "polygon", "sides": 4, "scale": [0.6, 1]}),
     ("two hearts side by side", {"union": [{"draw": "heart", "at": [-1, 0]}, {"draw": "heart", "at": [1, 0]}]}),
 ])
 def test_a_program_that_answers_the_prompt_passes(prompt, node):
     check_answers_prompt(prompt, from_json(program(node)))
+
+
+# What the bundled 270M model drew for "a heptagon" (benchmarks/results/synth_eval_prompts_program.txt).
+HEPTAGON_AS_4_GON = {"draw": "polygon", "sides": 4, "scale": 0.7, "at": [0.0, 0.7]}
+
+
+def test_a_program_drawing_something_else_than_the_builtin_reading_is_refused():
+    with pytest.raises(LLMReplyError) as caught:
+        check_answers_prompt("a heptagon", from_json(program(HEPTAGON_AS_4_GON)))
+    message = str(caught.value)
+    # It names what the program drew and what the prompt reads as.
+    assert '"sides": 4' in message and '"sides": 7' in message and "does not answer the prompt" in message
+    for prompt, node in [("a triangle rotated 90 degrees", {"draw": "polygon", "sides": 3}),
+                         ("four circles in a row", {"row": [{"draw": "circle"}], "count": 2}),
+                         ("a hexagon inside a circle", {"draw": "circle"}),
+                         ("an upside-down heart", {"draw": "heart"})]:
+        with pytest.raises(LLMReplyError, match="reads as"):
+            check_answers_prompt(prompt, from_json(program(node)))
+
+
+@pytest.mark.parametrize("prompt, node", [
+    ("a heptagon", {"draw": "polygon", "sides": 7}),
+    ("a heptagon", {"draw": "polygon", "sides": 7, "scale": 0.5, "at": [0.3, -0.2]}),   # size, place
+    ("an ellipse", {"draw": "ellipse", "aspect": 0.5}),        # what the prompt leaves open
+    ("a rectangle", {"draw": "rectangle", "aspect": 0.5}),
+    ("two hearts side by side", {"union": [{"draw": "heart", "at": [-1, 0]}, {"draw": "heart", "at": [1, 0]}]}),
+    ("a triangle rotated 90 degrees", {"draw": "polygon", "sides": 3, "rotate": 90}),
+])
+def test_a_program_drawing_the_builtin_reading_is_accepted(prompt, node):
+    assert check_answers_prompt(prompt, from_json(program(node))).shape == from_json(program(node)).shape
+
+
+def test_a_prompt_the_builtin_cannot_read_is_not_compared():
+    with pytest.raises(SynthesisError):
+        parse_shape_prompt("a horse")
+    for node in ({"draw": "circle"}, HEPTAGON_AS_4_GON, {"union": [{"draw": "ellipse"}, {"draw": "line"}]}):
+        check_answers_prompt("a horse", from_json(program(node)))
+
+
+class Replies:
+    """The chat client interface answering the given replies in turn, keeping what it was asked."""
+
+    def __init__(self, *replies):
+        self.replies, self.asked = list(replies), []
+
+    def complete(self, messages, grammar=None, json_schema=None, max_tokens=None):
+        self.asked.append(messages)
+        return self.replies.pop(0)
+
+
+def test_request_program_re_asks_with_the_reading_then_refuses():
+    wrong = json.dumps(program(HEPTAGON_AS_4_GON))
+    client = Replies(wrong, json.dumps(program({"draw": "polygon", "sides": 7})))
+    assert request_program("a heptagon", client, structured="none").shape == Primitive("polygon", 7)
+    assert '"sides": 7' in client.asked[1][-1]["content"]     # the re-ask says what the prompt reads as
+    with pytest.raises(LLMReplyError, match="no usable shape program .* reads as"):
+        request_program("a heptagon", Replies(wrong, wrong), structured="none")
 
 
 def test_prompt_characters():

@@ -99,6 +99,19 @@ def test_corners_and_stroke_ends_get_goals():
         assert _distance_to_goals(anchor[None], goals)[0] < 1e-6
 
 
+@pytest.mark.parametrize("glyph", list("ACGKLMUVWZ12345679"))
+def test_key_points_are_kept_at_low_k_and_the_spacing_holds(glyph):
+    # K = 12 is the lowest K the letters are measured at: every stroke end and sharp corner
+    # (the M's middle vertex, the ends of a C) is a goal, and the goals keep the minimum spacing.
+    strokes = image_to_world(shape_strokes(glyph), half_width=3.0)
+    anchors = np.unique(np.round(shape_anchors(strokes), 9), axis=0)
+    assert len(anchors) <= 12
+    goals = resample_to_k(strokes, 12, min_spacing=0.45)
+    assert len(goals) == 12
+    assert _distance_to_goals(anchors, goals).max() < 1e-6, f"{glyph}: a key point has no goal"
+    assert min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
+
+
 def test_a_shape_too_small_is_scaled_up_to_the_limit_before_failing():
     line = [np.array([[-1.0, 0.0], [1.0, 0.0]])]          # 2 units; 9 goals need 8 * 0.45 = 3.6
     goals = resample_to_k(line, 9, min_spacing=0.45, max_scale=2.0)

@@ -16,6 +16,7 @@ import numpy as np
 
 from .builtin_shapes import missing_glyphs
 from .errors import LLMReplyError, SynthesisError
+from .quality.fidelity import outline_distance
 from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, from_json, image_strokes,
                              node_to_json, primitives, texts)
 
@@ -181,10 +182,25 @@ def prompt_characters(prompt):
     return set("".join(found).upper())
 
 
+# Where the built-in parser reads the prompt, a program whose drawing lies farther than this from
+# the built-in's drawing (quality.fidelity.outline_distance: normalised Chamfer, a fraction of the
+# shape's size) is refused. Measured (benchmarks/program_check_rejudge.py and its results file):
+# drawings that differ only in what the prompt leaves open lie within 0.040 (an ellipse or a
+# rectangle 0.1 flatter 0.030-0.032, a rhombus 0.1 wider 0.021, a circle as a 12-gon 0.011, an arrow
+# 10 degrees off 0.039, a zigzag with 5 or 6 teeth for 4 0.034-0.037, two shapes placed by hand
+# instead of in a row <= 0.019); every program the bundled model drew wrong for such a prompt lies
+# beyond (0.043 a circle for 'a hexagon inside a circle' ... 0.224 one circle for 'four circles in
+# a row'; the 4-gon for 'a heptagon' 0.076). Rearranged parts are refused too (a triangle then a
+# circle for 'a circle next to a triangle' 0.063, H and I as a row of two letters 0.062).
+DRAWING_TOLERANCE = 0.04
+
+
 def check_answers_prompt(prompt, program):
     """Raises LLMReplyError when the program writes a character the prompt does not name (the
     model copied an example, e.g. 'letter A' for 'a dog'), or, where the built-in parser reads the
-    prompt, when the program shares no primitive with that reading (a circle for 'two stars')."""
+    prompt, when the program shares no primitive with that reading (a circle for 'two stars') or
+    draws something else than that reading (its drawing lies more than DRAWING_TOLERANCE from the
+    built-in's: a 4-gon for 'a heptagon'). A prompt the built-in cannot read is not compared."""
     allowed = prompt_characters(prompt)
     for text in texts(program.shape):
         extra = sorted(set(text.upper()) - allowed - {" "})
@@ -203,6 +219,16 @@ def check_answers_prompt(prompt, program):
         raise LLMReplyError(f"the shape program draws {', '.join(sorted(drawn))}, but {prompt!r} asks for "
                             f"{', '.join(sorted(want))} (e.g. {json.dumps(node_to_json(expected.shape))}): "
                             f"it does not answer the prompt")
+    try:
+        drawn_strokes = image_strokes(program)
+    except SynthesisError:
+        return program      # undrawable: request_program says so
+    distance = outline_distance(drawn_strokes, image_strokes(expected))
+    if distance > DRAWING_TOLERANCE:
+        raise LLMReplyError(f"the shape program draws {json.dumps(node_to_json(program.shape))}, but {prompt!r} "
+                            f"reads as {json.dumps(node_to_json(expected.shape))} (the builtin backend draws "
+                            f"that): the drawings differ by {distance:.3f} of the shape's size (at most "
+                            f"{DRAWING_TOLERANCE} allowed), so it does not answer the prompt")
     return program
 
 

@@ -91,3 +91,11 @@ def fidelity(points, reference_strokes, points_y_up=True):
                     hausdorff=float(max(d_pr.max(), d_rp.max())),
                     coverage=float((d_rp <= tol).mean()),
                     spacing_cv=spacing_cv)
+
+
+def outline_distance(strokes_a, strokes_b):
+    """Symmetric Chamfer distance between two drawings (polylines, image coordinates), each
+    normalised as fidelity() normalises a pattern and its outline: 0 for the same drawing at any
+    size or place, a fraction of the shape's size otherwise. The dense outline of strokes_a is
+    scored as a pattern against strokes_b (REF_STEP apart, so sampling adds < 0.001)."""
+    return fidelity(reference_samples(strokes_a), strokes_b, points_y_up=False).chamfer
