@@ -135,6 +135,20 @@ def test_a_program_drawing_something_else_than_the_builtin_reading_is_refused():
             check_answers_prompt(prompt, from_json(program(node)))
 
 
+@pytest.mark.parametrize("prompt, node, says", [
+    ("a heptagon", {"draw": "polygon", "sides": 6}, "(polygon sides 6), but 'a heptagon' reads as"),
+    ("a seven-pointed star", {"draw": "star", "points": 8, "rotate": 10}, "star points 8"),
+    ("four circles in a row", {"row": [{"draw": "circle"}], "count": 3}, "(3 circle(s)), but"),
+    ("a heart inside a circle", {"union": [{"draw": "circle"}, {"draw": "circle"}, {"draw": "heart"}]}, "2 circle(s)"),
+])
+def test_a_program_drawing_a_different_number_is_refused(prompt, node, says):
+    # Too close in outline for the drawing comparison (a hexagon is 0.027 from a heptagon), but
+    # the prompt pins the number.
+    with pytest.raises(LLMReplyError, match="does not answer the prompt") as caught:
+        check_answers_prompt(prompt, from_json(program(node)))
+    assert says in str(caught.value)
+
+
 @pytest.mark.parametrize("prompt, node", [
     ("a heptagon", {"draw": "polygon", "sides": 7}),
     ("a heptagon", {"draw": "polygon", "sides": 7, "scale": 0.5, "at": [0.3, -0.2]}),   # size, place

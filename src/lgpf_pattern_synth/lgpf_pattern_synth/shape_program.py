@@ -11,14 +11,15 @@ where that can be seen (it writes a letter the prompt does not contain) is an er
 """
 import json
 import re
+from collections import Counter
 
 import numpy as np
 
 from .builtin_shapes import missing_glyphs
 from .errors import LLMReplyError, SynthesisError
 from .quality.fidelity import outline_distance
-from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, from_json, image_strokes,
-                             node_to_json, primitives, texts)
+from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Primitive, Transform, from_json,
+                             image_strokes, node_to_json, primitives, texts)
 
 # A program is a few hundred characters: this bounds the reply even where no grammar does.
 PROGRAM_MAX_TOKENS = 400
@@ -195,12 +196,46 @@ def prompt_characters(prompt):
 DRAWING_TOLERANCE = 0.04
 
 
+COUNTED = {"polygon": "sides", "star": "points"}   # the numbers a prompt's words pin ("a heptagon")
+
+
+def _parts(node):
+    """Every primitive of the tree but text (the character check judges texts, and their layout is
+    free), a row's copies each once."""
+    if isinstance(node, Primitive):
+        return [] if node.kind == "text" else [node]
+    if isinstance(node, Transform):
+        return _parts(node.child)
+    return [q for p in node.parts for q in _parts(p)] * node.count
+
+
+def _miscounted(expected, program):
+    """What the program draws a different number of, where it draws the same kinds of primitive
+    as the built-in reading ('3 circles' for 4, 'a polygon with 6 sides' for 7), else None."""
+    want, drawn = _parts(expected), _parts(program)
+    want_kinds, drawn_kinds = Counter(p.kind for p in want), Counter(p.kind for p in drawn)
+    if set(want_kinds) != set(drawn_kinds):
+        return None          # other kinds of part: the drawing comparison judges them
+    if want_kinds != drawn_kinds:
+        kinds = sorted(k for k in want_kinds if want_kinds[k] != drawn_kinds[k])
+        return (", ".join(f"{drawn_kinds[k]} {k}(s)" for k in kinds),
+                ", ".join(f"{want_kinds[k]} {k}(s)" for k in kinds))
+    for kind, key in COUNTED.items():
+        a = sorted(p.value for p in want if p.kind == kind)
+        b = sorted(p.value for p in drawn if p.kind == kind)
+        if a != b:
+            return (f"{kind} {key} {', '.join(map(str, b))}", f"{kind} {key} {', '.join(map(str, a))}")
+    return None
+
+
 def check_answers_prompt(prompt, program):
     """Raises LLMReplyError when the program writes a character the prompt does not name (the
     model copied an example, e.g. 'letter A' for 'a dog'), or, where the built-in parser reads the
-    prompt, when the program shares no primitive with that reading (a circle for 'two stars') or
-    draws something else than that reading (its drawing lies more than DRAWING_TOLERANCE from the
-    built-in's: a 4-gon for 'a heptagon'). A prompt the built-in cannot read is not compared."""
+    prompt, when the program shares no primitive with that reading (a circle for 'two stars'),
+    draws as many of them or with as many sides or points as that reading except in number (3
+    circles for 'four circles in a row', a hexagon for 'a heptagon'), or draws something else than
+    that reading (its drawing lies more than DRAWING_TOLERANCE from the built-in's: a 4-gon for 'a
+    heptagon'). A prompt the built-in cannot read is not compared."""
     allowed = prompt_characters(prompt)
     for text in texts(program.shape):
         extra = sorted(set(text.upper()) - allowed - {" "})
@@ -219,6 +254,11 @@ def check_answers_prompt(prompt, program):
         raise LLMReplyError(f"the shape program draws {', '.join(sorted(drawn))}, but {prompt!r} asks for "
                             f"{', '.join(sorted(want))} (e.g. {json.dumps(node_to_json(expected.shape))}): "
                             f"it does not answer the prompt")
+    miscounted = _miscounted(expected.shape, program.shape)
+    if miscounted:
+        raise LLMReplyError(f"the shape program draws {json.dumps(node_to_json(program.shape))} ({miscounted[0]}), "
+                            f"but {prompt!r} reads as {json.dumps(node_to_json(expected.shape))} ({miscounted[1]}; "
+                            f"the builtin backend draws that): it does not answer the prompt")
     try:
         drawn_strokes = image_strokes(program)
     except SynthesisError:
