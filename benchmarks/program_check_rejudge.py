@@ -1,9 +1,12 @@
 """Re-judges recorded program-mode answers through shape_program.check_answers_prompt, and prints
 the drawing distances (quality.fidelity.outline_distance) the check's DRAWING_TOLERANCE is chosen
 from. No LLM is run: the programs are the ones a recorded `lgpf-synth-eval --prompts --llm-modes
-program` run drew (the first per-prompt table of its results file).
+program` run drew (one per-prompt table of its results file).
 
-    python benchmarks/program_check_rejudge.py [benchmarks/results/synth_eval_prompts_program.txt]
+    python benchmarks/program_check_rejudge.py [RESULTS_FILE [TABLE]]
+
+RESULTS_FILE: default benchmarks/results/synth_eval_prompts_program.txt; TABLE: which of its
+per-prompt tables (1 = the first; tables without a program column give no rows).
 
 Per recorded program: its recorded status, the distance of its drawing to the built-in reading of
 the prompt (- where the built-in cannot read it), and what the check says now (refused: which of
@@ -74,13 +77,14 @@ OTHER = [
 ]
 
 
-def recorded_programs(path):
-    """(prompt, recorded status, program JSON) of the first per-prompt table in the results file."""
+def recorded_programs(path, table=1):
+    """(prompt, recorded status, program JSON) of the table-th per-prompt table in the results file."""
     with open(path) as f:
-        text = f.read()
-    first = text.split("\n\n# ")[0] if "\n\n# " in text else text
+        tables = f.read().split(": per prompt (")[1:]
+    if not 1 <= table <= len(tables):
+        raise SystemExit(f"{path} has {len(tables)} per-prompt tables, not table {table}")
     out = []
-    for line in first.splitlines():
+    for line in tables[table - 1].splitlines():
         m = ROW.match(line)
         if m:
             out.append((m["prompt"].strip(), m["status"], json.loads(m["program"])))
@@ -117,8 +121,9 @@ def line(prompt, node, status=""):
 
 def main(argv):
     path = argv[1] if len(argv) > 1 else RESULTS
-    rows = recorded_programs(path)
-    print(f"# python benchmarks/program_check_rejudge.py {os.path.relpath(path)}")
+    table = int(argv[2]) if len(argv) > 2 else 1
+    rows = recorded_programs(path, table)
+    print(f"# python benchmarks/program_check_rejudge.py {os.path.relpath(path)} {table}")
     print(f"# DRAWING_TOLERANCE = {DRAWING_TOLERANCE} (normalised Chamfer, fraction of the shape's size)\n")
     print(f"Recorded programs ({len(rows)} with a drawing), through the check now")
     print(f"{'prompt':<34}{'recorded':<10}{'distance':>9}  {'now':<21} program")

@@ -117,29 +117,30 @@ def test_a_program_that_answers_the_prompt_passes(prompt, node):
     check_answers_prompt(prompt, from_json(program(node)))
 
 
-# What the bundled 270M model drew for "a heptagon" (benchmarks/results/synth_eval_prompts_program.txt).
+# What the bundled 270M model drew for the held-out prompt a heptagon (benchmarks/results/synth_eval_prompts_program.txt;
+# the held-out prompts themselves are not used in tests, test_synth_prompt_eval.py).
 HEPTAGON_AS_4_GON = {"draw": "polygon", "sides": 4, "scale": 0.7, "at": [0.0, 0.7]}
 
 
 def test_a_program_drawing_something_else_than_the_builtin_reading_is_refused():
     with pytest.raises(LLMReplyError) as caught:
-        check_answers_prompt("a heptagon", from_json(program(HEPTAGON_AS_4_GON)))
+        check_answers_prompt("draw a heptagon", from_json(program(HEPTAGON_AS_4_GON)))
     message = str(caught.value)
     # It names what the program drew and what the prompt reads as.
     assert '"sides": 4' in message and '"sides": 7' in message and "does not answer the prompt" in message
-    for prompt, node in [("a triangle rotated 90 degrees", {"draw": "polygon", "sides": 3}),
-                         ("four circles in a row", {"row": [{"draw": "circle"}], "count": 2}),
-                         ("a hexagon inside a circle", {"draw": "circle"}),
-                         ("an upside-down heart", {"draw": "heart"})]:
+    for prompt, node in [("a triangle rotated 45 degrees", {"draw": "polygon", "sides": 3}),
+                         ("a pentagon inside a circle", {"draw": "circle"}),
+                         ("a heart rotated 180 degrees", {"draw": "heart"}),
+                         ("an upside down star", {"draw": "star", "points": 5})]:
         with pytest.raises(LLMReplyError, match="reads as"):
             check_answers_prompt(prompt, from_json(program(node)))
 
 
 @pytest.mark.parametrize("prompt, node, says", [
-    ("a heptagon", {"draw": "polygon", "sides": 6}, "(polygon sides 6), but 'a heptagon' reads as"),
-    ("a seven-pointed star", {"draw": "star", "points": 8, "rotate": 10}, "star points 8"),
-    ("four circles in a row", {"row": [{"draw": "circle"}], "count": 3}, "(3 circle(s)), but"),
-    ("a heart inside a circle", {"union": [{"draw": "circle"}, {"draw": "circle"}, {"draw": "heart"}]}, "2 circle(s)"),
+    ("draw a heptagon", {"draw": "polygon", "sides": 6}, "(polygon sides 6), but 'draw a heptagon' reads as"),
+    ("a six-pointed star", {"draw": "star", "points": 8, "rotate": 10}, "star points 8"),
+    ("five circles in a row", {"row": [{"draw": "circle"}], "count": 3}, "(3 circle(s)), but"),
+    ("a star inside a circle", {"union": [{"draw": "circle"}, {"draw": "circle"}, {"draw": "star"}]}, "2 circle(s)"),
 ])
 def test_a_program_drawing_a_different_number_is_refused(prompt, node, says):
     # Too close in outline for the drawing comparison (a hexagon is 0.027 from a heptagon), but
@@ -150,12 +151,12 @@ def test_a_program_drawing_a_different_number_is_refused(prompt, node, says):
 
 
 @pytest.mark.parametrize("prompt, node", [
-    ("a heptagon", {"draw": "polygon", "sides": 7}),
-    ("a heptagon", {"draw": "polygon", "sides": 7, "scale": 0.5, "at": [0.3, -0.2]}),   # size, place
+    ("draw a heptagon", {"draw": "polygon", "sides": 7}),
+    ("draw a heptagon", {"draw": "polygon", "sides": 7, "scale": 0.5, "at": [0.3, -0.2]}),   # size, place
     ("an ellipse", {"draw": "ellipse", "aspect": 0.5}),        # what the prompt leaves open
     ("a rectangle", {"draw": "rectangle", "aspect": 0.5}),
     ("two hearts side by side", {"union": [{"draw": "heart", "at": [-1, 0]}, {"draw": "heart", "at": [1, 0]}]}),
-    ("a triangle rotated 90 degrees", {"draw": "polygon", "sides": 3, "rotate": 90}),
+    ("a triangle rotated 45 degrees", {"draw": "polygon", "sides": 3, "rotate": 45}),
 ])
 def test_a_program_drawing_the_builtin_reading_is_accepted(prompt, node):
     assert check_answers_prompt(prompt, from_json(program(node))).shape == from_json(program(node)).shape
@@ -163,9 +164,9 @@ def test_a_program_drawing_the_builtin_reading_is_accepted(prompt, node):
 
 def test_a_prompt_the_builtin_cannot_read_is_not_compared():
     with pytest.raises(SynthesisError):
-        parse_shape_prompt("a horse")
+        parse_shape_prompt("a giraffe")
     for node in ({"draw": "circle"}, HEPTAGON_AS_4_GON, {"union": [{"draw": "ellipse"}, {"draw": "line"}]}):
-        check_answers_prompt("a horse", from_json(program(node)))
+        check_answers_prompt("a giraffe", from_json(program(node)))
 
 
 class Replies:
@@ -182,10 +183,10 @@ class Replies:
 def test_request_program_re_asks_with_the_reading_then_refuses():
     wrong = json.dumps(program(HEPTAGON_AS_4_GON))
     client = Replies(wrong, json.dumps(program({"draw": "polygon", "sides": 7})))
-    assert request_program("a heptagon", client, structured="none").shape == Primitive("polygon", 7)
+    assert request_program("draw a heptagon", client, structured="none").shape == Primitive("polygon", 7)
     assert '"sides": 7' in client.asked[1][-1]["content"]     # the re-ask says what the prompt reads as
     with pytest.raises(LLMReplyError, match="no usable shape program .* reads as"):
-        request_program("a heptagon", Replies(wrong, wrong), structured="none")
+        request_program("draw a heptagon", Replies(wrong, wrong), structured="none")
 
 
 def test_prompt_characters():
