@@ -7,7 +7,8 @@ built-in phrasing parser produces,
 validated against its JSON schema (and constrained by its llama.cpp grammar where the server takes
 one), executed by the same code as a built-in shape and resampled to K goals like one. A weak
 model that cannot draw an "R" box by box can still name it. A program that ignores the prompt
-where that can be seen (it writes a letter the prompt does not contain) is an error, not a drawing.
+where that can be seen (it writes a letter the prompt does not contain, or draws something else
+than the built-in parser's reading of the prompt) is an error, not a drawing.
 """
 import json
 import re
@@ -232,10 +233,11 @@ def check_answers_prompt(prompt, program):
     """Raises LLMReplyError when the program writes a character the prompt does not name (the
     model copied an example, e.g. 'letter A' for 'a dog'), or, where the built-in parser reads the
     prompt, when the program shares no primitive with that reading (a circle for 'two stars'),
-    draws as many of them or with as many sides or points as that reading except in number (3
-    circles for 'four circles in a row', a hexagon for 'a heptagon'), or draws something else than
-    that reading (its drawing lies more than DRAWING_TOLERANCE from the built-in's: a 4-gon for 'a
-    heptagon'). A prompt the built-in cannot read is not compared."""
+    draws the same kinds of part but a different number of them, or polygons or stars with other
+    numbers of sides or points (3 circles for 'four circles in a row', a hexagon for 'a heptagon';
+    a number the reading takes by default counts too: a star has 5 points), or draws something
+    else than that reading (its drawing lies more than DRAWING_TOLERANCE from the built-in's: an
+    upright heart for 'an upside-down heart'). A prompt the built-in cannot read is not compared."""
     allowed = prompt_characters(prompt)
     for text in texts(program.shape):
         extra = sorted(set(text.upper()) - allowed - {" "})
