@@ -7,17 +7,20 @@ built-in phrasing parser produces,
 validated against its JSON schema (and constrained by its llama.cpp grammar where the server takes
 one), executed by the same code as a built-in shape and resampled to K goals like one. A weak
 model that cannot draw an "R" box by box can still name it. A program that ignores the prompt
-where that can be seen (it writes a letter the prompt does not contain) is an error, not a drawing.
+where that can be seen (it writes a letter the prompt does not contain, or draws something else
+than the built-in parser's reading of the prompt) is an error, not a drawing.
 """
 import json
 import re
+from collections import Counter
 
 import numpy as np
 
 from .builtin_shapes import missing_glyphs
 from .errors import LLMReplyError, SynthesisError
-from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, from_json, image_strokes,
-                             node_to_json, primitives, texts)
+from .quality.fidelity import outline_distance
+from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Primitive, Transform, from_json,
+                             image_strokes, node_to_json, primitives, texts)
 
 # A program is a few hundred characters: this bounds the reply even where no grammar does.
 PROGRAM_MAX_TOKENS = 400
@@ -181,10 +184,60 @@ def prompt_characters(prompt):
     return set("".join(found).upper())
 
 
+# Where the built-in parser reads the prompt, a program whose drawing lies farther than this from
+# the built-in's drawing (quality.fidelity.outline_distance: normalised Chamfer, a fraction of the
+# shape's size) is refused. Measured (benchmarks/program_check_rejudge.py and its results file):
+# drawings that differ only in what the prompt leaves open lie within 0.040 (an ellipse or a
+# rectangle 0.1 flatter 0.030-0.032, a rhombus 0.1 wider 0.021, a circle as a 12-gon 0.011, an arrow
+# 10 degrees off 0.039, a zigzag with 5 or 6 teeth for 4 0.034-0.037, two shapes placed by hand
+# instead of in a row <= 0.019); every program the bundled model drew wrong for such a prompt lies
+# beyond (0.043 a circle for 'a hexagon inside a circle' ... 0.224 one circle for 'four circles in
+# a row'; the 4-gon for 'a heptagon' 0.076). Rearranged parts are refused too (a triangle then a
+# circle for 'a circle next to a triangle' 0.063, H and I as a row of two letters 0.062).
+DRAWING_TOLERANCE = 0.04
+
+
+COUNTED = {"polygon": "sides", "star": "points"}   # the numbers a prompt's words pin ("a heptagon")
+
+
+def _parts(node):
+    """Every primitive of the tree but text (the character check judges texts, and their layout is
+    free), a row's copies each once."""
+    if isinstance(node, Primitive):
+        return [] if node.kind == "text" else [node]
+    if isinstance(node, Transform):
+        return _parts(node.child)
+    return [q for p in node.parts for q in _parts(p)] * node.count
+
+
+def _miscounted(expected, program):
+    """What the program draws a different number of, where it draws the same kinds of primitive
+    as the built-in reading ('3 circles' for 4, 'a polygon with 6 sides' for 7), else None."""
+    want, drawn = _parts(expected), _parts(program)
+    want_kinds, drawn_kinds = Counter(p.kind for p in want), Counter(p.kind for p in drawn)
+    if set(want_kinds) != set(drawn_kinds):
+        return None          # other kinds of part: the drawing comparison judges them
+    if want_kinds != drawn_kinds:
+        kinds = sorted(k for k in want_kinds if want_kinds[k] != drawn_kinds[k])
+        return (", ".join(f"{drawn_kinds[k]} {k}(s)" for k in kinds),
+                ", ".join(f"{want_kinds[k]} {k}(s)" for k in kinds))
+    for kind, key in COUNTED.items():
+        a = sorted(p.value for p in want if p.kind == kind)
+        b = sorted(p.value for p in drawn if p.kind == kind)
+        if a != b:
+            return (f"{kind} {key} {', '.join(map(str, b))}", f"{kind} {key} {', '.join(map(str, a))}")
+    return None
+
+
 def check_answers_prompt(prompt, program):
     """Raises LLMReplyError when the program writes a character the prompt does not name (the
     model copied an example, e.g. 'letter A' for 'a dog'), or, where the built-in parser reads the
-    prompt, when the program shares no primitive with that reading (a circle for 'two stars')."""
+    prompt, when the program shares no primitive with that reading (a circle for 'two stars'),
+    draws the same kinds of part but a different number of them, or polygons or stars with other
+    numbers of sides or points (3 circles for 'four circles in a row', a hexagon for 'a heptagon';
+    a number the reading takes by default counts too: a star has 5 points), or draws something
+    else than that reading (its drawing lies more than DRAWING_TOLERANCE from the built-in's: an
+    upright heart for 'an upside-down heart'). A prompt the built-in cannot read is not compared."""
     allowed = prompt_characters(prompt)
     for text in texts(program.shape):
         extra = sorted(set(text.upper()) - allowed - {" "})
@@ -203,6 +256,21 @@ def check_answers_prompt(prompt, program):
         raise LLMReplyError(f"the shape program draws {', '.join(sorted(drawn))}, but {prompt!r} asks for "
                             f"{', '.join(sorted(want))} (e.g. {json.dumps(node_to_json(expected.shape))}): "
                             f"it does not answer the prompt")
+    miscounted = _miscounted(expected.shape, program.shape)
+    if miscounted:
+        raise LLMReplyError(f"the shape program draws {json.dumps(node_to_json(program.shape))} ({miscounted[0]}), "
+                            f"but {prompt!r} reads as {json.dumps(node_to_json(expected.shape))} ({miscounted[1]}; "
+                            f"the builtin backend draws that): it does not answer the prompt")
+    try:
+        drawn_strokes = image_strokes(program)
+    except SynthesisError:
+        return program      # undrawable: request_program says so
+    distance = outline_distance(drawn_strokes, image_strokes(expected))
+    if distance > DRAWING_TOLERANCE:
+        raise LLMReplyError(f"the shape program draws {json.dumps(node_to_json(program.shape))}, but {prompt!r} "
+                            f"reads as {json.dumps(node_to_json(expected.shape))} (the builtin backend draws "
+                            f"that): the drawings differ by {distance:.3f} of the shape's size (at most "
+                            f"{DRAWING_TOLERANCE} allowed), so it does not answer the prompt")
     return program
 
 
