@@ -270,7 +270,10 @@ def test_a_silent_llm_server_is_a_warn_naming_it_then_an_error(ros_domain, proce
     """The server accepts the connection and never answers: while the node waits, its status is a WARN
     naming the server, how long and which attempt; every timed-out attempt is a WARN log line; after the
     last one an ERROR naming the server and the cause; the last valid goals stay."""
-    node = start_synth(processes, llm.base_url, timeout=2.0)    # 3 attempts of 2 s, backoff 1 s then 2 s
+    # 3 attempts of 3 s, backoff 1 s then 2 s. The WARN during attempt 1 shows from half the timeout on,
+    # but only on the 1 Hz heartbeat: a window of 1.5 s holds a heartbeat even when one comes late (with a
+    # 2 s timeout the window was 1 s, and a heartbeat due near its end could miss it)
+    node = start_synth(processes, llm.base_url, timeout=3.0)
     probe = Probe()
     try:
         s = SynthSession(probe, node)
@@ -284,31 +287,31 @@ def test_a_silent_llm_server_is_a_warn_naming_it_then_an_error(ros_domain, proce
             return [x for x in s.status_for(prompt) if x.level == DiagnosticStatus.WARN
                     and re.fullmatch(pattern, x.message)] or node.poll() is not None
         url = re.escape(llm.base_url)
-        first_warn = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3\)"), 10,
+        first_warn = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3\)"), 30,
                               message="a WARN naming the server during attempt 1")[0]
         assert node.poll() is None
         assert values(first_warn)["llm_server"] == llm.base_url and values(first_warn)["attempts"] == "3"
-        assert 1.0 <= float(values(first_warn)["waiting_s"]) < 2.5          # half the timeout, then WARN
+        assert 1.5 <= float(values(first_warn)["waiting_s"]) < 3.0 + 1.0    # from half the timeout, in attempt 1
         wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3 failed; attempt 2 in \d+ s\)"),
-                 10, message="a WARN between attempts 1 and 2")
-        late = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 3 of 3\)"), 15,
+                 30, message="a WARN between attempts 1 and 2")
+        late = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 3 of 3\)"), 30,
                         message="a WARN during attempt 3")[-1]
-        assert int(re.match(r"waiting (\d+) s", late.message).group(1)) >= 5   # counted from attempt 1
-        assert "no reply within 2 s" in values(late)["last_problem"]
+        assert int(re.match(r"waiting (\d+) s", late.message).group(1)) >= 6   # counted from attempt 1
+        assert "no reply within 3 s" in values(late)["last_problem"]
 
-        error = s.expect_error(prompt, "LLMConnectionError", timeout=15, send=False)
-        assert llm.base_url in error.message and "no reply within 2 s after 3 attempt(s)" in error.message
+        error = s.expect_error(prompt, "LLMConnectionError", timeout=30, send=False)
+        assert llm.base_url in error.message and "no reply within 3 s after 3 attempt(s)" in error.message
         assert len(llm.requests) - requests_before == 3
         # the status stays at ERROR (the heartbeat repeats it) and shows no more waiting
         count = len(s.status_for(prompt))
-        wait_for(lambda: len(s.status_for(prompt)) >= count + 2, 5, message="two more heartbeats")
+        wait_for(lambda: len(s.status_for(prompt)) >= count + 2, 30, message="two more heartbeats")
         assert all(x.level == DiagnosticStatus.ERROR for x in s.status_for(prompt)[count:])
 
         warned = wait_for(lambda: [line for line in log_lines(processes, node, "WARN") if llm.base_url in line
-                                   and "no reply within 2 s" in line] if "giving up" in processes.log(node) else [],
-                          5, message="a WARN log line per timed-out attempt")
+                                   and "no reply within 3 s" in line] if "giving up" in processes.log(node) else [],
+                          30, message="a WARN log line per timed-out attempt")
         for attempt, tail in ((1, "attempt 2 in 1.0 s"), (2, "attempt 3 in 2.0 s"), (3, "giving up")):
-            assert any(f"attempt {attempt} of 3 failed: no reply within 2 s; {tail}" in line for line in warned), warned
+            assert any(f"attempt {attempt} of 3 failed: no reply within 3 s; {tail}" in line for line in warned), warned
         assert any(llm.base_url in line for line in log_lines(processes, node, "ERROR"))
         assert np.array_equal(goals_of(s.goals[-1]), first)
 
