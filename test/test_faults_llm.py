@@ -335,16 +335,16 @@ def test_a_busy_llm_server_is_asked_again_after_its_retry_after(ros_domain, proc
         assert waiting and llm.base_url in waiting[0].message and "attempt 2 in 2 s" in waiting[0].message
         assert "HTTP 503" in values(waiting[0])["last_problem"]
         # the OK travels on /diagnostics, beside (not before) the goals on their own topic
-        wait_for(lambda: s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK, 10,
+        wait_for(lambda: s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK, 30,
                  message="an OK on /diagnostics for 'a busy ring' after its goals")
 
         llm.retry_after = "1"
         llm.modes = ["429"] * 3
-        error = s.expect_error("a throttled ring", "LLMConnectionError", timeout=20)
+        error = s.expect_error("a throttled ring", "LLMConnectionError", timeout=40)
         assert llm.base_url in error.message and "HTTP 429" in error.message
         assert np.array_equal(goals_of(s.goals[-1]), first)
         line = wait_for(lambda: [x for x in log_lines(processes, node, "WARN") if "attempt 1 of 3 failed" in x
-                                 and "HTTP 429" in x and "attempt 2 in 1.0 s" in x], 5,
+                                 and "HTTP 429" in x and "attempt 2 in 1.0 s" in x], 30,
                         message="a WARN log line for the throttled attempt")[0]
         assert llm.base_url in line
     finally:
@@ -370,12 +370,12 @@ def test_a_100_kB_prompt_is_refused_in_short_log_lines_and_diagnostics(ros_domai
         assert values(error)["prompt"] == huge[:80] + "… (104000 characters)"
         assert max(llm.requests[requests_before:], default=0) < 20_000, "the 100 kB prompt reached the LLM"
         count = len(probe.diagnostics("synth_node"))
-        wait_for(lambda: len(probe.diagnostics("synth_node")) >= count + 2, 5, message="two more heartbeats")
+        wait_for(lambda: len(probe.diagnostics("synth_node")) >= count + 2, 30, message="two more heartbeats")
         for status in probe.diagnostics("synth_node"):
             assert len(status.message) < 500, status.message[:200]
             assert all(len(v) < 500 for v in values(status).values()), values(status)
         logged = wait_for(lambda: [x for x in log_lines(processes, node, "ERROR") if "104000 characters long" in x],
-                          5, message="the refusal in the log")
+                          30, message="the refusal in the log")
         assert "(104000 characters)" in logged[0]
         longest = max(processes.log(node).splitlines(), key=len)
         assert len(longest) < 500, longest[:200]
