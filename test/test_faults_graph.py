@@ -164,12 +164,16 @@ def test_bridge_watchdog_halts_robot_of_killed_policy_and_stale_pose(ros_domain,
                                    if "robot_0 (command stale)" in s.message], 20,
                           message="the watchdog halting robot_0")
         assert halted[-1].level == DiagnosticStatus.WARN
+        # the halt target travels on /robot_0/target_position, not /diagnostics, and can arrive after the
+        # WARN: let robot_1's next targets arrive first, then count robot_0's
+        moving = len(targets[1])
+        wait_for(lambda: len(targets[1]) > moving + 5, 30, message="robot_1 still commanded")
         n = len(targets[0])
         last = targets[0][-1].point
         # the halt is a target at the robot's tracked position, and nothing follows it
         assert np.allclose([last.x, last.y], tracked[0], atol=1e-6)
         moving = len(targets[1])
-        wait_for(lambda: len(targets[1]) > moving + 5, 20, message="robot_1 still commanded")
+        wait_for(lambda: len(targets[1]) > moving + 5, 30, message="robot_1 still commanded")
         assert len(targets[0]) == n
 
         p0 = policy(processes, actor, 0, name="policy_0_restarted")
