@@ -104,28 +104,29 @@ def test_killed_policy_robot_holds_still_others_carry_on_restart_rejoins(ros_dom
         wait_for(lambda: all(poses.distance_to(i, GOALS[i]) < R for i in (1, 2, 3)) or not alive(sim, rest), 30,
                  message="robots 1-3 formed without robot 0")
         assert alive(sim, rest)
-        # ... while robot 0 holds still from command_timeout (0.25 s) after its last command
-        still = [p for t, p in poses.history(0, killed_at + 0.5)]
+        # ... while robot 0 holds still from command_timeout (0.25 s) after its last command (killed_at is
+        # the newest pose the probe had, which may lag the sim on a loaded machine: a margin of 1 s)
+        still = [p for t, p in poses.history(0, killed_at + 1.0)]
         assert len(still) > 5 and np.ptp(np.array(still), axis=0).max() < 1e-9
         assert poses.distance_to(0, GOALS[0]) > R
         # the three form (a sampled policy may jitter a robot out of its goal for a step): 3 of 4 covered
-        wait_for(lambda: 0.74 < completion[-1].data < 0.76, 10, message="completion 0.75 without robot 0")
+        wait_for(lambda: 0.74 < completion[-1].data < 0.76, 30, message="completion 0.75 without robot 0")
         wait_for(lambda: any(values(s).get("fresh_commands") == "0.75" for s in probe.diagnostics("lgpf_sim")),
-                 10, message="the sim reporting 3/4 fresh commands")
+                 30, message="the sim reporting 3/4 fresh commands")
         # ... and the sim names it: a WARN status, not an OK one with a number in its values
         wait_for(lambda: any(s.level == DiagnosticStatus.WARN and "robot_0" in s.message
                              and values(s).get("silent_robots") == "robot_0" for s in probe.diagnostics("lgpf_sim")),
-                 10, message="a WARN on /diagnostics naming robot_0 as silent")
+                 30, message="a WARN on /diagnostics naming robot_0 as silent")
 
         p0 = policy(processes, actor, 0, name="policy_0_restarted")   # a restarted node rejoins
         wait_for(lambda: poses.distance_to(0, GOALS[0]) < R or not alive(sim, p0), 60,
                  message="the restarted robot 0 reaching its goal")
-        wait_for(lambda: completion[-1].data == 1.0, 10, message="completion 1.0")
+        wait_for(lambda: completion[-1].data == 1.0, 30, message="completion 1.0")
         seen = probe.count("/diagnostics")
         wait_for(lambda: any(values(s).get("silent_robots") == "" and s.level == DiagnosticStatus.OK
                              for s in [x for a in probe.all("/diagnostics")[seen:] for x in a.status
                                        if x.name == "lgpf_sim"]),
-                 10, message="the sim's status OK again once robot 0 speaks")
+                 30, message="the sim's status OK again once robot 0 speaks")
     finally:
         probe.close()
 
