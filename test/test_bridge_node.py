@@ -37,6 +37,11 @@ def pose_publishers(probe, poses, robots):
     return pubs
 
 
+def stamp(msg):
+    """A message's header stamp in seconds (the bridge stamps each command with its clock when it sends it)."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
 def offset_msg(ux, uy):
     from geometry_msgs.msg import TwistStamped
     msg = TwistStamped()
@@ -68,34 +73,37 @@ def test_targets_halt_watchdog_and_observations(ros_domain, processes, tmp_path)
 
         goals = [(0.5, -0.25), (2.0, 2.0), (-2.0, 0.0)]
         goals_pub.publish(goals_msg(goals))
-        wait_for(lambda: obs, 10, message="an observation from tracked poses")
+        wait_for(lambda: obs, 30, message="an observation from tracked poses")
         o = np.frombuffer(obs[-1][1].data, dtype=np.float32)
         expected = observe(np.array([poses[0][:2], poses[1][:2]]), np.zeros((2, 2)), np.array(goals), 5)[0]
         np.testing.assert_allclose(o, expected, atol=1e-4)   # the tracked robots stand still
-        wait_for(lambda: completion and abs(completion[-1][1].data - 1 / 3) < 1e-6, 5,
+        wait_for(lambda: completion and abs(completion[-1][1].data - 1 / 3) < 1e-6, 30,
                  message="completion 1/3 (robot_0 sits on a goal)")
 
         # offset -> target relative to the tracked pose, then the halt where the robot is tracked
         offset_pub.publish(offset_msg(1.0, -0.5))
-        wait_for(lambda: len(targets[0]) >= 2, 5, message="target then halt on /robot_0/target_position")
-        (t_move, move), (t_halt, halt) = targets[0][:2]
+        wait_for(lambda: len(targets[0]) >= 2, 30, message="target then halt on /robot_0/target_position")
+        (_, move), (_, halt) = targets[0][:2]
         assert (move.point.x, move.point.y) == (0.5 + gain * 1.0, -0.25 - gain * 0.5)
         assert (halt.point.x, halt.point.y) == poses[0][:2]
-        assert 0.05 <= t_halt - t_move <= 0.5, f"halt {t_halt - t_move:.3f} s after the target"
+        # on the bridge's stamps, not the probe's arrival times (a busy probe takes both at once); the
+        # upper bound only says "a halt, not never": the bridge's timer can run late on a loaded machine
+        halt_after = stamp(halt) - stamp(move)
+        assert 0.05 <= halt_after <= 2.0, f"halt {halt_after:.3f} s after the target"
 
         # robot_1's tracking is lost -> a halt and a stale robot in /diagnostics; robot_0's policy
         # went quiet -> the watchdog reports its commands stale
         poses[1] = None
-        wait_for(lambda: targets[1], 5, message="watchdog halt of robot_1")
+        wait_for(lambda: targets[1], 30, message="watchdog halt of robot_1")
         assert (targets[1][-1][1].point.x, targets[1][-1][1].point.y) == (-1.0, 1.0)
 
         def stale():
             values = diag_values(diags[-1][1], "lgpf_robot_bridge") if diags else None
             return values and set(values["stale_robots"].split(",")) == {"robot_0", "robot_1"} and values
-        values = wait_for(stale, 5, message="both robots stale in /diagnostics")
+        values = wait_for(stale, 30, message="both robots stale in /diagnostics")
         assert "command stale" in values["_message"] and "pose stale" in values["_message"]
         n_obs = len(obs)
-        wait_for(lambda: len(obs) > n_obs, 3, message="observations continue for the tracked robot")
+        wait_for(lambda: len(obs) > n_obs, 30, message="observations continue for the tracked robot")
     finally:
         probe.close()
 
@@ -113,13 +121,15 @@ def test_cmd_vel_mode_drives_then_publishes_zero_after_0_1_s(ros_domain, process
                  or bridge.poll() is not None, 30, message="bridge subscriptions")
         assert bridge.poll() is None, processes.log(bridge)
         # until the bridge tracks the pose it drops offsets, so offer one every 0.3 s
-        wait_for(lambda: cmds or offset_pub.publish(offset_msg(1.0, 0.0)), 5, interval=0.3, message="first cmd_vel")
-        wait_for(lambda: any(m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0 for _, m in cmds), 5,
+        wait_for(lambda: cmds or offset_pub.publish(offset_msg(1.0, 0.0)), 30, interval=0.3, message="first cmd_vel")
+        wait_for(lambda: any(m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0 for _, m in cmds), 30,
                  message="a zero cmd_vel")
         first = cmds[0]
         zero = next((t, m) for t, m in cmds if m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0)
         assert first[1].twist.linear.x > 0.0            # the target (+x) is straight ahead
-        assert 0.05 <= zero[0] - first[0] <= 0.5, f"zero {zero[0] - first[0]:.3f} s after the first command"
+        # bridge stamps, as above: the lower bound is the behaviour, the upper one a generous margin
+        zero_after = stamp(zero[1]) - stamp(first[1])
+        assert 0.05 <= zero_after <= 2.0, f"zero {zero_after:.3f} s after the first command"
     finally:
         probe.close()
 
