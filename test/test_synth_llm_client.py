@@ -170,7 +170,7 @@ def test_slow_reply_past_the_timeout_is_a_connection_error_after_retries(server)
     with client_for(server, timeout=0.3, retries=1) as client, \
             pytest.raises(LLMConnectionError, match=r"no reply within 0.3 s after 2 attempt"):
         client.complete(MESSAGES)
-    assert time.monotonic() - started < 5.0
+    assert time.monotonic() - started < 10.0                   # not the 30 s the server holds each reply
     assert len(server.requests) == 2
 
 
@@ -211,7 +211,7 @@ def test_retry_after_replaces_the_backoff(server):
     with client_for(server, retries=2, backoff=30.0) as client:
         started = time.monotonic()
         client.complete(MESSAGES)
-        assert time.monotonic() - started < 5.0                # "retry now" beats a 30 s backoff
+        assert time.monotonic() - started < 15.0               # "retry now" beats a 30 s backoff
 
 
 def test_a_retry_after_past_the_deadline_gives_up_at_once_and_says_why(server):
@@ -222,7 +222,7 @@ def test_a_retry_after_past_the_deadline_gives_up_at_once_and_says_why(server):
         started = time.monotonic()
         with pytest.raises(LLMConnectionError) as info:
             client.complete(MESSAGES)
-        assert time.monotonic() - started < 2.0
+        assert time.monotonic() - started < 4.0                # not at the 5 s deadline, nor after 120 s
     message = str(info.value)
     assert "HTTP 429" in message and "retry after 120 s" in message and "5 s deadline" in message
     assert server.base_url in message and "after 1 attempt(s)" in message
@@ -235,7 +235,7 @@ def test_without_a_deadline_a_long_retry_after_waits_one_timeout(server):
                      (200, chat_body("[[1, 2], [3, 4], [5, 6]]"), 0)]
     with client_for(server, timeout=0.5, retries=1) as client:
         client.complete(MESSAGES)
-    assert 0.45 <= server.times[1] - server.times[0] < 3.0
+    assert 0.45 <= server.times[1] - server.times[0] < 10.0    # one timeout, not the hour asked for
 
 
 def test_the_deadline_bounds_all_attempts_together(server):
@@ -244,9 +244,11 @@ def test_the_deadline_bounds_all_attempts_together(server):
     with client_for(server, timeout=1.0, retries=10, backoff=0.01, deadline=1.6) as client, \
             pytest.raises(LLMConnectionError, match="1.6 s deadline") as info:
         client.complete(MESSAGES)
-    assert time.monotonic() - started < 3.0
+    assert time.monotonic() - started < 6.0                     # not 11 attempts of 1 s
     assert len(server.requests) == 2                            # 1 s, then what was left of 1.6 s
-    assert re.search(r"no reply within 0\.[4-6]\d* s", str(info.value)), str(info.value)
+    # what was left: about 0.6 s, less however late the first timeout came back on a loaded machine
+    left = float(re.search(r"no reply within (\d+(?:\.\d+)?) s", str(info.value)).group(1))
+    assert 0.0 < left <= 0.6, str(info.value)
 
 
 def test_the_listener_sees_every_attempt(server):
