@@ -1,7 +1,9 @@
 """Formation quality of the full graph with the shipped trained checkpoint, through lgpf-up over real
 DDS: K = 10 forms a letter to completion >= 0.9; the graph scores what the offline episode scores; a chained prompt reaches its last shape; the
 diff-drive robots behind the bridge (both bridge modes, finishing assist on) form every goal of a circle.
-The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands."""
+The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands.
+lgpf-up's --timeout is wall time from its start, start-up included: generous, since a run that forms
+ends at once (a loaded CI machine takes many seconds to start the graph)."""
 import numpy as np
 import pytest
 from helpers import lgpf_up, shipped_checkpoint
@@ -19,7 +21,7 @@ CHECKPOINT = shipped_checkpoint()   # lgpf_policy/data/checkpoints/pic_k10: ship
 
 def test_full_graph_k10_forms_a_letter(ros_domain, tmp_path):
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter K", "--formed-at", "0.9",
-                            "--rate-factor", "4", "--lockstep", "--timeout", "45")
+                            "--rate-factor", "4", "--lockstep", "--timeout", "150", timeout=240)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert metrics["completion"] >= 0.9, metrics
 
@@ -28,7 +30,7 @@ def test_graph_reproduces_the_offline_episode(ros_domain, tmp_path):
     """The graph (sim node + policy container over DDS, lockstep) scores what lgpf_sim.run_episode
     scores for the same actor, starts and goals: the nodes add no error of their own."""
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "the letter R", "--formed-at", "1.0",
-                            "--rate-factor", "4", "--lockstep", "--timeout", "20", "--action", "deterministic")
+                            "--rate-factor", "4", "--lockstep", "--timeout", "40", "--action", "deterministic")
     assert proc.returncode in (0, 1), proc.stdout + proc.stderr
     cfg = WorldConfig()
     starts = poisson_disc(10, cfg.start_spacing, cfg.half_width - cfg.radius, np.random.default_rng(0))
@@ -42,7 +44,7 @@ def test_graph_reproduces_the_offline_episode(ros_domain, tmp_path):
 
 def test_chained_prompt_reaches_its_last_shape(ros_domain, tmp_path):
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle, then the letter E",
-                            "--formed-at", "0.9", "--rate-factor", "4", "--lockstep", "--timeout", "60")
+                            "--formed-at", "0.9", "--rate-factor", "4", "--lockstep", "--timeout", "150", timeout=240)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert [s["shape"] for s in metrics["shapes"]] == ["a circle", "the letter E"]
     assert metrics["shapes"][-1]["completion"] >= 0.9
@@ -55,6 +57,6 @@ def test_diff_drive_robots_behind_the_bridge_form_a_shape(ros_domain, tmp_path, 
     # leave a robot stranded for minutes (one sat at the circle's centre, 0.7 completion for 240 s)
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle", "--dynamics", "diff_drive",
                             "--bridge-mode", bridge_mode, "--formed-at", "1.0", "--rate-factor", "2",
-                            "--assist", "10", "--timeout", "120")
+                            "--assist", "10", "--timeout", "200", timeout=290)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert metrics["completion"] == 1.0, metrics
