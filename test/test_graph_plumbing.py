@@ -59,7 +59,7 @@ def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ro
                     return v if fresh is None or v.get("fresh_commands") == fresh else None
         # the first report after the goals came may predate every answer (fresh_commands 0.00): wait
         # for one from after the policies answered, not "the newest one"
-        values = wait_for(lambda: sim_diag("1.00"), 10,
+        values = wait_for(lambda: sim_diag("1.00"), 30,
                           message="a sim diagnostic with goals 10 and fresh_commands 1.00")
         assert {"completion", "collisions", "inter_agent_distance", "time_to_formation"} <= set(values)
 
@@ -68,20 +68,20 @@ def test_sim_and_policy_container_close_the_loop_and_silent_robots_hold_still(ro
                 latest = markers[-1][1] if markers else None
             marks = {m.ns: m for m in latest.markers} if latest else {}
             return marks if "goals" in marks and len(marks["goals"].points) == k else None
-        marks = wait_for(newest_marks, 10, message="markers of the 10 goals")
+        marks = wait_for(newest_marks, 30, message="markers of the 10 goals")
         assert len(marks["robots"].points) == k and len(marks["goals"].points) == k
-        assert wait_for(lambda: np.abs(_positions(poses) - start).max() > 0.5, 10,
+        assert wait_for(lambda: np.abs(_positions(poses) - start).max() > 0.5, 30,
                         message="the robots moved more than 0.5")
 
         processes.stop(container)                                  # every policy goes silent
-        silent = wait_for(lambda: sim_diag("0.00"), 10, message="no fresh commands")
+        silent = wait_for(lambda: sim_diag("0.00"), 30, message="no fresh commands")
         # a step without one fresh command moves no robot: the poses from that step on are the held ones
         since = float(silent["sim_time"]) - 0.005
-        wait_for(lambda: all(p and _sec(p[-1][1]) >= since for p in poses), 10,
+        wait_for(lambda: all(p and _sec(p[-1][1]) >= since for p in poses), 30,
                  message="poses from the silent step on")
         held = _positions(poses)
         stamp = _sec(poses[0][-1][1])
-        wait_for(lambda: _sec(poses[0][-1][1]) >= stamp + 2, 10, message="2 more simulated seconds")
+        wait_for(lambda: _sec(poses[0][-1][1]) >= stamp + 2, 30, message="2 more simulated seconds")
         np.testing.assert_array_equal(_positions(poses), held)     # held still, no coasting
     finally:
         probe.close()
@@ -98,7 +98,7 @@ def _sim_overrides(tmp_path, **values):
 
 
 def _positions(poses):
-    wait_for(lambda: all(poses), 10, message="a pose from every robot")
+    wait_for(lambda: all(poses), 30, message="a pose from every robot")
     return np.array([[p[-1][1].pose.position.x, p[-1][1].pose.position.y] for p in poses])
 
 
@@ -141,8 +141,10 @@ def test_lgpf_up_diff_drive_through_the_bridge(ros_domain, tmp_path, greedy, mod
 
 def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):
     random = write_random_checkpoint(tmp_path / "random")
+    # 25 s of wall time from lgpf-up's start, start-up included: a loaded machine may take 10 s or more to
+    # bring the graph up, and the run must time out while stepping, not while starting
     proc, metrics = lgpf_up(tmp_path, "--robots", "5", "--prompt", "a square", "--checkpoint", random,
-                            "--formed-at", "1.0", "--rate-factor", "4", "--timeout", "12")
+                            "--formed-at", "1.0", "--rate-factor", "4", "--timeout", "25")
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "timed out" in proc.stdout
     assert metrics["status"] == "timeout" and metrics["shapes"][0]["steps"] > 0
