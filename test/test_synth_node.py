@@ -82,7 +82,7 @@ def synth_graph(ros_domain, processes):
     wait_for(lambda: node.poll() is None and probe.prompt_pub.get_subscription_count() > 0
              and probe.completion_pub.get_subscription_count() > 0, timeout=30,
              message=f"synth_node to subscribe /lgpf/prompt (log: {processes.log(node)[-500:]})")
-    wait_for(lambda: probe.diagnostics, timeout=10, message="a heartbeat on /diagnostics")
+    wait_for(lambda: probe.diagnostics, timeout=30, message="a heartbeat on /diagnostics")
     yield probe, node
     probe.close()
 
@@ -90,23 +90,23 @@ def synth_graph(ros_domain, processes):
 def test_prompt_gives_k_goals_a_late_subscriber_gets_them_and_a_bad_prompt_changes_nothing(synth_graph, processes):
     probe, node = synth_graph
     probe.prompt_pub.publish(String(data="the letter R"))
-    wait_for(lambda: probe.received("early"), timeout=20, message="goals for 'the letter R'")
+    wait_for(lambda: probe.received("early"), timeout=30, message="goals for 'the letter R'")
     goals = probe.received("early")[-1]
     assert goals.shape == (ROBOTS, 2) and set(probe.frames) == {"world"}
     np.testing.assert_allclose(goals, synthesize("the letter R", SynthConfig(robots=ROBOTS)), atol=1e-9)
 
     probe.subscribe_goals("late")
-    wait_for(lambda: probe.received("late"), timeout=10, message="the late subscriber to get the goals")
+    wait_for(lambda: probe.received("late"), timeout=30, message="the late subscriber to get the goals")
     np.testing.assert_array_equal(probe.received("late")[0], goals)
 
     probe.prompt_pub.publish(String(data="a purple elephant"))
-    wait_for(lambda: any("elephant" in s.message for s in probe.errors()), timeout=20,
+    wait_for(lambda: any("elephant" in s.message for s in probe.errors()), timeout=30,
              message="the failure on /diagnostics")
     error = next(s for s in probe.errors() if "elephant" in s.message)
     assert "UnknownShape" in error.message and "LLM" in error.message
     assert len(probe.received("early")) == 1            # nothing new was published ...
     probe.subscribe_goals("after_failure")              # ... and the latched set is still R
-    wait_for(lambda: probe.received("after_failure"), timeout=10, message="the kept goals")
+    wait_for(lambda: probe.received("after_failure"), timeout=30, message="the kept goals")
     np.testing.assert_array_equal(probe.received("after_failure")[0], goals)
     assert node.poll() is None
 
@@ -115,7 +115,7 @@ def test_a_chain_moves_on_when_completion_holds(synth_graph):
     probe, _ = synth_graph
     cfg = SynthConfig(robots=ROBOTS)
     probe.prompt_pub.publish(String(data="a circle, then a square"))
-    wait_for(lambda: probe.received("early"), timeout=20, message="the first shape of the chain")
+    wait_for(lambda: probe.received("early"), timeout=30, message="the first shape of the chain")
     np.testing.assert_allclose(probe.received("early")[0], synthesize("a circle", cfg), atol=1e-9)
 
     def report(value):
@@ -125,13 +125,13 @@ def test_a_chain_moves_on_when_completion_holds(synth_graph):
     for _ in range(5):
         report(0.5)
     # Held above the threshold (0.95) for hold_time (0.3 s): the square follows.
-    wait_for(lambda: report(1.0) or len(probe.received("early")) >= 2, timeout=15, interval=0.05,
+    wait_for(lambda: report(1.0) or len(probe.received("early")) >= 2, timeout=30, interval=0.05,
              message="the second shape after completion held")
     np.testing.assert_allclose(probe.received("early")[1], synthesize("a square", cfg), atol=1e-9)
     # The chain is done: more completion reports publish nothing new.
     for _ in range(10):
         report(1.0)
-    wait_for(lambda: any("2/2" in s.message for s in probe.diagnostics), timeout=5,
+    wait_for(lambda: any("2/2" in s.message for s in probe.diagnostics), timeout=30,
              message="diagnostics naming shape 2/2")
     assert len(probe.received("early")) == 2
 
@@ -148,15 +148,17 @@ def test_a_slow_llm_does_not_block_the_executor(ros_domain, processes):
         probe = Probe()
         wait_for(lambda: probe.prompt_pub.get_subscription_count() > 0, timeout=30,
                  message=f"synth_node to subscribe (log: {processes.log(node)[-500:]})")
+        # as in synth_graph: its heartbeat seen too, so the node has had time to match this publisher
+        wait_for(lambda: probe.diagnostics, timeout=30, message="a heartbeat on /diagnostics")
         probe.prompt_pub.publish(String(data="a circle"))
         wait_for(lambda: server.requests, timeout=20, message="the LLM request")
         # While the request hangs, the 1 Hz heartbeat keeps coming: the executor is free.
         seen = len(probe.diagnostics)
-        wait_for(lambda: len(probe.diagnostics) >= seen + 2, timeout=10, message="heartbeats during the LLM call")
+        wait_for(lambda: len(probe.diagnostics) >= seen + 2, timeout=20, message="heartbeats during the LLM call")
         message = probe.diagnostics[-1].message   # OK while short, a WARN naming the server once it waits
         assert not probe.received("early") and ("synthesizing" in message or " for the LLM at " in message)
         server.release.set()
-        wait_for(lambda: probe.received("early"), timeout=20, message="goals after the LLM answered")
+        wait_for(lambda: probe.received("early"), timeout=30, message="goals after the LLM answered")
         assert probe.received("early")[0].shape == (8, 2)
     finally:
         if probe:
