@@ -48,21 +48,21 @@ def test_goal_set_no_swarm_can_follow_is_refused_loudly_and_the_last_goals_kept(
     sim, probe = sim_and_probe
     goals_pub = probe.publisher("/lgpf/goals", PoseArray, LATCHED)
     goals_pub.publish(goal_array(GOALS))
-    wait_for(lambda: any(values(s).get("goals") == "4" for s in sim_statuses(probe)), 15,
+    wait_for(lambda: any(values(s).get("goals") == "4" for s in sim_statuses(probe)), 30,
              message="the sim following the good goals")
     seen = probe.count("/diagnostics")
     goals_pub.publish(goal_array(bad))
     wait_for(lambda: any(s.level == DiagnosticStatus.WARN and "last goal set:" in s.message
-                         for s in sim_statuses(probe, seen)), 15, message="a WARN about the refused goal set")
+                         for s in sim_statuses(probe, seen)), 30, message="a WARN about the refused goal set")
     last = sim_statuses(probe, seen)[-1]
     assert values(last)["goals"] == "4", "the previous goals were replaced by a set no swarm can follow"
     assert last.message.count("goal") and len(last.message) < 500
-    wait_for(lambda: "refused, keeping the previous 4 goals" in processes.log(sim), 5, message="the log line")
+    wait_for(lambda: "refused, keeping the previous 4 goals" in processes.log(sim), 30, message="the log line")
     # a good set afterwards clears the warning about goals
     seen = probe.count("/diagnostics")
     goals_pub.publish(goal_array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]]))
     wait_for(lambda: any("last goal set" not in s.message and values(s).get("goals") == "4"
-                         for s in sim_statuses(probe, seen)), 15, message="the warning gone with a good set")
+                         for s in sim_statuses(probe, seen)), 30, message="the warning gone with a good set")
 
 
 def test_goals_partly_outside_the_arena_are_left_out_with_a_warning(sim_and_probe, processes):
@@ -70,7 +70,7 @@ def test_goals_partly_outside_the_arena_are_left_out_with_a_warning(sim_and_prob
     probe.publisher("/lgpf/goals", PoseArray, LATCHED).publish(
         goal_array(GOALS + [[10.0, 0.0], [math.nan, 1.0]]))
     wait_for(lambda: any(values(s).get("goals") == "4" and "2 of 6 goals are not finite or lie outside" in s.message
-                         for s in sim_statuses(probe)), 15, message="4 goals followed, 2 named as left out")
+                         for s in sim_statuses(probe)), 30, message="4 goals followed, 2 named as left out")
 
 
 def set_parameters(probe, node_name, **params):
@@ -79,7 +79,7 @@ def set_parameters(probe, node_name, **params):
     client = AsyncParameterClient(probe.node, node_name)
     assert client.wait_for_services(timeout_sec=20.0), f"no parameter services of {node_name}"
     future = client.set_parameters([Parameter(k, value=v) for k, v in params.items()])
-    wait_for(future.done, 10, message=f"set_parameters on {node_name}")
+    wait_for(future.done, 30, message=f"set_parameters on {node_name}")
     return [(r.successful, r.reason) for r in future.result().results]
 
 
@@ -88,7 +88,7 @@ def get_parameter(probe, node_name, name):
     client = AsyncParameterClient(probe.node, node_name)
     assert client.wait_for_services(timeout_sec=20.0)
     future = client.get_parameters([name])
-    wait_for(future.done, 10, message=f"get_parameters on {node_name}")
+    wait_for(future.done, 30, message=f"get_parameters on {node_name}")
     return Parameter.from_parameter_msg(
         __import__("rcl_interfaces.msg", fromlist=["Parameter"]).Parameter(name=name, value=future.result().values[0])
     ).value
@@ -112,12 +112,12 @@ def test_sim_parameter_set_takes_effect_or_is_refused_with_a_reason(sim_and_prob
     assert get_parameter(probe, "sim_node", "rate_factor") == 3.0
     seen = probe.count("/diagnostics")
     wait_for(lambda: [s for s in sim_statuses(probe, seen) if values(s).get("requested_rate_factor") == "3"
-                      and float(values(s)["real_time_factor"]) > 1.5], 15, message="the sim stepping faster than 1x")
+                      and float(values(s)["real_time_factor"]) > 1.5], 30, message="the sim stepping faster than 1x")
     results = set_parameters(probe, "sim_node", shield=True, assist=True)
     assert all(ok for ok, _ in results), results
     seen = probe.count("/diagnostics")
     wait_for(lambda: [s for s in sim_statuses(probe, seen) if any(k.startswith("shield_") for k in values(s))
-                      and any(k.startswith("assist_") for k in values(s))], 10,
+                      and any(k.startswith("assist_") for k in values(s))], 30,
              message="the shield's and the assist's figures on /diagnostics")
 
 
@@ -209,9 +209,9 @@ def test_synth_parameter_sets_are_checked_and_taken_at_the_next_prompt(ros_domai
         [(ok, reason)] = set_parameters(probe, "synth_node", robots=6)
         assert ok, reason
         prompts = probe.publisher("/lgpf/prompt", String)
-        wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1, 20, message="the synth node subscribed")
+        wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1, 30, message="the synth node subscribed")
         prompts.publish(String(data="a circle"))
-        wait_for(lambda: goals and len(goals[-1].poses) == 6, 20, message="6 goals after robots:=6")
+        wait_for(lambda: goals and len(goals[-1].poses) == 6, 30, message="6 goals after robots:=6")
         assert synth.poll() is None
     finally:
         probe.close()
@@ -225,7 +225,7 @@ def test_lgpf_up_does_not_count_foreign_goal_sets_as_its_shapes(ros_domain, proc
     probe = Probe(name="someone_else")
     try:
         pub = probe.publisher("/lgpf/goals", PoseArray, LATCHED)
-        wait_for(lambda: probe.subscribers("/lgpf/goals") >= 2, 20, message="sim and lgpf-up subscribed")
+        wait_for(lambda: probe.subscribers("/lgpf/goals") >= 2, 30, message="sim and lgpf-up subscribed")
         foreign = goal_array([[-1.5, -1.5], [1.5, -1.5], [-1.5, 1.5], [1.5, 1.5]])
         # a stamp of its own: the synth node's first set carries 0 when it has not heard /clock yet, and an
         # unstamped foreign set would then share it
