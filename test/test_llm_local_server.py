@@ -98,7 +98,8 @@ def test_a_json_schema_constrains_the_reply(server):
 def test_the_program_grammar_gives_valid_shape_language_programs(server):
     from lgpf_pattern_synth.shape_language import PROGRAM_GRAMMAR
     from lgpf_pattern_synth.shape_program import PROGRAM_MAX_TOKENS, build_messages, parse_program
-    with OpenAIChatClient(server, "gemma3-270m", temperature=0.7, timeout=120) as client:
+    # sampled (temperature 0.7) from a fixed seed: the same programs on every run
+    with OpenAIChatClient(server, "gemma3-270m", temperature=0.7, seed=0, timeout=120) as client:
         for prompt in ("two circles", "a circle inside a square", "the letter K"):
             reply = client.complete(build_messages(prompt), grammar=PROGRAM_GRAMMAR, max_tokens=PROGRAM_MAX_TOKENS)
             parse_program(reply)   # whatever the model chose, the grammar let through only valid programs

@@ -115,8 +115,11 @@ def test_good_reply_is_returned_and_the_request_is_openai_shaped(server, monkeyp
     assert path == "/v1/chat/completions"
     assert request["model"] == "test-model" and request["temperature"] == 0.3
     assert request["messages"] == MESSAGES
-    assert "grammar" not in request and "response_format" not in request
+    assert "grammar" not in request and "response_format" not in request and "seed" not in request
     assert server.headers[0]["Authorization"] == "Bearer sk-test"
+    with client_for(server, seed=7) as client:       # a seeded sampler, for replies that repeat
+        client.complete(MESSAGES)
+    assert server.requests[1][1]["seed"] == 7
 
 
 def test_no_key_in_the_environment_sends_no_authorization(server, monkeypatch):

@@ -85,6 +85,9 @@ class OpenAIChatClient:
     waits (None: no limit beyond the attempts); an attempt never runs past it, and a Retry-After
     is capped at what is left of it (at timeout without a deadline).
 
+    seed: sent as the request's "seed" (llama.cpp and OpenAI seed their sampler with it), so that a
+    sampled reply (temperature > 0) repeats; None sends none.
+
     listener: None or a callable(event, **details), called on the calling thread:
       "attempt"  before each HTTP request: attempt, attempts (1-based), timeout (this attempt's)
       "retry"    an attempt failed and another follows: attempt, attempts, problem, wait (seconds)
@@ -94,13 +97,14 @@ class OpenAIChatClient:
 
     def __init__(self, base_url, model, api_key_env="OPENAI_API_KEY", temperature=0.2, timeout=60.0,
                  retries=2, backoff=1.0, max_tokens=None, transport=None, deadline=None, listener=None,
-                 support_cache=None):
+                 support_cache=None, seed=None):
         if not base_url:
             raise LLMConnectionError("no LLM server configured: set base_url (e.g. http://127.0.0.1:8080/v1)")
         self.base_url = base_url.rstrip("/")
         self.model = model
         self.api_key_env = api_key_env
         self.temperature = temperature
+        self.seed = seed
         self.timeout = timeout
         self.retries = int(retries)
         self.backoff = backoff
@@ -138,6 +142,8 @@ class OpenAIChatClient:
         body = {"model": self.model, "messages": list(messages), "temperature": self.temperature}
         if max_tokens or self.max_tokens:
             body["max_tokens"] = int(max_tokens or self.max_tokens)
+        if self.seed is not None:
+            body["seed"] = int(self.seed)
         if field == "grammar":
             body["grammar"] = value            # llama.cpp server's GBNF constraint
         elif field == "json_schema":
