@@ -137,6 +137,11 @@ class SynthSession:
         self.prompt_pub = probe.publisher("/lgpf/prompt", String, RELIABLE)
         wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1 or node.poll() is not None, 30,
                  message="synth node subscribed to /lgpf/prompt")
+        # the probe seeing the node's subscription does not mean the node has matched the probe's
+        # publisher yet (a prompt sent before that is lost); its heartbeat reaching the probe shows that
+        # discovery has run the other way too (as test_synth_node's fixture waits)
+        wait_for(lambda: probe.diagnostics("synth_node") or node.poll() is not None, 30,
+                 message="a heartbeat of the synth node")
         assert node.poll() is None
 
     def status_for(self, prompt):
