@@ -243,8 +243,10 @@ def test_new_prompt_mid_formation_replaces_the_goals(ros_domain, processes, acto
         obs = probe.subscribe("/robot_0/observation", Float32MultiArray, BEST_EFFORT, keep=10000)
         poses = Poses(probe, 4)
         prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
+        probe.watch_diagnostics()
+        # and the synth node's heartbeat: discovery has run both ways, so the first prompt is not lost
         wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1 and probe.subscribers("/robot_3/observation") >= 1
-                 or not alive(synth, sim, rest), 60, message="graph up")
+                 and probe.diagnostics("lgpf_pattern_synth") or not alive(synth, sim, rest), 60, message="graph up")
         prompt.publish(String(data="a circle"))
         wait_for(lambda: len(goals) >= 1, 30, message="circle goals")
         first = np.array([[p.position.x, p.position.y] for p in goals[-1].poses])
