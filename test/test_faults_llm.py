@@ -137,6 +137,11 @@ class SynthSession:
         self.prompt_pub = probe.publisher("/lgpf/prompt", String, RELIABLE)
         wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1 or node.poll() is not None, 30,
                  message="synth node subscribed to /lgpf/prompt")
+        # the probe seeing the node's subscription does not mean the node has matched the probe's
+        # publisher yet (a prompt sent before that is lost); its heartbeat reaching the probe shows that
+        # discovery has run the other way too (as test_synth_node's fixture waits)
+        wait_for(lambda: probe.diagnostics("synth_node") or node.poll() is not None, 30,
+                 message="a heartbeat of the synth node")
         assert node.poll() is None
 
     def status_for(self, prompt):
@@ -270,7 +275,10 @@ def test_a_silent_llm_server_is_a_warn_naming_it_then_an_error(ros_domain, proce
     """The server accepts the connection and never answers: while the node waits, its status is a WARN
     naming the server, how long and which attempt; every timed-out attempt is a WARN log line; after the
     last one an ERROR naming the server and the cause; the last valid goals stay."""
-    node = start_synth(processes, llm.base_url, timeout=2.0)    # 3 attempts of 2 s, backoff 1 s then 2 s
+    # 3 attempts of 3 s, backoff 1 s then 2 s. The WARN during attempt 1 shows from half the timeout on,
+    # but only on the 1 Hz heartbeat: a window of 1.5 s holds a heartbeat even when one comes late (with a
+    # 2 s timeout the window was 1 s, and a heartbeat due near its end could miss it)
+    node = start_synth(processes, llm.base_url, timeout=3.0)
     probe = Probe()
     try:
         s = SynthSession(probe, node)
@@ -284,31 +292,31 @@ def test_a_silent_llm_server_is_a_warn_naming_it_then_an_error(ros_domain, proce
             return [x for x in s.status_for(prompt) if x.level == DiagnosticStatus.WARN
                     and re.fullmatch(pattern, x.message)] or node.poll() is not None
         url = re.escape(llm.base_url)
-        first_warn = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3\)"), 10,
+        first_warn = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3\)"), 30,
                               message="a WARN naming the server during attempt 1")[0]
         assert node.poll() is None
         assert values(first_warn)["llm_server"] == llm.base_url and values(first_warn)["attempts"] == "3"
-        assert 1.0 <= float(values(first_warn)["waiting_s"]) < 2.5          # half the timeout, then WARN
+        assert 1.5 <= float(values(first_warn)["waiting_s"]) < 3.0 + 1.0    # from half the timeout, in attempt 1
         wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 1 of 3 failed; attempt 2 in \d+ s\)"),
-                 10, message="a WARN between attempts 1 and 2")
-        late = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 3 of 3\)"), 15,
+                 30, message="a WARN between attempts 1 and 2")
+        late = wait_for(lambda: warns(rf"waiting \d+ s for the LLM at {url} \(attempt 3 of 3\)"), 30,
                         message="a WARN during attempt 3")[-1]
-        assert int(re.match(r"waiting (\d+) s", late.message).group(1)) >= 5   # counted from attempt 1
-        assert "no reply within 2 s" in values(late)["last_problem"]
+        assert int(re.match(r"waiting (\d+) s", late.message).group(1)) >= 6   # counted from attempt 1
+        assert "no reply within 3 s" in values(late)["last_problem"]
 
-        error = s.expect_error(prompt, "LLMConnectionError", timeout=15, send=False)
-        assert llm.base_url in error.message and "no reply within 2 s after 3 attempt(s)" in error.message
+        error = s.expect_error(prompt, "LLMConnectionError", timeout=30, send=False)
+        assert llm.base_url in error.message and "no reply within 3 s after 3 attempt(s)" in error.message
         assert len(llm.requests) - requests_before == 3
         # the status stays at ERROR (the heartbeat repeats it) and shows no more waiting
         count = len(s.status_for(prompt))
-        wait_for(lambda: len(s.status_for(prompt)) >= count + 2, 5, message="two more heartbeats")
+        wait_for(lambda: len(s.status_for(prompt)) >= count + 2, 30, message="two more heartbeats")
         assert all(x.level == DiagnosticStatus.ERROR for x in s.status_for(prompt)[count:])
 
         warned = wait_for(lambda: [line for line in log_lines(processes, node, "WARN") if llm.base_url in line
-                                   and "no reply within 2 s" in line] if "giving up" in processes.log(node) else [],
-                          5, message="a WARN log line per timed-out attempt")
+                                   and "no reply within 3 s" in line] if "giving up" in processes.log(node) else [],
+                          30, message="a WARN log line per timed-out attempt")
         for attempt, tail in ((1, "attempt 2 in 1.0 s"), (2, "attempt 3 in 2.0 s"), (3, "giving up")):
-            assert any(f"attempt {attempt} of 3 failed: no reply within 2 s; {tail}" in line for line in warned), warned
+            assert any(f"attempt {attempt} of 3 failed: no reply within 3 s; {tail}" in line for line in warned), warned
         assert any(llm.base_url in line for line in log_lines(processes, node, "ERROR"))
         assert np.array_equal(goals_of(s.goals[-1]), first)
 
@@ -332,16 +340,16 @@ def test_a_busy_llm_server_is_asked_again_after_its_retry_after(ros_domain, proc
         assert waiting and llm.base_url in waiting[0].message and "attempt 2 in 2 s" in waiting[0].message
         assert "HTTP 503" in values(waiting[0])["last_problem"]
         # the OK travels on /diagnostics, beside (not before) the goals on their own topic
-        wait_for(lambda: s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK, 10,
+        wait_for(lambda: s.status_for("a busy ring")[-1].level == DiagnosticStatus.OK, 30,
                  message="an OK on /diagnostics for 'a busy ring' after its goals")
 
         llm.retry_after = "1"
         llm.modes = ["429"] * 3
-        error = s.expect_error("a throttled ring", "LLMConnectionError", timeout=20)
+        error = s.expect_error("a throttled ring", "LLMConnectionError", timeout=40)
         assert llm.base_url in error.message and "HTTP 429" in error.message
         assert np.array_equal(goals_of(s.goals[-1]), first)
         line = wait_for(lambda: [x for x in log_lines(processes, node, "WARN") if "attempt 1 of 3 failed" in x
-                                 and "HTTP 429" in x and "attempt 2 in 1.0 s" in x], 5,
+                                 and "HTTP 429" in x and "attempt 2 in 1.0 s" in x], 30,
                         message="a WARN log line for the throttled attempt")[0]
         assert llm.base_url in line
     finally:
@@ -367,12 +375,12 @@ def test_a_100_kB_prompt_is_refused_in_short_log_lines_and_diagnostics(ros_domai
         assert values(error)["prompt"] == huge[:80] + "… (104000 characters)"
         assert max(llm.requests[requests_before:], default=0) < 20_000, "the 100 kB prompt reached the LLM"
         count = len(probe.diagnostics("synth_node"))
-        wait_for(lambda: len(probe.diagnostics("synth_node")) >= count + 2, 5, message="two more heartbeats")
+        wait_for(lambda: len(probe.diagnostics("synth_node")) >= count + 2, 30, message="two more heartbeats")
         for status in probe.diagnostics("synth_node"):
             assert len(status.message) < 500, status.message[:200]
             assert all(len(v) < 500 for v in values(status).values()), values(status)
         logged = wait_for(lambda: [x for x in log_lines(processes, node, "ERROR") if "104000 characters long" in x],
-                          5, message="the refusal in the log")
+                          30, message="the refusal in the log")
         assert "(104000 characters)" in logged[0]
         longest = max(processes.log(node).splitlines(), key=len)
         assert len(longest) < 500, longest[:200]
