@@ -75,8 +75,10 @@ def _rosbags_messages(path):
 
 def test_a_recorded_run_reads_back_and_replays_to_the_live_metrics(ros_domain, tmp_path):
     k, bag, port = 10, tmp_path / "run_bag", free_port()
+    # --hold 20: the formed circle stays up 20 simulated seconds, so the page is polled while the run is
+    # still live however fast the circle forms (a run that ends first would fail the page check)
     cmd = [os.path.join(BIN, "lgpf-up"), "--robots", str(k), "--prompt", "a circle", "--formed-at", "0.8",
-           "--rate-factor", "4", "--lockstep", "--timeout", "90", "--config-dir", str(seeded_config(tmp_path)),
+           "--hold", "20", "--rate-factor", "4", "--lockstep", "--timeout", "150", "--config-dir", str(seeded_config(tmp_path)),
            "--metrics-json", str(tmp_path / "live.json"), "--log-dir", str(tmp_path / "logs"),
            "--bag", str(bag), "--web", str(port)]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
