@@ -139,3 +139,18 @@ def test_format_1_files_are_paper_actors(saved, tmp_path):
     np.savez(old, spec=np.array(json.dumps(spec)), **arrays)
     with pytest.raises(CheckpointError, match="lgpf-actor/9"):
         load_actor(old)
+
+
+def test_an_actor_declares_how_it_acts_and_lgpf_eval_follows_it_by_default(tmp_path):
+    from lgpf_policy.evaluate import make_controller
+    world = WorldConfig()
+    path = save_actor(tmp_path / "fitted", actor_weights(Actor(24, 16)),
+                      make_spec(world, 24, 16, [10], name="fitted", action="deterministic"))
+    assert load_actor(path).action == "deterministic"
+    assert load_actor("pic_k10").action == "sampled"          # MADDPG-trained (and actors that do not say)
+    overrides = {"pic": str(path)}
+    assert make_controller("pic", 10, world, overrides, False).name == "pic(deterministic)"
+    assert make_controller("pic", 10, world, overrides, False, action="sampled").name == "pic"
+    assert make_controller("pic", 10, world, {}, False).name == "pic"
+    with pytest.raises(ValueError, match="action must be one of"):
+        make_spec(world, 24, 16, [10], action="greedy")

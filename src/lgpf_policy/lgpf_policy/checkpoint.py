@@ -125,6 +125,12 @@ class NumpyActor:
         return int(self.spec["obs_dim"])
 
     @property
+    def action(self) -> str:
+        """How the actor is meant to act: 'sampled' (Gumbel-softmax, as MADDPG trains it; actors that do
+        not say) or 'deterministic' (softmax: actors fitted on their expected offset, lgpf_policy.imitation)."""
+        return self.spec.get("action", "sampled")
+
+    @property
     def observation(self) -> str:
         """The observation spec the actor reads: 'paper/1', 'sensed/1' or 'sensed/2'."""
         return self.spec["observation"]
@@ -187,8 +193,15 @@ class NumpyActor:
                 f"trained_robots={self.spec.get('trained_robots')})")
 
 
-def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None) -> dict:
-    """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict)."""
+ACTION_MODES = ("sampled", "deterministic")
+
+
+def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None,
+              action: str = "sampled") -> dict:
+    """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict);
+    action: how the actor is meant to act (NumpyActor.action)."""
+    if action not in ACTION_MODES:
+        raise ValueError(f"action must be one of {ACTION_MODES}, got {action!r}")
     dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
     observation = OBSERVATION_SPECS[_get(world_cfg, "observation") or "paper"]
     extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation in SENSED_SPECS else {}
@@ -203,6 +216,7 @@ def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = 
         "obs_dim": int(obs_dim),
         "obs_layout": OBS_LAYOUTS[observation],
         "action_dim": 5,
+        "action": action,
         "actions": list(ACTION_NAMES),
         "hidden": [int(hidden), int(hidden)],
         "activation": "relu",

@@ -82,13 +82,17 @@ class SafeController:
         return u
 
 
-def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, sample: bool = True,
+def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, action: str = "auto",
                     assist: float | None = None):
+    """A controller by name; action: how learned ones act ('auto': as their checkpoint declares,
+    'sampled' or 'deterministic'); a deterministic one is named <name>(deterministic)."""
     if name in LEARNED:
+        from .checkpoint import load_actor
         from .controllers import PolicyController
-        ckpt = checkpoint_for(name, robots, overrides)
-        ctrl = PolicyController(ckpt, cfg, sample_seed=robots if sample else None)
-        ctrl.name = name + ("" if sample else "(deterministic)")
+        actor = load_actor(checkpoint_for(name, robots, overrides))
+        mode = actor.action if action == "auto" else action
+        ctrl = PolicyController(actor, cfg, sample_seed=robots if mode == "sampled" else None)
+        ctrl.name = name + ("" if mode == "sampled" else "(deterministic)")
     elif name in BASELINES:
         ctrl = getattr(baselines, BASELINES[name])(cfg)
         ctrl.name = name
@@ -118,7 +122,7 @@ def score_episode(trajectory, goals, radius) -> dict:
 
 
 def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overrides=None, shield=False,
-             progress=True, sample=True, assist=None, density_robots=0):
+             progress=True, action="auto", assist=None, density_robots=0):
     """Returns (summary {K: {controller: {metric: (mean, std)}}}, per-episode rows). density_robots > 0:
     K above it run in an arena grown to the density world has at that K (WorldConfig.for_robots)."""
     from lgpf_sim.world.controllers import run_episode
@@ -129,7 +133,7 @@ def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overr
         sets = episode_sets(K, episodes, cfg, shapes, seed)
         summary[K] = {}
         for name in controllers:
-            ctrl = make_controller(name, K, cfg, overrides, shield, sample, assist)
+            ctrl = make_controller(name, K, cfg, overrides, shield, action, assist)
             scores = []
             for e, (label, starts, goals) in enumerate(sets):
                 traj = run_episode(ctrl, starts, goals, cfg)
@@ -145,7 +149,7 @@ def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overr
     return summary, rows
 
 
-def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None, assist=None) -> str:
+def markdown_tables(summary, episodes, shapes, shield, action="auto", cfg=None, assist=None) -> str:
     paper = paper_table()
     spacing = 4.5 if cfg is None else cfg.goal_spacing / cfg.radius
     goals = "shapes: " + ", ".join(shapes) if shapes else f"random Poisson-disc goals ({spacing:.3g} R apart)"
@@ -154,7 +158,7 @@ def markdown_tables(summary, episodes, shapes, shield, sample=True, cfg=None, as
         steps = f", {cfg.episode_steps} steps" if cfg is not None and cfg.episode_steps != 75 else ""
         helped = f", assist after {assist:g} s" if assist is not None else ""
         lines.append(f"### K = {K} ({episodes} episodes{steps}, {goals}{', shield on' if shield else ''}{helped}"
-                     f"{'' if sample else ', learned policies deterministic'}; mean ± std; "
+                     f"{'' if action == 'auto' else ', learned policies ' + action}; mean ± std; "
                      f"paper = Table I of the LGPF paper)")
         lines.append("")
         lines.append("| controller | completion | paper | collisions | paper | inter-agent dist (R) | paper "
@@ -241,7 +245,7 @@ def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
     imageio.mimsave(path, frames, duration=0.08, loop=0)
 
 
-def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, sample=True,
+def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides, shield, action="auto",
                  assist=None):
     from lgpf_sim.world.controllers import run_episode
     try:
@@ -251,7 +255,7 @@ def episode_gifs(out_dir: Path, controllers, robots, cfg, shape, seed, overrides
         label, starts, goals = episode_sets(robots, 1, cfg, [], seed)[0]
     paths = []
     for name in controllers:
-        ctrl = make_controller(name, robots, cfg, overrides, shield, sample, assist)
+        ctrl = make_controller(name, robots, cfg, overrides, shield, action, assist)
         traj = run_episode(ctrl, starts, goals, cfg)
         p = out_dir / f"episode_{ctrl.name}_k{robots}.gif"
         render_gif(traj, goals, cfg, p, f"{ctrl.name} K={robots} {label}")
@@ -278,10 +282,10 @@ def main(argv=None):
                    help="pass every controller through lgpf_sim.safety.assist.FinishingAssist (before the shield): "
                         "robots off every goal for PATIENCE s (default 10) are pulled to the uncovered goals; "
                         "longer than the 7.5 s episode it changes nothing, so use it with --world episode_steps=600")
-    p.add_argument("--action", choices=("sampled", "deterministic"), default="sampled",
-                   help="learned controllers act with the Gumbel-softmax samples they were trained with "
-                   "(seeded; the default, as the nodes and MADDPG's reference code act) or with "
-                   "the deterministic softmax")
+    p.add_argument("--action", choices=("auto", "sampled", "deterministic"), default="auto",
+                   help="how learned controllers act: auto (the default, as their checkpoint declares and the "
+                   "nodes act: MADDPG-trained actors sampled, imitation-started ones deterministic), sampled "
+                   "(the Gumbel-softmax samples, seeded) or deterministic (softmax)")
     p.add_argument("--checkpoint", nargs="*", default=[], metavar="CTRL=PATH",
                    help="use these checkpoints instead of the shipped ones, e.g. pic=runs/pic_k10/best.npz")
     p.add_argument("--seed", type=int, default=0, help="seed of the episode set")
@@ -311,14 +315,14 @@ def main(argv=None):
         for c in ns.controllers:  # fail before any episode runs
             make_controller(c, ns.robots[0], cfg, overrides, ns.shield, assist=ns.assist)
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
-                                 ns.shield, progress=not ns.json, sample=ns.action == "sampled", assist=ns.assist,
+                                 ns.shield, progress=not ns.json, action=ns.action, assist=ns.assist,
                                  density_robots=ns.density_robots)
-        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action == "sampled", cfg,
+        markdown = markdown_tables(summary, ns.episodes, ns.shapes, ns.shield, ns.action, cfg,
                                    ns.assist)
         out = Path(ns.out)
         write_outputs(out, summary, rows, markdown)
         gifs = episode_gifs(out, ns.controllers, ns.robots[0], cfg, ns.gif_shape, ns.seed, overrides, ns.shield,
-                            ns.action == "sampled", ns.assist) if ns.gif_shape else []
+                            ns.action, ns.assist) if ns.gif_shape else []
         from lgpf_ros.html_report import write_markdown_report
         write_markdown_report(out / "report.html", "lgpf-eval", markdown, [out / "bars.png", *gifs],
                               intro=["lgpf-eval " + " ".join(argv if argv is not None else sys.argv[1:])])

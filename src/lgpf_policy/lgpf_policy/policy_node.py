@@ -21,7 +21,7 @@ from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 
-ACTIONS = ('sampled', 'deterministic')
+ACTIONS = ('auto', 'sampled', 'deterministic')
 BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -29,8 +29,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 def action_table() -> dict[str, Param]:
     """How a policy acts; both change live (on a container: for every robot it hosts)."""
     return {
-        'action': Param('sampled', 'sampled (the Gumbel-softmax policy as trained) or deterministic (softmax)',
-                        choices=ACTIONS, dynamic=True),
+        'action': Param('auto', "auto (the checkpoint's own action mode), sampled (the Gumbel-softmax policy, "
+                        "as MADDPG trains it) or deterministic (softmax)", choices=ACTIONS, dynamic=True),
         'seed': Param(-1, 'sampled: robot i draws from seed + i; -1 = fresh entropy', low=-1, dynamic=True),
     }
 
@@ -85,8 +85,8 @@ class PolicyNode(Node):
         self.robot_id = self.parameters['robot_id']
         if self.robot_id < 0:
             raise ValueError('robot_id must be set to the robot index >= 0 (--ros-args -p robot_id:=3)')
-        self.set_action(self.parameters['action'], self.parameters['seed'])
         self.actor = actor if actor is not None else load_configured_actor(self)
+        self.set_action(self.parameters['action'], self.parameters['seed'])
         self.pub = self.create_publisher(TwistStamped, 'velocity_offset', BEST_EFFORT)
         self.create_subscription(Float32MultiArray, 'observation', self.on_observation, BEST_EFFORT)
         self.answered = 0
@@ -100,7 +100,9 @@ class PolicyNode(Node):
 
     def set_action(self, action: str, seed: int) -> None:
         # sampled: the Gumbel-softmax policy as trained (its noise breaks ties between two robots
-        # heading for one goal and moves robots parked just outside a goal); seed -1 = fresh entropy
+        # heading for one goal and moves robots parked just outside a goal); seed -1 = fresh entropy.
+        # auto: what the checkpoint declares (an imitated actor is fitted on its softmax: deterministic)
+        action = self.actor.action if action == 'auto' else action
         self.rng = None if action == 'deterministic' else np.random.default_rng(
             None if seed < 0 else seed + self.robot_id)
 

@@ -269,8 +269,11 @@ def evaluate_counts(actor: Actor, args: Args, worlds: dict, device) -> dict:
 # ----------------------------------------------------------------------------- checkpoints
 
 def spec_for(args: Args, cfg, actor: Actor, trained_robots) -> dict:
+    """The actor's spec; an imitation-started actor acts deterministic: its softmax is what was fitted,
+    and the evaluations that chose it act so (evaluate_actor)."""
     return make_spec(cfg, actor.obs_dim, args.hidden, trained_robots, name=args.exp_name,
-                     obs_scale=actor.obs_scale.cpu().numpy())
+                     obs_scale=actor.obs_scale.cpu().numpy(),
+                     action="deterministic" if args.imitation_teacher else "sampled")
 
 
 def save_state(path: Path, **state):

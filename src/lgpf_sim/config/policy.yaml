@@ -3,5 +3,5 @@
 /**:
   ros__parameters:
     checkpoint: ''            # a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor trained nearest to `robots`
-    action: sampled           # sampled (the Gumbel-softmax policy as trained, as lgpf-eval) | deterministic (softmax)
+    action: auto              # auto (as the checkpoint declares: MADDPG-trained sampled, imitation-started deterministic) | sampled (Gumbel-softmax) | deterministic (softmax)
     seed: -1                  # sampled: robot i draws from seed + i; -1 = fresh entropy

@@ -474,8 +474,8 @@ def parse_args(argv):
                         "the bridge config/bridge.yaml, on)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
     p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
-    p.add_argument("--action", choices=("sampled", "deterministic"), default=None,
-                   help="how the policies act (default: config/policy.yaml, sampled)")
+    p.add_argument("--action", choices=("auto", "sampled", "deterministic"), default=None,
+                   help="how the policies act (default: config/policy.yaml, auto: as the checkpoint declares)")
     p.add_argument("--seed", type=int, default=None,
                    help="sampled policies: robot i draws from SEED + i, for a repeatable run (default: config/policy.yaml)")
     p.add_argument("--formed-at", type=float, default=None,
