@@ -158,6 +158,10 @@ def test_the_imitation_warm_start_fits_the_teacher_and_waits_for_the_critic(tmp_
                                 total_env_steps=400 + 100 * 4))
     run_dir = train(args, progress=False)
     imitated, latest = load_actor(run_dir / "imitated.npz"), load_actor(run_dir / "latest.npz")
+    assert imitated.action == "deterministic" and imitated.observation == "sensed/1"
+    history = json.load(open(run_dir / "imitated.json"))["training"]["imitation"]
+    assert history["teacher"] == "free_goal_orca" and [h["beta"] for h in history["iterations"]] == [1.0, 0.4]
+    assert (run_dir / "imitation.csv").read_text().count("\n") == 3 and (run_dir / "imitation.png").is_file()
     # the actor fits the teacher: on states it never saw its offsets point where the teacher's do
     from lgpf_policy.imitation import make_teacher
     from lgpf_sim.world.config import WorldConfig

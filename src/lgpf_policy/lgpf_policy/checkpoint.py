@@ -47,11 +47,17 @@ def shipped_checkpoints() -> list[str]:
     return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
 
 
-def default_checkpoint(robots: int | None = None, kind: str = "pic", observation: str = "paper/1") -> str:
+DEFAULT_FAMILIES = {"paper/1": "pic", "sensed/1": "pic", "sensed/2": "imitation"}
+"""The family of shipped actors a node uses for an observation when no checkpoint is named: the PIC
+actors for the paper's observation, the imitation-started actor for sensed/2."""
+
+
+def default_checkpoint(robots: int | None = None, kind: str | None = None, observation: str = "paper/1") -> str:
     """The shipped <kind>_* checkpoint for K robots that reads `observation` (a spec, paper/1, sensed/1
     or sensed/2, or the kind that names it): <kind>_k<K> when shipped, else the one trained at the nearest
-    robot count (the PIC actor by default; 'maddpg' for the baseline)."""
+    robot count. kind None: DEFAULT_FAMILIES[observation] ('maddpg' names the baseline's)."""
     observation = OBSERVATION_SPECS[observation_kind(observation)]
+    kind = kind or DEFAULT_FAMILIES[observation]
     names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
              and load_training_info(n).get("spec", {}).get("observation", "paper/1") == observation]
     if not names:

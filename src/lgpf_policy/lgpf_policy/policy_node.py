@@ -39,8 +39,8 @@ def world_and_checkpoint_table() -> dict[str, Param]:
     """The parameters every policy node and the container read (config/swarm.yaml, config/policy.yaml)."""
     world, doc = WorldConfig(), field_docs(WorldConfig)
     return {
-        'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped PIC actor "
-                                "trained nearest to robots"),
+        'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for the "
+                                "observation (PIC: paper, imitation_sensed: sensed_velocities) trained nearest to robots"),
         'robots': Param(ROBOTS, 'K: robots in the swarm (config/swarm.yaml)', low=1),
         'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
         'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),
@@ -52,8 +52,9 @@ def world_and_checkpoint_table() -> dict[str, Param]:
 
 
 def load_configured_actor(node: Node):
-    """The actor named by the 'checkpoint' parameter ('' = the shipped PIC actor trained nearest to
-    'robots'), checked against the world parameters (raises CheckpointError / CheckpointMismatch)."""
+    """The actor named by the 'checkpoint' parameter ('' = the shipped actor of the observation's family,
+    lgpf_policy.checkpoint.DEFAULT_FAMILIES, trained nearest to 'robots'), checked against the world
+    parameters (raises CheckpointError / CheckpointMismatch)."""
     name = node.parameters['checkpoint']
     if not name:
         try:

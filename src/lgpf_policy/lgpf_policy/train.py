@@ -382,6 +382,7 @@ class RunBook:
         self.state_path = run_dir / "state.pt"
         self.env_steps, self.updates, self.cpu_before, self.best_score = 0, 0, 0.0, -math.inf
         self.ep_reward, self.ep_completion = [], []
+        self.imitation = []   # the DAgger history of an imitation warm start (written with each actor)
         self.csv_path = run_dir / "log.csv"
         self.csv_file = self.writer = self.tb = None
 
@@ -482,6 +483,8 @@ class RunBook:
                     "env_steps": self.env_steps, "updates": self.updates, "eval": eval_metrics or {},
                     "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
                                                  if args.coverage_bonus else "")}
+        if self.imitation:
+            training["imitation"] = {"teacher": args.imitation_teacher, "iterations": self.imitation}
         actor = self.learner.actor
         save_actor(self.dir / tag, actor_weights(actor), spec_for(args, self.cfg, actor, self.counts), training)
 
@@ -517,19 +520,41 @@ class StopOnSignals:
             signal.signal(s, h)
 
 
-def warm_start(args: Args, nets: Learner, worlds: dict, device) -> None:
+def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     """The imitation warm start: DAgger from args.imitation_teacher (on the CPU), then the actor's
-    target copy and the actor's optimizer start from the imitated actor."""
+    target copy and the actor's optimizer start from the imitated actor. Returns the DAgger history
+    (imitation.imitate)."""
     from .imitation import ImitationSettings, imitate
     settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()
-    imitate(student, settings, worlds, shapes, args.seed, log=lambda line: print(line, file=sys.stderr))
+    history = imitate(student, settings, worlds, shapes, args.seed, log=lambda line: print(line, file=sys.stderr))
     nets.actor.load_state_dict(student.to(device).state_dict())
     nets.actor_target.load_state_dict(nets.actor.state_dict())
     nets.actor_opt = torch.optim.Adam(nets.actor.parameters(), lr=args.actor_lr)
+    return history
+
+
+def write_imitation_log(run_dir: Path, history: list[dict]) -> None:
+    """imitation.csv (iteration, beta, samples, loss) and imitation.png (the loss per iteration)."""
+    with open(run_dir / "imitation.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["iteration", "beta", "samples", "loss"], extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(history)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.plot([h["iteration"] + 1 for h in history], [h["loss"] for h in history], "bo-")
+    ax.set_xlabel("DAgger iteration")
+    ax.set_ylabel("weighted MSE to the teacher's u")
+    ax.set_title(f"{run_dir.name}: imitation")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(run_dir / "imitation.png", dpi=90)
+    plt.close(fig)
 
 
 def prepare_run(args: Args) -> tuple:
@@ -588,7 +613,9 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     run.open_log()
     anchor = None
     if args.imitation_teacher and not run.env_steps:
-        warm_start(args, nets, worlds, device)
+        run.imitation = warm_start(args, nets, worlds, device)
+        run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
+        write_imitation_log(run.dir, run.imitation)
         imitated = evaluate_counts(actor, args, worlds, device)
         run.best_score = imitated["completion"] - args.collision_weight * imitated["collisions"]
         run.save_actor("imitated", imitated)
