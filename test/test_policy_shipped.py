@@ -1,4 +1,5 @@
-"""Regression guard on the shipped actors: the K = 10 PIC checkpoint still forms random goal sets."""
+"""Regression guard on the shipped actors: the K = 10 PIC checkpoint and the one sensed actor still form
+random goal sets."""
 import numpy as np
 
 from lgpf_policy import evaluate
@@ -18,3 +19,19 @@ def test_shipped_pic_k10_keeps_completion():
         traj = run_episode(ctrl, starts, goals, cfg)
         completion.append(evaluate.score_episode(traj, goals, cfg.radius)["completion"])
     assert np.mean(completion) >= 0.9, f"pic_k10 completion fell to {np.mean(completion):.3f}"
+
+
+def test_shipped_imitation_sensed_serves_any_k_deterministically():
+    from lgpf_policy.checkpoint import default_checkpoint
+    for robots in (10, 40):
+        cfg = WorldConfig(observation="sensed_velocities", sensing_radius=2.5).for_robots(robots, 30)
+        name = default_checkpoint(robots, observation=cfg.observation)
+        assert name == "imitation_sensed"
+        actor = load_actor(name, cfg)
+        assert actor.observation == "sensed/2" and actor.action == "deterministic"
+        ctrl = PolicyController(actor, cfg)
+        completion = []
+        for _, starts, goals in evaluate.episode_sets(robots, 6, cfg, [], seed=2024):
+            traj = run_episode(ctrl, starts, goals, cfg)
+            completion.append(evaluate.score_episode(traj, goals, cfg.radius)["completion"])
+        assert np.mean(completion) >= 0.85, f"imitation_sensed completion at K = {robots}: {np.mean(completion):.3f}"

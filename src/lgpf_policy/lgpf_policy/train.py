@@ -18,6 +18,7 @@ import json
 import math
 import os
 import random
+import shutil
 import signal
 import sys
 import time
@@ -732,7 +733,10 @@ def publish(args: Args, name: str, config_path: str | None) -> Path:
         training["cpu_minutes_inherited"] = round(float(torch.load(init, map_location="cpu", weights_only=False)
                                                         ["cpu_minutes"]), 2) if init and init.exists() else 0.0
     dst = save_actor(CHECKPOINT_DIR / name, arrays, spec, training)
-    plot_curve(run_dir / "log.csv", CHECKPOINT_DIR / f"{name}_curve.png", name, mark=training.get("cpu_minutes"))
+    curve = CHECKPOINT_DIR / f"{name}_curve.png"
+    plot_curve(run_dir / "log.csv", curve, name, mark=training.get("cpu_minutes"))
+    if not curve.exists() and (run_dir / "imitation.png").exists():   # an imitation-only run: its DAgger curve
+        shutil.copyfile(run_dir / "imitation.png", curve)
     return dst
 
 
