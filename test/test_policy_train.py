@@ -149,13 +149,13 @@ def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):
         train(args, progress=False)
 
 
-def test_the_imitation_warm_start_fits_the_teacher_and_waits_for_the_critic(tmp_path):
+def test_the_imitation_warm_start_fits_the_teacher_then_the_critic_then_the_anchored_actor(tmp_path):
     args = load_args(None, dict(TINY, exp_name="imitated", runs_dir=str(tmp_path), robot_counts=[3, 5],
                                 density_robots=3, reward_per_robot=True,
                                 world={"observation": "sensed", "sensing_radius": 2.5},
                                 imitation_teacher="free_goal_orca", imitation_iterations=2, imitation_episodes=4,
                                 imitation_steps=40, imitation_epochs=20, actor_delay_updates=100,
-                                total_env_steps=400 + 100 * 4))
+                                anchor_weight=1.0, total_env_steps=400 + 200 * 4))
     run_dir = train(args, progress=False)
     imitated, latest = load_actor(run_dir / "imitated.npz"), load_actor(run_dir / "latest.npz")
     assert imitated.action == "deterministic" and imitated.observation == "sensed/1"
@@ -177,9 +177,13 @@ def test_the_imitation_warm_start_fits_the_teacher_and_waits_for_the_critic(tmp_
         got = imitated.offset(observe_world(pos, np.zeros_like(pos), goals, world).astype(np.float32))
         cosines += list(np.sum(want * got, -1) / (np.linalg.norm(want, axis=-1) * np.linalg.norm(got, axis=-1)))
     assert np.mean(cosines) > 0.7, np.mean(cosines)     # 0.89 here; an untrained actor: -0.03
-    # the 100 updates were the critic's only: the actor is still the imitated one
+    # the first 100 updates were the critic's only; then the actor moved, anchored to the imitated one
+    log = rows(run_dir)
+    assert [int(r["updates"]) for r in log] == [100, 200]
+    assert float(log[0]["losses/actor_loss"]) == 0.0 and log[0]["losses/anchor_drift"] == ""
+    assert 0.0 < float(log[1]["losses/anchor_drift"]) < 0.5
     obs = rng.normal(size=(5, imitated.obs_dim)).astype(np.float32)
-    np.testing.assert_allclose(latest.offset(obs), imitated.offset(obs), atol=1e-6)
+    assert not np.allclose(latest.offset(obs), imitated.offset(obs), atol=1e-6)
     assert json.load(open(run_dir / "best.json"))["training"]["eval"]["completion"] >= 0.0
 
 

@@ -538,6 +538,27 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     return history
 
 
+def start_from_imitation(args: Args, run: "RunBook", nets: Learner, worlds: dict, obs_dim: int, device):
+    """A fresh run: the imitation warm start, its history and evaluation, the imitated actor saved as
+    imitated.npz and best.npz. Returns the frozen imitated actor that anchor_weight pulls toward (read
+    back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
+    if not run.env_steps:
+        run.imitation = warm_start(args, nets, worlds, device)
+        run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
+        write_imitation_log(run.dir, run.imitation)
+        imitated = evaluate_counts(nets.actor, args, worlds, device)
+        run.best_score = imitated["completion"] - args.collision_weight * imitated["collisions"]
+        run.save_actor("imitated", imitated)
+        run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher
+        print(f"[lgpf-train] imitated actor: completion {imitated['completion']:.3f}, collisions "
+              f"{imitated['collisions']:.2f}", file=sys.stderr)
+    if args.anchor_weight <= 0:
+        return None
+    anchor = Actor(obs_dim, args.hidden).to(device)
+    anchor.load_state_dict(actor_from_weights(load_actor(run.dir / "imitated.npz").weights()).state_dict())
+    return anchor.requires_grad_(False)
+
+
 def write_imitation_log(run_dir: Path, history: list[dict]) -> None:
     """imitation.csv (iteration, beta, samples, loss) and imitation.png (the loss per iteration)."""
     with open(run_dir / "imitation.csv", "w", newline="") as f:
@@ -612,21 +633,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
     refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
     run.open_log()
-    anchor = None
-    if args.imitation_teacher and not run.env_steps:
-        run.imitation = warm_start(args, nets, worlds, device)
-        run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
-        write_imitation_log(run.dir, run.imitation)
-        imitated = evaluate_counts(actor, args, worlds, device)
-        run.best_score = imitated["completion"] - args.collision_weight * imitated["collisions"]
-        run.save_actor("imitated", imitated)
-        run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher
-        print(f"[lgpf-train] imitated actor: completion {imitated['completion']:.3f}, collisions "
-              f"{imitated['collisions']:.2f}", file=sys.stderr)
-    if args.imitation_teacher and args.anchor_weight > 0:   # on a resume: the run's imitated actor
-        anchor = Actor(D, args.hidden).to(device)
-        anchor.load_state_dict(actor_from_weights(load_actor(run_dir / "imitated.npz").weights()).state_dict())
-        anchor.requires_grad_(False)
+    anchor = start_from_imitation(args, run, nets, worlds, D, device) if args.imitation_teacher else None
     steps_per_round = args.num_envs * len(counts)
 
     def evaluate():
