@@ -15,6 +15,7 @@ Run: python benchmarks/soak.py                      # 3 simulated minutes (the s
      python benchmarks/soak.py --minutes 30         # the long soak
      python benchmarks/soak.py --checkpoint runs/pic_k30/best.npz --shield --lockstep
      python benchmarks/soak.py --minutes 30 --assist --shield   # the safe configuration (docs/RELIABILITY.md)
+     python benchmarks/soak.py --minutes 30 --rate-factor 4 --lockstep --config-dir DIR   # DIR/swarm.yaml: the sensed actor
 Exit status 0 when every criterion holds, 1 otherwise, 2 when the graph could not run.
 """
 from __future__ import annotations
@@ -131,13 +132,16 @@ def parse_args(argv):
     p.add_argument("--rss-growth-mb", type=float, default=20.0)
     p.add_argument("--missed-bound", type=float, default=0.01, help="largest share of robot-steps missed")
     p.add_argument("--log-dir", type=Path, default=None)
+    p.add_argument("--config-dir", default=None,
+                   help="directory with swarm.yaml, sim.yaml, ... (default: the repository's config/), e.g. one "
+                        "whose swarm.yaml sets observation: sensed_velocities for the imitation_sensed actor")
     return p.parse_args(argv)
 
 
 def run_soak(ns):
     """Starts the graph, sends a prompt every simulated minute and samples memory, missed cycles and
     formation at the end of each. Returns (rows, shapes, process names), or None when the graph failed."""
-    cdir = config_dir()
+    cdir = config_dir(ns.config_dir)
     plan = GraphPlan(ns.robots, "holonomic", "container", ns.rate_factor, ns.checkpoint, lockstep=ns.lockstep,
                      shield=ns.shield, assist=ns.assist)
     tmp = Path(tempfile.mkdtemp(prefix="lgpf-soak-"))

@@ -24,7 +24,7 @@ def test_shipped_pic_k10_keeps_completion():
 def test_shipped_imitation_sensed_serves_any_k_deterministically():
     from lgpf_policy.checkpoint import default_checkpoint
     for robots in (10, 40):
-        cfg = WorldConfig(observation="sensed_velocities", sensing_radius=2.5).for_robots(robots, 30)
+        cfg = WorldConfig(observation="sensed_velocities", sensing_radius=4.0).for_robots(robots, 30)
         name = default_checkpoint(robots, observation=cfg.observation)
         assert name == "imitation_sensed"
         actor = load_actor(name, cfg)
