@@ -90,6 +90,29 @@ def start(processes, cli_env, *args, name):
     return processes.start(["ros2", *args], name=name, env=env)
 
 
+def publish_prompt(cli_env, topic, prompt, goals, robots, attempts=4):
+    """`ros2 topic pub --once -w 1 <topic> std_msgs/String "data: '<prompt>'"`, as a user types it, again
+    until `robots` goals arrive: -w counts the publisher's match only, and a subscriber that has not yet
+    matched the short-lived publisher loses the one message (the same prompt again is harmless)."""
+    for _ in range(attempts):
+        code, out = ros2(cli_env, "topic", "pub", "--once", "-w", "1", topic, "std_msgs/String", f"data: '{prompt}'")
+        assert code == 0, out
+        try:
+            return wait_for(lambda: goals and len(goals[-1].poses) == robots, 15, message=f"{robots} goals")
+        except pytest.fail.Exception:
+            continue
+    pytest.fail(f"no {robots} goals after {attempts} prompts on {topic}")
+
+
+def formed(completion, timeout, what):
+    """Waits for completion 1.0; the failure names the last completion seen."""
+    try:
+        wait_for(lambda: completion and completion[-1].data == 1.0, timeout, message=what)
+    except pytest.fail.Exception:
+        pytest.fail(f"{what}: not formed within {timeout} s; last completion "
+                    f"{completion[-1].data if completion else None}")
+
+
 def no_duplicates(names):
     dup = [n for n, c in Counter(names).items() if c > 1]
     assert not dup, f"duplicate node names: {dup}"
@@ -113,11 +136,8 @@ def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domai
     try:
         completion = probe.subscribe("/lgpf/completion", Float32, RELIABLE)
         goals = probe.subscribe("/lgpf/goals", PoseArray, LATCHED)
-        code, out = ros2(cli_env, "topic", "pub", "--once", "-w", "1", "/lgpf/prompt", "std_msgs/String",
-                         "data: 'a circle'")
-        assert code == 0, out
-        wait_for(lambda: goals and len(goals[-1].poses) == 6, 30, message="6 goals on /lgpf/goals")
-        wait_for(lambda: completion and completion[-1].data == 1.0, 120, message="the circle formed")
+        publish_prompt(cli_env, "/lgpf/prompt", "a circle", goals, 6)
+        formed(completion, 120, "the circle")
         view = httpx.get(f"http://127.0.0.1:{port}/state", timeout=10).json()   # the launch's web view
         assert len(view["robots"]) == 6 and len(view["goals"]) == 6 and view["goal_sets"] >= 1, view
     finally:
@@ -218,12 +238,8 @@ def test_two_namespaced_swarms_side_by_side(ros_domain, processes, cli_env):
     try:
         goals = {ns: probe.subscribe(f"/{ns}/lgpf/goals", PoseArray, LATCHED) for ns in ("swarm_a", "swarm_b")}
         completion = {ns: probe.subscribe(f"/{ns}/lgpf/completion", Float32, RELIABLE) for ns in ("swarm_a", "swarm_b")}
-        code, out = ros2(cli_env, "topic", "pub", "--once", "-w", "1", "/swarm_a/lgpf/prompt", "std_msgs/String",
-                         "data: 'a circle'")
-        assert code == 0, out
-        wait_for(lambda: goals["swarm_a"] and completion["swarm_a"] and completion["swarm_a"][-1].data == 1.0,
-                 120, message="swarm_a formed its circle")
-        assert len(goals["swarm_a"][-1].poses) == 4
+        publish_prompt(cli_env, "/swarm_a/lgpf/prompt", "a circle", goals["swarm_a"], 4)
+        formed(completion["swarm_a"], 120, "swarm_a's circle")
         assert not goals["swarm_b"], "swarm_b received swarm_a's goals"
         assert not completion["swarm_b"], "swarm_b reports completion without goals of its own"
         assert probe.publishers("/lgpf/goals") == 0 and probe.publishers("/robot_0/observation") == 0
