@@ -185,9 +185,7 @@ def test_ros2_run_of_each_node_with_the_parameter_files_and_p_overrides(ros_doma
     try:
         goals = probe.subscribe("/lgpf/goals", PoseArray, LATCHED)
         # the synth node started alone learns K = 6 from the running sim
-        wait_for(lambda: ros2(cli_env, "topic", "pub", "--once", "-w", "1", "/lgpf/prompt", "std_msgs/String",
-                              "data: 'a circle'")[0] == 0 and goals, 30, interval=1.0, message="goals")
-        assert len(goals[-1].poses) == 6
+        publish_prompt(cli_env, "/lgpf/prompt", "a circle", goals, 6)
     finally:
         probe.close()
     # ros2 param set: takes effect, or is refused with a reason

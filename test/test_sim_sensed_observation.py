@@ -4,21 +4,27 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.world.sensed_observation import held_goals, observe_sensed, sensed_obs_dim
+from lgpf_sim.world.sensed_observation import held_goals, observe_sensed, sensed_layout, sensed_obs_dim
 
 R, HW = 0.15, 3.0
 
 
-def slots(obs, k, velocities=False):
-    """Split one robot's observation into its named parts."""
-    o = np.asarray(obs)
-    parts, i = {}, 0
+def spans(k, velocities=False):
+    """This test's own spelling of the layout (the module docstring's), as slices."""
+    out, i = {}, 0
     for name, n in (("vel", 2), ("pos", 2), ("goal_rel", 2 * k), ("goal_held", k), ("robot_rel", 2 * k),
                     ("present", k), ("free_rel", 2), ("free_exists", 1)) + ((("robot_vel", 2 * k),) if velocities else ()):
-        parts[name] = o[..., i:i + n]
+        out[name] = slice(i, i + n)
         i += n
-    assert i == o.shape[-1] == sensed_obs_dim(k, velocities)
-    return parts
+    return out
+
+
+def slots(obs, k, velocities=False):
+    """Split one robot's observation into its named parts (and check the module's layout is this one)."""
+    o, layout = np.asarray(obs), spans(k, velocities)
+    assert sensed_layout(k, velocities) == layout
+    assert layout[next(reversed(layout))].stop == o.shape[-1] == sensed_obs_dim(k, velocities)
+    return {name: o[..., part] for name, part in layout.items()}
 
 
 def observe(pos, vel, goals, k=2, sensing=1.0):

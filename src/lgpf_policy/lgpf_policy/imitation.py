@@ -51,8 +51,10 @@ def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
 def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
     """Distance [N] to the nearest sensed robot in sensed/1 or sensed/2 observations [N, D] (the
     layout they share: lgpf_sim.world.sensed_observation; inf where none is sensed)."""
-    rel = obs[:, 4 + 3 * k: 4 + 5 * k].reshape(len(obs), k, 2)
-    present = obs[:, 4 + 5 * k: 4 + 6 * k] > 0.5
+    from lgpf_sim.world.sensed_observation import sensed_layout
+    slots = sensed_layout(k)    # the sensed/1 part, which sensed/2 starts with
+    rel = obs[:, slots["robot_rel"]].reshape(len(obs), k, 2)
+    present = obs[:, slots["present"]] > 0.5
     return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
 
 

@@ -360,7 +360,7 @@ def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
         if args.critic == init["args"]["critic"] == "pic":
             critic.load_state_dict(init["critic"])
     if args.init_actor:  # after init_state, so a run's best actor can go with its critic
-        from .checkpoint import load_actor, load_training_info
+        from .checkpoint import load_training_info
         init = load_actor(args.init_actor, cfg)
         actor.load_state_dict(actor_from_weights(init.weights()).to(device).state_dict())
         if not args.init_state:  # the actor's own training time counts, as init_state's does

@@ -264,10 +264,11 @@ class FreeGoalOrcaController(LocalOrcaController):
 
     def targets(self, pos, vel, goals) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
-        from .sensed_observation import observe_sensed
+        from .sensed_observation import observe_sensed, sensed_layout
         obs = observe_sensed(pos, vel, goals, self.k, radius=self.cfg.radius, half_width=self.cfg.half_width,
                              sensing_radius=self.sensing_radius)
-        return np.where(obs[:, -1:] > 0.5, pos + obs[:, -3:-1], pos)
+        slots = sensed_layout(self.k)
+        return np.where(obs[:, slots["free_exists"]] > 0.5, pos + obs[:, slots["free_rel"]], pos)
 
     def act(self, pos, vel, goals, obs):
         preferred = arrival_velocity(pos, self.targets(pos, vel, np.asarray(goals, dtype=np.float64)), self.cfg)

@@ -29,9 +29,20 @@ SPEC = "sensed/1"
 SPEC_VELOCITIES = "sensed/2"
 
 
+def sensed_layout(k: int, velocities: bool = False) -> dict[str, slice]:
+    """Where each part of the layout (module docstring) sits in one robot's observation."""
+    sizes = [("vel", 2), ("pos", 2), ("goal_rel", 2 * k), ("goal_held", k), ("robot_rel", 2 * k),
+             ("present", k), ("free_rel", 2), ("free_exists", 1)] + ([("robot_vel", 2 * k)] if velocities else [])
+    layout, start = {}, 0
+    for name, size in sizes:
+        layout[name] = slice(start, start + size)
+        start += size
+    return layout
+
+
 def sensed_obs_dim(k: int, velocities: bool = False) -> int:
     """Length of one robot's sensed observation for k nearest goals and k sensed robots."""
-    return 7 + (8 if velocities else 6) * k
+    return sensed_layout(k, velocities)["robot_vel" if velocities else "free_exists"].stop
 
 
 def _where(mask, a, b):
