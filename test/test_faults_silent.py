@@ -5,6 +5,7 @@ import math
 import os
 import signal
 import subprocess
+import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -78,17 +79,31 @@ def set_parameters(probe, node_name, **params):
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(probe.node, node_name)
     assert client.wait_for_services(timeout_sec=20.0), f"no parameter services of {node_name}"
-    future = client.set_parameters([Parameter(k, value=v) for k, v in params.items()])
-    wait_for(future.done, 30, message=f"set_parameters on {node_name}")
+    future = answered(lambda: client.set_parameters([Parameter(k, value=v) for k, v in params.items()]),
+                      f"set_parameters on {node_name}")
     return [(r.successful, r.reason) for r in future.result().results]
+
+
+def answered(send, message, attempts=6, wait=8.0):
+    """Sends a parameter request until one is answered. A service seen as available can still lose its
+    first reply (the server's reply writer has not matched the client's reader yet), and a lost reply
+    never completes its future; setting or getting the same values again is harmless."""
+    for _ in range(attempts):
+        future = send()
+        deadline = time.monotonic() + wait
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if future.done():
+            return future
+        future.cancel()
+    pytest.fail(f"no answer to {message} in {attempts} requests of {wait:.0f} s each")
 
 
 def get_parameter(probe, node_name, name):
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(probe.node, node_name)
     assert client.wait_for_services(timeout_sec=20.0)
-    future = client.get_parameters([name])
-    wait_for(future.done, 30, message=f"get_parameters on {node_name}")
+    future = answered(lambda: client.get_parameters([name]), f"get_parameters on {node_name}")
     return Parameter.from_parameter_msg(
         __import__("rcl_interfaces.msg", fromlist=["Parameter"]).Parameter(name=name, value=future.result().values[0])
     ).value
