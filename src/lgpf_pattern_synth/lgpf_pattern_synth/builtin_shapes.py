@@ -153,10 +153,45 @@ def missing_glyphs(text):
     return list(dict.fromkeys(c for c in text if not c.isspace() and not _text_strokes_font_units(c)))
 
 
+def _line_glyph(*strokes):
+    return tuple(np.array(s, dtype=float) for s in strokes)
+
+
+# Seven capitals and digits redrawn for a row of few robots: in the font's own design they read as
+# another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8). Each is a
+# common letterform, in the 512 x 512 frame the font's glyphs are fitted into:
+# - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
+# - C and G: the arc ends 20 px sooner, a wider mouth; K: the leg springs lower on the arm;
+# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in.
+# They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
+# glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
+_ROBOT_GLYPHS = {
+    "M": _line_glyph([[104, 56], [104, 456]], [[104, 56], [256, 270]], [[408, 56], [256, 270]],
+                     [[408, 56], [408, 456]]),
+    "C": _line_glyph([[361, 94], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208],
+                      [113, 304], [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437],
+                      [361, 418]]),
+    "G": _line_glyph([[380, 113], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208],
+                      [113, 304], [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437],
+                      [380, 399], [399, 361], [399, 304]], [[304, 304], [399, 304]]),
+    "K": _line_glyph([[123, 56], [123, 456]], [[389, 56], [123, 323]], [[200, 245], [389, 456]]),
+    "L": _line_glyph([[142, 56], [142, 456]], [[142, 456], [350, 456]]),
+    "6": _line_glyph([[323, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456],
+                      [323, 437], [361, 399], [380, 342], [380, 323], [361, 266], [323, 227], [266, 208],
+                      [246, 208], [189, 227], [151, 266], [132, 323]]),
+    "9": _line_glyph([[380, 189], [361, 246], [323, 285], [266, 304], [246, 304], [189, 285], [151, 246],
+                      [132, 189], [132, 170], [151, 113], [189, 75], [246, 56], [266, 56], [323, 75],
+                      [361, 113], [380, 189], [380, 285], [361, 380], [323, 437], [266, 456], [227, 456]]),
+}
+
+
 def text_strokes(text):
-    """Single-stroke font rendering of text (letters, digits, words), fitted into the image."""
+    """Single-stroke font rendering of text (letters, digits, words), fitted into the image; a
+    symbol alone that _ROBOT_GLYPHS redraws for few robots is drawn that way."""
     if not text or not text.strip():
         raise UnknownShape("the word to write is empty; say e.g. 'the word ROS'")
+    if text.strip() in _ROBOT_GLYPHS:
+        return _fit_to_image(list(_ROBOT_GLYPHS[text.strip()]))
     missing = missing_glyphs(text)
     if missing:
         raise UnknownShape(f"the font has no glyph for {' '.join(repr(c) for c in missing)} in {text!r}; "

@@ -1,0 +1,67 @@
+"""The glyphs redrawn for few robots (builtin_shapes._ROBOT_GLYPHS) against the font's own, K by K.
+
+For every K and every letter and digit, the letter score (quality/letters.py) of the goals the
+synthesizer draws from the font's glyph and from the glyph it draws now (the redrawn one where
+there is one, else the same font glyph); then, per K, the symbols below 0.95 with each, and the
+counts >= 0.95 over all K (cases that do not fit K are left out).
+
+    python benchmarks/synth_robot_glyphs.py [K ...]      (default 10 ... 20, 22, 25, 30, 35, 40)
+"""
+import string
+import sys
+
+from lgpf_pattern_synth import builtin_shapes
+from lgpf_pattern_synth.config import SynthConfig
+from lgpf_pattern_synth.errors import ShapeDoesNotFit
+from lgpf_pattern_synth.quality.letters import LetterRecognizer
+from lgpf_pattern_synth.synth_eval import shape_prompt
+from lgpf_pattern_synth.synthesis import _goals_from_strokes
+
+GLYPHS = string.ascii_uppercase + string.digits
+TARGET = 0.95
+
+
+def font_strokes(symbol):
+    return builtin_shapes._fit_to_image([s for s in builtin_shapes._text_strokes_font_units(symbol) if len(s) >= 2])
+
+
+def score(recognizer, symbol, strokes, cfg):
+    try:
+        goals, _, _ = _goals_from_strokes(shape_prompt(symbol), strokes, cfg)
+    except ShapeDoesNotFit:
+        return None
+    return recognizer.score(goals, symbol)
+
+
+def main(ks):
+    recognizer = LetterRecognizer()
+    redrawn = sorted(builtin_shapes._ROBOT_GLYPHS)
+    print(f"redrawn: {' '.join(redrawn)}")
+    print(f"{'K':>3}  " + "  ".join(f"{g:>11}" for g in redrawn) + "   (font -> now)")
+    totals = {"font": [0, 0], "now": [0, 0]}
+    below = []
+    for k in ks:
+        cfg = SynthConfig(robots=k)
+        cells, low = [], {"font": [], "now": []}
+        for g in GLYPHS:
+            pair = {"font": score(recognizer, g, font_strokes(g), cfg),
+                    "now": score(recognizer, g, builtin_shapes.text_strokes(g), cfg)}
+            for key, s in pair.items():
+                if s is None:
+                    continue
+                totals[key][1] += 1
+                totals[key][0] += s >= TARGET
+                if s < TARGET:
+                    low[key].append(f"{g} {s:.2f}")
+            if g in builtin_shapes._ROBOT_GLYPHS:
+                cells.append("     -     " if pair["font"] is None else f"{pair['font']:.2f} > {pair['now']:.2f}")
+        print(f"{k:>3}  " + "  ".join(cells), flush=True)
+        below.append(f"K = {k}: font below {', '.join(low['font']) or '-'} | now below {', '.join(low['now']) or '-'}")
+    print("\n".join(below))
+    for key in ("font", "now"):
+        hit, n = totals[key]
+        print(f"{key}: {hit} of {n} (symbol, K) cases >= {TARGET}")
+
+
+if __name__ == "__main__":
+    main([int(a) for a in sys.argv[1:]] or list(range(10, 21)) + [22, 25, 30, 35, 40])
