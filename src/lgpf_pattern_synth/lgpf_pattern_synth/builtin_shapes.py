@@ -3,7 +3,8 @@ as strokes (polylines in 512x512 image coordinates, y down). The shape language
 (shape_language.py) composes them; phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
-centre-line glyphs read far better as a row of robots than the outline of a filled font.
+centre-line glyphs read far better as a row of robots than the outline of a filled font. Seven
+symbols standing alone are redrawn for few robots (_ROBOT_GLYPHS).
 """
 import functools
 import math
