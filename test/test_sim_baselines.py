@@ -166,3 +166,20 @@ def test_free_goal_orca_forms_an_easy_case_without_collisions():
     traj = run_episode(FreeGoalOrcaController(CFG.replace(sensing_radius=2.5)), starts, goals, CFG, steps=150)
     assert metrics.completion_rate(traj[-1], goals, R) == 1.0
     assert metrics.collisions(traj, R) == 0
+
+
+def test_a_radius_margin_keeps_the_decentralized_orcas_further_apart():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    # robot 0 holds the middle goal; robot 1, whose nearest goal that is, passes it for the far one
+    starts = np.array([[0.0, 0.0], [-1.5, 0.02]])
+    goals = np.array([[0.0, 0.0], [1.5, 0.0]])
+    cfg = CFG.replace(sensing_radius=2.5)
+
+    def closest(margin):
+        traj = run_episode(FreeGoalOrcaController(cfg, radius_margin=margin), starts, goals, cfg, steps=200)
+        assert metrics.completion_rate(traj[-1], goals, R) == 1.0
+        return float(np.linalg.norm(traj[:, 0] - traj[:, 1], axis=1).min())
+    plain, wide = closest(0.0), closest(0.5)
+    assert plain >= 2 * R and wide > plain + 0.3 * R and wide >= 2 * R * 1.4, (plain, wide)
+    with pytest.raises(ValueError, match="radius_margin"):
+        FreeGoalOrcaController(cfg, radius_margin=-0.1)

@@ -6,7 +6,9 @@ iteration rolls out the teacher; later ones roll out the actor (the teacher with
 step, beta falling to 0), so the actor learns on the states it visits itself. The actor's expected
 offset, actions_to_offset(softmax(logits)), is fitted to the teacher's u by mean squared error; steps
 where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
-and such steps are few.
+and such steps are few. The fitted actor passes robots a little closer than its teacher (an MSE fit
+smooths the teacher's sharp avoidance), so a teacher that keeps a margin beyond contact (margin) leaves
+the actor clear of contact.
 
     lgpf-train --config config/train/sensed_imitation.yaml      # imitation_teacher: free_goal_orca
 """
@@ -32,15 +34,17 @@ class ImitationSettings:
     steps: int
     epochs: int
     close_weight: float
+    margin: float = 0.0
     lr: float = 1e-3
     batch_size: int = 1024
 
 
-def make_teacher(name: str, cfg):
+def make_teacher(name: str, cfg, margin: float = 0.0):
+    """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart."""
     from lgpf_sim.world import baselines
     if name not in TEACHERS:
         raise ValueError(f"unknown imitation teacher {name!r}; choose from {sorted(TEACHERS)}")
-    return getattr(baselines, TEACHERS[name])(cfg)
+    return getattr(baselines, TEACHERS[name])(cfg, radius_margin=margin)
 
 
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
@@ -113,7 +117,7 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     for it in range(settings.iterations):
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
         for K, cfg in worlds.items():
-            teacher = make_teacher(settings.teacher, cfg)
+            teacher = make_teacher(settings.teacher, cfg, settings.margin)
             half = settings.episodes // 2
             sets = episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)
             shapes = goal_sets.get(K) or []

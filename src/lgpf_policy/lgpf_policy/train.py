@@ -96,6 +96,8 @@ class Args:
     """passes over the gathered samples per iteration"""
     imitation_close_weight: float = 5.0
     """extra weight of the steps where a sensed robot is closer than 4 R"""
+    imitation_margin: float = 0.0
+    """the teacher's ORCA keeps robots 2 R (1 + this) apart: a clearance the actor's imprecision does not use up"""
     actor_delay_updates: int = 0
     """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
     anchor_weight: float = 0.0
@@ -527,7 +529,8 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     (imitation.imitate)."""
     from .imitation import ImitationSettings, imitate
     settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
-                                 args.imitation_steps, args.imitation_epochs, args.imitation_close_weight)
+                                 args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
+                                 args.imitation_margin)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()

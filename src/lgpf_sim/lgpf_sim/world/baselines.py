@@ -217,25 +217,29 @@ class LocalOrcaController(Controller):
     infinite by default, as in the paper's observation). A neighbour's velocity is what two successive
     sensed frames give: in this world's integrator (p' = p + v' dt) that is its true velocity, so the
     RVO2 agents take the true velocities, and ORCA considers only the sensed robots (max_neighbors k,
-    neighbour distance bounded by the sensing radius).
+    neighbour distance bounded by the sensing radius). radius_margin > 0 makes ORCA keep robots
+    2 R (1 + radius_margin) apart, a clearance beyond contact (as OrcaController's).
     """
 
     name = "local_orca"
 
     def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
-                 sensing_radius: float = float("inf"), k: int | None = None):
+                 sensing_radius: float = float("inf"), k: int | None = None, radius_margin: float = 0.0):
         self.cfg = cfg or WorldConfig()
         self.time_horizon = time_horizon
         self.sensing_radius = float(sensing_radius)
         self.k = self.cfg.k_nearest if k is None else int(k)
         self.neighbor_distance = min(2 * self.cfg.terminal_speed * time_horizon, self.sensing_radius)
+        if not radius_margin >= 0:
+            raise ValueError(f"radius_margin must be >= 0, got {radius_margin!r}")
+        self.radius = self.cfg.radius * (1.0 + radius_margin)
 
     def reset(self, starts, goals):
         import pyrvo
 
         starts = np.asarray(starts, dtype=np.float64)
         self.sim = pyrvo.RVOSimulator(self.cfg.dt, self.neighbor_distance, max(self.k, 1),
-                                      self.time_horizon, self.time_horizon, self.cfg.radius,
+                                      self.time_horizon, self.time_horizon, self.radius,
                                       self.cfg.terminal_speed)
         for p in starts:
             self.sim.add_agent((float(p[0]), float(p[1])))
@@ -258,9 +262,10 @@ class FreeGoalOrcaController(LocalOrcaController):
     name = "free_goal_orca"
 
     def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
-                 sensing_radius: float | None = None, k: int | None = None):
+                 sensing_radius: float | None = None, k: int | None = None, radius_margin: float = 0.0):
         cfg = cfg or WorldConfig()
-        super().__init__(cfg, time_horizon, cfg.sensing_radius if sensing_radius is None else sensing_radius, k)
+        super().__init__(cfg, time_horizon, cfg.sensing_radius if sensing_radius is None else sensing_radius, k,
+                         radius_margin)
 
     def targets(self, pos, vel, goals) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
