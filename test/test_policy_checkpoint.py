@@ -154,3 +154,40 @@ def test_an_actor_declares_how_it_acts_and_lgpf_eval_follows_it_by_default(tmp_p
     assert make_controller("pic", 10, world, {}, False).name == "pic"
     with pytest.raises(ValueError, match="action must be one of"):
         make_spec(world, 24, 16, [10], action="greedy")
+
+
+def test_a_sigmoid_actor_reaches_the_corners_of_the_offset_square_in_numpy_as_in_torch(tmp_path):
+    torch.manual_seed(4)
+    actor = Actor(24, output="sigmoid")
+    for p in actor.parameters():
+        torch.nn.init.normal_(p, std=0.3)
+    with torch.no_grad():   # right and up strongly on, left and down off, whatever the observation
+        actor.l2.weight.mul_(0.01)
+        actor.l2.bias.copy_(torch.tensor([0.0, 20.0, -20.0, 20.0, -20.0]))
+    path = save_actor(tmp_path / "s", actor_weights(actor), make_spec(WorldConfig(), 24, 128, [10], output="sigmoid"))
+    np_actor = load_actor(path)
+    assert np_actor.output == "sigmoid" and np_actor.spec["output"].endswith("sigmoid(logits)")
+    obs = np.random.default_rng(0).normal(size=(6, 24)).astype(np.float32)
+    values, _ = actor(torch.as_tensor(obs))
+    np.testing.assert_allclose(np_actor.probabilities(obs), values.detach().numpy(), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np_actor.offset(obs), 1.0, atol=1e-6)      # u = (1, 1): the square's corner
+    again = actor_from_weights(np_actor.weights(), np_actor.output)
+    np.testing.assert_allclose(again(torch.as_tensor(obs))[0].detach().numpy(), values.detach().numpy(), atol=1e-6)
+    # the same logits through the paper's softmax stay inside the diamond |u_x| + |u_y| <= 1
+    soft = load_actor(save_actor(tmp_path / "t", actor_weights(actor), make_spec(WorldConfig(), 24, 128, [10])))
+    assert soft.output == "softmax" and np.all(np.abs(soft.offset(obs)).sum(-1) <= 1 + 1e-6)
+    # sampled: seeded and reproducible, each value in [0, 1] on its own
+    a = np_actor.probabilities(obs, np.random.default_rng(3))
+    np.testing.assert_array_equal(a, np_actor.probabilities(obs, np.random.default_rng(3)))
+    assert np.all((a >= 0) & (a <= 1))
+
+
+def test_an_unknown_actor_output_is_refused_readably(tmp_path):
+    with pytest.raises(ValueError, match="actor output must be one of"):
+        Actor(24, output="tanh")
+    with pytest.raises(ValueError, match="output must be one of"):
+        make_spec(WorldConfig(), 24, 128, [10], output="tanh")
+    spec = make_spec(WorldConfig(), 24, 128, [10])
+    spec["action_output"] = "tanh"
+    with pytest.raises(CheckpointError, match="action_output 'tanh'"):
+        save_actor(tmp_path / "x", actor_weights(Actor(24)), spec)

@@ -191,3 +191,22 @@ def test_an_unknown_imitation_teacher_is_refused(tmp_path):
     args = load_args(None, dict(TINY, runs_dir=str(tmp_path), imitation_teacher="oracle"))
     with pytest.raises(ValueError, match="unknown imitation teacher 'oracle'"):
         train(args, progress=False)
+
+
+def test_a_sigmoid_actor_is_imitated_trained_and_saved_as_one(tmp_path):
+    args = load_args(None, dict(TINY, exp_name="sig", runs_dir=str(tmp_path), robot_counts=[3], actor_output="sigmoid",
+                                world={"observation": "sensed", "sensing_radius": 2.5},
+                                imitation_teacher="free_goal_orca", imitation_margin=0.2, imitation_iterations=1,
+                                imitation_episodes=2, imitation_steps=20, imitation_epochs=2, anchor_weight=1.0,
+                                total_env_steps=400 + 200))
+    run_dir = train(args, progress=False)
+    imitated, latest = load_actor(run_dir / "imitated.npz"), load_actor(run_dir / "latest.npz")
+    assert imitated.output == latest.output == "sigmoid"
+    assert json.load(open(run_dir / "latest.json"))["training"]["config"]["imitation_margin"] == 0.2
+    obs = np.random.default_rng(0).normal(size=(50, latest.obs_dim)).astype(np.float32)
+    assert np.all(np.isfinite(latest.offset(obs))) and not np.allclose(latest.offset(obs), imitated.offset(obs))
+    # a softmax run cannot start from it
+    softmax = load_args(None, dict(TINY, runs_dir=str(tmp_path), world={"observation": "sensed", "sensing_radius": 2.5},
+                                   init_actor=str(run_dir / "latest.npz")))
+    with pytest.raises(ValueError, match="sigmoid output but actor_output is 'softmax'"):
+        train(softmax, progress=False)

@@ -32,6 +32,9 @@ SENSED_SPECS = tuple(OBSERVATION_SPECS[kind] for kind in SENSED_OBSERVATIONS)
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
 ACTION_NAMES = ("idle", "right", "left", "up", "down")
+ACTOR_OUTPUTS = ("softmax", "sigmoid")
+"""How the 5 action values come from the logits (spec "action_output"; lgpf_policy.networks.Actor):
+softmax (the paper's; actors that do not say) or sigmoid (each value on its own)."""
 
 
 class CheckpointError(Exception):
@@ -94,7 +97,8 @@ def _get(cfg, key):
 class NumpyActor:
     """The shared actor evaluated with numpy: obs [..., D] -> velocity offset u [..., 2].
 
-    Deterministic: u = (p_right - p_left, p_up - p_down) with p = softmax(logits), no sampling."""
+    Deterministic: u = (a_right - a_left, a_up - a_down) with a = softmax(logits) or sigmoid(logits)
+    (the spec's action_output), no sampling."""
 
     def __init__(self, weights: dict, spec: dict):
         self.spec = dict(spec)
@@ -104,6 +108,9 @@ class NumpyActor:
         except KeyError as e:
             raise CheckpointError(f"checkpoint lacks the array {e.args[0]!r}") from None
         self.spec.setdefault("observation", "paper/1")
+        if self.spec.setdefault("action_output", "softmax") not in ACTOR_OUTPUTS:
+            raise CheckpointError(f"checkpoint action_output {self.spec['action_output']!r} is not one this code "
+                                  f"computes ({', '.join(ACTOR_OUTPUTS)})")
         if self.spec["observation"] not in OBS_LAYOUTS:
             raise CheckpointError(f"checkpoint observation {self.spec['observation']!r} is not one this code "
                                   f"computes ({', '.join(OBS_LAYOUTS)})")
@@ -137,6 +144,11 @@ class NumpyActor:
         return self.spec.get("action", "sampled")
 
     @property
+    def output(self) -> str:
+        """How its 5 action values come from the logits: 'softmax' or 'sigmoid' (ACTOR_OUTPUTS)."""
+        return self.spec["action_output"]
+
+    @property
     def observation(self) -> str:
         """The observation spec the actor reads: 'paper/1', 'sensed/1' or 'sensed/2'."""
         return self.spec["observation"]
@@ -153,9 +165,15 @@ class NumpyActor:
         return x @ self._w[2].T + self._b[2]
 
     def probabilities(self, obs, rng: np.random.Generator | None = None) -> np.ndarray:
-        """softmax(logits); with rng, the Gumbel-softmax sample softmax(logits + g) the actor was
-        trained with (temperature 1, as in training)."""
+        """The 5 action values: softmax(logits); with rng, the Gumbel-softmax sample softmax(logits + g)
+        the actor was trained with (temperature 1, as in training). A sigmoid actor: sigmoid(logits),
+        with rng sigmoid(logits + l), l logistic."""
         z = self.logits(obs)
+        if self.output == "sigmoid":
+            if rng is not None:
+                u = rng.uniform(1e-7, 1.0 - 1e-7, z.shape)
+                z = z + np.log(u) - np.log1p(-u)
+            return 0.5 * (1.0 + np.tanh(0.5 * z))     # sigmoid without overflow in exp
         if rng is not None:
             z = z - np.log(-np.log(rng.uniform(1e-10, 1.0 - 1e-7, z.shape)))
         z = z - z.max(axis=-1, keepdims=True)
@@ -203,11 +221,14 @@ ACTION_MODES = ("sampled", "deterministic")
 
 
 def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = "", obs_scale=None,
-              action: str = "sampled") -> dict:
+              action: str = "sampled", output: str = "softmax") -> dict:
     """The observation spec saved with an actor; world_cfg is an lgpf_sim WorldConfig (or dict);
-    action: how the actor is meant to act (NumpyActor.action)."""
+    action: how the actor is meant to act (NumpyActor.action); output: how its action values come from
+    its logits (NumpyActor.output)."""
     if action not in ACTION_MODES:
         raise ValueError(f"action must be one of {ACTION_MODES}, got {action!r}")
+    if output not in ACTOR_OUTPUTS:
+        raise ValueError(f"output must be one of {ACTOR_OUTPUTS}, got {output!r}")
     dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
     observation = OBSERVATION_SPECS[_get(world_cfg, "observation") or "paper"]
     extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation in SENSED_SPECS else {}
@@ -223,10 +244,11 @@ def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = 
         "obs_layout": OBS_LAYOUTS[observation],
         "action_dim": 5,
         "action": action,
+        "action_output": output,
         "actions": list(ACTION_NAMES),
         "hidden": [int(hidden), int(hidden)],
         "activation": "relu",
-        "output": "u = (p_right - p_left, p_up - p_down), p = softmax(logits)",
+        "output": f"u = (a_right - a_left, a_up - a_down), a = {output}(logits)",
         "normalisation": {"kind": "scale", "obs_scale": [float(s) for s in (
             np.ones(obs_dim) if obs_scale is None else np.asarray(obs_scale))]},
         "trained_robots": [int(k) for k in trained_robots],

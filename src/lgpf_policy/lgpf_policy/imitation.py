@@ -3,8 +3,8 @@
 A decentralized classical teacher (lgpf_sim.world.baselines, e.g. free_goal_orca, which acts on the
 same sensed/1 observation the actor reads) labels every state with its velocity offset u. The first
 iteration rolls out the teacher; later ones roll out the actor (the teacher with probability beta per
-step, beta falling to 0), so the actor learns on the states it visits itself. The actor's expected
-offset, actions_to_offset(softmax(logits)), is fitted to the teacher's u by mean squared error; steps
+step, beta falling to 0), so the actor learns on the states it visits itself. The offset of the
+actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u by mean squared error; steps
 where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
 and such steps are few. The fitted actor passes robots a little closer than its teacher (an MSE fit
 smooths the teacher's sharp avoidance), so a teacher that keeps a margin beyond contact (margin) leaves
@@ -19,10 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from lgpf_sim.world.dynamics import actions_to_offset
+
 from .networks import Actor
 
 TEACHERS = {"free_goal_orca": "FreeGoalOrcaController", "local_orca": "LocalOrcaController"}
-_OFFSETS = torch.tensor([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 @dataclass
@@ -48,8 +49,8 @@ def make_teacher(name: str, cfg, margin: float = 0.0):
 
 
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
-    """The offset u [..., 2] of the actor's softmax policy (what the deterministic actor applies)."""
-    return torch.softmax(actor.logits(obs), -1) @ _OFFSETS.to(obs.device, obs.dtype)
+    """The offset u [..., 2] of the actor's deterministic action (softmax or sigmoid: Actor.output)."""
+    return actions_to_offset(actor(obs)[0])
 
 
 def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:

@@ -6,20 +6,29 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from .checkpoint import ACTOR_OUTPUTS
+
 ACTION_DIM = 5  # idle, right, left, up, down (each in [0, 1])
 
 
 class Actor(nn.Module):
     """Shared decentralized policy: observation z_i -> 128 -> 128 -> 5 logits (ReLU).
 
-    The action is a probability vector over the 5 moves: softmax(logits) when deterministic,
-    softmax(logits + Gumbel noise) (temperature 1, as MADDPG/PIC) when exploring."""
+    The action is 5 values in [0, 1] (idle, right, left, up, down), u = (right - left, up - down).
+    output 'softmax' (the paper's): a probability vector over the 5 moves, softmax(logits) when
+    deterministic, softmax(logits + Gumbel noise) (temperature 1, as MADDPG/PIC) when exploring; its
+    u lies in the diamond |u_x| + |u_y| <= 1. output 'sigmoid': each value on its own, sigmoid(logits)
+    or sigmoid(logits + logistic noise) (the two-outcome Gumbel-softmax); its u fills the square
+    [-1, 1]^2, so a diagonal move is as fast as the dynamics allow."""
 
-    def __init__(self, obs_dim: int, hidden: int = 128, action_dim: int = ACTION_DIM):
+    def __init__(self, obs_dim: int, hidden: int = 128, action_dim: int = ACTION_DIM, output: str = "softmax"):
         super().__init__()
+        if output not in ACTOR_OUTPUTS:
+            raise ValueError(f"actor output must be one of {ACTOR_OUTPUTS}, got {output!r}")
         self.obs_dim = obs_dim
         self.hidden = hidden
         self.action_dim = action_dim
+        self.output = output
         self.l0 = nn.Linear(obs_dim, hidden)
         self.l1 = nn.Linear(hidden, hidden)
         self.l2 = nn.Linear(hidden, action_dim)
@@ -35,8 +44,10 @@ class Actor(nn.Module):
         return self.l2(x)
 
     def forward(self, obs: torch.Tensor, explore: bool = False, temperature: float = 1.0):
-        """Returns (action probabilities [..., 5], logits [..., 5])."""
+        """Returns (action values [..., 5], logits [..., 5])."""
         logits = self.logits(obs)
+        if self.output == "sigmoid":
+            return gumbel_sigmoid(logits, temperature) if explore else torch.sigmoid(logits), logits
         return gumbel_softmax(logits, temperature) if explore else torch.softmax(logits, -1), logits
 
 
@@ -45,6 +56,12 @@ def gumbel_softmax(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tens
     u = torch.rand_like(logits).clamp_(1e-10, 1.0 - 1e-7)
     g = -torch.log(-torch.log(u))
     return torch.softmax((logits + g) / temperature, dim=-1)
+
+
+def gumbel_sigmoid(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tensor:
+    """Relaxed Bernoulli sample sigmoid((logits + l) / temperature) per value, l ~ Logistic(0, 1)."""
+    u = torch.rand_like(logits).clamp_(1e-7, 1.0 - 1e-7)
+    return torch.sigmoid((logits + torch.log(u) - torch.log1p(-u)) / temperature)
 
 
 class PICCritic(nn.Module):
@@ -128,11 +145,12 @@ def actor_weights(actor: Actor) -> dict:
     return {k: v.detach().float().cpu().numpy() for k, v in actor.state_dict().items()}
 
 
-def actor_from_weights(weights: dict) -> Actor:
-    """A torch Actor with the weights of a checkpoint (e.g. NumpyActor weights dict)."""
+def actor_from_weights(weights: dict, output: str = "softmax") -> Actor:
+    """A torch Actor with the weights of a checkpoint (e.g. NumpyActor weights dict) and its output
+    (the checkpoint's NumpyActor.output)."""
     import numpy as np
     w0 = np.asarray(weights["l0.weight"])
-    actor = Actor(w0.shape[1], w0.shape[0])
+    actor = Actor(w0.shape[1], w0.shape[0], output=output)
     state = {k: torch.as_tensor(np.asarray(weights[k], dtype=np.float32)) for k in actor.state_dict()
              if k in weights}
     if "obs_scale" not in state:

@@ -110,6 +110,9 @@ class Args:
     """'pic' (permutation-invariant GCN critic, the paper's) or 'maddpg' (MLP over the concatenation)"""
     hidden: int = 128
     """hidden units of actor and critic"""
+    actor_output: str = "softmax"
+    """how the actor's 5 action values come from its logits: 'softmax' (the paper's; u within |u_x| + |u_y| <= 1)
+    or 'sigmoid' (each value on its own; u fills [-1, 1]^2, so diagonal moves are as fast as the dynamics allow)"""
     total_env_steps: int = 3_000_000
     """transitions (one per episode per step) to collect in total"""
     buffer_size: int = 300_000
@@ -272,11 +275,11 @@ def evaluate_counts(actor: Actor, args: Args, worlds: dict, device) -> dict:
 # ----------------------------------------------------------------------------- checkpoints
 
 def spec_for(args: Args, cfg, actor: Actor, trained_robots) -> dict:
-    """The actor's spec; an imitation-started actor acts deterministic: its softmax is what was fitted,
-    and the evaluations that chose it act so (evaluate_actor)."""
+    """The actor's spec; an imitation-started actor acts deterministic: that action is what was fitted, and
+    the evaluations that chose it act so (evaluate_actor)."""
     return make_spec(cfg, actor.obs_dim, args.hidden, trained_robots, name=args.exp_name,
                      obs_scale=actor.obs_scale.cpu().numpy(),
-                     action="deterministic" if args.imitation_teacher else "sampled")
+                     action="deterministic" if args.imitation_teacher else "sampled", output=actor.output)
 
 
 def save_state(path: Path, **state):
@@ -336,7 +339,7 @@ class Learner:
 
     @classmethod
     def create(cls, args: Args, cfg, obs_dim: int, robots: int, device) -> "Learner":
-        actor = Actor(obs_dim, args.hidden).to(device)
+        actor = Actor(obs_dim, args.hidden, output=args.actor_output).to(device)
         critic = make_critic(args.critic, obs_dim, robots, args.hidden).to(device)
         inherited = initial_weights(args, cfg, actor, critic, device)
         return cls(actor, critic, copy.deepcopy(actor), copy.deepcopy(critic),
@@ -364,7 +367,10 @@ def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
     if args.init_actor:  # after init_state, so a run's best actor can go with its critic
         from .checkpoint import load_training_info
         init = load_actor(args.init_actor, cfg)
-        actor.load_state_dict(actor_from_weights(init.weights()).to(device).state_dict())
+        if init.output != actor.output:
+            raise ValueError(f"init_actor {args.init_actor} has a {init.output} output but actor_output is "
+                             f"{actor.output!r}; set actor_output: {init.output}")
+        actor.load_state_dict(actor_from_weights(init.weights(), init.output).to(device).state_dict())
         if not args.init_state:  # the actor's own training time counts, as init_state's does
             info = load_training_info(args.init_actor).get("training", {})
             inherited = float(info.get("cpu_minutes", 0.0)) + float(info.get("cpu_minutes_inherited", 0.0))
@@ -557,7 +563,7 @@ def start_from_imitation(args: Args, run: "RunBook", nets: Learner, worlds: dict
               f"{imitated['collisions']:.2f}", file=sys.stderr)
     if args.anchor_weight <= 0:
         return None
-    anchor = Actor(obs_dim, args.hidden).to(device)
+    anchor = Actor(obs_dim, args.hidden, output=args.actor_output).to(device)
     anchor.load_state_dict(actor_from_weights(load_actor(run.dir / "imitated.npz").weights()).state_dict())
     return anchor.requires_grad_(False)
 
