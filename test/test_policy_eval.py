@@ -76,6 +76,12 @@ def test_errors_are_readable(ckpt, tmp_path, capsys):
     rc = evaluate.main(["--robots", "4", "--episodes", "1", "--controllers", "greedy", "--shield",
                         "--out", str(tmp_path), "--gif-shape", ""])
     assert rc == 0
+    # prompts given unquoted arrive word by word: named, with how to quote them, and no traceback
+    assert evaluate.main(["--robots", "10", "--episodes", "1", "--controllers", "greedy", "--shapes", "the",
+                          "letter", "E", "--out", str(tmp_path), "--gif-shape", ""]) == 2
+    err = capsys.readouterr().err
+    assert "--shapes 'the' at K = 10: no built-in shape matches 'the'" in err and "quote each prompt" in err
+    assert "Traceback" not in err
 
 
 def test_world_overrides_are_checked(tmp_path, capsys):

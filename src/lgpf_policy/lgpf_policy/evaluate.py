@@ -112,9 +112,16 @@ def shape_goal_sets(prompts, robots: int, cfg) -> list:
     """[(prompt, goals [K, 2])] from lgpf_pattern_synth's built-in backend in cfg's arena."""
     if not prompts:
         return []
-    from lgpf_pattern_synth import SynthConfig, synthesize
+    from lgpf_pattern_synth import SynthConfig, SynthesisError, synthesize
     synth = SynthConfig(robots=robots, half_width=cfg.half_width, radius=cfg.radius, backend="builtin")
-    return [(p, np.asarray(synthesize(p, synth), dtype=np.float64)) for p in prompts]
+    sets = []
+    for p in prompts:
+        try:
+            sets.append((p, np.asarray(synthesize(p, synth), dtype=np.float64)))
+        except SynthesisError as e:   # a shape the built-in cannot draw, or one that does not fit K
+            raise EvaluationError(f"--shapes {p!r} at K = {robots}: {e} (quote each prompt: "
+                                  f"--shapes \"the letter E\" \"a heart\")") from None
+    return sets
 
 
 def score_episode(trajectory, goals, radius) -> dict:
