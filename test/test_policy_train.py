@@ -210,3 +210,18 @@ def test_a_sigmoid_actor_is_imitated_trained_and_saved_as_one(tmp_path):
                                    init_actor=str(run_dir / "latest.npz")))
     with pytest.raises(ValueError, match="sigmoid output but actor_output is 'softmax'"):
         train(softmax, progress=False)
+
+
+def test_chained_imitation_episodes_start_on_the_shape_before():
+    from lgpf_policy.imitation import chained
+    rng = np.random.default_rng(0)
+    sets = [(str(i), np.full((3, 2), -i, float), np.full((3, 2), float(i))) for i in range(4)]
+    sets.append(("other size", np.zeros((2, 2)), np.ones((2, 2))))
+    all_chained = chained(sets, 1.0, rng)
+    for i in range(1, 4):   # each starts where the one before formed; the first on the last of its size
+        np.testing.assert_array_equal(all_chained[i][1], sets[i - 1][2])
+        np.testing.assert_array_equal(all_chained[i][2], sets[i][2])
+    np.testing.assert_array_equal(all_chained[0][1], sets[0][1])        # the last set has another size
+    np.testing.assert_array_equal(all_chained[4][1], sets[4][1])
+    none = chained(sets, 0.0, rng)
+    assert all(np.array_equal(a[1], b[1]) for a, b in zip(none, sets))

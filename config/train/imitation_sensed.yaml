@@ -3,6 +3,10 @@
 # what it senses, heading for a goal whose holder it loses sight of), fitted by DAgger to free_goal_orca (the
 # decentralized ORCA that acts on the same sensed goals; lgpf_policy.imitation) at K = 10, 20, 30 and 50 (the
 # arena grown to the density of K = 30 above 30). Imitation only: total_env_steps 0, no MADDPG update.
+# The teacher's ORCA keeps robots 2 R x 1.2 apart (imitation_margin 0.2): the fitted actor passes robots a
+# little closer than its teacher, and without the margin that was contact (3-13 collisions per Table I episode,
+# 0.06 with it). actor_output sigmoid: the 5 action values each in [0, 1], so the actor's u fills [-1, 1]^2
+# as the teacher's does (the paper's softmax keeps |u_x| + |u_y| <= 1: diagonal moves at half the speed).
 # sensed_imitation.yaml continues such an actor with MADDPG + PIC (it did not improve it: see the README).
 exp_name: imitation_sensed
 robot_counts: [10, 20, 30, 50]
@@ -11,11 +15,13 @@ critic: pic
 world: {observation: sensed_velocities, sensing_radius: 4.0, alpha: 2.0}
 shape_fraction: 0.5
 imitation_teacher: free_goal_orca
-imitation_iterations: 7
+imitation_iterations: 14
 imitation_episodes: 12
 imitation_steps: 150
 imitation_epochs: 6
 imitation_close_weight: 5.0
+imitation_margin: 0.2
+actor_output: sigmoid
 total_env_steps: 0
 eval_episodes: 16
 seed: 1

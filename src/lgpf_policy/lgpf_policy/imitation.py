@@ -36,6 +36,7 @@ class ImitationSettings:
     epochs: int
     close_weight: float
     margin: float = 0.0
+    chain_fraction: float = 0.0
     lr: float = 1e-3
     batch_size: int = 1024
 
@@ -61,6 +62,19 @@ def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
     rel = obs[:, slots["robot_rel"]].reshape(len(obs), k, 2)
     present = obs[:, slots["present"]] > 0.5
     return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
+
+
+def chained(sets: list, fraction: float, rng) -> list:
+    """Episode sets [(label, starts, goals)] where a share `fraction` of them start on the goals of the
+    set before (the first: of the last), as robots do when a chain of prompts or a new prompt replaces a
+    formed shape: they leave a dense formation, not scattered starts. Sets of another size keep theirs."""
+    out = []
+    for i, (label, starts, goals) in enumerate(sets):
+        before = sets[i - 1][2]
+        if len(sets) > 1 and len(before) == len(starts) and rng.random() < fraction:
+            starts = np.array(before, dtype=np.float64)
+        out.append((label, starts, goals))
+    return out
 
 
 def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, rng) -> tuple:
@@ -106,8 +120,9 @@ def fit(actor: Actor, opt, x: torch.Tensor, y: torch.Tensor, weight: torch.Tenso
 def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: dict, seed: int,
             log=print) -> list[dict]:
     """DAgger into actor (on the CPU, in place) at every K of worlds {K: WorldConfig}; goal_sets {K:
-    [(label, goals)]} are the shape goals mixed with random ones (half each). Returns one dict per
-    iteration: iteration, beta, samples, loss."""
+    [(label, goals)]} are the shape goals mixed with random ones (half each), chain_fraction of the shape
+    episodes starting on the shape before (chained). Returns one dict per iteration: iteration, beta,
+    samples, loss."""
     from lgpf_sim.world.episodes import episode_sets
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
@@ -124,7 +139,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
             shapes = goal_sets.get(K) or []
             if shapes:   # the next shapes in turn, so every iteration sees others
                 turn = (it * half) % len(shapes)
-                sets += episode_sets(K, half, cfg, 1000 * seed + 2 * it + 1, shapes[turn:] + shapes[:turn])
+                sets += chained(episode_sets(K, half, cfg, 1000 * seed + 2 * it + 1, shapes[turn:] + shapes[:turn]),
+                                settings.chain_fraction, rng)
             for _, starts, goals in sets:
                 x, y = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
                 xs.append(x)

@@ -98,6 +98,8 @@ class Args:
     """extra weight of the steps where a sensed robot is closer than 4 R"""
     imitation_margin: float = 0.0
     """the teacher's ORCA keeps robots 2 R (1 + this) apart: a clearance the actor's imprecision does not use up"""
+    imitation_chain_fraction: float = 0.0
+    """share of the shape episodes that start on the previous shape's goals (a new prompt after a formed shape)"""
     actor_delay_updates: int = 0
     """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
     anchor_weight: float = 0.0
@@ -536,7 +538,7 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     from .imitation import ImitationSettings, imitate
     settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
-                                 args.imitation_margin)
+                                 args.imitation_margin, args.imitation_chain_fraction)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()
@@ -750,6 +752,7 @@ def publish(args: Args, name: str, config_path: str | None) -> Path:
                                                         ["cpu_minutes"]), 2) if init and init.exists() else 0.0
     dst = save_actor(CHECKPOINT_DIR / name, arrays, spec, training)
     curve = CHECKPOINT_DIR / f"{name}_curve.png"
+    curve.unlink(missing_ok=True)   # a curve of the actor this one replaces must not stay beside it
     plot_curve(run_dir / "log.csv", curve, name, mark=training.get("cpu_minutes"))
     if not curve.exists() and (run_dir / "imitation.png").exists():   # an imitation-only run: its DAgger curve
         shutil.copyfile(run_dir / "imitation.png", curve)
