@@ -7,6 +7,8 @@
 # little closer than its teacher, and without the margin that was contact (3-13 collisions per Table I episode,
 # 0.06 with it). actor_output sigmoid: the 5 action values each in [0, 1], so the actor's u fills [-1, 1]^2
 # as the teacher's does (the paper's softmax keeps |u_x| + |u_y| <= 1: diagonal moves at half the speed).
+# imitation_chain_fraction 0.5: half the shape episodes start on the shape before, as after a new prompt (without
+# them the actor stalled in 9 of the 30-minute soak's 30 shape changes).
 # sensed_imitation.yaml continues such an actor with MADDPG + PIC (it did not improve it: see the README).
 exp_name: imitation_sensed
 robot_counts: [10, 20, 30, 50]
@@ -22,6 +24,7 @@ imitation_epochs: 6
 imitation_close_weight: 5.0
 imitation_margin: 0.2
 actor_output: sigmoid
+imitation_chain_fraction: 0.5
 total_env_steps: 0
 eval_episodes: 16
 seed: 1
