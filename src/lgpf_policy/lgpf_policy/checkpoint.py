@@ -7,7 +7,8 @@ Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, `
 (command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
 observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
 ``sensed/1`` / ``sensed/2``, lgpf_sim.world.sensed_observation, with their ``sensing_radius``);
-``lgpf-actor/1`` files, which predate that field, are paper/1 actors.
+``lgpf-actor/1`` files, which predate that field, are paper/1 actors. ``action_output`` says how the 5
+action values come from the logits (``softmax``, the paper's, where a file does not say; or ``sigmoid``).
 """
 from __future__ import annotations
 
