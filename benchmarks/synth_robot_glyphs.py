@@ -21,10 +21,6 @@ GLYPHS = string.ascii_uppercase + string.digits
 TARGET = 0.95
 
 
-def font_strokes(symbol):
-    return builtin_shapes._fit_to_image([s for s in builtin_shapes._text_strokes_font_units(symbol) if len(s) >= 2])
-
-
 def score(recognizer, symbol, strokes, cfg):
     try:
         goals, _, _ = _goals_from_strokes(shape_prompt(symbol), strokes, cfg)
@@ -44,7 +40,7 @@ def main(ks):
         cfg = SynthConfig(robots=k)
         cells, low = [], {"font": [], "now": []}
         for g in GLYPHS:
-            pair = {"font": score(recognizer, g, font_strokes(g), cfg),
+            pair = {"font": score(recognizer, g, builtin_shapes.font_strokes(g), cfg),
                     "now": score(recognizer, g, builtin_shapes.text_strokes(g), cfg)}
             for key, s in pair.items():
                 if s is None:

@@ -30,8 +30,7 @@ def test_the_glyphs_redrawn_for_few_robots_read_better_at_k12_than_the_fonts(rec
     from lgpf_pattern_synth.synthesis import _goals_from_strokes
     cfg = SynthConfig(robots=12)
     for symbol in builtin_shapes._ROBOT_GLYPHS:
-        font = builtin_shapes._fit_to_image(
-            [s for s in builtin_shapes._text_strokes_font_units(symbol) if len(s) >= 2])
+        font = builtin_shapes.font_strokes(symbol)
         before = recognizer.score(_goals_from_strokes(symbol, font, cfg)[0], symbol)
         now = recognizer.score(synthesize(f"the {'digit' if symbol.isdigit() else 'letter'} {symbol}", cfg), symbol)
         assert now > before and now > 0.9, (symbol, before, now)

@@ -68,7 +68,7 @@ def test_a_symbol_alone_is_redrawn_for_few_robots_and_a_word_keeps_the_font():
     # the redrawn M: its two diagonals meet above the baseline (image y grows down), not on it
     vertex = max((p for s in m for p in s if 150 < p[0] < 362), key=lambda p: p[1])
     assert len(m) == 4 and vertex[1] < 0.8 * max(p[1] for s in m for p in s)
-    font_m = builtin_shapes._fit_to_image([s for s in builtin_shapes._text_strokes_font_units("M") if len(s) >= 2])
+    font_m = builtin_shapes.font_strokes("M")
     assert not all(np.allclose(a, b) for a, b in zip(m, font_m))
     # in a word every letter stays the font's: the word's strokes are the font's, glyph for glyph
     word = shape_strokes("word:MC")

@@ -197,10 +197,16 @@ def text_strokes(text):
     if missing:
         raise UnknownShape(f"the font has no glyph for {' '.join(repr(c) for c in missing)} in {text!r}; "
                            f"it draws A-Z, a-z, 0-9 and punctuation")
-    strokes = [s for s in _text_strokes_font_units(text) if len(s) >= 2]
+    strokes = font_strokes(text)
     if not strokes:
         raise UnknownShape(f"the font has no strokes for {text!r}; {LLM_HINT}")
-    return _fit_to_image(strokes)
+    return strokes
+
+
+def font_strokes(text):
+    """The font's own drawing of text (never a _ROBOT_GLYPHS one), fitted into the image; [] if none."""
+    strokes = [s for s in _text_strokes_font_units(text) if len(s) >= 2]
+    return _fit_to_image(strokes) if strokes else []
 
 
 # ---------------------------------------------------------------- public lookup

@@ -4,8 +4,8 @@ A decentralized classical teacher (lgpf_sim.world.baselines, e.g. free_goal_orca
 same sensed/1 observation the actor reads) labels every state with its velocity offset u. The first
 iteration rolls out the teacher; later ones roll out the actor (the teacher with probability beta per
 step, beta falling to 0), so the actor learns on the states it visits itself. The offset of the
-actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u by mean squared error; steps
-where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
+actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u
+by mean squared error; steps where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
 and such steps are few. The fitted actor passes robots a little closer than its teacher (an MSE fit
 smooths the teacher's sharp avoidance), so a teacher that keeps a margin beyond contact (margin) leaves
 the actor clear of contact.
