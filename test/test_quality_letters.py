@@ -36,6 +36,17 @@ def test_the_glyphs_redrawn_for_few_robots_read_better_at_k12_than_the_fonts(rec
         assert now > before and now > 0.9, (symbol, before, now)
 
 
+def test_a_u_with_its_goals_crowded_onto_its_bowl_reads_better_than_spread_evenly(recognizer, monkeypatch):
+    from lgpf_pattern_synth import geometry
+    for k in (10, 12, 14):
+        cfg = SynthConfig(robots=k)
+        now = recognizer.score(synthesize("the letter U", cfg), "U")
+        with monkeypatch.context() as m:
+            m.setattr(geometry, "HAIRPIN_WEIGHT", 0.0)
+            even = recognizer.score(synthesize("the letter U", cfg), "U")
+        assert now > even and now > 0.9, (k, even, now)
+
+
 def test_random_scatter_scores_low(recognizer):
     rng = np.random.default_rng(7)
     scores = [recognizer.score(rng.uniform(-2.6, 2.6, (20, 2)), letter) for letter in "EKRZABMS"]

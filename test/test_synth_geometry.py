@@ -112,6 +112,45 @@ def test_key_points_are_kept_at_low_k_and_the_spacing_holds(glyph):
     assert min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
 
 
+def _gaps_top_and_bottom(goals, stroke):
+    """Distance between the two goals nearest the top of the U's left arm, and between the two
+    nearest its lowest point (goals ordered along the stroke)."""
+    dense = _dense(stroke)
+    order = np.argsort([np.linalg.norm(dense - g, axis=1).argmin() for g in goals])
+    ordered = goals[order]
+    gaps = np.linalg.norm(np.diff(ordered, axis=0), axis=1)
+    bottom = int(np.argmin(ordered[:-1, 1] + ordered[1:, 1]))
+    return gaps[0], gaps[bottom]
+
+
+@pytest.mark.parametrize("k", [10, 11, 12, 13, 14, 20])
+def test_a_u_crowds_its_goals_onto_its_bowl(k, monkeypatch):
+    from lgpf_pattern_synth import geometry
+    strokes = image_to_world(shape_strokes("U"), half_width=3.0)
+    goals = resample_to_k(strokes, k, min_spacing=0.45)
+    monkeypatch.setattr(geometry, "HAIRPIN_WEIGHT", 0.0)
+    even = resample_to_k(strokes, k, min_spacing=0.45)
+    assert len(goals) == k and min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
+    top, bottom = _gaps_top_and_bottom(goals, strokes[0])
+    even_top, even_bottom = _gaps_top_and_bottom(even, strokes[0])
+    assert bottom < 0.85 * top and even_bottom > 0.9 * even_top
+    # half of each vertex's turn is counted on either side of it: the U stays mirror-symmetric
+    axis = strokes[0][:, 0].min() + strokes[0][:, 0].max()
+    assert _distance_to_goals(goals * [-1.0, 1.0] + [axis, 0.0], goals).max() < 1e-6
+    for end in (strokes[0][0], strokes[0][-1]):        # the stroke ends stay goals
+        assert _distance_to_goals(end[None], goals)[0] < 1e-6
+
+
+@pytest.mark.parametrize("glyph", list("VCJSOD2"))
+def test_only_a_hairpin_between_two_straight_arms_is_respaced(glyph, monkeypatch):
+    # a V turns at a corner, C and O turn too far, J and 2 have one arm, S turns both ways
+    from lgpf_pattern_synth import geometry
+    strokes = image_to_world(shape_strokes(glyph), half_width=3.0)
+    goals = resample_to_k(strokes, 12, min_spacing=0.45)
+    monkeypatch.setattr(geometry, "HAIRPIN_WEIGHT", 0.0)
+    np.testing.assert_allclose(goals, resample_to_k(strokes, 12, min_spacing=0.45))
+
+
 def test_a_shape_too_small_is_scaled_up_to_the_limit_before_failing():
     line = [np.array([[-1.0, 0.0], [1.0, 0.0]])]          # 2 units; 9 goals need 8 * 0.45 = 3.6
     goals = resample_to_k(line, 9, min_spacing=0.45, max_scale=2.0)

@@ -411,21 +411,80 @@ def _even_runs(dense, points, origins, floor):
                 break
         if not moved:
             break
+    return points, origins
+
+
+HAIRPIN_DEGREES = (150.0, 210.0)   # a run turning this far, all one way, is a hairpin ...
+HAIRPIN_STRAIGHT = 0.5   # ... where each of its end segments is at least this x its curved part
+HAIRPIN_WEIGHT = 1.0     # there a radian of turn counts as this many spacings of arc
+HAIRPIN_FRACTION = 0.55  # and goals on it may come this close (x the walk's spacing)
+
+
+def _turn_at_vertices(pts):
+    """Signed turning angle (radians) at each vertex of a polyline, 0 at its two ends."""
+    v = np.diff(pts, axis=0)
+    heading = np.arctan2(v[:, 1], v[:, 0])
+    return np.concatenate([[0.0], (np.diff(heading) + np.pi) % (2 * np.pi) - np.pi, [0.0]])
+
+
+def _is_hairpin(pts, arc, b0, b1):
+    """Whether the stroke between arc positions b0 < b1 is two straight pieces joined by a curve
+    that turns back (the arms and bowl of a U): HAIRPIN_DEGREES of turn, all in one sense, and
+    both straight end pieces at least HAIRPIN_STRAIGHT x as long as the curve."""
+    if b1 > arc[-1] or len(pts) < 4:
+        return False
+    turn = _turn_at_vertices(pts)
+    inside = (arc > b0 + 1e-9) & (arc < b1 - 1e-9)
+    total, net = np.abs(turn[inside]).sum(), abs(turn[inside].sum())
+    if not (HAIRPIN_DEGREES[0] <= math.degrees(total) <= HAIRPIN_DEGREES[1]) or net < 0.95 * total:
+        return False
+    first = min(arc[np.flatnonzero(arc > b0 + 1e-9)[0]], b1) - b0
+    last = b1 - max(arc[np.flatnonzero(arc < b1 - 1e-9)[-1]], b0)
+    curve = (b1 - b0) - first - last
+    return min(first, last) >= HAIRPIN_STRAIGHT * curve
+
+
+def _round_hairpins(dense, points, origins, spacing, floor):
+    """Gives the curve of each hairpin run more of its goals than its arc length alone would.
+
+    Spread evenly by arc length, a U at K = 10-14 has as many goals on each arm as on its bowl, and
+    the bowl reads as the point of a V (letter score U 0.86-0.93). Here the goals of a hairpin run
+    (`_is_hairpin`) are spread evenly in arc length plus HAIRPIN_WEIGHT spacings per radian of
+    turn, half of each vertex's turn on either side of it, so the bowl holds about half as many
+    goals again. The run is moved only if every goal stays `floor` from all others."""
+    points = points.copy()
+    sq = floor * floor * (1.0 - 1e-9)
+    for s, b0, b1, run, loop in _runs(dense, points, origins):
+        pts, arc = dense[s]
+        if loop or not len(run) or not _is_hairpin(pts, arc, b0, b1):
+            continue
+        turn = np.abs(_turn_at_vertices(pts))
+        warped = arc + HAIRPIN_WEIGHT * spacing * (np.cumsum(turn) - 0.5 * turn)
+        w0, w1 = np.interp([b0, b1], arc, warped)
+        targets = np.interp(w0 + (w1 - w0) * np.arange(1, len(run) + 1) / (len(run) + 1), warped, arc)
+        new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
+        if _fits(points, run, new, sq):
+            points[run] = new
     return points
 
 
-def _select(dense, anchors, spacing, k, fixed=(), floor=None):
+def _select(dense, anchors, spacing, k, fixed=(), floor=None, min_spacing=None):
     """The walk at this spacing, thinned to k and evened out: [<= k, 2] points >= spacing apart
     (the fixed points among themselves only >= the minimum spacing they were placed at). With a
     floor below the spacing, goals may then move between runs to even out the gaps along the
-    strokes (`_even_runs`), staying >= floor apart."""
+    strokes (`_even_runs`), staying >= floor apart. With min_spacing, the goals of a hairpin (the
+    arms and bowl of a U) then crowd onto its curve (`_round_hairpins`), staying >=
+    max(HAIRPIN_FRACTION x spacing, min_spacing) apart."""
     origins = []
     pts = _greedy_walk(dense, spacing, anchors, origins, fixed)
     protected = np.array([o[0] < 0 for o in origins], dtype=bool)
     keep = _thin_indices(pts, k, protected)
     points, origins = _rebalance(dense, pts[keep], [origins[i] for i in keep], spacing)
     if floor is not None and floor < spacing:
-        points = _even_runs(dense, points, origins, floor)
+        points, origins = _even_runs(dense, points, origins, floor)
+    if min_spacing is not None:
+        points = _round_hairpins(dense, points, origins, spacing,
+                                 max(HAIRPIN_FRACTION * spacing, min_spacing * (1.0 + 1e-8)))
     return points
 
 
@@ -761,11 +820,12 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
     if len(fixed):
         spacing, pts = _largest_spacing_for(dense, anchors, k, diag, fixed)
         if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-            return _select(dense, anchors, spacing, k, fixed, _even_floor(spacing, min_spacing))
+            return _select(dense, anchors, spacing, k, fixed, _even_floor(spacing, min_spacing), min_spacing)
     spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
     # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
     if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-        return _select(dense, anchors, spacing, k, floor=_even_floor(spacing, min_spacing))
+        return _select(dense, anchors, spacing, k, floor=_even_floor(spacing, min_spacing),
+                       min_spacing=min_spacing)
     needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
     if len(pts) >= k and needed <= max_scale:
         # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
