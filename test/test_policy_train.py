@@ -223,5 +223,51 @@ def test_chained_imitation_episodes_start_on_the_shape_before():
         np.testing.assert_array_equal(all_chained[i][2], sets[i][2])
     np.testing.assert_array_equal(all_chained[0][1], sets[0][1])        # the last set has another size
     np.testing.assert_array_equal(all_chained[4][1], sets[4][1])
+    assert [c[3] for c in all_chained] == [False, True, True, True, False]
     none = chained(sets, 0.0, rng)
-    assert all(np.array_equal(a[1], b[1]) for a, b in zip(none, sets))
+    assert all(np.array_equal(a[1], b[1]) for a, b in zip(none, sets)) and not any(c[3] for c in none)
+
+
+@pytest.mark.parametrize("chain_start", ["goals", "end"])
+def test_a_chained_imitation_episode_starts_on_the_goals_or_where_the_one_before_stopped(chain_start, monkeypatch):
+    from lgpf_policy import imitation
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    cfg = WorldConfig(observation="sensed", sensing_radius=2.5)
+    shapes = [(name, np.array(g, dtype=float)) for name, g in
+              zip("abc", ([[-1, 0], [1, 0], [0, 1], [0, -1]], [[-2, -2], [2, 2], [-2, 2], [2, -2]],
+                          [[0, 0], [1.5, 0], [-1.5, 0], [0, 1.5]]))]
+    seen, real = [], imitation.rollout
+
+    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng):
+        out = real(actor, teacher, cfg, starts, goals, steps, beta, rng)
+        seen.append((np.array(starts), np.array(goals), out[2]))
+        return out
+    monkeypatch.setattr(imitation, "rollout", recording)
+    settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=6, steps=20, epochs=1,
+                                           close_weight=5.0, chain_fraction=1.0, chain_start=chain_start)
+    imitation.imitate(Actor(sensed_obs_dim(cfg.k_nearest), 16), settings, {4: cfg}, {4: shapes}, seed=3,
+                      log=lambda *_: None)
+    assert len(seen) == 6
+    for (_, before_goals, before_end), (starts, _, _) in zip(seen[3:-1], seen[4:]):   # the shape episodes
+        np.testing.assert_allclose(starts, before_end if chain_start == "end" else before_goals)
+        assert not np.allclose(before_end, before_goals)     # 20 steps do not form a shape: they differ
+
+
+def test_imitation_chain_start_is_checked():
+    with pytest.raises(ValueError, match="imitation_chain_start must be 'goals' or 'end'"):
+        load_args(None, {"imitation_chain_start": "middle"})
+
+
+def test_a_robot_standing_off_every_goal_while_one_is_free_has_stalled():
+    from lgpf_policy.imitation import stalled
+    from lgpf_sim.world.sensed_observation import observe_sensed
+    # robot 0 stands between goals; robot 1 sits on goal 0; robot 2 moves fast; goal 1 is free, far off
+    pos = np.array([[0.0, 0.0], [0.5, 0.0], [-1.0, 1.0]])
+    vel = np.array([[0.02, 0.0], [0.0, 0.0], [0.8, 0.0]])
+    goals = np.array([[0.5, 0.0], [2.5, 0.0], [-1.0, -1.5]])
+    obs = observe_sensed(pos, vel, goals, 5, radius=0.15, half_width=3.0, sensing_radius=4.0, velocities=True)
+    assert stalled(torch.from_numpy(obs), 5, 0.15).tolist() == [True, False, False]
+    # once every goal is known held, standing still is no stall
+    held = observe_sensed(pos, vel, goals[:1], 5, radius=0.15, half_width=3.0, sensing_radius=4.0)
+    assert not stalled(torch.from_numpy(held), 5, 0.15)[0]

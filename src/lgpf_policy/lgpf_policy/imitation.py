@@ -36,7 +36,9 @@ class ImitationSettings:
     epochs: int
     close_weight: float
     margin: float = 0.0
+    stall_weight: float = 0.0
     chain_fraction: float = 0.0
+    chain_start: str = "goals"
     lr: float = 1e-3
     batch_size: int = 1024
 
@@ -64,21 +66,38 @@ def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
     return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
 
 
+STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not known held exists, has stalled
+
+
+def stalled(obs: torch.Tensor, k: int, radius: float) -> torch.Tensor:
+    """[N] booleans: in sensed observations [N, D], the robot moves slower than STALL_SPEED, no goal
+    lies within radius of it, and a goal not known held exists farther than radius. Where the teacher
+    squeezes past seated neighbours there, it asks for small offsets (0.05-0.2) that an MSE fit turns
+    into standing still."""
+    from lgpf_sim.world.sensed_observation import sensed_layout
+    slots = sensed_layout(k)
+    slow = obs[:, slots["vel"]].norm(dim=-1) < STALL_SPEED
+    off_goal = obs[:, slots["goal_rel"]][:, :2].norm(dim=-1) > radius
+    free_far = (obs[:, slots["free_exists"]][:, 0] > 0.5) & (obs[:, slots["free_rel"]].norm(dim=-1) > radius)
+    return slow & off_goal & free_far
+
+
 def chained(sets: list, fraction: float, rng) -> list:
-    """Episode sets [(label, starts, goals)] where a share `fraction` of them start on the goals of the
-    set before (the first: of the last), as robots do when a chain of prompts or a new prompt replaces a
-    formed shape: they leave a dense formation, not scattered starts. Sets of another size keep theirs."""
+    """Episode sets [(label, starts, goals, chained)] where a share `fraction` of them (chained True)
+    start on the goals of the set before (the first: of the last), as robots do when a chain of prompts
+    or a new prompt replaces a formed shape: they leave a dense formation, not scattered starts. Sets of
+    another size keep theirs."""
     out = []
     for i, (label, starts, goals) in enumerate(sets):
         before = sets[i - 1][2]
-        if len(sets) > 1 and len(before) == len(starts) and rng.random() < fraction:
-            starts = np.array(before, dtype=np.float64)
-        out.append((label, starts, goals))
+        link = len(sets) > 1 and len(before) == len(starts) and rng.random() < fraction
+        out.append((label, np.array(before, dtype=np.float64) if link else starts, goals, link))
     return out
 
 
 def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, rng) -> tuple:
-    """One episode from rest; returns (observations [T K, D], teacher offsets [T K, 2])."""
+    """One episode from rest; returns (observations [T K, D], teacher offsets [T K, 2], the positions
+    [K, 2] after the last step)."""
     from lgpf_sim.world.dynamics import mpe_step
     from lgpf_sim.world.observation import observe_world
     pos, vel = np.array(starts, dtype=np.float64), np.zeros_like(starts, dtype=np.float64)
@@ -96,7 +115,7 @@ def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, 
             with torch.no_grad():
                 u = expected_offset(actor, torch.from_numpy(obs)).numpy().astype(np.float64)
         pos, vel = mpe_step(pos, vel, u, cfg)
-    return np.concatenate(xs), np.concatenate(ys)
+    return np.concatenate(xs), np.concatenate(ys), pos
 
 
 def fit(actor: Actor, opt, x: torch.Tensor, y: torch.Tensor, weight: torch.Tensor, epochs: int,
@@ -121,32 +140,39 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
             log=print) -> list[dict]:
     """DAgger into actor (on the CPU, in place) at every K of worlds {K: WorldConfig}; goal_sets {K:
     [(label, goals)]} are the shape goals mixed with random ones (half each), chain_fraction of the shape
-    episodes starting on the shape before (chained). Returns one dict per iteration: iteration, beta,
+    episodes starting on the shape before (chained): on its goals (chain_start "goals") or where the
+    episode before left the robots ("end": the actor's own end state, formed or not). Returns one dict per iteration: iteration, beta,
     samples, loss."""
     from lgpf_sim.world.episodes import episode_sets
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(actor.parameters(), lr=settings.lr)
     k = next(iter(worlds.values())).k_nearest
-    close_distance = 4 * next(iter(worlds.values())).radius
+    radius = next(iter(worlds.values())).radius
+    close_distance = 4 * radius
     xs, ys, history = [], [], []
     for it in range(settings.iterations):
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
         for K, cfg in worlds.items():
             teacher = make_teacher(settings.teacher, cfg, settings.margin)
             half = settings.episodes // 2
-            sets = episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)
+            sets = [(*e, False) for e in episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)]
             shapes = goal_sets.get(K) or []
             if shapes:   # the next shapes in turn, so every iteration sees others
                 turn = (it * half) % len(shapes)
                 sets += chained(episode_sets(K, half, cfg, 1000 * seed + 2 * it + 1, shapes[turn:] + shapes[:turn]),
                                 settings.chain_fraction, rng)
-            for _, starts, goals in sets:
-                x, y = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
+            end = None
+            for _, starts, goals, link in sets:
+                if link and settings.chain_start == "end" and end is not None:
+                    starts = end    # where the robots stopped, formed or not, as in a soak
+                x, y, end = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
                 xs.append(x)
                 ys.append(y)
         x, y = torch.from_numpy(np.concatenate(xs)), torch.from_numpy(np.concatenate(ys))
         weight = 1.0 + settings.close_weight * (closest_sensed(x, k) < close_distance).to(x.dtype)
+        if settings.stall_weight:
+            weight = weight + settings.stall_weight * stalled(x, k, radius).to(x.dtype)
         loss = fit(actor, opt, x, y, weight, settings.epochs, settings.batch_size, gen)
         history.append({"iteration": it, "beta": beta, "samples": len(x), "loss": loss})
         log(f"[lgpf-train] imitation {it + 1}/{settings.iterations}: beta {beta:.1f}, {len(x)} samples, "

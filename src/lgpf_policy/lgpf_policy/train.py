@@ -96,10 +96,16 @@ class Args:
     """passes over the gathered samples per iteration"""
     imitation_close_weight: float = 5.0
     """extra weight of the steps where a sensed robot is closer than 4 R"""
+    imitation_stall_weight: float = 0.0
+    """extra weight of the steps where the robot has stalled off every goal while one not known held exists
+    (imitation.stalled): the teacher's small offsets there become standing still in an unweighted fit"""
     imitation_margin: float = 0.0
     """the teacher's ORCA keeps robots 2 R (1 + this) apart: a clearance the actor's imprecision does not use up"""
     imitation_chain_fraction: float = 0.0
     """share of the shape episodes that start on the previous shape's goals (a new prompt after a formed shape)"""
+    imitation_chain_start: str = "goals"
+    """where a chained episode starts: 'goals' (the previous shape's goals) or 'end' (where the episode before
+    left the robots, formed or not, as in a soak)"""
     actor_delay_updates: int = 0
     """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
     anchor_weight: float = 0.0
@@ -171,7 +177,10 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
     unknown = sorted(set(data) - names)
     if unknown:
         raise ValueError(f"unknown training option(s) {unknown} in {path}; known: {sorted(names)}")
-    return Args(**data)
+    args = Args(**data)
+    if args.imitation_chain_start not in ("goals", "end"):
+        raise ValueError(f"imitation_chain_start must be 'goals' or 'end', got {args.imitation_chain_start!r}")
+    return args
 
 
 def world_config(args: Args):
@@ -538,7 +547,8 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     from .imitation import ImitationSettings, imitate
     settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
-                                 args.imitation_margin, args.imitation_chain_fraction)
+                                 args.imitation_margin, args.imitation_stall_weight,
+                                 args.imitation_chain_fraction, args.imitation_chain_start)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()
