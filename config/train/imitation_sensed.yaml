@@ -9,6 +9,10 @@
 # as the teacher's does (the paper's softmax keeps |u_x| + |u_y| <= 1: diagonal moves at half the speed).
 # imitation_chain_fraction 0.5: half the shape episodes start on the shape before, as after a new prompt (without
 # them the actor stalled in 9 of the 30-minute soak's 30 shape changes).
+# imitation_steps 300 and imitation_stall_weight 10: episodes long enough to reach the end of a formation, where a
+# robot stands behind seated neighbours and the teacher squeezes past with small offsets; those steps weigh 11x, or
+# the fit stands still there. The shipped actor is seed 1 of this recipe; seed 2 formed fewer soak shapes than the
+# actor before it (benchmarks/results/offline_soak.txt).
 # sensed_imitation.yaml continues such an actor with MADDPG + PIC (it did not improve it: see the README).
 exp_name: imitation_sensed
 robot_counts: [10, 20, 30, 50]
@@ -19,12 +23,13 @@ shape_fraction: 0.5
 imitation_teacher: free_goal_orca
 imitation_iterations: 14
 imitation_episodes: 12
-imitation_steps: 150
+imitation_steps: 300
 imitation_epochs: 6
 imitation_close_weight: 5.0
 imitation_margin: 0.2
 actor_output: sigmoid
 imitation_chain_fraction: 0.5
+imitation_stall_weight: 10.0
 total_env_steps: 0
 eval_episodes: 16
 seed: 1
