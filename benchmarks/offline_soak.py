@@ -27,9 +27,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from soak import FORMED, HOLD, PROMPTS  # noqa: E402  (the graph soak's prompts and criterion)
 
 from lgpf_policy.evaluate import make_controller, shape_goal_sets  # noqa: E402
-from lgpf_sim.world import baselines  # noqa: E402
+from lgpf_policy.imitation import TEACHERS, make_teacher  # noqa: E402
 from lgpf_sim.world.config import WorldConfig  # noqa: E402
 from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
+from lgpf_sim.world.metrics import collisions as collision_pair_steps, completion_rate  # noqa: E402
 from lgpf_sim.world.observation import observe_world  # noqa: E402
 from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
 
@@ -50,12 +51,11 @@ def soak(controller, goal_sets, cfg, minutes: int, seed: int) -> list[dict]:
         for _ in range(cfg.episode_steps):
             u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, observe_world(pos, vel, goals, cfg)))
             pos, vel = mpe_step(pos, vel, np.clip(u, -1.0, 1.0), cfg)
-            completion = float((np.linalg.norm(pos[:, None] - goals[None], axis=2).min(0) < cfg.radius).mean())
+            completion = completion_rate(pos, goals, cfg.radius)
             best = max(best, completion)
             held = held + 1 if completion >= FORMED else 0
             formed = formed or held >= hold_steps
-            gaps = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-            collisions += int(np.triu(gaps < 2 * cfg.radius, 1).sum())
+            collisions += collision_pair_steps(pos[None], cfg.radius)
         out.append({"prompt": prompt, "formed": formed, "best": best, "collisions": collisions})
     return out
 
@@ -64,17 +64,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--controller", default="imitation_sensed", help="an lgpf-eval controller name (default imitation_sensed)")
     ap.add_argument("--checkpoint", help="the learned controller's checkpoint (default: the shipped one)")
-    ap.add_argument("--margin", type=float, default=0.0, help="free_goal_orca / local_orca: ORCA clearance (imitation_margin)")
+    ap.add_argument("--margin", type=float, default=0.0, help="an imitation teacher (free_goal_orca, local_orca): its ORCA clearance (imitation_margin)")
     ap.add_argument("--minutes", type=int, default=30, help="simulated minutes per soak, one prompt each (default 30)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], help="start-position seeds, one soak each")
     ap.add_argument("--sensing-radius", type=float, default=4.0, help="the sensed observation's radius (default 4.0)")
     args = ap.parse_args(argv)
     cfg = WorldConfig(sensing_radius=args.sensing_radius, episode_steps=600)
     goal_sets = shape_goal_sets(PROMPTS, ROBOTS, cfg)
-    if args.controller in ("free_goal_orca", "local_orca"):
-        cls = baselines.FreeGoalOrcaController if args.controller == "free_goal_orca" else baselines.LocalOrcaController
-        kwargs = {} if args.controller == "free_goal_orca" else {"sensing_radius": args.sensing_radius}
-        controller = cls(cfg, radius_margin=args.margin, **kwargs)
+    if args.controller in TEACHERS:
+        controller = make_teacher(args.controller, cfg, args.margin)
     else:
         overrides = {args.controller: args.checkpoint} if args.checkpoint else {}
         controller = make_controller(args.controller, ROBOTS, cfg, overrides, False)

@@ -307,6 +307,11 @@ def _runs(dense, points, origins):
     return out
 
 
+def _points_at(pts, arc, positions):
+    """The points [n, 2] at arc positions along the polyline pts (cumulative arc length arc)."""
+    return np.column_stack((np.interp(positions, arc, pts[:, 0]), np.interp(positions, arc, pts[:, 1])))
+
+
 def _run_targets(dense, s, b0, b1, m, loop=False):
     """m arc positions spread evenly strictly between b0 and b1 on stroke s (a loop: from b0 on
     round the whole stroke), and the points there."""
@@ -317,8 +322,7 @@ def _run_targets(dense, s, b0, b1, m, loop=False):
         targets = b0 + (b1 - b0) * np.arange(1, m + 1) / (m + 1)
         if b1 > arc[-1]:
             targets = targets % arc[-1]
-    new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
-    return targets, new
+    return targets, _points_at(pts, arc, targets)
 
 
 def _fits(points, members, new, sq):
@@ -427,13 +431,13 @@ def _turn_at_vertices(pts):
     return np.concatenate([[0.0], (np.diff(heading) + np.pi) % (2 * np.pi) - np.pi, [0.0]])
 
 
-def _is_hairpin(pts, arc, b0, b1):
+def _is_hairpin(arc, turn, b0, b1):
     """Whether the stroke between arc positions b0 < b1 is two straight pieces joined by a curve
     that turns back (the arms and bowl of a U): HAIRPIN_DEGREES of turn, all in one sense, and
-    both straight end pieces at least HAIRPIN_STRAIGHT x as long as the curve."""
-    if b1 > arc[-1] or len(pts) < 4:
+    both straight end pieces at least HAIRPIN_STRAIGHT x as long as the curve. arc, turn: the
+    stroke's cumulative arc length and turn (`_turn_at_vertices`) at each vertex."""
+    if b1 > arc[-1] or len(arc) < 4:
         return False
-    turn = _turn_at_vertices(pts)
     inside = (arc > b0 + 1e-9) & (arc < b1 - 1e-9)
     total, net = np.abs(turn[inside]).sum(), abs(turn[inside].sum())
     if not (HAIRPIN_DEGREES[0] <= math.degrees(total) <= HAIRPIN_DEGREES[1]) or net < 0.95 * total:
@@ -456,13 +460,16 @@ def _round_hairpins(dense, points, origins, spacing, floor):
     sq = floor * floor * (1.0 - 1e-9)
     for s, b0, b1, run, loop in _runs(dense, points, origins):
         pts, arc = dense[s]
-        if loop or not len(run) or not _is_hairpin(pts, arc, b0, b1):
+        if loop or not len(run) or len(pts) < 4:
             continue
-        turn = np.abs(_turn_at_vertices(pts))
+        turn = _turn_at_vertices(pts)
+        if not _is_hairpin(arc, turn, b0, b1):
+            continue
+        turn = np.abs(turn)
         warped = arc + HAIRPIN_WEIGHT * spacing * (np.cumsum(turn) - 0.5 * turn)
         w0, w1 = np.interp([b0, b1], arc, warped)
         targets = np.interp(w0 + (w1 - w0) * np.arange(1, len(run) + 1) / (len(run) + 1), warped, arc)
-        new = np.column_stack((np.interp(targets, arc, pts[:, 0]), np.interp(targets, arc, pts[:, 1])))
+        new = _points_at(pts, arc, targets)
         if _fits(points, run, new, sq):
             points[run] = new
     return points
@@ -541,7 +548,7 @@ def _short_stroke_points(dense, k, floor):
         if n <= 2:
             continue
         t = length * np.arange(n) / (n - 1)
-        new = np.column_stack((np.interp(t, arc, pts[:, 0]), np.interp(t, arc, pts[:, 1])))
+        new = _points_at(pts, arc, t)
         # Only a set that keeps `floor` to itself and to the other strokes' fixed points (a stroke
         # that folds back, two short strokes side by side: those keep their anchors only).
         if min_pairwise_distance(np.concatenate(out + [new])) >= floor:
