@@ -268,6 +268,8 @@ def test_a_robot_standing_off_every_goal_while_one_is_free_has_stalled():
     goals = np.array([[0.5, 0.0], [2.5, 0.0], [-1.0, -1.5]])
     obs = observe_sensed(pos, vel, goals, 5, radius=0.15, half_width=3.0, sensing_radius=4.0, velocities=True)
     assert stalled(torch.from_numpy(obs), 5, 0.15).tolist() == [True, False, False]
+    from lgpf_sim.world.sensed_observation import stalled as sensed_stalled   # the teacher's numpy form
+    assert sensed_stalled(obs, 5, 0.15).tolist() == [True, False, False]
     # once every goal is known held, standing still is no stall
     held = observe_sensed(pos, vel, goals[:1], 5, radius=0.15, half_width=3.0, sensing_radius=4.0)
     assert not stalled(torch.from_numpy(held), 5, 0.15)[0]

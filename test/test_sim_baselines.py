@@ -183,3 +183,23 @@ def test_a_radius_margin_keeps_the_decentralized_orcas_further_apart():
     assert plain >= 2 * R and wide > plain + 0.3 * R and wide >= 2 * R * 1.4, (plain, wide)
     with pytest.raises(ValueError, match="radius_margin"):
         FreeGoalOrcaController(cfg, radius_margin=-0.1)
+
+
+def test_a_stalled_robot_squeezes_between_seated_neighbours_without_pushing_them_off():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    # robot 0 stands still off every goal, its free goal ahead; three robots sit on their goals 2.33 R from
+    # it: closer than the clearance 2 R x 1.2, farther than R x 1.2 + R
+    pos = np.array([[0.0, 0.0], [-0.35, 0.0], [0.35, 0.0], [0.0, -0.35]])
+    goals = np.array([[0.0, 1.0], [-0.35, 0.0], [0.35, 0.0], [0.0, -0.35]])
+    cfg = CFG.replace(sensing_radius=4.0)
+
+    def offsets(stall_margin):
+        ctrl = FreeGoalOrcaController(cfg, radius_margin=0.2, stall_margin=stall_margin)
+        ctrl.reset(pos, goals)
+        return ctrl.act(pos.copy(), np.zeros_like(pos), goals, None)
+    plain, squeezing = offsets(None), offsets(0.0)
+    assert plain[0, 1] > 0.5 and squeezing[0, 1] > 0.5          # robot 0 drives for its goal either way
+    assert np.abs(plain[1:]).max() > 0.05                       # the clearance pushes the seated ones off
+    assert np.abs(squeezing[1:]).max() < 1e-6                   # the squeezing robot leaves them be
+    with pytest.raises(ValueError, match="stall_margin"):
+        FreeGoalOrcaController(cfg, stall_margin=-0.1)

@@ -37,18 +37,25 @@ class ImitationSettings:
     close_weight: float
     margin: float = 0.0
     stall_weight: float = 0.0
+    stall_margin: float | None = None
     chain_fraction: float = 0.0
     chain_start: str = "goals"
+    polish_epochs: int = 0
     lr: float = 1e-3
     batch_size: int = 1024
 
 
-def make_teacher(name: str, cfg, margin: float = 0.0):
-    """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart."""
+def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None = None):
+    """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart, a stalled robot R (1 + margin) +
+    R (1 + stall_margin) from the others when stall_margin is given (free_goal_orca only)."""
     from lgpf_sim.world import baselines
     if name not in TEACHERS:
         raise ValueError(f"unknown imitation teacher {name!r}; choose from {sorted(TEACHERS)}")
-    return getattr(baselines, TEACHERS[name])(cfg, radius_margin=margin)
+    if stall_margin is None:
+        return getattr(baselines, TEACHERS[name])(cfg, radius_margin=margin)
+    if name != "free_goal_orca":
+        raise ValueError(f"imitation_stall_margin needs the free_goal_orca teacher, not {name!r}")
+    return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin)
 
 
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
@@ -66,20 +73,12 @@ def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
     return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
 
 
-STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not known held exists, has stalled
-
-
 def stalled(obs: torch.Tensor, k: int, radius: float) -> torch.Tensor:
-    """[N] booleans: in sensed observations [N, D], the robot moves slower than STALL_SPEED, no goal
-    lies within radius of it, and a goal not known held exists farther than radius. Where the teacher
-    squeezes past seated neighbours there, it asks for small offsets (0.05-0.2) that an MSE fit turns
-    into standing still."""
-    from lgpf_sim.world.sensed_observation import sensed_layout
-    slots = sensed_layout(k)
-    slow = obs[:, slots["vel"]].norm(dim=-1) < STALL_SPEED
-    off_goal = obs[:, slots["goal_rel"]][:, :2].norm(dim=-1) > radius
-    free_far = (obs[:, slots["free_exists"]][:, 0] > 0.5) & (obs[:, slots["free_rel"]].norm(dim=-1) > radius)
-    return slow & off_goal & free_far
+    """[N] booleans: the robots of sensed observations [N, D] that have stalled
+    (lgpf_sim.world.sensed_observation.stalled). There the teacher asks for small offsets that an MSE fit
+    turns into standing still."""
+    from lgpf_sim.world.sensed_observation import stalled as sensed_stalled
+    return sensed_stalled(obs, k, radius)
 
 
 def chained(sets: list, fraction: float, rng) -> list:
@@ -141,8 +140,9 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     """DAgger into actor (on the CPU, in place) at every K of worlds {K: WorldConfig}; goal_sets {K:
     [(label, goals)]} are the shape goals mixed with random ones (half each), chain_fraction of the shape
     episodes starting on the shape before (chained): on its goals (chain_start "goals") or where the
-    episode before left the robots ("end": the actor's own end state, formed or not). Returns one dict per iteration: iteration, beta,
-    samples, loss."""
+    episode before left the robots ("end": the actor's own end state, formed or not). After the last
+    iteration, polish_epochs more passes over all gathered samples with the learning rate falling to 0.
+    Returns one dict per iteration and polish pass: iteration, beta, samples, loss."""
     from lgpf_sim.world.episodes import episode_sets
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
@@ -154,7 +154,7 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     for it in range(settings.iterations):
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
         for K, cfg in worlds.items():
-            teacher = make_teacher(settings.teacher, cfg, settings.margin)
+            teacher = make_teacher(settings.teacher, cfg, settings.margin, settings.stall_margin)
             half = settings.episodes // 2
             sets = [(*e, False) for e in episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)]
             shapes = goal_sets.get(K) or []
@@ -177,4 +177,13 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         history.append({"iteration": it, "beta": beta, "samples": len(x), "loss": loss})
         log(f"[lgpf-train] imitation {it + 1}/{settings.iterations}: beta {beta:.1f}, {len(x)} samples, "
             f"loss {loss:.4f}")
+    for epoch in range(settings.polish_epochs):
+        # the learning rate falls along a half cosine toward 0: the fit settles instead of hopping around the
+        # teacher's small offsets, which a constant rate leaves about as far off as they are large
+        for group in opt.param_groups:
+            group["lr"] = settings.lr * 0.5 * (1 + np.cos(np.pi * epoch / settings.polish_epochs))
+        loss = fit(actor, opt, x, y, weight, 1, settings.batch_size, gen)
+        history.append({"iteration": settings.iterations + epoch, "beta": 0.0, "samples": len(x), "loss": loss})
+        log(f"[lgpf-train] imitation polish {epoch + 1}/{settings.polish_epochs}: lr "
+            f"{opt.param_groups[0]['lr']:.2e}, loss {loss:.4f}")
     return history

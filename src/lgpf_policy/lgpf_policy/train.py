@@ -101,11 +101,17 @@ class Args:
     (imitation.stalled): the teacher's small offsets there become standing still in an unweighted fit"""
     imitation_margin: float = 0.0
     """the teacher's ORCA keeps robots 2 R (1 + this) apart: a clearance the actor's imprecision does not use up"""
+    imitation_stall_margin: float | None = None
+    """free_goal_orca only, None = off: a stalled robot (imitation.stalled) counts as R (1 + this) wide in the
+    teacher's ORCA, so the teacher squeezes past seated neighbours with offsets an MSE fit keeps"""
     imitation_chain_fraction: float = 0.0
     """share of the shape episodes that start on the previous shape's goals (a new prompt after a formed shape)"""
     imitation_chain_start: str = "goals"
     """where a chained episode starts: 'goals' (the previous shape's goals) or 'end' (where the episode before
     left the robots, formed or not, as in a soak)"""
+    imitation_polish_epochs: int = 0
+    """passes over all the DAgger samples after the last iteration, the learning rate falling along a half cosine
+    to 0 (imitation.imitate)"""
     actor_delay_updates: int = 0
     """critic-only updates before the actor follows the critic (lets the critic learn an imitated actor's Q first)"""
     anchor_weight: float = 0.0
@@ -547,8 +553,9 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
     from .imitation import ImitationSettings, imitate
     settings = ImitationSettings(args.imitation_teacher, args.imitation_iterations, args.imitation_episodes,
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
-                                 args.imitation_margin, args.imitation_stall_weight,
-                                 args.imitation_chain_fraction, args.imitation_chain_start)
+                                 args.imitation_margin, args.imitation_stall_weight, args.imitation_stall_margin,
+                                 args.imitation_chain_fraction, args.imitation_chain_start,
+                                 args.imitation_polish_epochs)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()

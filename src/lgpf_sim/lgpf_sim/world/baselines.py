@@ -257,24 +257,44 @@ class FreeGoalOrcaController(LocalOrcaController):
     nearest goal that no robot it senses holds (the observation's free-goal slot; a robot on a goal
     keeps it, since it does not sense itself) and avoids with ORCA among the robots it senses.
     sensing_radius defaults to cfg.sensing_radius, k to cfg.k_nearest. Two robots exactly as near to
-    one goal can stall R from it, each keeping the other off (nothing breaks the tie)."""
+    one goal can stall R from it, each keeping the other off (nothing breaks the tie).
+
+    stall_margin (None: off): a robot that has stalled (sensed_observation.stalled: slow, off every goal,
+    a free goal farther than R) counts as R (1 + stall_margin) wide in ORCA instead of R (1 + radius_margin),
+    so behind seated neighbours it squeezes through the gap its clearance closed, at the speed the gap
+    allows, instead of creeping with offsets of a few hundredths."""
 
     name = "free_goal_orca"
 
     def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
-                 sensing_radius: float | None = None, k: int | None = None, radius_margin: float = 0.0):
+                 sensing_radius: float | None = None, k: int | None = None, radius_margin: float = 0.0,
+                 stall_margin: float | None = None):
         cfg = cfg or WorldConfig()
         super().__init__(cfg, time_horizon, cfg.sensing_radius if sensing_radius is None else sensing_radius, k,
                          radius_margin)
+        if stall_margin is not None and not stall_margin >= 0:
+            raise ValueError(f"stall_margin must be >= 0 or None, got {stall_margin!r}")
+        self.stall_radius = None if stall_margin is None else self.cfg.radius * (1.0 + stall_margin)
 
-    def targets(self, pos, vel, goals) -> np.ndarray:
+    def sensed(self, pos, vel, goals) -> np.ndarray:
+        """The robots' sensed/1 observations [K, D] (lgpf_sim.world.sensed_observation)."""
+        from .sensed_observation import observe_sensed
+        return observe_sensed(pos, vel, goals, self.k, radius=self.cfg.radius, half_width=self.cfg.half_width,
+                              sensing_radius=self.sensing_radius)
+
+    def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
-        from .sensed_observation import observe_sensed, sensed_layout
-        obs = observe_sensed(pos, vel, goals, self.k, radius=self.cfg.radius, half_width=self.cfg.half_width,
-                             sensing_radius=self.sensing_radius)
+        from .sensed_observation import sensed_layout
+        obs = self.sensed(pos, vel, goals) if sensed is None else sensed
         slots = sensed_layout(self.k)
         return np.where(obs[:, slots["free_exists"]] > 0.5, pos + obs[:, slots["free_rel"]], pos)
 
     def act(self, pos, vel, goals, obs):
-        preferred = arrival_velocity(pos, self.targets(pos, vel, np.asarray(goals, dtype=np.float64)), self.cfg)
+        from .sensed_observation import stalled
+        goals = np.asarray(goals, dtype=np.float64)
+        sensed = self.sensed(pos, vel, goals)
+        if self.stall_radius is not None:
+            for i, stuck in enumerate(stalled(sensed, self.k, self.cfg.radius)):
+                self.sim.set_agent_radius(i, float(self.stall_radius if stuck else self.radius))
+        preferred = arrival_velocity(pos, self.targets(pos, vel, goals, sensed), self.cfg)
         return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)

@@ -89,6 +89,25 @@ def _pad(x, slots: int, axis: int):
     return concat([x, zeros], axis=axis)
 
 
+STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not known held exists, has stalled
+
+
+def _norm(x):
+    return x.norm(dim=-1) if is_torch(x) else np.linalg.norm(x, axis=-1)
+
+
+def stalled(obs, k: int, radius: float):
+    """[..., K] booleans from sensed observations [..., K, D] (sensed/1 or sensed/2): the robot moves slower
+    than STALL_SPEED, no goal lies within radius of it, and a goal not known held exists farther than
+    radius. Behind seated neighbours there, ORCA with a clearance lets a robot squeeze past only with small
+    offsets (0.03-0.2)."""
+    slots = sensed_layout(k)    # the sensed/1 part, which sensed/2 starts with
+    slow = _norm(obs[..., slots["vel"]]) < STALL_SPEED
+    off_goal = _norm(obs[..., slots["goal_rel"]][..., :2]) > radius
+    free_far = (obs[..., slots["free_exists"]][..., 0] > 0.5) & (_norm(obs[..., slots["free_rel"]]) > radius)
+    return slow & off_goal & free_far
+
+
 def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
     """[..., K, G] booleans: goal g is known held by robot i (a robot i senses is closer than R to g).
 
