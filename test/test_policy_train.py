@@ -273,3 +273,31 @@ def test_a_robot_standing_off_every_goal_while_one_is_free_has_stalled():
     # once every goal is known held, standing still is no stall
     held = observe_sensed(pos, vel, goals[:1], 5, radius=0.15, half_width=3.0, sensing_radius=4.0)
     assert not stalled(torch.from_numpy(held), 5, 0.15)[0]
+
+
+def test_polish_passes_fit_all_the_dagger_samples_with_a_falling_learning_rate(monkeypatch):
+    from lgpf_policy import imitation
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    cfg = WorldConfig(observation="sensed", sensing_radius=2.5)
+    rates = []
+    real_fit = imitation.fit
+
+    def recording_fit(actor, opt, x, y, weight, epochs, batch_size, gen):
+        rates.append(opt.param_groups[0]["lr"])
+        return real_fit(actor, opt, x, y, weight, epochs, batch_size, gen)
+
+    def run(polish):
+        torch.manual_seed(0)
+        actor = Actor(sensed_obs_dim(cfg.k_nearest), 16)
+        settings = imitation.ImitationSettings("free_goal_orca", iterations=2, episodes=2, steps=20, epochs=1,
+                                               close_weight=5.0, polish_epochs=polish)
+        return imitation.imitate(actor, settings, {4: cfg}, {}, seed=3, log=lambda *_: None)
+    plain = run(0)
+    monkeypatch.setattr(imitation, "fit", recording_fit)
+    polished = run(4)
+    assert [h["iteration"] for h in polished] == [0, 1, 2, 3, 4, 5]
+    assert polished[:2] == plain                                        # the DAgger iterations are the same
+    assert all(h["samples"] == plain[-1]["samples"] for h in polished[2:])   # every gathered sample
+    assert rates[:2] == [1e-3, 1e-3] and rates[2] == 1e-3 and all(a > b for a, b in zip(rates[2:], rates[3:]))
+    assert polished[-1]["loss"] < plain[-1]["loss"]
