@@ -13,6 +13,7 @@ fail differs from a graph soak's one by one (results: benchmarks/results/offline
     python benchmarks/offline_soak.py                                   # shipped imitation_sensed, seeds 0-3
     python benchmarks/offline_soak.py --checkpoint runs/x/best.npz --seeds 0 1 2 3 4
     python benchmarks/offline_soak.py --controller free_goal_orca --margin 0.2   # the imitation teacher
+    python benchmarks/offline_soak.py --controller free_goal_orca --margin 0.2 --stall-margin 0   # squeezing
 """
 from __future__ import annotations
 
@@ -65,6 +66,8 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="imitation_sensed", help="an lgpf-eval controller name (default imitation_sensed)")
     ap.add_argument("--checkpoint", help="the learned controller's checkpoint (default: the shipped one)")
     ap.add_argument("--margin", type=float, default=0.0, help="an imitation teacher (free_goal_orca, local_orca): its ORCA clearance (imitation_margin)")
+    ap.add_argument("--stall-margin", type=float, default=None,
+                    help="free_goal_orca: a stalled robot's ORCA clearance (imitation_stall_margin; default off)")
     ap.add_argument("--minutes", type=int, default=30, help="simulated minutes per soak, one prompt each (default 30)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], help="start-position seeds, one soak each")
     ap.add_argument("--sensing-radius", type=float, default=4.0, help="the sensed observation's radius (default 4.0)")
@@ -72,11 +75,13 @@ def main(argv=None) -> int:
     cfg = WorldConfig(sensing_radius=args.sensing_radius, episode_steps=600)
     goal_sets = shape_goal_sets(PROMPTS, ROBOTS, cfg)
     if args.controller in TEACHERS:
-        controller = make_teacher(args.controller, cfg, args.margin)
+        controller = make_teacher(args.controller, cfg, args.margin, args.stall_margin)
     else:
         overrides = {args.controller: args.checkpoint} if args.checkpoint else {}
         controller = make_controller(args.controller, ROBOTS, cfg, overrides, False)
     label = args.checkpoint or args.controller
+    if args.controller in TEACHERS:
+        label += f" (margin {args.margin}" + ("" if args.stall_margin is None else f", stall margin {args.stall_margin}") + ")"
     print(f"# offline soak: {label}, K = {ROBOTS}, {args.minutes} simulated minutes per seed, sensing radius "
           f"{args.sensing_radius}; formed = completion >= {FORMED} held {HOLD} s")
     total_formed = total_shapes = total_collisions = 0
