@@ -11,8 +11,11 @@
 # them the actor stalled in 9 of the 30-minute soak's 30 shape changes).
 # imitation_steps 300 and imitation_stall_weight 10: episodes long enough to reach the end of a formation, where a
 # robot stands behind seated neighbours and the teacher squeezes past with small offsets; those steps weigh 11x, or
-# the fit stands still there. The shipped actor is seed 1 of this recipe; seed 2 formed fewer soak shapes than the
-# actor before it (benchmarks/results/offline_soak.txt).
+# the fit stands still there.
+# imitation_stall_margin 0: there the teacher counts the stalled robot as R wide (not R x 1.2), so it squeezes
+# through without pushing seated neighbours off their goals, and the actor learns that; over seeds 1-3 of this
+# recipe the offline soak formed more shapes than without it (benchmarks/results/offline_soak.txt). The shipped
+# actor is seed 1.
 # sensed_imitation.yaml continues such an actor with MADDPG + PIC (it did not improve it: see the README).
 exp_name: imitation_sensed
 robot_counts: [10, 20, 30, 50]
@@ -30,6 +33,7 @@ imitation_margin: 0.2
 actor_output: sigmoid
 imitation_chain_fraction: 0.5
 imitation_stall_weight: 10.0
+imitation_stall_margin: 0.0
 total_env_steps: 0
 eval_episodes: 16
 seed: 1
