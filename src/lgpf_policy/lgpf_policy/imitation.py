@@ -178,8 +178,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         log(f"[lgpf-train] imitation {it + 1}/{settings.iterations}: beta {beta:.1f}, {len(x)} samples, "
             f"loss {loss:.4f}")
     for epoch in range(settings.polish_epochs):
-        # the learning rate falls along a half cosine toward 0: the fit settles instead of hopping around the
-        # teacher's small offsets, which a constant rate leaves about as far off as they are large
+        # the learning rate falls along a half cosine toward 0, so the last passes settle the fit instead of
+        # moving it as far as the earlier ones did
         for group in opt.param_groups:
             group["lr"] = settings.lr * 0.5 * (1 + np.cos(np.pi * epoch / settings.polish_epochs))
         loss = fit(actor, opt, x, y, weight, 1, settings.batch_size, gen)

@@ -598,7 +598,7 @@ def write_imitation_log(run_dir: Path, history: list[dict]) -> None:
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3))
     ax.plot([h["iteration"] + 1 for h in history], [h["loss"] for h in history], "bo-")
-    ax.set_xlabel("DAgger iteration")
+    ax.set_xlabel("DAgger iteration (then polish passes)")
     ax.set_ylabel("weighted MSE to the teacher's u")
     ax.set_title(f"{run_dir.name}: imitation")
     ax.grid(alpha=0.3)
