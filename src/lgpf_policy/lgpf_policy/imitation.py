@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from lgpf_sim.world.dynamics import actions_to_offset
+from lgpf_sim.world.sensed_observation import stalled   # the steps imitation_stall_weight weighs
 
 from .networks import Actor
 
@@ -71,14 +72,6 @@ def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
     rel = obs[:, slots["robot_rel"]].reshape(len(obs), k, 2)
     present = obs[:, slots["present"]] > 0.5
     return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
-
-
-def stalled(obs: torch.Tensor, k: int, radius: float) -> torch.Tensor:
-    """[N] booleans: the robots of sensed observations [N, D] that have stalled
-    (lgpf_sim.world.sensed_observation.stalled). There the teacher asks for small offsets that an MSE fit
-    turns into standing still."""
-    from lgpf_sim.world.sensed_observation import stalled as sensed_stalled
-    return sensed_stalled(obs, k, radius)
 
 
 def chained(sets: list, fraction: float, rng) -> list:

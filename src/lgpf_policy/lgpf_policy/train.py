@@ -98,11 +98,11 @@ class Args:
     """extra weight of the steps where a sensed robot is closer than 4 R"""
     imitation_stall_weight: float = 0.0
     """extra weight of the steps where the robot has stalled off every goal while one not known held exists
-    (imitation.stalled): the teacher's small offsets there become standing still in an unweighted fit"""
+    (sensed_observation.stalled): the teacher's small offsets there become standing still in an unweighted fit"""
     imitation_margin: float = 0.0
     """the teacher's ORCA keeps robots 2 R (1 + this) apart: a clearance the actor's imprecision does not use up"""
     imitation_stall_margin: float | None = None
-    """free_goal_orca only, None = off: a stalled robot (imitation.stalled) counts as R (1 + this) wide in the
+    """free_goal_orca only, None = off: a stalled robot (sensed_observation.stalled) counts as R (1 + this) wide in the
     teacher's ORCA, so the teacher squeezes past seated neighbours with offsets an MSE fit keeps"""
     imitation_chain_fraction: float = 0.0
     """share of the shape episodes that start on the previous shape's goals (a new prompt after a formed shape)"""

@@ -97,7 +97,7 @@ def _norm(x):
 
 
 def stalled(obs, k: int, radius: float):
-    """[..., K] booleans from sensed observations [..., K, D] (sensed/1 or sensed/2): the robot moves slower
+    """[...] booleans from sensed observations [..., D] (sensed/1 or sensed/2): the robot moves slower
     than STALL_SPEED, no goal lies within radius of it, and a goal not known held exists farther than
     radius. Behind seated neighbours there, ORCA with a clearance lets a robot squeeze past only with small
     offsets (0.03-0.2)."""
