@@ -32,7 +32,7 @@ from lgpf_policy.imitation import TEACHERS, make_teacher  # noqa: E402
 from lgpf_sim.world.config import WorldConfig  # noqa: E402
 from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
 from lgpf_sim.world.metrics import collisions as collision_pair_steps, completion_rate  # noqa: E402
-from lgpf_sim.world.observation import observe_world  # noqa: E402
+from lgpf_sim.world.observation import WorldObserver  # noqa: E402
 from lgpf_sim.world.sampling import poisson_disc  # noqa: E402
 
 ROBOTS = 30
@@ -44,13 +44,14 @@ def soak(controller, goal_sets, cfg, minutes: int, seed: int) -> list[dict]:
     pos = poisson_disc(ROBOTS, cfg.start_spacing, cfg.half_width - cfg.radius, rng)
     vel = np.zeros_like(pos)
     hold_steps = int(round(HOLD / cfg.dt))
+    observer = WorldObserver(cfg)   # forgets what it remembers when the goals change
     out = []
     for minute in range(minutes):
         prompt, goals = goal_sets[minute % len(goal_sets)]
         controller.reset(pos.copy(), goals.copy())
         held, formed, best, collisions = 0, False, 0.0, 0
         for _ in range(cfg.episode_steps):
-            u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, observe_world(pos, vel, goals, cfg)))
+            u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)))
             pos, vel = mpe_step(pos, vel, np.clip(u, -1.0, 1.0), cfg)
             completion = completion_rate(pos, goals, cfg.radius)
             best = max(best, completion)

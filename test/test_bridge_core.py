@@ -201,3 +201,22 @@ def test_the_bridge_computes_the_observation_its_parameters_name():
     assert core.world == WorldConfig(observation="sensed", sensing_radius=1.0)
     with pytest.raises(ValueError, match="observation must be one of"):
         BridgeConfig(observation="lidar")
+
+
+def test_a_remembering_bridge_keeps_what_its_robots_saw_held_between_steps():
+    from lgpf_sim.world.sensed_observation import sensed_layout
+    core = BridgeCore(BridgeConfig(robots=2, observation="sensed_memory", sensing_radius=1.0))
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0]])
+    core.set_goals(goals)
+    free = sensed_layout(5, velocities=True)["free_rel"]
+
+    def robot_0_free_goal(t, x0, x1):
+        core.on_pose(0, t, x0, 0.0)
+        core.on_pose(1, t, x1, 0.0)
+        _, obs = core.observations(t)
+        return obs[0, free]
+    np.testing.assert_allclose(robot_0_free_goal(0.0, 0.0, 0.5), [-2.0, 0.0], atol=1e-6)   # robot 1 holds goal 0
+    # robot 0 backs off until robot 1 is out of its sensing radius: goal 0 stays known held
+    np.testing.assert_allclose(robot_0_free_goal(0.1, -0.6, 0.5), [-1.4, 0.0], atol=1e-6)
+    core.set_goals(goals + 0.01)    # new goals: nothing is remembered of the old ones
+    np.testing.assert_allclose(robot_0_free_goal(0.2, -0.6, 0.5), [1.11, 0.01], atol=1e-6)

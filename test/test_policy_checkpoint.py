@@ -118,8 +118,8 @@ def test_a_sensed_2_actor_is_told_apart_from_a_sensed_1_world(tmp_path):
     with pytest.raises(CheckpointMismatch, match="the world computes the 'sensed' observation but the actor reads sensed/2"):
         actor.check_compatible(world.replace(observation="sensed"))
     assert default_checkpoint(10, "pic", "paper") == default_checkpoint(10, "pic", "paper/1") == "pic_k10"
-    with pytest.raises(ValueError, match="unknown observation 'sensed/3'"):
-        default_checkpoint(10, "pic", "sensed/3")
+    with pytest.raises(ValueError, match="unknown observation 'sensed/9'"):
+        default_checkpoint(10, "pic", "sensed/9")
 
 
 def test_format_1_files_are_paper_actors(saved, tmp_path):

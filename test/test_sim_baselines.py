@@ -203,3 +203,16 @@ def test_a_stalled_robot_squeezes_between_seated_neighbours_without_pushing_them
     assert np.abs(squeezing[1:]).max() < 1e-6                   # the squeezing robot leaves them be
     with pytest.raises(ValueError, match="stall_margin"):
         FreeGoalOrcaController(cfg, stall_margin=-0.1)
+
+
+def test_free_goal_orca_on_sensed_memory_does_not_turn_back_to_a_goal_it_saw_held():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0]])
+    seen, away = np.array([[0.0, 0.0], [0.5, 0.0]]), np.array([[-0.6, 0.0], [0.5, 0.0]])
+    for observation, heads_for in (("sensed_memory", [-2.0, 0.0]), ("sensed_velocities", [0.5, 0.0])):
+        teacher = FreeGoalOrcaController(WorldConfig(observation=observation, sensing_radius=1.0))
+        teacher.reset(seen, goals)
+        teacher.act(seen, np.zeros((2, 2)), goals, None)
+        np.testing.assert_allclose(teacher.targets(away, np.zeros((2, 2)), goals)[0], heads_for)
+        teacher.reset(seen, goals)     # a new episode: nothing remembered
+        np.testing.assert_allclose(teacher.targets(away, np.zeros((2, 2)), goals)[0], [0.5, 0.0])

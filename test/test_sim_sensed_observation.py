@@ -1,5 +1,6 @@
-"""The sensed observations (actor specs sensed/1 and sensed/2): held goals, sensed robots, the nearest
-goal not known held, the sensed robots' velocities, and numpy and torch agreeing."""
+"""The sensed observations (actor specs sensed/1, sensed/2 and sensed/3): held goals, sensed robots, the
+nearest goal not known held, the sensed robots' velocities, remembered held goals (WorldObserver), and
+numpy and torch agreeing."""
 import numpy as np
 import pytest
 import torch
@@ -127,3 +128,75 @@ def test_bad_shapes_and_values_are_refused():
                        sensing_radius=1.0)
     with pytest.raises(ValueError, match="sensing_radius"):
         observe(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), sensing=0.0)
+
+
+# ---- sensed/3: remembered held goals (lgpf_sim.world.observation.WorldObserver) ---------------------------
+
+def memory_world(sensing=1.0):
+    from lgpf_sim.world.config import WorldConfig
+    return WorldConfig(observation="sensed_memory", sensing_radius=sensing, k_nearest=2, radius=R, half_width=HW)
+
+
+def test_a_goal_seen_held_stays_known_held_out_of_sight_until_it_is_seen_free():
+    from lgpf_sim.world.observation import WorldObserver, observe_world
+    cfg = memory_world()
+    observer = WorldObserver(cfg)
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0], [2.2, 0.0]])
+    still = np.zeros((2, 2))
+    # robot 1 sits on goal 0, which robot 0 (at the origin) sees held; the free goal is (-2, 0)
+    first = slots(observer.observe(np.array([[0.0, 0.0], [0.5, 0.0]]), still, goals)[0], 2, velocities=True)
+    np.testing.assert_allclose(first["free_rel"], [-2.0, 0.0])
+    # robot 0 steps back
+    away = np.array([[-0.6, 0.0], [0.5, 0.0]])      # robot 1 at 1.1 > 1.0: not sensed any more
+    remembered = slots(observer.observe(away, still, goals)[0], 2, velocities=True)
+    forgetful = slots(observe_world(away, still, goals, cfg)[0], 2, velocities=True)
+    np.testing.assert_allclose(forgetful["free_rel"], [1.1, 0.0])   # sensed/2 alone: goal 0 looks free
+    np.testing.assert_allclose(remembered["free_rel"], [-1.4, 0.0])  # sensed/3: goal 0 is remembered held
+    np.testing.assert_array_equal(remembered["goal_held"], [1.0, 0.0])   # nearest: goal 0 (1.1), then (-2, 0)
+    # robot 1 leaves goal 0; robot 0 comes back until goal 0 and all within R of it are in view: seen free
+    back = np.array([[0.0, 0.0], [2.0, 2.0]])
+    again = slots(observer.observe(back, still, goals)[0], 2, velocities=True)
+    np.testing.assert_array_equal(again["goal_held"], [0.0, 0.0])
+    np.testing.assert_allclose(again["free_rel"], [0.5, 0.0])
+
+
+def test_the_memory_is_forgotten_with_new_goals_other_robots_or_a_reset():
+    from lgpf_sim.world.observation import WorldObserver
+    observer = WorldObserver(memory_world())
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0]])
+    pos, away, still = np.array([[0.0, 0.0], [0.5, 0.0]]), np.array([[-0.6, 0.0], [0.5, 0.0]]), np.zeros((2, 2))
+
+    def free_after_seeing_goal_0_held(**step):
+        observer.observe(pos, still, goals, robot_ids=[0, 1])
+        return slots(observer.observe(away, still, step.get("goals", goals), robot_ids=step.get("ids", [0, 1]))[0],
+                     2, velocities=True)["free_rel"]
+
+    np.testing.assert_allclose(free_after_seeing_goal_0_held(), [-1.4, 0.0])
+    moved = goals + [[0.0, 0.01], [0.0, 0.0]]           # a new goal list: nothing of the old one is known
+    np.testing.assert_allclose(free_after_seeing_goal_0_held(goals=moved), [1.1, 0.01])
+    np.testing.assert_allclose(free_after_seeing_goal_0_held(ids=[0, 2]), [1.1, 0.0])
+    observer.observe(pos, still, goals)
+    observer.reset()
+    np.testing.assert_allclose(slots(observer.observe(away, still, goals)[0], 2, velocities=True)["free_rel"],
+                               [1.1, 0.0])
+
+
+def test_numpy_and_torch_observers_agree_and_a_batch_resets_one_world():
+    from lgpf_sim.world.observation import WorldObserver, observe_world
+    rng = np.random.default_rng(5)
+    cfg = memory_world(sensing=1.5)
+    goals = rng.uniform(-2, 2, (3, 8, 2))
+    pos = goals + rng.normal(0, 0.05, goals.shape)     # on their goals at first: the goals are seen held
+    batch, singles = WorldObserver(cfg), [WorldObserver(cfg) for _ in range(3)]
+    remembered = 0
+    for step in range(6):
+        pos = pos + rng.normal(0, 0.3, pos.shape) * (step > 0)
+        vel = rng.normal(0, 0.2, pos.shape)
+        if step == 3:   # world 1 starts over (same goals): only its memory goes
+            batch.reset(torch.tensor([1]))
+            singles[1].reset()
+        got = batch.observe(torch.from_numpy(pos), torch.from_numpy(vel), torch.from_numpy(goals)).numpy()
+        for e in range(3):
+            np.testing.assert_allclose(got[e], singles[e].observe(pos[e], vel[e], goals[e]), atol=1e-12)
+        remembered += int(np.abs(got - observe_world(pos, vel, goals, cfg)).max() > 0)
+    assert remembered >= 2   # memory changed the observations, so the comparison saw it at work

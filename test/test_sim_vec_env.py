@@ -169,3 +169,30 @@ def test_world_config_refuses_an_unknown_observation():
         WorldConfig(observation="lidar")
     with pytest.raises(ValueError, match="sensing_radius"):
         WorldConfig(sensing_radius=0)
+
+
+def test_a_remembering_env_carries_each_worlds_memory_and_a_reset_forgets_it():
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.observation import WorldObserver, observe_world
+    cfg = WorldConfig(observation="sensed_memory", sensing_radius=1.0)
+    env = VecFormationEnv(num_envs=2, num_robots=6, cfg=cfg, seed=3)
+    observers = [WorldObserver(cfg) for _ in range(2)]
+
+    def expected(e):
+        return observers[e].observe(env.positions[e].numpy(), env.velocities[e].numpy(), env.goals[e].numpy())
+
+    env.reset()
+    env.set_state(env.goals.clone() + 0.05, env.goals.clone())     # every robot starts beside its goal
+    right = torch.tensor([0.0, 1.0, 0.0, 0.0, 0.0]).expand(2, 6, 5)   # all drive off their goals, out of view
+    differs = 0
+    for step in range(20):
+        if step == 10:
+            obs = env.reset(torch.tensor([1]))
+            observers[1].reset()
+            torch.testing.assert_close(obs[1], torch.from_numpy(expected(1)))
+        obs, _, done, _ = env.step(right)
+        assert not done.any()
+        for e in range(2):
+            torch.testing.assert_close(obs[e], torch.from_numpy(expected(e)))
+        differs += int(not torch.equal(obs, observe_world(env.positions, env.velocities, env.goals, cfg)))
+    assert differs >= 2    # the memory was at work, not only what the robots see now

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
 from lgpf_sim.world.controllers import Controller
-from lgpf_sim.world.observation import observe_world
+from lgpf_sim.world.observation import WorldObserver
 
 from .checkpoint import NumpyActor, load_actor
 
@@ -29,9 +29,14 @@ class PolicyController(Controller):
             self.world = cfg.replace(observation=kind,
                                      sensing_radius=self.actor.spec["sensing_radius"] if sensed else cfg.sensing_radius)
             self.actor.check_compatible(self.world)
+            self.observer = WorldObserver(self.world)
         self.name = name or self.actor.spec.get("name") or "policy"
+
+    def reset(self, starts, goals) -> None:
+        if self.world is not None:
+            self.observer.reset()
 
     def act(self, pos, vel, goals, obs) -> np.ndarray:
         if self.world is not None and self.world.observation != "paper":
-            obs = observe_world(pos, vel, goals, self.world)
+            obs = self.observer.observe(pos, vel, goals)
         return self.actor.offset(obs, self.rng).astype(np.float64)

@@ -29,7 +29,7 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "pic_sensed": ("pic", "sensed/1"),
-           "imitation_sensed": ("imitation", "sensed/2")}
+           "imitation_sensed": ("imitation", "sensed/2"), "imitation_memory": ("imitation", "sensed/3")}
 """controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
 BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
              "local_orca": "LocalOrcaController", "free_goal_orca": "FreeGoalOrcaController"}

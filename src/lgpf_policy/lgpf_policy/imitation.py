@@ -91,13 +91,14 @@ def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, 
     """One episode from rest; returns (observations [T K, D], teacher offsets [T K, 2], the positions
     [K, 2] after the last step)."""
     from lgpf_sim.world.dynamics import mpe_step
-    from lgpf_sim.world.observation import observe_world
+    from lgpf_sim.world.observation import WorldObserver
+    observer = WorldObserver(cfg)
     pos, vel = np.array(starts, dtype=np.float64), np.zeros_like(starts, dtype=np.float64)
     goals = np.asarray(goals, dtype=np.float64)
     teacher.reset(pos.copy(), goals.copy())
     xs, ys = [], []
     for _ in range(steps):
-        obs = observe_world(pos, vel, goals, cfg).astype(np.float32)
+        obs = observer.observe(pos, vel, goals).astype(np.float32)
         label = np.clip(teacher.act(pos.copy(), vel.copy(), goals, obs), -1.0, 1.0)
         xs.append(obs)
         ys.append(label.astype(np.float32))

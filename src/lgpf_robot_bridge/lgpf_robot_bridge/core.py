@@ -22,7 +22,7 @@ from lgpf_sim.safety.shield import SafetyShield
 from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
-from lgpf_sim.world.observation import observe_world, world_obs_dim
+from lgpf_sim.world.observation import WorldObserver, world_obs_dim
 from lgpf_sim.world.diff_drive import DiffDriveParams, position_target_command
 
 MODES = ("target_position", "cmd_vel")
@@ -53,7 +53,7 @@ class BridgeConfig:
     radius: float = WORLD.radius
     k_nearest: int = WORLD.k_nearest
     observation: str = WORLD.observation
-    """Which observation the policies get: 'paper', 'sensed' or 'sensed_velocities'
+    """Which observation the policies get: 'paper', 'sensed', 'sensed_velocities' or 'sensed_memory'
     (lgpf_sim.world.config.WorldConfig.observation)."""
     sensing_radius: float = WORLD.sensing_radius
     """How far a robot senses other robots (the sensed observations only)."""
@@ -188,6 +188,7 @@ class BridgeCore:
         old, self.cfg = self.cfg, cfg
         self.world = WorldConfig(half_width=cfg.half_width, radius=cfg.radius, k_nearest=cfg.k_nearest,
                                  observation=cfg.observation, sensing_radius=cfg.sensing_radius)
+        self.observer = WorldObserver(self.world)   # sensed_memory: remembered held goals, until new goals
         self._follower = cfg.follower()
         safety = self.safety
         if not cfg.shield:
@@ -355,7 +356,7 @@ class BridgeCore:
         ids, pos, vel = self.tracked()
         if len(ids) == 0 or len(self.goals) == 0:
             return [], np.zeros((0, world_obs_dim(self.world)), np.float32)
-        obs = observe_world(pos, vel, self.goals, self.world)
+        obs = self.observer.observe(pos, vel, self.goals, robot_ids=ids)
         fresh = [n for n, i in enumerate(ids) if self.drives(int(i)) and not self._pose_stale(self.robots[i], t)]
         return [int(ids[n]) for n in fresh], np.asarray(obs[fresh], dtype=np.float32)
 

@@ -21,7 +21,7 @@ from lgpf_sim.world.diff_drive import DiffDriveParams, diff_drive_step, limit_wh
 from lgpf_sim.world.dynamics import mpe_step
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import FormationRecord, colliding_pairs, completion_rate
-from lgpf_sim.world.observation import observe_world
+from lgpf_sim.world.observation import WorldObserver
 
 DYNAMICS = ("holonomic", "diff_drive")
 DRIVE_INPUTS = ("target_position", "cmd_vel")
@@ -64,6 +64,7 @@ class SimWorld:
         if np.any(np.abs(starts) > limit):
             raise ValueError(f"start positions must lie inside the arena |x|, |y| <= {limit}")
         self.cfg, self.dynamics, self.command_timeout = cfg, dynamics, float(command_timeout)
+        self.observer = WorldObserver(cfg)   # sensed_memory: what each robot remembers, until new goals
         self.safety = safety or SafetyPipeline()
         self.dd = diff_drive or DiffDriveConfig()
         k = len(starts)
@@ -185,8 +186,8 @@ class SimWorld:
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
-        """[K, D] observations (lgpf_sim.world.observation.observe_world: the kind cfg.observation names)."""
-        return np.asarray(observe_world(self.pos, self.vel, self.goals, self.cfg), dtype=np.float32)
+        """[K, D] observations (lgpf_sim.world.observation.WorldObserver: the kind cfg.observation names)."""
+        return np.asarray(self.observer.observe(self.pos, self.vel, self.goals), dtype=np.float32)
 
     def completion(self) -> float | None:
         if len(self.goals) == 0:

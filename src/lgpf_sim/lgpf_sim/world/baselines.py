@@ -262,7 +262,11 @@ class FreeGoalOrcaController(LocalOrcaController):
     stall_margin (None: off): a robot that has stalled (sensed_observation.stalled: slow, off every goal,
     a free goal farther than R) counts as R (1 + stall_margin) wide in ORCA instead of R (1 + radius_margin),
     so behind seated neighbours it squeezes through the gap its clearance closed, at the speed the gap
-    allows, instead of creeping with offsets of a few hundredths."""
+    allows, instead of creeping with offsets of a few hundredths.
+
+    With cfg.observation 'sensed_memory' the robots remember the goals they saw held (sensed/3,
+    observation.WorldObserver), as the actor reading that observation does; otherwise they know only what
+    they sense now (sensed/1)."""
 
     name = "free_goal_orca"
 
@@ -275,12 +279,18 @@ class FreeGoalOrcaController(LocalOrcaController):
         if stall_margin is not None and not stall_margin >= 0:
             raise ValueError(f"stall_margin must be >= 0 or None, got {stall_margin!r}")
         self.stall_radius = None if stall_margin is None else self.cfg.radius * (1.0 + stall_margin)
+        from .observation import WorldObserver
+        kind = "sensed_memory" if self.cfg.observation == "sensed_memory" else "sensed"
+        self.observer = WorldObserver(self.cfg.replace(observation=kind, sensing_radius=self.sensing_radius,
+                                                       k_nearest=self.k))
+
+    def reset(self, starts, goals):
+        super().reset(starts, goals)
+        self.observer.reset()
 
     def sensed(self, pos, vel, goals) -> np.ndarray:
-        """The robots' sensed/1 observations [K, D] (lgpf_sim.world.sensed_observation)."""
-        from .sensed_observation import observe_sensed
-        return observe_sensed(pos, vel, goals, self.k, radius=self.cfg.radius, half_width=self.cfg.half_width,
-                              sensing_radius=self.sensing_radius)
+        """The robots' sensed/1 (or sensed/3) observations [K, D] (lgpf_sim.world.sensed_observation)."""
+        return self.observer.observe(pos, vel, goals)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""

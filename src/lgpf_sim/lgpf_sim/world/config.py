@@ -6,10 +6,11 @@ import math
 from dataclasses import dataclass
 
 
-OBSERVATION_SPECS = {"paper": "paper/1", "sensed": "sensed/1", "sensed_velocities": "sensed/2"}
+OBSERVATION_SPECS = {"paper": "paper/1", "sensed": "sensed/1", "sensed_velocities": "sensed/2",
+                     "sensed_memory": "sensed/3"}
 """Observation kind (WorldConfig.observation) -> the versioned spec actors declare and messages carry."""
 OBSERVATIONS = tuple(OBSERVATION_SPECS)
-SENSED_OBSERVATIONS = ("sensed", "sensed_velocities")
+SENSED_OBSERVATIONS = ("sensed", "sensed_velocities", "sensed_memory")
 """The kinds built from what a robot senses within sensing_radius (lgpf_sim.world.sensed_observation)."""
 
 
@@ -48,7 +49,8 @@ class WorldConfig:
     observation: str = "paper"
     """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation), 'sensed'
     (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held) or
-    'sensed_velocities' (the same and the sensed robots' velocities)."""
+    'sensed_velocities' (the same and the sensed robots' velocities) or 'sensed_memory' (sensed_velocities
+    with the goals a robot saw held remembered until it sees them free: observation.WorldObserver)."""
     sensing_radius: float = 1.5
     """How far a robot senses other robots (world units); used by the sensed observations only."""
     episode_steps: int = 75

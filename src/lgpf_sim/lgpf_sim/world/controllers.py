@@ -6,7 +6,7 @@ import numpy as np
 
 from .config import WorldConfig
 from .dynamics import mpe_step
-from .observation import observe_world
+from .observation import WorldObserver
 
 
 class Controller:
@@ -39,10 +39,11 @@ def run_episode(controller: Controller, starts, goals, cfg: WorldConfig | None =
     if pos.ndim != 2 or pos.shape[1] != 2 or goals.ndim != 2 or goals.shape[1] != 2:
         raise ValueError(f"starts and goals must be [K, 2] and [G, 2], got {pos.shape}, {goals.shape}")
     vel = np.zeros_like(pos)
+    observer = WorldObserver(cfg)
     controller.reset(pos.copy(), goals.copy())
     trajectory = np.empty((steps, len(pos), 2))
     for t in range(steps):
-        obs = observe_world(pos, vel, goals, cfg)
+        obs = observer.observe(pos, vel, goals)
         u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, obs), dtype=np.float64)
         if u.shape != pos.shape:
             raise ValueError(f"{type(controller).__name__}.act returned shape {u.shape}, expected {pos.shape}")

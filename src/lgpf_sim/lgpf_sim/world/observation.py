@@ -181,7 +181,7 @@ def world_obs_dim(cfg) -> int:
     """Length of one robot's observation in a world configured by cfg (a WorldConfig)."""
     if cfg.observation in SENSED_OBSERVATIONS:
         from .sensed_observation import sensed_obs_dim
-        return sensed_obs_dim(cfg.k_nearest, velocities=cfg.observation == "sensed_velocities")
+        return sensed_obs_dim(cfg.k_nearest, velocities=cfg.observation != "sensed")
     return obs_dim(cfg.k_nearest)
 
 
@@ -191,15 +191,92 @@ def observation_spec(cfg) -> str:
 
 
 def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, method: str = "auto",
-                  block_entries: int = DENSE_LIMIT):
-    """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names.
+                  block_entries: int = DENSE_LIMIT, held=None):
+    """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names, from this
+    state alone: for sensed_memory, what a robot knows on its first step (nothing remembered; step after
+    step, WorldObserver carries the memory).
 
     goal_dist / robot_dist are precomputed distances (either observation uses them); method and
-    block_entries (observe's) serve the paper observation only: the sensed ones are always dense."""
+    block_entries (observe's) serve the paper observation only: the sensed ones are always dense. held
+    [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it sees held now."""
     if cfg.observation in SENSED_OBSERVATIONS:
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                               sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist,
-                              velocities=cfg.observation == "sensed_velocities")
+                              velocities=cfg.observation != "sensed", held=held)
+    if held is not None:
+        raise ValueError("held goals are part of the sensed observations only, not of the paper's")
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
                    block_entries=block_entries)
+
+
+class WorldObserver:
+    """observe_world step after step, for one world ([K, 2] inputs) or a batch of them ([B, K, 2]).
+
+    The sensed_memory kind (spec sensed/3) carries what each robot knows from one call to the next: the
+    goals it has seen held stay known held until it sees them free (sensed_observation.remember_held), so
+    a robot searching for a free goal beyond what it senses does not turn back to goals it has already
+    seen taken. A world's memory is forgotten when its goal list changes (a new shape), when the robots
+    observed change (robot_ids), and on reset. The other kinds remember nothing: observe is observe_world."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self._memory = self._goals = self._ids = None
+
+    @property
+    def remembers(self) -> bool:
+        return self.cfg.observation == "sensed_memory"
+
+    def reset(self, env_ids=None) -> None:
+        """Forget everything, or (env_ids, a batch's indices) the memory of those worlds."""
+        if env_ids is None or self._memory is None:
+            self._memory = self._goals = self._ids = None
+        else:
+            self._memory[env_ids] = False
+
+    def observe(self, pos, vel, goals, *, env_ids=None, robot_ids=None, goal_dist=None, robot_dist=None,
+                method: str = "auto", block_entries: int = DENSE_LIMIT):
+        """Observations [..., K, world_obs_dim(cfg)] (observe_world's), remembering for the next call.
+
+        env_ids: pos, vel and goals are those worlds of the batch observed before (the vec env resetting a
+        few). robot_ids: which robots the K rows are (a bridge that tracks some of them); another set forgets."""
+        if not self.remembers:
+            return observe_world(pos, vel, goals, self.cfg, goal_dist=goal_dist, robot_dist=robot_dist,
+                                 method=method, block_entries=block_entries)
+        from .sensed_observation import remember_held
+        if goal_dist is None:
+            goal_dist = pairwise_distances(pos, goals)
+        robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + \
+            eye_mask_inf(pos, pos.shape[-2])
+        held = remember_held(self._recall(goals, robot_ids, env_ids, tuple(goal_dist.shape)), goal_dist,
+                             robot_dist, self.cfg.radius, self.cfg.sensing_radius)
+        self._store(held, goals, robot_ids, env_ids)
+        return observe_world(pos, vel, goals, self.cfg, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
+
+    def _recall(self, goals, robot_ids, env_ids, shape):
+        """The memory of the worlds observed, False where their goals changed; None if nothing applies."""
+        if self._memory is None:
+            return None
+        if env_ids is None:
+            if tuple(self._memory.shape) != shape or not _same_ids(self._ids, robot_ids):
+                return None
+            memory, before = self._memory, self._goals
+        else:
+            memory, before = self._memory[env_ids], self._goals[env_ids]
+        if tuple(before.shape) != tuple(goals.shape):
+            return None
+        same = (before == goals).all(-1).all(-1)
+        return memory & same[..., None, None]
+
+    def _store(self, held, goals, robot_ids, env_ids):
+        copy = goals.clone() if is_torch(goals) else np.array(goals, copy=True)
+        if env_ids is None:
+            self._memory, self._goals = held, copy
+            self._ids = None if robot_ids is None else list(robot_ids)
+        elif self._memory is not None:
+            self._memory[env_ids] = held
+            self._goals[env_ids] = copy
+
+
+def _same_ids(a, b) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and list(a) == list(b))

@@ -119,8 +119,22 @@ def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
     return (sensed @ occupied) > 0.5
 
 
+def remember_held(memory, goal_dist, robot_dist, radius: float, sensing_radius: float):
+    """[..., K, G] booleans: the goals each robot knows held now or remembers held (sensed/3).
+
+    memory [..., K, G] (None: nothing remembered) is what the robot knew the step before. A goal it sees
+    held now is remembered; a remembered goal is forgotten only when the robot sees it free: every robot
+    within R of it would be sensed (goal distance + R <= sensing_radius) and none is. goal_dist and
+    robot_dist as held_goals'."""
+    held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
+    if memory is None:
+        return held
+    in_view = goal_dist + radius <= sensing_radius
+    return held | (memory & ~in_view)
+
+
 def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
-                   goal_dist=None, robot_dist=None, velocities: bool = False):
+                   goal_dist=None, robot_dist=None, velocities: bool = False, held=None):
     """Sensed observations [..., K, sensed_obs_dim(k, velocities)] of every robot (layouts in the
     module docstring: sensed/1, or sensed/2 with velocities).
 
@@ -138,7 +152,8 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
         goal_dist = pairwise_distances(pos, goals)
     # +inf on the diagonal: a robot does not sense itself (adding it again to a given matrix keeps it +inf)
     robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + eye_mask_inf(pos, n_robots)
-    held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
+    if held is None:
+        held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
 
     take_goals = min(k, n_goals)
     goal_index = smallest_k(goal_dist, take_goals)

@@ -15,7 +15,7 @@ import torch
 
 from .config import SENSED_OBSERVATIONS, WorldConfig
 from .dynamics import actions_to_offset, mpe_step
-from .observation import DENSE_LIMIT, mask_own_entries, observe_rows, observe_world, row_chunk, world_obs_dim
+from .observation import DENSE_LIMIT, WorldObserver, mask_own_entries, observe_rows, row_chunk, world_obs_dim
 from .reward import formation_reward_from_terms
 from .sampling import poisson_disc
 
@@ -134,6 +134,7 @@ class VecFormationEnv:
         # a host copy of t decides the auto-resets without a device -> host sync every step
         self._t_host = np.zeros(num_envs, dtype=np.int64)
         self.obs = None
+        self.observer = WorldObserver(self.cfg)   # sensed_memory: each env's remembered held goals
         if step_path not in ("auto", "dense", "kdtree", "blocks"):
             raise ValueError(f"step_path must be auto, dense, kdtree or blocks, got {step_path!r}")
         if step_path == "auto":
@@ -181,16 +182,18 @@ class VecFormationEnv:
             self.goals[env_ids] = self._draw(self.goal_pool, self.goal_symmetries, count)
             self.t[env_ids] = 0
         if self.obs is None or count == self.num_envs:
+            self.observer.reset()
             self.obs = self.observe()
         elif count:
-            self.obs[env_ids] = observe_world(self.positions[env_ids], self.velocities[env_ids],
-                                              self.goals[env_ids], self.cfg, method=self.step_path,
-                                              block_entries=self.block_entries)
+            self.observer.reset(env_ids)
+            self.obs[env_ids] = self.observer.observe(self.positions[env_ids], self.velocities[env_ids],
+                                                      self.goals[env_ids], env_ids=env_ids, method=self.step_path,
+                                                      block_entries=self.block_entries)
         return self.obs
 
     def observe(self) -> torch.Tensor:
-        return observe_world(self.positions, self.velocities, self.goals, self.cfg, method=self.step_path,
-                             block_entries=self.block_entries)
+        return self.observer.observe(self.positions, self.velocities, self.goals, method=self.step_path,
+                                     block_entries=self.block_entries)
 
     def set_state(self, positions, goals, velocities=None):
         """Place robots and goals by hand (tests, evaluation on fixed sets); t restarts at 0."""
@@ -200,6 +203,7 @@ class VecFormationEnv:
             velocities, dtype=self.dtype, device=self.device)
         self.t[:] = 0
         self._t_host[:] = 0
+        self.observer.reset()
         self.obs = self.observe()
         return self.obs
 
@@ -216,8 +220,8 @@ class VecFormationEnv:
             # +inf on the diagonal: a robot is not its own neighbour (observe and reward add +inf
             # there again, which leaves it +inf)
             robot_dist.diagonal(dim1=1, dim2=2).fill_(float("inf"))
-            next_obs = observe_world(self.positions, self.velocities, self.goals, cfg,
-                                     goal_dist=goal_dist, robot_dist=robot_dist)
+            next_obs = self.observer.observe(self.positions, self.velocities, self.goals,
+                                             goal_dist=goal_dist, robot_dist=robot_dist)
             nearest_robot_to_goal = goal_dist.min(dim=1).values
             # ordered pairs count twice: the 1/2 of eq. (9)
             within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
