@@ -98,3 +98,21 @@ def test_answered_means_a_command_since_the_last_step():
     assert world.answered().tolist() == [False, True]
     world.step()
     assert world.answered().tolist() == [False, False]
+
+
+def test_a_remembering_world_keeps_what_robots_saw_held_until_new_goals():
+    from lgpf_sim.world.sensed_observation import sensed_layout
+    cfg = WorldConfig(observation="sensed_memory", sensing_radius=1.0)
+    free = sensed_layout(cfg.k_nearest, velocities=True)["free_rel"]
+    world = SimWorld(cfg, [[0.0, 0.0], [0.5, 0.0]])
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0]])
+    world.set_goals(goals)
+    np.testing.assert_allclose(world.observations()[0, free], [-2.0, 0.0], atol=1e-6)   # robot 1 holds goal 0
+    while world.pos[0, 0] > -0.55:      # robot 0 backs off until robot 1 is beyond its sensing radius
+        world.set_offset(0, [-0.2, 0.0])
+        world.step()
+    x0 = world.pos[0, 0]
+    assert x0 > -0.7    # goal 0 is still the nearer one: only the memory keeps robot 0 from it
+    np.testing.assert_allclose(world.observations()[0, free], [-2.0 - x0, 0.0], atol=1e-5)   # still known held
+    world.set_goals(goals + [0.0, 0.01])
+    np.testing.assert_allclose(world.observations()[0, free], [0.5 - x0, 0.01], atol=1e-5)   # new goals: forgotten
