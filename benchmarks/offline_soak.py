@@ -14,6 +14,8 @@ fail differs from a graph soak's one by one (results: benchmarks/results/offline
     python benchmarks/offline_soak.py --checkpoint runs/x/best.npz --seeds 0 1 2 3 4
     python benchmarks/offline_soak.py --controller free_goal_orca --margin 0.2   # the imitation teacher
     python benchmarks/offline_soak.py --controller free_goal_orca --margin 0.2 --stall-margin 0   # squeezing
+    python benchmarks/offline_soak.py --controller free_goal_orca --margin 0.2 --stall-margin 0 --stall-turn -45 \
+        --observation sensed_memory                                     # turning, remembering held goals
 """
 from __future__ import annotations
 
@@ -69,6 +71,10 @@ def main(argv=None) -> int:
     ap.add_argument("--margin", type=float, default=0.0, help="an imitation teacher (free_goal_orca, local_orca): its ORCA clearance (imitation_margin)")
     ap.add_argument("--stall-margin", type=float, default=None,
                     help="free_goal_orca: a stalled robot's ORCA clearance (imitation_stall_margin; default off)")
+    ap.add_argument("--stall-turn", type=float, default=None,
+                    help="free_goal_orca: how far a stalled robot's preferred velocity turns, degrees (imitation_stall_turn)")
+    ap.add_argument("--observation", default="sensed_velocities", choices=("sensed", "sensed_velocities", "sensed_memory"),
+                    help="an imitation teacher's observation: sensed_memory remembers held goals (default sensed_velocities)")
     ap.add_argument("--minutes", type=int, default=30, help="simulated minutes per soak, one prompt each (default 30)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], help="start-position seeds, one soak each")
     ap.add_argument("--sensing-radius", type=float, default=4.0, help="the sensed observation's radius (default 4.0)")
@@ -76,13 +82,15 @@ def main(argv=None) -> int:
     cfg = WorldConfig(sensing_radius=args.sensing_radius, episode_steps=600)
     goal_sets = shape_goal_sets(PROMPTS, ROBOTS, cfg)
     if args.controller in TEACHERS:
-        controller = make_teacher(args.controller, cfg, args.margin, args.stall_margin)
+        cfg = cfg.replace(observation=args.observation)
+        controller = make_teacher(args.controller, cfg, args.margin, args.stall_margin, args.stall_turn)
     else:
         overrides = {args.controller: args.checkpoint} if args.checkpoint else {}
         controller = make_controller(args.controller, ROBOTS, cfg, overrides, False)
     label = args.checkpoint or args.controller
     if args.controller in TEACHERS:
-        label += f" (margin {args.margin}" + ("" if args.stall_margin is None else f", stall margin {args.stall_margin}") + ")"
+        label += (f" (margin {args.margin}" + ("" if args.stall_margin is None else f", stall margin {args.stall_margin}")
+                  + ("" if args.stall_turn is None else f", stall turn {args.stall_turn}") + f", {args.observation})")
     print(f"# offline soak: {label}, K = {ROBOTS}, {args.minutes} simulated minutes per seed, sensing radius "
           f"{args.sensing_radius}; formed = completion >= {FORMED} held {HOLD} s")
     total_formed = total_shapes = total_collisions = 0

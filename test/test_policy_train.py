@@ -301,3 +301,13 @@ def test_polish_passes_fit_all_the_dagger_samples_with_a_falling_learning_rate(m
     assert all(h["samples"] == plain[-1]["samples"] for h in polished[2:])   # every gathered sample
     assert rates[:2] == [1e-3, 1e-3] and rates[2] == 1e-3 and all(a > b for a, b in zip(rates[2:], rates[3:]))
     assert polished[-1]["loss"] < plain[-1]["loss"]
+
+
+def test_the_stall_options_need_the_free_goal_orca_teacher():
+    from lgpf_policy.imitation import make_teacher
+    from lgpf_sim.world.config import WorldConfig
+    world = WorldConfig(observation="sensed_memory", sensing_radius=4.0)
+    teacher = make_teacher("free_goal_orca", world, 0.2, 0.0, -45.0)
+    assert teacher.stall_turn == pytest.approx(-np.pi / 4) and teacher.observer.remembers
+    with pytest.raises(ValueError, match="imitation_stall_margin and imitation_stall_turn need the free_goal_orca"):
+        make_teacher("local_orca", world, stall_turn=-45.0)

@@ -216,3 +216,25 @@ def test_free_goal_orca_on_sensed_memory_does_not_turn_back_to_a_goal_it_saw_hel
         np.testing.assert_allclose(teacher.targets(away, np.zeros((2, 2)), goals)[0], heads_for)
         teacher.reset(seen, goals)     # a new episode: nothing remembered
         np.testing.assert_allclose(teacher.targets(away, np.zeros((2, 2)), goals)[0], [0.5, 0.0])
+
+
+def test_a_stalled_robot_turns_its_preferred_velocity_and_a_moving_one_does_not():
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    # robot 0 far below its free goal, nobody near it; robot 1 seated on its goal far away
+    pos = np.array([[0.0, -2.0], [2.5, 2.5]])
+    goals = np.array([[0.0, 2.0], [2.5, 2.5]])
+    cfg = CFG.replace(sensing_radius=4.0)
+
+    def offset(stall_turn, vel):
+        ctrl = FreeGoalOrcaController(cfg, stall_turn=stall_turn)
+        ctrl.reset(pos, goals)
+        return ctrl.act(pos.copy(), np.asarray(vel, float), goals, None)[0]
+    still, moving = [[0.0, 0.0], [0.0, 0.0]], [[0.0, 0.5], [0.0, 0.0]]
+    straight = offset(None, still)
+    assert straight[1] > 0.5 and abs(straight[0]) < 1e-6                  # straight up for the goal
+    clockwise, counter = offset(-45.0, still), offset(30.0, still)
+    assert clockwise[1] > 0.5 and clockwise[0] > 0.5                      # stalled: turned to the right
+    assert counter[1] > 0.5 and counter[0] < -0.3                         # and to the left
+    np.testing.assert_allclose(offset(-45.0, moving), offset(None, moving))   # moving: not stalled, not turned
+    with pytest.raises(ValueError, match="stall_turn"):
+        FreeGoalOrcaController(cfg, stall_turn=270)

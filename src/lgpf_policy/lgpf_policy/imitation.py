@@ -43,20 +43,23 @@ class ImitationSettings:
     chain_start: str = "goals"
     polish_epochs: int = 0
     lr: float = 1e-3
+    stall_turn: float | None = None
     batch_size: int = 1024
 
 
-def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None = None):
+def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None = None,
+                 stall_turn: float | None = None):
     """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart, a stalled robot R (1 + margin) +
-    R (1 + stall_margin) from the others when stall_margin is given (free_goal_orca only)."""
+    R (1 + stall_margin) from the others when stall_margin is given, and a stalled robot's preferred velocity
+    turns by stall_turn degrees when that is given (both free_goal_orca only)."""
     from lgpf_sim.world import baselines
     if name not in TEACHERS:
         raise ValueError(f"unknown imitation teacher {name!r}; choose from {sorted(TEACHERS)}")
-    if stall_margin is None:
+    if stall_margin is None and stall_turn is None:
         return getattr(baselines, TEACHERS[name])(cfg, radius_margin=margin)
     if name != "free_goal_orca":
-        raise ValueError(f"imitation_stall_margin needs the free_goal_orca teacher, not {name!r}")
-    return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin)
+        raise ValueError(f"imitation_stall_margin and imitation_stall_turn need the free_goal_orca teacher, not {name!r}")
+    return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin, stall_turn=stall_turn)
 
 
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
@@ -148,7 +151,7 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     for it in range(settings.iterations):
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
         for K, cfg in worlds.items():
-            teacher = make_teacher(settings.teacher, cfg, settings.margin, settings.stall_margin)
+            teacher = make_teacher(settings.teacher, cfg, settings.margin, settings.stall_margin, settings.stall_turn)
             half = settings.episodes // 2
             sets = [(*e, False) for e in episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)]
             shapes = goal_sets.get(K) or []

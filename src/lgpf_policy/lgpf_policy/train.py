@@ -104,6 +104,9 @@ class Args:
     imitation_stall_margin: float | None = None
     """free_goal_orca only, None = off: a stalled robot (sensed_observation.stalled) counts as R (1 + this) wide in the
     teacher's ORCA, so the teacher squeezes past seated neighbours with offsets an MSE fit keeps"""
+    imitation_stall_turn: float | None = None
+    """free_goal_orca only, None = off: a stalled robot's preferred velocity turns by this many degrees (negative:
+    clockwise), so the teacher slides along a row of seated neighbours, round its end, instead of pressing at it"""
     imitation_chain_fraction: float = 0.0
     """share of the shape episodes that start on the previous shape's goals (a new prompt after a formed shape)"""
     imitation_chain_start: str = "goals"
@@ -555,7 +558,7 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
                                  args.imitation_margin, args.imitation_stall_weight, args.imitation_stall_margin,
                                  args.imitation_chain_fraction, args.imitation_chain_start,
-                                 args.imitation_polish_epochs)
+                                 args.imitation_polish_epochs, stall_turn=args.imitation_stall_turn)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()

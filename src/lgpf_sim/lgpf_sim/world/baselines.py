@@ -264,6 +264,10 @@ class FreeGoalOrcaController(LocalOrcaController):
     so behind seated neighbours it squeezes through the gap its clearance closed, at the speed the gap
     allows, instead of creeping with offsets of a few hundredths.
 
+    stall_turn (degrees, None: off): a stalled robot's preferred velocity turns by this much (positive:
+    counter-clockwise), so a robot held up behind a row of seated neighbours slides along it, round its end,
+    instead of pressing straight at it.
+
     With cfg.observation 'sensed_memory' the robots remember the goals they saw held (sensed/3,
     observation.WorldObserver), as the actor reading that observation does; otherwise they know only what
     they sense now (sensed/1)."""
@@ -272,13 +276,16 @@ class FreeGoalOrcaController(LocalOrcaController):
 
     def __init__(self, cfg: WorldConfig | None = None, time_horizon: float = 1.0,
                  sensing_radius: float | None = None, k: int | None = None, radius_margin: float = 0.0,
-                 stall_margin: float | None = None):
+                 stall_margin: float | None = None, stall_turn: float | None = None):
         cfg = cfg or WorldConfig()
         super().__init__(cfg, time_horizon, cfg.sensing_radius if sensing_radius is None else sensing_radius, k,
                          radius_margin)
         if stall_margin is not None and not stall_margin >= 0:
             raise ValueError(f"stall_margin must be >= 0 or None, got {stall_margin!r}")
         self.stall_radius = None if stall_margin is None else self.cfg.radius * (1.0 + stall_margin)
+        if stall_turn is not None and not -180 <= stall_turn <= 180:
+            raise ValueError(f"stall_turn must be an angle in degrees in [-180, 180] or None, got {stall_turn!r}")
+        self.stall_turn = None if stall_turn is None else np.radians(stall_turn)
         from .observation import WorldObserver
         kind = "sensed_memory" if self.cfg.observation == "sensed_memory" else "sensed"
         self.observer = WorldObserver(self.cfg.replace(observation=kind, sensing_radius=self.sensing_radius,
@@ -303,8 +310,12 @@ class FreeGoalOrcaController(LocalOrcaController):
         from .sensed_observation import stalled
         goals = np.asarray(goals, dtype=np.float64)
         sensed = self.sensed(pos, vel, goals)
+        stuck = stalled(sensed, self.k, self.cfg.radius)
         if self.stall_radius is not None:
-            for i, stuck in enumerate(stalled(sensed, self.k, self.cfg.radius)):
-                self.sim.set_agent_radius(i, float(self.stall_radius if stuck else self.radius))
+            for i, is_stuck in enumerate(stuck):
+                self.sim.set_agent_radius(i, float(self.stall_radius if is_stuck else self.radius))
         preferred = arrival_velocity(pos, self.targets(pos, vel, goals, sensed), self.cfg)
+        if self.stall_turn is not None and stuck.any():
+            c, s = np.cos(self.stall_turn), np.sin(self.stall_turn)
+            preferred[stuck] = preferred[stuck] @ np.array([[c, s], [-s, c]])
         return offset_for_velocity(vel, orca_velocities(self.sim, pos, vel, preferred), self.cfg)
