@@ -1,5 +1,5 @@
-"""Regression guard on the shipped actors: the K = 10 PIC checkpoint and the one sensed actor still form
-random goal sets."""
+"""Regression guard on the shipped actors: the K = 10 PIC checkpoint and the sensed actors (sensed/2 and the
+remembering sensed/3) still form random goal sets."""
 import numpy as np
 
 from lgpf_policy import evaluate
@@ -21,17 +21,25 @@ def test_shipped_pic_k10_keeps_completion():
     assert np.mean(completion) >= 0.9, f"pic_k10 completion fell to {np.mean(completion):.3f}"
 
 
-def test_shipped_imitation_sensed_serves_any_k_deterministically():
+def check_sensed_actor(observation: str, expected_name: str, spec: str):
     from lgpf_policy.checkpoint import default_checkpoint
     for robots in (10, 40):
-        cfg = WorldConfig(observation="sensed_velocities", sensing_radius=4.0).for_robots(robots, 30)
+        cfg = WorldConfig(observation=observation, sensing_radius=4.0).for_robots(robots, 30)
         name = default_checkpoint(robots, observation=cfg.observation)
-        assert name == "imitation_sensed"
+        assert name == expected_name
         actor = load_actor(name, cfg)
-        assert actor.observation == "sensed/2" and actor.action == "deterministic"
+        assert actor.observation == spec and actor.action == "deterministic"
         ctrl = PolicyController(actor, cfg)
         completion = []
         for _, starts, goals in evaluate.episode_sets(robots, 6, cfg, [], seed=2024):
             traj = run_episode(ctrl, starts, goals, cfg)
             completion.append(evaluate.score_episode(traj, goals, cfg.radius)["completion"])
-        assert np.mean(completion) >= 0.85, f"imitation_sensed completion at K = {robots}: {np.mean(completion):.3f}"
+        assert np.mean(completion) >= 0.85, f"{name} completion at K = {robots}: {np.mean(completion):.3f}"
+
+
+def test_shipped_imitation_sensed_serves_any_k_deterministically():
+    check_sensed_actor("sensed_velocities", "imitation_sensed", "sensed/2")
+
+
+def test_shipped_imitation_memory_serves_any_k_deterministically():
+    check_sensed_actor("sensed_memory", "imitation_memory", "sensed/3")
