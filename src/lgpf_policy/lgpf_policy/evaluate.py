@@ -281,7 +281,7 @@ def main(argv=None):
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "local_orca", "orca", "capt", "greedy"],
-                   help="pic, maddpg, imitation_sensed (shipped checkpoints), pic_sensed (with --checkpoint), "
+                   help="pic, maddpg, imitation_sensed, imitation_memory (shipped checkpoints), pic_sensed (with --checkpoint), "
                         "local_orca, free_goal_orca (decentralized), "
                         "orca, capt, greedy (lgpf_sim.world.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
