@@ -1,5 +1,6 @@
 """Unit tests of the ROS-free bridge core: scaling, the 0.1 s halt, cmd_vel driving, the watchdog,
 observations built with lgpf_sim.world.observation.observe."""
+import dataclasses
 import math
 
 import numpy as np
@@ -218,5 +219,11 @@ def test_a_remembering_bridge_keeps_what_its_robots_saw_held_between_steps():
     np.testing.assert_allclose(robot_0_free_goal(0.0, 0.0, 0.5), [-2.0, 0.0], atol=1e-6)   # robot 1 holds goal 0
     # robot 0 backs off until robot 1 is out of its sensing radius: goal 0 stays known held
     np.testing.assert_allclose(robot_0_free_goal(0.1, -0.6, 0.5), [-1.4, 0.0], atol=1e-6)
+    # a parameter change outside the observation (ros2 param set gain ...) keeps the memory; a new sensing
+    # radius is a new observation, which starts from what the robots sense now
+    core.reconfigure(dataclasses.replace(core.cfg, gain=core.cfg.gain * 0.5))
+    np.testing.assert_allclose(robot_0_free_goal(0.15, -0.6, 0.5), [-1.4, 0.0], atol=1e-6)
+    core.reconfigure(dataclasses.replace(core.cfg, sensing_radius=0.9))
+    np.testing.assert_allclose(robot_0_free_goal(0.17, -0.6, 0.5), [1.1, 0.0], atol=1e-6)
     core.set_goals(goals + 0.01)    # new goals: nothing is remembered of the old ones
     np.testing.assert_allclose(robot_0_free_goal(0.2, -0.6, 0.5), [1.11, 0.01], atol=1e-6)

@@ -186,9 +186,12 @@ class BridgeCore:
         if self.cfg is not None and (cfg.robots, cfg.robot_id) != (self.cfg.robots, self.cfg.robot_id):
             raise ValueError("robots and robot_id cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
-        self.world = WorldConfig(half_width=cfg.half_width, radius=cfg.radius, k_nearest=cfg.k_nearest,
-                                 observation=cfg.observation, sensing_radius=cfg.sensing_radius)
-        self.observer = WorldObserver(self.world)   # sensed_memory: remembered held goals, until new goals
+        world = WorldConfig(half_width=cfg.half_width, radius=cfg.radius, k_nearest=cfg.k_nearest,
+                            observation=cfg.observation, sensing_radius=cfg.sensing_radius)
+        if old is None or world != self.world:
+            # a new observer forgets what sensed_memory remembered; a parameter change that leaves the
+            # observation's world as it was (gain, shield, watchdog, ...) keeps the memory
+            self.world, self.observer = world, WorldObserver(world)
         self._follower = cfg.follower()
         safety = self.safety
         if not cfg.shield:
