@@ -311,3 +311,40 @@ def test_the_stall_options_need_the_free_goal_orca_teacher():
     assert teacher.stall_turn == pytest.approx(-np.pi / 4) and teacher.observer.remembers
     with pytest.raises(ValueError, match="imitation_stall_margin and imitation_stall_turn need the free_goal_orca"):
         make_teacher("local_orca", world, stall_turn=-45.0)
+
+
+def test_the_approach_weight_weighs_the_steps_heading_into_contact(monkeypatch):
+    from lgpf_policy import imitation
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import approaching, sensed_obs_dim
+    cfg = WorldConfig(observation="sensed_memory", sensing_radius=2.5)
+    seen = []
+    real_fit = imitation.fit
+
+    def recording_fit(actor, opt, x, y, weight, epochs, batch_size, gen):
+        seen.append((x, weight))
+        return real_fit(actor, opt, x, y, weight, epochs, batch_size, gen)
+    monkeypatch.setattr(imitation, "fit", recording_fit)
+    for extra in (0.0, 30.0):
+        torch.manual_seed(0)
+        actor = Actor(sensed_obs_dim(cfg.k_nearest, velocities=True), 16)
+        settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=2, steps=40, epochs=1,
+                                               close_weight=5.0, approach_weight=extra, approach_horizon=1.0)
+        imitation.imitate(actor, settings, {8: cfg}, {}, seed=3, log=lambda *_: None)
+    (x, plain), (x2, weighted) = seen
+    torch.testing.assert_close(x, x2)
+    hit = approaching(x, cfg.k_nearest, cfg.radius, 1.0)
+    assert 0 < hit.sum() < len(x)
+    torch.testing.assert_close(weighted - plain, 30.0 * hit.to(x.dtype))
+
+
+def test_the_approach_weight_needs_sensed_velocities_and_sane_values():
+    for bad in (dict(imitation_approach_weight=5.0, world={"observation": "sensed", "sensing_radius": 4.0}),
+                dict(imitation_approach_weight=5.0),                                  # the paper's observation
+                dict(imitation_approach_weight=-1.0, world={"observation": "sensed_memory", "sensing_radius": 4.0}),
+                dict(imitation_approach_horizon=0.0)):
+        with pytest.raises(ValueError, match="imitation_approach"):
+            load_args(None, bad)
+    args = load_args(None, dict(imitation_approach_weight=5.0,
+                                world={"observation": "sensed_memory", "sensing_radius": 4.0}))
+    assert args.imitation_approach_weight == 5.0 and args.imitation_approach_horizon == 1.0

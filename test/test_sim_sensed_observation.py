@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.world.sensed_observation import held_goals, observe_sensed, sensed_layout, sensed_obs_dim
+from lgpf_sim.world.sensed_observation import (approaching, held_goals, observe_sensed, sensed_layout,
+                                               sensed_obs_dim)
 
 R, HW = 0.15, 3.0
 
@@ -120,6 +121,29 @@ def test_sensed_2_adds_the_sensed_robots_velocities_relative_to_the_observer():
     t = observe_sensed(torch.tensor(pos, dtype=torch.float64), torch.tensor(vel, dtype=torch.float64),
                        torch.tensor(goals, dtype=torch.float64), 3, velocities=True, **kw).numpy()
     np.testing.assert_allclose(t, two, atol=1e-12)
+
+
+def test_approaching_flags_a_robot_whose_sensed_neighbour_comes_within_2R_on_the_present_velocities():
+    """Robot 0 at the origin; robot 1 1.0 away. Head-on at 1 m/s each the gap (0.7 to contact) closes in 0.35 s;
+    passing 0.4 to the side (> 2 R) it never does; moving apart, or beyond the horizon, neither."""
+    kw = dict(radius=R, half_width=HW, sensing_radius=2.0, velocities=True)
+    goals = np.array([[2.0, 2.0]])
+
+    def flag(pos1, vel1, horizon=1.0):
+        obs = observe_sensed(np.array([[0.0, 0.0], pos1]), np.array([[0.0, 0.0], vel1]), goals, 2, **kw)
+        both = approaching(obs, 2, R, horizon)
+        np.testing.assert_array_equal(approaching(torch.from_numpy(obs), 2, R, horizon).numpy(), both)
+        assert both[0] == both[1]   # the relation is symmetric
+        return bool(both[0])
+    assert flag([1.0, 0.0], [-2.0, 0.0])
+    assert not flag([1.0, 0.0], [-2.0, 0.0], horizon=0.3)
+    assert not flag([1.0, 0.4], [-2.0, 0.0])
+    assert flag([1.0, 0.25], [-2.0, 0.0])
+    assert not flag([1.0, 0.0], [2.0, 0.0])
+    assert flag([0.25, 0.0], [1.0, 0.0])            # already in contact, moving apart: still closer than 2 R
+    with pytest.raises(ValueError, match="velocities"):
+        approaching(observe_sensed(np.zeros((1, 2)), np.zeros((1, 2)), goals, 2, radius=R, half_width=HW,
+                                   sensing_radius=1.0), 2, R, 1.0)
 
 
 def test_bad_shapes_and_values_are_refused():

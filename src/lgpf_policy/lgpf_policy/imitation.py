@@ -6,7 +6,8 @@ iteration rolls out the teacher; later ones roll out the actor (the teacher with
 step, beta falling to 0), so the actor learns on the states it visits itself. The offset of the
 actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u
 by mean squared error; steps where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
-and such steps are few. The fitted actor passes robots a little closer than its teacher (an MSE fit
+and such steps are few, and steps where a sensed robot would come into contact within approach_horizon seconds on
+the present velocities (sensed_observation.approaching; sensed/2 and sensed/3) approach_weight more still. The fitted actor passes robots a little closer than its teacher (an MSE fit
 smooths the teacher's sharp avoidance), so a teacher that keeps a margin beyond contact (margin) leaves
 the actor clear of contact.
 
@@ -20,7 +21,7 @@ import numpy as np
 import torch
 
 from lgpf_sim.world.dynamics import actions_to_offset
-from lgpf_sim.world.sensed_observation import stalled   # the steps imitation_stall_weight weighs
+from lgpf_sim.world.sensed_observation import approaching, stalled   # the steps the *_weight options weigh
 
 from .networks import Actor
 
@@ -45,6 +46,8 @@ class ImitationSettings:
     lr: float = 1e-3
     stall_turn: float | None = None
     batch_size: int = 1024
+    approach_weight: float = 0.0
+    approach_horizon: float = 1.0
 
 
 def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None = None,
@@ -170,6 +173,9 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         weight = 1.0 + settings.close_weight * (closest_sensed(x, k) < close_distance).to(x.dtype)
         if settings.stall_weight:
             weight = weight + settings.stall_weight * stalled(x, k, radius).to(x.dtype)
+        if settings.approach_weight:
+            weight = weight + settings.approach_weight * approaching(x, k, radius,
+                                                                     settings.approach_horizon).to(x.dtype)
         loss = fit(actor, opt, x, y, weight, settings.epochs, settings.batch_size, gen)
         history.append({"iteration": it, "beta": beta, "samples": len(x), "loss": loss})
         log(f"[lgpf-train] imitation {it + 1}/{settings.iterations}: beta {beta:.1f}, {len(x)} samples, "

@@ -96,6 +96,12 @@ class Args:
     """passes over the gathered samples per iteration"""
     imitation_close_weight: float = 5.0
     """extra weight of the steps where a sensed robot is closer than 4 R"""
+    imitation_approach_weight: float = 0.0
+    """extra weight of the steps where a sensed robot would come within 2 R in imitation_approach_horizon seconds
+    if both kept their velocities (sensed_observation.approaching; needs sensed_velocities or sensed_memory): the
+    fit smooths the teacher's sharp avoidance there, and a collision follows"""
+    imitation_approach_horizon: float = 1.0
+    """seconds ahead that imitation_approach_weight looks"""
     imitation_stall_weight: float = 0.0
     """extra weight of the steps where the robot has stalled off every goal while one not known held exists
     (sensed_observation.stalled): the teacher's small offsets there become standing still in an unweighted fit"""
@@ -189,6 +195,14 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
     args = Args(**data)
     if args.imitation_chain_start not in ("goals", "end"):
         raise ValueError(f"imitation_chain_start must be 'goals' or 'end', got {args.imitation_chain_start!r}")
+    if not args.imitation_approach_weight >= 0 or not args.imitation_approach_horizon > 0:
+        raise ValueError(f"imitation_approach_weight must be >= 0 and imitation_approach_horizon > 0, got "
+                         f"{args.imitation_approach_weight!r} and {args.imitation_approach_horizon!r}")
+    if args.imitation_approach_weight:
+        from lgpf_sim.world.observation import senses_velocities
+        if not senses_velocities(world_config(args)):
+            raise ValueError("imitation_approach_weight needs the sensed robots' velocities: world.observation "
+                             f"sensed_velocities or sensed_memory, not {world_config(args).observation!r}")
     return args
 
 
@@ -558,7 +572,9 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
                                  args.imitation_steps, args.imitation_epochs, args.imitation_close_weight,
                                  args.imitation_margin, args.imitation_stall_weight, args.imitation_stall_margin,
                                  args.imitation_chain_fraction, args.imitation_chain_start,
-                                 args.imitation_polish_epochs, stall_turn=args.imitation_stall_turn)
+                                 args.imitation_polish_epochs, stall_turn=args.imitation_stall_turn,
+                                 approach_weight=args.imitation_approach_weight,
+                                 approach_horizon=args.imitation_approach_horizon)
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()

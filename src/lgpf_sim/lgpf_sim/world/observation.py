@@ -177,16 +177,17 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
     return concat([vel, pos, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
 
 
-def _with_velocities(cfg) -> bool:
-    """Whether cfg's sensed observation carries the sensed robots' velocities (sensed/2 and sensed/3 do)."""
-    return cfg.observation != "sensed"
+def senses_velocities(cfg) -> bool:
+    """Whether cfg's observation is a sensed one that carries the sensed robots' velocities (sensed/2 and
+    sensed/3 do)."""
+    return cfg.observation in SENSED_OBSERVATIONS and cfg.observation != "sensed"
 
 
 def world_obs_dim(cfg) -> int:
     """Length of one robot's observation in a world configured by cfg (a WorldConfig)."""
     if cfg.observation in SENSED_OBSERVATIONS:
         from .sensed_observation import sensed_obs_dim
-        return sensed_obs_dim(cfg.k_nearest, velocities=_with_velocities(cfg))
+        return sensed_obs_dim(cfg.k_nearest, velocities=senses_velocities(cfg))
     return obs_dim(cfg.k_nearest)
 
 
@@ -208,7 +209,7 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                               sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist,
-                              velocities=_with_velocities(cfg), held=held)
+                              velocities=senses_velocities(cfg), held=held)
     if held is not None:
         raise ValueError("held goals are part of the sensed observations only, not of the paper's")
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,

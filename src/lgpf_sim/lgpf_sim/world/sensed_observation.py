@@ -108,6 +108,26 @@ def stalled(obs, k: int, radius: float):
     return slow & off_goal & free_far
 
 
+def approaching(obs, k: int, radius: float, horizon: float):
+    """[...] booleans from sensed/2 or sensed/3 observations [..., D]: some sensed robot comes closer than 2 R to the
+    robot within `horizon` seconds if both keep their velocities (the nearest point of the relative path, from
+    the sensed relative positions and velocities). The steps where avoidance is decided."""
+    if obs.shape[-1] < sensed_obs_dim(k, velocities=True):
+        raise ValueError(f"approaching needs the sensed robots' velocities (sensed/2 or sensed/3, "
+                         f"D = {sensed_obs_dim(k, velocities=True)}), got D = {obs.shape[-1]}")
+    slots = sensed_layout(k, velocities=True)
+    lead = obs.shape[:-1]
+    rel = obs[..., slots["robot_rel"]].reshape(*lead, k, 2)
+    rel_vel = obs[..., slots["robot_vel"]].reshape(*lead, k, 2)
+    closing = -(rel * rel_vel).sum(-1)                     # > 0 while the two approach
+    speed2 = (rel_vel * rel_vel).sum(-1)
+    when = closing / (speed2 + 1e-12)
+    when = when.clamp(0.0, horizon) if is_torch(when) else np.clip(when, 0.0, horizon)
+    nearest = _norm(rel + rel_vel * when[..., None])
+    hit = (nearest < 2 * radius) & (obs[..., slots["present"]] > 0.5)
+    return hit.any(-1) if is_torch(hit) else hit.any(axis=-1)
+
+
 def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
     """[..., K, G] booleans: goal g is known held by robot i (a robot i senses is closer than R to g).
 
