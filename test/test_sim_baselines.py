@@ -238,3 +238,29 @@ def test_a_stalled_robot_turns_its_preferred_velocity_and_a_moving_one_does_not(
     np.testing.assert_allclose(offset(-45.0, moving), offset(None, moving))   # moving: not stalled, not turned
     with pytest.raises(ValueError, match="stall_turn"):
         FreeGoalOrcaController(cfg, stall_turn=270)
+
+
+@pytest.mark.parametrize("observation", ["sensed_velocities", "sensed_memory"])
+def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_reads(observation):
+    """The imitation rollouts hand the teacher the observation they just made (reads): its actions over an
+    episode must be those it takes observing the state itself, memory included."""
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    from lgpf_sim.world.dynamics import mpe_step
+    from lgpf_sim.world.episodes import episode_sets
+    from lgpf_sim.world.observation import WorldObserver
+    cfg = WorldConfig(observation=observation, sensing_radius=1.5)
+    (_, starts, goals), = episode_sets(12, 1, cfg, 5)
+    own, fed = (FreeGoalOrcaController(cfg, radius_margin=0.2, stall_margin=0.0, stall_turn=-45.0) for _ in "ab")
+    assert fed.reads(cfg)
+    assert not fed.reads(cfg.replace(sensing_radius=2.0)) and not fed.reads(cfg.replace(observation="paper"))
+    other = "sensed_velocities" if observation == "sensed_memory" else "sensed_memory"
+    assert not fed.reads(cfg.replace(observation=other))
+    observer = WorldObserver(cfg)
+    pos, vel = np.array(starts, float), np.zeros((12, 2))
+    own.reset(pos, goals)
+    fed.reset(pos, goals)
+    for _ in range(60):
+        seen = observer.observe(pos, vel, goals)
+        u = own.act(pos, vel, goals, seen)
+        np.testing.assert_array_equal(fed.act(pos, vel, goals, seen, sensed=seen), u)
+        pos, vel = mpe_step(pos, vel, np.clip(u, -1, 1), cfg)

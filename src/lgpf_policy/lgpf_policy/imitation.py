@@ -102,10 +102,17 @@ def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, 
     pos, vel = np.array(starts, dtype=np.float64), np.zeros_like(starts, dtype=np.float64)
     goals = np.asarray(goals, dtype=np.float64)
     teacher.reset(pos.copy(), goals.copy())
+    # a teacher that reads this world's observation takes the one just made instead of making it again
+    shares = getattr(teacher, "reads", lambda _: False)(cfg)
     xs, ys = [], []
     for _ in range(steps):
-        obs = observer.observe(pos, vel, goals).astype(np.float32)
-        label = np.clip(teacher.act(pos.copy(), vel.copy(), goals, obs), -1.0, 1.0)
+        seen = observer.observe(pos, vel, goals)
+        obs = seen.astype(np.float32)
+        if shares:
+            label = teacher.act(pos.copy(), vel.copy(), goals, obs, sensed=seen)
+        else:
+            label = teacher.act(pos.copy(), vel.copy(), goals, obs)
+        label = np.clip(label, -1.0, 1.0)
         xs.append(obs)
         ys.append(label.astype(np.float32))
         if rng.random() < beta:

@@ -299,6 +299,14 @@ class FreeGoalOrcaController(LocalOrcaController):
         """The robots' sensed/1 (or sensed/3) observations [K, D] (lgpf_sim.world.sensed_observation)."""
         return self.observer.observe(pos, vel, goals)
 
+    def reads(self, cfg) -> bool:
+        """Whether the observations of a world configured by cfg hold this controller's own: a sensed one with
+        its sensing radius and k (sensed/2 starts with sensed/1) that remembers held goals exactly when its own
+        does. A caller whose observer is such a world's may pass them to act as `sensed` for a whole episode."""
+        from .config import SENSED_OBSERVATIONS
+        return (cfg.observation in SENSED_OBSERVATIONS and cfg.sensing_radius == self.sensing_radius
+                and cfg.k_nearest == self.k and (cfg.observation == "sensed_memory") == self.observer.remembers)
+
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
         from .sensed_observation import sensed_layout
@@ -306,10 +314,12 @@ class FreeGoalOrcaController(LocalOrcaController):
         slots = sensed_layout(self.k)
         return np.where(obs[:, slots["free_exists"]] > 0.5, pos + obs[:, slots["free_rel"]], pos)
 
-    def act(self, pos, vel, goals, obs):
+    def act(self, pos, vel, goals, obs, sensed=None):
+        """Offsets [K, 2]; sensed: the robots' observations of this state when the caller has them (reads),
+        else this controller observes it itself."""
         from .sensed_observation import stalled
         goals = np.asarray(goals, dtype=np.float64)
-        sensed = self.sensed(pos, vel, goals)
+        sensed = self.sensed(pos, vel, goals) if sensed is None else sensed
         stuck = stalled(sensed, self.k, self.cfg.radius)
         if self.stall_radius is not None:
             for i, is_stuck in enumerate(stuck):
