@@ -253,6 +253,7 @@ def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_rea
     own, fed = (FreeGoalOrcaController(cfg, radius_margin=0.2, stall_margin=0.0, stall_turn=-45.0) for _ in "ab")
     assert fed.reads(cfg)
     assert not fed.reads(cfg.replace(sensing_radius=2.0)) and not fed.reads(cfg.replace(observation="paper"))
+    assert not fed.reads(cfg.replace(radius=0.2))   # held flags depend on R
     other = "sensed_velocities" if observation == "sensed_memory" else "sensed_memory"
     assert not fed.reads(cfg.replace(observation=other))
     observer = WorldObserver(cfg)

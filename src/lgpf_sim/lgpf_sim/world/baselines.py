@@ -300,12 +300,14 @@ class FreeGoalOrcaController(LocalOrcaController):
         return self.observer.observe(pos, vel, goals)
 
     def reads(self, cfg) -> bool:
-        """Whether the observations of a world configured by cfg hold this controller's own: a sensed one with
-        its sensing radius and k (sensed/2 starts with sensed/1) that remembers held goals exactly when its own
-        does. A caller whose observer is such a world's may pass them to act as `sensed` for a whole episode."""
+        """Whether the observations of a world configured by cfg hold this controller's own: a sensed one of its
+        observer's world (radius, arena, sensing radius, k; sensed/2 starts with sensed/1) that remembers held goals
+        exactly when its own does. A caller whose observer is such a world's may pass them to act as `sensed` for a
+        whole episode."""
         from .config import SENSED_OBSERVATIONS
-        return (cfg.observation in SENSED_OBSERVATIONS and cfg.sensing_radius == self.sensing_radius
-                and cfg.k_nearest == self.k and (cfg.observation == "sensed_memory") == self.observer.remembers)
+        own = self.observer.cfg
+        return (cfg.observation in SENSED_OBSERVATIONS and cfg.replace(observation=own.observation) == own
+                and (cfg.observation == "sensed_memory") == self.observer.remembers)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""
