@@ -47,13 +47,17 @@ def soak(controller, goal_sets, cfg, minutes: int, seed: int) -> list[dict]:
     vel = np.zeros_like(pos)
     hold_steps = int(round(HOLD / cfg.dt))
     observer = WorldObserver(cfg)   # forgets what it remembers when the goals change
+    # a teacher that reads this world's observation takes the one just made instead of making it again
+    shares = getattr(controller, "reads", lambda _: False)(cfg)
     out = []
     for minute in range(minutes):
         prompt, goals = goal_sets[minute % len(goal_sets)]
         controller.reset(pos.copy(), goals.copy())
         held, formed, best, collisions = 0, False, 0.0, 0
         for _ in range(cfg.episode_steps):
-            u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)))
+            seen = observer.observe(pos, vel, goals)
+            extra = {"sensed": seen} if shares else {}
+            u = np.asarray(controller.act(pos.copy(), vel.copy(), goals, seen, **extra))
             pos, vel = mpe_step(pos, vel, np.clip(u, -1.0, 1.0), cfg)
             completion = completion_rate(pos, goals, cfg.radius)
             best = max(best, completion)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.world.sensed_observation import (approaching, held_goals, observe_sensed, sensed_layout,
-                                               sensed_obs_dim)
+from lgpf_sim.world.sensed_observation import (approaching, closest_sensed, held_goals, observe_sensed,
+                                               sensed_layout, sensed_obs_dim)
 
 R, HW = 0.15, 3.0
 
@@ -144,6 +144,19 @@ def test_approaching_flags_a_robot_whose_sensed_neighbour_comes_within_2R_on_the
     with pytest.raises(ValueError, match="velocities"):
         approaching(observe_sensed(np.zeros((1, 2)), np.zeros((1, 2)), goals, 2, radius=R, half_width=HW,
                                    sensing_radius=1.0), 2, R, 1.0)
+
+
+def test_closest_sensed_is_the_nearest_sensed_robot_and_inf_for_one_that_senses_none():
+    """Robots 0, 1, 2 on a line 0.5 and 0.9 apart, robot 3 far off (sensing radius 1.0): the same distances from
+    sensed/1 and sensed/2 (the layout they share at the front), numpy and torch alike."""
+    pos = np.array([[0.0, 0.0], [0.5, 0.0], [1.4, 0.0], [0.0, 2.8]])
+    goals = np.array([[1.0, 1.2], [-1.0, 1.0], [2.0, 2.0], [0.0, -2.3]])
+    kw = dict(radius=R, half_width=HW, sensing_radius=1.0)
+    for velocities in (False, True):
+        obs = observe_sensed(pos, np.zeros_like(pos), goals, 3, velocities=velocities, **kw)
+        near = closest_sensed(obs, 3)
+        np.testing.assert_allclose(near, [0.5, 0.5, 0.9, np.inf])
+        np.testing.assert_allclose(closest_sensed(torch.from_numpy(obs), 3).numpy(), near)
 
 
 def test_bad_shapes_and_values_are_refused():

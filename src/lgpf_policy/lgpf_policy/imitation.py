@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from lgpf_sim.world.dynamics import actions_to_offset
-from lgpf_sim.world.sensed_observation import approaching, stalled   # the steps the *_weight options weigh
+from lgpf_sim.world.sensed_observation import approaching, closest_sensed, stalled   # the steps the *_weight options weigh
 
 from .networks import Actor
 
@@ -68,16 +68,6 @@ def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
     """The offset u [..., 2] of the actor's deterministic action (softmax or sigmoid: Actor.output)."""
     return actions_to_offset(actor(obs)[0])
-
-
-def closest_sensed(obs: torch.Tensor, k: int) -> torch.Tensor:
-    """Distance [N] to the nearest sensed robot in sensed/1 or sensed/2 observations [N, D] (the
-    layout they share: lgpf_sim.world.sensed_observation; inf where none is sensed)."""
-    from lgpf_sim.world.sensed_observation import sensed_layout
-    slots = sensed_layout(k)    # the sensed/1 part, which sensed/2 starts with
-    rel = obs[:, slots["robot_rel"]].reshape(len(obs), k, 2)
-    present = obs[:, slots["present"]] > 0.5
-    return torch.where(present, rel.norm(dim=-1), torch.full_like(present, float("inf"), dtype=obs.dtype)).amin(-1)
 
 
 def chained(sets: list, fraction: float, rng) -> list:

@@ -108,6 +108,22 @@ def stalled(obs, k: int, radius: float):
     return slow & off_goal & free_far
 
 
+def sensed_robots(obs, k: int):
+    """(relative positions [..., k, 2], present [..., k] booleans) of the robots a sensed observation [..., D]
+    (any sensed spec: they share the sensed/1 layout at the front) holds."""
+    slots = sensed_layout(k)
+    rel = obs[..., slots["robot_rel"]].reshape(*obs.shape[:-1], k, 2)
+    return rel, obs[..., slots["present"]] > 0.5
+
+
+def closest_sensed(obs, k: int):
+    """[...] distance to the nearest sensed robot from sensed observations [..., D] (inf where none is sensed)."""
+    rel, present = sensed_robots(obs, k)
+    dist = _norm(rel)
+    masked = _where(present, dist, _infinite_like(dist))
+    return masked.amin(-1) if is_torch(masked) else masked.min(axis=-1)
+
+
 def approaching(obs, k: int, radius: float, horizon: float):
     """[...] booleans from sensed/2 or sensed/3 observations [..., D]: some sensed robot comes closer than 2 R to the
     robot within `horizon` seconds if both keep their velocities (the nearest point of the relative path, from
@@ -115,16 +131,14 @@ def approaching(obs, k: int, radius: float, horizon: float):
     if obs.shape[-1] < sensed_obs_dim(k, velocities=True):
         raise ValueError(f"approaching needs the sensed robots' velocities (sensed/2 or sensed/3, "
                          f"D = {sensed_obs_dim(k, velocities=True)}), got D = {obs.shape[-1]}")
-    slots = sensed_layout(k, velocities=True)
-    lead = obs.shape[:-1]
-    rel = obs[..., slots["robot_rel"]].reshape(*lead, k, 2)
-    rel_vel = obs[..., slots["robot_vel"]].reshape(*lead, k, 2)
+    rel, present = sensed_robots(obs, k)
+    rel_vel = obs[..., sensed_layout(k, velocities=True)["robot_vel"]].reshape(*obs.shape[:-1], k, 2)
     closing = -(rel * rel_vel).sum(-1)                     # > 0 while the two approach
     speed2 = (rel_vel * rel_vel).sum(-1)
     when = closing / (speed2 + 1e-12)
     when = when.clamp(0.0, horizon) if is_torch(when) else np.clip(when, 0.0, horizon)
     nearest = _norm(rel + rel_vel * when[..., None])
-    hit = (nearest < 2 * radius) & (obs[..., slots["present"]] > 0.5)
+    hit = (nearest < 2 * radius) & present
     return hit.any(-1) if is_torch(hit) else hit.any(axis=-1)
 
 
