@@ -77,8 +77,9 @@ def main(argv=None) -> int:
                     help="free_goal_orca: a stalled robot's ORCA clearance (imitation_stall_margin; default off)")
     ap.add_argument("--stall-turn", type=float, default=None,
                     help="free_goal_orca: how far a stalled robot's preferred velocity turns, degrees (imitation_stall_turn)")
-    ap.add_argument("--observation", default="sensed_velocities", choices=("sensed", "sensed_velocities", "sensed_memory"),
-                    help="an imitation teacher's observation: sensed_memory remembers held goals (default sensed_velocities)")
+    ap.add_argument("--observation", default="sensed_velocities", choices=("sensed", "sensed_velocities", "sensed_memory", "sensed_claims"),
+                    help="an imitation teacher's observation: sensed_memory remembers held goals, sensed_claims also "
+                         "leaves claimed goals (default sensed_velocities)")
     ap.add_argument("--minutes", type=int, default=30, help="simulated minutes per soak, one prompt each (default 30)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], help="start-position seeds, one soak each")
     ap.add_argument("--sensing-radius", type=float, default=4.0, help="the sensed observation's radius (default 4.0)")

@@ -240,7 +240,7 @@ def test_a_stalled_robot_turns_its_preferred_velocity_and_a_moving_one_does_not(
         FreeGoalOrcaController(cfg, stall_turn=270)
 
 
-@pytest.mark.parametrize("observation", ["sensed_velocities", "sensed_memory"])
+@pytest.mark.parametrize("observation", ["sensed_velocities", "sensed_memory", "sensed_claims"])
 def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_reads(observation):
     """The imitation rollouts hand the teacher the observation they just made (reads): its actions over an
     episode must be those it takes observing the state itself, memory included."""
@@ -254,8 +254,8 @@ def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_rea
     assert fed.reads(cfg)
     assert not fed.reads(cfg.replace(sensing_radius=2.0)) and not fed.reads(cfg.replace(observation="paper"))
     assert not fed.reads(cfg.replace(radius=0.2))   # held flags depend on R
-    other = "sensed_velocities" if observation == "sensed_memory" else "sensed_memory"
-    assert not fed.reads(cfg.replace(observation=other))
+    for other in {"sensed_velocities", "sensed_memory", "sensed_claims"} - {observation}:
+        assert not fed.reads(cfg.replace(observation=other)) or {observation, other} == {"sensed", "sensed_velocities"}
     observer = WorldObserver(cfg)
     pos, vel = np.array(starts, float), np.zeros((12, 2))
     own.reset(pos, goals)

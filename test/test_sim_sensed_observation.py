@@ -1,12 +1,12 @@
-"""The sensed observations (actor specs sensed/1, sensed/2 and sensed/3): held goals, sensed robots, the
+"""The sensed observations (actor specs sensed/1, sensed/2, sensed/3 and sensed/4): held goals, sensed robots, the
 nearest goal not known held, the sensed robots' velocities, remembered held goals (WorldObserver), and
 numpy and torch agreeing."""
 import numpy as np
 import pytest
 import torch
 
-from lgpf_sim.world.sensed_observation import (approaching, closest_sensed, held_goals, observe_sensed,
-                                               sensed_layout, sensed_obs_dim)
+from lgpf_sim.world.sensed_observation import (approaching, claimed_goals, closest_sensed, held_goals,
+                                               observe_sensed, sensed_layout, sensed_obs_dim)
 
 R, HW = 0.15, 3.0
 
@@ -159,6 +159,41 @@ def test_closest_sensed_is_the_nearest_sensed_robot_and_inf_for_one_that_senses_
         np.testing.assert_allclose(closest_sensed(torch.from_numpy(obs), 3).numpy(), near)
 
 
+def test_a_goal_a_nearer_sensed_robot_off_its_goal_claims_is_skipped_by_the_free_goal_slot():
+    """Goals A (0, 0) and B (2, 0); robot 0 at (-0.6, 0) and robot 1 at (0.5, 0), both nearest to A, robot 1
+    nearer. sensed/2 sends both to A; with claims robot 0 heads for B and robot 1 keeps A. A robot beyond the
+    sensing radius claims nothing; with A the only goal, claimed, the slot falls back to A; a robot seated on a
+    goal is never claimed off it."""
+    kw = dict(radius=R, half_width=HW, sensing_radius=2.0, velocities=True)
+    pos, still = np.array([[-0.6, 0.0], [0.5, 0.0]]), np.zeros((2, 2))
+    goals = np.array([[0.0, 0.0], [2.0, 0.0]])
+    plain = slots(observe_sensed(pos, still, goals, 2, **kw), 2, velocities=True)
+    claimed = observe_sensed(pos, still, goals, 2, claims=True, **kw)
+    c = slots(claimed, 2, velocities=True)
+    np.testing.assert_allclose(plain["free_rel"], [[0.6, 0.0], [-0.5, 0.0]])
+    np.testing.assert_allclose(c["free_rel"], [[2.6, 0.0], [-0.5, 0.0]])
+    np.testing.assert_array_equal(c["free_exists"], [[1.0], [1.0]])
+    for part in ("vel", "pos", "goal_rel", "goal_held", "robot_rel", "present", "robot_vel"):
+        np.testing.assert_array_equal(c[part], plain[part])      # only the free-goal slot differs
+    t = observe_sensed(torch.from_numpy(pos), torch.from_numpy(still), torch.from_numpy(goals), 2, claims=True, **kw)
+    np.testing.assert_allclose(t.numpy(), claimed, atol=1e-12)
+    batch = observe_sensed(np.stack([pos, pos[::-1]]), np.zeros((2, 2, 2)), np.stack([goals, goals]), 2, claims=True, **kw)
+    np.testing.assert_allclose(batch[0], claimed)
+    np.testing.assert_allclose(batch[1], claimed[::-1])
+    far = slots(observe_sensed(pos, still, goals, 2, claims=True, **{**kw, "sensing_radius": 1.0}), 2, velocities=True)
+    np.testing.assert_allclose(far["free_rel"], plain["free_rel"])          # 1.1 apart: neither senses the other
+    only_a = slots(observe_sensed(pos, still, goals[:1], 2, claims=True, **kw), 2, velocities=True)
+    np.testing.assert_allclose(only_a["free_rel"], [[0.6, 0.0], [-0.5, 0.0]])
+    # robot 1 seated on A (0.05 off it), robot 0 right beside: A is held for robot 0, robot 1's own goal stays A
+    seated = np.array([[-0.2, 0.0], [0.05, 0.0]])
+    gd = np.linalg.norm(seated[:, None] - goals[None], axis=-1)
+    rd = np.linalg.norm(seated[:, None] - seated[None], axis=-1) + np.diag([np.inf, np.inf])
+    held = held_goals(gd, rd, R, 2.0)
+    assert not claimed_goals(held, gd, rd, R, 2.0)[1].any()
+    s = slots(observe_sensed(seated, still, goals, 2, claims=True, **kw), 2, velocities=True)
+    np.testing.assert_allclose(s["free_rel"], [[2.2, 0.0], [-0.05, 0.0]])
+
+
 def test_bad_shapes_and_values_are_refused():
     with pytest.raises(ValueError, match="pos and vel"):
         observe_sensed(np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((2, 2)), 2, radius=R, half_width=HW,
@@ -195,6 +230,20 @@ def test_a_goal_seen_held_stays_known_held_out_of_sight_until_it_is_seen_free():
     again = slots(observer.observe(back, still, goals)[0], 2, velocities=True)
     np.testing.assert_array_equal(again["goal_held"], [0.0, 0.0])
     np.testing.assert_allclose(again["free_rel"], [0.5, 0.0])
+
+
+def test_sensed_claims_remembers_as_sensed_memory_does_and_only_its_free_goal_slot_differs():
+    from lgpf_sim.world.observation import WorldObserver, world_obs_dim
+    memory, claims = memory_world(), memory_world().replace(observation="sensed_claims")
+    assert world_obs_dim(claims) == world_obs_dim(memory)
+    goals = np.array([[0.5, 0.0], [-2.0, 0.0], [2.2, 0.0]])
+    a, b = WorldObserver(memory), WorldObserver(claims)
+    assert b.remembers
+    still = np.zeros((2, 2))
+    for pos in ([[0.0, 0.0], [0.5, 0.0]], [[-0.6, 0.0], [0.5, 0.0]]):
+        pa, pb = (slots(o.observe(np.array(pos), still, goals)[0], 2, velocities=True) for o in (a, b))
+        np.testing.assert_array_equal(pb["goal_held"], pa["goal_held"])   # goal 0 remembered held by both
+        np.testing.assert_allclose(pb["free_rel"], pa["free_rel"])          # robot 1 is seated: claims nothing
 
 
 def test_the_memory_is_forgotten_with_new_goals_other_robots_or_a_reset():

@@ -171,10 +171,12 @@ def test_world_config_refuses_an_unknown_observation():
         WorldConfig(sensing_radius=0)
 
 
-def test_a_remembering_env_carries_each_worlds_memory_and_a_reset_forgets_it():
+@pytest.mark.parametrize("observation", ["sensed_memory", "sensed_claims"])
+def test_a_remembering_env_carries_each_worlds_memory_and_a_reset_forgets_it(observation):
+    """The batched torch observation (memory, and claims for sensed_claims) is each world's numpy one."""
     from lgpf_sim.world.config import WorldConfig
     from lgpf_sim.world.observation import WorldObserver, observe_world
-    cfg = WorldConfig(observation="sensed_memory", sensing_radius=1.0)
+    cfg = WorldConfig(observation=observation, sensing_radius=1.0)
     env = VecFormationEnv(num_envs=2, num_robots=6, cfg=cfg, seed=3)
     observers = [WorldObserver(cfg) for _ in range(2)]
 

@@ -6,7 +6,7 @@ Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, `
 ``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
 (command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
 observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
-``sensed/1`` / ``sensed/2`` / ``sensed/3``, lgpf_sim.world.sensed_observation, with their ``sensing_radius``);
+``sensed/1`` / ``sensed/2`` / ``sensed/3`` / ``sensed/4``, lgpf_sim.world.sensed_observation, with their ``sensing_radius``);
 ``lgpf-actor/1`` files, which predate that field, are paper/1 actors. ``action_output`` says how the 5
 action values come from the logits (``softmax``, the paper's, where a file does not say; or ``sigmoid``).
 """
@@ -30,6 +30,8 @@ OBS_LAYOUTS = {
 }
 OBS_LAYOUTS["sensed/2"] = OBS_LAYOUTS["sensed/1"] + ", k nearest sensed robots' velocity - own velocity (2k)"
 OBS_LAYOUTS["sensed/3"] = OBS_LAYOUTS["sensed/2"] + "; held = seen held and not seen free since (remembered)"
+OBS_LAYOUTS["sensed/4"] = OBS_LAYOUTS["sensed/3"] + ("; the nearest goal skips those claimed (a sensed robot off every "
+                                                     "goal nearer to it, for which it is the nearest goal not known held)")
 SENSED_SPECS = tuple(OBSERVATION_SPECS[kind] for kind in SENSED_OBSERVATIONS)
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
@@ -52,14 +54,15 @@ def shipped_checkpoints() -> list[str]:
     return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
 
 
-DEFAULT_FAMILIES = {"paper/1": "pic", "sensed/1": "pic", "sensed/2": "imitation", "sensed/3": "imitation"}
+DEFAULT_FAMILIES = {"paper/1": "pic", "sensed/1": "pic", "sensed/2": "imitation", "sensed/3": "imitation",
+                    "sensed/4": "imitation"}
 """The family of shipped actors a node uses for an observation when no checkpoint is named: the PIC
-actors for the paper's observation, the imitation-started actors for sensed/2 and sensed/3."""
+actors for the paper's observation, the imitation-started actors for sensed/2, sensed/3 and sensed/4."""
 
 
 def default_checkpoint(robots: int | None = None, kind: str | None = None, observation: str = "paper/1") -> str:
     """The shipped <kind>_* checkpoint for K robots that reads `observation` (a spec, paper/1, sensed/1
-    sensed/2 or sensed/3, or the kind that names it): <kind>_k<K> when shipped, else the one trained at the nearest
+    sensed/2, sensed/3 or sensed/4, or the kind that names it): <kind>_k<K> when shipped, else the one trained at the nearest
     robot count. kind None: DEFAULT_FAMILIES[observation] ('maddpg' names the baseline's)."""
     observation = OBSERVATION_SPECS[observation_kind(observation)]
     kind = kind or DEFAULT_FAMILIES[observation]
@@ -152,7 +155,7 @@ class NumpyActor:
 
     @property
     def observation(self) -> str:
-        """The observation spec the actor reads: 'paper/1', 'sensed/1', 'sensed/2' or 'sensed/3'."""
+        """The observation spec the actor reads: 'paper/1', 'sensed/1', 'sensed/2', 'sensed/3' or 'sensed/4'."""
         return self.spec["observation"]
 
     def logits(self, obs) -> np.ndarray:

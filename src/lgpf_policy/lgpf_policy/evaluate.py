@@ -29,7 +29,8 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "pic_sensed": ("pic", "sensed/1"),
-           "imitation_sensed": ("imitation", "sensed/2"), "imitation_memory": ("imitation", "sensed/3")}
+           "imitation_sensed": ("imitation", "sensed/2"), "imitation_memory": ("imitation", "sensed/3"),
+           "imitation_claims": ("imitation", "sensed/4")}
 """controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
 BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
              "local_orca": "LocalOrcaController", "free_goal_orca": "FreeGoalOrcaController"}
@@ -281,8 +282,8 @@ def main(argv=None):
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=["pic", "maddpg", "local_orca", "orca", "capt", "greedy"],
-                   help="pic, maddpg, imitation_sensed, imitation_memory (shipped checkpoints), pic_sensed (with --checkpoint), "
-                        "local_orca, free_goal_orca (decentralized), "
+                   help="pic, maddpg, imitation_sensed, imitation_memory, imitation_claims (shipped checkpoints), "
+                        "pic_sensed (with --checkpoint), local_orca, free_goal_orca (decentralized), "
                         "orca, capt, greedy (lgpf_sim.world.baselines)")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")

@@ -41,7 +41,7 @@ def world_and_checkpoint_table() -> dict[str, Param]:
     return {
         'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for the "
                                 "observation (PIC: paper, imitation_sensed: sensed_velocities, imitation_memory: "
-                                "sensed_memory) trained nearest to robots"),
+                                "sensed_memory, imitation_claims: sensed_claims) trained nearest to robots"),
         'robots': Param(ROBOTS, 'K: robots in the swarm (config/swarm.yaml)', low=1),
         'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
         'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),

@@ -98,7 +98,7 @@ class Args:
     """extra weight of the steps where a sensed robot is closer than 4 R"""
     imitation_approach_weight: float = 0.0
     """extra weight of the steps where a sensed robot would come within 2 R in imitation_approach_horizon seconds
-    if both kept their velocities (sensed_observation.approaching; needs sensed_velocities or sensed_memory): the
+    if both kept their velocities (sensed_observation.approaching; needs sensed_velocities, sensed_memory or sensed_claims): the
     fit smooths the teacher's sharp avoidance there, and a collision follows"""
     imitation_approach_horizon: float = 1.0
     """seconds ahead that imitation_approach_weight looks"""
@@ -202,7 +202,7 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
         from lgpf_sim.world.observation import senses_velocities
         if not senses_velocities(world_config(args)):
             raise ValueError("imitation_approach_weight needs the sensed robots' velocities: world.observation "
-                             f"sensed_velocities or sensed_memory, not {world_config(args).observation!r}")
+                             f"sensed_velocities, sensed_memory or sensed_claims, not {world_config(args).observation!r}")
     return args
 
 

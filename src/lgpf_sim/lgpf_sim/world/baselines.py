@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-from .config import WorldConfig
+from .config import REMEMBERING_OBSERVATIONS, WorldConfig
 from .controllers import Controller
 from .dynamics import offset_for_velocity
 
@@ -269,8 +269,9 @@ class FreeGoalOrcaController(LocalOrcaController):
     instead of pressing straight at it.
 
     With cfg.observation 'sensed_memory' the robots remember the goals they saw held (sensed/3,
-    observation.WorldObserver), as the actor reading that observation does; otherwise they know only what
-    they sense now (sensed/1)."""
+    observation.WorldObserver), as the actor reading that observation does; with 'sensed_claims' they also leave
+    the goals nearer sensed robots claim (sensed/4: sensed_observation.claimed_goals); otherwise they know only
+    what they sense now (sensed/1)."""
 
     name = "free_goal_orca"
 
@@ -287,7 +288,7 @@ class FreeGoalOrcaController(LocalOrcaController):
             raise ValueError(f"stall_turn must be an angle in degrees in [-180, 180] or None, got {stall_turn!r}")
         self.stall_turn = None if stall_turn is None else np.radians(stall_turn)
         from .observation import WorldObserver
-        kind = "sensed_memory" if self.cfg.observation == "sensed_memory" else "sensed"
+        kind = self.cfg.observation if self.cfg.observation in REMEMBERING_OBSERVATIONS else "sensed"
         self.observer = WorldObserver(self.cfg.replace(observation=kind, sensing_radius=self.sensing_radius,
                                                        k_nearest=self.k))
 
@@ -296,18 +297,18 @@ class FreeGoalOrcaController(LocalOrcaController):
         self.observer.reset()
 
     def sensed(self, pos, vel, goals) -> np.ndarray:
-        """The robots' sensed/1 (or sensed/3) observations [K, D] (lgpf_sim.world.sensed_observation)."""
+        """The robots' sensed/1 (or sensed/3, sensed/4) observations [K, D] (lgpf_sim.world.sensed_observation)."""
         return self.observer.observe(pos, vel, goals)
 
     def reads(self, cfg) -> bool:
         """Whether the observations of a world configured by cfg hold this controller's own: a sensed one of its
-        observer's world (radius, arena, sensing radius, k; sensed/2 starts with sensed/1) that remembers held goals
-        exactly when its own does. A caller whose observer is such a world's may pass them to act as `sensed` for a
-        whole episode."""
+        observer's world (radius, arena, sensing radius, k; sensed/2 starts with sensed/1) whose held goals and free
+        goal are its own's (the same memory and claims). A caller whose observer is such a world's may pass them to
+        act as `sensed` for a whole episode."""
         from .config import SENSED_OBSERVATIONS
         own = self.observer.cfg
         return (cfg.observation in SENSED_OBSERVATIONS and cfg.replace(observation=own.observation) == own
-                and (cfg.observation == "sensed_memory") == self.observer.remembers)
+                and (cfg.observation if cfg.observation in REMEMBERING_OBSERVATIONS else "sensed") == own.observation)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""

@@ -7,11 +7,13 @@ from dataclasses import dataclass
 
 
 OBSERVATION_SPECS = {"paper": "paper/1", "sensed": "sensed/1", "sensed_velocities": "sensed/2",
-                     "sensed_memory": "sensed/3"}
+                     "sensed_memory": "sensed/3", "sensed_claims": "sensed/4"}
 """Observation kind (WorldConfig.observation) -> the versioned spec actors declare and messages carry."""
 OBSERVATIONS = tuple(OBSERVATION_SPECS)
-SENSED_OBSERVATIONS = ("sensed", "sensed_velocities", "sensed_memory")
+SENSED_OBSERVATIONS = ("sensed", "sensed_velocities", "sensed_memory", "sensed_claims")
 """The kinds built from what a robot senses within sensing_radius (lgpf_sim.world.sensed_observation)."""
+REMEMBERING_OBSERVATIONS = ("sensed_memory", "sensed_claims")
+"""The kinds whose robots remember the goals they saw held (observation.WorldObserver)."""
 
 
 def observation_kind(name: str) -> str:
@@ -50,7 +52,9 @@ class WorldConfig:
     """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation), 'sensed'
     (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held) or
     'sensed_velocities' (the same and the sensed robots' velocities) or 'sensed_memory' (sensed_velocities
-    with the goals a robot saw held remembered until it sees them free: observation.WorldObserver)."""
+    with the goals a robot saw held remembered until it sees them free: observation.WorldObserver) or
+    'sensed_claims' (sensed_memory whose nearest free goal skips the goals nearer sensed robots off their
+    goals claim: sensed_observation.claimed_goals)."""
     sensing_radius: float = 1.5
     """How far a robot senses other robots (world units); used by the sensed observations only."""
     episode_steps: int = 75

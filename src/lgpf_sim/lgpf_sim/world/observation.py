@@ -11,7 +11,7 @@ import numpy as np
 
 from .array_backend import (concat, eye_mask_inf, gather_points, is_torch, pairwise_distances,
                             smallest_k, zeros_like_shape)
-from .config import OBSERVATION_SPECS, SENSED_OBSERVATIONS
+from .config import OBSERVATION_SPECS, REMEMBERING_OBSERVATIONS, SENSED_OBSERVATIONS
 
 # Above this many robot-goal distance entries per call numpy (and torch on CPU) uses a KD-tree and
 # torch on CUDA works on blocks of robots, so K = 1000 does not build huge dense matrices.
@@ -179,7 +179,7 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
 
 def senses_velocities(cfg) -> bool:
     """Whether cfg's observation is a sensed one that carries the sensed robots' velocities (sensed/2 and
-    sensed/3 do)."""
+    sensed/3 and sensed/4 do)."""
     return cfg.observation in SENSED_OBSERVATIONS and cfg.observation != "sensed"
 
 
@@ -199,7 +199,7 @@ def observation_spec(cfg) -> str:
 def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, method: str = "auto",
                   block_entries: int = DENSE_LIMIT, held=None):
     """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names, from this
-    state alone: for sensed_memory, what a robot knows on its first step (nothing remembered; step after
+    state alone: for sensed_memory and sensed_claims, what a robot knows on its first step (nothing remembered; step after
     step, WorldObserver carries the memory).
 
     goal_dist / robot_dist are precomputed distances (either observation uses them); method and
@@ -209,7 +209,8 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                               sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist,
-                              velocities=senses_velocities(cfg), held=held)
+                              velocities=senses_velocities(cfg), held=held,
+                              claims=cfg.observation == "sensed_claims")
     if held is not None:
         raise ValueError("held goals are part of the sensed observations only, not of the paper's")
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
@@ -219,7 +220,7 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
 class WorldObserver:
     """observe_world step after step, for one world ([K, 2] inputs) or a batch of them ([B, K, 2]).
 
-    The sensed_memory kind (spec sensed/3) carries what each robot knows from one call to the next: the
+    The sensed_memory and sensed_claims kinds (specs sensed/3, sensed/4) carry what each robot knows from one call to the next: the
     goals it has seen held stay known held until it sees them free (sensed_observation.remember_held), so
     a robot searching for a free goal beyond what it senses does not turn back to goals it has already
     seen taken. A world's memory is forgotten when its goal list changes (a new shape), when the robots
@@ -231,7 +232,7 @@ class WorldObserver:
 
     @property
     def remembers(self) -> bool:
-        return self.cfg.observation == "sensed_memory"
+        return self.cfg.observation in REMEMBERING_OBSERVATIONS
 
     def reset(self, env_ids=None) -> None:
         """Forget everything, or (env_ids, a batch's indices) the memory of those worlds."""

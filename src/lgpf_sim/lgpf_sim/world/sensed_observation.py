@@ -18,6 +18,12 @@ Layout per robot, D = 7 + 6k (sensed_obs_dim):
 
 ``sensed/2`` (velocities=True), D = 7 + 8k: the same, then the k nearest sensed robots' velocities minus
 its own (2k, zero in empty slots), what two successive sensed frames give a robot about its neighbours.
+
+``sensed/4`` (claims=True; the observation kind sensed_claims, with sensed/3's memory: observation.WorldObserver),
+the layout of sensed/2: the free-goal slot skips goals another robot claims (claimed_goals: a sensed robot off
+every goal that is nearer to the goal, and whose own nearest goal not known held it is), so several robots off
+their goals do not all head for the one free goal nearest to them; where every goal not known held is
+claimed, the slot is sensed/2's.
 """
 from __future__ import annotations
 
@@ -167,10 +173,32 @@ def remember_held(memory, goal_dist, robot_dist, radius: float, sensing_radius: 
     return held | (memory & ~in_view)
 
 
+def claimed_goals(held, goal_dist, robot_dist, radius: float, sensing_radius: float):
+    """[..., K, G] booleans: goal g is claimed for robot i, i.e. some robot j that i senses stands off every goal
+    (no goal within R), is nearer to g than i is, and g is j's nearest goal among those not known held to i.
+
+    held [..., K, G] (what each robot knows held: held_goals or remember_held); goal_dist and robot_dist as
+    held_goals'. It is the first round of a greedy assignment among the robots i senses, from i's knowledge
+    alone: a robot on a goal is never claimed off it (a robot off every goal is farther than R from it)."""
+    inf = float("inf")
+    sensed = (robot_dist <= sensing_radius) & (robot_dist < inf)                      # [..., i, j]
+    # j's distances to the goals i does not know held: [..., i, j, G]
+    open_for = _where(held[..., :, None, :], inf, goal_dist[..., None, :, :])
+    if is_torch(open_for):
+        pick_dist, pick = open_for.min(-1)
+        off_goal = goal_dist.amin(-1) > radius
+    else:
+        pick, off_goal = open_for.argmin(axis=-1), goal_dist.min(axis=-1) > radius
+        pick_dist = np.take_along_axis(open_for, pick[..., None], axis=-1)[..., 0]
+    claims = sensed & off_goal[..., None, :] & (pick_dist < _take(goal_dist, pick))   # [..., i, j]
+    arange = torch.arange(goal_dist.shape[-1], device=pick.device) if is_torch(pick) else np.arange(goal_dist.shape[-1])
+    return ((pick[..., None] == arange) & claims[..., None]).any(-2)
+
+
 def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
-                   goal_dist=None, robot_dist=None, velocities: bool = False, held=None):
+                   goal_dist=None, robot_dist=None, velocities: bool = False, held=None, claims: bool = False):
     """Sensed observations [..., K, sensed_obs_dim(k, velocities)] of every robot (layouts in the
-    module docstring: sensed/1, or sensed/2 with velocities).
+    module docstring: sensed/1, or sensed/2 with velocities; claims: the free-goal slot skips claimed goals).
 
     pos, vel [..., K, 2]; goals [..., G, 2]. Dense distances: fine to a few hundred robots. goal_dist
     [..., K, G] and robot_dist [..., K, K] may be passed when already computed (the vec env's step)."""
@@ -210,6 +238,12 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
         present = _pad(pos[..., :0], k, -1)
 
     free_dist = _where(held, _infinite_like(goal_dist), goal_dist)
+    if claims:
+        unclaimed = _where(claimed_goals(held, goal_dist, robot_dist, radius, sensing_radius),
+                           _infinite_like(goal_dist), free_dist)
+        some_left = (unclaimed < inf).any(-1, keepdim=True) if is_torch(unclaimed) else \
+            (unclaimed < inf).any(axis=-1, keepdims=True)
+        free_dist = _where(some_left, unclaimed, free_dist)
     free_index = smallest_k(free_dist, 1)
     free_exists = _take(free_dist, free_index) < inf
     free_rel = _gather_relative(goals, free_index, pos)[..., 0, :] * _as_float(free_exists, pos)
