@@ -53,8 +53,8 @@ class BridgeConfig:
     radius: float = WORLD.radius
     k_nearest: int = WORLD.k_nearest
     observation: str = WORLD.observation
-    """Which observation the policies get: 'paper', 'sensed', 'sensed_velocities' or 'sensed_memory'
-    (lgpf_sim.world.config.WorldConfig.observation)."""
+    """Which observation the policies get: 'paper', 'sensed', 'sensed_velocities', 'sensed_memory' or
+    'sensed_claims' (lgpf_sim.world.config.WorldConfig.observation)."""
     sensing_radius: float = WORLD.sensing_radius
     """How far a robot senses other robots (the sensed observations only)."""
     clip_to_arena: bool = True

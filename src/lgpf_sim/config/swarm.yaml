@@ -8,7 +8,7 @@
     half_width: 3.0         # square arena [-3, 3]^2, frame `world`, x right, y up
     radius: 0.15            # robot radius R (collision: closer than 2R)
     k_nearest: 5            # observation: the 5 nearest goals and 5 nearest other robots
-    observation: paper      # paper (IV-D), sensed (held goals, sensed robots: spec sensed/1) or sensed_velocities (and their velocities: sensed/2, the imitation_sensed actor, with sensing_radius 4.0) or sensed_memory (sensed/2 with the goals a robot saw held remembered: sensed/3)
+    observation: paper      # paper (IV-D), sensed (held goals, sensed robots: spec sensed/1) or sensed_velocities (and their velocities: sensed/2, the imitation_sensed actor, with sensing_radius 4.0) or sensed_memory (sensed/2 with the goals a robot saw held remembered: sensed/3, the imitation_memory actor) or sensed_claims (sensed/3 whose free goal skips goals nearer robots claim: sensed/4, the imitation_claims actor)
     sensing_radius: 1.5     # sensed observations: how far a robot senses other robots
     dt: 0.1                 # MPE step (seconds of simulated time)
     damping: 0.25
