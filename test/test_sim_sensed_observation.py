@@ -177,7 +177,8 @@ def test_a_goal_a_nearer_sensed_robot_off_its_goal_claims_is_skipped_by_the_free
         np.testing.assert_array_equal(c[part], plain[part])      # only the free-goal slot differs
     t = observe_sensed(torch.from_numpy(pos), torch.from_numpy(still), torch.from_numpy(goals), 2, claims=True, **kw)
     np.testing.assert_allclose(t.numpy(), claimed, atol=1e-12)
-    batch = observe_sensed(np.stack([pos, pos[::-1]]), np.zeros((2, 2, 2)), np.stack([goals, goals]), 2, claims=True, **kw)
+    batch = observe_sensed(np.stack([pos, pos[::-1]]), np.zeros((2, 2, 2)), np.stack([goals, goals]), 2, claims=True,
+                           **kw)
     np.testing.assert_allclose(batch[0], claimed)
     np.testing.assert_allclose(batch[1], claimed[::-1])
     far = slots(observe_sensed(pos, still, goals, 2, claims=True, **{**kw, "sensing_radius": 1.0}), 2, velocities=True)
