@@ -132,8 +132,8 @@ def closest_sensed(obs, k: int):
 
 def approaching(obs, k: int, radius: float, horizon: float):
     """[...] booleans from sensed/2, sensed/3 or sensed/4 observations [..., D]: some sensed robot comes closer than
-    2 R to the robot within `horizon` seconds if both keep their velocities (the nearest point of the relative path, from
-    the sensed relative positions and velocities). The steps where avoidance is decided."""
+    2 R to the robot within `horizon` seconds if both keep their velocities (the nearest point of the relative path,
+    from the sensed relative positions and velocities). The steps where avoidance is decided."""
     if obs.shape[-1] < sensed_obs_dim(k, velocities=True):
         raise ValueError(f"approaching needs the sensed robots' velocities (sensed/2, sensed/3 or sensed/4, "
                          f"D = {sensed_obs_dim(k, velocities=True)}), got D = {obs.shape[-1]}")
