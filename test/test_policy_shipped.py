@@ -1,5 +1,5 @@
 """Regression guard on the shipped actors: the K = 10 PIC checkpoint and the sensed actors (sensed/2 and the
-remembering sensed/3) still form random goal sets."""
+remembering sensed/3, the claiming sensed/4) still form random goal sets."""
 import numpy as np
 
 from lgpf_policy import evaluate
@@ -43,3 +43,7 @@ def test_shipped_imitation_sensed_serves_any_k_deterministically():
 
 def test_shipped_imitation_memory_serves_any_k_deterministically():
     check_sensed_actor("sensed_memory", "imitation_memory", "sensed/3")
+
+
+def test_shipped_imitation_claims_serves_any_k_deterministically():
+    check_sensed_actor("sensed_claims", "imitation_claims", "sensed/4")

@@ -1,0 +1,32 @@
+# The shipped imitation_claims actor (issue 15): one actor for K = 10 ... 100 on the sensed_claims observation
+# (spec sensed/4: sensed/3, whose nearest free goal skips the goals another robot claims, i.e. a sensed robot off
+# every goal that is nearer to the goal and for which it is the nearest goal not known held;
+# lgpf_sim.world.sensed_observation.claimed_goals), sensing radius 4.0, fitted by DAgger to free_goal_orca on the
+# same observation. The recipe of imitation_memory.yaml (see its comments) with two changes:
+# world.observation sensed_claims: several robots off their goals no longer all head for the one free goal nearest
+# them and hold each other off it (the teacher at imitation_margin 0.3 completes Table I at K = 30 in 0.997 of the
+# goals instead of 0.960);
+# imitation_margin 0.3 (was 0.2): the teacher keeps robots 2.6 R apart, which the fitted actor turns into passes
+# clear of contact; without claims that margin left robots standing round an empty goal.
+# The shipped actor is seed 1 (benchmarks/results/eval_imitation_claims.txt).
+exp_name: imitation_claims
+robot_counts: [10, 20, 30, 50]
+density_robots: 30
+critic: pic
+world: {observation: sensed_claims, sensing_radius: 4.0, alpha: 2.0}
+shape_fraction: 0.5
+imitation_teacher: free_goal_orca
+imitation_iterations: 14
+imitation_episodes: 12
+imitation_steps: 300
+imitation_epochs: 6
+imitation_close_weight: 5.0
+imitation_margin: 0.3
+actor_output: sigmoid
+imitation_chain_fraction: 0.5
+imitation_stall_weight: 10.0
+imitation_stall_margin: 0.0
+imitation_stall_turn: -45.0
+total_env_steps: 0
+eval_episodes: 16
+seed: 1
