@@ -158,11 +158,12 @@ class Probe:
         self.executor.add_node(self.node)
         self.lock = threading.Lock()
         self.messages: dict[str, collections.deque] = {}
+        self.stopping = threading.Event()
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
     def _spin(self):
-        while self.context.ok():
+        while self.context.ok() and not self.stopping.is_set():
             try:
                 self.executor.spin_once(timeout_sec=0.05)
             except (ExternalShutdownException, rclpy.executors.ShutdownException):
@@ -225,13 +226,15 @@ class Probe:
         return self.subscribe("/diagnostics", DiagnosticArray, RELIABLE, keep=5000)
 
     def close(self):
+        # the spin thread stops first: a callback it runs (a test's publisher, say) must not meet a destroyed node
+        self.stopping.set()
+        self.thread.join(timeout=5)
         try:
             self.executor.shutdown(timeout_sec=1.0)
             self.node.destroy_node()
         finally:
             if self.context.ok():
                 rclpy.shutdown(context=self.context)
-            self.thread.join(timeout=5)
 
 
 def values(status) -> dict:
