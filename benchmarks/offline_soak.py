@@ -31,7 +31,7 @@ from soak import FORMED, HOLD, PROMPTS  # noqa: E402  (the graph soak's prompts 
 
 from lgpf_policy.evaluate import make_controller, shape_goal_sets  # noqa: E402
 from lgpf_policy.imitation import TEACHERS, make_teacher  # noqa: E402
-from lgpf_sim.world.config import WorldConfig  # noqa: E402
+from lgpf_sim.world.config import SENSED_OBSERVATIONS, WorldConfig  # noqa: E402
 from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
 from lgpf_sim.world.metrics import collisions as collision_pair_steps, completion_rate  # noqa: E402
 from lgpf_sim.world.observation import WorldObserver  # noqa: E402
@@ -77,7 +77,7 @@ def main(argv=None) -> int:
                     help="free_goal_orca: a stalled robot's ORCA clearance (imitation_stall_margin; default off)")
     ap.add_argument("--stall-turn", type=float, default=None,
                     help="free_goal_orca: how far a stalled robot's preferred velocity turns, degrees (imitation_stall_turn)")
-    ap.add_argument("--observation", default="sensed_velocities", choices=("sensed", "sensed_velocities", "sensed_memory", "sensed_claims"),
+    ap.add_argument("--observation", default="sensed_velocities", choices=SENSED_OBSERVATIONS,
                     help="an imitation teacher's observation: sensed_memory remembers held goals, sensed_claims also "
                          "leaves claimed goals (default sensed_velocities)")
     ap.add_argument("--minutes", type=int, default=30, help="simulated minutes per soak, one prompt each (default 30)")

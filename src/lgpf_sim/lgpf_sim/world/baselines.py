@@ -288,9 +288,14 @@ class FreeGoalOrcaController(LocalOrcaController):
             raise ValueError(f"stall_turn must be an angle in degrees in [-180, 180] or None, got {stall_turn!r}")
         self.stall_turn = None if stall_turn is None else np.radians(stall_turn)
         from .observation import WorldObserver
-        kind = self.cfg.observation if self.cfg.observation in REMEMBERING_OBSERVATIONS else "sensed"
-        self.observer = WorldObserver(self.cfg.replace(observation=kind, sensing_radius=self.sensing_radius,
-                                                       k_nearest=self.k))
+        self.observer = WorldObserver(self.cfg.replace(observation=self._own_kind(self.cfg.observation),
+                                                       sensing_radius=self.sensing_radius, k_nearest=self.k))
+
+    @staticmethod
+    def _own_kind(observation: str) -> str:
+        """The observation this controller's robots make in a world of that kind: sensed/1, or the remembering
+        kinds as they are."""
+        return observation if observation in REMEMBERING_OBSERVATIONS else "sensed"
 
     def reset(self, starts, goals):
         super().reset(starts, goals)
@@ -308,7 +313,7 @@ class FreeGoalOrcaController(LocalOrcaController):
         from .config import SENSED_OBSERVATIONS
         own = self.observer.cfg
         return (cfg.observation in SENSED_OBSERVATIONS and cfg.replace(observation=own.observation) == own
-                and (cfg.observation if cfg.observation in REMEMBERING_OBSERVATIONS else "sensed") == own.observation)
+                and self._own_kind(cfg.observation) == own.observation)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
         """[K, 2]: each robot's nearest goal not known held, or its own position when every goal is."""

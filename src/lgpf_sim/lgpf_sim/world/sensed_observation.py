@@ -148,13 +148,18 @@ def approaching(obs, k: int, radius: float, horizon: float):
     return hit.any(-1) if is_torch(hit) else hit.any(axis=-1)
 
 
+def _senses(robot_dist, sensing_radius: float):
+    """[..., K, K] booleans: robot i senses robot j (robot_dist with +inf on the diagonal)."""
+    # "< inf" as well: with an infinite sensing radius the +inf diagonal would pass "<= radius"
+    return (robot_dist <= sensing_radius) & (robot_dist < float("inf"))
+
+
 def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
     """[..., K, G] booleans: goal g is known held by robot i (a robot i senses is closer than R to g).
 
     goal_dist [..., K, G]; robot_dist [..., K, K] with +inf on the diagonal (a robot does not sense
     itself, so its own goal is never held for it)."""
-    # "< inf" as well: with an infinite sensing radius the +inf diagonal would pass "<= radius"
-    sensed = _as_float((robot_dist <= sensing_radius) & (robot_dist < float("inf")), goal_dist)
+    sensed = _as_float(_senses(robot_dist, sensing_radius), goal_dist)
     occupied = _as_float(goal_dist < radius, goal_dist)
     return (sensed @ occupied) > 0.5
 
@@ -181,7 +186,7 @@ def claimed_goals(held, goal_dist, robot_dist, radius: float, sensing_radius: fl
     held_goals'. It is the first round of a greedy assignment among the robots i senses, from i's knowledge
     alone: a robot on a goal is never claimed off it (a robot off every goal is farther than R from it)."""
     inf = float("inf")
-    sensed = (robot_dist <= sensing_radius) & (robot_dist < inf)                      # [..., i, j]
+    sensed = _senses(robot_dist, sensing_radius)                                       # [..., i, j]
     # j's distances to the goals i does not know held: [..., i, j, G]
     open_for = _where(held[..., :, None, :], inf, goal_dist[..., None, :, :])
     if is_torch(open_for):
