@@ -2,12 +2,17 @@
 # (spec sensed/4: sensed/3, whose nearest free goal skips the goals another robot claims, i.e. a sensed robot off
 # every goal that is nearer to the goal and for which it is the nearest goal not known held;
 # lgpf_sim.world.sensed_observation.claimed_goals), sensing radius 4.0, fitted by DAgger to free_goal_orca on the
-# same observation. The recipe of imitation_memory.yaml (see its comments) with two changes:
+# same observation. The recipe of imitation_memory.yaml (see its comments) with four changes:
 # world.observation sensed_claims: several robots off their goals no longer all head for the one free goal nearest
 # them and hold each other off it (the teacher at imitation_margin 0.3 completes Table I at K = 30 in 0.997 of the
 # goals instead of 0.960);
 # imitation_margin 0.3 (was 0.2): the teacher keeps robots 2.6 R apart, which the fitted actor turns into passes
-# clear of contact; without claims that margin left robots standing round an empty goal.
+# clear of contact; without claims that margin left robots standing round an empty goal;
+# imitation_stall_weight 30 (was 10) and imitation_chain_start end: the chained shape episodes start where the
+# episode before left the robots, formed or not, as a soak's next prompt does, so the fit sees the actor's own stuck
+# end states, and weighs its stalled steps three times as much; without them the actor stood still in a notch of the
+# star or the E behind seated robots (offline soak 138 of 150 at weight 10, 145 at weight 30 from the shape's goals,
+# 300 of 300 over ten start seeds with both).
 # The shipped actor is seed 1 (benchmarks/results/eval_imitation_claims.txt).
 exp_name: imitation_claims
 robot_counts: [10, 20, 30, 50]
@@ -24,7 +29,8 @@ imitation_close_weight: 5.0
 imitation_margin: 0.3
 actor_output: sigmoid
 imitation_chain_fraction: 0.5
-imitation_stall_weight: 10.0
+imitation_chain_start: end
+imitation_stall_weight: 30.0
 imitation_stall_margin: 0.0
 imitation_stall_turn: -45.0
 total_env_steps: 0
