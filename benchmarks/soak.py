@@ -40,7 +40,7 @@ for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
 
 from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
 from lgpf_sim.system.bringup import (BringupError, GraphPlan, ProcessSet, config_dir, node_commands,  # noqa: E402
-                              interrupt_on_signals, tail)
+                              interrupt_on_signals, raise_if_interrupted, tail)
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
            "the letter L", "an ellipse", "the letter Z"]
@@ -174,6 +174,7 @@ def run_soak(ns):
                 dead = ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead())
                 raise BringupError("the graph did not come up: " + (dead or "timeout"))
             monitor.spin(0.2)
+            raise_if_interrupted()
         wall0 = time.monotonic()
         print(f"graph up in {wall0 - (deadline - 60 - 2 * ns.robots):.1f} s: {len(commands)} processes", flush=True)
 
@@ -198,6 +199,7 @@ def run_soak(ns):
             formed_at, best = None, 0.0
             while monitor.sim_time < start + 60.0:
                 monitor.spin(0.1)
+                raise_if_interrupted()
                 if procs.dead():
                     raise BringupError("a node died: " + ", ".join(f"{n} exit {c}" for n, c, _ in procs.dead()))
                 if monitor.goal_sets > sets_before and monitor.completion is not None and monitor.hold.armed:

@@ -199,3 +199,28 @@ def test_sim_and_bridge_nodes_run_on_numpy_alone(module):
             "rng = np.random.default_rng(0); observe(rng.random((12, 2)), np.zeros((12, 2)), rng.random((12, 2)), 5); "
             "sys.exit(1 if 'torch' in sys.modules else 0)")
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, f"{module} imported torch"
+
+
+def test_a_ctrl_c_lost_in_a_guarded_callback_still_stops_lgpf_up():
+    # Python prints a KeyboardInterrupt raised inside a weakref or import-lock callback as ignored and drops
+    # it (once in a CI run the test above met that: lgpf-up went on and formed its shape); the signal handler
+    # remembers the signal, and the graph's wait loops raise it again through raise_if_interrupted.
+    code = "\n".join([
+        "import os, signal, weakref",
+        "from lgpf_sim.system.bringup import interrupt_on_signals, raise_if_interrupted",
+        "interrupt_on_signals()",
+        "class Held: pass",
+        "def on_collect(_):",
+        "    os.kill(os.getpid(), signal.SIGINT)",
+        "    for _ in range(100000): pass   # the handler runs here, inside the callback",
+        "held = Held(); ref = weakref.ref(held, on_collect); del held",
+        "print('went on', flush=True)",
+        "try:",
+        "    raise_if_interrupted()",
+        "except KeyboardInterrupt:",
+        "    raise SystemExit(130)",
+    ])
+    proc = subprocess.run([PYTHON, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert "Exception ignored" in proc.stderr and "KeyboardInterrupt" in proc.stderr, proc.stderr
+    assert "went on" in proc.stdout
+    assert proc.returncode == 130, proc.stdout + proc.stderr

@@ -18,6 +18,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -117,14 +118,29 @@ def node_commands(nodes: list[GraphNode], log_dir: Path) -> list[tuple[str, list
     return cmds
 
 
+_signalled = threading.Event()
+
+
 def interrupt_on_signals() -> None:
     """SIGINT (Ctrl-C) and SIGTERM (kill, a CI timeout) raise KeyboardInterrupt, so the caller's finally
     stops the graph's process groups instead of leaving the nodes running. Installed explicitly: a
-    process started in the background by a shell inherits SIGINT ignored, and Python then keeps it so."""
+    process started in the background by a shell inherits SIGINT ignored, and Python then keeps it so.
+    The signal is also remembered, for raise_if_interrupted: a KeyboardInterrupt raised while Python runs
+    a callback it guards (an import lock's, a weakref's) is printed as ignored and lost."""
+    _signalled.clear()
+
     def on_signal(signum, frame):
+        _signalled.set()
         raise KeyboardInterrupt
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+
+
+def raise_if_interrupted() -> None:
+    """KeyboardInterrupt if a signal came since interrupt_on_signals, in case its own one was lost;
+    the loops that wait on the graph call it every turn."""
+    if _signalled.is_set():
+        raise KeyboardInterrupt
 
 
 class ProcessSet:
@@ -579,6 +595,7 @@ def wait_for_graph(monitor, procs, dead_policies, processes: int, args, t_start:
     startup_deadline = time.monotonic() + startup
     missing = monitor.graph_ready()
     while missing:
+        raise_if_interrupted()
         _check_alive(procs, dead_policies)
         now = time.monotonic()
         if now > startup_deadline or (deadline and now > deadline):
@@ -683,6 +700,7 @@ def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
         cpu0 = cpu_seconds(procs.pids())
         while True:
             monitor.spin_once(0.05)
+            raise_if_interrupted()
             _check_alive(procs, dead_policies)
             ended = watch.step(time.monotonic())
             if ended:
