@@ -10,7 +10,7 @@
 # clear of contact; without claims that margin left robots standing round an empty goal;
 # imitation_stall_weight 30 (was 10) and imitation_chain_start end: the chained shape episodes start where the
 # episode before left the robots, formed or not, as a soak's next prompt does, so the fit sees the actor's own stuck
-# end states, and weighs its stalled steps three times as much; without them the actor stood still in a notch of the
+# end states, and adds 30 instead of 10 to the weight of its stalled steps; without them the actor stood still in a notch of the
 # star or the E behind seated robots (offline soak 138 of 150 at weight 10, 145 at weight 30 from the shape's goals,
 # 300 of 300 over ten start seeds with both).
 # The shipped actor is seed 1 (benchmarks/results/eval_imitation_claims.txt).
