@@ -2,7 +2,7 @@
 # (spec sensed/4: sensed/3, whose nearest free goal skips the goals another robot claims, i.e. a sensed robot off
 # every goal that is nearer to the goal and for which it is the nearest goal not known held;
 # lgpf_sim.world.sensed_observation.claimed_goals), sensing radius 4.0, fitted by DAgger to free_goal_orca on the
-# same observation. The recipe of imitation_memory.yaml (see its comments) with four changes:
+# same observation. The recipe of imitation_memory.yaml (see its comments) with five changes:
 # world.observation sensed_claims: several robots off their goals no longer all head for the one free goal nearest
 # them and hold each other off it (the teacher at imitation_margin 0.3 completes Table I at K = 30 in 0.997 of the
 # goals instead of 0.960);
@@ -12,7 +12,10 @@
 # episode before left the robots, formed or not, as a soak's next prompt does, so the fit sees the actor's own stuck
 # end states, and adds 30 instead of 10 to the weight of its stalled steps; without them the actor stood still in a notch of the
 # star or the E behind seated robots (offline soak 138 of 150 at weight 10, 145 at weight 30 from the shape's goals,
-# 300 of 300 over ten start seeds with both).
+# 300 of 300 over ten start seeds with both);
+# imitation_steps 600 (was 300): each DAgger episode lasts as long as a 60 s shape episode, so the fit also sees the
+# late stalls that 300-step episodes rarely reach (at 300 one 60 s star at K = 30 in 20 ended one goal short, a robot
+# hovering 1 m off the empty goal); it doubles the training time (43.8 instead of 24.3 CPU-minutes).
 # The shipped actor is seed 1 (benchmarks/results/eval_imitation_claims.txt).
 exp_name: imitation_claims
 robot_counts: [10, 20, 30, 50]
@@ -23,7 +26,7 @@ shape_fraction: 0.5
 imitation_teacher: free_goal_orca
 imitation_iterations: 14
 imitation_episodes: 12
-imitation_steps: 300
+imitation_steps: 600
 imitation_epochs: 6
 imitation_close_weight: 5.0
 imitation_margin: 0.3
