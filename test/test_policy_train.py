@@ -187,6 +187,23 @@ def test_the_imitation_warm_start_fits_the_teacher_then_the_critic_then_the_anch
     assert json.load(open(run_dir / "best.json"))["training"]["eval"]["completion"] >= 0.0
 
 
+def test_running_a_finished_warm_start_again_resumes_after_it(tmp_path, capfd):
+    base = dict(TINY, exp_name="again", runs_dir=str(tmp_path), robot_counts=[3],
+                world={"observation": "sensed", "sensing_radius": 2.5}, imitation_teacher="free_goal_orca",
+                imitation_iterations=1, imitation_episodes=2, imitation_steps=20, imitation_epochs=2)
+    run_dir = train(load_args(None, dict(base, total_env_steps=0)), progress=False)   # imitation only
+    assert "imitation 1/1" in capfd.readouterr().err
+    imitated = (run_dir / "imitated.npz").read_bytes()
+    # the same command with a MADDPG budget: the warm start is not run again, its history is kept
+    run_dir = train(load_args(None, dict(base, total_env_steps=400 + 100 * 4)), progress=False)
+    err = capfd.readouterr().err
+    assert "resumed" in err and "imitation 1/1" not in err, err
+    assert (run_dir / "imitated.npz").read_bytes() == imitated
+    state = torch.load(run_dir / "state.pt", weights_only=False)
+    assert state["updates"] == 100 and len(state["imitation"]) == 1
+    assert len(json.load(open(run_dir / "latest.json"))["training"]["imitation"]["iterations"]) == 1
+
+
 def test_an_unknown_imitation_teacher_is_refused(tmp_path):
     args = load_args(None, dict(TINY, runs_dir=str(tmp_path), imitation_teacher="oracle"))
     with pytest.raises(ValueError, match="unknown imitation teacher 'oracle'"):

@@ -437,6 +437,7 @@ class RunBook:
         self.learner.load_state_dicts(st)
         self.env_steps, self.updates, self.cpu_before, self.best_score = (
             st["env_steps"], st["updates"], st["cpu_minutes"], st["best_score"])
+        self.imitation = st.get("imitation", [])   # a finished warm start is not run again
         torch.set_rng_state(st["torch_rng"])
         np.random.set_state(st["numpy_rng"])
         print(f"[lgpf-train] resumed {self.dir} at {self.env_steps} env steps, {self.updates} updates, "
@@ -535,7 +536,7 @@ class RunBook:
         save_state(self.state_path, **self.learner.state_dicts(), env_steps=self.env_steps, updates=self.updates,
                    cpu_minutes=self.cpu_minutes(), best_score=self.best_score,
                    torch_rng=torch.get_rng_state(), numpy_rng=np.random.get_state(),
-                   args=dataclasses.asdict(self.args))
+                   args=dataclasses.asdict(self.args), imitation=self.imitation)
 
     def close(self) -> None:
         """The resume point, the latest actor, the log and the curve, however the run ends."""
@@ -587,9 +588,11 @@ def warm_start(args: Args, nets: Learner, worlds: dict, device) -> list[dict]:
 
 def start_from_imitation(args: Args, run: "RunBook", nets: Learner, worlds: dict, obs_dim: int, device):
     """A fresh run: the imitation warm start, its history and evaluation, the imitated actor saved as
-    imitated.npz and best.npz. Returns the frozen imitated actor that anchor_weight pulls toward (read
-    back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
-    if not run.env_steps:
+    imitated.npz and best.npz, then a resume point, so that running the command again (an imitation-only
+    run, or one stopped in its MADDPG phase) resumes after the warm start instead of repeating it. A warm
+    start stopped part-way starts over. Returns the frozen imitated actor that anchor_weight pulls toward
+    (read back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
+    if not run.env_steps and not run.imitation:
         run.imitation = warm_start(args, nets, worlds, device)
         run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
         write_imitation_log(run.dir, run.imitation)
@@ -597,6 +600,7 @@ def start_from_imitation(args: Args, run: "RunBook", nets: Learner, worlds: dict
         run.best_score = imitated["completion"] - args.collision_weight * imitated["collisions"]
         run.save_actor("imitated", imitated)
         run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher
+        run.save_resume_point()
         print(f"[lgpf-train] imitated actor: completion {imitated['completion']:.3f}, collisions "
               f"{imitated['collisions']:.2f}", file=sys.stderr)
     if args.anchor_weight <= 0:
