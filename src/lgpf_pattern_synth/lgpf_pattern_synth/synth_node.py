@@ -13,11 +13,11 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
 
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
@@ -26,9 +26,6 @@ from .degradation import RobotLiveness, clear_of
 from .replanning import ReplanRules, describe
 from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
 
-WATCH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)   # poses and offsets: sensor data
-GOALS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATUS_NAME = "lgpf_pattern_synth: synth_node"
 # An LLM request outstanding this long (or half the timeout, if less) turns the status WARN.
 LLM_WAIT_WARN_S = 5.0
@@ -80,11 +77,11 @@ class SynthNode(Node):
         self.swarm_robots = 0   # K as the running sim node or bridge reports it
         self.parameters = declare_parameters(self, parameter_table(), self.apply_parameters)
         self.config()  # bad parameters fail here, at start-up, not at the first prompt
-        self.goals_pub = self.create_publisher(PoseArray, "lgpf/goals", GOALS_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.create_subscription(String, "lgpf/prompt", self.on_prompt, 10)
-        self.create_subscription(Float32, "lgpf/completion", self.on_completion, 10)
-        self.create_subscription(DiagnosticArray, "diagnostics", self.on_swarm_diagnostics, 10)
+        self.goals_pub = self.create_publisher(PoseArray, "lgpf/goals", LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", RELIABLE)
+        self.create_subscription(String, "lgpf/prompt", self.on_prompt, RELIABLE)
+        self.create_subscription(Float32, "lgpf/completion", self.on_completion, RELIABLE)
+        self.create_subscription(DiagnosticArray, "diagnostics", self.on_swarm_diagnostics, RELIABLE)
         self.create_timer(1.0, self.publish_status)
         # LLM calls take seconds: they run on this worker, never on the executor's thread.
         self.worker = Worker("synth", self.get_logger())
@@ -159,9 +156,9 @@ class SynthNode(Node):
         for i in range(self.liveness.robots, k):
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
                                      lambda m, i=i: self.liveness.on_pose(i, time.monotonic(), m.pose.position.x,
-                                                                          m.pose.position.y), WATCH_QOS)
+                                                                          m.pose.position.y), BEST_EFFORT)
             self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
-                                     lambda m, i=i: self.liveness.on_offset(i, time.monotonic()), WATCH_QOS)
+                                     lambda m, i=i: self.liveness.on_offset(i, time.monotonic()), BEST_EFFORT)
         if k > self.liveness.robots:
             self.liveness.resize(k)
         if self.liveness.robots != self.replanner.robots:
