@@ -4,10 +4,13 @@ VENV := .venv
 ROBOTS ?= 20
 PROMPT ?= the letter R, then a heart
 
-.PHONY: setup demo test test-fast clean
+.PHONY: setup lock demo test test-fast clean
 
-setup:
+setup:   # .venv at the versions in requirements.lock (hash-checked), the workspace built
 	./scripts/setup_env.sh
+
+lock:    # requirements.lock from requirements*.txt, locked versions kept; UPGRADE=1: the newest they allow
+	./scripts/lock.sh $(if $(UPGRADE),--upgrade)
 
 demo: setup
 	source $(VENV)/bin/activate && source scripts/ros_env.sh && \

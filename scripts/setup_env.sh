@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Creates .venv with everything the project needs (ROS 2 Jazzy wheels, colcon, torch CPU, extras)
+# Creates .venv with everything the project needs, at the versions in requirements.lock (ROS 2 Jazzy
+# wheels, colcon, torch CPU, the LLM and RL extras),
 # and builds the colcon workspace. Idempotent: a second run only rebuilds.
 set -eo pipefail
 cd "$(dirname "$0")/.."
@@ -9,30 +10,21 @@ if [ ! -x .venv/bin/python ]; then
 fi
 # shellcheck disable=SC1091
 source .venv/bin/activate
-stamp=.venv/.lgpf-deps-$(sha1sum requirements.txt | cut -c1-12)
+# Every Python package at its locked version, each file checked against the lock's sha256: the lock
+# is requirements.lock (make lock regenerates it from requirements*.txt; a lock older than those
+# files is refused, naming the command). The base set, the local-LLM extra, the RL extra, the ROS CLI's
+# packages, torch's CPU build, pip, setuptools and wheel all come from it.
+./scripts/lock.sh --check
+stamp=.venv/.lgpf-lock-$(sha1sum requirements.lock | cut -c1-12)
 if [ ! -f "$stamp" ]; then
-  pip install -q --upgrade pip 'setuptools<80' wheel
-  pip install -q torch==2.13.0
-  pip install -q -r requirements.txt
+  pip install -q --require-hashes -r requirements.lock
   touch "$stamp"
-fi
-# The optional extra (local LLM, quality metrics): its own stamp, so editing it reinstalls only it.
-llm_stamp=.venv/.lgpf-llm-deps-$(sha1sum requirements-llm.txt | cut -c1-12)
-if [ ! -f "$llm_stamp" ]; then
-  pip install -q -r requirements-llm.txt
-  touch "$llm_stamp"
 fi
 # Headless Chromium for the live view's browser test (test/test_web_view.py skips, saying why, without it):
 # Debian's package, installed where this runs as root with apt-get; elsewhere nothing is attempted.
 if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 \
     || echo "setup_env.sh: apt-get could not install chromium; the browser test will be skipped" >&2
-fi
-# The RL extra (third-party trainers over the PettingZoo / Gymnasium interfaces): its own stamp too.
-rl_stamp=.venv/.lgpf-rl-deps-$(sha1sum requirements-rl.txt | cut -c1-12)
-if [ ! -f "$rl_stamp" ]; then
-  pip install -q -r requirements-rl.txt torch==2.13.0
-  touch "$rl_stamp"
 fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
 packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
