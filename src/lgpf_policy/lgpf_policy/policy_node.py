@@ -14,17 +14,15 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import OBS_LAYOUTS, CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.qos import BEST_EFFORT, RELIABLE
 
 ACTIONS = ('auto', 'sampled', 'deterministic')
-BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def action_table() -> dict[str, Param]:

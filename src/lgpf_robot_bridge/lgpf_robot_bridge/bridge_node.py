@@ -16,7 +16,6 @@ import re
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, TwistStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore, TargetCommand, pose_time
@@ -25,10 +24,7 @@ from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros.node_params import declare_parameters
 from lgpf_ros.node_runner import run_nodes
-
-BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 
 
 CMD_VEL_TYPES = {True: (TwistStamped, 'geometry_msgs/msg/TwistStamped'), False: (Twist, 'geometry_msgs/msg/Twist')}

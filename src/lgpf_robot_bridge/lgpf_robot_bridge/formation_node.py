@@ -9,11 +9,12 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.node import Node
 from std_msgs.msg import Float32
 
-from lgpf_robot_bridge.bridge_node import BEST_EFFORT, LATCHED, RELIABLE, PoseReader
+from lgpf_robot_bridge.bridge_node import PoseReader
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
 from lgpf_robot_bridge.parameters import parameter_table as bridge_parameters
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 
 
 def parameter_table() -> dict[str, Param]:

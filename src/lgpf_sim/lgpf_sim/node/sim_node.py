@@ -15,7 +15,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
@@ -28,12 +27,10 @@ from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 
-BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force',
                     'observation', 'sensing_radius')
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)

@@ -11,16 +11,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32, String
 
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 from lgpf_sim.node.web_view import (DEFAULT_PORT, PORT_TRIES, STATUS_NAME, PromptRefused, WebViewServer,
                                     WebViewState)
 
-GOALS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def parameter_table():
@@ -45,15 +43,16 @@ class WebViewNode(Node):
         super().__init__("web_view")
         p = declare_parameters(self, parameter_table(), None)
         self.state = WebViewState(p["robots"], p["half_width"], p["radius"], p["history_seconds"])
-        self.prompt_pub = self.create_publisher(String, "lgpf/prompt", 10)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.create_subscription(PoseArray, "lgpf/goals", self.on_goals, GOALS_QOS)
-        self.create_subscription(Float32, "lgpf/completion", lambda m: self.state.on_completion(m.data), 10)
-        self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics, 50)
+        self.prompt_pub = self.create_publisher(String, "lgpf/prompt", RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", RELIABLE)
+        self.create_subscription(PoseArray, "lgpf/goals", self.on_goals, LATCHED)
+        self.create_subscription(Float32, "lgpf/completion", lambda m: self.state.on_completion(m.data), RELIABLE)
+        self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics,
+                                 deeper(RELIABLE, 50))   # every node reports there
         for i in range(p["robots"]):
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
                                      lambda m, i=i: self.state.on_pose(i, m.pose.position.x, m.pose.position.y),
-                                     POSE_QOS)
+                                     BEST_EFFORT)
         self.server = WebViewServer(self.state, self.publish_prompt, p["host"], p["port"], p["push_period"],
                                     p["port_tries"])
         port = self.server.start()   # OSError (every port taken) ends the start, naming who holds them
