@@ -148,8 +148,8 @@ def main():
     from helpers import Probe
     root = Path(tempfile.mkdtemp(prefix="lgpf-bandwidth-"))
     k = args.robots
-    launches = [("base", ["ros2", "launch", "lgpf_sim", "base.launch.py", f"robots:={k}", "simulate:=true"])]
-    launches += [(f"robot_{i}", ["ros2", "launch", "lgpf_sim", "robot.launch.py", f"robot_id:={i}", f"robots:={k}"])
+    launches = [("base", ["ros2", "launch", "lgpf_bringup", "base.launch.py", f"robots:={k}", "simulate:=true"])]
+    launches += [(f"robot_{i}", ["ros2", "launch", "lgpf_bringup", "robot.launch.py", f"robot_id:={i}", f"robots:={k}"])
                  for i in range(k)]
     procs = [start(cmd, root / label, environment(domain, root / label)) for label, cmd in launches]
     probe = Probe("bandwidth_probe")

@@ -23,7 +23,7 @@ sys.path.insert(0, str(REPO / "test"))
 from netns_lab import NetnsLab, _run  # noqa: E402
 import test_multihost as mh  # noqa: E402
 
-from lgpf_sim.system.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
+from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
 
 
 class Swarm(mh.Swarm):

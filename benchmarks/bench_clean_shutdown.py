@@ -24,11 +24,11 @@ sys.path.insert(0, str(REPO / "test"))    # the run reader and the probe node th
 from shutdown_check import end, environment, follow_goals, lgpf_up_command, signal_and_read, start  # noqa: E402
 
 SCENARIOS = {   # name -> (launches: [(label, command)], robots, prompt published here)
-    "sim diff_drive": ([("sim", ["ros2", "launch", "lgpf_sim", "sim.launch.py", "robots:=7", "dynamics:=diff_drive"])],
+    "sim diff_drive": ([("sim", ["ros2", "launch", "lgpf_bringup", "sim.launch.py", "robots:=7", "dynamics:=diff_drive"])],
                        7, True),
-    "sim holonomic": ([("sim", ["ros2", "launch", "lgpf_sim", "sim.launch.py", "robots:=7"])], 7, True),
-    "base + 2 robots": ([("base", ["ros2", "launch", "lgpf_sim", "base.launch.py", "robots:=2", "simulate:=true"]),
-                         *[(f"robot_{i}", ["ros2", "launch", "lgpf_sim", "robot.launch.py", f"robot_id:={i}",
+    "sim holonomic": ([("sim", ["ros2", "launch", "lgpf_bringup", "sim.launch.py", "robots:=7"])], 7, True),
+    "base + 2 robots": ([("base", ["ros2", "launch", "lgpf_bringup", "base.launch.py", "robots:=2", "simulate:=true"]),
+                         *[(f"robot_{i}", ["ros2", "launch", "lgpf_bringup", "robot.launch.py", f"robot_id:={i}",
                                            "robots:=2"]) for i in range(2)]], 2, True),
     "lgpf-up": ([("lgpf-up", lgpf_up_command("--robots", "7", "--prompt", "a circle", "--stay", "--timeout", "600"))], 7, False),
 }

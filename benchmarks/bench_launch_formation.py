@@ -1,4 +1,4 @@
-"""K robots form a shape through `ros2 launch lgpf_sim sim.launch.py` (the real ROS 2 CLI), as a ROS
+"""K robots form a shape through `ros2 launch lgpf_bringup sim.launch.py` (the real ROS 2 CLI), as a ROS
 user starts the graph: how often, and how fast, per arrangement. Needs the CLI on PATH (on this
 machine: source "$VIRTUAL_ENV/opt/ros2cli/setup.bash" after scripts/ros_env.sh).
 
@@ -26,7 +26,7 @@ def one_run(args, dynamics, mode, seed):
     from std_msgs.msg import Float32, String
     from geometry_msgs.msg import PoseArray
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    cmd = ["ros2", "launch", "lgpf_sim", "sim.launch.py", f"robots:={args.robots}", f"dynamics:={dynamics}",
+    cmd = ["ros2", "launch", "lgpf_bringup", "sim.launch.py", f"robots:={args.robots}", f"dynamics:={dynamics}",
            f"seed:={seed}", f"start_seed:={seed}"] + ([f"mode:={mode}"] if mode != "-" else []) \
         + ([f"assist:={args.assist}"] if args.assist else [])
     launch = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -85,7 +85,7 @@ def main(argv=None):
                                                  "default: the parameter files' choice")
     p.add_argument("--arrangements", nargs="+", default=["diff_drive:target_position", "diff_drive:cmd_vel"])
     args = p.parse_args(argv)
-    print(f"# ros2 launch lgpf_sim sim.launch.py, K = {args.robots}, {args.prompt!r}, formed = completion 1.0 "
+    print(f"# ros2 launch lgpf_bringup sim.launch.py, K = {args.robots}, {args.prompt!r}, formed = completion 1.0 "
           f"held {args.hold:g} s, seeds {args.first_seed}..{args.first_seed + args.runs - 1}"
           + (f", assist:={args.assist}" if args.assist else ""), flush=True)
     print(f"{'dynamics':11s} {'mode':16s} {'runs':>4s} {'formed<=' + format(args.within, 'g') + 's':>12s} "

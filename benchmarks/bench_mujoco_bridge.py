@@ -1,5 +1,5 @@
 """K TurtleBot-class bases in MuJoCo (test/mujoco_world.py, pip `mujoco`) driven only through the bridge's
-real topics: `ros2 launch lgpf_robot_bridge bridge.launch.py mode:=cmd_vel`, the policies
+real topics: `ros2 launch lgpf_bringup bridge.launch.py mode:=cmd_vel`, the policies
 (`policies.launch.py processes:=container`) and the synth node (`synth.launch.py`) beside
 test/mujoco_node.py, which takes robot_<i>/cmd_vel and publishes robot_<i>/pose (with noise and delay
 as options). Per run: whether and when the shape formed (completion 1.0 held --hold s, wall seconds from
@@ -51,11 +51,11 @@ def one_run(args, prompt, seed, noise, workdir):
     commands = [
         [sys.executable, str(REPO / "test" / "mujoco_node.py"), "--robots", str(k), "--start-seed", str(seed),
          "--noise", str(noise), "--delay", str(args.delay if noise else 0.0), "--record", str(record)],
-        ["ros2", "launch", "lgpf_robot_bridge", "bridge.launch.py", f"robots:={k}", "mode:=cmd_vel",
+        ["ros2", "launch", "lgpf_bringup", "bridge.launch.py", f"robots:={k}", "mode:=cmd_vel",
          *([f"checkpoint:={args.checkpoint}"] if args.checkpoint else []), *args.bridge_args],
-        ["ros2", "launch", "lgpf_policy", "policies.launch.py", f"robots:={k}", "processes:=container", f"seed:={seed}",
+        ["ros2", "launch", "lgpf_bringup", "policies.launch.py", f"robots:={k}", "processes:=container", f"seed:={seed}",
          *([f"checkpoint:={args.checkpoint}"] if args.checkpoint else [])],
-        ["ros2", "launch", "lgpf_pattern_synth", "synth.launch.py"],
+        ["ros2", "launch", "lgpf_bringup", "synth.launch.py"],
     ]
     procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
              for c in commands]

@@ -33,8 +33,8 @@ import psutil  # noqa: E402
 import yaml  # noqa: E402
 from netns_lab import NetnsLab  # noqa: E402
 
-from lgpf_sim.system.bringup import node_commands  # noqa: E402
-from lgpf_sim.system.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
+from lgpf_bringup.processes import node_commands  # noqa: E402
+from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
 
 
 def config_for(robots, tmp):

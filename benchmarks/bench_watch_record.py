@@ -44,7 +44,7 @@ def free_port():
 
 def run(tmp, robots, seconds, extra, port=None):
     metrics = tmp / "metrics.json"
-    cmd = [sys.executable, "-m", "lgpf_sim.system.bringup", "--robots", str(robots), "--prompt", "the letter R",
+    cmd = [sys.executable, "-m", "lgpf_bringup.up", "--robots", str(robots), "--prompt", "the letter R",
            "--stay", "--timeout", str(seconds), "--metrics-json", str(metrics), *extra]
     state = {}
 
@@ -92,7 +92,7 @@ def main():
                 msgs = info["message_count"]
                 rate = msgs / (info["duration"]["nanoseconds"] * 1e-9)
                 t0 = time.monotonic()
-                out = subprocess.run([sys.executable, "-m", "lgpf_sim.system.replay", str(tmp / "bag"), "--json"],
+                out = subprocess.run([sys.executable, "-m", "lgpf_bringup.replay", str(tmp / "bag"), "--json"],
                                      capture_output=True, text=True, check=True).stdout
                 replay_s = time.monotonic() - t0
                 again = json.loads(out)

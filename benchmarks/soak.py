@@ -35,12 +35,13 @@ if os.environ.get("VIRTUAL_ENV") and not os.environ.get("AMENT_PREFIX_PATH"):
     os.environ["AMENT_PREFIX_PATH"] = os.environ["VIRTUAL_ENV"]
 
 ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("lgpf_sim", "lgpf_policy", "lgpf_pattern_synth"):
+for pkg in ("lgpf_ros", "lgpf_sim", "lgpf_policy", "lgpf_pattern_synth", "lgpf_bringup"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
 from lgpf_pattern_synth.chain import FormationHold  # noqa: E402
-from lgpf_sim.system.bringup import (BringupError, GraphPlan, ProcessSet, config_dir, node_commands,  # noqa: E402
-                              interrupt_on_signals, raise_if_interrupted, tail)
+from lgpf_bringup.graph import GraphPlan  # noqa: E402
+from lgpf_bringup.processes import (BringupError, ProcessSet, config_dir, interrupt_on_signals,  # noqa: E402
+                                    node_commands, raise_if_interrupted, tail)
 
 PROMPTS = ["a circle", "the letter R", "a square", "a heart", "the letter E", "a star", "a triangle",
            "the letter L", "an ellipse", "the letter Z"]

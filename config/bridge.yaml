@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/bridge.yaml
+../src/lgpf_bringup/config/bridge.yaml

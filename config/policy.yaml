@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/policy.yaml
+../src/lgpf_bringup/config/policy.yaml

@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/sim.yaml
+../src/lgpf_bringup/config/sim.yaml

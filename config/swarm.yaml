@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/swarm.yaml
+../src/lgpf_bringup/config/swarm.yaml

@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/synth.yaml
+../src/lgpf_bringup/config/synth.yaml

@@ -1,1 +1,1 @@
-../src/lgpf_sim/config/web.yaml
+../src/lgpf_bringup/config/web.yaml

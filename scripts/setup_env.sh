@@ -27,7 +27,7 @@ if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/
     || echo "setup_env.sh: apt-get could not install chromium; the browser test will be skipped" >&2
 fi
 # The packages themselves, editable, so the lgpf-* commands are on PATH without the ROS CLI.
-packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge"
+packages="src/lgpf_ros src/lgpf_pattern_synth src/lgpf_sim src/lgpf_policy src/lgpf_robot_bridge src/lgpf_bringup"
 editable_stamp=.venv/.lgpf-editable-$(echo "$packages" | sha1sum | cut -c1-12)
 if [ ! -f "$editable_stamp" ]; then
   # shellcheck disable=SC2086

@@ -21,7 +21,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from lgpf_policy.checkpoint import default_checkpoint, make_spec, save_actor
-from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 from lgpf_sim.world.config import deployed_world
 from lgpf_sim.world.observation import world_obs_dim
 
@@ -126,7 +126,7 @@ def lgpf_up(tmp_path, *args, timeout=150):
     """lgpf-up with the seeded copy of config/ (unless args name a --config-dir). Past timeout it gets
     Ctrl-C first (it stops its graph then: no node outlives the test on its domain id), SIGKILL after 30 s."""
     config = [] if "--config-dir" in args else ["--config-dir", str(seeded_config(tmp_path))]
-    cmd = [PYTHON, "-m", "lgpf_sim.system.bringup", "--metrics-json", str(tmp_path / "metrics.json"),
+    cmd = [PYTHON, "-m", "lgpf_bringup.up", "--metrics-json", str(tmp_path / "metrics.json"),
            "--log-dir", str(tmp_path / "logs"), *config, *args]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)

@@ -8,7 +8,7 @@ terminal's Ctrl-C does (SIGINT to the whole process group: the launch and every 
 every process's exit from the launch's own lines ("process has finished cleanly" / "process has died
 ... exit code N") and look for a traceback in every output and log file of the run.
 
-lgpf-up prints no exit status of its nodes, so it runs under LGPF_UP_REPORTING: bringup.main with
+lgpf-up prints no exit status of its nodes, so it runs under LGPF_UP_REPORTING: lgpf_bringup.up.main with
 ProcessSet.stop followed by one line per node, 'lgpf-up node NAME pid PID exit CODE' (the statuses the
 real ProcessSet collected; nothing else of lgpf-up changes).
 
@@ -37,14 +37,14 @@ HOWS = ("sigint-group", "sigterm-group", "sigint-launch", "sigterm-launch")
 
 LGPF_UP_REPORTING = """
 import sys
-from lgpf_sim.system import bringup
-stop = bringup.ProcessSet.stop
+from lgpf_bringup import processes, up
+stop = processes.ProcessSet.stop
 def reporting_stop(self, *args, **kwargs):
     stop(self, *args, **kwargs)
     for name, proc, _ in self.procs:
         print(f"lgpf-up node {name} pid {proc.pid} exit {proc.poll()}", flush=True)
-bringup.ProcessSet.stop = reporting_stop
-sys.exit(bringup.main(sys.argv[1:]))
+processes.ProcessSet.stop = reporting_stop
+sys.exit(up.main(sys.argv[1:]))
 """
 
 

@@ -20,7 +20,7 @@ from PIL import Image
 from helpers import PYTHON, REPO, seeded_config
 
 from lgpf_pattern_synth import SynthConfig, synthesize
-from lgpf_sim.system.bag import BagError, RunBagWriter, read_messages, swarm_topics
+from lgpf_bringup.bag import BagError, RunBagWriter, read_messages, swarm_topics
 
 BIN = os.path.dirname(PYTHON)   # the console scripts lgpf-up and lgpf-replay, as a user runs them
 METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
@@ -123,7 +123,7 @@ def test_a_recorded_run_reads_back_and_replays_to_the_live_metrics(ros_domain, t
     live = json.loads((tmp_path / "live.json").read_text())
     assert [s["shape"] for s in live["shapes"]] == ["a circle", "the letter E"]
 
-    # mcap-ros2-support (lgpf_sim.system.bag.read_messages) and rosbags' reader see the same messages
+    # mcap-ros2-support (lgpf_bringup.bag.read_messages) and rosbags' reader see the same messages
     mcap = {}
     for m in read_messages(bag):
         mcap.setdefault(m.topic, []).append(m.message)

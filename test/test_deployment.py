@@ -1,4 +1,4 @@
-"""Per-robot deployment on one host with real nodes over DDS (lgpf_sim.system.deployment): the base host's
+"""Per-robot deployment on one host with real nodes over DDS (lgpf_bringup.deployment): the base host's
 processes (synth node, formation node, the sim node standing in for diff-drive robots and the tracker)
 and, for each robot, its own policy node and one-robot bridge. A prompt is formed; one robot's processes
 die: the synth node reports it lost on /diagnostics and re-plans the shape for the robots still live,
@@ -9,8 +9,8 @@ import time
 from conftest import wait_for
 from helpers import Probe, diag_values, qos, seeded_config
 
-from lgpf_sim.system.bringup import node_commands
-from lgpf_sim.system.deployment import base_host_nodes, robot_host_nodes
+from lgpf_bringup.processes import node_commands
+from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes
 
 ROBOTS = 5
 LOSS_TIMEOUT = 2.0

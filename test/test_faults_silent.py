@@ -165,7 +165,7 @@ def test_bridge_and_policy_parameter_sets(ros_domain, processes, tmp_path):
         probe.close()
 
 
-LGPF_UP = [PYTHON, "-m", "lgpf_sim.system.bringup", "--seed", "0", "--prompt", "a circle"]
+LGPF_UP = [PYTHON, "-m", "lgpf_bringup.up", "--seed", "0", "--prompt", "a circle"]
 
 
 @pytest.mark.parametrize("flags, message", [

@@ -151,7 +151,7 @@ def test_lgpf_up_times_out_with_exit_1_and_writes_metrics(ros_domain, tmp_path):
 
 
 def test_lgpf_up_stops_its_graph_on_ctrl_c(ros_domain, tmp_path, greedy):
-    cmd = [PYTHON, "-m", "lgpf_sim.system.bringup", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
+    cmd = [PYTHON, "-m", "lgpf_bringup.up", "--robots", "3", "--prompt", "a triangle", "--checkpoint", greedy,
            "--formed-at", "1.0", "--log-dir", str(tmp_path / "logs"), "--config-dir", str(seeded_config(tmp_path))]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
@@ -207,7 +207,7 @@ def test_a_ctrl_c_lost_in_a_guarded_callback_still_stops_lgpf_up():
     # remembers the signal, and the graph's wait loops raise it again through raise_if_interrupted.
     code = "\n".join([
         "import os, signal, weakref",
-        "from lgpf_sim.system.bringup import interrupt_on_signals, raise_if_interrupted",
+        "from lgpf_bringup.processes import interrupt_on_signals, raise_if_interrupted",
         "interrupt_on_signals()",
         "class Held: pass",
         "def on_collect(_):",

@@ -84,7 +84,7 @@ def test_the_assist_argument_refuses_what_could_mean_off_or_nothing(text):
 
 @pytest.mark.ros_cli
 def test_bridge_launch_assist_false_and_the_follower_through_ros2_launch(ros_domain, processes, cli_env):
-    start(processes, cli_env, "launch", "lgpf_robot_bridge", "bridge.launch.py", "robots:=2", "mode:=cmd_vel",
+    start(processes, cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "robots:=2", "mode:=cmd_vel",
           "assist:=false", "max_wheel_speed:=0.3", "wheel_base:=0.2", "enable_stamped_cmd_vel:=false",
           "checkpoint:=pic_k10", name="bridge")
     wait_for_nodes(cli_env, ["/bridge_node"])
@@ -104,9 +104,9 @@ def test_bridge_launch_assist_false_and_the_follower_through_ros2_launch(ros_dom
 @pytest.mark.ros_cli
 def test_the_readme_bridge_commands_as_written(ros_domain, processes, cli_env):
     """README, real robots: the bridge with the base's geometry and the assist off, and --show-args."""
-    code, out = ros2(cli_env, "launch", "lgpf_robot_bridge", "bridge.launch.py", "--show-args")
+    code, out = ros2(cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "--show-args")
     assert code == 0 and "'max_wheel_accel':" in out and "[true | false | a number > 0 (s)" in out, out
-    start(processes, cli_env, *"launch lgpf_robot_bridge bridge.launch.py robots:=10 mode:=cmd_vel wheel_base:=0.16 "
+    start(processes, cli_env, *"launch lgpf_bringup bridge.launch.py robots:=10 mode:=cmd_vel wheel_base:=0.16 "
           "max_wheel_speed:=0.22 assist:=false".split(), name="bridge")
     wait_for_nodes(cli_env, ["/bridge_node"])
     assert param(cli_env, "/bridge_node", "assist") == "False"
@@ -115,8 +115,8 @@ def test_the_readme_bridge_commands_as_written(ros_domain, processes, cli_env):
 
 @pytest.mark.ros_cli
 def test_bridge_launch_refuses_assist_0_naming_it(cli_env):
-    code, out = ros2(cli_env, "launch", "lgpf_robot_bridge", "bridge.launch.py", "assist:=0", timeout=120)
+    code, out = ros2(cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "assist:=0", timeout=120)
     assert code != 0
     assert "assist:='0' is none of true | false" in out and "false turns the assist off" in out, out
-    code, out = ros2(cli_env, "launch", "lgpf_sim", "robot.launch.py", "robot_id:=1", "shield:=yes", timeout=120)
+    code, out = ros2(cli_env, "launch", "lgpf_bringup", "robot.launch.py", "robot_id:=1", "shield:=yes", timeout=120)
     assert code != 0 and "shield:='yes' must be true or false" in out, out

@@ -28,8 +28,8 @@ import pytest
 from netns_lab import NetnsLab
 from helpers import PYTHON, seeded_config
 
-from lgpf_sim.system.bringup import node_commands
-from lgpf_sim.system.deployment import base_host_nodes, robot_host_nodes
+from lgpf_bringup.processes import node_commands
+from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes
 from lgpf_sim.world.metrics import completion_rate
 
 pytestmark = pytest.mark.multihost

@@ -108,7 +108,7 @@ def test_sim_launch_stops_cleanly_mid_formation(ros_domain, tmp_path, cli_env, h
     a prompt, the robots moving, then Ctrl-C (SIGINT to every process at once) or SIGINT to the launch
     alone (it passes it on). SIGTERM is the nodes' own test above: `ros2 launch` on SIGTERM exits at once
     without stopping or reporting its processes (launch's own rule: "can result in orphaned processes")."""
-    proc, run_dir = launched(cli_env, tmp_path, ros_domain, "lgpf_sim", "sim.launch.py", "robots:=7",
+    proc, run_dir = launched(cli_env, tmp_path, ros_domain, "lgpf_bringup", "sim.launch.py", "robots:=7",
                              "dynamics:=diff_drive")
     probe = Probe()
     try:
@@ -129,10 +129,10 @@ def test_robot_and_base_launch_files_stop_cleanly(ros_domain, tmp_path, cli_env)
     try:
         for i in range(2):
             run_dir = tmp_path / f"robot_{i}"
-            procs.append((start(["ros2", "launch", "lgpf_sim", "robot.launch.py", f"robot_id:={i}", "robots:=2"],
+            procs.append((start(["ros2", "launch", "lgpf_bringup", "robot.launch.py", f"robot_id:={i}", "robots:=2"],
                                 run_dir, environment(ros_domain, run_dir, cli_env)), run_dir))
         run_dir = tmp_path / "base"
-        procs.append((start(["ros2", "launch", "lgpf_sim", "base.launch.py", "robots:=2", "simulate:=true"],
+        procs.append((start(["ros2", "launch", "lgpf_bringup", "base.launch.py", "robots:=2", "simulate:=true"],
                             run_dir, environment(ros_domain, run_dir, cli_env)), run_dir))
         probe = Probe()
         try:

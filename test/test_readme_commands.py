@@ -198,13 +198,13 @@ def check_ros(words):
         set_message_fields(msg_type(), yaml.safe_load(words[-1]))
     elif verb == "param":
         assert words[2] == "set"
-        from lgpf_sim.system.bringup import EXECUTABLES
+        from lgpf_bringup.processes import EXECUTABLES
         module = importlib.import_module(EXECUTABLES[words[3].rsplit("/", 1)[-1]][1][0])
         table = module.parameter_table()
         assert words[4] in table and table[words[4]].dynamic, f"{words[3]} has no dynamic parameter {words[4]}"
     elif verb == "bag":
         assert words[2] == "record"
-        from lgpf_sim.system.bag import swarm_topics
+        from lgpf_bringup.bag import swarm_topics
         pattern = re.compile(words[words.index("-e") + 1])
         missed = [t for t in swarm_topics(20) if not pattern.fullmatch(t)]
         assert not missed, f"the README's ros2 bag record filter misses {missed}"

@@ -122,7 +122,7 @@ def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domai
     with socket.socket() as s:   # a free port for the live view
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    start(processes, cli_env, "launch", "lgpf_sim", "sim.launch.py", "robots:=6", "rate_factor:=2.0", "seed:=0",
+    start(processes, cli_env, "launch", "lgpf_bringup", "sim.launch.py", "robots:=6", "rate_factor:=2.0", "seed:=0",
           f"web:={port}", name="launch")
     names = wait_for_nodes(cli_env, ["/sim_node", "/synth_node", "/policy_container", "/web_view"]
                            + [f"/robot_{i}/policy" for i in range(6)])
@@ -145,7 +145,7 @@ def test_sim_launch_container_arguments_take_effect_and_a_prompt_forms(ros_domai
 
 
 def test_sim_launch_diff_drive_per_robot_behind_the_bridge(ros_domain, processes, cli_env):
-    start(processes, cli_env, "launch", "lgpf_sim", "sim.launch.py", "robots:=3", "dynamics:=diff_drive",
+    start(processes, cli_env, "launch", "lgpf_bringup", "sim.launch.py", "robots:=3", "dynamics:=diff_drive",
           "processes:=per-robot", "mode:=cmd_vel", "shield:=true", "rate_factor:=2.0", name="launch")
     names = wait_for_nodes(cli_env, ["/sim_node", "/synth_node", "/bridge_node"]
                            + [f"/robot_{i}/policy" for i in range(3)])
@@ -205,11 +205,11 @@ def test_ros2_run_of_each_node_with_the_parameter_files_and_p_overrides(ros_doma
 
 
 def test_each_package_launch_file_and_its_arguments(ros_domain, processes, cli_env):
-    start(processes, cli_env, "launch", "lgpf_robot_bridge", "bridge.launch.py", "robots:=3", "mode:=cmd_vel",
+    start(processes, cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "robots:=3", "mode:=cmd_vel",
           "assist:=5.0", name="bridge")
-    start(processes, cli_env, "launch", "lgpf_policy", "policies.launch.py", "robots:=3", "action:=deterministic",
+    start(processes, cli_env, "launch", "lgpf_bringup", "policies.launch.py", "robots:=3", "action:=deterministic",
           name="policies")
-    start(processes, cli_env, "launch", "lgpf_pattern_synth", "synth.launch.py", "robots:=7", "hold_time:=2.0",
+    start(processes, cli_env, "launch", "lgpf_bringup", "synth.launch.py", "robots:=7", "hold_time:=2.0",
           name="synth")
     names = wait_for_nodes(cli_env, ["/bridge_node", "/synth_node"] + [f"/robot_{i}/policy" for i in range(3)])
     no_duplicates(names)
@@ -226,7 +226,7 @@ def test_each_package_launch_file_and_its_arguments(ros_domain, processes, cli_e
 
 def test_two_namespaced_swarms_side_by_side(ros_domain, processes, cli_env):
     for ns, k in (("swarm_a", 4), ("swarm_b", 5)):
-        start(processes, cli_env, "launch", "lgpf_sim", "sim.launch.py", f"namespace:={ns}", f"robots:={k}",
+        start(processes, cli_env, "launch", "lgpf_bringup", "sim.launch.py", f"namespace:={ns}", f"robots:={k}",
               "rate_factor:=2.0", "seed:=0", name=ns)
     names = wait_for_nodes(cli_env, [f"/{ns}/{n}" for ns in ("swarm_a", "swarm_b")
                                      for n in ("sim_node", "synth_node", "policy_container", "robot_3/policy")])
@@ -246,11 +246,11 @@ def test_two_namespaced_swarms_side_by_side(ros_domain, processes, cli_env):
 
 
 def test_robot_and_base_launch_files_of_a_per_robot_deployment(ros_domain, processes, cli_env):
-    """README: `ros2 launch lgpf_sim robot.launch.py robot_id:=3 robots:=10` on a robot's host and
+    """README: `ros2 launch lgpf_bringup robot.launch.py robot_id:=3 robots:=10` on a robot's host and
     `base.launch.py robots:=10` on the base (here both on this host, simulate:=true)."""
-    start(processes, cli_env, "launch", "lgpf_sim", "robot.launch.py", "robot_id:=3", "robots:=4", "mode:=cmd_vel",
+    start(processes, cli_env, "launch", "lgpf_bringup", "robot.launch.py", "robot_id:=3", "robots:=4", "mode:=cmd_vel",
           name="robot")
-    start(processes, cli_env, "launch", "lgpf_sim", "base.launch.py", "robots:=4", "simulate:=true", "mode:=cmd_vel",
+    start(processes, cli_env, "launch", "lgpf_bringup", "base.launch.py", "robots:=4", "simulate:=true", "mode:=cmd_vel",
           "loss_timeout:=5.0", name="base")
     names = wait_for_nodes(cli_env, ["/robot_3/policy", "/robot_3/bridge_node", "/synth_node", "/formation_node",
                                      "/sim_node"])

@@ -49,7 +49,7 @@ def test_the_length_limit_is_the_parameter_it_names_and_an_empty_chain_step_is_r
 def test_lgpf_up_refuses_such_a_prompt_before_starting_any_node(tmp_path):
     import subprocess
     for prompt, words in [("the letter R, then", "names no shape after its last 'then'"), ("", "the prompt is empty")]:
-        out = subprocess.run([PYTHON, "-m", "lgpf_sim.system.bringup", "--robots", "3", "--prompt", prompt,
+        out = subprocess.run([PYTHON, "-m", "lgpf_bringup.up", "--robots", "3", "--prompt", prompt,
                               "--log-dir", str(tmp_path / "logs")], capture_output=True, text=True, timeout=60)
         assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
         assert "lgpf-up: --prompt: " in out.stderr and words in out.stderr, out.stderr

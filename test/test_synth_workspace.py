@@ -8,7 +8,7 @@ import pytest
 
 from conftest import REPO
 
-PACKAGES = ("lgpf_pattern_synth", "lgpf_sim", "lgpf_policy", "lgpf_robot_bridge")
+PACKAGES = ("lgpf_pattern_synth", "lgpf_sim", "lgpf_policy", "lgpf_robot_bridge", "lgpf_bringup")
 
 
 def console_scripts(package):
@@ -49,16 +49,16 @@ def test_synth_executables_run(ament_env):
     run = subprocess.run([os.path.join(lib, "lgpf-synth"), "a circle", "--robots", "6", "--json"],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0 and '"goals"' in run.stdout, run.stderr
-    share = get_package_share_directory("lgpf_pattern_synth")
+    share = get_package_share_directory("lgpf_bringup")   # every launch file and parameter file
     assert os.path.exists(os.path.join(share, "launch", "synth.launch.py"))
-    config = os.path.join(get_package_share_directory("lgpf_sim"), "config")   # the swarm's files
+    config = os.path.join(share, "config")
     assert os.path.exists(os.path.join(config, "synth.yaml")) and os.path.exists(os.path.join(config, "swarm.yaml"))
 
 
 def test_the_launch_file_starts_synth_node_with_the_parameter_file():
     # `launch`/`launch_ros` are not on PyPI, so the file is checked as source here; on a ROS host
-    # `ros2 launch lgpf_pattern_synth synth.launch.py` runs it.
-    path = os.path.join(REPO, "src", "lgpf_pattern_synth", "launch", "synth.launch.py")
+    # `ros2 launch lgpf_bringup synth.launch.py` runs it.
+    path = os.path.join(REPO, "src", "lgpf_bringup", "launch", "synth.launch.py")
     source = open(path).read()
     tree = ast.parse(source)
     functions = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}

@@ -292,8 +292,9 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
 
 # ---- wiring: the graph description and lgpf-up's flags ------------------------------------------
 def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
-    from lgpf_sim.system.bringup import REPO_CONFIG, node_commands, parse_args
-    from lgpf_sim.system.graph import GraphPlan
+    from lgpf_bringup.processes import REPO_CONFIG, node_commands
+    from lgpf_bringup.up import parse_args
+    from lgpf_bringup.graph import GraphPlan
 
     assert "web_view" not in [n.label for n in GraphPlan(4).nodes(REPO_CONFIG)]
     web = [n for n in GraphPlan(4, web=8123).nodes(REPO_CONFIG) if n.label == "web_view"]
@@ -309,7 +310,7 @@ def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
     # the defaults never collide: the view's ports are not lgpf-llm-serve's, which the synth node calls by default
     from lgpf_pattern_synth.config import SynthConfig
     from lgpf_pattern_synth.llm_serve import DEFAULT_PORT as LLM_PORT
-    from lgpf_sim.system.graph import read_parameters
+    from lgpf_ros.parameter_files import read_parameters
     web_yaml = read_parameters(REPO_CONFIG / "web.yaml")
     assert web_yaml["port"] == DEFAULT_PORT and web_yaml["port_tries"] > 1
     assert LLM_PORT not in range(DEFAULT_PORT, DEFAULT_PORT + web_yaml["port_tries"])
@@ -322,7 +323,8 @@ def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
 
 
 def test_lgpf_up_chooses_the_synth_nodes_llm_back_end_by_flag():
-    from lgpf_sim.system.bringup import REPO_CONFIG, parse_args, read_setup
+    from lgpf_bringup.processes import REPO_CONFIG
+    from lgpf_bringup.up import parse_args, read_setup
     args = parse_args(["--prompt", "a circle", "--web", "--backend", "openai", "--model", "gemma3-270m",
                        "--llm-mode", "program"])
     synth, = [n for n in read_setup(args, REPO_CONFIG).plan.nodes(REPO_CONFIG) if n.label == "synth_node"]
@@ -339,7 +341,7 @@ def test_lgpf_up_chooses_the_synth_nodes_llm_back_end_by_flag():
 def test_lgpf_up_says_where_the_view_is_only_once_it_accepts_connections(capsys):
     import socket
 
-    from lgpf_sim.system.bringup import announce_web
+    from lgpf_bringup.monitor import announce_web
 
     class Monitor:
         web_url, web_announced = None, False

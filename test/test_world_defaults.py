@@ -5,7 +5,7 @@ from pathlib import Path
 
 from lgpf_pattern_synth import SynthConfig
 from lgpf_robot_bridge.core import BridgeConfig
-from lgpf_sim.system.graph import read_parameters
+from lgpf_ros.parameter_files import read_parameters
 from lgpf_sim.world.config import ROBOTS, WorldConfig, deployed_world
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"

@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 package_name = 'lgpf_sim'
@@ -11,9 +9,6 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        # The swarm's parameter files (config/ at the workspace root links to them), for every package's launch.
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
     include_package_data=True,
     package_data={package_name: ['data/*', 'data/**/*', 'node/web/*']},
@@ -26,9 +21,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim_node = lgpf_sim.node.sim_node:main',
-            'lgpf-up = lgpf_sim.system.bringup:main',
             'web_view = lgpf_sim.node.web_node:main',
-            'lgpf-replay = lgpf_sim.system.replay:main',
         ],
     },
 )

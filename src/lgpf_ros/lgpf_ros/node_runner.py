@@ -27,6 +27,8 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from lgpf_ros.parameter_files import installed_config_dir
+
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -161,20 +163,7 @@ def missing_params_files(argv) -> str:
     names = ", ".join(missing)
     where = f"no such file {names!r}" if len(missing) == 1 else f"no such files: {names}"
     hint = "; a relative path is read from the current directory " + repr(os.getcwd())
-    installed = _installed_config()
+    installed = installed_config_dir()
     if installed:
         hint += f"; the installed parameter files are in {installed}"
     return f"--params-file: {where}{hint}"
-
-
-def _installed_config() -> str:
-    """<share>/lgpf_sim/config of the sourced workspace, '' where it is not installed."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-    except ImportError:
-        return ""
-    try:
-        path = os.path.join(get_package_share_directory("lgpf_sim"), "config")
-    except (PackageNotFoundError, ValueError, LookupError):
-        return ""
-    return path if os.path.isdir(path) else ""

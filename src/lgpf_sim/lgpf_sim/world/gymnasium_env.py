@@ -98,7 +98,7 @@ def _numpy(tensor: torch.Tensor) -> np.ndarray:
 
 def render_team(goals: np.ndarray, positions: np.ndarray, t: int, cfg: WorldConfig) -> np.ndarray:
     """An RGB frame [H, W, 3] of one team: goals hollow green, robots blue (red while colliding)."""
-    from ..system.bringup import draw_frame   # lgpf-up's frame, so the pictures match (imported only to render)
+    from lgpf_sim.world.recording import draw_frame   # lgpf-up's frame, so the pictures match
     return np.asarray(draw_frame(goals, positions, f"t = {t}", cfg.half_width, cfg.radius))
 
 

@@ -1,9 +1,9 @@
 """One robot's own host (docs/DEPLOYMENT.md): its policy node and its one-robot bridge, in /robot_<i>, on
-the host's wall clock, as lgpf_sim.system.deployment.robot_host_nodes describes them. The base host runs
+the host's wall clock, as lgpf_bringup.deployment.robot_host_nodes describes them. The base host runs
 base.launch.py; nothing central drives this robot.
 
-    ros2 launch lgpf_sim robot.launch.py robot_id:=3 robots:=10 mode:=cmd_vel
-    ros2 launch lgpf_sim robot.launch.py robot_id:=3 mode:=cmd_vel wheel_base:=0.16 max_wheel_speed:=0.22
+    ros2 launch lgpf_bringup robot.launch.py robot_id:=3 robots:=10 mode:=cmd_vel
+    ros2 launch lgpf_bringup robot.launch.py robot_id:=3 mode:=cmd_vel wheel_base:=0.16 max_wheel_speed:=0.22
 
 Every bridge parameter (lgpf_robot_bridge.parameters) is an argument of the same name for this robot's
 bridge, and checkpoint / action / seed are its policy's (`--show-args` lists them with what each takes);
@@ -19,8 +19,9 @@ from lgpf_policy.policy_node import action_table
 from lgpf_robot_bridge.parameters import parameter_table
 from lgpf_ros.launch_support import (ASSIST, Arg, Checked, Choice, Directory, Integer, LaunchArgumentError, Namespace,
                                      assist_parameters, launch_description, parameter_arguments, swarm_namespace)
-from lgpf_sim.system.deployment import robot_host_nodes
-from lgpf_sim.system.graph import BRIDGE_MODES, NODE_FILES, SWARM_FILE, checkpoint_world, read_parameters
+from lgpf_bringup.deployment import robot_host_nodes
+from lgpf_bringup.graph import BRIDGE_MODES, checkpoint_world
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
 
 BRIDGE = parameter_table()
 WORLD = ('half_width', 'radius', 'k_nearest', 'observation', 'sensing_radius')   # the swarm's world: both nodes
@@ -39,7 +40,7 @@ ARGUMENTS = {
     **parameter_arguments(BRIDGE, [n for n in BRIDGE if n not in HANDLED]),
     'namespace': Arg(Namespace(), 'the swarm namespace (this robot at /<namespace>/robot_<i>)', empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE, NODE_FILES['policy_node'], NODE_FILES['bridge_node']),
-                      'the parameter files', default=os.path.join(get_package_share_directory('lgpf_sim'), 'config'),
+                      'the parameter files', default=os.path.join(get_package_share_directory('lgpf_bringup'), 'config'),
                       empty=None),
 }
 

@@ -2,7 +2,7 @@
 override single values, each taking what the node's parameter takes (`--show-args`); an empty argument
 leaves the files' value (robots: the running swarm's).
 
-    ros2 launch lgpf_pattern_synth synth.launch.py backend:=openai base_url:=http://127.0.0.1:8080/v1
+    ros2 launch lgpf_bringup synth.launch.py backend:=openai base_url:=http://127.0.0.1:8080/v1
 """
 import os
 
@@ -16,17 +16,9 @@ OVERRIDES = ("backend", "base_url", "model", "llm_mode", "robots", "half_width",
              "hold_time")
 
 
-def _default_config_dir():
-    """The swarm's parameter files, installed with lgpf_sim ('' where it is not installed: node defaults)."""
-    try:
-        return os.path.join(get_package_share_directory("lgpf_sim"), "config")
-    except Exception:  # PackageNotFoundError: only this package is built
-        return ""
-
-
 ARGUMENTS = {
-    "config_dir": Arg(Directory("swarm.yaml", "synth.yaml"), "the parameter files", default=_default_config_dir(),
-                      empty="the node's defaults"),
+    "config_dir": Arg(Directory("swarm.yaml", "synth.yaml"), "the parameter files",
+                      default=os.path.join(get_package_share_directory("lgpf_bringup"), "config"), empty=None),
     "namespace": Arg(Namespace(), "the swarm namespace", empty="none"),
     "use_sim_time": Arg(Boolean(), "true beside a simulator", default="false", empty=None),
     **parameter_arguments(parameter_table(), OVERRIDES),

@@ -1,12 +1,12 @@
 """The robot bridge for real position-controlled (or cmd_vel) differential-drive robots, tracked by a
 motion-capture system publishing robot_<i>/pose. Start the policies and the synth node beside it:
 
-    ros2 launch lgpf_robot_bridge bridge.launch.py robots:=10 mode:=target_position
-    ros2 launch lgpf_policy policies.launch.py robots:=10
-    ros2 launch lgpf_pattern_synth synth.launch.py
+    ros2 launch lgpf_bringup bridge.launch.py robots:=10 mode:=target_position
+    ros2 launch lgpf_bringup policies.launch.py robots:=10
+    ros2 launch lgpf_bringup synth.launch.py
 
 Every bridge parameter (lgpf_robot_bridge.parameters) is an argument of the same name, taking what the
-parameter takes (`ros2 launch lgpf_robot_bridge bridge.launch.py --show-args`); an empty one leaves the
+parameter takes (`ros2 launch lgpf_bringup bridge.launch.py --show-args`); an empty one leaves the
 parameter files' value. `assist` takes true, false or a patience in s; `checkpoint` names the actor the
 policies run, so the bridge computes the observation it reads.
 """
@@ -20,7 +20,8 @@ from lgpf_robot_bridge.parameters import parameter_table
 from lgpf_ros.launch_support import (ASSIST, Arg, Boolean, Checked, Choice, Directory, Integer, LaunchArgumentError,
                                      Namespace, assist_parameters, launch_description, parameter_arguments,
                                      swarm_namespace)
-from lgpf_sim.system.graph import NODE_FILES, SWARM_FILE, checkpoint_world
+from lgpf_bringup.graph import checkpoint_world
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 
 PARAMETERS = parameter_table()
 HANDLED = ('robots', 'mode', 'assist')   # their own arguments below
@@ -35,7 +36,7 @@ ARGUMENTS = {
     'use_sim_time': Arg(Boolean(), 'true when a simulator publishes the clock', default='false', empty=None),
     'namespace': Arg(Namespace(), 'the swarm namespace (robots at /<namespace>/robot_<i>)', empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE, NODE_FILES['bridge_node']), 'the parameter files',
-                      default=os.path.join(get_package_share_directory('lgpf_sim'), 'config'), empty=None),
+                      default=os.path.join(get_package_share_directory('lgpf_bringup'), 'config'), empty=None),
 }
 
 

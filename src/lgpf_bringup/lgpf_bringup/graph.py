@@ -1,6 +1,6 @@
 """The simulated LGPF graph described once (ROS-free): which node processes run, their names and
 namespaces, their parameter files and the values set on top. `lgpf-up` turns it into command lines,
-`ros2 launch lgpf_sim sim.launch.py` into launch_ros Node actions, so the two cannot drift.
+`ros2 launch lgpf_bringup sim.launch.py` into launch_ros Node actions, so the two cannot drift.
 
 Every parameter file holds one `/**` section and each node is given the swarm file and its own file,
 then the values set here: within `/**` the later file wins and `-p name:=value` wins over all files.
@@ -11,28 +11,14 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS
 
-SWARM_FILE = "swarm.yaml"
-NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
-              "policy_container": "policy.yaml", "bridge_node": "bridge.yaml", "formation_node": "bridge.yaml",
-              "web_view": "web.yaml"}
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
             "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge",
             "formation_node": "lgpf_robot_bridge", "web_view": "lgpf_sim"}
 PROCESSES = ("container", "per-robot")
 BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
-
-
-def read_parameters(path: Path) -> dict:
-    """The `/**` ros__parameters of a parameter file ({} when the file is absent)."""
-    if not Path(path).is_file():
-        return {}
-    with open(path) as f:
-        data = yaml.safe_load(f) or {}
-    return dict((data.get("/**") or {}).get("ros__parameters") or {})
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """lgpf-replay: a run recorded with `lgpf-up --bag DIR` drawn again and scored again from the bag alone.
 
-Reads the bag's messages in log-time order (lgpf_sim.system.bag, mcap-ros2-support), feeds them to the same
+Reads the bag's messages in log-time order (lgpf_bringup.bag, mcap-ros2-support), feeds them to the same
 TrajectoryRecorder and the same goal-set rule as lgpf-up's monitor (a goal set counts once the synth
 node's status names its stamp, and carries the label that status gives it: the part of the prompt that
 made it, whoever sent that prompt), and scores each shape with lgpf_sim.world.metrics: the four metrics equal
@@ -14,8 +14,8 @@ import re
 import sys
 from pathlib import Path
 
-from lgpf_sim.system.bag import BagError, read_messages, read_metadata
-from lgpf_sim.system.bringup import (TrajectoryRecorder, named_shape, print_shape_metrics, shape_label,
+from lgpf_bringup.bag import BagError, read_messages, read_metadata
+from lgpf_sim.world.recording import (TrajectoryRecorder, named_shape, print_shape_metrics, shape_label,
                                      write_recording)
 
 POSE_TOPIC = re.compile(r"^/robot_(\d+)/pose$")

@@ -1,6 +1,6 @@
 """The per-host roles of a deployed swarm, described once (ROS-free): what runs on a robot's own host
-and what runs on the base host (docs/DEPLOYMENT.md). `ros2 launch lgpf_sim robot.launch.py` and
-`base.launch.py` turn these into launch_ros Node actions; lgpf_sim.system.bringup.node_commands turns them into
+and what runs on the base host (docs/DEPLOYMENT.md). `ros2 launch lgpf_bringup robot.launch.py` and
+`base.launch.py` turn these into launch_ros Node actions; lgpf_bringup.processes.node_commands turns them into
 command lines (the multi-host test starts each host's processes so).
 
 Robot host i: its policy node and its one-robot bridge, both in /robot_<i>, both on the host's own wall
@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lgpf_sim.system.graph import BRIDGE_MODES, NODE_FILES, SWARM_FILE, GraphNode
+from lgpf_bringup.graph import BRIDGE_MODES, GraphNode
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 
 ROLES = ("robot", "base")
 

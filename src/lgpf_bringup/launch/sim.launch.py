@@ -1,11 +1,11 @@
 """The whole simulated LGPF graph on a ROS 2 host: synth node, sim node, policy nodes, and (with
-dynamics:=diff_drive) the robot bridge, as lgpf_sim.system.graph.GraphPlan describes it (lgpf-up starts the
+dynamics:=diff_drive) the robot bridge, as lgpf_bringup.graph.GraphPlan describes it (lgpf-up starts the
 same processes with the same parameters).
 
-    ros2 launch lgpf_sim sim.launch.py robots:=20
-    ros2 launch lgpf_sim sim.launch.py robots:=10 dynamics:=diff_drive processes:=per-robot rate_factor:=2.0
-    ros2 launch lgpf_sim sim.launch.py namespace:=swarm_a      # a second swarm beside the first
-    ros2 launch lgpf_sim sim.launch.py web:=true               # with the live view on http://127.0.0.1:8088/
+    ros2 launch lgpf_bringup sim.launch.py robots:=20
+    ros2 launch lgpf_bringup sim.launch.py robots:=10 dynamics:=diff_drive processes:=per-robot rate_factor:=2.0
+    ros2 launch lgpf_bringup sim.launch.py namespace:=swarm_a      # a second swarm beside the first
+    ros2 launch lgpf_bringup sim.launch.py web:=true               # with the live view on http://127.0.0.1:8088/
     ros2 topic pub --once /lgpf/prompt std_msgs/String "data: 'the letter R, then a heart'"
 """
 import os
@@ -16,7 +16,8 @@ from launch_ros.actions import Node
 from lgpf_policy.policy_node import action_table
 from lgpf_ros.launch_support import (ASSIST, Arg, Boolean, Checked, Choice, Directory, Either, Integer,
                                      LaunchArgumentError, Namespace, Number, launch_description, swarm_namespace)
-from lgpf_sim.system.graph import BRIDGE_MODES, DYNAMICS, PROCESSES, SWARM_FILE, GraphPlan, checkpoint_world, read_parameters
+from lgpf_bringup.graph import BRIDGE_MODES, DYNAMICS, PROCESSES, GraphPlan, checkpoint_world
+from lgpf_ros.parameter_files import SWARM_FILE, read_parameters
 from lgpf_sim.world.config import ROBOTS
 
 ARGUMENTS = {   # an empty argument leaves the parameter files' value
@@ -42,7 +43,7 @@ ARGUMENTS = {   # an empty argument leaves the parameter files' value
     'namespace': Arg(Namespace(), 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)',
                      empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE), 'directory of swarm.yaml, sim.yaml, synth.yaml, policy.yaml, bridge.yaml',
-                      default=os.path.join(get_package_share_directory('lgpf_sim'), 'config'), empty=None),
+                      default=os.path.join(get_package_share_directory('lgpf_bringup'), 'config'), empty=None),
 }
 
 

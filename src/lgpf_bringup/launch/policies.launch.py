@@ -1,9 +1,9 @@
 """K policy nodes on a ROS 2 host (/robot_<i>/policy): one process per robot (the deployment default)
 or one container process.
 
-    ros2 launch lgpf_policy policies.launch.py robots:=10
-    ros2 launch lgpf_policy policies.launch.py robots:=10 processes:=container checkpoint:=/path/actor.npz
-Use with the sim node (lgpf_sim sim.launch.py) or with the bridge on real robots (lgpf_robot_bridge bridge.launch.py).
+    ros2 launch lgpf_bringup policies.launch.py robots:=10
+    ros2 launch lgpf_bringup policies.launch.py robots:=10 processes:=container checkpoint:=/path/actor.npz
+Use with the sim node (lgpf_bringup sim.launch.py) or with the bridge on real robots (lgpf_bringup bridge.launch.py).
 Each argument says what it takes (`--show-args`); an empty one leaves the parameter files' value.
 """
 import os
@@ -14,7 +14,8 @@ from launch_ros.actions import Node
 from lgpf_policy.policy_node import action_table, world_and_checkpoint_table
 from lgpf_ros.launch_support import (Arg, Boolean, Checked, Choice, Directory, Integer, Namespace, launch_description,
                                      parameter_arguments, swarm_namespace)
-from lgpf_sim.system.graph import NODE_FILES, PROCESSES, SWARM_FILE, checkpoint_world, read_parameters
+from lgpf_bringup.graph import PROCESSES, checkpoint_world
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
 
 POLICY = {**action_table(), **world_and_checkpoint_table()}
 ARGUMENTS = {
@@ -27,7 +28,7 @@ ARGUMENTS = {
     'use_sim_time': Arg(Boolean(), 'true when a simulator publishes the clock', default='false', empty=None),
     'namespace': Arg(Namespace(), 'the swarm namespace (policies at /<namespace>/robot_<i>/policy)', empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE, NODE_FILES['policy_node']), 'swarm.yaml and policy.yaml',
-                      default=os.path.join(get_package_share_directory('lgpf_sim'), 'config'), empty=None),
+                      default=os.path.join(get_package_share_directory('lgpf_bringup'), 'config'), empty=None),
 }
 
 

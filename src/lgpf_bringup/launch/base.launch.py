@@ -1,9 +1,9 @@
 """The base host of a deployed swarm (docs/DEPLOYMENT.md): the synth node, the formation node
 (/lgpf/completion from the tracked poses) and, with simulate:=true, the sim node standing in for the
-robots and the tracking system, as lgpf_sim.system.deployment.base_host_nodes describes them. Each robot's host
+robots and the tracking system, as lgpf_bringup.deployment.base_host_nodes describes them. Each robot's host
 runs robot.launch.py. Each argument says what it takes (`--show-args`).
 
-    ros2 launch lgpf_sim base.launch.py robots:=10 simulate:=true mode:=cmd_vel
+    ros2 launch lgpf_bringup base.launch.py robots:=10 simulate:=true mode:=cmd_vel
     ros2 topic pub --once /lgpf/prompt std_msgs/String "data: 'the letter R, then a circle'"
 """
 import os
@@ -13,8 +13,9 @@ from launch_ros.actions import Node
 
 from lgpf_ros.launch_support import (Arg, Boolean, Choice, Directory, Integer, LaunchArgumentError, Namespace, Number,
                                      launch_description, swarm_namespace)
-from lgpf_sim.system.deployment import base_host_nodes
-from lgpf_sim.system.graph import BRIDGE_MODES, SWARM_FILE, read_parameters
+from lgpf_bringup.deployment import base_host_nodes
+from lgpf_bringup.graph import BRIDGE_MODES
+from lgpf_ros.parameter_files import SWARM_FILE, read_parameters
 
 ARGUMENTS = {
     'robots': Arg(Integer(1), 'K robots of the swarm', empty='config_dir/swarm.yaml'),
@@ -26,7 +27,7 @@ ARGUMENTS = {
                                                '(0 = never)', empty='synth.yaml'),
     'namespace': Arg(Namespace(), 'the swarm namespace', empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE), 'directory of swarm.yaml, synth.yaml, sim.yaml and bridge.yaml',
-                      default=os.path.join(get_package_share_directory('lgpf_sim'), 'config'), empty=None),
+                      default=os.path.join(get_package_share_directory('lgpf_bringup'), 'config'), empty=None),
 }
 
 
