@@ -556,12 +556,17 @@ def _short_stroke_points(dense, k, floor):
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 
+def stroke_capacity(strokes, spacing):
+    """How many points the walk keeps `spacing` apart along the strokes, their anchors first."""
+    stroke_list = _as_stroke_list(strokes)
+    return len(_greedy_walk(_densify(stroke_list, math.inf), spacing, shape_anchors(stroke_list)))
+
+
 def points_along(strokes, spacing, min_spacing):
     """As many points as fit about `spacing` apart along the strokes (the walk's count there),
     spread evenly by resample_to_k, pairwise >= min_spacing: the boxes of a shape's picture."""
     stroke_list = _as_stroke_list(strokes)
-    count = len(_greedy_walk(_densify(stroke_list, math.inf), spacing, shape_anchors(stroke_list)))
-    return resample_to_k(stroke_list, count, min_spacing=min_spacing, max_scale=1.0)
+    return resample_to_k(stroke_list, stroke_capacity(stroke_list, spacing), min_spacing=min_spacing, max_scale=1.0)
 
 
 def min_pairwise_distance(points):

@@ -9,6 +9,7 @@ from .config import SynthConfig
 from .errors import ShapeDoesNotFit, SynthesisError
 from .geometry import image_to_world, order_into_strokes, points_along, resample_to_k
 from .phrasing import parse_shape_prompt
+from .silhouette import beyond_outline
 from .shape_language import draw_parts, min_goals, texts, to_image
 
 BOX_SPACING_PX = 24.0   # picture of a built-in shape: 20x20 boxes with a small gap
@@ -67,10 +68,12 @@ def split_chain(prompt):
 WORD_LANES = 1   # a word drawn in bold lanes is a blur of robots nobody reads: refuse instead
 
 
-def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False, thin=None):
+def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False, thin=None, beyond=None):
     """Goals [K, 2] on the strokes (image coordinates); word=True (two or more characters) keeps
     them one lane thick, so a word that needs more stroke fails naming the K or arena that fit
-    (thin=True does that for any shape)."""
+    (thin=True does that for any shape). Where even that fails, beyond=True fills a closed
+    outline and beyond=False (text) draws more lanes while they stay legible
+    (silhouette.beyond_outline); None refuses."""
     thin = word if thin is None else thin
     strokes_world = image_to_world(strokes_image, cfg.half_width, cfg.margin, size=size)
     nominal_half = (cfg.half_width - cfg.margin) * size
@@ -79,13 +82,16 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False, thin=N
         goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale,
                               max_lanes=min(cfg.max_lanes, WORD_LANES) if thin else cfg.max_lanes,
                               limit=cfg.arena_limit)
-    except ShapeDoesNotFit as exc:
+    except ShapeDoesNotFit as refusal:
+        exc = refusal   # the outline's refusal, said below where nothing beyond it holds K either
+        goals, beyond_why = (None, "") if beyond is None else beyond_outline(strokes_world, cfg, fill=beyond)
+    if goals is None:
         largest = max(exc.largest_k or 0, 1)
         # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
         needed = cfg.radius + (cfg.arena_limit) * cfg.robots / largest * 1.05
-        why = " (a word is drawn one robot thick to stay readable)" if word else ""
+        why = " (a word is drawn one robot thick unless bolder lanes keep it readable)" if word else ""
         raise ShapeDoesNotFit(
-            f"{shorten(prompt)!r} for {cfg.robots} robots: {exc} (half_width >= {needed:.1f} for "
+            f"{shorten(prompt)!r} for {cfg.robots} robots: {exc}{beyond_why} (half_width >= {needed:.1f} for "
             f"{cfg.robots} robots at spacing {cfg.min_spacing:.2f}){why}", largest_k=exc.largest_k) from None
     half_extent = float(np.abs(goals).max()) if len(goals) else 0.0
     scale = max(1.0, half_extent / nominal_half) if nominal_half > 0 else 1.0
@@ -143,8 +149,10 @@ def program_result(prompt, program, cfg, backend):
     word = sum(len(t.replace(" ", "")) for t in texts(program.shape)) >= 2
     # A dot drawn in bold lanes is a cluster, no longer one robot: with dots, one lane.
     thin = word or (marks is None and any(leaf.kind == "dot" for leaf in leaves))
+    # Beyond what the outline holds: a closed outline filled, text (a filled O is a disc) in more lanes.
+    beyond = None if thin and not word else not texts(program.shape)
     goals, strokes_world, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=program.size, word=word,
-                                                      thin=thin)
+                                                      thin=thin, beyond=beyond)
     if marks is None and len(leaves) > 1:
         _check_parts(prompt, goals, strokes_world, labels, leaves, k)
     return SynthResult(prompt, backend, goals, None, to_image(shape_strokes) if marks is not None else strokes_image,
