@@ -41,6 +41,7 @@ RUN = [re.compile(p) for p in (
 # Why the others are checked rather than run (the first pattern that matches says).
 CHECKED = [(re.compile(p), why) for p, why in (
     (r"^make (demo|test)$", "long run: the whole setup, then a formation or the whole suite"),
+    (r"^make lock$", "network: resolves every package against the index and rewrites requirements.lock"),
     (r"^colcon build", "ROS host: builds the workspace in place (make setup does it here)"),
     (r"^lgpf-up ", "long run: a whole ROS graph until formation (test_bringup, test_bag_replay, test_web_view run it)"),
     (r"^lgpf-replay ", "long run: needs the bag the lgpf-up line above it records (test_bag_replay runs it)"),
