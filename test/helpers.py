@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -265,3 +266,18 @@ def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: flo
                "l1.bias": np.zeros(hidden, np.float32), "l2.weight": w2, "l2.bias": np.zeros(5, np.float32)}
     spec = make_spec(world, d, hidden, [4], name="goal_seeking_test_actor")
     return str(save_actor(path, weights, spec, {"note": "hand-built for the fault tests"}))
+
+
+def scripted_llm(*replies):
+    """A chat client (complete(messages, grammar=None, json_schema=None, max_tokens=None) -> str, what
+    the synthesizer's LLM modes call) that answers the given replies in turn and keeps in .asked the
+    messages of every request: for the re-ask tests, without a server."""
+    queue = list(replies)
+    asked = []
+
+    def complete(messages, grammar=None, json_schema=None, max_tokens=None):
+        asked.append(messages)
+        if not queue:
+            raise AssertionError(f"asked {len(asked)} times; only {len(replies)} replies were scripted")
+        return queue.pop(0)
+    return types.SimpleNamespace(complete=complete, asked=asked)

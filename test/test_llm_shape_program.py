@@ -19,6 +19,8 @@ from lgpf_pattern_synth.shape_program import (EXAMPLES, build_messages, check_an
                                               validate_program)
 from lgpf_pattern_synth.synthesis import program_result  # noqa: E402
 
+from helpers import scripted_llm  # noqa: E402
+
 TEN = ["a diamond", "two circles", "a circle and a square", "a square rotated 45 degrees", "a smiley face",
        "a crescent", "a zigzag", "a wave", "an arrow pointing left", "three triangles in a row"]
 
@@ -169,24 +171,13 @@ def test_a_prompt_the_builtin_cannot_read_is_not_compared():
         check_answers_prompt("a giraffe", from_json(program(node)))
 
 
-class Replies:
-    """The chat client interface answering the given replies in turn, keeping what it was asked."""
-
-    def __init__(self, *replies):
-        self.replies, self.asked = list(replies), []
-
-    def complete(self, messages, grammar=None, json_schema=None, max_tokens=None):
-        self.asked.append(messages)
-        return self.replies.pop(0)
-
-
 def test_request_program_re_asks_with_the_reading_then_refuses():
     wrong = json.dumps(program(HEPTAGON_AS_4_GON))
-    client = Replies(wrong, json.dumps(program({"draw": "polygon", "sides": 7})))
+    client = scripted_llm(wrong, json.dumps(program({"draw": "polygon", "sides": 7})))
     assert request_program("draw a heptagon", client, structured="none").shape == Primitive("polygon", 7)
     assert '"sides": 7' in client.asked[1][-1]["content"]     # the re-ask says what the prompt reads as
     with pytest.raises(LLMReplyError, match="no usable shape program .* reads as"):
-        request_program("draw a heptagon", Replies(wrong, wrong), structured="none")
+        request_program("draw a heptagon", scripted_llm(wrong, wrong), structured="none")
 
 
 def test_prompt_characters():

@@ -316,3 +316,29 @@ def test_importing_the_package_loads_no_ros_and_no_torch():
             "print(heavy); sys.exit(1 if heavy else 0)")
     run = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_one_drawer_draws_every_primitive_and_the_named_shapes_are_its_drawings():
+    from lgpf_pattern_synth.builtin_shapes import PRIMITIVE_KINDS, draw_primitive
+    from lgpf_pattern_synth.image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, image_to_shape, shape_to_image
+    from lgpf_pattern_synth.shape_language import KINDS, Primitive
+    assert KINDS == PRIMITIVE_KINDS
+    for kind in KINDS:
+        p = Primitive(kind, "R" if kind == "text" else None)
+        pts = np.concatenate(draw_primitive(p.kind, p.value))
+        assert np.isfinite(pts).all(), kind
+        # The shape frame: nothing beyond half-size 1, and every drawing but a dot reaches it.
+        assert np.abs(pts).max() == pytest.approx(0.0 if kind == "dot" else 1.0, abs=1e-12), kind
+    # The named built-in shapes are those drawings in the image frame (y down: the star's tip on top).
+    star = np.concatenate(shape_strokes("star"))
+    assert star[:, 1].min() == pytest.approx(IMAGE_CENTRE - NOMINAL_RADIUS)
+    assert star[np.argmin(star[:, 1]), 0] == pytest.approx(IMAGE_CENTRE)
+    for name, kind, value in (("circle", "circle", None), ("hexagon", "polygon", 6), ("heart", "heart", None),
+                              ("arrow", "arrow", None), ("star:7", "star", 7), ("rectangle", "rectangle", 0.6)):
+        drawn = draw_primitive(kind, value)
+        for back, stroke in zip(image_to_shape(shape_strokes(name)), drawn, strict=True):
+            np.testing.assert_allclose(back, stroke, atol=1e-12)
+        for there, stroke in zip(shape_to_image(drawn), shape_strokes(name), strict=True):
+            np.testing.assert_array_equal(there, stroke)
+    with pytest.raises(UnknownShape, match="no primitive"):
+        draw_primitive("blob")

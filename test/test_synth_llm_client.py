@@ -16,7 +16,9 @@ from lgpf_pattern_synth import (LLMConnectionError, LLMReplyError, SynthConfig, 
                                 synthesize, synthesize_chain)
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 from lgpf_pattern_synth.llm_client import OpenAIChatClient, parse_retry_after
-from lgpf_pattern_synth.prompt_template import boxes_grammar, boxes_json_schema, build_messages, load_template
+from lgpf_pattern_synth.image_frame import IMAGE_SIZE
+from lgpf_pattern_synth.prompt_template import (boxes_grammar, boxes_json_schema, build_messages, integers_up_to,
+                                             load_template)
 
 BOXES_JSON_SCHEMA = boxes_json_schema(3)
 
@@ -394,3 +396,16 @@ def test_the_template_has_the_papers_four_parts_and_ten_examples():
     assert all(w in shapes for w in ("circle", "triangle", "square", "letter"))
     messages = build_messages("the letter R", boxes=None, template=template)
     assert messages[1]["content"] == "Target shape: the letter R\nOutput:"
+
+
+@pytest.mark.parametrize("n", [0, 7, 10, 99, 100, 101, 512, 1000, 2048])
+def test_the_grammar_s_integers_are_exactly_0_to_n(n):
+    # The GBNF alternatives as a regular expression: literals in quotes, character classes as they are.
+    alternatives = integers_up_to(n).split(" | ")
+    pattern = "|".join("(?:" + a.replace(" ", "").replace('"', "") + ")" for a in alternatives)
+    assert {v for v in range(2 * n + 20) if re.fullmatch(pattern, str(v))} == set(range(n + 1))
+
+
+def test_the_boxes_stay_inside_the_image_frame_in_the_grammar_and_the_schema():
+    assert f"int ::= {integers_up_to(IMAGE_SIZE)}\n" in boxes_grammar(3)
+    assert boxes_json_schema(3)["properties"]["boxes"]["items"]["items"]["maximum"] == IMAGE_SIZE

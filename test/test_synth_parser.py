@@ -129,3 +129,13 @@ def test_out_of_image_point_anywhere_is_rejected(points, where):
 def test_parse_coordinates_returns_an_empty_array_for_no_numbers():
     assert parse_coordinates("hello").shape == (0, 2)
     assert math.isclose(parse_coordinates("[[1, 2]]")[0, 1], 2.0)
+
+
+def test_json_values_finds_each_value_in_the_text_once_in_order():
+    from lgpf_pattern_synth.json_text import json_values
+    text = 'Sure! ```json\n{"boxes": [[1, 2], [3, 4],]}\n``` and also [(5, 6), (7, 8)] or {"a": "}"} {bad'
+    assert list(json_values(text)) == [{"boxes": [[1, 2], [3, 4]]}, [[5, 6], [7, 8]], {"a": "}"}]
+    # Objects only: one inside a list is found; a broken outer object is searched inside.
+    assert list(json_values('[{"draw": "circle"}]', "{")) == [{"draw": "circle"}]
+    assert list(json_values('{"shape": {"draw": "dot"}', "{")) == [{"draw": "dot"}]
+    assert list(json_values("no json here, just [brackets")) == []

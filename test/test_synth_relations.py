@@ -11,10 +11,12 @@ from lgpf_pattern_synth import objects
 from lgpf_pattern_synth.phrasing import parse_shape_prompt
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 from lgpf_pattern_synth.shape_language import (PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Group, Named, draw_parts,
-                                               from_json, node_to_json, primitives, to_json)
+                                               from_json, named, node_to_json, primitives, to_json)
 from lgpf_pattern_synth.shape_program import check_answers_prompt, validate_program
 from lgpf_pattern_synth.errors import LLMReplyError
 from lgpf_pattern_synth.synthesis import _goals_per_part, program_result, synthesize, synthesize_detailed
+
+from helpers import scripted_llm
 
 
 def _boxes(prompt):
@@ -207,7 +209,7 @@ def test_a_broken_object_library_is_a_clear_error(tmp_path, monkeypatch):
     loop.write_text("ouroboros:\n  shape: {row: [{object: ouroboros}]}\n")
     monkeypatch.setenv(objects.ENV, str(loop))
     with pytest.raises(ValueError, match="defined by itself"):
-        objects.named("ouroboros")
+        named("ouroboros")
     with pytest.raises(ValueError, match="unknown object 'dragon'"):
         from_json({"shape": {"object": "dragon"}})
     bad = tmp_path / "bad.yaml"
@@ -270,23 +272,12 @@ def test_the_program_json_is_printed_for_an_object_by_name():
     assert json.dumps(node_to_json(parse_shape_prompt("draw me a sail boat").shape)) == '{"object": "sailboat"}'
 
 
-class _Replies:
-    """A client that answers with the given replies in turn and records the requests."""
-
-    def __init__(self, *replies):
-        self.replies, self.asked = list(replies), []
-
-    def complete(self, messages, grammar=None, json_schema=None, max_tokens=None):
-        self.asked.append(messages)
-        return self.replies.pop(0)
-
-
 def test_a_program_naming_an_unknown_object_is_re_asked_once_then_refused():
     from lgpf_pattern_synth.shape_program import request_program
     dragon = json.dumps({"target": "a cottage", "shape": {"object": "dragon"}})
     house = json.dumps({"target": "a cottage", "shape": {"object": "house"}})
-    client = _Replies(dragon, house)
+    client = scripted_llm(dragon, house)
     assert node_to_json(request_program("a cottage", client, structured="json_schema").shape) == {"object": "house"}
     assert len(client.asked) == 2 and "'dragon' is not one of" in client.asked[1][-1]["content"]
     with pytest.raises(LLMReplyError, match=r"in two tries \(first: .*'dragon' is not one of"):
-        request_program("a cottage", _Replies(dragon, dragon), structured="json_schema")
+        request_program("a cottage", scripted_llm(dragon, dragon), structured="json_schema")

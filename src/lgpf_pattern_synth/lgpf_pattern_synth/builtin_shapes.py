@@ -1,10 +1,15 @@
-"""The offline synthesizer's drawings: geometric shapes, capital letters, digits and short words
-as strokes (polylines in 512x512 image coordinates, y down). The shape language
-(shape_language.py) composes them; phrasing.py reads the prompts that name them.
+"""The drawings of the shape language's primitives and the built-in shapes named after them.
+
+`draw_primitive(kind, value)` is the one drawer of every primitive (polygon, star, circle, ellipse,
+rectangle, arc, line, dot, text, heart, drop, cross, arrow, spiral, zigzag, wave, crescent): strokes
+(polylines) in the shape frame (image_frame: x right, y up, larger half-size 1). The shape language
+(shape_language.py) composes them; `shape_strokes(name)` draws a built-in shape ("circle", "E",
+"star:7") into the image frame (y down); phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
 centre-line glyphs read far better as a row of robots than the outline of a filled font. Seven
-symbols standing alone are redrawn for few robots (_ROBOT_GLYPHS).
+symbols standing alone are redrawn for few robots (_ROBOT_GLYPHS). Glyphs are fitted into the
+image frame, where the font's and the redrawn ones are defined.
 """
 import functools
 import math
@@ -12,10 +17,10 @@ import math
 import numpy as np
 
 from .errors import UnknownShape
+from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, image_to_shape, shape_to_image
 
-IMAGE_CENTRE = 256.0
-NOMINAL_RADIUS = 200.0     # geometric shapes span about 56..456 px
 FONT = "futural"           # Hershey "Futura light": one clean stroke per line of the glyph
+CURVE_SEGMENTS = 96        # segments of a full circle or ellipse
 
 GEOMETRIC_SHAPES = ("circle", "ellipse", "square", "rectangle", "triangle", "pentagon", "hexagon",
                     "star", "heart", "drop", "cross", "arrow", "line", "spiral")
@@ -30,100 +35,117 @@ def builtin_shape_names():
     return list(GEOMETRIC_SHAPES) + list(LETTERS) + list(DIGITS)
 
 
-# ---------------------------------------------------------------- geometric shapes (image frame)
-
-def _closed(points):
-    pts = np.asarray(points, dtype=float)
-    return np.vstack([pts, pts[:1]])
-
+# ---------------------------------------------------------------- primitives (shape frame, y up)
 
 def _polar(radii, angles):
-    # Image y points down, so a negative angle is up on screen.
-    return np.column_stack((IMAGE_CENTRE + radii * np.cos(angles), IMAGE_CENTRE + radii * np.sin(angles)))
+    return np.column_stack((radii * np.cos(angles), radii * np.sin(angles)))
 
 
-def _circle(aspect=1.0):
-    t = np.linspace(0.0, 2.0 * math.pi, 96, endpoint=False)
-    return [_closed(np.column_stack((IMAGE_CENTRE + NOMINAL_RADIUS * np.cos(t),
-                                     IMAGE_CENTRE + NOMINAL_RADIUS * aspect * np.sin(t))))]
+def _ellipse(rx, ry, start=0.0, end=360.0):
+    n = max(4, int(math.ceil(CURVE_SEGMENTS * abs(end - start) / 360.0)))
+    t = np.radians(start + (end - start) * np.arange(n + 1) / n)
+    pts = np.column_stack((rx * np.cos(t), ry * np.sin(t)))
+    if abs(end - start) >= 360.0:
+        pts[-1] = pts[0]
+    return pts
 
 
 def _polygon(sides):
-    angles = -math.pi / 2 + 2.0 * math.pi * np.arange(sides) / sides
-    return [_closed(_polar(np.full(sides, NOMINAL_RADIUS), angles))]
+    angles = math.pi / 2 + 2.0 * math.pi * np.arange(sides + 1) / sides
+    return [np.column_stack((np.cos(angles), np.sin(angles)))]
 
 
 def _rectangle(aspect):
-    hx, hy = NOMINAL_RADIUS, NOMINAL_RADIUS * aspect
-    c = IMAGE_CENTRE
-    return [_closed([[c - hx, c - hy], [c + hx, c - hy], [c + hx, c + hy], [c - hx, c + hy]])]
+    return [np.array([[-1, aspect], [1, aspect], [1, -aspect], [-1, -aspect], [-1, aspect]], dtype=float)]
 
 
 def _star(points):
     # A regular pentagram's inner radius is 0.382 of the outer one; more points look better fatter.
+    # From the top tip, clockwise.
     inner = 0.382 if points == 5 else 0.5
     n = 2 * points
-    angles = -math.pi / 2 + 2.0 * math.pi * np.arange(n) / n
-    radii = np.where(np.arange(n) % 2 == 0, NOMINAL_RADIUS, NOMINAL_RADIUS * inner)
-    return [_closed(_polar(radii, angles))]
+    angles = math.pi / 2 - 2.0 * math.pi * np.arange(n) / n
+    radii = np.where(np.arange(n) % 2 == 0, 1.0, inner)
+    pts = _polar(radii, angles)
+    return [np.vstack([pts, pts[:1]])]
 
 
 def _heart():
     t = np.linspace(0.0, 2.0 * math.pi, 120, endpoint=False)
     x = 16 * np.sin(t) ** 3
     y = 13 * np.cos(t) - 5 * np.cos(2 * t) - 2 * np.cos(3 * t) - np.cos(4 * t)
-    scale = NOMINAL_RADIUS / 16.0
-    return [_closed(np.column_stack((IMAGE_CENTRE + scale * x, IMAGE_CENTRE - scale * (y + 2.5))))]
+    pts = np.column_stack((x / 16.0, (y + 2.5) / 16.0))
+    return [np.vstack([pts, pts[:1]])]
 
 
 def _drop():
     # Teardrop curve (x, y) = (cos t, sin t sin(t/2)), turned so that the cusp points up.
     t = np.linspace(0.0, 2.0 * math.pi, 120, endpoint=False)
-    along, across = np.cos(t), np.sin(t) * np.sin(t / 2.0)
-    return [_closed(np.column_stack((IMAGE_CENTRE + NOMINAL_RADIUS * 0.75 * across,
-                                     IMAGE_CENTRE - NOMINAL_RADIUS * along)))]
-
-
-def _cross():
-    c, r = IMAGE_CENTRE, NOMINAL_RADIUS
-    return [np.array([[c - r, c], [c + r, c]]), np.array([[c, c - r], [c, c + r]])]
+    pts = np.column_stack((0.75 * np.sin(t) * np.sin(t / 2.0), np.cos(t)))
+    return [np.vstack([pts, pts[:1]])]
 
 
 def _arrow():
-    c, r = IMAGE_CENTRE, NOMINAL_RADIUS
-    head = 0.45 * r
-    return [np.array([[c - r, c], [c + r, c]]),
-            np.array([[c + r - head, c - head], [c + r, c], [c + r - head, c + head]])]
-
-
-def _line():
-    c, r = IMAGE_CENTRE, NOMINAL_RADIUS
-    return [np.array([[c - r, c], [c + r, c]])]
+    head = 0.45
+    return [np.array([[-1.0, 0.0], [1.0, 0.0]]), np.array([[1.0 - head, head], [1.0, 0.0], [1.0 - head, -head]])]
 
 
 def _spiral(turns=2.0, inner=0.15):
-    # Two turns that start off the centre: a tighter coil reads as scattered dots at K = 20.
+    # Two turns that start off the centre, from the top, clockwise: a tighter coil reads as
+    # scattered dots at K = 20.
     theta = np.linspace(0.0, 2.0 * math.pi * turns, int(90 * turns))
-    radii = NOMINAL_RADIUS * (inner + (1.0 - inner) * theta / theta[-1])
-    return [_polar(radii, theta - math.pi / 2)]
+    return [_polar(inner + (1.0 - inner) * theta / theta[-1], math.pi / 2 - theta)]
 
 
-_GEOMETRIC = {
-    "circle": _circle,
-    "ellipse": lambda: _circle(aspect=0.6),
-    "square": lambda: _rectangle(1.0),
-    "rectangle": lambda: _rectangle(0.6),
-    "triangle": lambda: _polygon(3),
-    "pentagon": lambda: _polygon(5),
-    "hexagon": lambda: _polygon(6),
-    "star": lambda: _star(5),
-    "heart": _heart,
-    "drop": _drop,
-    "cross": _cross,
-    "arrow": _arrow,
-    "line": _line,
-    "spiral": _spiral,
+def _zigzag(teeth):
+    x = np.linspace(-1.0, 1.0, 2 * teeth + 1)
+    y = np.where(np.arange(len(x)) % 2 == 0, -0.5, 0.5)
+    return [np.column_stack((x, y))]
+
+
+def _wave(periods):
+    t = np.linspace(0.0, 1.0, 48 * periods + 1)
+    return [np.column_stack((2.0 * t - 1.0, 0.4 * np.sin(2.0 * math.pi * periods * t)))]
+
+
+def _crescent(thickness):
+    # The outer half-circle and an inner, flatter arc back through the horns (a closed outline
+    # with two sharp tips, which the resampling keeps as anchors).
+    outer = _ellipse(1.0, 1.0, 90.0, 270.0)
+    inner = _ellipse(1.0 - thickness, 1.0, 270.0, 90.0)
+    return [np.vstack([outer, inner[1:]])]
+
+
+# kind -> drawer of its one parameter (None for the kinds that take none).
+_PRIMITIVES = {
+    "polygon": _polygon,
+    "star": _star,
+    "circle": lambda _: [_ellipse(1.0, 1.0)],
+    "ellipse": lambda aspect: [_ellipse(1.0, aspect)],
+    "rectangle": _rectangle,
+    "arc": lambda sweep: [_ellipse(1.0, 1.0, *sweep)],
+    "line": lambda _: [np.array([[-1.0, 0.0], [1.0, 0.0]])],
+    "dot": lambda _: [np.zeros((1, 2))],
+    "text": lambda text: image_to_shape(text_strokes(text)),
+    "heart": lambda _: _heart(),
+    "drop": lambda _: _drop(),
+    "cross": lambda _: [np.array([[-1.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0], [0.0, -1.0]])],
+    "arrow": lambda _: _arrow(),
+    "spiral": lambda _: _spiral(),
+    "zigzag": _zigzag,
+    "wave": _wave,
+    "crescent": _crescent,
 }
+PRIMITIVE_KINDS = tuple(_PRIMITIVES)
+
+
+def draw_primitive(kind, value=None):
+    """The strokes of one primitive in the shape frame (x right, y up, larger half-size 1 where it
+    is not a dot). value: its parameter (sides, points, aspect, (start, end) degrees, text), already
+    validated (shape_language.Primitive)."""
+    if kind not in _PRIMITIVES:
+        raise UnknownShape(f"no primitive is called {kind!r}; one of {', '.join(PRIMITIVE_KINDS)}")
+    return _PRIMITIVES[kind](value)
 
 
 # ---------------------------------------------------------------- font glyphs
@@ -160,7 +182,7 @@ def _line_glyph(*strokes):
 
 # Seven capitals and digits redrawn for a row of few robots: in the font's own design they read as
 # another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8). Each is a
-# common letterform, in the 512 x 512 frame the font's glyphs are fitted into:
+# common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
 # - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
 # - C and G: the arc ends 20 px sooner, a wider mouth; K: the leg springs lower on the arm;
 # - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in.
@@ -209,17 +231,36 @@ def font_strokes(text):
     return _fit_to_image(strokes) if strokes else []
 
 
-# ---------------------------------------------------------------- public lookup
+# ---------------------------------------------------------------- the built-in shapes by name (image frame)
+
+# name -> (primitive kind, its parameter)
+_GEOMETRIC = {
+    "circle": ("circle", None),
+    "ellipse": ("ellipse", 0.6),
+    "square": ("rectangle", 1.0),
+    "rectangle": ("rectangle", 0.6),
+    "triangle": ("polygon", 3),
+    "pentagon": ("polygon", 5),
+    "hexagon": ("polygon", 6),
+    "star": ("star", 5),
+    "heart": ("heart", None),
+    "drop": ("drop", None),
+    "cross": ("cross", None),
+    "arrow": ("arrow", None),
+    "line": ("line", None),
+    "spiral": ("spiral", None),
+}
+
 
 def shape_strokes(name):
-    """Polylines of a built-in shape in image coordinates (512x512, y down).
+    """Polylines of a built-in shape in the image frame (image_frame: y down).
 
     name: a geometric shape ("circle", ...), one letter or digit ("E", "7"), "star:<points>",
     "polygon:<sides>", or "word:<TEXT>".
     """
     key = name.strip()
     if key.lower() in _GEOMETRIC:
-        return _GEOMETRIC[key.lower()]()
+        return shape_to_image(draw_primitive(*_GEOMETRIC[key.lower()]))
     if len(key) == 1 and key.isalnum() and key.isascii():
         return text_strokes(key)
     kind, _, arg = key.partition(":")
@@ -228,10 +269,8 @@ def shape_strokes(name):
         return text_strokes(arg)
     if kind in ("star", "polygon") and arg.isdigit():
         count = int(arg)
-        if kind == "star" and 3 <= count <= 24:
-            return _star(count)
-        if kind == "polygon" and 3 <= count <= 24:
-            return _polygon(count)
+        if 3 <= count <= 24:
+            return shape_to_image(draw_primitive(kind, count))
         raise UnknownShape(f"{name!r}: a built-in star or polygon has 3 to 24 corners")
     raise UnknownShape(f"no built-in shape is called {name!r}; built-in names are "
                        f"{', '.join(GEOMETRIC_SHAPES)}, A-Z, 0-9, word:<TEXT>, star:<n>, polygon:<n>")

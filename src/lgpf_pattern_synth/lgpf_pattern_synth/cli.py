@@ -67,13 +67,19 @@ def _coordinate(value):
     return repr(float(value) + 0.0)
 
 
-def main(argv=None):
+def run_command(prog, body, argv=None):
+    """body(argv) of the command prog, with tolerant_streams, and Ctrl-C as 'prog: interrupted'
+    and exit status 130."""
     tolerant_streams()
     try:
-        return _main(argv)
+        return body(argv)
     except KeyboardInterrupt:
-        print("lgpf-synth: interrupted", file=sys.stderr)
+        print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+
+
+def main(argv=None):
+    return run_command("lgpf-synth", _main, argv)
 
 
 def _main(argv):

@@ -9,8 +9,7 @@ counts as live: before the first goals no policy publishes, and a graph still st
 swarm that lost robots.
 
 A lost robot stays where it halted, often on the shape's outline; a goal of the re-planned set next to
-it is one no live robot can cover (measured: a 9-robot circle stuck at 8/9 for minutes with the halted
-robot 0.21 from the ninth goal). clear_of moves the whole goal set by the smallest translation that keeps
+it is one no live robot can cover (docs/DEPLOYMENT.md: the run that showed it). clear_of moves the whole goal set by the smallest translation that keeps
 every goal 3R from every lost robot: the shape stays the same shape.
 """
 from __future__ import annotations

@@ -1,4 +1,16 @@
-"""Typed synthesis errors: each message says what went wrong and what to do about it."""
+"""Typed synthesis errors: each message says what went wrong and what to do about it, quoting the
+prompt as `shorten` shows it."""
+
+PROMPT_SHOWN = 80   # characters of a prompt that logs, errors and /diagnostics show
+
+
+def shorten(text, limit=PROMPT_SHOWN):
+    """text itself when it has at most limit characters, else its first limit characters and how
+    long it was: 'the letter R the letter R … (104000 characters)'. For logs and diagnostics."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text)} characters)"
 
 
 class SynthesisError(Exception):

@@ -6,8 +6,7 @@ import math
 import numpy as np
 
 from .errors import ShapeDoesNotFit, SynthesisError
-
-IMAGE_SIZE = 512
+from .image_frame import IMAGE_SIZE
 
 
 def _as_stroke_list(strokes):
@@ -21,7 +20,7 @@ def _as_stroke_list(strokes):
 
 
 def image_to_world(strokes, half_width=3.0, margin=0.4, size=1.0):
-    """Maps image coordinates (512x512, y down) to world coordinates (y up).
+    """Maps image-frame coordinates (image_frame.py: y down) to world coordinates (y up).
 
     The bounding box of all points is centred on the origin and scaled so that its larger side
     spans +-(half_width - margin) * size (DESIGN.md, shape placement). Accepts one [N, 2] array
@@ -371,12 +370,12 @@ def _even_runs(dense, points, origins, floor):
     from all others.
 
     The walk spaces goals as widely as the shape allows, but each run between two anchors holds
-    a whole number of gaps, so one run can be left with gaps up to twice as long as the rest (a
-    P at K = 15: 1.24 on the stem below its bowl, 0.84 round the bowl). Here a goal goes from the
-    run whose gaps would stay the shortest to the one with the longest gaps, and both are
+    a whole number of gaps, so one run can be left with gaps up to twice as long as the rest (the
+    stem of a P below its bowl; the package README, even runs, has the numbers). Here a goal goes
+    from the run whose gaps would stay the shortest to the one with the longest gaps, and both are
     re-spaced evenly, where both runs' new gaps are shorter than the longest was and the ratio of
-    the longest to the shortest gap over all runs drops by at least EVEN_GAIN (P at K = 15:
-    1.44 -> 1.16; a move that only trades one uneven run for another is not made)."""
+    the longest to the shortest gap over all runs drops by at least EVEN_GAIN (a move that only
+    trades one uneven run for another is not made)."""
     points = points.copy()
     origins = origins.copy()
     sq = floor * floor * (1.0 - 1e-9)
@@ -451,8 +450,8 @@ def _is_hairpin(arc, turn, b0, b1):
 def _round_hairpins(dense, points, origins, spacing, floor):
     """Gives the curve of each hairpin run more of its goals than its arc length alone would.
 
-    Spread evenly by arc length, a U at K = 10-14 has as many goals on each arm as on its bowl, and
-    the bowl reads as the point of a V (letter score U 0.86-0.93). Here the goals of a hairpin run
+    Spread evenly by arc length, a U for few robots has as many goals on each arm as on its bowl,
+    and the bowl reads as the point of a V (the package README, hairpins). Here the goals of a hairpin run
     (`_is_hairpin`) are spread evenly in arc length plus HAIRPIN_WEIGHT spacings per radian of
     turn, half of each vertex's turn on either side of it, so the bowl holds about half as many
     goals again. The run is moved only if every goal stays `floor` from all others."""

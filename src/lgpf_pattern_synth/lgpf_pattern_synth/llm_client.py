@@ -19,15 +19,6 @@ REJECTED_STATUS = (400, 422)      # how servers refuse a request field they do n
 SUPPORT_CACHE_MAX_AGE_S = 7 * 24 * 3600.0   # a remembered refusal is probed again after this
 
 
-def ask(client, messages, structured, grammar=None, json_schema=None, max_tokens=None):
-    """client.complete with the structured output `structured` asks for: 'auto' (the grammar,
-    else the JSON schema, else plain, whichever the server takes: the client probes once and
-    remembers), 'grammar', 'json_schema' or 'none'."""
-    extra = {"auto": {"grammar": grammar, "json_schema": json_schema}, "grammar": {"grammar": grammar},
-             "json_schema": {"json_schema": json_schema}}.get(structured, {})
-    return client.complete(messages, max_tokens=max_tokens, **extra)
-
-
 def support_cache_path():
     """The file that remembers which servers refuse which structured-output field, across
     processes: $LGPF_CACHE_DIR, else $XDG_CACHE_HOME/lgpf, else ~/.cache/lgpf, /structured_output.json."""

@@ -8,7 +8,8 @@ whose entries are added to it (an entry of the same name replaces the packaged o
       words: [kite]                      # what a prompt says; several words are one phrase
       shape: {union: [{draw: polygon, sides: 4, scale: [0.6, 1.0]}, ...]}
 
-A definition may use another object ({"object": "boat"}), not itself.
+A definition may use another object ({"object": "boat"}), not itself; shape_language.named reads
+one into a node of the language.
 """
 import functools
 import os
@@ -19,13 +20,16 @@ PACKAGED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "obj
 ENV = "LGPF_SHAPE_OBJECTS"
 
 
-def _files():
+def files():
+    """The library's files: the packaged one, then those $LGPF_SHAPE_OBJECTS names."""
     extra = [p for p in os.environ.get(ENV, "").split(os.pathsep) if p.strip()]
-    return [PACKAGED] + extra
+    return tuple([PACKAGED] + extra)
 
 
 @functools.lru_cache(maxsize=8)
-def _library(files):
+def library_of(files):
+    """{name: {"words": [...], "shape": JSON node}} of the objects in those files (a later entry of
+    the same name replaces an earlier one)."""
     entries = {}
     for path in files:
         try:
@@ -47,7 +51,7 @@ def _library(files):
 
 def library():
     """{name: {"words": [...], "shape": JSON node}} of every object, packaged and added."""
-    return _library(tuple(_files()))
+    return library_of(files())
 
 
 def names():
@@ -58,30 +62,3 @@ def words():
     """[(phrase, name)], the longest phrases first (a 'christmas tree' before a 'tree')."""
     pairs = [(w, name) for name, e in library().items() for w in e["words"]]
     return sorted(pairs, key=lambda p: (-len(p[0]), p[0]))
-
-
-@functools.lru_cache(maxsize=256)
-def _named(name, files, within=()):
-    from .shape_language import Named, node_from_json
-    entries = _library(files)
-    if name not in entries:
-        raise ValueError(f"unknown object {name!r}; the library has {', '.join(entries)}")
-    if name in within:
-        raise ValueError(f"object {name!r} is defined by itself ({' -> '.join(within + (name,))})")
-    _stack.append(within + (name,))
-    try:
-        return Named(name, node_from_json(entries[name]["shape"]))
-    except ValueError as exc:
-        raise ValueError(f"object {name!r}: {exc}") from None
-    finally:
-        _stack.pop()
-
-
-_stack = []   # the objects being read, to find one that uses itself
-
-
-def named(name):
-    """The object `name` as a Named node of the language. Raises ValueError for an unknown name."""
-    if not isinstance(name, str):
-        raise ValueError(f"an object is named by a string, got {name!r}")
-    return _named(name, tuple(_files()), _stack[-1] if _stack else ())

@@ -1,18 +1,17 @@
 """Turns an LLM's reply into box centres and checks them: coordinates in prose, code fences,
 trailing commas, floats, nested lists, {"x": .., "y": ..} objects and {"boxes": [...]} wrappers."""
-import json
 import re
 
 import numpy as np
 
 from .errors import LLMReplyError
+from .image_frame import IMAGE_SIZE
+from .json_text import json_values
 
-IMAGE_SIZE = 512
 TOLERANCE_PX = 12.0     # a box centre a little outside the image is the LLM's rounding, not a bad reply
 MIN_POINTS = 3
 
 _FENCE = re.compile(r"```[a-zA-Z0-9_+-]*\s*\n?(.*?)```", re.DOTALL)
-_TRAILING_COMMA = re.compile(r",\s*([\]}])")
 _NUM = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf(?:inity)?)"
 _PAIR = re.compile(r"[\[(]\s*(" + _NUM + r")\s*[,;]?\s*(" + _NUM + r")\s*[\])]", re.IGNORECASE)
 _XY = re.compile(r"\bx\s*[=:]\s*(" + _NUM + r")\s*[,;]?\s*\"?y\"?\s*[=:]\s*(" + _NUM + r")", re.IGNORECASE)
@@ -43,31 +42,6 @@ def _pairs_from_json(value, out):
                 _pairs_from_json(v, out)
 
 
-def _json_candidates(text):
-    """Bracketed spans of the text, outermost first."""
-    spans = []
-    for opener, closer in (("[", "]"), ("{", "}")):
-        start = text.find(opener)
-        end = text.rfind(closer)
-        if start != -1 and end > start:
-            spans.append(text[start:end + 1])
-    return spans
-
-
-def _load_json(span):
-    cleaned = _TRAILING_COMMA.sub(r"\1", span)
-    try:
-        return json.loads(cleaned)
-    except ValueError:
-        pass
-    # Python-style tuples and single quotes, which some models write.
-    cleaned = cleaned.replace("(", "[").replace(")", "]").replace("'", '"')
-    try:
-        return json.loads(cleaned)
-    except ValueError:
-        return None
-
-
 def parse_coordinates(reply):
     """All (x, y) pairs in the reply, in order, as a float array [N, 2] (N may be 0)."""
     if not isinstance(reply, str):
@@ -75,12 +49,10 @@ def parse_coordinates(reply):
     fenced = _FENCE.findall(reply)
     body = "\n".join(fenced) if fenced else reply
     json_pairs = []
-    for span in _json_candidates(body):
-        value = _load_json(span)
-        if value is not None:
-            _pairs_from_json(value, json_pairs)
-            if json_pairs:
-                break
+    for value in json_values(body):
+        _pairs_from_json(value, json_pairs)
+        if json_pairs:
+            break
     # Pairs picked out of prose: "[12, 34]", "(12, 34)", "x=12, y=34".
     found = []
     for pattern in (_PAIR, _QUOTED_X, _XY):

@@ -16,7 +16,7 @@ import re
 from .builtin_shapes import GEOMETRIC_SHAPES, LLM_HINT, missing_glyphs
 from . import objects
 from .errors import UnknownShape
-from .shape_language import MAX_COPIES, Group, Primitive, Program, transformed
+from .shape_language import MAX_COPIES, Group, Primitive, Program, named, transformed
 
 NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
                 "seven": 7, "eight": 8, "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "thirteen": 13,
@@ -424,7 +424,7 @@ def _keyword_phrase(text, prompt, plural):
     for pattern, name in _object_phrases():
         if pattern.search(lowered):
             key = f"the object {name}"
-            nodes[key] = objects.named(name)
+            nodes[key] = named(name)
             found.append(key)
             lowered = pattern.sub(" ", lowered)
     for pattern, name in _PHRASES:

@@ -1,19 +1,10 @@
-"""Pictures of a synthesized pattern: the paper-style box image (black 20x20 boxes on a white
-512x512 image) and, beside it, the K goals in world units."""
+"""The PNG of a synthesized pattern (lgpf-synth --png): the paper-style box image of its points in
+the image frame (quality.render.box_image, what CLIP scores) and, beside it, the K goals in world
+units."""
 import numpy as np
 
-BOX_PX = 20
-
-
-def box_image(image_points, size=512):
-    """The paper's rendering (also what CLIP scores): a PIL image with one black box per point."""
-    from PIL import Image, ImageDraw
-    img = Image.new("RGB", (size, size), "white")
-    draw = ImageDraw.Draw(img)
-    half = BOX_PX / 2.0
-    for x, y in np.asarray(image_points, dtype=float).reshape(-1, 2):
-        draw.rectangle([x - half, y - half, x + half - 1, y + half - 1], fill="black")
-    return img
+from .image_frame import IMAGE_SIZE
+from .quality.render import box_image
 
 
 def write_png(path, result, half_width, radius):
@@ -23,9 +14,10 @@ def write_png(path, result, half_width, radius):
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 5.2))
     left.imshow(np.asarray(box_image(result.image_points)))
-    left.set_title(f"pattern: {len(result.image_points)} boxes (512x512 image)", fontsize=10)
-    left.set_xticks([0, 128, 256, 384, 511])
-    left.set_yticks([0, 128, 256, 384, 511])
+    left.set_title(f"pattern: {len(result.image_points)} boxes ({IMAGE_SIZE}x{IMAGE_SIZE} image)", fontsize=10)
+    ticks = [round(IMAGE_SIZE * f) for f in (0, 0.25, 0.5, 0.75)] + [IMAGE_SIZE - 1]
+    left.set_xticks(ticks)
+    left.set_yticks(ticks)
     goals = np.asarray(result.goals)
     for x, y in goals:
         right.add_patch(plt.Circle((x, y), radius, color="tab:blue", alpha=0.8))

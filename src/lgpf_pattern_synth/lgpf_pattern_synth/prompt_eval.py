@@ -15,19 +15,25 @@ drawing (--png) and a one-file HTML report beside it:
 """
 import json
 import os
+import sys
 import time
 
 import yaml
 
 from .errors import LLMConnectionError, SynthesisError
+from .eval_rows import eval_rows
+from .quality.fidelity import fidelity
+from .quality.letters import LetterRecognizer, OCRUnavailable
+from .quality.render import box_image, fit_to_image
+from .shape_language import Primitive, Program, from_json, image_strokes, node_to_json
+from .synthesis import llm_client, program_result, synthesize_detailed
 
 _DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 HELD_OUT = os.path.join(_DATA, "eval_prompts.yaml")
 PROMPT_SETS = {"held-out": HELD_OUT, "relations": os.path.join(_DATA, "eval_prompts_relations.yaml")}
 LETTER_RIGHT = 0.5      # the intended symbol is the likeliest reading, or close to it
-# Chamfer distances are fractions of the shape's size. At K = 20 the reference's own goals are
-# 0.012-0.038 from it, a neighbouring shape 0.04-0.15 (a hexagon from a heptagon 0.041, a
-# square from a circle 0.071, a zigzag from a wave 0.063).
+# Chamfer distances are fractions of the shape's size; K goals only come so close to the reference,
+# a neighbouring shape lies farther (the distances: the package README, held-out prompts).
 CHAMFER_SLACK = 1.2
 CHAMFER_FLOOR = 0.005
 STATUSES = ("right", "wrong", "refused", "no server", "unjudged")
@@ -36,7 +42,6 @@ STATUSES = ("right", "wrong", "refused", "no server", "unjudged")
 def load_prompts(path=None):
     """[{"prompt", "kind": text|shape|none, "text" | "reference" (a Program) | "why"}] from the YAML
     (a packaged set's name or a file); an object entry is a shape whose reference is the object."""
-    from .shape_language import from_json
     path = PROMPT_SETS.get(path, path) if path else HELD_OUT
     with open(path) as f:
         data = yaml.safe_load(f)
@@ -62,7 +67,6 @@ def load_prompts(path=None):
 
 
 def reference_strokes(entry):
-    from .shape_language import Primitive, image_strokes
     if entry["kind"] == "shape":
         return image_strokes(entry["reference"])
     if entry["kind"] == "text":
@@ -71,21 +75,17 @@ def reference_strokes(entry):
 
 
 def reference_program(entry):
-    from .shape_language import Primitive, Program
     return entry["reference"] if entry["kind"] == "shape" else Program(Primitive("text", entry["text"]))
 
 
 def chamfer_limit(entry, cfg):
     """The largest Chamfer distance judged right: CHAMFER_SLACK times the reference's own K goals'."""
-    from .quality.fidelity import fidelity
-    from .synthesis import program_result
     own = program_result(entry["prompt"], reference_program(entry), cfg, "reference").goals
     return CHAMFER_SLACK * fidelity(own, reference_strokes(entry)).chamfer + CHAMFER_FLOOR
 
 
 def judge(entry, goals, recognizer, cfg):
     """(status, scores) of goals drawn for the entry with cfg (its K)."""
-    from .quality.fidelity import fidelity
     scores = {}
     reference = reference_strokes(entry)
     if reference is not None:
@@ -104,7 +104,6 @@ def judge(entry, goals, recognizer, cfg):
 
 def run_prompts(cfg, entries, recognizer, log, client=None):
     """One row per prompt: prompt, status, scores, seconds, error (the first line)."""
-    from .synthesis import synthesize_detailed
     rows = []
     for entry in entries:
         t0 = time.monotonic()
@@ -121,7 +120,6 @@ def run_prompts(cfg, entries, recognizer, log, client=None):
             row["status"], row["scores"] = judge(entry, goals, recognizer, cfg)
             row["goals"] = goals
             if result.program is not None:   # what was drawn, to see why it is wrong
-                from .shape_language import node_to_json
                 row["drawn"] = json.dumps(node_to_json(result.program.shape))
         row["seconds"] = time.monotonic() - t0
         log(f"  {entry['prompt']!r}: {row['status']} ({row['seconds']:.1f} s)")
@@ -163,10 +161,6 @@ def format_summary(name, k, s):
 def run_prompt_list(args, backends, modes, base_url, model, log):
     """lgpf-synth-eval --prompts: every backend row and K over the list; prints the per-prompt
     tables and the summary lines (or JSON). Returns the exit status."""
-    import sys
-    from .synth_eval import eval_config   # the rows of lgpf-synth-eval, built one way
-    from .quality.letters import LetterRecognizer, OCRUnavailable
-    from .synthesis import llm_client
     try:
         entries = load_prompts(args.prompts)
     except (OSError, ValueError, yaml.YAMLError) as exc:
@@ -178,24 +172,20 @@ def run_prompt_list(args, backends, modes, base_url, model, log):
         recognizer = None
         log(f"letter score skipped: {exc}")
     results, summaries = {}, []
-    for k in args.robots:
-        for backend in backends:
-            for mode in (modes if backend == "openai" else ["-"]):
-                name = "builtin" if backend == "builtin" else f"{backend}:{mode}"
-                cfg = eval_config(args, k, backend, mode, base_url, model)
-                if cfg is None:
-                    return 2
-                subset = entries if backend == "builtin" or not args.llm_limit else entries[:args.llm_limit]
-                log(f"K = {k}, {name}: {len(subset)} prompts")
-                if backend == "builtin":
-                    rows = run_prompts(cfg, subset, recognizer, log)
-                else:
-                    with llm_client(cfg) as client:
-                        rows = run_prompts(cfg, subset, recognizer, log, client)
-                results[f"{name}, K = {k}"] = {"rows": rows, "summary": summary(rows)}
-                summaries.append(format_summary(name, k, summary(rows)))
-                if not args.json:   # each row's table as soon as it is done: LLM rows take long
-                    print("\n".join(format_rows(name, k, rows) + [""]), flush=True)
+    for k, name, cfg in eval_rows(args, backends, modes, base_url, model):
+        if cfg is None:
+            return 2
+        subset = entries if cfg.backend == "builtin" or not args.llm_limit else entries[:args.llm_limit]
+        log(f"K = {k}, {name}: {len(subset)} prompts")
+        if cfg.backend == "builtin":
+            rows = run_prompts(cfg, subset, recognizer, log)
+        else:
+            with llm_client(cfg) as client:
+                rows = run_prompts(cfg, subset, recognizer, log, client)
+        results[f"{name}, K = {k}"] = {"rows": rows, "summary": summary(rows)}
+        summaries.append(format_summary(name, k, summary(rows)))
+        if not args.json:   # each row's table as soon as it is done: LLM rows take long
+            print("\n".join(format_rows(name, k, rows) + [""]), flush=True)
     pictures = write_contact_sheet(args.png, results) if args.png else None
     html = args.html if args.html is not None else (os.path.splitext(args.png)[0] + ".html" if args.png else "")
     if html:
@@ -217,7 +207,6 @@ def write_contact_sheet(path, results, tile=132, columns=6):
     """Every prompt's drawing for every row (backend and K): one tile each, its prompt and status
     under it (a refusal's tile grey, with the first words of its reason)."""
     from PIL import Image, ImageDraw
-    from .quality.render import box_image, fit_to_image
     cells = [(name, row) for name, r in results.items() for row in r["rows"]]
     label = 30
     n_rows = -(-len(cells) // columns)

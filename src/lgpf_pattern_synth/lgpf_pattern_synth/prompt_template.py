@@ -7,6 +7,7 @@ import os
 import yaml
 
 from .errors import SynthesisError
+from .image_frame import IMAGE_SIZE
 
 DEFAULT_TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "prompt_template.yaml")
 REQUIRED_KEYS = ("task_definition", "content_rules", "unwanted_behaviours", "few_shot_intro",
@@ -14,7 +15,7 @@ REQUIRED_KEYS = ("task_definition", "content_rules", "unwanted_behaviours", "few
 
 # Structured output for exactly k boxes: an object with one list of [x, y] pairs (OpenAI's
 # json_schema needs an object at the top), and a llama.cpp GBNF grammar for a bare list of
-# integer pairs inside the image. Without the count the grammar allowed an unbounded list, and a
+# integer pairs inside the image frame. Without the count the grammar allowed an unbounded list, and a
 # small model wrote pairs until the timeout.
 TOKENS_PER_BOX = 14      # "[123, 456], " is 11-12 tokens where digits are single tokens (Gemma)
 TOKENS_OVERHEAD = 32
@@ -24,15 +25,34 @@ def boxes_json_schema(k):
     return {"type": "object",
             "properties": {"boxes": {"type": "array", "minItems": int(k), "maxItems": int(k),
                                      "items": {"type": "array", "minItems": 2, "maxItems": 2,
-                                               "items": {"type": "number", "minimum": 0, "maximum": 512}}}},
+                                               "items": {"type": "number", "minimum": 0,
+                                                         "maximum": IMAGE_SIZE}}}},
             "required": ["boxes"], "additionalProperties": False}
+
+
+def integers_up_to(n):
+    """GBNF alternatives that match the decimal integers 0..n (no leading zeros): for 512,
+    [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]."""
+    digits = str(int(n))
+    if len(digits) == 1:
+        return f"[0-{digits}]"
+    alts = ["[0-9]"] + [" ".join(["[1-9]"] + ["[0-9]"] * (w - 1)) for w in range(2, len(digits))]
+    for i, d in enumerate(digits):
+        last = i == len(digits) - 1
+        low, high = (1 if i == 0 else 0), (int(d) if last else int(d) - 1)
+        if high < low:
+            continue
+        prefix = digits[:i] + (str(low) if high == low else "")
+        parts = ([f'"{prefix}"'] if prefix else []) + ([f"[{low}-{high}]"] if high > low else [])
+        alts.append(" ".join(parts + ["[0-9]"] * (len(digits) - 1 - i)))
+    return " | ".join(alts)
 
 
 def boxes_grammar(k):
     more = f' (ws "," ws pair){{{int(k) - 1}}}' if int(k) > 1 else ""
     return (f'root ::= "[" ws pair{more} ws "]"\n'
             'pair ::= "[" ws int ws "," ws int ws "]"\n'
-            'int ::= [0-9] | [1-9] [0-9] | [1-4] [0-9] [0-9] | "50" [0-9] | "51" [0-2]\n'
+            f'int ::= {integers_up_to(IMAGE_SIZE)}\n'
             'ws ::= [ \\t\\n]?\n')
 
 

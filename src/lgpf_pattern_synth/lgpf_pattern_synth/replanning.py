@@ -5,7 +5,7 @@ degradation.RobotLiveness keeps).
 The base hears a robot through its pose (the tracker) and its policy's velocity offset. Silence alone
 cannot tell a robot that is gone from a base that went deaf: when the base's own link or tracker drops,
 every robot falls silent, each at the arrival of its own last message, so some cross the timeout a
-fraction of a second before the others (measured: 3 of 6 "lost" 0.47 s before the other 3). The rules:
+fraction of a second before the others (docs/DEPLOYMENT.md has the numbers). The rules:
 
 1. Heard: a robot is heard when both its pose and its offset arrived within `heard_within` s (1 s; both
    stream at about 10 Hz).

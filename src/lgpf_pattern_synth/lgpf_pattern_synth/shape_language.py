@@ -20,10 +20,10 @@ A shape is a tree of four node types:
 
 `draw(node)` executes a tree into strokes (polylines) in the shape frame: x right, y up, a
 primitive spans [-1, 1] in its larger direction; `draw_parts` also says which primitive (leaf)
-drew each stroke, for the goals to be counted per part. `to_image` maps them into the 512x512
-image (y down), where the synthesizer applies the spacing and resampling rules to the composed
-strokes like to any built-in shape (the goals spread along all strokes, so each part gets goals by
-its stroke length).
+drew each stroke, for the goals to be counted per part; builtin_shapes.draw_primitive draws each
+primitive. `to_image` maps them into the image frame (image_frame.py, y down), where the
+synthesizer applies the spacing and resampling rules to the composed strokes like to any built-in
+shape (the goals spread along all strokes, so each part gets goals by its stroke length).
 
 The same tree is a JSON program, {"target": "...", "shape": NODE, "size": 1.0} with NODE one of
 
@@ -37,16 +37,19 @@ The same tree is a JSON program, {"target": "...", "shape": NODE, "size": 1.0} w
 (llama.cpp GBNF), both generated from the tables below, and read by `from_json`; `to_json` writes
 a tree back.
 """
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Optional, Tuple, Union
 
 import numpy as np
 
-from . import builtin_shapes as shapes
+from . import objects
+from .builtin_shapes import PRIMITIVE_KINDS, draw_primitive
+from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS
 
-KINDS = ("polygon", "star", "circle", "ellipse", "rectangle", "arc", "line", "dot", "text",
-         "heart", "drop", "cross", "arrow", "spiral", "zigzag", "wave", "crescent")
+KINDS = PRIMITIVE_KINDS     # polygon, star, circle, ellipse, rectangle, arc, line, dot, text, heart, drop,
+                           # cross, arrow, spiral, zigzag, wave, crescent: what builtin_shapes draws
 # The one parameter each kind takes besides its transform, its JSON key and its default.
 PARAMETERS = {"polygon": ("sides", 4), "star": ("points", 5), "ellipse": ("aspect", 0.6),
               "rectangle": ("aspect", 0.6), "zigzag": ("points", 4), "wave": ("points", 2),
@@ -67,7 +70,6 @@ MARKS_AROUND_SCALE = 0.75  # ... where the outer one is dots ("eight dots around
 # a composition whose parts get fewer at K is refused, naming the numbers.
 MIN_GOALS = {"dot": 1, "line": 2, "arc": 2, "wave": 4, "spiral": 5, "rectangle": 4, "heart": 4, "cross": 4}
 MIN_GOALS_DEFAULT = 3     # the fewest that enclose anything (a circle, a drop, a crescent)
-CURVE_SEGMENTS = 96
 
 
 @dataclass(frozen=True)
@@ -235,70 +237,6 @@ def copies(group):
 
 # ---------------------------------------------------------------- execution
 
-def _from_image(strokes):
-    """Built-in strokes (512 image, y down, radius NOMINAL_RADIUS) -> shape frame (y up, radius 1)."""
-    r, c = shapes.NOMINAL_RADIUS, shapes.IMAGE_CENTRE
-    return [np.column_stack(((s[:, 0] - c) / r, (c - s[:, 1]) / r)) for s in strokes]
-
-
-def _ellipse(rx, ry, start=0.0, end=360.0):
-    n = max(4, int(math.ceil(CURVE_SEGMENTS * abs(end - start) / 360.0)))
-    t = np.radians(start + (end - start) * np.arange(n + 1) / n)
-    pts = np.column_stack((rx * np.cos(t), ry * np.sin(t)))
-    if abs(end - start) >= 360.0:
-        pts[-1] = pts[0]
-    return pts
-
-
-def _zigzag(teeth):
-    x = np.linspace(-1.0, 1.0, 2 * teeth + 1)
-    y = np.where(np.arange(len(x)) % 2 == 0, -0.5, 0.5)
-    return [np.column_stack((x, y))]
-
-
-def _wave(periods):
-    t = np.linspace(0.0, 1.0, 48 * periods + 1)
-    return [np.column_stack((2.0 * t - 1.0, 0.4 * np.sin(2.0 * math.pi * periods * t)))]
-
-
-def _crescent(thickness):
-    # The outer half-circle and an inner, flatter arc back through the horns (a closed outline
-    # with two sharp tips, which the resampling keeps as anchors).
-    outer = _ellipse(1.0, 1.0, 90.0, 270.0)
-    inner = _ellipse(1.0 - thickness, 1.0, 270.0, 90.0)
-    return [np.vstack([outer, inner[1:]])]
-
-
-def _primitive(p):
-    kind, v = p.kind, p.value
-    if kind == "polygon":
-        angles = math.pi / 2 + 2.0 * math.pi * np.arange(v + 1) / v
-        return [np.column_stack((np.cos(angles), np.sin(angles)))]
-    if kind == "star":
-        return _from_image(shapes.shape_strokes("star" if v == 5 else f"star:{v}"))
-    if kind == "circle":
-        return [_ellipse(1.0, 1.0)]
-    if kind == "ellipse":
-        return [_ellipse(1.0, v)]
-    if kind == "rectangle":
-        return [np.array([[-1, v], [1, v], [1, -v], [-1, -v], [-1, v]], dtype=float)]
-    if kind == "arc":
-        return [_ellipse(1.0, 1.0, *v)]
-    if kind == "line":
-        return [np.array([[-1.0, 0.0], [1.0, 0.0]])]
-    if kind == "dot":
-        return [np.zeros((1, 2))]
-    if kind == "text":
-        return _from_image(shapes.text_strokes(v))
-    if kind == "zigzag":
-        return _zigzag(v)
-    if kind == "wave":
-        return _wave(v)
-    if kind == "crescent":
-        return _crescent(v)
-    return _from_image(shapes.shape_strokes(kind))
-
-
 def _apply(strokes, t):
     out = []
     a = math.radians(t.rotate)
@@ -400,7 +338,7 @@ def _draw(node, leaves, gap=ROW_GAP):
     """node -> _Drawing; appends every primitive occurrence it draws to leaves; gap: an
     arrangement's gap where its own is not set."""
     if isinstance(node, Primitive):
-        strokes = _primitive(node)
+        strokes = draw_primitive(node.kind, node.value)
         leaves.append(node)
         return _Drawing(strokes, [len(leaves) - 1] * len(strokes))
     if isinstance(node, Named):
@@ -471,9 +409,9 @@ def min_goals(primitive):
 
 
 def to_image(strokes):
-    """Shape-frame strokes -> the 512x512 image (y down), fitted like a built-in shape."""
-    fitted = normalized(strokes, shapes.NOMINAL_RADIUS)
-    return [np.column_stack((shapes.IMAGE_CENTRE + s[:, 0], shapes.IMAGE_CENTRE - s[:, 1])) for s in fitted]
+    """Shape-frame strokes -> the image frame (image_frame: y down), fitted like a built-in shape."""
+    fitted = normalized(strokes, NOMINAL_RADIUS)
+    return [np.column_stack((IMAGE_CENTRE + s[:, 0], IMAGE_CENTRE - s[:, 1])) for s in fitted]
 
 
 def image_strokes(program):
@@ -500,6 +438,33 @@ def from_json(data):
     return Program(node_from_json(data))
 
 
+@functools.lru_cache(maxsize=256)
+def _named(name, files, within=()):
+    entries = objects.library_of(files)
+    if name not in entries:
+        raise ValueError(f"unknown object {name!r}; the library has {', '.join(entries)}")
+    if name in within:
+        raise ValueError(f"object {name!r} is defined by itself ({' -> '.join(within + (name,))})")
+    _reading.append(within + (name,))
+    try:
+        return Named(name, node_from_json(entries[name]["shape"]))
+    except ValueError as exc:
+        raise ValueError(f"object {name!r}: {exc}") from None
+    finally:
+        _reading.pop()
+
+
+_reading = []   # the objects being read, to find one that uses itself
+
+
+def named(name):
+    """The object `name` of the object library (objects.py) as a Named node, its definition read
+    as a tree. Raises ValueError for an unknown name or an object defined by itself."""
+    if not isinstance(name, str):
+        raise ValueError(f"an object is named by a string, got {name!r}")
+    return _named(name, objects.files(), _reading[-1] if _reading else ())
+
+
 _GROUP_KEYS = {"row": ("count", "gap"), "column": ("count", "gap"), "ring": ("count", "gap", "turn"),
                "grid": ("count", "gap", "rows", "columns"), "union": (), "inside": ("of",), "around": ("of",)}
 
@@ -523,7 +488,6 @@ def node_from_json(data):
         extra = set(data) - {"object", *_TRANSFORM_KEYS}
         if extra:
             raise ValueError(f"an object takes no {', '.join(sorted(extra))}")
-        from .objects import named
         node = named(data["object"])
     else:
         op = next((o for o in GROUP_OPS if o in data), None)
@@ -613,13 +577,12 @@ _GROUP_PROPS = {"count": _COPIES, "gap": {"type": "number", "minimum": 0, "maxim
 
 
 def _schema():
-    from .objects import names
     choices = [
         _node_schema({"draw": {"enum": list(KINDS)}, "sides": _COUNT, "points": _COUNT,
                       "aspect": {"type": "number", "minimum": 0.05, "maximum": 1},
                       "text": {"type": "string", "minLength": 1, "maxLength": MAX_TEXT},
                       "start": _NUMBER, "end": _NUMBER}, ["draw"]),
-        _node_schema({"object": {"enum": list(names())}}, ["object"]),
+        _node_schema({"object": {"enum": list(objects.names())}}, ["object"]),
     ]
     for op in GROUP_OPS:
         keys = _GROUP_KEYS[op]
@@ -640,15 +603,14 @@ def _grammar():
     """The GBNF of the language: compact JSON in one key order (small models pad free-whitespace
     JSON); integers and one-decimal numbers only, angles within a turn, places and scales within
     the frame; every primitive, group op and object name of the tables above."""
-    from .objects import names
     plain = " | ".join(_quoted(k) for k in KINDS if k not in PARAMETERS)
-    objects = " | ".join(_quoted(n) for n in names())
+    object_names = " | ".join(_quoted(n) for n in objects.names())
     lists = [op for op in GROUP_OPS if "of" not in _GROUP_KEYS[op]]
     rules = [
         rf'root ::= "{{\"target\": \"" [^"\\\n]{{1,60}} "\", \"shape\": " node "}}"',
         "node ::= prim | object | " + " | ".join(GROUP_OPS),
         rf'prim ::= "{{\"draw\": " kind xf "}}"',
-        rf'object ::= "{{\"object\": " ({objects}) xf "}}"',
+        rf'object ::= "{{\"object\": " ({object_names}) xf "}}"',
         rf'kind ::= {plain} | "\"polygon\", \"sides\": " corners | "\"star\", \"points\": " corners | '
         rf'"\"zigzag\", \"points\": " count | "\"wave\", \"points\": " count | '
         rf'"\"ellipse\", \"aspect\": " frac | "\"rectangle\", \"aspect\": " frac | '

@@ -16,8 +16,12 @@ from collections import Counter
 
 import numpy as np
 
+from . import objects
 from .builtin_shapes import missing_glyphs
-from .errors import LLMReplyError, SynthesisError
+from .errors import LLMReplyError, SynthesisError, shorten
+from .json_text import json_values
+from .llm_ask import ask_twice
+from .phrasing import NUMBER_WORDS, parse_shape_prompt
 from .quality.fidelity import outline_distance
 from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Named, Primitive, Transform, copies,
                              draw_parts, from_json, image_strokes, node_to_json, primitives, texts)
@@ -26,14 +30,13 @@ from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Named, Prim
 PROGRAM_MAX_TOKENS = 400
 
 def _system_prompt():
-    from .objects import names
     return """You describe shapes for a drawing program. I give you a target shape; you answer \
 with a JSON program {"target": "...", "shape": NODE} that draws it. A NODE is one of:
 {"draw": KIND}  a primitive; KIND is one of """ + ", ".join(KINDS) + """; \
 "polygon" takes "sides", "star", "zigzag" and "wave" take "points", "ellipse" and "rectangle" take "aspect" \
 (height / width, 0.1 to 1), "arc" takes "start" and "end" (degrees, counter-clockwise, 0 = right), \
 "text" takes "text" (a letter, digit or word, e.g. "R")
-{"object": NAME}  an everyday object; NAME is one of """ + ", ".join(names()) + """
+{"object": NAME}  an everyday object; NAME is one of """ + ", ".join(objects.names()) + """
 {"row": [NODE, ...]}  parts side by side, left to right; {"column": [NODE, ...]}  parts from top to bottom; \
 add "count": n for n copies, "gap": 0 for parts that touch ("on top of")
 {"grid": [NODE], "rows": r, "columns": c}  a grid; {"ring": [NODE], "count": n}  n copies on a circle
@@ -89,33 +92,6 @@ def build_messages(shape):
 
 # ---------------------------------------------------------------- parsing and validation
 
-def _first_json_object(text):
-    """The first balanced {...} in the text (code fences and chatter around it are ignored)."""
-    start = text.find("{")
-    while start != -1:
-        depth, in_str, esc = 0, False, False
-        for i in range(start, len(text)):
-            ch = text[i]
-            if in_str:
-                esc = (ch == "\\") and not esc
-                if ch == '"' and not esc:
-                    in_str = False
-                continue
-            if ch == '"':
-                in_str = True
-            elif ch == "{":
-                depth += 1
-            elif ch == "}":
-                depth -= 1
-                if depth == 0:
-                    try:
-                        return json.loads(text[start:i + 1])
-                    except ValueError:
-                        break
-        start = text.find("{", start + 1)
-    return None
-
-
 def _validator(schema=PROGRAM_SCHEMA):
     try:
         import jsonschema
@@ -167,7 +143,7 @@ def parse_program(reply):
     """The reply text -> a validated Program. Raises LLMReplyError."""
     if not isinstance(reply, str):
         raise LLMReplyError(f"the reply is not text but {type(reply).__name__}")
-    program = _first_json_object(reply)
+    program = next(json_values(reply, "{"), None)
     if program is None:
         raise LLMReplyError(f"no JSON object in the reply: {reply[:120]!r}")
     return validate_program(program)
@@ -185,7 +161,6 @@ def prompt_characters(prompt):
     """The characters (upper case) a text in a program for `prompt` may write: those the
     built-in parser reads from it, else the letters, digits and words it names ('the letter Q',
     'the word HI', quoted text, capitals; a leading article 'A' is no letter)."""
-    from .phrasing import parse_shape_prompt
     try:
         return set("".join(texts(parse_shape_prompt(prompt).shape)).upper()) - {" "}
     except SynthesisError:
@@ -193,21 +168,14 @@ def prompt_characters(prompt):
     found = [m.group(1) for m in _NAMED_TEXT.finditer(prompt)] + _QUOTED.findall(prompt)
     body = re.sub(r"^\s*(?:A|An|The|I)\b(?=\s+[a-z])", "", prompt.strip())
     found += _CAPITALS.findall(body)
-    from .phrasing import NUMBER_WORDS
     found += [str(NUMBER_WORDS[w.lower()]) for w in re.findall(r"[A-Za-z]+", prompt) if w.lower() in NUMBER_WORDS]
     return set("".join(found).upper())
 
 
 # Where the built-in parser reads the prompt, a program whose drawing lies farther than this from
 # the built-in's drawing (quality.fidelity.outline_distance: normalised Chamfer, a fraction of the
-# shape's size) is refused. Measured (benchmarks/program_check_rejudge.py and its results file):
-# drawings that differ only in what the prompt leaves open lie within 0.040 (an ellipse or a
-# rectangle 0.1 flatter 0.030-0.032, a rhombus 0.1 wider 0.021, a circle as a 12-gon 0.011, an arrow
-# 10 degrees off 0.039, a zigzag with 5 or 6 teeth for 4 0.034-0.037, two shapes placed by hand
-# instead of in a row <= 0.019); every program the bundled model drew wrong for such a prompt lies
-# beyond (0.043 a circle for 'a hexagon inside a circle' ... 0.224 one circle for 'four circles in
-# a row'; the 4-gon for 'a heptagon' 0.076). Rearranged parts are refused too (a triangle then a
-# circle for 'a circle next to a triangle' 0.063, H and I as a row of two letters 0.062).
+# shape's size) is refused: above what the prompt leaves open, below the wrong programs (the
+# distances that set it: the package README, program mode, and benchmarks/results/program_check_rejudge.txt).
 DRAWING_TOLERANCE = 0.04
 
 
@@ -297,7 +265,6 @@ def check_answers_prompt(prompt, program):
         if extra:
             raise LLMReplyError(f"the shape program writes {text!r}, but {prompt!r} names no "
                                 f"{' '.join(extra)}: it does not answer the prompt")
-    from .phrasing import parse_shape_prompt
     try:
         expected = parse_shape_prompt(prompt)
     except SynthesisError:
@@ -345,12 +312,7 @@ def request_program(shape, client, structured="auto", max_tokens=None):
     client: anything with complete(messages, grammar=None, json_schema=None, max_tokens=None) -> str.
     structured: 'auto' (grammar where the server takes one, else the JSON schema), 'grammar',
     'json_schema' or 'none'. max_tokens: the reply bound (default PROGRAM_MAX_TOKENS)."""
-    from .llm_client import ask
-    bound = max_tokens or PROGRAM_MAX_TOKENS
-
-    def answer(msgs):
-        reply = ask(client, msgs, structured, grammar=PROGRAM_GRAMMAR, json_schema=PROGRAM_SCHEMA,
-                    max_tokens=bound)
+    def read(reply):
         program = check_answers_prompt(shape, parse_program(reply))
         try:   # a program that draws nothing usable fails here, inside the re-ask
             strokes = image_strokes(program)
@@ -360,16 +322,10 @@ def request_program(shape, client, structured="auto", max_tokens=None):
             raise LLMReplyError("the shape program draws a single point")
         return program
 
-    messages = build_messages(shape)
-    try:
-        return answer(messages)
-    except LLMReplyError as first:
-        retry = messages + [{"role": "user", "content": f"That program cannot be used: {first}. Answer "
-                             f"again for the target shape \"{shape}\" with only a JSON program "
-                             f"{{\"target\": ..., \"shape\": ...}} as described."}]
-        try:
-            return answer(retry)
-        except LLMReplyError as again:
-            raise LLMReplyError(f"the LLM gave no usable shape program for {shape!r} in two tries "
-                                f"(first: {first}; then: {again}) — try a stronger model, the "
-                                f"coordinates mode, or the builtin backend") from None
+    def re_ask(reply, error):
+        return [{"role": "user", "content": f"That program cannot be used: {error}. Answer again for the target "
+                 f"shape \"{shape}\" with only a JSON program {{\"target\": ..., \"shape\": ...}} as described."}]
+    return ask_twice(client, build_messages(shape), read, re_ask, structured, grammar=PROGRAM_GRAMMAR,
+                     json_schema=PROGRAM_SCHEMA, max_tokens=max_tokens or PROGRAM_MAX_TOKENS,
+                     gave_up=f"the LLM gave no usable shape program for {shorten(shape)!r}",
+                     advice="try a stronger model, the coordinates mode, or the builtin backend")

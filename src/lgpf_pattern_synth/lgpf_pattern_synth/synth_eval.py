@@ -18,8 +18,19 @@ import time
 
 import numpy as np
 
+from .cli import run_command
 from .config import STRUCTURED_MODES, LLM_MODES, SynthConfig
 from .errors import SynthesisError, UnknownShape
+from .eval_rows import eval_rows
+from .phrasing import parse_shape_prompt
+from .prompt_eval import run_prompt_list
+from .quality.clip_score import ClipScorer, ClipUnavailable
+from .quality.fidelity import fidelity
+from .quality.letters import LetterRecognizer, OCRUnavailable
+from .quality.paper import TABLE_II, TABLE_II_SHAPES, table_ii
+from .quality.render import box_image, fit_to_image
+from .shape_language import image_strokes
+from .synthesis import llm_client, synthesize_detailed
 
 METRICS = ("clip", "clip_all", "letter", "letter_all", "chamfer", "hausdorff", "coverage", "spacing_cv")
 METRIC_LABELS = {"clip": "CLIP", "clip_all": "CLIP, all", "letter": "letter", "letter_all": "letter, all",
@@ -56,8 +67,6 @@ def expand_shapes(shapes):
 
 def reference_strokes(prompt):
     """The built-in outline of the prompt's shape, or None when there is none."""
-    from .phrasing import parse_shape_prompt
-    from .shape_language import image_strokes
     try:
         return image_strokes(parse_shape_prompt(prompt))
     except UnknownShape:
@@ -68,8 +77,6 @@ class Scorers:
     """Every metric's scorer, created once; CLIP only where weights are configured."""
 
     def __init__(self, clip_weights=None):
-        from .quality.clip_score import ClipScorer, ClipUnavailable
-        from .quality.letters import LetterRecognizer, OCRUnavailable
         try:
             self.clip = ClipScorer(clip_weights)
             self.clip_note = f"CLIP: {self.clip.weights}"
@@ -82,7 +89,6 @@ class Scorers:
             self.letters, self.letters_note = None, f"letter score skipped: {exc}"
 
     def score(self, goals, shape, prompt, reference, rng):
-        from .quality.fidelity import fidelity
         out = {}
         if self.clip is not None:
             out["clip"] = self.clip.score(goals, prompt, rng=rng)
@@ -96,8 +102,7 @@ class Scorers:
 def run_row(name, cfg, shapes, samples, scorers, seed, log):
     """{shape: {"n": N, "ok": n_ok, "errors": [...], "scores": [dict...], "goals": [...]}}; a goals
     entry is the [K, 2] array, or a short reason for a failed sample."""
-    from .synthesis import _llm_client, synthesize_detailed
-    client = _llm_client(cfg) if cfg.backend != "builtin" else None
+    client = llm_client(cfg) if cfg.backend != "builtin" else None
     # The built-in synthesizer is deterministic: one sample is all of them.
     n = 1 if cfg.backend == "builtin" else samples
     rows = {}
@@ -175,7 +180,6 @@ def format_table(k, shapes, summary, notes):
                 continue
             cells = [("%.3f +- %.3f" % tuple(per_shape[s][m])) if m in per_shape[s] else "-" for s in shapes]
             lines.append(f"{'':<22}{METRIC_LABELS[m]:<12}" + "".join(f"{c:>{width}}" for c in cells))
-    from .quality.paper import TABLE_II, table_ii
     lines += ["", "Paper, Table II (CLIP score, mean +- std; GPT-4 etc. with the paper's template):"]
     for model in TABLE_II:
         cells = []
@@ -209,7 +213,6 @@ def letter_target_lines(k, summary):
 def write_grid(path, shapes, results_by_k, per_cell=4, tile=112):
     """Rows: backend (and K); columns: shapes; each cell the first `per_cell` samples."""
     from PIL import Image, ImageDraw
-    from .quality.render import box_image, fit_to_image
     rows = [(k, row) for k, res in results_by_k.items() for row in res]
     per_cell = max(1, min(per_cell, max(len(e["goals"]) for res in results_by_k.values()
                                         for per in res.values() for e in per.values())))
@@ -276,27 +279,8 @@ def build_parser():
     return p
 
 
-def eval_config(args, robots: int, backend: str, mode: str, base_url, model) -> SynthConfig | None:
-    """The SynthConfig of one row of the evaluation (None, with the reason printed, when the flags make
-    none)."""
-    try:
-        return SynthConfig(robots=robots, backend=backend, base_url=base_url, model=model,
-                           api_key_env=args.api_key_env, temperature=args.temperature, timeout=args.timeout,
-                           structured=args.structured, llm_mode=mode if backend == "openai" else "coordinates",
-                           max_tokens=args.max_tokens, retries=1)
-    except ValueError as exc:
-        print(f"lgpf-synth-eval: {exc}", file=sys.stderr)
-        return None
-
-
 def main(argv=None):
-    from .cli import tolerant_streams
-    tolerant_streams()
-    try:
-        return _main(argv)
-    except KeyboardInterrupt:
-        print("lgpf-synth-eval: interrupted", file=sys.stderr)
-        return 130
+    return run_command("lgpf-synth-eval", _main, argv)
 
 
 def _main(argv):
@@ -326,7 +310,6 @@ def _main(argv):
         log(f"local LLM at {base_url}")
     try:
         if args.prompts:
-            from .prompt_eval import run_prompt_list
             return run_prompt_list(args, backends, modes, base_url, model, log)
         scorers = Scorers(args.clip_weights)
         notes = [scorers.clip_note, scorers.letters_note,
@@ -334,19 +317,14 @@ def _main(argv):
                  f"{args.structured}, max_tokens {args.max_tokens}" if "openai" in backends else None,
                  "Scores are of the K goals (the pattern the robots form); builtin is deterministic "
                  "(one sample)."]
-        results_by_k, summary_by_k = {}, {}
-        for k in args.robots:
-            rows = {}
-            for backend in backends:
-                for mode in (modes if backend == "openai" else ["-"]):
-                    name = "builtin" if backend == "builtin" else f"{backend}:{mode}"
-                    cfg = eval_config(args, k, backend, mode, base_url, model)
-                    if cfg is None:
-                        return 2
-                    log(f"K = {k}, {name}:")
-                    rows[name] = run_row(name, cfg, shapes, args.samples, scorers, args.seed, log)
-            results_by_k[k] = rows
-            summary_by_k[k] = {row: {s: summarise(e) for s, e in per.items()} for row, per in rows.items()}
+        results_by_k = {k: {} for k in args.robots}
+        for k, name, cfg in eval_rows(args, backends, modes, base_url, model):
+            if cfg is None:
+                return 2
+            log(f"K = {k}, {name}:")
+            results_by_k[k][name] = run_row(name, cfg, shapes, args.samples, scorers, args.seed, log)
+        summary_by_k = {k: {row: {s: summarise(e) for s, e in per.items()} for row, per in rows.items()}
+                        for k, rows in results_by_k.items()}
         png_path = "out/synth_eval.png" if args.png is None else args.png
         png = write_grid(png_path, shapes, results_by_k) if png_path else None
         html_path = args.html if args.html is not None else (os.path.splitext(png_path)[0] + ".html" if png_path else "")
@@ -357,7 +335,6 @@ def _main(argv):
         if server is not None:
             server.close()
     if args.json:
-        from .quality.paper import TABLE_II, TABLE_II_SHAPES
         print(json.dumps({"shapes": shapes, "samples": args.samples,
                           "results": {str(k): v for k, v in summary_by_k.items()},
                           "paper_table_ii": {"shapes": list(TABLE_II_SHAPES), **TABLE_II},

@@ -21,10 +21,10 @@ from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
-from .errors import LLMConnectionError, LLMReplyError, SynthesisError
+from .errors import PROMPT_SHOWN, LLMConnectionError, LLMReplyError, SynthesisError, shorten
 from .degradation import RobotLiveness, clear_of
 from .replanning import ReplanRules, describe
-from .synthesis import PROMPT_SHOWN, llm_client, shorten, split_chain, synthesize_chain
+from .synthesis import llm_client, split_chain, synthesize_chain
 
 STATUS_NAME = "lgpf_pattern_synth: synth_node"
 # An LLM request outstanding this long (or half the timeout, if less) turns the status WARN.

@@ -6,28 +6,19 @@ from typing import List, Optional
 import numpy as np
 
 from .config import SynthConfig
-from .errors import ShapeDoesNotFit, SynthesisError
+from .errors import ShapeDoesNotFit, SynthesisError, shorten
 from .geometry import image_to_world, order_into_strokes, points_along, resample_to_k
+from .image_frame import BOX_PX
+from .llm_backend import request_points
 from .phrasing import parse_shape_prompt
 from .silhouette import beyond_outline
 from .shape_language import draw_parts, min_goals, texts, to_image
+from .shape_program import request_program
 
-BOX_SPACING_PX = 24.0   # picture of a built-in shape: 20x20 boxes with a small gap
+BOX_SPACING_PX = 24.0   # picture of a built-in shape: BOX_PX boxes with a small gap
 
 _CHAIN_SPLIT = re.compile(r"\s*(?:,\s*(?:and\s+)?then\b|\band\s+then\b|\bthen\b|\bfollowed\s+by\b|\bafter\s+that\b"
                           r"|;|->|→)\s*", re.IGNORECASE)
-
-
-PROMPT_SHOWN = 80   # characters of a prompt that logs, errors and /diagnostics show
-
-
-def shorten(text, limit=PROMPT_SHOWN):
-    """text itself when it has at most limit characters, else its first limit characters and how
-    long it was: 'the letter R the letter R … (104000 characters)'. For logs and diagnostics."""
-    text = str(text)
-    if len(text) <= limit:
-        return text
-    return f"{text[:limit]}… ({len(text)} characters)"
 
 
 @dataclass
@@ -42,7 +33,7 @@ class SynthResult:
 
     @property
     def image_points(self):
-        """The pattern as 20x20 box centres in the 512x512 image (computed when first asked:
+        """The pattern as box centres in the image frame (computed when first asked:
         synthesize() callers in training loops never need it)."""
         if self.boxes is None:
             self.boxes = _boxes_along(self.strokes_image)
@@ -99,21 +90,19 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False, thin=N
 
 
 def _boxes_along(strokes_image):
-    """The shape as the paper draws it: as many 20x20 boxes as fit about BOX_SPACING_PX apart,
+    """The shape as the paper draws it: as many BOX_PX boxes as fit about BOX_SPACING_PX apart,
     spread evenly along the strokes (the same resampling as the goals, in image pixels)."""
-    return points_along(strokes_image, BOX_SPACING_PX, min_spacing=20.0)
+    return points_along(strokes_image, BOX_SPACING_PX, min_spacing=float(BOX_PX))
 
 
 def llm_client(cfg, listener=None, deadline=None):
-    """The OpenAIChatClient the openai backend uses for cfg (listener, deadline: see the client)."""
+    """The OpenAIChatClient the openai backend uses for cfg (listener, deadline: see the client).
+    httpx is imported here, so the built-in backend runs without it."""
     from .llm_client import OpenAIChatClient, support_cache_path
     return OpenAIChatClient(cfg.base_url, cfg.model, api_key_env=cfg.api_key_env,
                             temperature=cfg.temperature, timeout=cfg.timeout,
                             retries=cfg.retries, backoff=cfg.backoff, max_tokens=cfg.max_tokens,
                             deadline=deadline, listener=listener, support_cache=support_cache_path())
-
-
-_llm_client = llm_client   # the name synth_eval.py imports
 
 
 def _check_length(prompt, cfg):
@@ -214,8 +203,10 @@ def _check_parts(prompt, goals, strokes_world, labels, leaves, k):
         return
     dots = sum(leaf.kind == "dot" for leaf in leaves)
     total = lengths.sum()
-    # Goals go by stroke length: a part of share f of it needs K >= need / f.
-    needed = max(int(np.ceil(need * total / lengths[i])) if lengths[i] > 0 else k + 1 for i, need in short) + dots
+    # Goals go by stroke length: a part of share f of it needs K >= need / f (rounded to 1e-9 first:
+    # n equal parts have f = 1 / n, whatever the last bits of their lengths).
+    needed = max(int(np.ceil(round(need * total / lengths[i], 9))) if lengths[i] > 0 else k + 1
+                 for i, need in short) + dots
     needed = max(needed, k + 1)   # where the shares would do, the goals fell unevenly: more it is
     i, need = short[0]
     kind = leaves[i].kind
@@ -229,9 +220,7 @@ def _check_parts(prompt, goals, strokes_world, labels, leaves, k):
 
 
 def _synthesize_llm(prompt, cfg, client):
-    from .llm_backend import request_points
     if cfg.llm_mode == "program":
-        from .shape_program import request_program
         program = request_program(prompt, client, structured=cfg.structured, max_tokens=cfg.max_tokens)
         return program_result(prompt, program, cfg, cfg.backend)
     points = request_points(prompt, client, boxes=cfg.boxes or cfg.robots, structured=cfg.structured,

@@ -1,5 +1,5 @@
-"""The paper's CLIP score (Table II): the pattern drawn as 20x20 black boxes on a white 512x512
-image, the text "Some black boxes arranged in the outline of {shape}" against four negative
+"""The paper's CLIP score (Table II): the pattern drawn as the paper's black boxes on a white
+image of the image frame (render.box_image), the text "Some black boxes arranged in the outline of {shape}" against four negative
 shapes drawn from common shapes and capital letters, and the softmax probability CLIP gives the
 true text.
 

@@ -14,7 +14,8 @@ import string
 
 import numpy as np
 
-from .render import BOX_PX, box_image_array, fit_to_image, median_spacing
+from ..image_frame import BOX_PX
+from .render import box_image_array, fit_to_image, median_spacing
 
 LETTERS = string.ascii_uppercase
 DIGITS = string.digits

@@ -1,10 +1,10 @@
-"""Patterns as pictures, the way the paper shows and scores them: a white 512x512 image with a
-20x20 black box centred on each point."""
+"""Patterns as pictures, the way the paper shows and scores them: a white image of the image frame
+(image_frame.py) with a BOX_PX x BOX_PX black box centred on each point."""
 import numpy as np
 
-IMAGE_SIZE = 512
-BOX_PX = 20
-SPAN_PX = 444.0   # a shape's larger side at the nominal placement: 512 * 2.6 / 3.0
+from ..image_frame import BOX_PX, IMAGE_SIZE
+
+SPAN_PX = 444.0   # a shape's larger side at the nominal placement: IMAGE_SIZE * 2.6 / 3.0
 
 
 def fit_to_image(points, size=IMAGE_SIZE, span=SPAN_PX, flip_y=False):
