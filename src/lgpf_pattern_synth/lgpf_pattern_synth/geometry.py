@@ -235,22 +235,47 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
 
 def _thin_indices(points, k, protected):
     """Farthest-point thinning: drops the most crowded point until k remain, protected points
-    last. Returns the indices kept, in their original order."""
-    keep = np.arange(len(points))
+    last. Returns the indices kept, in their original order. After a drop only the points that had
+    the dropped one among their two nearest are measured again (the choices are those of
+    measuring every point again: the other points' two nearest distances are unchanged)."""
+    points = np.asarray(points, dtype=float)
+    n = len(points)
+    if n <= k:
+        return np.arange(n)
     protected = np.asarray(protected, dtype=bool).copy()
-    while len(keep) > k:
-        pts = points[keep]
-        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
-        np.fill_diagonal(d, np.inf)
-        d.sort(axis=1)
+    alive = np.ones(n, dtype=bool)
+    nearest = np.full((n, 2), np.inf)           # the two nearest distances of every point
+    near_idx = np.full((n, 2), -1)              # and which points those are
+
+    def measure(rows):
+        idx = np.flatnonzero(alive)
+        for chunk in range(0, len(rows), 256):  # 256 rows at a time: memory stays small at any K
+            r = rows[chunk:chunk + 256]
+            d = np.linalg.norm(points[r][:, None, :] - points[idx][None, :, :], axis=-1)
+            d[r[:, None] == idx[None, :]] = np.inf
+            two = min(2, d.shape[1])
+            order = np.argpartition(d, two - 1, axis=1)[:, :two]
+            order = np.take_along_axis(order, np.argsort(np.take_along_axis(d, order, axis=1), axis=1), axis=1)
+            nearest[r] = np.inf
+            near_idx[r] = -1
+            nearest[r, :two] = np.take_along_axis(d, order, axis=1)
+            near_idx[r, :two] = idx[order]
+        # a point's own distance (inf) is one of its two when there is only one other point
+        nearest[rows] = np.where(near_idx[rows] == rows[:, None], np.inf, nearest[rows])
+
+    measure(np.arange(n))
+    while alive.sum() > k:
+        idx = np.flatnonzero(alive)
         # The point with the nearest neighbour, ties broken by the second nearest.
-        crowd = d[:, 0] + 1e-3 * d[:, min(1, d.shape[1] - 1)]
-        if not protected.all():
-            crowd = np.where(protected, np.inf, crowd)
-        drop = int(np.argmin(crowd))
-        keep = np.delete(keep, drop)
-        protected = np.delete(protected, drop)
-    return keep
+        crowd = nearest[idx, 0] + 1e-3 * nearest[idx, 1]
+        if not protected[idx].all():
+            crowd = np.where(protected[idx], np.inf, crowd)
+        drop = int(idx[int(np.argmin(crowd))])
+        alive[drop] = False
+        stale = np.flatnonzero(alive & (near_idx == drop).any(axis=1))
+        if len(stale):
+            measure(stale)
+    return np.flatnonzero(alive)
 
 
 def _arc_positions_on(pts, arc, points, tol):

@@ -153,10 +153,15 @@ def legible_lanes(strokes, k, min_spacing, limit, text=False):
             raise ShapeDoesNotFit(f"drawn {lanes} lanes thick{held}, it would {why}", largest_k=count or None)
         count, _ = _bold_count(stroke_list, lanes, lo, limit)
     spacing, (dense, anchors) = _bold_spacing(stroke_list, k, min_spacing, lanes, limit)
-    _, scale = _bold_at(stroke_list, lanes, spacing, limit, with_scale=True)
-    why = _illegible(stroke_list, scale, lanes, spacing, text)
-    if why:   # wider lanes than at min_spacing: drawn at the spacing that is still legible
-        spacing, (dense, anchors) = lo, _bold_count(stroke_list, lanes, lo, limit)[1]
+    if _illegible(stroke_list, _bold_at(stroke_list, lanes, spacing, limit, with_scale=True)[1], lanes, spacing, text):
+        # Spread that widely the lanes grow too thick: the widest spacing still legible (to 1 %).
+        legible, wide = lo, spacing
+        while wide - legible > 0.01 * legible:
+            mid = 0.5 * (legible + wide)
+            scale = _bold_at(stroke_list, lanes, mid, limit, with_scale=True)[1]
+            legible, wide = (legible, mid) if _illegible(stroke_list, scale, lanes, mid, text) else (mid, wide)
+        count, walk = _bold_count(stroke_list, lanes, legible, limit)
+        spacing, (dense, anchors) = (legible, walk) if count >= k else (lo, _bold_count(stroke_list, lanes, lo, limit)[1])
     goals = _select(dense, anchors, spacing, k)
     if len(goals) != k or min_pairwise_distance(goals) < min_spacing:
         raise ShapeDoesNotFit(f"drawn {lanes} lanes thick it keeps {len(goals)} of {k} robots apart",
