@@ -8,6 +8,7 @@ import pytest
 
 from lgpf_robot_bridge.core import (BridgeConfig, BridgeCore, TargetCommand, VelocityCommand,
                                     velocity_offset_to_target)
+from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.observation import observe
 
 
@@ -59,7 +60,8 @@ def test_offset_ignored_without_fresh_pose():
 
 
 def test_watchdog_halts_on_stale_commands_and_stale_poses():
-    cfg = BridgeConfig(robots=2, halt_after=0.0, command_timeout=0.3, pose_timeout=0.3, observation="paper")
+    cfg = BridgeConfig(robots=2, halt_after=0.0, command_timeout=0.3, pose_timeout=0.3,
+                       world=WorldConfig(observation="paper"))
     core = BridgeCore(cfg)
     for i in range(2):
         core.on_pose(i, 0.0, float(i), 0.0)
@@ -87,7 +89,7 @@ def test_watchdog_halts_on_stale_commands_and_stale_poses():
 
 def test_observations_are_lgpf_sim_observe_of_tracked_poses():
     rng = np.random.default_rng(0)
-    cfg = BridgeConfig(robots=6, velocity_smoothing=1.0, k_nearest=3, observation="paper")
+    cfg = BridgeConfig(robots=6, velocity_smoothing=1.0, world=WorldConfig(k_nearest=3, observation="paper"))
     core = BridgeCore(cfg)
     p0, p1 = rng.uniform(-2, 2, (6, 2)), rng.uniform(-2, 2, (6, 2))
     for i in range(6):
@@ -153,7 +155,7 @@ def test_defaults_are_a_turtlebot_class_base():
     cfg = BridgeConfig()
     assert (cfg.wheel_base, cfg.max_wheel_speed) == (0.16, 0.22)
     assert cfg.max_wheel_accel <= 2.0                     # a torque-limited ~1 kg base reaches about 2 m/s^2
-    assert cfg.wheel_base < 2 * cfg.radius                # the wheels fit inside the robot
+    assert cfg.wheel_base < 2 * cfg.world.radius                # the wheels fit inside the robot
     assert cfg.arrive_tolerance >= 0.01 and cfg.depart_tolerance > cfg.arrive_tolerance
     assert cfg.heading_resume < cfg.heading_tolerance
 
@@ -244,7 +246,7 @@ def test_a_robot_drives_onto_its_goal_within_the_base_limits():
     goal = (0.2, 0.8)
     times, poses, commands, completion = goal_seeking_run(cfg, (-0.8, -0.4, 2.5), goal, 20.0, noise=0.01,
                                                           delay=0.075, dither=0.3)
-    assert np.hypot(*(poses[-1, :2] - goal)) < cfg.radius and completion[-1] == 1.0
+    assert np.hypot(*(poses[-1, :2] - goal)) < cfg.world.radius and completion[-1] == 1.0
     assert within_base_limits(cfg, commands)
     speed = np.hypot(*np.diff(poses[:, :2], axis=0).T) / np.diff(times)
     assert speed.max() <= cfg.max_wheel_speed + 1e-6
@@ -288,15 +290,15 @@ def test_pose_age_from_the_stamp_where_the_clocks_agree():
 
 
 @pytest.mark.parametrize("bad", [dict(robots=0), dict(mode="teleport"), dict(gain=-1.0),
-                                 dict(halt_after=-0.1), dict(pose_timeout=0.0), dict(radius=5.0)])
+                                 dict(halt_after=-0.1), dict(pose_timeout=0.0), dict(world={"radius": 5.0})])   # world: a WorldConfig
 def test_bad_parameters_raise_readable_errors(bad):
-    with pytest.raises(ValueError, match=next(iter(bad)) if "radius" not in bad else "room"):
+    with pytest.raises(ValueError, match=next(iter(bad))):
         BridgeConfig(**bad)
 
 
 def test_one_robot_mode_tracks_every_robot_but_drives_its_own():
     core = BridgeCore(BridgeConfig(robots=3, robot_id=1, pose_timeout=0.5, command_timeout=0.5, assist=False,
-                                   observation="paper"))
+                                   world=WorldConfig(observation="paper")))
     for i, x in enumerate((-1.0, 0.0, 1.0)):
         core.on_pose(i, 0.0, x, 0.0)
     core.set_goals([[0.0, 1.0], [1.0, 1.0], [-1.0, 1.0]])
@@ -348,9 +350,8 @@ def test_one_robot_mode_assists_only_robots_whose_policies_speak():
 
 
 def test_the_bridge_computes_the_observation_its_parameters_name():
-    from lgpf_sim.world.config import WorldConfig
     from lgpf_sim.world.sensed_observation import observe_sensed, sensed_obs_dim
-    core = BridgeCore(BridgeConfig(robots=3, observation="sensed", sensing_radius=1.0))
+    core = BridgeCore(BridgeConfig(robots=3, world=WorldConfig(observation="sensed", sensing_radius=1.0)))
     for i, (x, y) in enumerate([(0.0, 0.0), (0.5, 0.0), (2.0, 1.0)]):
         core.on_pose(i, 0.0, x, y)
         core.on_pose(i, 0.05, x, y)
@@ -361,13 +362,11 @@ def test_the_bridge_computes_the_observation_its_parameters_name():
     expected = observe_sensed(pos, vel, core.goals, 5, radius=0.15, half_width=3.0, sensing_radius=1.0)
     np.testing.assert_allclose(obs, expected, atol=1e-6)
     assert core.world == WorldConfig(observation="sensed", sensing_radius=1.0)
-    with pytest.raises(ValueError, match="observation must be one of"):
-        BridgeConfig(observation="lidar")
 
 
 def test_a_remembering_bridge_keeps_what_its_robots_saw_held_between_steps():
     from lgpf_sim.world.sensed_observation import sensed_layout
-    core = BridgeCore(BridgeConfig(robots=2, observation="sensed_memory", sensing_radius=1.0))
+    core = BridgeCore(BridgeConfig(robots=2, world=WorldConfig(observation="sensed_memory", sensing_radius=1.0)))
     goals = np.array([[0.5, 0.0], [-2.0, 0.0]])
     core.set_goals(goals)
     free = sensed_layout(5, velocities=True)["free_rel"]
@@ -384,7 +383,7 @@ def test_a_remembering_bridge_keeps_what_its_robots_saw_held_between_steps():
     # radius is a new observation, which starts from what the robots sense now
     core.reconfigure(dataclasses.replace(core.cfg, gain=core.cfg.gain * 0.5))
     np.testing.assert_allclose(robot_0_free_goal(0.15, -0.6, 0.5), [-1.4, 0.0], atol=1e-6)
-    core.reconfigure(dataclasses.replace(core.cfg, sensing_radius=0.9))
+    core.reconfigure(dataclasses.replace(core.cfg, world=core.world.replace(sensing_radius=0.9)))
     np.testing.assert_allclose(robot_0_free_goal(0.17, -0.6, 0.5), [1.1, 0.0], atol=1e-6)
     core.set_goals(goals + 0.01)    # new goals: nothing is remembered of the old ones
     np.testing.assert_allclose(robot_0_free_goal(0.2, -0.6, 0.5), [1.11, 0.01], atol=1e-6)

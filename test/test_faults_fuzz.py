@@ -172,7 +172,7 @@ def test_bridge_node_translates_any_pose_offset_and_goal_message(bridge, events,
     bridge.on_control()
     bridge.on_diagnostics()
     core = bridge.core
-    limit = core.cfg.half_width
+    limit = core.world.half_width
     for r in core.robots:
         if r.position is not None:
             assert np.all(np.isfinite(r.position)) and math.isfinite(r.yaw)

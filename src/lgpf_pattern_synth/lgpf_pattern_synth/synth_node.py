@@ -18,6 +18,7 @@ from std_msgs.msg import Float32, String
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
+from lgpf_sim.node.swarm_parameters import swarm_table
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
@@ -33,7 +34,7 @@ LLM_WAIT_WARN_S = 5.0
 
 
 def parameter_table():
-    """The synth node's parameters (config/synth.yaml; K and the arena from config/swarm.yaml). Every
+    """The synth node's parameters (config/synth.yaml; K and the swarm's arena from config/swarm.yaml). Every
     one is read at each prompt, so each may change while the node runs; SynthConfig checks the whole."""
     d, doc = SynthConfig(), field_docs(SynthConfig)
     positive = dict(low=0.0, low_open=True, dynamic=True)
@@ -51,8 +52,8 @@ def parameter_table():
                             low=0, dynamic=True),
         "robots": Param(0, "K: goals per shape, one per robot (config/swarm.yaml); 0 = the running swarm's, "
                            "as the sim node or the bridge reports it on diagnostics", low=0, dynamic=True),
-        "half_width": Param(d.half_width, doc["half_width"], **positive),
-        "radius": Param(d.radius, doc["radius"], **positive),
+        **{name: dataclasses.replace(swarm, dynamic=True)   # the swarm's arena, taken at the next prompt
+           for name, swarm in swarm_table("half_width", "radius").items()},
         "completion_threshold": Param(0.95, "a chain moves on when /lgpf/completion stays >= this ...",
                                       low=0.0, low_open=True, high=1.0, dynamic=True),
         "hold_time": Param(1.0, "... for this many seconds", low=0.0, dynamic=True),

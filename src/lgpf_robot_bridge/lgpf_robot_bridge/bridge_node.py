@@ -18,8 +18,8 @@ from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, Twist
 from rclpy.node import Node
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
-from lgpf_robot_bridge.core import BridgeConfig, BridgeCore, TargetCommand, pose_time
-from lgpf_robot_bridge.parameters import parameter_table
+from lgpf_robot_bridge.core import BridgeCore, TargetCommand, pose_time
+from lgpf_robot_bridge.parameters import bridge_config, parameter_table
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros.node_params import declare_parameters
@@ -96,7 +96,7 @@ class BridgeNode(Node):
         # one-robot mode: absolute names under the swarm namespace; else relative names, as before
         self.swarm_prefix = f'{swarm}/' if robot_id >= 0 else ''
         self.parameters = p = {**p, 'robot_id': robot_id}
-        self.core = BridgeCore(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
+        self.core = BridgeCore(bridge_config(p))
         self.frame_id = p['frame_id']
         self.poses = PoseReader(self, p['frame_id'], p['stamp_tolerance'])
         self.cmd_vel_type, self.cmd_vel_type_name = CMD_VEL_TYPES[p['enable_stamped_cmd_vel']]
@@ -144,7 +144,7 @@ class BridgeNode(Node):
     def apply_parameters(self, changes: dict) -> None:
         """A `ros2 param set` (node_params): the core takes the new BridgeConfig, or ValueError says why not."""
         p = {**self.parameters, **changes}
-        self.core.reconfigure(BridgeConfig(**{k: p[k] for k in BridgeConfig.__dataclass_fields__}))
+        self.core.reconfigure(bridge_config(p))
         self.parameters = p
 
     def now(self) -> float:

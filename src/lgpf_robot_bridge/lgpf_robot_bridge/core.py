@@ -19,7 +19,7 @@ import numpy as np
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
+from lgpf_sim.world.config import ROBOTS, WorldConfig, deployed_world
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
 from lgpf_sim.world.observation import WorldObserver, world_obs_dim
@@ -27,7 +27,6 @@ from lgpf_sim.world.observation import WorldObserver, world_obs_dim
 from lgpf_robot_bridge.follower import Follower, FollowerConfig
 
 MODES = ("target_position", "cmd_vel")
-WORLD = deployed_world()   # the world defaults (config/swarm.yaml holds the same)
 FOLLOWER = FollowerConfig()   # a TurtleBot-class base
 GOAL_HOLD_CLEARANCE = 3.0
 """A robot held on a goal is let go while a robot held on none is closer than this many radii (3R: the
@@ -54,17 +53,10 @@ class BridgeConfig:
     """A robot whose last velocity offset is older than this is halted by the watchdog."""
     pose_timeout: float = 0.5
     """A robot whose last tracked pose is older than this is halted and gets no observation."""
-    half_width: float = WORLD.half_width
-    """m: the arena is [-half_width, half_width]^2 in frame_id (REP 103: x, y on the floor)."""
-    radius: float = WORLD.radius
-    """m: robot radius R (a goal is covered within R, robots collide closer than 2R)."""
-    k_nearest: int = WORLD.k_nearest
-    """The observation's nearest goals and nearest robots."""
-    observation: str = WORLD.observation
-    """Which observation the policies get: 'paper', 'sensed', 'sensed_velocities', 'sensed_memory' or
-    'sensed_claims' (lgpf_sim.world.config.WorldConfig.observation)."""
-    sensing_radius: float = WORLD.sensing_radius
-    """How far a robot senses other robots (the sensed observations only)."""
+    world: WorldConfig = field(default_factory=deployed_world)
+    """The swarm's world: the arena [-half_width, half_width]^2 in frame_id (m; REP 103: x, y on the floor),
+    the robot radius R (a goal is covered within R, robots collide closer than 2R) and the observation the
+    policies get (k_nearest, observation, sensing_radius)."""
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
@@ -118,7 +110,9 @@ class BridgeConfig:
                              f"got {self.robot_id!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        for name in ("gain", "command_timeout", "pose_timeout", "half_width", "radius"):
+        if not isinstance(self.world, WorldConfig):
+            raise ValueError(f"world must be a lgpf_sim.world.config.WorldConfig, got {self.world!r}")
+        for name in ("gain", "command_timeout", "pose_timeout"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -127,14 +121,6 @@ class BridgeConfig:
             raise ValueError(f"halt_after must be >= 0 seconds (0 disables the halt), got {self.halt_after!r}")
         if not (0.0 < self.velocity_smoothing <= 1.0):
             raise ValueError(f"velocity_smoothing must lie in (0, 1], got {self.velocity_smoothing!r}")
-        if not (isinstance(self.k_nearest, int) and self.k_nearest >= 1):
-            raise ValueError(f"k_nearest must be an integer >= 1, got {self.k_nearest!r}")
-        if self.observation not in OBSERVATIONS:
-            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {self.observation!r}")
-        if not (isinstance(self.sensing_radius, (int, float)) and self.sensing_radius > 0):
-            raise ValueError(f"sensing_radius must be a positive number, got {self.sensing_radius!r}")
-        if self.radius >= self.half_width:
-            raise ValueError(f"radius {self.radius} leaves no room in an arena of half-width {self.half_width}")
         if not (isinstance(self.goal_hold, (int, float)) and math.isfinite(self.goal_hold) and self.goal_hold >= 0):
             raise ValueError(f"goal_hold must be >= 0 m (0 = off), got {self.goal_hold!r}")
         if not (isinstance(self.assist_patience, (int, float)) and math.isfinite(self.assist_patience)
@@ -224,8 +210,7 @@ class BridgeCore:
         if self.cfg is not None and (cfg.robots, cfg.robot_id) != (self.cfg.robots, self.cfg.robot_id):
             raise ValueError("robots and robot_id cannot change while the bridge runs")
         old, self.cfg = self.cfg, cfg
-        world = WorldConfig(half_width=cfg.half_width, radius=cfg.radius, k_nearest=cfg.k_nearest,
-                            observation=cfg.observation, sensing_radius=cfg.sensing_radius)
+        world = cfg.world
         if old is None or world != self.world:
             # a new observer forgets what sensed_memory remembered; a parameter change that leaves the
             # observation's world as it was (gain, shield, watchdog, ...) keeps the memory
@@ -238,15 +223,15 @@ class BridgeCore:
         safety = self.safety
         if not cfg.shield:
             safety.shield = None
-        elif safety.shield is None or (old.gain, old.half_width) != (cfg.gain, cfg.half_width):
+        elif safety.shield is None or (old.gain, old.world.half_width) != (cfg.gain, world.half_width):
             step = 0.1  # the shield's result does not depend on it when damping -> 1
-            safety.shield = SafetyShield(WorldConfig(half_width=cfg.half_width, radius=cfg.radius,
-                                                   k_nearest=cfg.k_nearest, dt=step, damping=1.0 - 1e-9,
+            safety.shield = SafetyShield(WorldConfig(half_width=world.half_width, radius=world.radius,
+                                                   k_nearest=world.k_nearest, dt=step, damping=1.0 - 1e-9,
                                                    sensitivity=cfg.gain / step ** 2))
         if not cfg.assist:
             safety.assist = None
         elif safety.assist is None or old.assist_patience != cfg.assist_patience:
-            safety.assist = FinishingAssist(WorldConfig(half_width=cfg.half_width, radius=cfg.radius),
+            safety.assist = FinishingAssist(WorldConfig(half_width=world.half_width, radius=world.radius),
                                           patience=cfg.assist_patience)
 
     # ---- inputs -------------------------------------------------------------------------------
@@ -269,7 +254,7 @@ class BridgeCore:
         tracking glitch (non-finite, or far outside the arena) or older than the pose already held."""
         r = self._robot(i)
         p = np.array([x, y], dtype=float)
-        if not np.all(np.abs(p) <= 2 * self.cfg.half_width) or not math.isfinite(yaw):
+        if not np.all(np.abs(p) <= 2 * self.world.half_width) or not math.isfinite(yaw):
             return False
         if r.pose_time is not None and t < r.pose_time:
             self.reordered_poses += 1
@@ -301,7 +286,7 @@ class BridgeCore:
             u = self._safe(i, t, u)
         cfg = self.cfg
         r.target = velocity_offset_to_target(r.position, u, cfg.gain,
-                                             cfg.half_width if cfg.clip_to_arena else None, cfg.radius)
+                                             self.world.half_width if cfg.clip_to_arena else None, self.world.radius)
         if cfg.mode == "cmd_vel" and self._holds_goal(i, r):
             r.target = r.position.copy()     # seated on a goal: held still there (the follower's arrival)
         r.target_time = t
@@ -343,7 +328,7 @@ class BridgeCore:
             # close by: the held robot follows its policy again and can make way
             if other.held_goal == g or (other.held_goal is None and (
                     np.hypot(*(other.position - self.goals[g])) < d[g] - 1e-12
-                    or np.hypot(*(other.position - r.position)) < GOAL_HOLD_CLEARANCE * self.cfg.radius)):
+                    or np.hypot(*(other.position - r.position)) < GOAL_HOLD_CLEARANCE * self.world.radius)):
                 r.held_goal = None
                 return False
         r.held_goal = g
@@ -361,7 +346,7 @@ class BridgeCore:
     def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
         hold refused: the previous goals stay). Returns the check (goal_problem keeps what was wrong)."""
-        check = check_goal_set(goals, self.cfg.half_width, self.cfg.radius)
+        check = check_goal_set(goals, self.world.half_width, self.world.radius)
         self.goal_problem = check.problem
         if check.refused:
             return check
@@ -458,7 +443,7 @@ class BridgeCore:
         _, pos, _ = self.tracked()
         if len(self.goals) == 0 or len(pos) == 0:
             return None
-        return float(completion_rate(pos, self.goals, self.cfg.radius))
+        return float(completion_rate(pos, self.goals, self.world.radius))
 
     def status(self, t: float) -> dict:
         """Counters and per-robot health for /diagnostics."""

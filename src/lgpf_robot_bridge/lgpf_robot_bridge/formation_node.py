@@ -12,19 +12,18 @@ from std_msgs.msg import Float32
 from lgpf_robot_bridge.bridge_node import PoseReader
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
 from lgpf_robot_bridge.parameters import parameter_table as bridge_parameters
-from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
+from lgpf_sim.node.swarm_parameters import swarm_table, world_config
 
 
 def parameter_table() -> dict[str, Param]:
     """The swarm (config/swarm.yaml) and the tracking timeouts it shares with the bridge (config/bridge.yaml)."""
-    d, doc = BridgeConfig(), field_docs(BridgeConfig)
+    d = BridgeConfig()
     positive = dict(low=0.0, low_open=True)
     return {
-        'robots': Param(d.robots, doc['robots'], low=1),
-        'half_width': Param(d.half_width, doc['half_width'], **positive),
-        'radius': Param(d.radius, doc['radius'], **positive),
+        **swarm_table('robots', 'half_width', 'radius'),
         'pose_timeout': Param(d.pose_timeout, 'a robot whose last pose is older than this (s) counts as untracked',
                               **positive),
         'control_rate': Param(10.0, 'Hz of /lgpf/completion', **positive),
@@ -38,8 +37,8 @@ class FormationNode(Node):
     def __init__(self, **node_options):
         super().__init__('formation_node', **node_options)
         p = declare_parameters(self, parameter_table())
-        self.core = BridgeCore(BridgeConfig(robots=p['robots'], half_width=p['half_width'], radius=p['radius'],
-                                            pose_timeout=p['pose_timeout'], assist=False))
+        self.core = BridgeCore(BridgeConfig(robots=p['robots'], world=world_config(p), pose_timeout=p['pose_timeout'],
+                                            assist=False))
         for i in range(p['robots']):
             self.create_subscription(PoseStamped, f'robot_{i}/pose', lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
         self.create_subscription(PoseArray, 'lgpf/goals', self.on_goals, LATCHED)

@@ -21,7 +21,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
 from lgpf_sim.world.diff_drive import DiffDriveParams
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
@@ -30,11 +29,9 @@ from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
+from lgpf_sim.node.swarm_parameters import swarm_table, world_config
 
-WORLD_PARAMETERS = ('half_width', 'radius', 'dt', 'damping', 'mass', 'sensitivity', 'k_nearest', 'contact_force',
-                    'observation', 'sensing_radius')
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
-MAX_ROBOTS = 1000
 
 
 def sim_stamp(seconds: float) -> Time:
@@ -43,23 +40,12 @@ def sim_stamp(seconds: float) -> Time:
 
 
 def parameter_table() -> dict[str, Param]:
-    """The sim node's parameters (config/swarm.yaml and config/sim.yaml)."""
-    world, world_doc = deployed_world(), field_docs(WorldConfig)
+    """The sim node's parameters: the whole swarm table (config/swarm.yaml) and its own (config/sim.yaml)."""
     dd, dd_doc = DiffDriveConfig(), field_docs(DiffDriveConfig)
     robot, robot_doc = DiffDriveParams(), field_docs(DiffDriveParams)
     positive = dict(low=0.0, low_open=True)
     table = {
-        'robots': Param(ROBOTS, 'K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)', low=1, high=MAX_ROBOTS),
-        'half_width': Param(world.half_width, world_doc['half_width'], **positive),
-        'radius': Param(world.radius, world_doc['radius'], **positive),
-        'dt': Param(world.dt, world_doc['dt'], **positive),
-        'damping': Param(world.damping, world_doc['damping'], low=0.0, low_open=True, high=1.0),
-        'mass': Param(world.mass, 'robot mass of the MPE dynamics', **positive),
-        'sensitivity': Param(world.sensitivity, world_doc['sensitivity'], **positive),
-        'k_nearest': Param(world.k_nearest, world_doc['k_nearest'], low=1),
-        'observation': Param(world.observation, world_doc['observation'], choices=OBSERVATIONS),
-        'sensing_radius': Param(world.sensing_radius, world_doc['sensing_radius'], **positive),
-        'contact_force': Param(world.contact_force, world_doc['contact_force']),
+        **swarm_table(),
         'start_positions': Param(None, 'start positions [x0, y0, x1, y1, ...] (2 x robots numbers); '
                                        'unset: Poisson-disc from start_seed'),
         'start_seed': Param(0, 'seed of the Poisson-disc start positions', low=0),
@@ -120,7 +106,7 @@ class SimNode(Node):
     @classmethod
     def build_world(cls, p) -> SimWorld:
         """The SimWorld of the parameters: the world, the diff-drive robots, the start positions."""
-        cfg = WorldConfig(**{name: p[name] for name in WORLD_PARAMETERS})
+        cfg = world_config(p)
         dd = DiffDriveConfig(p['diff_drive.substep'], p['diff_drive.drive_input'],
                              DiffDriveParams(**{name: p['diff_drive.' + name] for name in DIFF_DRIVE_PARAMETERS}))
         return SimWorld(cfg, cls.start_positions(p['robots'], cfg, p), p['dynamics'], p['command_timeout'], dd)

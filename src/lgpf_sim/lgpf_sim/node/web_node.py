@@ -16,18 +16,16 @@ from std_msgs.msg import Float32, String
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
+from lgpf_sim.node.swarm_parameters import swarm_table
 from lgpf_sim.node.web_view import (DEFAULT_PORT, PORT_TRIES, STATUS_NAME, PromptRefused, WebViewServer,
                                     WebViewState)
 
 
-
 def parameter_table():
+    """The robots and the arena drawn (the swarm's: config/swarm.yaml) and the page's own (config/web.yaml)."""
     positive = dict(low=0.0, low_open=True)
     return {
-        "robots": Param(10, "K: robots robot_0 .. robot_<K-1> whose poses are drawn (config/swarm.yaml)", low=1),
-        "half_width": Param(3.0, "arena half-width in world units (config/swarm.yaml)", **positive),
-        "radius": Param(0.15, "robot radius R; robots closer than 2R are drawn colliding (config/swarm.yaml)",
-                        **positive),
+        **swarm_table("robots", "half_width", "radius"),
         "host": Param("127.0.0.1", "address the page is served on (loopback: only this machine can open it)"),
         "port": Param(DEFAULT_PORT, "TCP port of the page, or the first one tried (0: any free port); the "
                       "one taken is logged", low=0, high=65535),

@@ -1,0 +1,61 @@
+"""The swarm's ROS parameters: K (robots) and the world's, one table that the parameter table of every
+node extends (sim node, web view, policy nodes, bridge, formation node, synth node), so that a name of
+config/swarm.yaml has one default, one description and one range wherever it is declared.
+
+Each world parameter is a WorldConfig field: its kind and default are the deployed world's
+(lgpf_sim.world.config.deployed_world, what config/swarm.yaml holds), its description is the field's
+docstring, and its range is what WorldConfig accepts (RANGES). world_config() builds the WorldConfig of a
+node's values, the one check of the world they describe.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from lgpf_ros.node_params import Param, field_docs
+from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
+
+MAX_ROBOTS = 1000
+POSITIVE = dict(low=0.0, low_open=True)
+RANGES = {
+    "half_width": POSITIVE, "radius": POSITIVE, "dt": POSITIVE,
+    "damping": dict(low=0.0, low_open=True, high=1.0),   # WorldConfig also refuses 1 (no decay), with its reason
+    "mass": POSITIVE, "sensitivity": POSITIVE, "k_nearest": dict(low=1), "observation": dict(choices=OBSERVATIONS),
+    "sensing_radius": POSITIVE, "contact_force": {},
+}
+"""The WorldConfig fields a running swarm has as parameters, each with the values WorldConfig accepts."""
+TRAINING_FIELDS = ("episode_steps", "contact_stiffness", "contact_margin", "alpha", "goal_spacing", "start_spacing")
+"""The WorldConfig fields no node reads: the training episode, its reward and sampling, MPE's contact constants."""
+OBSERVATION_WORLD = ("half_width", "radius", "k_nearest", "observation", "sensing_radius")
+"""The world parameters an observation is computed from: the bridge computes it with them, a policy checks its
+actor against them (lgpf_policy.checkpoint.NumpyActor.check_compatible)."""
+UNDOCUMENTED = {"mass": "robot mass of the MPE dynamics"}
+"""Descriptions of the world parameters whose WorldConfig field has no docstring."""
+
+
+def _table() -> dict[str, Param]:
+    world, doc = deployed_world(), field_docs(WorldConfig)
+    table = {"robots": Param(ROBOTS, "K: robots robot_0 .. robot_<K-1> (config/swarm.yaml)", low=1, high=MAX_ROBOTS)}
+    for f in dataclasses.fields(WorldConfig):
+        if f.name in RANGES:
+            description = UNDOCUMENTED[f.name] if f.name in UNDOCUMENTED else doc[f.name]
+            table[f.name] = Param(getattr(world, f.name), description, **RANGES[f.name])
+    return table
+
+
+SWARM = _table()
+"""robots, then the world parameters in WorldConfig's order: name -> Param (read-only: fixed at start)."""
+
+
+def swarm_table(*names: str) -> dict[str, Param]:
+    """The swarm parameters named, in that order (none named: all of SWARM), for a node's table to extend."""
+    unknown = [name for name in names if name not in SWARM]
+    if unknown:
+        raise KeyError(f"{', '.join(unknown)}: not a swarm parameter; the swarm's are {', '.join(SWARM)}")
+    return {name: SWARM[name] for name in names or SWARM}
+
+
+def world_config(values: dict) -> WorldConfig:
+    """The WorldConfig of a node's parameter values: the world parameters among them, the deployed world's
+    for the others. ValueError (WorldConfig's reason) when they describe no world."""
+    deployed = deployed_world()
+    return WorldConfig(**{name: values[name] if name in values else getattr(deployed, name) for name in RANGES})
