@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .errors import UnknownShape
-from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, image_to_shape, shape_to_image
+from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, image_to_shape, normalized, shape_to_image
 
 FONT = "futural"           # Hershey "Futura light": one clean stroke per line of the glyph
 CURVE_SEGMENTS = 96        # segments of a full circle or ellipse
@@ -163,12 +163,9 @@ def _text_strokes_font_units(text):
     return tuple(np.array(s, dtype=float) for s in _font().strokes_for_text(text) if len(s) >= 1)
 
 
-def _fit_to_image(strokes, extent=2 * NOMINAL_RADIUS):
-    allpts = np.concatenate(strokes)
-    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
-    scale = extent / float((hi - lo).max())
-    centre = (lo + hi) / 2.0
-    return [(s - centre) * scale + IMAGE_CENTRE for s in strokes]
+def _fit_to_image(strokes):
+    """Glyph strokes centred in the image, their larger side 2 NOMINAL_RADIUS."""
+    return [s + IMAGE_CENTRE for s in normalized(strokes, NOMINAL_RADIUS)]
 
 
 def missing_glyphs(text):

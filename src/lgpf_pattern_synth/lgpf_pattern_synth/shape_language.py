@@ -46,7 +46,7 @@ import numpy as np
 
 from . import objects
 from .builtin_shapes import PRIMITIVE_KINDS, draw_primitive
-from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS
+from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, bounds, normalized
 
 KINDS = PRIMITIVE_KINDS     # polygon, star, circle, ellipse, rectangle, arc, line, dot, text, heart, drop,
                            # cross, arrow, spiral, zigzag, wave, crescent: what builtin_shapes draws
@@ -246,19 +246,6 @@ def _apply(strokes, t):
         s = s * np.array(flip) * np.array(t.scale)
         out.append(s @ rot.T + np.array(t.at))
     return out
-
-
-def bounds(strokes):
-    pts = np.concatenate(strokes)
-    return pts.min(axis=0), pts.max(axis=0)
-
-
-def normalized(strokes, half=1.0):
-    """The strokes centred on the origin, their larger half-extent `half` (a dot stays a dot)."""
-    lo, hi = bounds(strokes)
-    centre, extent = (lo + hi) / 2.0, float((hi - lo).max()) / 2.0
-    scale = half / extent if extent > 0 else 1.0
-    return [(s - centre) * scale for s in strokes]
 
 
 def part_size(node):

@@ -2,7 +2,7 @@
 (image_frame.py) with a BOX_PX x BOX_PX black box centred on each point."""
 import numpy as np
 
-from ..image_frame import BOX_PX, IMAGE_SIZE
+from ..image_frame import BOX_PX, IMAGE_SIZE, normalized
 
 SPAN_PX = 444.0   # a shape's larger side at the nominal placement: IMAGE_SIZE * 2.6 / 3.0
 
@@ -18,10 +18,7 @@ def fit_to_image(points, size=IMAGE_SIZE, span=SPAN_PX, flip_y=False):
         pts[:, 1] = -pts[:, 1]
     if len(pts) == 0:
         return pts
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    extent = float((hi - lo).max())
-    scale = span / extent if extent > 0 else 1.0
-    return (pts - (lo + hi) / 2.0) * scale + size / 2.0
+    return normalized([pts], span / 2.0)[0] + size / 2.0
 
 
 def box_image_array(points, size=IMAGE_SIZE, box=BOX_PX):
