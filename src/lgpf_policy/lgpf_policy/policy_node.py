@@ -17,8 +17,8 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import OBS_LAYOUTS, CheckpointError, default_checkpoint, load_actor
-from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
-from lgpf_ros.node_params import Param, declare_parameters, field_docs
+from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
+from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, RELIABLE
 
@@ -35,17 +35,12 @@ def action_table() -> dict[str, Param]:
 
 
 def world_and_checkpoint_table() -> dict[str, Param]:
-    """The parameters every policy node and the container read (config/swarm.yaml, config/policy.yaml)."""
-    world, doc = deployed_world(), field_docs(WorldConfig)
+    """The parameters every policy node and the container read: the checkpoint (config/policy.yaml) and the
+    swarm's robots and observation world (config/swarm.yaml) it is checked against."""
     return {
         'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for the "
                                 "observation (imitation_claims: sensed_claims, the default; PIC: paper) trained nearest to robots"),
-        'robots': Param(ROBOTS, 'K: robots in the swarm (config/swarm.yaml)', low=1),
-        'half_width': Param(world.half_width, doc['half_width'], low=0.0, low_open=True),
-        'radius': Param(world.radius, doc['radius'], low=0.0, low_open=True),
-        'k_nearest': Param(world.k_nearest, doc['k_nearest'], low=1),
-        'observation': Param(world.observation, doc['observation'], choices=OBSERVATIONS),
-        'sensing_radius': Param(world.sensing_radius, doc['sensing_radius'], low=0.0, low_open=True),
+        **swarm_table('robots', *OBSERVATION_WORLD),
         'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', low=0.0, low_open=True),
     }
 
@@ -53,15 +48,14 @@ def world_and_checkpoint_table() -> dict[str, Param]:
 def load_configured_actor(node: Node):
     """The actor named by the 'checkpoint' parameter ('' = the shipped actor of the observation's family,
     lgpf_policy.checkpoint.DEFAULT_FAMILIES, trained nearest to 'robots'), checked against the world
-    parameters (raises CheckpointError / CheckpointMismatch)."""
+    parameters (raises CheckpointError / CheckpointMismatch; ValueError where they describe no world)."""
     name = node.parameters['checkpoint']
     if not name:
         try:
             name = default_checkpoint(node.parameters['robots'], observation=node.parameters['observation'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
-    world = {k: node.parameters[k] for k in ('half_width', 'radius', 'k_nearest', 'observation', 'sensing_radius')}
-    return load_actor(name, cfg=world)
+    return load_actor(name, cfg=world_config(node.parameters))
 
 
 class PolicyNode(Node):
