@@ -14,7 +14,7 @@ from launch_ros.actions import Node
 from lgpf_ros.launch_support import (Arg, Boolean, Choice, Directory, Integer, LaunchArgumentError, Namespace, Number,
                                      launch_description, swarm_namespace)
 from lgpf_bringup.deployment import base_host_nodes
-from lgpf_bringup.graph import BRIDGE_MODES
+from lgpf_bringup.options import BRIDGE_MODES
 from lgpf_ros.parameter_files import SWARM_FILE, read_parameters
 
 ARGUMENTS = {

@@ -13,33 +13,14 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch_ros.actions import Node
 
-from lgpf_policy.policy_node import action_table
-from lgpf_ros.launch_support import (ASSIST, Arg, Boolean, Checked, Choice, Directory, Either, Integer,
-                                     LaunchArgumentError, Namespace, Number, launch_description, swarm_namespace)
-from lgpf_bringup.graph import BRIDGE_MODES, DYNAMICS, PROCESSES, GraphPlan, checkpoint_world
+from lgpf_bringup.graph import GraphPlan
+from lgpf_bringup.options import GRAPH_OPTIONS
+from lgpf_ros.launch_support import Arg, Directory, LaunchArgumentError, Namespace, launch_description, swarm_namespace
 from lgpf_ros.parameter_files import SWARM_FILE, read_parameters
 from lgpf_sim.world.config import ROBOTS
 
 ARGUMENTS = {   # an empty argument leaves the parameter files' value
-    'robots': Arg(Integer(1), 'K robots', empty='robots in config_dir/swarm.yaml'),
-    'dynamics': Arg(Choice(*DYNAMICS), 'holonomic (MPE robots) or diff_drive (robots behind the bridge)',
-                    default='holonomic', empty=None),
-    'processes': Arg(Choice(*PROCESSES), 'K policy nodes in one process, or one process each', default='container',
-                     empty=None),
-    'mode': Arg(Choice(*BRIDGE_MODES), 'diff_drive: what the bridge sends the robots', default='target_position',
-                empty=None),
-    'rate_factor': Arg(Number(0.0, low_open=True), 'simulated s per wall s', empty='sim.yaml'),
-    'checkpoint': Arg(Checked('a shipped checkpoint name or an .npz path', checkpoint_world),
-                      'the actor (its observation goes to every node that observes)', empty='policy.yaml'),
-    'action': Arg(Choice(*action_table()['action'].choices), 'how the policies act', empty='policy.yaml'),
-    'seed': Arg(Integer(0), 'sampled policies: robot i draws from seed + i', empty='policy.yaml'),
-    'start_seed': Arg(Integer(0), 'seed of the Poisson-disc start positions', empty='swarm.yaml'),
-    'shield': Arg(Boolean(), 'collision shield on the sim node (holonomic) or the bridge (diff_drive)',
-                  default='false', empty=None),
-    'assist': Arg(ASSIST.kind, ASSIST.text + ', on the sim node or the bridge',
-                  empty='the files: on behind the bridge, off on the sim node'),
-    'web': Arg(Either(Boolean(), Integer(1, 65535), hint="0 is no 'off' here: false turns the view off"),
-               "the live web view on 127.0.0.1: true (web.yaml's port), false, or a port", default='false', empty=None),
+    **GRAPH_OPTIONS,
     'namespace': Arg(Namespace(), 'push the whole graph into this namespace (robots at /<namespace>/robot_<i>)',
                      empty='none'),
     'config_dir': Arg(Directory(SWARM_FILE), 'directory of swarm.yaml, sim.yaml, synth.yaml, policy.yaml, bridge.yaml',

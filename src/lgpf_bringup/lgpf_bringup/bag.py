@@ -42,11 +42,17 @@ def swarm_topics(robots: int) -> dict[str, tuple[str, str]]:
 
 
 def _qos(kind: str):
+    """The rosbags form of the topic's profile (lgpf_ros.qos), for the bag's offered_qos_profiles."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-    zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 1 if kind != "reliable" else 10,
-               QosReliability.BEST_EFFORT if kind == "best_effort" else QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL if kind == "latched" else QosDurability.VOLATILE,
+
+    from lgpf_ros.qos import PROFILES
+    profile, zero = PROFILES[kind], QosTime(0, 0)
+    return Qos(QosHistory.KEEP_LAST, profile.depth,
+               QosReliability.BEST_EFFORT if profile.reliability == ReliabilityPolicy.BEST_EFFORT
+               else QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+               else QosDurability.VOLATILE,
                zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
@@ -70,6 +76,7 @@ class RunBagWriter:
         for key, value in (metadata or {}).items():
             self.writer.set_custom_data(META_PREFIX + key, str(value))
         self.writer.open()
+        self.kinds = {topic: kind for topic, (_, kind) in topics.items()}
         self.connections = {topic: self.writer.add_connection(topic, msgtype, typestore=typestore,
                                                               offered_qos_profiles=[_qos(kind)])
                             for topic, (msgtype, kind) in topics.items()}
@@ -169,10 +176,11 @@ class GraphBagRecorder:
         """Raw subscriptions on node for every topic of the writer not in tapped_topics."""
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float32, String
         from visualization_msgs.msg import MarkerArray
+
+        from lgpf_ros.qos import PROFILES, deeper
 
         types = {"rosgraph_msgs/msg/Clock": Clock, "std_msgs/msg/String": String, "std_msgs/msg/Float32": Float32, "geometry_msgs/msg/PoseArray":
                  PoseArray, "geometry_msgs/msg/PoseStamped": PoseStamped, "geometry_msgs/msg/TwistStamped":
@@ -181,11 +189,7 @@ class GraphBagRecorder:
         for topic, connection in self.writer.connections.items():
             if topic in tapped_topics:
                 continue
-            kind = connection.ext.offered_qos_profiles[0]
-            qos = QoSProfile(depth=max(10, kind.depth),
-                             reliability=ReliabilityPolicy.BEST_EFFORT if kind.reliability.name == "BEST_EFFORT"
-                             else ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if kind.durability.name == "TRANSIENT_LOCAL"
-                             else DurabilityPolicy.VOLATILE)
+            profile = PROFILES[self.writer.kinds[topic]]
+            qos = deeper(profile, max(10, profile.depth))
             node.create_subscription(types[connection.msgtype], topic,
                                      lambda data, topic=topic: self.on_raw(topic, data), qos, raw=True)

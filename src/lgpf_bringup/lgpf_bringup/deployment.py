@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lgpf_bringup.graph import BRIDGE_MODES, GraphNode
+from lgpf_bringup.graph import GraphNode
+from lgpf_bringup.options import BRIDGE_MODES
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 
 ROLES = ("robot", "base")

@@ -7,18 +7,15 @@ then the values set here: within `/**` the later file wins and `-p name:=value` 
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
-from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS
+from lgpf_bringup import options
 
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
             "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge",
             "formation_node": "lgpf_robot_bridge", "web_view": "lgpf_sim"}
-PROCESSES = ("container", "per-robot")
-BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
 
 
 @dataclass
@@ -82,21 +79,15 @@ class GraphPlan:
     """The observation the checkpoint reads (checkpoint_world), set on every node that observes."""
 
     def __post_init__(self):
+        """ValueError for a value the option does not take (lgpf_bringup.options, as the launch file and
+        lgpf-up check it); then the checkpoint's observation (a checkpoint that does not load is refused)."""
+        for name in options.GRAPH_OPTIONS.keys() - {"checkpoint"}:   # checkpoint_world below loads it
+            field_name = options.PLAN_FIELDS.get(name, name)
+            if hasattr(self, field_name):
+                options.check(name, getattr(self, field_name))
+        if self.robots is None:
+            raise ValueError("robots must be an integer >= 1, got None")
         self.world = checkpoint_world(self.checkpoint)
-        if not (isinstance(self.robots, int) and self.robots >= 1):
-            raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
-        for name, value, allowed in (("dynamics", self.dynamics, DYNAMICS), ("processes", self.processes, PROCESSES),
-                                     ("bridge_mode", self.bridge_mode, BRIDGE_MODES)):
-            if value not in allowed:
-                raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
-        if self.rate_factor is not None and not (math.isfinite(self.rate_factor) and self.rate_factor > 0):
-            raise ValueError(f"rate_factor must be a finite number > 0, got {self.rate_factor!r}")
-        if self.assist not in (None, False, True) and not (math.isfinite(self.assist) and self.assist >= 0):
-            raise ValueError(f"assist patience must be a finite number >= 0 seconds, got {self.assist!r}")
-        if self.seed is not None and self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed!r}")
-        if self.web is None or (self.web is not True and self.web is not False and not 0 <= self.web <= 65535):
-            raise ValueError(f"web must be false, true or a TCP port 0..65535, got {self.web!r}")
 
     def nodes(self, config_dir: Path) -> list[GraphNode]:
         """Every process of the graph, with the parameter files of config_dir it reads."""

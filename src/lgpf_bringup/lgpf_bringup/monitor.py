@@ -19,8 +19,9 @@ class GraphMonitor:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PoseArray, PoseStamped
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import Float32, String
+
+        from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 
         self.rclpy = rclpy
         self.node = rclpy.create_node("lgpf_up")
@@ -31,15 +32,13 @@ class GraphMonitor:
         self.goal_sets = 0
         self.synth_error = None
         self.sim_status = {}
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        poses = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
-        self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", 10)
+        poses = deeper(BEST_EFFORT, 50)   # every robot's pose at once, while a callback runs
+        self.prompt_pub = self.node.create_publisher(String, "/lgpf/prompt", RELIABLE)
         self.tap = tap   # tap(topic, msg) sees every message first (lgpf_bringup.bag records the run)
         subscribe = self._subscribe
-        subscribe(PoseArray, "/lgpf/goals", self.on_goals, latched)
-        subscribe(Float32, "/lgpf/completion", self.on_completion, 10)
-        subscribe(DiagnosticArray, "/diagnostics", self.on_diagnostics, 50)
+        subscribe(PoseArray, "/lgpf/goals", self.on_goals, LATCHED)
+        subscribe(Float32, "/lgpf/completion", self.on_completion, RELIABLE)
+        subscribe(DiagnosticArray, "/diagnostics", self.on_diagnostics, deeper(RELIABLE, 50))
         for i in range(robots):
             subscribe(PoseStamped, f"/robot_{i}/pose", lambda m, i=i: self.on_pose(i, m), poses)
         self.String = String

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import shutil
 import sys
 import tempfile
@@ -22,9 +21,11 @@ from pathlib import Path
 import yaml
 
 from lgpf_bringup.graph import GraphPlan
+from lgpf_bringup.options import add_arguments, argument_type
 from lgpf_bringup.monitor import FormationWatch, GraphMonitor, announce_web, open_bag, wait_for_graph
 from lgpf_bringup.processes import (BringupError, ProcessSet, check_alive, config_dir, cpu_seconds, interrupt_on_signals,
                                     local_dds_environment, node_commands, raise_if_interrupted, tail)
+from lgpf_ros.launch_support import Number
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
 from lgpf_sim.world.config import ROBOTS, deployed_world
 from lgpf_sim.world.recording import TrajectoryRecorder, print_shape_metrics, write_recording
@@ -32,11 +33,31 @@ from lgpf_sim.world.recording import TrajectoryRecorder, print_shape_metrics, wr
 WORLD = deployed_world()   # the world defaults where swarm.yaml leaves one out
 
 
+UP_HELPS = {   # lgpf-up's wording where its flag differs from the launch argument's
+    "robots": "K robots (default: config/swarm.yaml)",
+    "checkpoint": "actor checkpoint name or .npz (default: config/policy.yaml)",
+    "action": "how the policies act (default: config/policy.yaml, auto: as the checkpoint declares)",
+    "seed": "sampled policies: robot i draws from SEED + i, for a repeatable run (default: config/policy.yaml)",
+    "rate_factor": "simulated seconds per wall second (default: config/sim.yaml, real time)",
+    "mode": "diff_drive: the bridge sends position targets, or drives the robots with cmd_vel",
+}
+POSITIVE, AT_LEAST_ZERO = Number(0.0, low_open=True, unit="s"), Number(0.0, unit="s")
+
+
+def _typed(kind: Number):
+    def parse(text):
+        try:
+            return kind.parse(text)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(f"{text!r} {error}") from None
+    parse.__name__ = kind.accepts
+    return parse
+
+
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="lgpf-up", description=__doc__.split("\n\n")[0])
-    p.add_argument("--robots", type=int, default=None, help="K robots (default: config/swarm.yaml)")
     p.add_argument("--prompt", required=True, help='shape description, e.g. "the letter R, then a heart"')
-    p.add_argument("--timeout", type=float, default=None,
+    p.add_argument("--timeout", type=_typed(POSITIVE), default=None,
                    help="seconds (wall clock, from start) before giving up with exit status 1")
     p.add_argument("--metrics-json", type=Path, default=None, help="write the final metrics here")
     p.add_argument("--record", type=Path, default=None,
@@ -44,7 +65,7 @@ def parse_args(argv):
     p.add_argument("--bag", type=Path, default=None, metavar="DIR",
                    help="record the run's topics into the new directory DIR as a rosbag2 bag (MCAP storage; "
                         "lgpf-replay DIR draws and scores it again)")
-    p.add_argument("--web", type=int, nargs="?", const=True, default=None, metavar="PORT",
+    p.add_argument("--web", type=argument_type("web"), nargs="?", const=True, default=None, metavar="PORT",
                    help="serve the live web view on http://127.0.0.1:PORT/ while the graph runs (default: "
                         "config/web.yaml's port, 8088, or the next free one of its port_tries; an explicit "
                         "PORT must be free)")
@@ -56,61 +77,32 @@ def parse_args(argv):
     p.add_argument("--model", default=None, help="openai: the model name sent (default: config/synth.yaml)")
     p.add_argument("--llm-mode", choices=("coordinates", "program"), default=None,
                    help="openai: the LLM lists box centres, or writes a shape program (default: config/synth.yaml)")
-    p.add_argument("--dynamics", choices=("holonomic", "diff_drive"), default="holonomic",
-                   help="holonomic MPE robots, or diff-drive robots behind lgpf_robot_bridge")
-    p.add_argument("--bridge-mode", choices=("target_position", "cmd_vel"), default="target_position",
-                   help="diff_drive: the bridge sends position targets, or drives the robots with cmd_vel")
-    p.add_argument("--processes", choices=("per-robot", "container"), default="container",
-                   help="policy nodes in one container process (simulation default) or one process each")
-    p.add_argument("--rate-factor", type=float, default=None,
-                   help="simulated seconds per wall second (default: config/sim.yaml, real time)")
+    add_arguments(p, ("robots", "dynamics", "mode", "processes", "rate_factor"), UP_HELPS)
     p.add_argument("--lockstep", action="store_true",
                    help="holonomic: the sim waits for every policy's answer before each step (a loaded machine "
                         "then runs slower than --rate-factor instead of delaying commands)")
     p.add_argument("--shield", action="store_true",
                    help="collision shield on (lgpf_sim.safety.shield; on the sim node, or the bridge for diff_drive)")
-    p.add_argument("--assist", type=float, nargs="?", const=10.0, default=None, metavar="PATIENCE",
+    p.add_argument("--assist", type=argument_type("assist"), nargs="?", const=10.0, default=None,
+                   metavar="PATIENCE",
                    help="finishing assist on (lgpf_sim.safety.assist): robots off every goal for PATIENCE simulated s "
                         "(default 10) are pulled to the uncovered goals (default: config/sim.yaml, off; behind "
                         "the bridge config/bridge.yaml, on)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
-    p.add_argument("--checkpoint", default=None, help="actor checkpoint name or .npz (default: config/policy.yaml)")
-    p.add_argument("--action", choices=("auto", "sampled", "deterministic"), default=None,
-                   help="how the policies act (default: config/policy.yaml, auto: as the checkpoint declares)")
-    p.add_argument("--seed", type=int, default=None,
-                   help="sampled policies: robot i draws from SEED + i, for a repeatable run (default: config/policy.yaml)")
-    p.add_argument("--formed-at", type=float, default=None,
+    add_arguments(p, ("checkpoint", "action", "seed"), UP_HELPS)
+    p.add_argument("--formed-at", type=_typed(Number(0.0, 1.0, low_open=True)), default=None,
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
-    p.add_argument("--hold", type=float, default=None,
+    p.add_argument("--hold", type=_typed(AT_LEAST_ZERO), default=None,
                    help="simulated seconds completion must stay there (default: config/synth.yaml)")
-    p.add_argument("--start-seed", type=int, default=None, help="seed of the Poisson-disc start positions")
+    add_arguments(p, ("start_seed",), UP_HELPS)
     p.add_argument("--config-dir", default=None, help="directory with swarm.yaml, sim.yaml, ...")
     p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
     p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
-    p.add_argument("--startup-timeout", type=float, default=None,
+    p.add_argument("--startup-timeout", type=_typed(POSITIVE), default=None,
                    help="seconds to wait for the graph to come up (default 30 + 0.5 s per process)")
     args = p.parse_args(argv)
-    if args.robots is not None and args.robots < 1:
-        p.error("--robots must be >= 1")
-    if args.seed is not None and args.seed < 0:
-        p.error("--seed must be >= 0")
-    checks = {"--timeout": (args.timeout, 0.0, True), "--rate-factor": (args.rate_factor, 0.0, True),
-              "--formed-at": (args.formed_at, 0.0, True), "--hold": (args.hold, 0.0, False),
-              "--assist": (args.assist if isinstance(args.assist, float) else None, 0.0, False),
-              "--startup-timeout": (args.startup_timeout, 0.0, True)}
-    for flag, (value, low, open_) in checks.items():
-        if value is None:
-            continue
-        if not math.isfinite(value):
-            p.error(f"{flag} must be a finite number, got {value}")
-        if value < low or (open_ and value == low):
-            p.error(f"{flag} must be {'>' if open_ else '>='} {low:g}, got {value:g}")
-    if args.formed_at is not None and args.formed_at > 1:
-        p.error(f"--formed-at must lie in (0, 1], got {args.formed_at:g}")
     if args.bag is not None and args.bag.exists():
         p.error(f"--bag {args.bag}: exists; the bag is written into a new directory")
-    if args.web not in (None, True) and not 1 <= args.web <= 65535:
-        p.error(f"--web: a TCP port is 1..65535, got {args.web}")
     return args
 
 
@@ -148,7 +140,7 @@ def read_setup(args, cdir: Path) -> RunSetup:
     rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
     labels = split_chain(args.prompt)
     plan = GraphPlan(robots, args.dynamics, args.processes, args.rate_factor, args.checkpoint, threshold, hold,
-                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.bridge_mode,
+                     {} if args.start_seed is None else {"start_seed": args.start_seed}, args.mode,
                      args.lockstep, args.action, args.seed, args.shield, args.assist,
                      web=False if args.web is None else args.web,
                      synth_overrides={k: v for k, v in (("backend", args.backend), ("base_url", args.base_url),
