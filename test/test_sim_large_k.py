@@ -8,9 +8,10 @@ import torch
 from lgpf_sim.world import array_backend, metrics
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.observation import WorldObserver, observe
-from lgpf_sim.world.reward import formation_reward_from_distances, formation_reward_indexed
+from lgpf_sim.world.reward import formation_reward
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.world.sensed_observation import observe_sensed, observe_sensed_indexed, remember_held
+from lgpf_sim.world.team_terms import team_terms
 from lgpf_sim.world.vec_env import VecFormationEnv
 
 R = 0.15
@@ -83,13 +84,14 @@ def test_the_paper_observation_reward_and_vec_env_agree_on_both_paths():
     pos, vel, goals, hw = world(200, 200, 13)
     np.testing.assert_array_equal(observe(pos, vel, goals, 5, method="kdtree"), observe(pos, vel, goals, 5,
                                                                                          method="dense"))
-    gd, rd = array_backend.pairwise_distances(pos, goals), array_backend.pairwise_distances(pos, pos)
     close = pos.copy()       # and with pairs within 2R
     close[1], close[3] = close[0] + [0.25, 0.0], close[2] + [0.0, 0.1]
-    gd2, rd2 = array_backend.pairwise_distances(close, goals), array_backend.pairwise_distances(close, close)
-    for p, a, b in ((pos, gd, rd), (close, gd2, rd2)):
-        np.testing.assert_allclose(formation_reward_indexed(p, goals, R), formation_reward_from_distances(a, b, R, 1.0),
-                                   rtol=1e-12)
+    for p in (pos, close):
+        indexed, dense = team_terms(p, goals, R, method="kdtree"), team_terms(p, goals, R, method="dense")
+        np.testing.assert_array_equal(indexed.nearest, dense.nearest)
+        assert indexed.within == dense.within and indexed.colliding == dense.colliding
+        assert formation_reward(p, goals, R) == formation_reward(p, goals, R, method="dense")   # auto: the index
+    assert team_terms(close, goals, R).within >= 2    # the pairs placed within 2R count
     cfg = WorldConfig(observation="sensed_claims", sensing_radius=4.0, half_width=hw, episode_steps=3)
     actions = torch.rand(2, 200, 5, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
     envs = [VecFormationEnv(2, 200, cfg, seed=4, dtype=torch.float64, step_path=p, pool_size=4)

@@ -98,6 +98,31 @@ def test_large_k_step_path_matches_dense(large_path):
     torch.testing.assert_close(a[3]["collisions"], b[3]["collisions"])
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_every_step_path_rewards_and_observes_as_the_world_functions_do_bit_for_bit(dtype):
+    """K = 40 (above the 25 points where torch.cdist's default switches to its matrix-product form): each path's
+    reward, observation and counts are exactly formation_reward's, observe's and team_terms' of the same state
+    (array_backend.pairwise_distances everywhere), and the kdtree path's exactly numpy's."""
+    from lgpf_sim.world.team_terms import team_terms
+    actions = torch.rand(2, 40, 5, generator=torch.Generator().manual_seed(3), dtype=dtype)
+    for path in ("dense", "blocks", "kdtree"):
+        env = VecFormationEnv(num_envs=2, num_robots=40, cfg=CFG, seed=6, dtype=dtype, step_path=path,
+                              block_entries=300)
+        env.reset()
+        for _ in range(3):
+            obs, reward, _, info = env.step(actions)
+            pos, goals = env.positions, env.goals
+            if path == "kdtree":     # the spatial index runs on numpy
+                p, g = pos.numpy(), goals.numpy()
+                terms = team_terms(p, g, CFG.radius, method="kdtree")
+                assert np.array_equal(obs.numpy(), observe(p, env.velocities.numpy(), g, 5, method="kdtree"))
+                assert np.array_equal(info["collisions"].numpy(), terms.colliding)
+                continue
+            assert torch.equal(reward, formation_reward(pos, goals, CFG.radius, CFG.alpha))
+            assert torch.equal(obs, observe(pos, env.velocities, goals, 5))
+            assert torch.equal(info["collisions"], team_terms(pos, goals, CFG.radius).colliding)
+
+
 def test_goal_samplers_shapes_mixtures_and_errors():
     rng = np.random.default_rng(0)
     line = np.stack([np.linspace(-2, 2, 6), np.zeros(6)], axis=1)

@@ -5,10 +5,10 @@ Format (``lgpf-actor/2``): the .npz holds float32 arrays ``l0.weight [H, D]``, `
 ``l1.weight [H, H]``, ``l1.bias [H]``, ``l2.weight [5, H]``, ``l2.bias [5]``, ``obs_scale [D]`` and
 ``spec`` (the spec as a JSON string). The .json sidecar holds ``{"spec": ..., "training": ...}``
 (command, config, CPU-minutes, metrics) for people; loading reads the .npz only. The spec names the
-observation the actor was trained on (``observation``: ``paper/1``, the paper's IV-D layout, or
-``sensed/1`` / ``sensed/2`` / ``sensed/3`` / ``sensed/4``, lgpf_sim.world.sensed_observation, with their ``sensing_radius``);
-``lgpf-actor/1`` files, which predate that field, are paper/1 actors. ``action_output`` says how the 5
-action values come from the logits (``softmax``, the paper's, where a file does not say; or ``sigmoid``).
+observation the actor was trained on (``observation``: a spec of lgpf_sim.world.observation_kinds.KINDS, with
+its ``obs_layout`` in words, and ``sensing_radius`` for the sensed kinds); ``lgpf-actor/1`` files, which have no
+such field, are paper/1 actors. ``action_output`` says how the 5 action values come from the logits
+(``softmax``, the paper's, where a file does not say; or ``sigmoid``).
 """
 from __future__ import annotations
 
@@ -17,22 +17,12 @@ import os
 from pathlib import Path
 
 import numpy as np
-from lgpf_sim.world.config import OBSERVATION_SPECS, SENSED_OBSERVATIONS, SHIPPED_OBSERVATION, observation_kind
+from lgpf_sim.world.config import SHIPPED_OBSERVATION
 from lgpf_sim.world.dynamics import actions_to_offset
+from lgpf_sim.world.observation_kinds import KINDS, SPECS, kind_of
 
 FORMAT = "lgpf-actor/2"
 READABLE_FORMATS = ("lgpf-actor/1", FORMAT)
-OBS_LAYOUTS = {
-    "paper/1": "own vel (2), own pos (2), k nearest goals - own pos (2k), k nearest robots - own pos (2k)",
-    "sensed/1": ("own vel (2), own pos / half_width (2), k nearest goals - own pos (2k), their held flags (k), "
-                 "k nearest sensed robots - own pos (2k), their presence flags (k), nearest goal not known "
-                 "held - own pos (2), its flag (1)"),
-}
-OBS_LAYOUTS["sensed/2"] = OBS_LAYOUTS["sensed/1"] + ", k nearest sensed robots' velocity - own velocity (2k)"
-OBS_LAYOUTS["sensed/3"] = OBS_LAYOUTS["sensed/2"] + "; held = seen held and not seen free since (remembered)"
-OBS_LAYOUTS["sensed/4"] = OBS_LAYOUTS["sensed/3"] + ("; the nearest goal skips those claimed (a sensed robot off every "
-                                                     "goal nearer to it, for which it is the nearest goal not known held)")
-SENSED_SPECS = tuple(OBSERVATION_SPECS[kind] for kind in SENSED_OBSERVATIONS)
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
 ACTION_NAMES = ("idle", "right", "left", "up", "down")
@@ -54,19 +44,12 @@ def shipped_checkpoints() -> list[str]:
     return sorted(p.stem for p in CHECKPOINT_DIR.glob("*.npz"))
 
 
-DEFAULT_FAMILIES = {"paper/1": "pic", "sensed/1": "pic", "sensed/2": "imitation", "sensed/3": "imitation",
-                    "sensed/4": "imitation"}
-"""The family of shipped actors a node uses for an observation when no checkpoint is named: the PIC
-actors for the paper's observation, the imitation-started actors for sensed/2, sensed/3 and sensed/4."""
-
-
 def default_checkpoint(robots: int | None = None, kind: str | None = None, observation: str | None = None) -> str:
-    """The shipped <kind>_* checkpoint for K robots that reads `observation` (a spec, paper/1, sensed/1
-    sensed/2, sensed/3 or sensed/4, or the kind that names it; None: the nodes' default, SHIPPED_OBSERVATION):
-    <kind>_k<K> when shipped, else the one trained at the nearest robot count. kind None: DEFAULT_FAMILIES[observation]
-    ('maddpg' names the baseline's)."""
-    observation = OBSERVATION_SPECS[observation_kind(observation or SHIPPED_OBSERVATION["observation"])]
-    kind = kind or DEFAULT_FAMILIES[observation]
+    """The shipped <kind>_* checkpoint for K robots that reads `observation` (an observation kind or its spec;
+    None: the nodes' default, SHIPPED_OBSERVATION): <kind>_k<K> when shipped, else the one trained at the nearest
+    robot count. kind None: the observation kind's default_actor ('maddpg' names the baseline's)."""
+    reads = kind_of(observation or SHIPPED_OBSERVATION["observation"])
+    kind, observation = kind or reads.default_actor, reads.spec
     names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
              and load_training_info(n).get("spec", {}).get("observation", "paper/1") == observation]
     if not names:
@@ -117,9 +100,9 @@ class NumpyActor:
         if self.spec.setdefault("action_output", "softmax") not in ACTOR_OUTPUTS:
             raise CheckpointError(f"checkpoint action_output {self.spec['action_output']!r} is not one this code "
                                   f"computes ({', '.join(ACTOR_OUTPUTS)})")
-        if self.spec["observation"] not in OBS_LAYOUTS:
+        if self.spec["observation"] not in SPECS:
             raise CheckpointError(f"checkpoint observation {self.spec['observation']!r} is not one this code "
-                                  f"computes ({', '.join(OBS_LAYOUTS)})")
+                                  f"computes ({', '.join(SPECS)})")
         d = int(self.spec["obs_dim"])
         scale = weights.get("obs_scale")
         self._scale = np.ones(d, np.float32) if scale is None else np.asarray(scale, np.float32)
@@ -156,7 +139,7 @@ class NumpyActor:
 
     @property
     def observation(self) -> str:
-        """The observation spec the actor reads: 'paper/1', 'sensed/1', 'sensed/2', 'sensed/3' or 'sensed/4'."""
+        """The observation spec the actor reads (one of observation_kinds.SPECS)."""
         return self.spec["observation"]
 
     def logits(self, obs) -> np.ndarray:
@@ -197,10 +180,11 @@ class NumpyActor:
         trained on. A sensed actor sees positions scaled by the half-width, so any arena suits it."""
         problems = []
         kind = _get(cfg, "observation")
-        if kind is not None and OBSERVATION_SPECS.get(kind, kind) != self.observation:
+        if kind is not None and (KINDS[kind].spec if kind in KINDS else kind) != self.observation:
             problems.append(f"the world computes the {kind!r} observation but the actor reads {self.observation}")
         sensing = _get(cfg, "sensing_radius")
-        if self.observation in SENSED_SPECS and sensing is not None and not np.isclose(
+        sensed = kind_of(self.observation).sensed
+        if sensed and sensing is not None and not np.isclose(
                 float(sensing), float(self.spec["sensing_radius"]), rtol=1e-6):
             problems.append(f"sensing_radius is {sensing} but the actor was trained with "
                             f"sensing_radius={self.spec['sensing_radius']}")
@@ -208,7 +192,7 @@ class NumpyActor:
         if k is not None and int(k) != int(self.spec["k_nearest"]):
             problems.append(f"k_nearest is {k} but the actor observes the {self.spec['k_nearest']} nearest "
                             f"goals and robots")
-        for key in ("radius",) if self.observation in SENSED_SPECS else ("radius", "half_width"):
+        for key in ("radius",) if sensed else ("radius", "half_width"):
             v = _get(cfg, key)
             if v is not None and not np.isclose(float(v), float(self.spec[key]), rtol=1e-6, atol=1e-9):
                 problems.append(f"{key} is {v} but the actor was trained with {key}={self.spec[key]}")
@@ -236,18 +220,18 @@ def make_spec(world_cfg, obs_dim: int, hidden: int, trained_robots, name: str = 
     if output not in ACTOR_OUTPUTS:
         raise ValueError(f"output must be one of {ACTOR_OUTPUTS}, got {output!r}")
     dyn = {k: _get(world_cfg, k) for k in ("dt", "damping", "mass", "sensitivity", "episode_steps")}
-    observation = OBSERVATION_SPECS[_get(world_cfg, "observation") or "paper"]
-    extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if observation in SENSED_SPECS else {}
+    reads = KINDS[_get(world_cfg, "observation") or "paper"]
+    extra = {"sensing_radius": float(_get(world_cfg, "sensing_radius"))} if reads.sensed else {}
     return {
         "format": FORMAT,
         "name": name,
-        "observation": observation,
+        "observation": reads.spec,
         **extra,
         "k_nearest": int(_get(world_cfg, "k_nearest")),
         "radius": float(_get(world_cfg, "radius")),
         "half_width": float(_get(world_cfg, "half_width")),
         "obs_dim": int(obs_dim),
-        "obs_layout": OBS_LAYOUTS[observation],
+        "obs_layout": reads.layout,
         "action_dim": 5,
         "action": action,
         "action_output": output,

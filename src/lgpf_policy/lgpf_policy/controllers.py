@@ -3,9 +3,9 @@ observation (decentralized; positions and goals beyond the observation are not u
 from __future__ import annotations
 
 import numpy as np
-from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
 from lgpf_sim.world.controllers import Controller
 from lgpf_sim.world.observation import WorldObserver
+from lgpf_sim.world.observation_kinds import kind_of
 
 from .checkpoint import NumpyActor, load_actor
 
@@ -14,9 +14,10 @@ class PolicyController(Controller):
     """Velocity offsets u [K, 2] from a NumpyActor (or a checkpoint path / shipped name).
 
     With cfg (a WorldConfig), the checkpoint is checked against it (CheckpointMismatch) and the robots
-    get the observation the actor reads (paper/1, sensed/1 or sensed/2, whatever cfg.observation says), computed
-    from the positions, so actors of both kinds can be compared on the same episodes. With sample_seed, robots act with the Gumbel-softmax samples of training instead of the deterministic
-    softmax (one generator seeded once, so a fixed sequence of episodes is reproducible)."""
+    get the observation the actor reads (whatever cfg.observation says), computed from the positions, so actors
+    of every kind can be compared on the same episodes. With sample_seed, robots act with the Gumbel-softmax
+    samples of training instead of the deterministic softmax (one generator seeded once, so a fixed sequence of
+    episodes is reproducible)."""
 
     def __init__(self, actor: NumpyActor | str, cfg=None, name: str | None = None,
                  sample_seed: int | None = None):
@@ -24,10 +25,9 @@ class PolicyController(Controller):
         self.rng = None if sample_seed is None else np.random.default_rng(sample_seed)
         self.world = None
         if cfg is not None:
-            kind = observation_kind(self.actor.observation)
-            sensed = kind in SENSED_OBSERVATIONS
-            self.world = cfg.replace(observation=kind,
-                                     sensing_radius=self.actor.spec["sensing_radius"] if sensed else cfg.sensing_radius)
+            kind = kind_of(self.actor.observation)
+            self.world = cfg.replace(observation=kind.name, sensing_radius=self.actor.spec["sensing_radius"]
+                                     if kind.sensed else cfg.sensing_radius)
             self.actor.check_compatible(self.world)
             self.observer = WorldObserver(self.world)
             # the episode's own observation is the actor's when its world computes the same one

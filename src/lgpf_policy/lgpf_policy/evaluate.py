@@ -23,20 +23,24 @@ import numpy as np
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world import baselines
 from lgpf_sim.world import episodes as lgpf_episodes
+from lgpf_sim.world.config import SHIPPED_OBSERVATION
 from lgpf_sim.world.metrics import METRICS, colliding_robots, formation_metrics
+from lgpf_sim.world.observation_kinds import KINDS
 
 from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
 
 HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
-LEARNED = {"pic": ("pic", "paper/1"), "maddpg": ("maddpg", "paper/1"), "imitation_claims": ("imitation", "sensed/4"),
-           "claims_pic": ("claims_pic", "sensed/4")}
-"""controller name -> (checkpoint family, observation it reads): which shipped actor serves it."""
+LEARNED = {"pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
+           "claims_pic": ("claims_pic", "sensed_claims")}
+"""controller name -> (checkpoint family, observation kind it reads: lgpf_sim.world.observation_kinds.KINDS): which
+shipped actor serves it."""
 ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
               "maddpg": "MADDPG, MLP critic, paper observation (the paper's baseline)",
-              "imitation_claims": "imitation (DAgger from free-goal ORCA), sensed/4",
-              "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), sensed/4",
+              "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
+              "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
+                            f"{KINDS['sensed_claims'].spec}",
               "orca": "ORCA after a central assignment", "capt": "CAPT: central optimal assignment",
               "greedy": "greedy nearest goal", "local_orca": "decentralized ORCA, nearest goal",
               "free_goal_orca": "decentralized ORCA, nearest free goal (imitation_claims' teacher)"}
@@ -69,7 +73,8 @@ def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
         return default_checkpoint(robots, family, observation)
     except CheckpointError:
         raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {family}_*.npz reading "
-                              f"{observation} in lgpf_policy/data/checkpoints); pass --checkpoint {kind}=PATH") from None
+                              f"{KINDS[observation].spec} in lgpf_policy/data/checkpoints); pass --checkpoint "
+                              f"{kind}=PATH") from None
 
 
 class SafeController:
@@ -344,14 +349,15 @@ def main(argv=None):
     p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="WorldConfig overrides of the nodes' world (the shipped actor's observation, sensed_claims "
-                        "with sensing_radius 4.0; learned controllers always get the observation their checkpoint reads)")
+                   help="WorldConfig overrides of the nodes' world (the shipped actor's observation, "
+                        f"{SHIPPED_OBSERVATION['observation']} with sensing_radius {SHIPPED_OBSERVATION['sensing_radius']}; "
+                        "learned controllers always get the observation their checkpoint reads)")
     p.add_argument("--density-robots", type=int, default=0, metavar="N",
                    help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
                         "0: every K in the same arena")
     ns = p.parse_args(argv)
     import yaml
-    from lgpf_sim.world.config import SHIPPED_OBSERVATION, WorldConfig
+    from lgpf_sim.world.config import WorldConfig
     try:
         bad = [kv for kv in ns.world if "=" not in kv]
         if bad:

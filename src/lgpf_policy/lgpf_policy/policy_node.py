@@ -16,8 +16,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float32MultiArray
 
-from lgpf_policy.checkpoint import OBS_LAYOUTS, CheckpointError, default_checkpoint, load_actor
+from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
+from lgpf_sim.world.observation_kinds import SPECS
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, RELIABLE
@@ -47,7 +48,7 @@ def world_and_checkpoint_table() -> dict[str, Param]:
 
 def load_configured_actor(node: Node):
     """The actor named by the 'checkpoint' parameter ('' = the shipped actor of the observation's family,
-    lgpf_policy.checkpoint.DEFAULT_FAMILIES, trained nearest to 'robots'), checked against the world
+    the observation kind's default_actor, trained nearest to 'robots'), checked against the world
     parameters (raises CheckpointError / CheckpointMismatch; ValueError where they describe no world)."""
     name = node.parameters['checkpoint']
     if not name:
@@ -109,7 +110,7 @@ class PolicyNode(Node):
     def on_observation(self, msg):
         obs = np.frombuffer(msg.data, dtype=np.float32) if len(msg.data) else np.zeros(0, np.float32)
         label = msg.layout.dim[0].label if msg.layout.dim else ''
-        if label in OBS_LAYOUTS and label != self.actor.observation:
+        if label in SPECS and label != self.actor.observation:
             self.rejected += 1
             self.last_error = (f'observation labelled {label} but the actor reads {self.actor.observation}; set '
                                f'the world parameter observation to match the checkpoint on every node')

@@ -1,14 +1,14 @@
-"""The few array operations the world model needs, for numpy arrays and torch tensors alike, and the
-one home of its neighbour searches.
+"""The array operations the world model needs, for numpy arrays and torch tensors alike, and the one
+home of its neighbour searches.
 
-The dynamics, observation and reward are written once against these helpers, so training (torch)
-and the nodes (numpy) run the same code.
+The dynamics, observations, team terms and reward are written once against these helpers, so training (torch)
+and the nodes (numpy) run the same code; no other module of lgpf_sim.world branches on the array type.
 
-Neighbour searches (who is within r of whom, the k nearest, each goal's nearest robot) take one of
-two paths: dense distance matrices for small worlds, or a spatial index (scipy's cKDTree) that costs
-O(K log K) per world instead of O(K^2) -- ``use_index`` decides. The indexed helpers work on one world of
-numpy points and return every distance recomputed with ``point_distances``, the formula of
-``pairwise_distances``, so both paths compare and order the same numbers.
+A neighbour search (who is within r of whom, the k nearest, each goal's nearest robot) runs one of three ways
+(``search_method``): dense distance matrices for small worlds; a spatial index (scipy's cKDTree), world by world
+on numpy, O(K log K) per world instead of O(K^2); or, for torch tensors on CUDA, dense distance rows a block of
+robots at a time (``distance_blocks``). The indexed helpers return every distance recomputed with
+``point_distances``, the formula of ``pairwise_distances``, so every way compares and orders the same numbers.
 """
 from __future__ import annotations
 
@@ -51,13 +51,15 @@ DENSE_LIMIT = 1 << 22
 """Most distance entries (batch x rows x columns) a dense neighbour search builds at once."""
 
 DENSE_MAX_K = 150
-"""Largest K of one world whose distance-matrix searches (the paper observation, the vec env's team terms, the
-reward, the metrics) stay dense; above it they use the spatial index. Near the crossover measured at B = 1
-(benchmarks/results/bench_large_k.txt)."""
+"""Largest K of one world whose distance-matrix searches (the paper observation, the team terms) stay dense;
+above it they use the spatial index (the crossover: benchmarks/results/bench_large_k.txt)."""
 
 SENSED_DENSE_MAX_K = 50
-"""The same for the sensed observations, whose dense path also builds [K, K] sensing and [K, K, G] claim arrays:
-their crossover lies lower (bench_large_k.txt)."""
+"""The same for the sensed observations, whose dense path also builds [K, K] sensing and [K, K, G] claim arrays
+(bench_large_k.txt)."""
+
+METHODS = ("auto", "dense", "kdtree", "blocks")
+"""How a neighbour search runs (search_method)."""
 
 
 def use_index(n_rows: int, n_points: int, batch: int = 1, max_k: int = DENSE_MAX_K) -> bool:
@@ -66,14 +68,72 @@ def use_index(n_rows: int, n_points: int, batch: int = 1, max_k: int = DENSE_MAX
     return max(n_rows, n_points) > max_k or batch * n_rows * n_points > DENSE_LIMIT
 
 
+def device_type(x) -> str:
+    """'cpu' for numpy arrays and CPU tensors, else the tensor's device type ('cuda')."""
+    return x.device.type if is_torch(x) else "cpu"
+
+
+def search_method(method: str, n_rows: int, n_points: int, batch: int = 1, *, device: str = "cpu",
+                  max_k: int = DENSE_MAX_K, blocks: bool = True) -> str:
+    """The search a method argument asks for: 'dense', 'kdtree' or 'blocks' as given; 'auto': dense unless
+    use_index(n_rows, max(n_rows, n_points), batch, max_k) says otherwise, beyond that 'blocks' on a CUDA device
+    (where the caller has a blocks path: blocks) and 'kdtree' elsewhere. ValueError for any other method."""
+    if method not in METHODS or (method == "blocks" and not blocks):
+        known = METHODS if blocks else tuple(m for m in METHODS if m != "blocks")
+        raise ValueError(f"method must be one of {', '.join(known)}, got {method!r}")
+    if method != "auto":
+        return method
+    if not use_index(n_rows, max(n_rows, n_points), batch, max_k):
+        return "dense"
+    return "blocks" if blocks and device != "cpu" else "kdtree"
+
+
+def batch_size(points) -> int:
+    """How many worlds a batch of points [..., N, 2] holds (1 for one world)."""
+    return int(np.prod(points.shape[:-2], dtype=np.int64))
+
+
+def row_chunk(batch: int, n_points: int, block_entries: int = DENSE_LIMIT) -> int:
+    """How many rows of n_points distances, in `batch` worlds, fit in block_entries entries at once."""
+    return max(1, block_entries // max(1, batch * n_points))
+
+
+def mask_own_entries(robot_dist_rows, first_row: int):
+    """Each robot's distance to itself set to +inf, in place, in a block of rows [..., rows, K] of a robot
+    distance matrix whose first row is robot first_row; returns the block."""
+    local = arange_like(robot_dist_rows.shape[-2], robot_dist_rows)
+    robot_dist_rows[..., local, local + first_row] = float("inf")
+    return robot_dist_rows
+
+
+def distances(pos, goals):
+    """(goal_dist [..., K, G], robot_dist [..., K, K] with +inf on the diagonal: a robot is not its own
+    neighbour) of robots pos [..., K, 2] and goals [..., G, 2]."""
+    return pairwise_distances(pos, goals), mask_own_entries(pairwise_distances(pos, pos), 0)
+
+
+def distance_blocks(pos, goals, block_entries: int = DENSE_LIMIT):
+    """distances() a block of robots at a time, without [..., K, K]: yields (rows, goal_dist [..., n, G],
+    robot_dist [..., n, K]) for consecutive slices rows of the robots, about block_entries distances each."""
+    k = pos.shape[-2]
+    chunk = row_chunk(batch_size(pos), max(k, goals.shape[-2]), block_entries)
+    for start in range(0, k, chunk):
+        rows = slice(start, start + chunk)
+        yield (rows, pairwise_distances(pos[..., rows, :], goals),
+               mask_own_entries(pairwise_distances(pos[..., rows, :], pos), start))
+
+
 def to_numpy(x):
     """A numpy view (or copy, off the CPU) of an array or tensor; the indexed searches run on numpy."""
     return x.detach().cpu().numpy() if is_torch(x) else np.asarray(x)
 
 
 def like(values, ref):
-    """numpy values as the type (numpy or a tensor on ref's device) of ref."""
-    return torch.from_numpy(np.ascontiguousarray(values)).to(ref.device) if is_torch(ref) else values
+    """numpy values as the type (numpy or a tensor on ref's device) of ref, in their own shape (0-d stays 0-d)."""
+    if not is_torch(ref):
+        return values
+    values = np.asarray(values)
+    return torch.from_numpy(values if values.flags.c_contiguous else np.ascontiguousarray(values)).to(ref.device)
 
 
 def true_indices(mask):
@@ -213,6 +273,82 @@ def zeros_like_shape(ref, shape):
     if is_torch(ref):
         return torch.zeros(shape, dtype=ref.dtype, device=ref.device)
     return np.zeros(shape, dtype=ref.dtype)
+
+
+def copy_of(x):
+    """A copy of an array or tensor."""
+    return x.clone() if is_torch(x) else np.array(x, copy=True)
+
+
+def full_like(x, value):
+    """An array of x's shape, type and dtype filled with value."""
+    return torch.full_like(x, value) if is_torch(x) else np.full_like(x, value)
+
+
+def cast_like(x, ref):
+    """x (booleans, say) in ref's dtype."""
+    return x.to(ref.dtype) if is_torch(x) else x.astype(ref.dtype)
+
+
+def arange_like(n: int, ref):
+    """0 .. n-1 as indices of ref's type (on ref's device)."""
+    return torch.arange(n, device=ref.device) if is_torch(ref) else np.arange(n)
+
+
+def where(mask, a, b):
+    if is_torch(mask):
+        return torch.where(mask, a, b)
+    return np.where(mask, a, b)
+
+
+def take(values, index):
+    """values [..., N, M] gathered along the last axis by index [..., N, j] -> [..., N, j]."""
+    if is_torch(values):
+        return torch.gather(values, -1, index)
+    return np.take_along_axis(values, index, axis=-1)
+
+
+def pad(x, slots: int, axis: int):
+    """x padded with zeros to `slots` entries along axis (counted from the end, -2 or -1)."""
+    missing = slots - x.shape[axis]
+    if missing <= 0:
+        return x
+    shape = list(x.shape)
+    shape[axis] = missing
+    return concat([x, zeros_like_shape(x, shape)], axis=axis)
+
+
+def norm(x):
+    """Euclidean norm along the last axis."""
+    return x.norm(dim=-1) if is_torch(x) else np.linalg.norm(x, axis=-1)
+
+
+def amin(x, axis: int):
+    """The smallest entry along axis."""
+    return x.amin(axis) if is_torch(x) else x.min(axis=axis)
+
+
+def minimum(a, b):
+    """The entry-wise smaller of a and b."""
+    return torch.minimum(a, b) if is_torch(a) else np.minimum(a, b)
+
+
+def min_and_argmin(x):
+    """(smallest entry, its index: the first of equal ones) along the last axis."""
+    if is_torch(x):
+        return x.min(-1)
+    index = x.argmin(axis=-1)
+    return np.take_along_axis(x, index[..., None], axis=-1)[..., 0], index
+
+
+def any_along(x, axis: int, keepdims: bool = False):
+    """Whether any entry along axis is True."""
+    return x.any(axis, keepdim=keepdims) if is_torch(x) else x.any(axis=axis, keepdims=keepdims)
+
+
+def softplus(x):
+    """log(1 + exp(x)), without overflow."""
+    return torch.nn.functional.softplus(x) if is_torch(x) else np.logaddexp(0.0, x)
 
 
 _constants = {}

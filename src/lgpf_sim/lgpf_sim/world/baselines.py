@@ -22,9 +22,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-from .config import REMEMBERING_OBSERVATIONS, WorldConfig
+from .config import WorldConfig
 from .controllers import Controller
 from .dynamics import offset_for_velocity
+from .observation_kinds import kind_of
 
 
 def optimal_assignment(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -295,7 +296,7 @@ class FreeGoalOrcaController(LocalOrcaController):
     def _own_kind(observation: str) -> str:
         """The observation this controller's robots make in a world of that kind: sensed/1, or the remembering
         kinds as they are."""
-        return observation if observation in REMEMBERING_OBSERVATIONS else "sensed"
+        return observation if kind_of(observation).remembers else "sensed"
 
     def reset(self, starts, goals):
         super().reset(starts, goals)
@@ -310,9 +311,8 @@ class FreeGoalOrcaController(LocalOrcaController):
         observer's world (radius, arena, sensing radius, k; sensed/2 starts with sensed/1) whose held goals and free
         goal are its own's (the same memory and claims). A caller whose observer is such a world's may pass them to
         act as `sensed` for a whole episode."""
-        from .config import SENSED_OBSERVATIONS
         own = self.observer.cfg
-        return (cfg.observation in SENSED_OBSERVATIONS and cfg.replace(observation=own.observation) == own
+        return (kind_of(cfg.observation).sensed and cfg.replace(observation=own.observation) == own
                 and self._own_kind(cfg.observation) == own.observation)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:

@@ -5,24 +5,19 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from .observation_kinds import KINDS, kind_of
 
-OBSERVATION_SPECS = {"paper": "paper/1", "sensed": "sensed/1", "sensed_velocities": "sensed/2",
-                     "sensed_memory": "sensed/3", "sensed_claims": "sensed/4"}
-"""Observation kind (WorldConfig.observation) -> the versioned spec actors declare and messages carry."""
-OBSERVATIONS = tuple(OBSERVATION_SPECS)
-SENSED_OBSERVATIONS = ("sensed", "sensed_velocities", "sensed_memory", "sensed_claims")
-"""The kinds built from what a robot senses within sensing_radius (lgpf_sim.world.sensed_observation)."""
-REMEMBERING_OBSERVATIONS = ("sensed_memory", "sensed_claims")
-"""The kinds whose robots remember the goals they saw held (observation.WorldObserver)."""
+OBSERVATIONS = tuple(KINDS)
+"""The observation kinds' names (observation_kinds.KINDS, where each kind is defined)."""
+SENSED_OBSERVATIONS = tuple(name for name, kind in KINDS.items() if kind.sensed)
+"""The kinds built from what a robot senses within sensing_radius (ObservationKind.sensed)."""
 
 
 def observation_kind(name: str) -> str:
     """The observation kind a kind or a spec names ('sensed' and 'sensed/1' -> 'sensed')."""
-    for kind, spec in OBSERVATION_SPECS.items():
-        if name in (kind, spec):
-            return kind
-    raise ValueError(f"unknown observation {name!r}; known: {', '.join(OBSERVATIONS)} "
-                     f"(specs {', '.join(OBSERVATION_SPECS.values())})")
+    return kind_of(name).name
+
+
 ROBOTS = 10
 """K where nothing names it: the swarm of config/swarm.yaml, and every node's and tool's default."""
 
@@ -49,12 +44,10 @@ class WorldConfig:
     k_nearest: int = 5
     """How many nearest goals and nearest other robots each observation holds."""
     observation: str = "paper"
-    """Which observation the robots get: 'paper' (IV-D, lgpf_sim.world.observation), 'sensed'
-    (lgpf_sim.world.sensed_observation: held goals, sensed robots, the nearest goal not known held) or
-    'sensed_velocities' (the same and the sensed robots' velocities) or 'sensed_memory' (sensed_velocities
-    with the goals a robot saw held remembered until it sees them free: observation.WorldObserver) or
-    'sensed_claims' (sensed_memory whose nearest free goal skips the goals nearer sensed robots off their
-    goals claim: sensed_observation.claimed_goals)."""
+    """Which observation the robots get, a kind of lgpf_sim.world.observation_kinds.KINDS: 'paper' (IV-D), or
+    what a robot senses: 'sensed' (held goals, sensed robots, the nearest goal not known held),
+    'sensed_velocities' (and the sensed robots' velocities), 'sensed_memory' (and the goals seen held
+    remembered) or 'sensed_claims' (and the free goal skips goals nearer sensed robots claim)."""
     sensing_radius: float = 1.5
     """How far a robot senses other robots (world units); used by the sensed observations only."""
     episode_steps: int = 75
@@ -84,8 +77,8 @@ class WorldConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise ValueError(f"WorldConfig.{name} must be an integer >= 1, got {value!r}")
-        if self.observation not in OBSERVATIONS:
-            raise ValueError(f"WorldConfig.observation must be one of {', '.join(OBSERVATIONS)}, got "
+        if self.observation not in KINDS:
+            raise ValueError(f"WorldConfig.observation must be one of {', '.join(KINDS)}, got "
                              f"{self.observation!r}")
         if not (isinstance(self.sensing_radius, (int, float)) and self.sensing_radius > 0):
             raise ValueError(f"WorldConfig.sensing_radius must be a positive number, got {self.sensing_radius!r}")

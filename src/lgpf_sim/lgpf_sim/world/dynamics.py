@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import constant_like, is_torch, pairwise_distances
+from .array_backend import clip, constant_like, full_like, pairwise_distances, softplus, where
 from .config import WorldConfig
 
 
@@ -32,13 +32,8 @@ def contact_forces(pos, cfg: WorldConfig):
     dist = pairwise_distances(pos, pos)
     diff = pos[..., :, None, :] - pos[..., None, :, :]
     margin = cfg.contact_margin
-    if is_torch(pos):
-        import torch
-        penetration = torch.nn.functional.softplus(-(dist - 2 * cfg.radius) / margin) * margin
-        safe = torch.where(dist > 0, dist, torch.ones_like(dist))
-    else:
-        penetration = np.logaddexp(0.0, -(dist - 2 * cfg.radius) / margin) * margin
-        safe = np.where(dist > 0, dist, 1.0)
+    penetration = softplus(-(dist - 2 * cfg.radius) / margin) * margin
+    safe = where(dist > 0, dist, full_like(dist, 1.0))
     # d = 0 is the robot itself (and coincident robots, which have no push direction)
     scale = cfg.contact_stiffness * penetration / safe * (dist > 0)
     return (scale[..., None] * diff).sum(-2)
@@ -59,7 +54,4 @@ def offset_for_velocity(vel, desired_vel, cfg: WorldConfig):
 
     Inverts v' = v (1 - damping) + sensitivity u dt / m per axis, then clips.
     """
-    u = (desired_vel - vel * (1.0 - cfg.damping)) / cfg.velocity_gain
-    if is_torch(u):
-        return u.clamp(-1.0, 1.0)
-    return np.clip(u, -1.0, 1.0)
+    return clip((desired_vel - vel * (1.0 - cfg.damping)) / cfg.velocity_gain, -1.0, 1.0)

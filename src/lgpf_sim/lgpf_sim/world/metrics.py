@@ -3,14 +3,15 @@
 Plain numpy functions so that any controller (learned, classical, real robots from a bag of poses)
 and every consumer (lgpf-eval, the trainer's evaluation, the sim node's live figures, lgpf-up) is
 scored by the same code. "Closer than" is strict (<) everywhere: a goal is covered by a robot closer
-than R, two robots collide when closer than 2R. Every search is array_backend's: dense for small teams, a
-spatial index above DENSE_MAX_K robots, so scoring a step costs O(K log K) at K = 1000.
+than R, two robots collide when closer than 2R. Coverage and collision counts are team_terms'; every search is
+array_backend's (dense for small teams, a spatial index above DENSE_MAX_K robots).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import nearest_distance, nearest_k, pairs_within, pairwise_distances, use_index
+from .array_backend import nearest_k, pairs_within, pairwise_distances, use_index
+from .team_terms import team_terms
 
 
 def _as_points(name, array, ndim):
@@ -21,22 +22,13 @@ def _as_points(name, array, ndim):
     return array
 
 
-def _goal_coverage(positions, goals, radius):
-    """Per goal: is its nearest robot closer than R? positions [K, 2], goals [G, 2] -> bool [G]."""
-    if len(positions) == 0:
-        return np.zeros(len(goals), bool)
-    if use_index(len(goals), len(positions)):
-        return nearest_distance(positions, goals) < radius
-    return pairwise_distances(goals, positions).min(axis=1) < radius
-
-
 METRICS = ("completion", "collisions", "inter_agent_distance", "time_to_formation")
 """The four metrics, in the order every table prints them."""
 
 
 def goals_covered(positions, goals, radius) -> np.ndarray:
     """bool [G]: goals whose nearest robot is closer than R."""
-    return _goal_coverage(_as_points("positions", positions, 2), _as_points("goals", goals, 2), radius)
+    return team_terms(_as_points("positions", positions, 2), _as_points("goals", goals, 2), radius).nearest < radius
 
 
 def is_formed(positions, goals, radius) -> bool:
@@ -44,26 +36,17 @@ def is_formed(positions, goals, radius) -> bool:
     return bool(goals_covered(positions, goals, radius).all())
 
 
-def _close_pairs(step, radius):
-    """[n, 2] index pairs (i < j) of one step's robots closer than 2R, in pdist order (by i, then j)."""
+def colliding_pairs(positions, radius) -> np.ndarray:
+    """[n, 2] index pairs (i < j) of robots closer than 2R, in pdist order (by i, then j): which robots collide
+    (team_terms counts them)."""
+    step = _as_points("positions", positions, 2)
     if use_index(len(step), len(step)):
         i, j, _ = pairs_within(step, 2 * radius, strict=True)
         order = np.lexsort((j, i))
         return np.column_stack([i[order], j[order]])
     i, j = np.triu_indices(len(step), 1)
-    d = pairwise_distances(step, step)[i, j]
-    close = d < 2 * radius
+    close = pairwise_distances(step, step)[i, j] < 2 * radius
     return np.column_stack([i[close], j[close]])
-
-
-def _close_count(step, radius) -> int:
-    """How many robot pairs of one step are closer than 2R."""
-    return len(_close_pairs(step, radius))
-
-
-def colliding_pairs(positions, radius) -> np.ndarray:
-    """[n, 2] index pairs (i < j) of robots closer than 2R."""
-    return _close_pairs(_as_points("positions", positions, 2), radius)
 
 
 def colliding_robots(positions, radius) -> np.ndarray:
@@ -80,13 +63,13 @@ def completion_rate(final_positions, goals, radius) -> float:
     goals = _as_points("goals", goals, 2)
     if len(goals) == 0 or len(final_positions) == 0:
         raise ValueError("completion_rate needs at least one robot and one goal")
-    return float(_goal_coverage(final_positions, goals, radius).mean())
+    return float(goals_covered(final_positions, goals, radius).mean())
 
 
 def collisions(trajectory, radius) -> int:
     """Robot pairs closer than 2R, summed over every step (pair-steps; a pair counts once a step)."""
     trajectory = _as_points("trajectory", trajectory, 3)
-    return int(sum(_close_count(step, radius) for step in trajectory))
+    return int(team_terms(trajectory, None, radius).colliding.sum())
 
 
 def nearest_other_distances(trajectory) -> np.ndarray:
@@ -111,24 +94,27 @@ def inter_agent_distance(trajectory, radius) -> float:
     return float(np.median(per_robot) / radius)
 
 
+def _first_formed(covered) -> int:
+    """0-based index of the first step whose goals are all covered (covered [T, G]); T when none is."""
+    formed = covered.all(axis=-1)
+    return int(formed.argmax()) if formed.any() else len(formed)
+
+
 def time_to_formation(trajectory, goals, radius) -> int:
     """0-based index of the first step at which completion is 1.0; T when it never is."""
-    trajectory = _as_points("trajectory", trajectory, 3)
-    goals = _as_points("goals", goals, 2)
-    for t, step in enumerate(trajectory):
-        if _goal_coverage(step, goals, radius).all():
-            return t
-    return len(trajectory)
+    terms = team_terms(_as_points("trajectory", trajectory, 3), _as_points("goals", goals, 2), radius)
+    return _first_formed(terms.nearest < radius)
 
 
 def formation_metrics(trajectory, goals, radius) -> dict:
-    """The four metrics of one recorded goal set, {name: value} in METRICS order; inter_agent_distance
-    is None for a single robot (it has no neighbour)."""
-    trajectory = _as_points("trajectory", trajectory, 3)
+    """The four metrics of one recorded goal set, {name: value} in METRICS order (the team terms of every step
+    at once); inter_agent_distance is None for a single robot (it has no neighbour)."""
+    trajectory, goals = _as_points("trajectory", trajectory, 3), _as_points("goals", goals, 2)
+    terms = team_terms(trajectory, goals, radius)
     return {"completion": completion_rate(trajectory[-1], goals, radius),
-            "collisions": collisions(trajectory, radius),
+            "collisions": int(terms.colliding.sum()),
             "inter_agent_distance": inter_agent_distance(trajectory, radius) if trajectory.shape[1] > 1 else None,
-            "time_to_formation": time_to_formation(trajectory, goals, radius)}
+            "time_to_formation": _first_formed(terms.nearest < radius)}
 
 
 class FormationRecord:
@@ -149,9 +135,10 @@ class FormationRecord:
         if self.max_steps is not None and len(self.trajectory) >= self.max_steps:
             self.trajectory.pop(0)
         self.trajectory.append(positions)
-        self.collisions += _close_count(positions, self.radius)
+        terms = team_terms(positions, self.goals, self.radius)
+        self.collisions += int(terms.colliding)
         self.added += 1
-        if self.formed_step is None and is_formed(positions, self.goals, self.radius):
+        if self.formed_step is None and bool((terms.nearest < self.radius).all()):
             self.formed_step = self.added - 1
 
     def summary(self) -> dict:

@@ -1,25 +1,25 @@
-"""The robots' local observation (paper IV-D), one implementation for numpy and torch.
+"""The robots' observations: the paper's (IV-D), one implementation for numpy and torch, and observe_world /
+WorldObserver, which give a world the kind its config names (observation_kinds.KINDS; the sensed kinds are
+lgpf_sim.world.sensed_observation's).
 
-Layout per robot, D = 4 + 4k: own velocity (2), own position (2), goal - own position for the k
-nearest goals (2k, nearest first), other - own position for the k nearest other robots (2k, nearest
-first). Nearest is true Euclidean distance; slots beyond the number of goals or other robots are
-zero. Batched over leading dimensions; a single robot team is a batch of one ([K, 2] inputs).
+The paper's, D = 4 + 4k (its layout: observation_kinds.KINDS["paper"]): own velocity, own position, goal - own
+position for the k nearest goals (nearest first), other - own position for the k nearest other robots. Nearest is
+true Euclidean distance; slots beyond the number of goals or other robots are zero. Batched over leading
+dimensions; a single robot team is a batch of one ([K, 2] inputs).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (DENSE_LIMIT, SENSED_DENSE_MAX_K, concat, eye_mask_inf, gather_points, is_torch, nearest_k,
-                            pairwise_distances, smallest_k, use_index, zeros_like_shape)
-from .config import OBSERVATION_SPECS, REMEMBERING_OBSERVATIONS, SENSED_OBSERVATIONS
-
-# Beyond array_backend.use_index (more than DENSE_MAX_K robots or DENSE_LIMIT distances) numpy (and torch
-# on CPU) uses the spatial index and torch on CUDA works on blocks of robots, so K = 1000 builds no K x K.
+from .array_backend import (DENSE_LIMIT, METHODS, batch_size, concat, copy_of, device_type, distance_blocks,
+                            eye_mask_inf, gather_points, is_torch, like, nearest_k, pairwise_distances, search_method,
+                            smallest_k, to_numpy, zeros_like_shape)
+from .observation_kinds import KINDS, kind_of
 
 
 def obs_dim(k: int) -> int:
-    """Length of one robot's observation for k nearest goals and k nearest robots."""
-    return 4 + 4 * k
+    """Length of one robot's paper observation for k nearest goals and k nearest robots."""
+    return KINDS["paper"].dim(k)
 
 
 def _nearest_relative(points, pos, dist, k, exclude_self, self_masked=False):
@@ -59,16 +59,6 @@ def _nearest_relative_kdtree(points, pos, k, exclude_self):
     return out
 
 
-def mask_own_entries(robot_dist_rows, first_row: int):
-    """Set each robot's distance to itself to +inf in a block [..., rows, K] starting at first_row."""
-    import torch
-
-    rows = robot_dist_rows.shape[-2]
-    local = torch.arange(rows, device=robot_dist_rows.device)
-    robot_dist_rows[..., local, local + first_row] = float("inf")
-    return robot_dist_rows
-
-
 def observe_rows(pos_rows, vel_rows, all_pos, goals, k: int, goal_dist_rows, robot_dist_rows):
     """Observations [..., rows, D] of a block of robots, from its precomputed distance rows.
 
@@ -81,54 +71,20 @@ def observe_rows(pos_rows, vel_rows, all_pos, goals, k: int, goal_dist_rows, rob
     return concat([vel_rows, pos_rows, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
 
 
-def row_chunk(batch: int, n_points: int, block_entries: int = DENSE_LIMIT) -> int:
-    """How many robots' distance rows fit in block_entries entries at once."""
-    return max(1, block_entries // max(1, batch * n_points))
+def _observe_blocks(pos, vel, goals, k, block_entries: int = DENSE_LIMIT):
+    """observe's blocks path: dense distance rows, a block of robots at a time (array_backend.distance_blocks)."""
+    return concat([observe_rows(pos[..., rows, :], vel[..., rows, :], pos, goals, k, goal_dist, robot_dist)
+                   for rows, goal_dist, robot_dist in distance_blocks(pos, goals, block_entries)], axis=-2)
 
 
-def _observe_chunked(pos, vel, goals, k, block_entries: int = DENSE_LIMIT):
-    """torch (CUDA) path of observe for large K: dense distances, a block of robots at a time."""
-    batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
-    chunk = row_chunk(batch, max(pos.shape[-2], goals.shape[-2]), block_entries)
-    parts = []
-    for start in range(0, pos.shape[-2], chunk):
-        rows = slice(start, start + chunk)
-        robot_dist = mask_own_entries(pairwise_distances(pos[..., rows, :], pos), start)
-        parts.append(observe_rows(pos[..., rows, :], vel[..., rows, :], pos, goals, k,
-                                  pairwise_distances(pos[..., rows, :], goals), robot_dist))
-    return concat(parts, axis=-2)
-
-
-def torch_from_numpy(array):
-    import torch
-    return torch.from_numpy(array)
-
-
-def _is_large(pos, goals) -> bool:
-    batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
-    return use_index(pos.shape[-2], max(pos.shape[-2], goals.shape[-2]), batch)
-
-
-def nearest_relative(points, pos, k: int, exclude_self: bool, dist=None, method: str = "auto"):
-    """Relative positions [..., K, k, 2] of each robot's k nearest points, nearest first.
-
-    points [..., M, 2] are goals (exclude_self False) or the robots themselves (exclude_self True).
-    dist, when given, is the precomputed [..., K, M] distance matrix (the vec env reuses it).
-    method 'dense' or 'kdtree' (numpy) forces that search; 'auto' takes the spatial index for numpy arrays
-    where array_backend.use_index says so.
-    """
-    if dist is not None:
-        return _nearest_relative(points, pos, dist, k, exclude_self)
-    batch = int(np.prod(pos.shape[:-2], dtype=np.int64)) if pos.ndim > 2 else 1
-    kdtree = method == "kdtree" or (method == "auto" and use_index(pos.shape[-2], points.shape[-2], batch)
-                                    and not is_torch(pos))
-    if not kdtree:
-        return _nearest_relative(points, pos, pairwise_distances(pos, points), k, exclude_self)
-    return _nearest_relative_kdtree(points, pos, k, exclude_self)
-
-
-METHODS = ("auto", "dense", "kdtree", "blocks")
-"""How observe finds the nearest goals and robots (its method argument)."""
+def _observe_kdtree(pos, vel, goals, k):
+    """observe's kdtree path: numpy KD-trees world by world (tensors through numpy and back)."""
+    p, v, g = to_numpy(pos), to_numpy(vel), to_numpy(goals)
+    lead = p.shape[:-1]
+    goal_rel = _nearest_relative_kdtree(g, p, k, exclude_self=False)
+    robot_rel = _nearest_relative_kdtree(p, p, k, exclude_self=True)
+    return like(np.concatenate([v, p, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1),
+                pos)
 
 
 def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method: str = "auto",
@@ -137,50 +93,42 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
 
     pos, vel [..., K, 2]; goals [..., G, 2]. goal_dist [..., K, G] and robot_dist [..., K, K] may
     be passed when already computed (they must be Euclidean distances of these very positions).
-    method: 'dense' (every distance at once), 'kdtree' (numpy KD-trees; tensors go through numpy,
-    sharing memory), 'blocks' (torch: dense distance rows a block of robots at a time, block_entries
-    distances per block), or 'auto': dense where array_backend.use_index says no, beyond that KD-trees on
-    the CPU (an order of magnitude faster there at K = 1000) and blocks on CUDA. All give the same numbers.
+    method: 'dense' (every distance at once), 'kdtree' (numpy KD-trees; tensors go through numpy), 'blocks'
+    (torch: dense distance rows a block of robots at a time, block_entries distances per block), or 'auto'
+    (array_backend.search_method: dense for small worlds, beyond that KD-trees, blocks on CUDA); passed distances
+    mean dense. All give the same numbers.
     """
     if pos.shape[-1] != 2 or vel.shape != pos.shape or goals.shape[-1] != 2:
         raise ValueError(f"observe expects pos and vel [..., K, 2] and goals [..., G, 2]; got pos "
                          f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
     if k < 0:
         raise ValueError(f"k must be >= 0, got {k}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if method == "auto" and is_torch(pos) and goal_dist is None and robot_dist is None and _is_large(pos, goals):
-        method = "kdtree" if pos.device.type == "cpu" else "blocks"
-    if method == "blocks":
+    given = goal_dist is not None or robot_dist is not None
+    method = search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), device=device_type(pos))
+    if method == "blocks" and not given:
         if not is_torch(pos):
             raise ValueError("observe's blocks method works on torch tensors; numpy arrays use kdtree")
-        return _observe_chunked(pos, vel, goals, k, block_entries)
-    if method == "kdtree" and is_torch(pos):
-        arrays = (a.detach().numpy() for a in (pos, vel, goals))
-        return torch_from_numpy(observe(*arrays, k, method="kdtree"))
-    lead = pos.shape[:-1]
-    goal_rel = nearest_relative(goals, pos, k, exclude_self=False, dist=goal_dist, method=method)
-    robot_rel = nearest_relative(pos, pos, k, exclude_self=True, dist=robot_dist, method=method)
-    return concat([vel, pos, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
+        return _observe_blocks(pos, vel, goals, k, block_entries)
+    if method == "kdtree" and not given:
+        return _observe_kdtree(pos, vel, goals, k)
+    goal_dist = pairwise_distances(pos, goals) if goal_dist is None else goal_dist
+    robot_dist = pairwise_distances(pos, pos) if robot_dist is None else robot_dist
+    return observe_rows(pos, vel, pos, goals, k, goal_dist, robot_dist + eye_mask_inf(robot_dist, pos.shape[-2]))
 
 
 def senses_velocities(cfg) -> bool:
-    """Whether cfg's observation is a sensed one that carries the sensed robots' velocities (sensed/2 and
-    sensed/3 and sensed/4 do)."""
-    return cfg.observation in SENSED_OBSERVATIONS and cfg.observation != "sensed"
+    """Whether cfg's observation carries the sensed robots' velocities (ObservationKind.velocities)."""
+    return kind_of(cfg.observation).velocities
 
 
 def world_obs_dim(cfg) -> int:
     """Length of one robot's observation in a world configured by cfg (a WorldConfig)."""
-    if cfg.observation in SENSED_OBSERVATIONS:
-        from .sensed_observation import sensed_obs_dim
-        return sensed_obs_dim(cfg.k_nearest, velocities=senses_velocities(cfg))
-    return obs_dim(cfg.k_nearest)
+    return kind_of(cfg.observation).dim(cfg.k_nearest)
 
 
-def sensed_method(method: str) -> str:
+def _sensed_method(method: str) -> str:
     """observe's method as the sensed observations take it: 'dense' or 'kdtree' as given; 'blocks' (a paper
-    observation path for CUDA) and 'auto' leave the choice to them (array_backend.use_index)."""
+    observation path for CUDA) and 'auto' leave the choice to them (sensed_observation.search)."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     return method if method in ("dense", "kdtree") else "auto"
@@ -188,25 +136,25 @@ def sensed_method(method: str) -> str:
 
 def observation_spec(cfg) -> str:
     """The name of cfg's observation as actor specs declare it and observation messages carry it."""
-    return OBSERVATION_SPECS[cfg.observation]
+    return kind_of(cfg.observation).spec
 
 
 def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, method: str = "auto",
                   block_entries: int = DENSE_LIMIT, held=None):
     """Observations [..., K, world_obs_dim(cfg)] of every robot, the kind cfg.observation names, from this
-    state alone: for sensed_memory and sensed_claims, what a robot knows on its first step (nothing remembered; step after
-    step, WorldObserver carries the memory).
+    state alone: for the kinds that remember, what a robot knows on its first step (nothing remembered; step
+    after step, WorldObserver carries the memory).
 
     goal_dist / robot_dist are precomputed distances (either observation uses them); method (observe's) picks
-    the search, block_entries serves the paper observation only: the sensed ones take 'dense' or 'kdtree'
-    (sensed_method). held [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it
-    sees held now."""
-    if cfg.observation in SENSED_OBSERVATIONS:
+    the search, block_entries serves the paper observation only: the sensed ones take 'dense' or 'kdtree'.
+    held [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it sees held now."""
+    kind = kind_of(cfg.observation)
+    if kind.sensed:
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                               sensing_radius=cfg.sensing_radius, goal_dist=goal_dist, robot_dist=robot_dist,
-                              velocities=senses_velocities(cfg), held=held,
-                              claims=cfg.observation == "sensed_claims", method=sensed_method(method))
+                              velocities=kind.velocities, held=held, claims=kind.claims,
+                              method=_sensed_method(method))
     if held is not None:
         raise ValueError("held goals are part of the sensed observations only, not of the paper's")
     return observe(pos, vel, goals, cfg.k_nearest, goal_dist=goal_dist, robot_dist=robot_dist, method=method,
@@ -216,19 +164,20 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
 class WorldObserver:
     """observe_world step after step, for one world ([K, 2] inputs) or a batch of them ([B, K, 2]).
 
-    The sensed_memory and sensed_claims kinds (specs sensed/3, sensed/4) carry what each robot knows from one call to the next: the
-    goals it has seen held stay known held until it sees them free (sensed_observation.remember_held), so
+    The kinds that remember (ObservationKind.remembers) carry what each robot knows from one call to the next:
+    the goals it has seen held stay known held until it sees them free (sensed_observation.remember_held), so
     a robot searching for a free goal beyond what it senses does not turn back to goals it has already
     seen taken. A world's memory is forgotten when its goal list changes (a new shape), when the robots
     observed change (robot_ids), and on reset. The other kinds remember nothing: observe is observe_world."""
 
     def __init__(self, cfg):
         self.cfg = cfg
+        self.kind = kind_of(cfg.observation)
         self._memory = self._goals = self._ids = None
 
     @property
     def remembers(self) -> bool:
-        return self.cfg.observation in REMEMBERING_OBSERVATIONS
+        return self.kind.remembers
 
     def reset(self, env_ids=None) -> None:
         """Forget everything, or (env_ids, a batch's indices) the memory of those worlds."""
@@ -246,27 +195,23 @@ class WorldObserver:
         if not self.remembers:
             return observe_world(pos, vel, goals, self.cfg, goal_dist=goal_dist, robot_dist=robot_dist,
                                  method=method, block_entries=block_entries)
-        from .sensed_observation import observe_sensed_indexed, remember_held
-        shape = (*pos.shape[:-1], goals.shape[-2])
-        batch = int(np.prod(pos.shape[:-2], dtype=np.int64))
-        method = sensed_method(method)
-        if goal_dist is None and robot_dist is None and (method == "kdtree" or (
-                method == "auto" and use_index(pos.shape[-2], max(shape[-2:]), batch, SENSED_DENSE_MAX_K))):
-            memory = self._recall(goals, robot_ids, env_ids, shape)
+        from .sensed_observation import observe_sensed_indexed, remember_held, sensed_search
+        cfg, shape = self.cfg, (*pos.shape[:-1], goals.shape[-2])
+        memory = self._recall(goals, robot_ids, env_ids, shape)
+        if goal_dist is None and robot_dist is None and sensed_search(_sensed_method(method), pos, goals) == "kdtree":
             obs, held = observe_sensed_indexed(
-                pos, vel, goals, self.cfg.k_nearest, radius=self.cfg.radius, half_width=self.cfg.half_width,
-                sensing_radius=self.cfg.sensing_radius, velocities=senses_velocities(self.cfg),
-                claims=self.cfg.observation == "sensed_claims", memory=memory, remember=True)
+                pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
+                sensing_radius=cfg.sensing_radius, velocities=self.kind.velocities, claims=self.kind.claims,
+                memory=memory, remember=True)
             self._store(held, goals, robot_ids, env_ids)
             return obs
         if goal_dist is None:
             goal_dist = pairwise_distances(pos, goals)
         robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + \
             eye_mask_inf(pos, pos.shape[-2])
-        held = remember_held(self._recall(goals, robot_ids, env_ids, shape), goal_dist,
-                             robot_dist, self.cfg.radius, self.cfg.sensing_radius)
+        held = remember_held(memory, goal_dist, robot_dist, cfg.radius, cfg.sensing_radius)
         self._store(held, goals, robot_ids, env_ids)
-        return observe_world(pos, vel, goals, self.cfg, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
+        return observe_world(pos, vel, goals, cfg, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
 
     def _recall(self, goals, robot_ids, env_ids, shape):
         """The memory of the worlds observed, False where their goals changed; None if nothing applies."""
@@ -284,7 +229,7 @@ class WorldObserver:
         return memory if bool(same.all()) else memory & same[..., None, None]
 
     def _store(self, held, goals, robot_ids, env_ids):
-        copy = goals.clone() if is_torch(goals) else np.array(goals, copy=True)
+        copy = copy_of(goals)
         if env_ids is None:
             self._memory, self._goals = held, copy
             self._ids = None if robot_ids is None else list(robot_ids)

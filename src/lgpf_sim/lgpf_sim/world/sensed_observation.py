@@ -1,5 +1,6 @@
-"""The sensed observations (actor specs ``sensed/1`` and ``sensed/2``): what a robot knows from the shared goal list and
-the robots within its sensing radius, one implementation for numpy and torch.
+"""The sensed observations (the sensed kinds of observation_kinds.KINDS, specs ``sensed/1`` .. ``sensed/4``):
+what a robot knows from the shared goal list and the robots within its sensing radius, one implementation for
+numpy and torch.
 
 The paper's observation (``lgpf_sim.world.observation``) gives a robot its k nearest goals and robots but
 not whether a goal is already held, so a robot whose nearest goals are all held hovers beside them
@@ -9,102 +10,49 @@ and nothing it cannot: a goal counts as held when a robot the observer senses (w
 to be held. Positions are divided by the arena's half-width, so one actor can serve arenas scaled
 with K.
 
-Layout per robot, D = 7 + 6k (sensed_obs_dim):
-- own velocity (2), own position / half_width (2);
-- the k nearest goals: goal - own position (2k, nearest first), held flags (k: 1 held, 0 not known held);
-- the k nearest sensed robots: other - own position (2k, nearest first), presence flags (k); slots
-  beyond the robots sensed are zero;
-- the nearest goal not known to be held: goal - own position (2) and a flag (1) that one exists.
-
-``sensed/2`` (velocities=True), D = 7 + 8k: the same, then the k nearest sensed robots' velocities minus
-its own (2k, zero in empty slots), what two successive sensed frames give a robot about its neighbours.
-
-``sensed/4`` (claims=True; the observation kind sensed_claims, with sensed/3's memory: observation.WorldObserver),
-the layout of sensed/2: the free-goal slot skips goals another robot claims (claimed_goals: a sensed robot off
-every goal that is nearer to the goal, and whose own nearest goal not known held it is), so several robots off
-their goals do not all head for the one free goal nearest to them; where every goal not known held is
-claimed, the slot is sensed/2's.
+Per robot (the slots: observation_kinds.KINDS[kind].slots(k), sensed_layout here): own velocity, own position /
+half_width; the k nearest goals (goal - own position, nearest first) and their held flags (1 held, 0 not known
+held); the k nearest sensed robots (other - own position) and their presence flags, zero beyond the robots
+sensed; the nearest goal not known to be held (goal - own position) and a flag that one exists. With
+velocities (sensed/2 and after), the k nearest sensed robots' velocities minus its own (zero in empty slots).
+With claims (sensed/4, which also remembers: observation.WorldObserver), the free-goal slot skips goals another
+robot claims (claimed_goals), so several robots off their goals do not all head for the one free goal nearest
+to them; where every goal not known held is claimed, the slot is the one without claims.
 
 Two paths give the same numbers: dense distance matrices (and the claims' [..., K, K, G]) for small teams, and
 above array_backend.SENSED_DENSE_MAX_K robots SensedNeighbourhood, which works from a spatial index's pair lists
-at O(K) memory beyond the [K, G] held flags (observe_sensed's method argument).
+at O(K) memory beyond the [K, G] held flags (sensed_search).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (SENSED_DENSE_MAX_K, concat, eye_mask_inf, is_torch, pairwise_distances, smallest_k,
-                            torch, use_index)
-
-SPEC = "sensed/1"
-SPEC_VELOCITIES = "sensed/2"
+from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, batch_size, cast_like, clip,
+                            concat, cross_pairs_within, device_type, eye_mask_inf, full_like, gather_points, like,
+                            min_and_argmin, nearest_k, norm, pad, pairs_within, pairwise_distances, point_distances,
+                            search_method, smallest_k, take, to_numpy, true_indices, where)
+from .observation_kinds import KINDS
 
 
 def sensed_layout(k: int, velocities: bool = False) -> dict[str, slice]:
-    """Where each part of the layout (module docstring) sits in one robot's observation."""
-    sizes = [("vel", 2), ("pos", 2), ("goal_rel", 2 * k), ("goal_held", k), ("robot_rel", 2 * k),
-             ("present", k), ("free_rel", 2), ("free_exists", 1)] + ([("robot_vel", 2 * k)] if velocities else [])
-    layout, start = {}, 0
-    for name, size in sizes:
-        layout[name] = slice(start, start + size)
-        start += size
-    return layout
+    """Where each part of a sensed observation (sensed/1, or with velocities sensed/2 .. sensed/4) sits in one
+    robot's observation (observation_kinds' slots)."""
+    return KINDS["sensed_velocities" if velocities else "sensed"].slots(k)
 
 
 def sensed_obs_dim(k: int, velocities: bool = False) -> int:
     """Length of one robot's sensed observation for k nearest goals and k sensed robots."""
-    return sensed_layout(k, velocities)["robot_vel" if velocities else "free_exists"].stop
+    return KINDS["sensed_velocities" if velocities else "sensed"].dim(k)
 
 
-def _where(mask, a, b):
-    if is_torch(mask):
-        return torch.where(mask, a, b)
-    return np.where(mask, a, b)
-
-
-def _take(values, index):
-    """values [..., N, M] gathered along the last axis by index [..., N, j] -> [..., N, j]."""
-    if is_torch(values):
-        return torch.gather(values, -1, index)
-    return np.take_along_axis(values, index, axis=-1)
-
-
-def _gather_relative(points, index, pos):
-    """points [..., M, 2] at index [..., N, j] minus pos [..., N, 2] -> [..., N, j, 2]."""
-    if is_torch(points):
-        lead = index.shape[:-2]
-        n, j = index.shape[-2:]
-        flat = index.reshape(*lead, n * j, 1).expand(*lead, n * j, 2)
-        picked = torch.gather(points.expand(*lead, points.shape[-2], 2), -2, flat).reshape(*lead, n, j, 2)
-    else:
-        picked = np.take_along_axis(points[..., None, :, :], index[..., None], axis=-2)
-    return picked - pos[..., :, None, :]
-
-
-def _infinite_like(x):
-    return torch.full_like(x, float("inf")) if is_torch(x) else np.full_like(x, np.inf)
-
-
-def _as_float(mask, ref):
-    return mask.to(ref.dtype) if is_torch(mask) else mask.astype(ref.dtype)
-
-
-def _pad(x, slots: int, axis: int):
-    """x padded with zeros to `slots` entries along axis (counted from the end, -2 or -1)."""
-    missing = slots - x.shape[axis]
-    if missing <= 0:
-        return x
-    shape = list(x.shape)
-    shape[axis] = missing
-    zeros = torch.zeros(shape, dtype=x.dtype, device=x.device) if is_torch(x) else np.zeros(shape, x.dtype)
-    return concat([x, zeros], axis=axis)
+def sensed_search(method: str, pos, goals) -> str:
+    """The path a sensed observation of robots pos [..., K, 2] and goals [..., G, 2] takes: 'dense' or 'kdtree' as
+    given, 'auto': kdtree above SENSED_DENSE_MAX_K robots (array_backend.search_method; no blocks path)."""
+    return search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), device=device_type(pos),
+                         max_k=SENSED_DENSE_MAX_K, blocks=False)
 
 
 STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not known held exists, has stalled
-
-
-def _norm(x):
-    return x.norm(dim=-1) if is_torch(x) else np.linalg.norm(x, axis=-1)
 
 
 def stalled(obs, k: int, radius: float):
@@ -113,9 +61,9 @@ def stalled(obs, k: int, radius: float):
     radius. Behind seated neighbours there, ORCA with a clearance lets a robot squeeze past only with small
     offsets (0.03-0.2)."""
     slots = sensed_layout(k)    # the sensed/1 part, which sensed/2 starts with
-    slow = _norm(obs[..., slots["vel"]]) < STALL_SPEED
-    off_goal = _norm(obs[..., slots["goal_rel"]][..., :2]) > radius
-    free_far = (obs[..., slots["free_exists"]][..., 0] > 0.5) & (_norm(obs[..., slots["free_rel"]]) > radius)
+    slow = norm(obs[..., slots["vel"]]) < STALL_SPEED
+    off_goal = norm(obs[..., slots["goal_rel"]][..., :2]) > radius
+    free_far = (obs[..., slots["free_exists"]][..., 0] > 0.5) & (norm(obs[..., slots["free_rel"]]) > radius)
     return slow & off_goal & free_far
 
 
@@ -130,9 +78,8 @@ def sensed_robots(obs, k: int):
 def closest_sensed(obs, k: int):
     """[...] distance to the nearest sensed robot from sensed observations [..., D] (inf where none is sensed)."""
     rel, present = sensed_robots(obs, k)
-    dist = _norm(rel)
-    masked = _where(present, dist, _infinite_like(dist))
-    return masked.amin(-1) if is_torch(masked) else masked.min(axis=-1)
+    dist = norm(rel)
+    return amin(where(present, dist, full_like(dist, float("inf"))), -1)
 
 
 def approaching(obs, k: int, radius: float, horizon: float):
@@ -147,10 +94,10 @@ def approaching(obs, k: int, radius: float, horizon: float):
     closing = -(rel * rel_vel).sum(-1)                     # > 0 while the two approach
     speed2 = (rel_vel * rel_vel).sum(-1)
     when = closing / (speed2 + 1e-12)
-    when = when.clamp(0.0, horizon) if is_torch(when) else np.clip(when, 0.0, horizon)
-    nearest = _norm(rel + rel_vel * when[..., None])
+    when = clip(when, 0.0, horizon)
+    nearest = norm(rel + rel_vel * when[..., None])
     hit = (nearest < 2 * radius) & present
-    return hit.any(-1) if is_torch(hit) else hit.any(axis=-1)
+    return any_along(hit, -1)
 
 
 def _senses(robot_dist, sensing_radius: float):
@@ -164,8 +111,8 @@ def held_goals(goal_dist, robot_dist, radius: float, sensing_radius: float):
 
     goal_dist [..., K, G]; robot_dist [..., K, K] with +inf on the diagonal (a robot does not sense
     itself, so its own goal is never held for it)."""
-    sensed = _as_float(_senses(robot_dist, sensing_radius), goal_dist)
-    occupied = _as_float(goal_dist < radius, goal_dist)
+    sensed = cast_like(_senses(robot_dist, sensing_radius), goal_dist)
+    occupied = cast_like(goal_dist < radius, goal_dist)
     return (sensed @ occupied) > 0.5
 
 
@@ -193,40 +140,33 @@ def claimed_goals(held, goal_dist, robot_dist, radius: float, sensing_radius: fl
     inf = float("inf")
     sensed = _senses(robot_dist, sensing_radius)                                       # [..., i, j]
     # j's distances to the goals i does not know held: [..., i, j, G]
-    open_for = _where(held[..., :, None, :], inf, goal_dist[..., None, :, :])
-    if is_torch(open_for):
-        pick_dist, pick = open_for.min(-1)
-        off_goal = goal_dist.amin(-1) > radius
-    else:
-        pick, off_goal = open_for.argmin(axis=-1), goal_dist.min(axis=-1) > radius
-        pick_dist = np.take_along_axis(open_for, pick[..., None], axis=-1)[..., 0]
-    claims = sensed & off_goal[..., None, :] & (pick_dist < _take(goal_dist, pick))   # [..., i, j]
-    arange = torch.arange(goal_dist.shape[-1], device=pick.device) if is_torch(pick) else np.arange(goal_dist.shape[-1])
-    return ((pick[..., None] == arange) & claims[..., None]).any(-2)
+    open_for = where(held[..., :, None, :], inf, goal_dist[..., None, :, :])
+    pick_dist, pick = min_and_argmin(open_for)
+    off_goal = amin(goal_dist, -1) > radius
+    claims = sensed & off_goal[..., None, :] & (pick_dist < take(goal_dist, pick))   # [..., i, j]
+    return ((pick[..., None] == arange_like(goal_dist.shape[-1], pick)) & claims[..., None]).any(-2)
 
 
 def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
                    goal_dist=None, robot_dist=None, velocities: bool = False, held=None, claims: bool = False,
                    method: str = "auto"):
-    """Sensed observations [..., K, sensed_obs_dim(k, velocities)] of every robot (layouts in the
-    module docstring: sensed/1, or sensed/2 with velocities; claims: the free-goal slot skips claimed goals).
+    """Sensed observations [..., K, sensed_obs_dim(k, velocities)] of every robot (sensed_layout: sensed/1, or
+    sensed/2 with velocities; claims: the free-goal slot skips claimed goals).
 
     pos, vel [..., K, 2]; goals [..., G, 2]. goal_dist [..., K, G] and robot_dist [..., K, K] may be passed when
     already computed (the vec env's step); they imply the dense path. method: 'dense' (distance matrices and
     the [..., K, K, G] of the claims), 'kdtree' (SensedNeighbourhood: pair lists from a spatial index; tensors
-    through numpy) or 'auto': kdtree where array_backend.use_index says so. Both give the same numbers."""
+    through numpy) or 'auto' (sensed_search). Both give the same numbers."""
     if pos.shape[-1] != 2 or vel.shape != pos.shape or goals.shape[-1] != 2:
         raise ValueError(f"observe_sensed expects pos and vel [..., K, 2] and goals [..., G, 2]; got pos "
                          f"{tuple(pos.shape)}, vel {tuple(vel.shape)}, goals {tuple(goals.shape)}")
     if k < 1 or not sensing_radius > 0 or not half_width > 0:
         raise ValueError(f"need k >= 1, sensing_radius > 0 and half_width > 0; got {k}, {sensing_radius}, "
                          f"{half_width}")
-    if method not in ("auto", "dense", "kdtree"):
-        raise ValueError(f"method must be auto, dense or kdtree, got {method!r}")
+    method = sensed_search(method, pos, goals)
     lead = pos.shape[:-1]
     n_robots, n_goals = pos.shape[-2], goals.shape[-2]
-    if goal_dist is None and robot_dist is None and (method == "kdtree" or (method == "auto" and use_index(
-            n_robots, max(n_robots, n_goals), int(np.prod(lead[:-1], dtype=np.int64)), SENSED_DENSE_MAX_K))):
+    if goal_dist is None and robot_dist is None and method == "kdtree":
         return observe_sensed_indexed(pos, vel, goals, k, radius=radius, half_width=half_width,
                                       sensing_radius=sensing_radius, velocities=velocities, claims=claims,
                                       held=held)[0]
@@ -239,37 +179,36 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
 
     take_goals = min(k, n_goals)
     goal_index = smallest_k(goal_dist, take_goals)
-    goal_rel = _pad(_gather_relative(goals, goal_index, pos), k, -2)
-    goal_held = _pad(_as_float(_take(held, goal_index), pos), k, -1)
+    goal_rel = pad((gather_points(goals, goal_index) - pos[..., :, None, :]), k, -2)
+    goal_held = pad(cast_like(take(held, goal_index), pos), k, -1)
 
     inf = float("inf")
-    sensed_dist = _where(robot_dist <= sensing_radius, robot_dist, _infinite_like(robot_dist))
+    sensed_dist = where(robot_dist <= sensing_radius, robot_dist, full_like(robot_dist, inf))
     take_robots = min(k, n_robots - 1)
     if take_robots > 0:
         robot_index = smallest_k(sensed_dist, take_robots)
-        present = _take(sensed_dist, robot_index) < inf
-        mask = _as_float(present, pos)[..., None]
-        robot_rel = _gather_relative(pos, robot_index, pos) * mask
-        robot_vel = _gather_relative(vel, robot_index, vel) * mask
-        robot_rel, robot_vel = _pad(robot_rel, k, -2), _pad(robot_vel, k, -2)
-        present = _pad(_as_float(present, pos), k, -1)
+        present = take(sensed_dist, robot_index) < inf
+        mask = cast_like(present, pos)[..., None]
+        robot_rel = (gather_points(pos, robot_index) - pos[..., :, None, :]) * mask
+        robot_vel = (gather_points(vel, robot_index) - vel[..., :, None, :]) * mask
+        robot_rel, robot_vel = pad(robot_rel, k, -2), pad(robot_vel, k, -2)
+        present = pad(cast_like(present, pos), k, -1)
     else:
-        robot_rel = robot_vel = _pad(pos[..., :, None, :][..., :0, :], k, -2)
-        present = _pad(pos[..., :0], k, -1)
+        robot_rel = robot_vel = pad(pos[..., :, None, :][..., :0, :], k, -2)
+        present = pad(pos[..., :0], k, -1)
 
-    free_dist = _where(held, _infinite_like(goal_dist), goal_dist)
+    free_dist = where(held, full_like(goal_dist, inf), goal_dist)
     if claims:
-        unclaimed = _where(claimed_goals(held, goal_dist, robot_dist, radius, sensing_radius),
-                           _infinite_like(goal_dist), free_dist)
-        some_left = (unclaimed < inf).any(-1, keepdim=True) if is_torch(unclaimed) else \
-            (unclaimed < inf).any(axis=-1, keepdims=True)
-        free_dist = _where(some_left, unclaimed, free_dist)
+        unclaimed = where(claimed_goals(held, goal_dist, robot_dist, radius, sensing_radius),
+                           full_like(goal_dist, inf), free_dist)
+        some_left = any_along(unclaimed < inf, -1, keepdims=True)
+        free_dist = where(some_left, unclaimed, free_dist)
     free_index = smallest_k(free_dist, 1)
-    free_exists = _take(free_dist, free_index) < inf
-    free_rel = _gather_relative(goals, free_index, pos)[..., 0, :] * _as_float(free_exists, pos)
+    free_exists = take(free_dist, free_index) < inf
+    free_rel = (gather_points(goals, free_index) - pos[..., :, None, :])[..., 0, :] * cast_like(free_exists, pos)
 
     parts = [vel, pos / half_width, goal_rel.reshape(*lead, 2 * k), goal_held,
-             robot_rel.reshape(*lead, 2 * k), present, free_rel, _as_float(free_exists, pos)]
+             robot_rel.reshape(*lead, 2 * k), present, free_rel, cast_like(free_exists, pos)]
     if velocities:
         parts.append(robot_vel.reshape(*lead, 2 * k))
     return concat(parts, axis=-1)
@@ -290,7 +229,6 @@ class SensedNeighbourhood:
     the same observations."""
 
     def __init__(self, pos, goals, radius: float, sensing_radius: float):
-        from .array_backend import _tree, cross_pairs_within, nearest_k, pairs_within
 
         self.pos, self.goals = pos, goals
         self.radius, self.sensing_radius = float(radius), float(sensing_radius)
@@ -339,7 +277,6 @@ class SensedNeighbourhood:
     def remember(self, memory):
         """remember_held from the pair lists: the goals seen held now, and those remembered and not in view. Only
         the remembered goals not held now can be forgotten: their distances decide (d + R <= sensing radius)."""
-        from .array_backend import point_distances, true_indices
         held = self.held()
         if memory is None:
             return held
@@ -356,7 +293,6 @@ class SensedNeighbourhood:
         """(goal [n], distance [n], found [n]): robot[q]'s nearest goal g with closed[observer[q], g] False (closed
         [K, G] booleans: what each observer counts out), +inf and False where every goal is closed. The nearest
         goal first, then the looked-up candidates, then more of them, then (rarely) the whole row."""
-        from .array_backend import point_distances
         n, g = len(robot), len(self.goals)
         goal = np.zeros(n, np.intp)
         dist = np.full(n, np.inf, self.pos.dtype)
@@ -397,7 +333,6 @@ class SensedNeighbourhood:
     def _more_candidates(self, robots, tier: int):
         """(goal [n, tier], distance [n, tier]): the tier nearest goals of robots [n], each robot looked up once a
         step (the claims and the free goal both come here)."""
-        from .array_backend import nearest_k
         if self._more is None:
             self._more = (np.zeros((len(self.pos), tier), np.intp), np.zeros((len(self.pos), tier), self.pos.dtype),
                           np.zeros(len(self.pos), bool))
@@ -411,7 +346,6 @@ class SensedNeighbourhood:
     def claimed(self, held, into=None):
         """[K, G] booleans: claimed_goals from the pair lists, for held [K, G] (what each robot knows held); with
         into ([K, G] booleans), the claims are set True in it instead (and it is returned)."""
-        from .array_backend import point_distances
         out = np.zeros(held.shape, dtype=bool) if into is None else into
         if len(self.goals) == 0:
             return out
@@ -427,7 +361,6 @@ class SensedNeighbourhood:
     def observe(self, vel, k: int, half_width: float, velocities: bool, held, claims: bool):
         """observe_sensed's observation [K, D] of this world (held [K, G]: what each robot knows held), written
         into one array part by part (sensed_layout)."""
-        from .array_backend import nearest_k
         pos, goals = self.pos, self.goals
         n, g = len(pos), len(goals)
         slots = sensed_layout(k, velocities)
@@ -469,7 +402,6 @@ def observe_sensed_indexed(pos, vel, goals, k: int, *, radius: float, half_width
     """(observations [..., K, D], held [..., K, G]) of observe_sensed from SensedNeighbourhood, world by world
     (numpy, or tensors through numpy and back to their device). held: what each robot knows held (as
     observe_sensed's); else remember: remember_held of memory (None: nothing remembered); else held_goals."""
-    from .array_backend import like, to_numpy
     ref = pos
     pos, vel, goals = to_numpy(pos), to_numpy(vel), to_numpy(goals)
     lead, n, g = pos.shape[:-2], pos.shape[-2], goals.shape[-2]

@@ -13,13 +13,14 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 
-from .array_backend import (DENSE_MAX_K, SENSED_DENSE_MAX_K, like, nearest_distance, pairs_within, to_numpy,
-                            use_index)
-from .config import SENSED_OBSERVATIONS, WorldConfig
+from .array_backend import DENSE_LIMIT, DENSE_MAX_K, SENSED_DENSE_MAX_K, distance_blocks, distances, search_method
+from .config import WorldConfig
 from .dynamics import actions_to_offset, mpe_step
-from .observation import DENSE_LIMIT, WorldObserver, mask_own_entries, observe_rows, row_chunk, world_obs_dim
+from .observation import WorldObserver, observe_rows, world_obs_dim
+from .observation_kinds import kind_of
 from .reward import formation_reward_from_terms
 from .sampling import poisson_disc
+from .team_terms import RowTerms, team_terms
 
 GoalSampler = Callable[[int, int, np.random.Generator], np.ndarray]
 
@@ -107,11 +108,10 @@ class VecFormationEnv:
                  seed: int = 0, pool_size: int | None = None, dtype: torch.dtype = torch.float32,
                  symmetries: bool = True, step_path: str = "auto", block_entries: int = DENSE_LIMIT):
         """step_path: how a step finds distances, 'dense' ([B, K, K] matrices), 'kdtree' (one KD-tree per
-        env, CPU), 'blocks' (dense rows, block_entries distances at a time, without [B, K, K]), or 'auto':
-        dense where array_backend.use_index says no (K <= DENSE_MAX_K, SENSED_DENSE_MAX_K for the sensed
-        observations, and num_envs K^2 <= DENSE_LIMIT), beyond
-        that kdtree on the CPU (far faster there) and blocks on CUDA (kdtree, through the CPU, for the sensed
-        observations). Every path gives the same observations, rewards and counts."""
+        env, CPU), 'blocks' (dense rows, block_entries distances at a time, without [B, K, K]), or 'auto'
+        (array_backend.search_method: dense up to DENSE_MAX_K robots, SENSED_DENSE_MAX_K for the sensed
+        observations, and num_envs K^2 <= DENSE_LIMIT; beyond that kdtree, and blocks on CUDA for the paper
+        observation). Every path gives the same observations, rewards and counts."""
         if num_envs < 1 or num_robots < 1:
             raise ValueError(f"need num_envs >= 1 and num_robots >= 1, got {num_envs}, {num_robots}")
         self.cfg = cfg or WorldConfig()
@@ -141,16 +141,14 @@ class VecFormationEnv:
         self.observer = WorldObserver(self.cfg)   # sensed_memory: each env's remembered held goals
         if step_path not in ("auto", "dense", "kdtree", "blocks"):
             raise ValueError(f"step_path must be auto, dense, kdtree or blocks, got {step_path!r}")
-        sensed = self.cfg.observation in SENSED_OBSERVATIONS
-        if step_path == "auto":
-            dense_max = SENSED_DENSE_MAX_K if sensed else DENSE_MAX_K
-            step_path = ("dense" if not use_index(num_robots, num_robots, num_envs, dense_max)
-                         else "kdtree" if self.device.type == "cpu" or sensed else "blocks")
-        if step_path == "kdtree" and self.device.type != "cpu" and not sensed:
-            raise ValueError("step_path kdtree runs on the CPU; on CUDA use blocks")
+        sensed = kind_of(self.cfg.observation).sensed
         if sensed and step_path == "blocks":
             raise ValueError("the sensed observations have no blocks path: use step_path dense or kdtree (the "
                              "spatial index, on the CPU)")
+        step_path = search_method(step_path, num_robots, num_robots, num_envs, device=self.device.type,
+                                  max_k=SENSED_DENSE_MAX_K if sensed else DENSE_MAX_K, blocks=not sensed)
+        if step_path == "kdtree" and self.device.type != "cpu" and not sensed:
+            raise ValueError("step_path kdtree runs on the CPU; on CUDA use blocks")
         self.step_path, self.block_entries = step_path, int(block_entries)
 
     @property
@@ -221,26 +219,20 @@ class VecFormationEnv:
         self._t_host += 1
 
         if self.step_path == "dense":
-            goal_dist = torch.cdist(self.positions, self.goals)
-            robot_dist = torch.cdist(self.positions, self.positions)
-            # +inf on the diagonal: a robot is not its own neighbour (observe and reward add +inf
-            # there again, which leaves it +inf)
-            robot_dist.diagonal(dim1=1, dim2=2).fill_(float("inf"))
+            goal_dist, robot_dist = distances(self.positions, self.goals)
             next_obs = self.observer.observe(self.positions, self.velocities, self.goals,
                                              goal_dist=goal_dist, robot_dist=robot_dist)
-            nearest_robot_to_goal = goal_dist.min(dim=1).values
-            # ordered pairs count twice: the 1/2 of eq. (9)
-            within = torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2)) * 0.5
-            reward = formation_reward_from_terms(nearest_robot_to_goal, within, cfg.alpha)
-            collisions = torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2)) // 2
+            terms = team_terms(self.positions, self.goals, cfg.radius, goal_dist=goal_dist, robot_dist=robot_dist)
         elif self.step_path == "kdtree":
-            next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms_kdtree()
+            next_obs = self.observe()   # the spatial-index path of the observation
+            terms = team_terms(self.positions, self.goals, cfg.radius, method="kdtree")
         else:
-            next_obs, reward, nearest_robot_to_goal, collisions = self._large_step_terms()
-        completion = (nearest_robot_to_goal < cfg.radius).to(self.dtype).mean(dim=1)
+            next_obs, terms = self._blocks_step()
+        reward = formation_reward_from_terms(terms.nearest, terms.within, cfg.alpha)
+        completion = (terms.nearest < cfg.radius).to(self.dtype).mean(dim=1)
         done_host = self._t_host >= cfg.episode_steps
         done = torch.from_numpy(done_host).to(self.device, non_blocking=True)
-        info = {"completion": completion, "collisions": collisions, "positions": self.positions}
+        info = {"completion": completion, "collisions": terms.colliding, "positions": self.positions}
         self.obs = next_obs
         if done_host.any():
             info["positions"] = self.positions.clone()   # reset writes into self.positions
@@ -248,46 +240,12 @@ class VecFormationEnv:
             self.reset(torch.from_numpy(np.flatnonzero(done_host)).to(self.device))
         return next_obs, reward, done, info
 
-    def _large_step_terms_kdtree(self):
-        """Observation, reward and counts for large K from a spatial index, env by env (array_backend's
-        searches; on CUDA the positions go through the CPU)."""
-        cfg = self.cfg
-        next_obs = self.observe()   # the spatial-index path of the observation
-        pos, goals = to_numpy(self.positions), to_numpy(self.goals)
-        nearest = np.empty(goals.shape[:2], dtype=pos.dtype)
-        within = np.empty(self.num_envs, dtype=np.int64)    # d <= 2R, for r_c
-        closer = np.empty(self.num_envs, dtype=np.int64)    # d < 2R, for the metric
-        for b in range(self.num_envs):
-            nearest[b] = nearest_distance(pos[b], goals[b])
-            _, _, d = pairs_within(pos[b], 2 * cfg.radius)
-            within[b], closer[b] = len(d), int(np.count_nonzero(d < 2 * cfg.radius))
-        nearest_robot_to_goal = like(nearest, self.positions)
-        reward = formation_reward_from_terms(nearest_robot_to_goal, like(within, self.positions).to(self.dtype),
-                                             cfg.alpha)
-        return next_obs, reward, nearest_robot_to_goal, like(closer, self.positions)
-
-    def _large_step_terms(self):
-        """Observation, reward and counts for large K on CUDA in one pass over blocks of robots, without
-        [B, K, K] matrices: each block's distance rows serve its observations, the goals' nearest
-        robots (a running minimum) and the pair counts."""
-        cfg = self.cfg
-        b, k = self.num_envs, self.num_robots
-        chunk = row_chunk(b, max(k, self.goals.shape[1]), self.block_entries)
-        nearest_robot_to_goal = torch.full((b, self.goals.shape[1]), float("inf"), dtype=self.dtype,
-                                           device=self.device)
-        within = torch.zeros(b, dtype=torch.long, device=self.device)   # d <= 2R, for r_c
-        closer = torch.zeros(b, dtype=torch.long, device=self.device)   # d < 2R, for the metric
-        parts = []
-        for start in range(0, k, chunk):
-            rows = slice(start, start + chunk)
-            pos_rows = self.positions[:, rows]
-            goal_dist = torch.cdist(pos_rows, self.goals)
-            robot_dist = mask_own_entries(torch.cdist(pos_rows, self.positions), start)
-            parts.append(observe_rows(pos_rows, self.velocities[:, rows], self.positions, self.goals,
-                                      cfg.k_nearest, goal_dist, robot_dist))
-            nearest_robot_to_goal = torch.minimum(nearest_robot_to_goal, goal_dist.min(dim=1).values)
-            within += torch.count_nonzero(robot_dist <= 2 * cfg.radius, dim=(1, 2))
-            closer += torch.count_nonzero(robot_dist < 2 * cfg.radius, dim=(1, 2))
-        # ordered pairs were counted twice, hence the 1/2 of eq. (9)
-        reward = formation_reward_from_terms(nearest_robot_to_goal, 0.5 * within, cfg.alpha)
-        return torch.cat(parts, dim=1), reward, nearest_robot_to_goal, closer // 2
+    def _blocks_step(self):
+        """The observation and team terms of a step in one pass over blocks of robots (array_backend.distance_blocks),
+        without [B, K, K] matrices: each block's distance rows serve its observations and the team terms."""
+        terms, parts = RowTerms(self.cfg.radius), []
+        for rows, goal_dist, robot_dist in distance_blocks(self.positions, self.goals, self.block_entries):
+            parts.append(observe_rows(self.positions[:, rows], self.velocities[:, rows], self.positions, self.goals,
+                                      self.cfg.k_nearest, goal_dist, robot_dist))
+            terms.add(goal_dist, robot_dist)
+        return torch.cat(parts, dim=1), terms.terms()
