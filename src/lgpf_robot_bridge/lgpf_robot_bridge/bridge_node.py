@@ -93,7 +93,7 @@ class BridgeNode(Node):
         super().__init__('bridge_node', **node_options)   # node_options: rclpy Node keywords (parameter_overrides)
         p = declare_parameters(self, parameter_table(), self.apply_parameters)
         robot_id, swarm = robot_place(self.get_namespace(), p['robot_id'])
-        # one-robot mode: absolute names under the swarm namespace; else relative names, as before
+        # one-robot mode: absolute names under the swarm namespace; else names relative to the node's namespace
         self.swarm_prefix = f'{swarm}/' if robot_id >= 0 else ''
         self.parameters = p = {**p, 'robot_id': robot_id}
         self.core = BridgeCore(bridge_config(p))

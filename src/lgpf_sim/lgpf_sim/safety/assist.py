@@ -1,11 +1,11 @@
 """A finishing assist between the policy and the robots (beyond the paper): robots stranded off
 every goal are sent to the goals nobody covers.
 
-Why. The learned policy sees only its k nearest goals. When those are all taken, a robot hovers a
-few R from them while a free goal further away stays empty: at K = 30 about one shape in four ends
-with 29 or more of its 30 goals covered, however long it runs (lgpf_policy README). No local rule
-fixes that without knowing which far goals are free, and whoever tracks every robot (the sim node,
-the bridge with motion capture) does know.
+What for. A learned policy that sees only its k nearest goals can leave a robot hovering a few R
+from them when those are all taken, while a free goal further away stays empty, however long it runs
+(without and with the assist: benchmarks/results/eval_assist.txt). No local rule fixes that without
+knowing which far goals are free, and whoever tracks every robot (the sim node, the bridge with
+motion capture) does know.
 
 The rule. A robot is stranded when it has been farther than R from every goal for ``patience``
 seconds (counted from the goal set's arrival, or from when it last left a goal), so the policy

@@ -23,7 +23,7 @@ class DiffDriveParams:
     """Forward speed per unit of distance to the target (before the wheel limit). 10 /s = 1 / dt: a
     robot behind the bridge covers its per-step target offset gain * u at 2u units/s, the speed an
     MPE robot reaches under u (force 5 u, damping 0.25, dt 0.1), so the policy's small offsets near a
-    goal move it as in training (at 2 /s it moved 5x slower and parked just outside goals)."""
+    goal move it as in training (lgpf_robot_bridge README: what a lower gain does)."""
     angular_gain: float = 4.0
     """Turn rate per radian of heading error."""
     heading_tolerance: float = 1.0
