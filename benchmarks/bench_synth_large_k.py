@@ -11,7 +11,7 @@ lowest letter score (quality.beyond_outline.word_letter_scores), a closed shape'
 coverage (fidelity() of the goals drawing its outline) and area coverage
 (quality.beyond_outline.fill_fidelity). A refused prompt prints the start of its reason.
 
-Run: python benchmarks/bench_synth_large_k.py [--robots 300 1000] [--repeats 5]
+Run: python benchmarks/bench_synth_large_k.py [--robots 300 1000] [--repeats 5] [--alphabet]
 """
 import argparse
 import os
@@ -29,11 +29,14 @@ from lgpf_pattern_synth.silhouette import closed_rings  # noqa: E402
 from lgpf_pattern_synth.synth_eval import reference_strokes  # noqa: E402
 
 DENSITY_ROBOTS = 30
+TARGET_MS = 500   # issue 35: a letter, a word and a composed shape at K = 1000
+PLURAL = {"letter": "letters", "word": "words", "composed": "composed shapes", "shape": "shapes"}
 BASE_HALF_WIDTH = 3.0
 PROMPTS = ["a heart", "a star", "a circle",
            "the letter T", "the letter R", "the letter E", "the letter A",
            "the word ROS", "the word OK", "the word HELLO",
            "a circle above a square", "three circles in a row", "a heart next to a star", "a tree next to a house"]
+COMPOSED = ("a circle above a square", "three circles in a row", "a heart next to a star", "a tree next to a house")
 
 
 def grown_half_width(k):
@@ -75,11 +78,39 @@ def judge(prompt, goals, recognizer):
     return "-", "-"
 
 
+def alphabet(robots, recognizer):
+    """Every letter and digit at each K: the letter judge's score (or why it is refused) and the
+    time of one synthesize() call."""
+    import string
+    for k in robots:
+        cfg = SynthConfig(robots=k, half_width=grown_half_width(k))
+        print(f"K = {k}, half-width {cfg.half_width:.2f}: letter score (ms of one call)")
+        cells, refused = [], []
+        for c in string.ascii_uppercase + string.digits:
+            prompt = f"the letter {c}" if c.isalpha() else f"the digit {c}"
+            t0 = time.perf_counter()
+            try:
+                goals = synthesize(prompt, cfg)
+            except ShapeDoesNotFit as exc:
+                text = str(exc)
+                refused.append(f"{c}: {text[text.find('; drawn') + 2:text.find(' (half_width')]}")
+                continue
+            ms = (time.perf_counter() - t0) * 1e3
+            score = recognizer.score(goals, c) if recognizer is not None else float("nan")
+            cells.append(f"{c} {score:.2f} ({ms:.0f})")
+        for i in range(0, len(cells), 9):
+            print("  " + "  ".join(f"{c:<15}" for c in cells[i:i + 9]))
+        for line in refused:
+            print(f"  refused {line}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robots", type=int, nargs="+", default=[300, 1000])
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--prompts", nargs="+", default=PROMPTS)
+    p.add_argument("--alphabet", action="store_true",
+                   help="instead: every letter and digit once per K, its letter score and time (one call each)")
     args = p.parse_args(argv)
     try:
         from lgpf_pattern_synth.quality.letters import LetterRecognizer
@@ -87,8 +118,10 @@ def main(argv=None):
     except Exception as exc:   # the optional OCR extra missing: no letter scores
         print(f"letter judge skipped: {exc}")
         recognizer = None
+    if args.alphabet:
+        return alphabet(args.robots, recognizer)
     drawn = DrawnAs()
-    cold = None
+    cold, slowest = None, {}
     print(f"builtin backend, arena grown to the density of K = {DENSITY_ROBOTS} (half-width {BASE_HALF_WIDTH} "
           f"x sqrt(K / {DENSITY_ROBOTS})), spacing >= 3R; {args.repeats} timed calls after one warm-up")
     header = (f"{'prompt':<26}{'K':>6}{'half-w':>8}{'median ms':>11}{'min ms':>8}  {'drawn as':<9}{'goals':>6}"
@@ -105,7 +138,8 @@ def main(argv=None):
                 goals = synthesize(prompt, cfg)
             except ShapeDoesNotFit as exc:
                 text = str(exc)
-                reason = text.split("; ", 1)[-1][:110]
+                start = text.find("; drawn")   # what beyond the outline refused, else the outline's reason
+                reason = text[start + 2:text.find(" (half_width")] if start >= 0 else text[:150]
                 print(f"{prompt:<26}{k:>6}{half_width:>8.2f}{'refused':>11}{'':>8}  {drawn.kind:<9}  {reason}")
                 continue
             first = (time.perf_counter() - t0) * 1e3
@@ -118,9 +152,14 @@ def main(argv=None):
             gap = min_pairwise_distance(goals) / cfg.radius
             inside = bool(np.abs(goals).max() <= cfg.arena_limit + 1e-9)
             name, score = judge(prompt, goals, recognizer)
+            kind = "letter" if prompt.startswith("the letter") else "word" if prompt.startswith("the word") else \
+                "composed" if prompt in COMPOSED else "shape"
+            slowest[(k, kind)] = max(slowest.get((k, kind), 0.0), statistics.median(times))
             print(f"{prompt:<26}{k:>6}{half_width:>8.2f}{statistics.median(times):>11.0f}{min(times):>8.0f}  "
                   f"{drawn.kind:<9}{len(goals):>6}{gap:>10.2f}{'yes' if inside else 'NO':>7}  {name} {score}")
     print(f"\ncold: the process's first synthesize() call took {cold:.0f} ms (imports included)")
+    for (k, kind), ms in sorted(slowest.items()):
+        print(f"slowest median, K = {k}, {PLURAL[kind]:<15}: {ms:4.0f} ms (target at K = 1000: < {TARGET_MS} ms)")
 
 
 if __name__ == "__main__":

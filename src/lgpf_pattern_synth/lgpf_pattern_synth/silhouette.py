@@ -19,8 +19,9 @@ RING_CLOSE = 1e-9           # a stroke whose ends are this close (x the shape's 
 SEARCH_PRECISION = 1e-4     # the fill's spacing is searched to this fraction of itself
 
 
-def beyond_outline(strokes, cfg, fill):
-    """(goals [K, 2], "") for a shape whose outline cannot hold cfg.robots goals, or (None, why not).
+def beyond_outline(strokes, cfg, fill, lanes_tried=1):
+    """(goals [K, 2], "") for a shape whose outline cannot hold cfg.robots goals even drawn
+    lanes_tried lanes thick, or (None, why not).
 
     strokes: the shape in world units, centred, at its nominal placement. fill=True: where every
     stroke is a closed ring, the silhouette they bound is filled (`fill_silhouette`); otherwise,
@@ -33,7 +34,8 @@ def beyond_outline(strokes, cfg, fill):
         rings = closed_rings(strokes) if fill else None
         if rings is not None:
             return fill_silhouette(rings, cfg.robots, cfg.min_spacing, cfg.arena_limit), ""
-        return legible_lanes(strokes, cfg.robots, cfg.min_spacing, cfg.arena_limit, text=not fill), ""
+        return legible_lanes(strokes, cfg.robots, cfg.min_spacing, cfg.arena_limit, text=not fill,
+                             first_lanes=lanes_tried + 1), ""
     except ShapeDoesNotFit as exc:
         return None, f"; {exc}"
 
@@ -135,15 +137,17 @@ def fill_silhouette(rings, k, min_spacing, limit):
     return np.concatenate([outline, lattice])[:k]
 
 
-def legible_lanes(strokes, k, min_spacing, limit, text=False):
-    """Exactly k goals on the strokes drawn in the fewest lanes that hold them (the lanes of
-    `geometry.lane_strokes`, spaced as widely as fits, inside |x|, |y| <= limit), where those
-    lanes stay legible: at most BOLD_FRACTION of the size thick (text: its height; else the larger
-    side), separate parts (letters of a word) PART_GAP_SPACINGS spacings apart and every opening
-    OPENING_SPACINGS spacings wide. Raises ShapeDoesNotFit saying which of these fails first."""
+def legible_lanes(strokes, k, min_spacing, limit, text=False, first_lanes=2):
+    """Exactly k goals on the strokes drawn in the fewest lanes from first_lanes on that hold them
+    (the lanes of `geometry.lane_strokes`, spaced as widely as fits, inside |x|, |y| <= limit),
+    where those lanes stay legible: at most BOLD_FRACTION of the size thick (text: its height; else
+    the larger side), separate parts (letters of a word) PART_GAP_SPACINGS spacings apart and every
+    opening OPENING_SPACINGS spacings wide. Raises ShapeDoesNotFit saying which of these fails
+    first."""
     stroke_list = [np.asarray(s, dtype=float).reshape(-1, 2) for s in strokes]
     lo = min_spacing * (1.0 + 2e-9)
-    lanes, count = 1, 0
+    lanes = max(2, int(first_lanes)) - 1
+    count = _bold_count(stroke_list, lanes, lo, limit)[0] if lanes > 1 else 0
     while count < k:
         lanes += 1
         _, scale = _bold_at(stroke_list, lanes, lo, limit, with_scale=True)

@@ -69,13 +69,13 @@ def _goals_from_strokes(prompt, strokes_image, cfg, size=1.0, word=False, thin=N
     strokes_world = image_to_world(strokes_image, cfg.half_width, cfg.margin, size=size)
     nominal_half = (cfg.half_width - cfg.margin) * size
     max_scale = max(1.0, cfg.arena_limit / nominal_half)
+    max_lanes = min(cfg.max_lanes, WORD_LANES) if thin else cfg.max_lanes
     try:
         goals = resample_to_k(strokes_world, cfg.robots, cfg.min_spacing, max_scale=max_scale,
-                              max_lanes=min(cfg.max_lanes, WORD_LANES) if thin else cfg.max_lanes,
-                              limit=cfg.arena_limit)
+                              max_lanes=max_lanes, limit=cfg.arena_limit)
     except ShapeDoesNotFit as refusal:
         exc = refusal   # the outline's refusal, said below where nothing beyond it holds K either
-        goals, beyond_why = (None, "") if beyond is None else beyond_outline(strokes_world, cfg, fill=beyond)
+        goals, beyond_why = (None, "") if beyond is None else beyond_outline(strokes_world, cfg, beyond, max_lanes)
     if goals is None:
         largest = max(exc.largest_k or 0, 1)
         # Stroke length grows with the arena, so the robots that fit grow about linearly with it.
