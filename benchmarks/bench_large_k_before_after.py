@@ -1,10 +1,12 @@
 """Before/after at K = 1000, B = 1 in one run: the vec env step (paper observation, fixed actions: bench_env's cell)
-and (--claims) the sensed_claims observation + imitation_claims actor step, timed by CPU time and the wall clock,
+and (--claims) the sensed_claims observation + imitation_claims actor step, and (--cells) the vec env step of other
+cells (K, B, observation), timed by CPU time and the wall clock,
 alternating between the code at --before (git archive into a temp dir) and the working tree, each in its own
 subprocess with one BLAS and one torch thread. The dense claims step of the old code takes tens of seconds at
 K = 1000 (a [K, K, G] array), so --claims runs long.
 
     python benchmarks/bench_large_k_before_after.py --before 774d487
+    python benchmarks/bench_large_k_before_after.py --before e733c13 --cells 30:64:paper 30:1024:paper 30:64:sensed_claims
 """
 import argparse, json, subprocess, sys, tempfile
 from pathlib import Path
@@ -26,10 +28,13 @@ def timed(f, seconds):
     while time.perf_counter() - w < seconds:
         f(); n += 1
     return (time.perf_counter() - w) / n * 1e3, (time.process_time() - c) / n * 1e3
-if what == "vec":
-    env = VecFormationEnv(1, 1000, WorldConfig().for_robots(1000, 30), seed=0, pool_size=2); env.reset()
-    a = torch.rand(1, 1000, 5, generator=torch.Generator().manual_seed(0))
-    out = timed(lambda: env.step(a), 3.0)
+if what.startswith("vec"):
+    _, k, b, obs = ("vec:1000:1:paper" if what == "vec" else what).split(":")
+    k, b = int(k), int(b)
+    cfg = WorldConfig(observation=obs, sensing_radius=4.0).for_robots(k, 30)
+    env = VecFormationEnv(b, k, cfg, seed=0, pool_size=2); env.reset()
+    a = torch.rand(b, k, 5, generator=torch.Generator().manual_seed(0))
+    out = timed(lambda: env.step(a), 3.0 if what == "vec" else 1.0)
 else:
     cfg = WorldConfig(observation="sensed_claims", sensing_radius=4.0).for_robots(1000, 30)
     _, pos, goals = episode_sets(1000, 1, cfg, 0)[0]
@@ -43,6 +48,8 @@ print(json.dumps(out))
 ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 ap.add_argument("--before", default="774d487", help="the commit to compare with")
 ap.add_argument("--claims", action="store_true", help="also the sensed_claims + actor step (slow before)")
+ap.add_argument("--cells", nargs="*", default=[], metavar="K:B:OBSERVATION",
+                help="also the vec env step of these cells (1 s each), e.g. 30:64:paper 30:64:sensed_claims")
 args = ap.parse_args()
 repo = Path(__file__).resolve().parent.parent
 old = tempfile.mkdtemp(prefix="lgpf_before_")
@@ -53,6 +60,8 @@ roots = {f"before ({args.before})": old, "after (working tree)": str(repo)}
 cases = [("vec", "vec env K=1000 B=1, paper observation, fixed actions")]
 if args.claims:
     cases.append(("claims", "sensed_claims observation + imitation_claims actor + dynamics, K=1000"))
+cases += [(f"vec:{cell}", f"vec env K={cell.split(':')[0]} B={cell.split(':')[1]}, {cell.split(':')[2]} observation, "
+                          "fixed actions") for cell in args.cells]
 for what, label in cases:
     best = {}
     for turn in range(2):
