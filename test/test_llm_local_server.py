@@ -21,6 +21,7 @@ import httpx  # noqa: E402
 from conftest import PYTHON, REPO, ProcessGroup, wait_for  # noqa: E402
 from lgpf_pattern_synth import SynthConfig, synthesize  # noqa: E402
 from lgpf_pattern_synth.builtin_shapes import shape_strokes  # noqa: E402
+from lgpf_pattern_synth.image_frame import IMAGE_SIZE  # noqa: E402
 from lgpf_pattern_synth.geometry import min_pairwise_distance  # noqa: E402
 from lgpf_pattern_synth.llm_client import OpenAIChatClient  # noqa: E402
 from lgpf_pattern_synth.llm_serve import URL_PREFIX  # noqa: E402
@@ -83,7 +84,7 @@ def test_a_grammar_constrains_the_reply(server):
         assert not client.unsupported
     # Exactly what the grammar allows: three integer pairs inside the image, within the bound.
     pairs = json.loads(reply)
-    assert len(pairs) == 3 and all(len(p) == 2 and 0 <= min(p) and max(p) <= 512 for p in pairs), reply
+    assert len(pairs) == 3 and all(len(p) == 2 and 0 <= min(p) and max(p) <= IMAGE_SIZE for p in pairs), reply
 
 
 def test_a_json_schema_constrains_the_reply(server):

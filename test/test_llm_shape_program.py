@@ -11,6 +11,7 @@ pytest.importorskip("jsonschema")
 from lgpf_pattern_synth import LLMReplyError, SynthConfig, SynthesisError  # noqa: E402
 from lgpf_pattern_synth.builtin_shapes import shape_strokes  # noqa: E402
 from lgpf_pattern_synth.geometry import min_pairwise_distance  # noqa: E402
+from lgpf_pattern_synth.image_frame import IMAGE_SIZE  # noqa: E402
 from lgpf_pattern_synth.phrasing import parse_shape_prompt  # noqa: E402
 from lgpf_pattern_synth.shape_language import (PROGRAM_GRAMMAR, Group, Primitive, from_json,  # noqa: E402
                                                image_strokes, to_json)
@@ -64,7 +65,7 @@ def test_transforms_and_groups_place_the_parts():
     assert sorted(map(tuple, np.round(turned[:-1], 6))) == sorted(map(tuple, np.round(upright[:-1], 6)))
     left, = image_strokes(from_json(program({"draw": "text", "text": "L", "mirror": "left-right"})))[:1]
     right, = image_strokes(from_json(program({"draw": "text", "text": "L"})))[:1]
-    np.testing.assert_allclose(left[:, 0], 512 - right[:, 0], atol=1e-9)
+    np.testing.assert_allclose(left[:, 0], IMAGE_SIZE - right[:, 0], atol=1e-9)
 
 
 @pytest.mark.parametrize("bad, words", [

@@ -11,6 +11,7 @@ from conftest import PYTHON
 from lgpf_pattern_synth import (ShapeDoesNotFit, SynthConfig, SynthesisError, UnknownShape,
                                 split_chain, synthesize, synthesize_chain)
 from lgpf_pattern_synth.builtin_shapes import GEOMETRIC_SHAPES, builtin_shape_names, shape_strokes
+from lgpf_pattern_synth.image_frame import IMAGE_SIZE
 from lgpf_pattern_synth.phrasing import parse_shape_prompt
 from lgpf_pattern_synth.shape_language import Group, Primitive, primitives, transformed
 from lgpf_pattern_synth.geometry import min_pairwise_distance
@@ -51,7 +52,7 @@ def test_shape_strokes_are_polylines_inside_the_image():
         strokes = shape_strokes(name)
         assert strokes and all(s.ndim == 2 and s.shape[1] == 2 and len(s) >= 2 for s in strokes)
         allpts = np.concatenate(strokes)
-        assert allpts.min() >= 0 and allpts.max() <= 512, name
+        assert allpts.min() >= 0 and allpts.max() <= IMAGE_SIZE, name
 
 
 def test_letters_come_from_the_single_stroke_font():

@@ -390,7 +390,7 @@ def test_the_template_has_the_papers_four_parts_and_ten_examples():
     assert len(examples) >= 10
     for e in examples:
         pts = np.array(e["output"])
-        assert len(pts) == e["boxes"] and pts.min() >= 0 and pts.max() <= 512
+        assert len(pts) == e["boxes"] and pts.min() >= 0 and pts.max() <= IMAGE_SIZE
         assert min_pairwise_distance(pts) >= 20   # 20x20 boxes do not overlap
     shapes = " ".join(e["shape"].lower() for e in examples)
     assert all(w in shapes for w in ("circle", "triangle", "square", "letter"))

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from lgpf_pattern_synth import LLMReplyError
+from lgpf_pattern_synth.image_frame import IMAGE_SIZE
 from lgpf_pattern_synth.parser import parse_coordinates, parse_reply, validate_points
 
 SQUARE = [[100, 100], [200, 100], [200, 200], [100, 200]]
@@ -38,7 +39,7 @@ def test_floats_and_exponents_are_read():
     ("I cannot draw that, sorry.", "no [x, y] coordinates"),
     ("[[10, 10], [20, 20]]", "at least 3"),
     ("[[10, 10], [10, 10], [10, 10], [10, 10]]", "at least 3"),
-    ("[[10, 10], [20, 20], [700, 30]]", "outside the 512x512 image"),
+    ("[[10, 10], [20, 20], [700, 30]]", f"outside the {IMAGE_SIZE}x{IMAGE_SIZE} image"),
     ("[[10, 10], [20, -40], [30, 30]]", "outside"),
     ("[[NaN, 10], [20, 20], [30, 30]]", "finite"),
     ("[[10, 10], [20, Infinity], [30, 30]]", "finite"),
@@ -51,12 +52,12 @@ def test_bad_replies_raise_a_readable_typed_error(reply, words):
 
 def test_points_just_outside_the_image_are_clipped_not_rejected():
     pts = validate_points([[-5, 3], [515, 511], [256, 256]])
-    assert pts.min() >= 0 and pts.max() <= 512
+    assert pts.min() >= 0 and pts.max() <= IMAGE_SIZE
 
 
 # ---------------------------------------------------------------- property tests
 
-coordinate = st.one_of(st.integers(0, 512), st.floats(0, 512, allow_nan=False).map(lambda v: round(v, 2)))
+coordinate = st.one_of(st.integers(0, IMAGE_SIZE), st.floats(0, IMAGE_SIZE, allow_nan=False).map(lambda v: round(v, 2)))
 point_lists = st.lists(st.tuples(coordinate, coordinate), min_size=3, max_size=40,
                        unique_by=lambda p: (round(p[0], 3), round(p[1], 3)))
 
@@ -114,7 +115,7 @@ def test_arbitrary_text_either_parses_to_valid_points_or_raises_llm_reply_error(
     except LLMReplyError:
         return
     assert pts.ndim == 2 and pts.shape[1] == 2 and len(pts) >= 3
-    assert np.isfinite(pts).all() and pts.min() >= 0 and pts.max() <= 512
+    assert np.isfinite(pts).all() and pts.min() >= 0 and pts.max() <= IMAGE_SIZE
 
 
 @settings(max_examples=100, deadline=None)
