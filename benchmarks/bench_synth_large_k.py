@@ -2,8 +2,8 @@
 --density-robots 30: half-width 3.0 x sqrt(K / 30)): time per prompt and the judges' scores.
 
 Per prompt and K: the median and minimum wall time of synthesize() over --repeats calls after one
-warm-up call (the first call of the process, which also imports shapely and the font, is printed
-as 'cold' on the first row), how it was drawn (outline: the strokes up to max_lanes thick; fill:
+warm-up call (the process's first call, which also loads what synthesis loads on first use, is
+printed at the end), how it was drawn (outline: the strokes up to max_lanes thick; fill:
 the silhouette filled, silhouette.fill_silhouette; lanes: as many lanes as it takes,
 silhouette.legible_lanes), the goals' count, their smallest spacing in R and whether all lie inside
 the arena, and the judges: a letter's score by the letter judge (quality.letters), a word's
@@ -53,8 +53,8 @@ class DrawnAs:
         self._inner = synthesis.beyond_outline
         synthesis.beyond_outline = self._call
 
-    def _call(self, strokes, cfg, fill):
-        goals, why = self._inner(strokes, cfg, fill)
+    def _call(self, strokes, cfg, fill, *rest):
+        goals, why = self._inner(strokes, cfg, fill, *rest)
         self.kind = "refused" if goals is None else ("fill" if fill and closed_rings(strokes) is not None else "lanes")
         return goals, why
 
@@ -157,7 +157,7 @@ def main(argv=None):
             slowest[(k, kind)] = max(slowest.get((k, kind), 0.0), statistics.median(times))
             print(f"{prompt:<26}{k:>6}{half_width:>8.2f}{statistics.median(times):>11.0f}{min(times):>8.0f}  "
                   f"{drawn.kind:<9}{len(goals):>6}{gap:>10.2f}{'yes' if inside else 'NO':>7}  {name} {score}")
-    print(f"\ncold: the process's first synthesize() call took {cold:.0f} ms (imports included)")
+    print(f"\nfirst call: the process's first synthesize() took {cold:.0f} ms (the modules it loads on first use included)")
     for (k, kind), ms in sorted(slowest.items()):
         print(f"slowest median, K = {k}, {PLURAL[kind]:<15}: {ms:4.0f} ms (target at K = 1000: < {TARGET_MS} ms)")
 

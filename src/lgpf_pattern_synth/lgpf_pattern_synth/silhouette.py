@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from .errors import ShapeDoesNotFit
-from .geometry import (OPENING_SPACINGS, OPENING_TOUCH, _bold_at, _bold_count, _bold_spacing, _select,
+from .geometry import (OPENING_SPACINGS, OPENING_TOUCH, _bold_at, _bold_count, _select,
                        min_pairwise_distance, points_along, shape_opening, stroke_capacity)
 
 BOLD_FRACTION = 1.0 / 6.0   # lanes at most this thick (x a text's height, else the shape's larger side):
@@ -17,6 +17,7 @@ PART_GAP_SPACINGS = 2.0     # separate parts (the letters of a word) keep at lea
 #                             between their outer lanes: one missing lane at least
 RING_CLOSE = 1e-9           # a stroke whose ends are this close (x the shape's size) is a closed ring
 SEARCH_PRECISION = 1e-4     # the fill's spacing is searched to this fraction of itself
+LANE_PRECISION = 0.01       # the lanes' spacing to this fraction (the thinning takes off the few extra goals)
 
 
 def beyond_outline(strokes, cfg, fill, lanes_tried=1):
@@ -147,7 +148,7 @@ def legible_lanes(strokes, k, min_spacing, limit, text=False, first_lanes=2):
     stroke_list = [np.asarray(s, dtype=float).reshape(-1, 2) for s in strokes]
     lo = min_spacing * (1.0 + 2e-9)
     lanes = max(2, int(first_lanes)) - 1
-    count = _bold_count(stroke_list, lanes, lo, limit)[0] if lanes > 1 else 0
+    count, walk = _bold_count(stroke_list, lanes, lo, limit) if lanes > 1 else (0, None)
     while count < k:
         lanes += 1
         _, scale = _bold_at(stroke_list, lanes, lo, limit, with_scale=True)
@@ -155,17 +156,25 @@ def legible_lanes(strokes, k, min_spacing, limit, text=False, first_lanes=2):
         if why:
             held = f" ({lanes - 1} hold {count})" if count else ""
             raise ShapeDoesNotFit(f"drawn {lanes} lanes thick{held}, it would {why}", largest_k=count or None)
-        count, _ = _bold_count(stroke_list, lanes, lo, limit)
-    spacing, (dense, anchors) = _bold_spacing(stroke_list, k, min_spacing, lanes, limit)
-    if _illegible(stroke_list, _bold_at(stroke_list, lanes, spacing, limit, with_scale=True)[1], lanes, spacing, text):
-        # Spread that widely the lanes grow too thick: the widest spacing still legible (to 1 %).
-        legible, wide = lo, spacing
-        while wide - legible > 0.01 * legible:
-            mid = 0.5 * (legible + wide)
-            scale = _bold_at(stroke_list, lanes, mid, limit, with_scale=True)[1]
-            legible, wide = (legible, mid) if _illegible(stroke_list, scale, lanes, mid, text) else (mid, wide)
-        count, walk = _bold_count(stroke_list, lanes, legible, limit)
-        spacing, (dense, anchors) = (legible, walk) if count >= k else (lo, _bold_count(stroke_list, lanes, lo, limit)[1])
+        count, walk = _bold_count(stroke_list, lanes, lo, limit)
+    # The widest spacing (to LANE_PRECISION) at which the lanes hold k and stay legible.
+    best = lo
+
+    def holds(spacing):
+        scale = _bold_at(stroke_list, lanes, spacing, limit, with_scale=True)[1]
+        if _illegible(stroke_list, scale, lanes, spacing, text):
+            return None
+        count, found = _bold_count(stroke_list, lanes, spacing, limit)
+        return found if count >= k else None
+
+    hi = lo * 1.25
+    while (found := holds(hi)) is not None:
+        best, walk, hi = hi, found, hi * 1.25
+    while hi - best > LANE_PRECISION * best:
+        mid = 0.5 * (best + hi)
+        found = holds(mid)
+        best, walk, hi = (mid, found, hi) if found is not None else (best, walk, mid)
+    spacing, (dense, anchors) = best, walk
     goals = _select(dense, anchors, spacing, k)
     if len(goals) != k or min_pairwise_distance(goals) < min_spacing:
         raise ShapeDoesNotFit(f"drawn {lanes} lanes thick it keeps {len(goals)} of {k} robots apart",
