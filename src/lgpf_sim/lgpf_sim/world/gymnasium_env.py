@@ -33,6 +33,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .array_backend import to_numpy
 from .config import WorldConfig
 from .observation import world_obs_dim
 from .vec_env import GoalSampler, VecFormationEnv
@@ -68,6 +69,14 @@ class WorldFactory:
         # built now, so bad sizes or samplers fail at construction; an unseeded first reset uses it
         self.world = self.build(seed=fresh_seed())
 
+    @classmethod
+    def one_team(cls, num_robots: int, cfg: WorldConfig | None, goal_sampler: GoalSampler | None,
+                 pool_size: int | None, symmetries: bool, render_mode: str | None) -> "WorldFactory":
+        """The factory of a one-team adapter (Gymnasium's Env, PettingZoo's ParallelEnv), on the CPU."""
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        return cls(1, num_robots, cfg, goal_sampler, "cpu", pool_size, symmetries)
+
     @staticmethod
     def check_seed(seed):
         if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
@@ -92,10 +101,6 @@ class WorldFactory:
         return self.world.step(batch)
 
 
-def _numpy(tensor: torch.Tensor) -> np.ndarray:
-    return tensor.detach().cpu().numpy()
-
-
 def render_team(goals: np.ndarray, positions: np.ndarray, t: int, cfg: WorldConfig) -> np.ndarray:
     """An RGB frame [H, W, 3] of one team: goals hollow green, robots blue (red while colliding)."""
     from lgpf_sim.world.recording import draw_frame   # lgpf-up's frame, so the pictures match
@@ -112,11 +117,11 @@ class TeamView:
         self.t = 0
 
     def after_reset(self, world: VecFormationEnv):
-        self.goals, self.t = _numpy(world.goals[0]).copy(), 0
-        self.positions, self.velocities = _numpy(world.positions[0]).copy(), _numpy(world.velocities[0]).copy()
+        self.goals, self.t = to_numpy(world.goals[0]).copy(), 0
+        self.positions, self.velocities = to_numpy(world.positions[0]).copy(), to_numpy(world.velocities[0]).copy()
 
     def after_step(self, next_obs: torch.Tensor):
-        rows = _numpy(next_obs[0])   # observation layout: [v (2), p (2), ...]
+        rows = to_numpy(next_obs[0])   # observation layout: [v (2), p (2), ...]
         self.velocities, self.positions = rows[:, 0:2].copy(), rows[:, 2:4].copy()
         self.t += 1
 
@@ -158,22 +163,22 @@ class FormationVectorEnv(VectorEnv):
             raise ValueError(f"FormationVectorEnv.reset takes no options, got {sorted(options)}")
         self._worlds.check_seed(seed)
         super().reset(seed=seed)
-        return _numpy(self._worlds.reset(seed)).copy(), {}
+        return to_numpy(self._worlds.reset(seed)).copy(), {}
 
     def step(self, actions):
         next_obs, reward, done, info = self._worlds.step(actions)
-        truncated = _numpy(done).astype(bool)
-        infos = {"completion": _numpy(info["completion"]).astype(np.float64),
+        truncated = to_numpy(done).astype(bool)
+        infos = {"completion": to_numpy(info["completion"]).astype(np.float64),
                  "_completion": np.ones(self.num_envs, dtype=bool),
-                 "collisions": _numpy(info["collisions"]).astype(np.int64),
+                 "collisions": to_numpy(info["collisions"]).astype(np.int64),
                  "_collisions": np.ones(self.num_envs, dtype=bool)}
         if truncated.any():
-            final_obs = _numpy(next_obs)
+            final_obs = to_numpy(next_obs)
             for i in np.flatnonzero(truncated):
                 self._add_info(infos, {"final_obs": final_obs[i].copy(),
                                        "final_info": {"completion": float(infos["completion"][i]),
                                                       "collisions": int(infos["collisions"][i])}}, int(i))
-        return (_numpy(self.world.obs).copy(), _numpy(reward).astype(np.float64),
+        return (to_numpy(self.world.obs).copy(), to_numpy(reward).astype(np.float64),
                 np.zeros(self.num_envs, dtype=bool), truncated, infos)
 
     def render(self):
@@ -181,7 +186,7 @@ class FormationVectorEnv(VectorEnv):
         if self.render_mode != "rgb_array":
             return None
         world = self.world
-        return tuple(render_team(_numpy(world.goals[i]), _numpy(world.positions[i]), int(world.t[i]), self.cfg)
+        return tuple(render_team(to_numpy(world.goals[i]), to_numpy(world.positions[i]), int(world.t[i]), self.cfg)
                      for i in range(self.num_envs))
 
 
@@ -193,9 +198,7 @@ class FormationEnv(gym.Env):
     def __init__(self, num_robots: int = 10, cfg: WorldConfig | None = None,
                  goal_sampler: GoalSampler | None = None, pool_size: int | None = None,
                  symmetries: bool = True, render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self._worlds = WorldFactory(1, num_robots, cfg, goal_sampler, "cpu", pool_size, symmetries)
+        self._worlds = WorldFactory.one_team(num_robots, cfg, goal_sampler, pool_size, symmetries, render_mode)
         self.cfg = self._worlds.cfg
         self.num_robots = num_robots
         self.render_mode = render_mode
@@ -212,7 +215,7 @@ class FormationEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._worlds.check_seed(seed)
         super().reset(seed=seed)
-        obs = _numpy(self._worlds.reset(seed))[0].copy()
+        obs = to_numpy(self._worlds.reset(seed))[0].copy()
         self._ended = False
         self._view.after_reset(self.world)
         return obs, {}
@@ -225,7 +228,7 @@ class FormationEnv(gym.Env):
         self._ended = truncated
         self._view.after_step(next_obs)
         infos = {"completion": float(info["completion"][0]), "collisions": int(info["collisions"][0])}
-        return _numpy(next_obs)[0].copy(), float(reward[0]), False, truncated, infos
+        return to_numpy(next_obs)[0].copy(), float(reward[0]), False, truncated, infos
 
     def render(self):
         if self.render_mode != "rgb_array":

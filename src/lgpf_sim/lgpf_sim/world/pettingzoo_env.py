@@ -20,6 +20,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from .array_backend import to_numpy
 from .config import WorldConfig
 from .gymnasium_env import RENDER_FPS, TeamView, WorldFactory, robot_action_space, robot_observation_space
 from .vec_env import GoalSampler
@@ -34,9 +35,7 @@ class FormationParallelEnv(ParallelEnv):
     def __init__(self, num_robots: int = 10, cfg: WorldConfig | None = None,
                  goal_sampler: GoalSampler | None = None, pool_size: int | None = None,
                  symmetries: bool = True, render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self._worlds = WorldFactory(1, num_robots, cfg, goal_sampler, "cpu", pool_size, symmetries)
+        self._worlds = WorldFactory.one_team(num_robots, cfg, goal_sampler, pool_size, symmetries, render_mode)
         self.cfg = self._worlds.cfg
         self.render_mode = render_mode
         self.possible_agents = [f"robot_{i}" for i in range(num_robots)]
@@ -64,7 +63,7 @@ class FormationParallelEnv(ParallelEnv):
         return {a: rows[i] for i, a in enumerate(self.possible_agents)}
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        obs = self._worlds.reset(seed)[0].numpy().copy()
+        obs = to_numpy(self._worlds.reset(seed)[0]).copy()
         self.agents = self.possible_agents[:]
         self._view.after_reset(self.world)
         return self._per_agent(obs), {a: {} for a in self.agents}
@@ -79,7 +78,7 @@ class FormationParallelEnv(ParallelEnv):
         batch = np.stack([np.asarray(actions[a], dtype=np.float32).reshape(5) for a in self.possible_agents])
         next_obs, reward, done, info = self._worlds.step(batch)
         self._view.after_step(next_obs)
-        obs = next_obs[0].numpy().copy()
+        obs = to_numpy(next_obs[0]).copy()
         team_reward = float(reward[0])
         truncated = bool(done[0])
         team_info = {"completion": float(info["completion"][0]), "collisions": int(info["collisions"][0])}
