@@ -14,7 +14,7 @@ import functools
 import re
 
 from .builtin_shapes import GEOMETRIC_SHAPES, LLM_HINT, missing_glyphs
-from . import objects
+from .objects import names as object_names, words as object_words
 from .errors import UnknownShape
 from .shape_language import MAX_COPIES, Group, Primitive, Program, named, transformed
 
@@ -393,7 +393,7 @@ def _singular(token):
 
 def _object_phrases():
     """[(pattern, name)] of the object library's phrases, longest first, plurals too."""
-    return _phrase_patterns(tuple(objects.words()))
+    return _phrase_patterns(tuple(object_words()))
 
 
 def _plurals(word):
@@ -448,7 +448,7 @@ def _keyword_phrase(text, prompt, plural):
         raise UnknownShape(f"no built-in shape matches {prompt!r}; built-in shapes are "
                            f"{', '.join(GEOMETRIC_SHAPES)}, diamond, crescent, zigzag, wave, smiley face, "
                            f"capital letters, digits and words ('the word ROS'), the objects "
-                           f"{', '.join(objects.names())}, composed ('two circles', 'a circle inside a "
+                           f"{', '.join(object_names())}, composed ('two circles', 'a circle inside a "
                            f"square', 'a star above a house', 'six hearts in two rows') — {LLM_HINT}")
     _leftover([t for t in tokens if t not in KEYWORDS], prompt)
     return nodes[names[0]]

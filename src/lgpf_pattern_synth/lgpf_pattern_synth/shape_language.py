@@ -44,7 +44,7 @@ from typing import Optional, Tuple, Union
 
 import numpy as np
 
-from . import objects
+from .objects import files as object_files, library_of, names as object_names
 from .builtin_shapes import PRIMITIVE_KINDS, draw_primitive
 from .image_frame import IMAGE_CENTRE, NOMINAL_RADIUS, bounds, normalized
 
@@ -427,7 +427,7 @@ def from_json(data):
 
 @functools.lru_cache(maxsize=256)
 def _named(name, files, within=()):
-    entries = objects.library_of(files)
+    entries = library_of(files)
     if name not in entries:
         raise ValueError(f"unknown object {name!r}; the library has {', '.join(entries)}")
     if name in within:
@@ -449,7 +449,7 @@ def named(name):
     as a tree. Raises ValueError for an unknown name or an object defined by itself."""
     if not isinstance(name, str):
         raise ValueError(f"an object is named by a string, got {name!r}")
-    return _named(name, objects.files(), _reading[-1] if _reading else ())
+    return _named(name, object_files(), _reading[-1] if _reading else ())
 
 
 _GROUP_KEYS = {"row": ("count", "gap"), "column": ("count", "gap"), "ring": ("count", "gap", "turn"),
@@ -569,7 +569,7 @@ def _schema():
                       "aspect": {"type": "number", "minimum": 0.05, "maximum": 1},
                       "text": {"type": "string", "minLength": 1, "maxLength": MAX_TEXT},
                       "start": _NUMBER, "end": _NUMBER}, ["draw"]),
-        _node_schema({"object": {"enum": list(objects.names())}}, ["object"]),
+        _node_schema({"object": {"enum": list(object_names())}}, ["object"]),
     ]
     for op in GROUP_OPS:
         keys = _GROUP_KEYS[op]
@@ -591,13 +591,13 @@ def _grammar():
     JSON); integers and one-decimal numbers only, angles within a turn, places and scales within
     the frame; every primitive, group op and object name of the tables above."""
     plain = " | ".join(_quoted(k) for k in KINDS if k not in PARAMETERS)
-    object_names = " | ".join(_quoted(n) for n in objects.names())
+    objects = " | ".join(_quoted(n) for n in object_names())
     lists = [op for op in GROUP_OPS if "of" not in _GROUP_KEYS[op]]
     rules = [
         rf'root ::= "{{\"target\": \"" [^"\\\n]{{1,60}} "\", \"shape\": " node "}}"',
         "node ::= prim | object | " + " | ".join(GROUP_OPS),
         rf'prim ::= "{{\"draw\": " kind xf "}}"',
-        rf'object ::= "{{\"object\": " ({object_names}) xf "}}"',
+        rf'object ::= "{{\"object\": " ({objects}) xf "}}"',
         rf'kind ::= {plain} | "\"polygon\", \"sides\": " corners | "\"star\", \"points\": " corners | '
         rf'"\"zigzag\", \"points\": " count | "\"wave\", \"points\": " count | '
         rf'"\"ellipse\", \"aspect\": " frac | "\"rectangle\", \"aspect\": " frac | '

@@ -16,11 +16,11 @@ from collections import Counter
 
 import numpy as np
 
-from . import objects
 from .builtin_shapes import missing_glyphs
 from .errors import LLMReplyError, SynthesisError, shorten
 from .json_text import json_values
 from .llm_ask import ask_twice
+from .objects import names as object_names
 from .phrasing import NUMBER_WORDS, parse_shape_prompt
 from .quality.fidelity import outline_distance
 from .shape_language import (KINDS, PROGRAM_GRAMMAR, PROGRAM_SCHEMA, Named, Primitive, Transform, copies,
@@ -36,7 +36,7 @@ with a JSON program {"target": "...", "shape": NODE} that draws it. A NODE is on
 "polygon" takes "sides", "star", "zigzag" and "wave" take "points", "ellipse" and "rectangle" take "aspect" \
 (height / width, 0.1 to 1), "arc" takes "start" and "end" (degrees, counter-clockwise, 0 = right), \
 "text" takes "text" (a letter, digit or word, e.g. "R")
-{"object": NAME}  an everyday object; NAME is one of """ + ", ".join(objects.names()) + """
+{"object": NAME}  an everyday object; NAME is one of """ + ", ".join(object_names()) + """
 {"row": [NODE, ...]}  parts side by side, left to right; {"column": [NODE, ...]}  parts from top to bottom; \
 add "count": n for n copies, "gap": 0 for parts that touch ("on top of")
 {"grid": [NODE], "rows": r, "columns": c}  a grid; {"ring": [NODE], "count": n}  n copies on a circle
