@@ -8,7 +8,7 @@ WebSocket `/ws` that pushes a snapshot of the state a few times a second and tak
 node (`lgpf_sim.node.web_node`) only turns messages into calls on WebViewState.
 
 A typed prompt is answered to the page that typed it: the synth node names the prompt it worked on in
-its diagnostic values ("prompt", shortened as lgpf_pattern_synth.synthesis.shorten does), so an ERROR
+its diagnostic values ("prompt", shortened as lgpf_pattern_synth.errors.shorten does), so an ERROR
 naming that prompt is the refusal of that prompt, and an OK naming it once it publishes is its acceptance.
 The synth node's newest refusal, whoever sent the prompt, is also in every page's state ("refusal"), so
 every viewer sees it; and each goal set carries the label the synth node gave it ("goals_prompt": the
