@@ -106,10 +106,14 @@ def mask_own_entries(robot_dist_rows, first_row: int):
     return robot_dist_rows
 
 
-def distances(pos, goals):
+def distances(pos, goals, goal_dist=None, robot_dist=None):
     """(goal_dist [..., K, G], robot_dist [..., K, K] with +inf on the diagonal: a robot is not its own
-    neighbour) of robots pos [..., K, 2] and goals [..., G, 2]."""
-    return pairwise_distances(pos, goals), mask_own_entries(pairwise_distances(pos, pos), 0)
+    neighbour) of robots pos [..., K, 2] and goals [..., G, 2]. Either may be given, already computed (distances
+    of these very positions): a given robot_dist gets its +inf diagonal in a copy."""
+    goal_dist = pairwise_distances(pos, goals) if goal_dist is None else goal_dist
+    robot_dist = (mask_own_entries(pairwise_distances(pos, pos), 0) if robot_dist is None
+                  else robot_dist + eye_mask_inf(robot_dist, robot_dist.shape[-1]))
+    return goal_dist, robot_dist
 
 
 def distance_blocks(pos, goals, block_entries: int = DENSE_LIMIT):

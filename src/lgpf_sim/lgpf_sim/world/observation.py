@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (DENSE_LIMIT, METHODS, batch_size, concat, copy_of, device_type, distance_blocks,
-                            eye_mask_inf, gather_points, is_torch, like, nearest_k, pairwise_distances, search_method,
-                            smallest_k, to_numpy, zeros_like_shape)
+from .array_backend import (DENSE_LIMIT, METHODS, batch_size, concat, copy_of, device_type, distance_blocks, distances,
+                            eye_mask_inf, gather_points, is_torch, like, nearest_k, search_method, smallest_k, to_numpy,
+                            zeros_like_shape)
 from .observation_kinds import KINDS, kind_of
 
 
@@ -111,9 +111,7 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
         return _observe_blocks(pos, vel, goals, k, block_entries)
     if method == "kdtree" and not given:
         return _observe_kdtree(pos, vel, goals, k)
-    goal_dist = pairwise_distances(pos, goals) if goal_dist is None else goal_dist
-    robot_dist = pairwise_distances(pos, pos) if robot_dist is None else robot_dist
-    return observe_rows(pos, vel, pos, goals, k, goal_dist, robot_dist + eye_mask_inf(robot_dist, pos.shape[-2]))
+    return observe_rows(pos, vel, pos, goals, k, *distances(pos, goals, goal_dist, robot_dist))
 
 
 def senses_velocities(cfg) -> bool:
@@ -205,10 +203,7 @@ class WorldObserver:
                 memory=memory, remember=True)
             self._store(held, goals, robot_ids, env_ids)
             return obs
-        if goal_dist is None:
-            goal_dist = pairwise_distances(pos, goals)
-        robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + \
-            eye_mask_inf(pos, pos.shape[-2])
+        goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
         held = remember_held(memory, goal_dist, robot_dist, cfg.radius, cfg.sensing_radius)
         self._store(held, goals, robot_ids, env_ids)
         return observe_world(pos, vel, goals, cfg, goal_dist=goal_dist, robot_dist=robot_dist, held=held)

@@ -28,9 +28,9 @@ from __future__ import annotations
 import numpy as np
 
 from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, batch_size, cast_like, clip,
-                            concat, cross_pairs_within, device_type, eye_mask_inf, full_like, gather_points, like,
-                            min_and_argmin, nearest_k, norm, pad, pairs_within, pairwise_distances, point_distances,
-                            search_method, smallest_k, take, to_numpy, true_indices, where)
+                            concat, cross_pairs_within, device_type, distances, full_like, gather_points, like,
+                            min_and_argmin, nearest_k, norm, pad, pairs_within, point_distances, search_method,
+                            smallest_k, take, to_numpy, true_indices, where)
 from .observation_kinds import KINDS
 
 
@@ -170,10 +170,7 @@ def observe_sensed(pos, vel, goals, k: int, *, radius: float, half_width: float,
         return observe_sensed_indexed(pos, vel, goals, k, radius=radius, half_width=half_width,
                                       sensing_radius=sensing_radius, velocities=velocities, claims=claims,
                                       held=held)[0]
-    if goal_dist is None:
-        goal_dist = pairwise_distances(pos, goals)
-    # +inf on the diagonal: a robot does not sense itself (adding it again to a given matrix keeps it +inf)
-    robot_dist = (pairwise_distances(pos, pos) if robot_dist is None else robot_dist) + eye_mask_inf(pos, n_robots)
+    goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)   # +inf diagonal: no robot senses itself
     if held is None:
         held = held_goals(goal_dist, robot_dist, radius, sensing_radius)
 

@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .array_backend import (amin, batch_size, like, mask_own_entries, minimum, nearest_distance, pairs_within,
-                            pairwise_distances, search_method, to_numpy, zeros_like_shape)
+from .array_backend import (amin, batch_size, distances, like, minimum, nearest_distance, pairs_within, search_method,
+                            to_numpy, zeros_like_shape)
 
 
 class TeamTerms(NamedTuple):
@@ -71,15 +71,14 @@ def team_terms(pos, goals, radius: float, *, goal_dist=None, robot_dist=None, me
     """The team terms of robots pos [..., K, 2] and goals [..., G, 2] (None: the pair counts alone, nearest None).
 
     goal_dist [..., K, G] and robot_dist [..., K, K] may be passed when already computed (distances of these very
-    positions, robot_dist with +inf on its diagonal: array_backend.distances): the dense path. method: 'dense', 'kdtree' (the spatial index) or
+    positions; robot_dist's diagonal is ignored): the dense path. method: 'dense', 'kdtree' (the spatial index) or
     'auto' (array_backend.search_method: dense for small worlds, the index beyond)."""
     if goals is None:
         return team_terms(pos, pos[..., :0, :], radius, robot_dist=robot_dist, method=method)._replace(nearest=None)
     method = search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), blocks=False)
     if method == "kdtree" and goal_dist is None and robot_dist is None:
         return _indexed(pos, goals, radius)
-    goal_dist = pairwise_distances(pos, goals) if goal_dist is None else goal_dist
-    robot_dist = mask_own_entries(pairwise_distances(pos, pos), 0) if robot_dist is None else robot_dist
+    goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
     if pos.shape[-2] == 0:   # no robots: no goal has a nearest one
         goal_dist = zeros_like_shape(goal_dist, (*goal_dist.shape[:-2], 1, goal_dist.shape[-1])) + float("inf")
     rows = RowTerms(radius)
