@@ -113,3 +113,11 @@ def test_a_fill_that_cannot_hold_k_says_how_many_it_holds():
     largest = info.value.largest_k
     assert 0 < largest < 200
     assert len(fill_silhouette([square], largest, 0.45, limit=1.0)) == largest
+
+
+@pytest.mark.parametrize("k", [1, 2, 5, 40, 300])
+def test_fill_silhouette_gives_exactly_k_at_any_k(k):
+    square = np.array([[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0], [-5.0, -5.0]])
+    goals = fill_silhouette([square], k, 0.45, limit=5.0)
+    assert goals.shape == (k, 2) and np.abs(goals).max() <= 5.0 + 1e-9
+    assert min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)

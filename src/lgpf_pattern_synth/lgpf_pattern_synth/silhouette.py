@@ -9,7 +9,7 @@ import numpy as np
 
 from .errors import ShapeDoesNotFit
 from .geometry import (OPENING_SPACINGS, OPENING_TOUCH, _bold_at, _bold_count, _select,
-                       min_pairwise_distance, points_along, shape_opening, stroke_capacity)
+                       min_pairwise_distance, points_along, resample_to_k, shape_opening, stroke_capacity)
 
 BOLD_FRACTION = 1.0 / 6.0   # lanes at most this thick (x a text's height, else the shape's larger side):
 #                             about the stems of a bold font; a bar thicker than that is no longer a letter
@@ -118,7 +118,8 @@ def fill_silhouette(rings, k, min_spacing, limit):
     boundary = _boundary_rings(region)
     # Hexagonal packing holds about 2 / (sqrt(3) d^2) points per unit area: d beyond that holds fewer.
     hi = math.sqrt(2.0 * region.area / (math.sqrt(3.0) * k)) * 1.5 + lo
-    while _fill_count(region, boundary, centre, hi) >= k:
+    diameter = math.hypot(bx1 - bx0, by1 - by0)   # beyond it a spacing holds one goal per corner at most
+    while hi < diameter and _fill_count(region, boundary, centre, hi) >= k:
         lo, hi = hi, hi * 1.5
     while hi - lo > SEARCH_PRECISION * lo:
         mid = 0.5 * (lo + hi)
@@ -129,13 +130,13 @@ def fill_silhouette(rings, k, min_spacing, limit):
     outline = points_along(boundary, lo, lo)
     lattice = hex_lattice(region.buffer(-lo * (1.0 + 1e-9)), lo, centre)
     excess = len(outline) + len(lattice) - k
-    if excess > len(lattice):       # the walk never holds more than its capacity: a guard, not a case
-        raise ShapeDoesNotFit(f"its outline alone holds {len(outline)} goals at spacing {lo:.2f}", largest_k=None)
+    if excess > len(lattice):       # a region too thin for a lattice at d: the outline alone, k on it
+        return resample_to_k(boundary, k, lo, max_scale=1.0)
     if excess > 0:
         import shapely
         near = shapely.distance(region.boundary, shapely.points(lattice))
         lattice = lattice[np.sort(np.argsort(near, kind="stable")[excess:])]
-    return np.concatenate([outline, lattice])[:k]
+    return np.concatenate([outline, lattice])
 
 
 def legible_lanes(strokes, k, min_spacing, limit, text=False, first_lanes=2):
