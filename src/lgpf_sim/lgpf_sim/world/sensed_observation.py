@@ -56,10 +56,9 @@ STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not kno
 
 
 def stalled(obs, k: int, radius: float):
-    """[...] booleans from sensed observations [..., D] (sensed/1 or sensed/2): the robot moves slower
-    than STALL_SPEED, no goal lies within radius of it, and a goal not known held exists farther than
-    radius. Behind seated neighbours there, ORCA with a clearance lets a robot squeeze past only with small
-    offsets (0.03-0.2)."""
+    """[...] booleans from sensed observations [..., D] (any sensed spec): the robot moves slower than
+    STALL_SPEED, no goal lies within radius of it, and a goal not known held exists farther than radius. The
+    steps FreeGoalOrcaController's stall options and the imitation's stall weight act on."""
     slots = sensed_layout(k)    # the sensed/1 part, which sensed/2 starts with
     slow = norm(obs[..., slots["vel"]]) < STALL_SPEED
     off_goal = norm(obs[..., slots["goal_rel"]][..., :2]) > radius
