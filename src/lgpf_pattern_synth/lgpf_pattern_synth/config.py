@@ -54,7 +54,8 @@ class SynthConfig:
     max_lanes: int = 3
     """When K goals do not fit along a shape's strokes at the minimum spacing even grown to the
     arena limit, draw the strokes up to this many goals thick (parallel lanes: a bold letter);
-    1 never thickens."""
+    beyond that a closed outline is filled and text drawn in more lanes while legible
+    (silhouette.beyond_outline); 1 never thickens nor fills."""
     max_prompt_chars: int = 2000
     """Longest prompt accepted (a whole chain); longer ones fail before any LLM request."""
 
