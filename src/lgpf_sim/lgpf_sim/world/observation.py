@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .array_backend import (DENSE_LIMIT, METHODS, batch_size, concat, copy_of, device_type, distance_blocks, distances,
-                            eye_mask_inf, gather_points, is_torch, like, nearest_k, search_method, smallest_k, to_numpy,
+                            gather_points, is_torch, like, nearest_k, search_method, smallest_k, to_numpy,
                             zeros_like_shape)
 from .observation_kinds import KINDS, kind_of
 
@@ -22,11 +22,10 @@ def obs_dim(k: int) -> int:
     return KINDS["paper"].dim(k)
 
 
-def _nearest_relative(points, pos, dist, k, exclude_self, self_masked=False):
+def _nearest_relative(points, pos, dist, k, exclude_self):
     """Relative positions [..., K, k, 2] of the k nearest points to each robot, zero padded.
 
-    exclude_self: points are the robots themselves; their own entries are masked with +inf here
-    (dist square) or already are (self_masked, for a block of rows against all robots).
+    exclude_self: points are the robots themselves, whose own entries in dist are +inf (array_backend.distances).
     """
     n_points = points.shape[-2]
     available = n_points - 1 if exclude_self else n_points
@@ -34,8 +33,6 @@ def _nearest_relative(points, pos, dist, k, exclude_self, self_masked=False):
     lead = pos.shape[:-1]
     if take == 0:
         return zeros_like_shape(pos, (*lead, k, 2))
-    if exclude_self and not self_masked:
-        dist = dist + eye_mask_inf(dist, n_points)
     index = smallest_k(dist, take)
     rel = gather_points(points, index) - pos[..., :, None, :]
     if take < k:
@@ -67,7 +64,7 @@ def observe_rows(pos_rows, vel_rows, all_pos, goals, k: int, goal_dist_rows, rob
     """
     lead = pos_rows.shape[:-1]
     goal_rel = _nearest_relative(goals, pos_rows, goal_dist_rows, k, exclude_self=False)
-    robot_rel = _nearest_relative(all_pos, pos_rows, robot_dist_rows, k, exclude_self=True, self_masked=True)
+    robot_rel = _nearest_relative(all_pos, pos_rows, robot_dist_rows, k, exclude_self=True)
     return concat([vel_rows, pos_rows, goal_rel.reshape(*lead, 2 * k), robot_rel.reshape(*lead, 2 * k)], axis=-1)
 
 
@@ -126,7 +123,7 @@ def world_obs_dim(cfg) -> int:
 
 def _sensed_method(method: str) -> str:
     """observe's method as the sensed observations take it: 'dense' or 'kdtree' as given; 'blocks' (a paper
-    observation path for CUDA) and 'auto' leave the choice to them (sensed_observation.search)."""
+    observation path for CUDA) and 'auto' leave the choice to them (sensed_observation.sensed_search)."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     return method if method in ("dense", "kdtree") else "auto"
