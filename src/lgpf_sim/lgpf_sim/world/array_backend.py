@@ -2,7 +2,7 @@
 home of its neighbour searches.
 
 The dynamics, observations, team terms and reward are written once against these helpers, so training (torch)
-and the nodes (numpy) run the same code; no other module of lgpf_sim.world branches on the array type.
+and the nodes (numpy) run the same code; the other modules of lgpf_sim.world hold no numpy/torch shim of their own.
 
 A neighbour search (who is within r of whom, the k nearest, each goal's nearest robot) runs one of three ways
 (``search_method``): dense distance matrices for small worlds; a spatial index (scipy's cKDTree), world by world
