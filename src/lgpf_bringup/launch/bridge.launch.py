@@ -17,10 +17,10 @@ from launch_ros.actions import Node
 
 from lgpf_robot_bridge.core import MODES
 from lgpf_robot_bridge.parameters import parameter_table
+from lgpf_bringup.options import checkpoint_world
 from lgpf_ros.launch_support import (ASSIST, Arg, Boolean, Checked, Choice, Directory, Integer, LaunchArgumentError,
                                      Namespace, assist_parameters, launch_description, parameter_arguments,
                                      swarm_namespace)
-from lgpf_bringup.graph import checkpoint_world
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
 
 PARAMETERS = parameter_table()

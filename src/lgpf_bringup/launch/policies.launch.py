@@ -14,8 +14,7 @@ from launch_ros.actions import Node
 from lgpf_policy.policy_node import action_table, world_and_checkpoint_table
 from lgpf_ros.launch_support import (Arg, Boolean, Checked, Choice, Directory, Integer, Namespace, launch_description,
                                      parameter_arguments, swarm_namespace)
-from lgpf_bringup.graph import checkpoint_world
-from lgpf_bringup.options import PROCESSES
+from lgpf_bringup.options import PROCESSES, checkpoint_world
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
 
 POLICY = {**action_table(), **world_and_checkpoint_table()}

@@ -20,8 +20,7 @@ from lgpf_robot_bridge.parameters import parameter_table
 from lgpf_ros.launch_support import (ASSIST, Arg, Checked, Choice, Directory, Integer, LaunchArgumentError, Namespace,
                                      assist_parameters, launch_description, parameter_arguments, swarm_namespace)
 from lgpf_bringup.deployment import robot_host_nodes
-from lgpf_bringup.graph import checkpoint_world
-from lgpf_bringup.options import BRIDGE_MODES
+from lgpf_bringup.options import BRIDGE_MODES, checkpoint_world
 from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
 
 BRIDGE = parameter_table()

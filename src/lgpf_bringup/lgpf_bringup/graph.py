@@ -34,23 +34,6 @@ class GraphNode:
         return PACKAGES[self.executable]
 
 
-def checkpoint_world(checkpoint: str | None) -> dict:
-    """The observation a named checkpoint reads ({'observation', 'sensing_radius'}), so that the nodes that
-    observe compute what its actor was trained on; {} without a checkpoint (the parameter files decide).
-    Raises ValueError for a checkpoint that does not exist or declares no known observation."""
-    if not checkpoint:
-        return {}
-    from lgpf_policy.checkpoint import CheckpointError, load_actor   # the graph runs lgpf_policy's nodes
-    from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
-    try:
-        spec = load_actor(checkpoint).spec
-    except CheckpointError as e:
-        raise ValueError(str(e)) from None
-    kind = observation_kind(spec.get("observation", "paper/1"))
-    return {"observation": kind, **({"sensing_radius": float(spec["sensing_radius"])}
-                                    if kind in SENSED_OBSERVATIONS else {})}
-
-
 @dataclass
 class GraphPlan:
     robots: int
@@ -76,7 +59,7 @@ class GraphPlan:
     synth_overrides: dict = field(default_factory=dict)
     """Synth node parameters over synth.yaml's (backend, base_url, model, llm_mode: lgpf-up's flags)."""
     world: dict = field(init=False, default_factory=dict)
-    """The observation the checkpoint reads (checkpoint_world), set on every node that observes."""
+    """The observation the checkpoint reads (options.checkpoint_world), set on every node that observes."""
 
     def __post_init__(self):
         """ValueError for a value the option does not take (lgpf_bringup.options, as the launch file and
@@ -87,7 +70,7 @@ class GraphPlan:
                 options.check(name, getattr(self, field_name))
         if self.robots is None:
             raise ValueError("robots must be an integer >= 1, got None")
-        self.world = checkpoint_world(self.checkpoint)
+        self.world = options.checkpoint_world(self.checkpoint)
 
     def nodes(self, config_dir: Path) -> list[GraphNode]:
         """Every process of the graph, with the parameter files of config_dir it reads."""

@@ -10,8 +10,10 @@ from __future__ import annotations
 import argparse
 
 from lgpf_ros.launch_support import ASSIST, Arg, Boolean, Checked, Choice, Either, Integer, Kind, Number
+from lgpf_policy.checkpoint import CheckpointError, load_actor
 from lgpf_policy.policy_node import action_table
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS
+from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
 
 PROCESSES = ("container", "per-robot")
 BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
@@ -19,9 +21,19 @@ ACTIONS = tuple(action_table()["action"].choices)   # the policy node's own para
 WEB = Either(Boolean(), Integer(1, 65535), hint="0 is no 'off' here: false turns the view off")
 
 
-def _checkpoint_world(name: str):
-    from lgpf_bringup.graph import checkpoint_world   # the graph reads the checkpoint's observation
-    return checkpoint_world(name)
+def checkpoint_world(checkpoint: str | None) -> dict:
+    """The observation a named checkpoint reads ({'observation', 'sensing_radius'}), so that the nodes that
+    observe compute what its actor was trained on; {} without a checkpoint (the parameter files decide).
+    Raises ValueError for a checkpoint that does not exist or declares no known observation."""
+    if not checkpoint:
+        return {}
+    try:
+        spec = load_actor(checkpoint).spec
+    except CheckpointError as e:
+        raise ValueError(str(e)) from None
+    kind = observation_kind(spec.get("observation", "paper/1"))
+    return {"observation": kind, **({"sensing_radius": float(spec["sensing_radius"])}
+                                    if kind in SENSED_OBSERVATIONS else {})}
 
 
 GRAPH_OPTIONS = {
@@ -33,7 +45,7 @@ GRAPH_OPTIONS = {
     "mode": Arg(Choice(*BRIDGE_MODES), "diff_drive: what the bridge sends the robots", default="target_position",
                 empty=None),
     "rate_factor": Arg(Number(0.0, low_open=True), "simulated s per wall s", empty="sim.yaml"),
-    "checkpoint": Arg(Checked("a shipped checkpoint name or an .npz path", _checkpoint_world),
+    "checkpoint": Arg(Checked("a shipped checkpoint name or an .npz path", checkpoint_world),
                       "the actor (its observation goes to every node that observes)", empty="policy.yaml"),
     "action": Arg(Choice(*ACTIONS), "how the policies act (auto: as the checkpoint declares)", empty="policy.yaml"),
     "seed": Arg(Integer(0), "sampled policies: robot i draws from seed + i", empty="policy.yaml"),
