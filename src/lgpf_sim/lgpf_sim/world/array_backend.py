@@ -101,8 +101,11 @@ def row_chunk(batch: int, n_points: int, block_entries: int = DENSE_LIMIT) -> in
 def mask_own_entries(robot_dist_rows, first_row: int):
     """Each robot's distance to itself set to +inf, in place, in a block of rows [..., rows, K] of a robot
     distance matrix whose first row is robot first_row; returns the block."""
-    local = arange_like(robot_dist_rows.shape[-2], robot_dist_rows)
-    robot_dist_rows[..., local, local + first_row] = float("inf")
+    if is_torch(robot_dist_rows):   # the entries (i, first_row + i) are the block's diagonal at that offset
+        robot_dist_rows.diagonal(first_row, -2, -1).fill_(float("inf"))
+    else:
+        local = np.arange(robot_dist_rows.shape[-2])
+        robot_dist_rows[..., local, local + first_row] = np.inf
     return robot_dist_rows
 
 

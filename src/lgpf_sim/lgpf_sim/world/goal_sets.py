@@ -29,6 +29,14 @@ class GoalSetCheck:
             return f"goal set of {received} refused, keeping the previous {kept} goals: {self.problem}"
         return f"following {kept} goals" + (f"; {self.problem}" if self.problem else "")
 
+    def log(self, logger, received: int, kept: int) -> None:
+        """log_line on a node's logger: a warning when problem is set, else information."""
+        line = self.log_line(received, kept)
+        if self.problem:   # two call sites: rclpy keeps one severity per call site
+            logger.warn(line)
+        else:
+            logger.info(line)
+
 
 def goal_count_warning(goals: int, robots: int) -> str:
     """'' or the warning for a goal set of another size than the swarm (completion is then the share of

@@ -52,6 +52,14 @@ class RowTerms:
         return TeamTerms(self.nearest, self._within // 2, self._colliding // 2)
 
 
+def terms_of_distances(goal_dist, robot_dist, radius: float) -> TeamTerms:
+    """TeamTerms from dense distances, robot_dist with +inf on its diagonal (array_backend.distances): one block
+    of every robot's rows."""
+    rows = RowTerms(radius)
+    rows.add(goal_dist, robot_dist)
+    return rows.terms()
+
+
 def _indexed(pos, goals, radius: float) -> TeamTerms:
     """TeamTerms from the spatial index, world by world (tensors through numpy and back)."""
     p, g = to_numpy(pos), to_numpy(goals)
@@ -81,6 +89,4 @@ def team_terms(pos, goals, radius: float, *, goal_dist=None, robot_dist=None, me
     goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
     if pos.shape[-2] == 0:   # no robots: no goal has a nearest one
         goal_dist = zeros_like_shape(goal_dist, (*goal_dist.shape[:-2], 1, goal_dist.shape[-1])) + float("inf")
-    rows = RowTerms(radius)
-    rows.add(goal_dist, robot_dist)
-    return rows.terms()
+    return terms_of_distances(goal_dist, robot_dist, radius)

@@ -20,7 +20,7 @@ from .observation import WorldObserver, observe_rows, world_obs_dim
 from .observation_kinds import kind_of
 from .reward import formation_reward_from_terms
 from .sampling import poisson_disc
-from .team_terms import RowTerms, team_terms
+from .team_terms import RowTerms, team_terms, terms_of_distances
 
 GoalSampler = Callable[[int, int, np.random.Generator], np.ndarray]
 
@@ -222,7 +222,7 @@ class VecFormationEnv:
             goal_dist, robot_dist = distances(self.positions, self.goals)
             next_obs = self.observer.observe(self.positions, self.velocities, self.goals,
                                              goal_dist=goal_dist, robot_dist=robot_dist)
-            terms = team_terms(self.positions, self.goals, cfg.radius, goal_dist=goal_dist, robot_dist=robot_dist)
+            terms = terms_of_distances(goal_dist, robot_dist, cfg.radius)
         elif self.step_path == "kdtree":
             next_obs = self.observe()   # the spatial-index path of the observation
             terms = team_terms(self.positions, self.goals, cfg.radius, method="kdtree")
