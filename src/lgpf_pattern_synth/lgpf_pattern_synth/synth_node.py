@@ -8,13 +8,14 @@ import queue
 import threading
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock
 from rclpy.node import Node
 from std_msgs.msg import Float32, String
 
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
@@ -376,11 +377,8 @@ class SynthNode(Node):
             if line:
                 level = max(level, DiagnosticStatus.WARN)
                 message = f"{line}; {message}"
-        status = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id="lgpf")
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.publish(self.diag_pub, array)
+        status = diagnostics.status(STATUS_NAME, level, message, extra)
+        self.publish(self.diag_pub, diagnostics.diagnostic_array(self, [status]))
 
     def destroy_node(self):
         with self.publishing:   # after this no message goes out, from any thread

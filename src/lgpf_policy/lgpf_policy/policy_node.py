@@ -9,7 +9,7 @@ import sys
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -19,6 +19,7 @@ from std_msgs.msg import Float32MultiArray
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
 from lgpf_sim.world.observation_kinds import SPECS
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, RELIABLE
@@ -135,20 +136,16 @@ class PolicyNode(Node):
         self.answered += 1
 
     def status(self) -> DiagnosticStatus:
-        status = DiagnosticStatus(name=f'lgpf_policy robot_{self.robot_id}',
-                                  hardware_id=self.get_fully_qualified_name())
-        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
-        status.message = self.last_error or f"answering with {self.actor.spec.get('name', 'actor')}"
         mean_ms = 1e3 * self.inference_s / max(self.answered, 1)
-        status.values = [KeyValue(key='answered', value=str(self.answered)),
-                         KeyValue(key='rejected', value=str(self.rejected)),
-                         KeyValue(key='mean_inference_ms', value=f'{mean_ms:.3f}')]
-        return status
+        return diagnostics.status(f'lgpf_policy robot_{self.robot_id}',
+                                  diagnostics.WARN if self.rejected else diagnostics.OK,
+                                  self.last_error or f"answering with {self.actor.spec.get('name', 'actor')}",
+                                  {'answered': self.answered, 'rejected': self.rejected,
+                                   'mean_inference_ms': f'{mean_ms:.3f}'},
+                                  hardware_id=self.get_fully_qualified_name())
 
     def on_diagnostics(self):
-        msg = DiagnosticArray(status=[self.status()])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [self.status()]))
 
 
 class PolicyContainer(Node):
@@ -183,9 +180,7 @@ class PolicyContainer(Node):
         self.parameters = {**self.parameters, **changes}
 
     def on_diagnostics(self):
-        msg = DiagnosticArray(status=[p.status() for p in self.policies])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [p.status() for p in self.policies]))
 
 
 def swarm_topic(node: Node, name: str) -> str:

@@ -13,7 +13,7 @@ import array
 import math
 import re
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, TwistStamped
 from rclpy.node import Node
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
@@ -22,6 +22,7 @@ from lgpf_robot_bridge.core import BridgeCore, TargetCommand, pose_time
 from lgpf_robot_bridge.parameters import bridge_config, parameter_table
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
@@ -177,11 +178,7 @@ class BridgeNode(Node):
 
     def on_goals(self, msg):
         check = self.core.set_goals([(pose.position.x, pose.position.y) for pose in msg.poses])
-        line = check.log_line(len(msg.poses), len(self.core.goals))
-        if check.problem:   # (rclpy: one call site, one severity)
-            self.get_logger().warn(line)
-        else:
-            self.get_logger().info(line)
+        check.log(self.get_logger(), len(msg.poses), len(self.core.goals))
 
     def on_tick(self):
         self.send(self.core.tick(self.now()))
@@ -219,7 +216,6 @@ class BridgeNode(Node):
 
     def on_diagnostics(self):
         s = self.core.status(self.now())
-        status = DiagnosticStatus(name='lgpf_robot_bridge', hardware_id=self.get_fully_qualified_name())
         problems = []
         if s['stale']:
             problems.append('halted by watchdog: ' + ', '.join(f'{k} ({v})' for k, v in s['stale'].items()))
@@ -234,17 +230,15 @@ class BridgeNode(Node):
         dropped, self.reported_wrong_frame = self.poses.wrong_frame - self.reported_wrong_frame, self.poses.wrong_frame
         if dropped:
             problems.append(f'{dropped} poses dropped since the last report: not in frame {self.frame_id}')
-        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
-        status.message = '; '.join(problems) or f"{s['tracked']}/{s['robots']} robots tracked"
         completion = self.core.completion()
         values = {k: v for k, v in s.items() if k != 'stale'}
         values['completion'] = 'n/a' if completion is None else f'{completion:.3f}'
         values['stale_robots'] = ','.join(s['stale'])
         values.update(wrong_frame_poses=self.poses.wrong_frame, poses_dated_by_arrival=self.poses.dated_by_arrival)
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+        status = diagnostics.status('lgpf_robot_bridge', diagnostics.WARN if problems else diagnostics.OK,
+                                    '; '.join(problems) or f"{s['tracked']}/{s['robots']} robots tracked", values,
+                                    hardware_id=self.get_fully_qualified_name())
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [status]))
 
 
 def main(args=None):

@@ -4,7 +4,7 @@ sim node standing in for it) and the goals, and publishes /lgpf/completion (what
 on) and its health on /diagnostics. It commands no robot: the tracking half of the bridge
 (lgpf_robot_bridge.core.BridgeCore: the same pose checks, goal-set checks and completion rule).
 """
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.node import Node
 from std_msgs.msg import Float32
@@ -12,6 +12,7 @@ from std_msgs.msg import Float32
 from lgpf_robot_bridge.bridge_node import PoseReader
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
 from lgpf_robot_bridge.parameters import parameter_table as bridge_parameters
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
@@ -70,16 +71,13 @@ class FormationNode(Node):
         robots = self.core.robots
         untracked = [f'robot_{i}' for i in self.core.untracked(self.now())]
         completion = self.core.completion()
-        status = DiagnosticStatus(name='lgpf_formation', hardware_id=self.get_fully_qualified_name())
-        status.level = DiagnosticStatus.WARN if untracked else DiagnosticStatus.OK
-        status.message = (f'no fresh pose from {", ".join(untracked)}' if untracked
-                          else f'{len(robots)}/{len(robots)} robots tracked')
+        message = (f'no fresh pose from {", ".join(untracked)}' if untracked
+                   else f'{len(robots)}/{len(robots)} robots tracked')
         values = {'robots': len(robots), 'untracked': ','.join(untracked), 'goals': len(self.core.goals),
                   'completion': 'n/a' if completion is None else f'{completion:.3f}'}
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+        status = diagnostics.status('lgpf_formation', diagnostics.WARN if untracked else diagnostics.OK, message,
+                                    values, hardware_id=self.get_fully_qualified_name())
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [status]))
 
 
 def main(args=None):

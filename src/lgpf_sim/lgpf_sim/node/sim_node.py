@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -24,6 +24,7 @@ from lgpf_sim.safety.shield import SafetyShield
 from lgpf_sim.world.diff_drive import DiffDriveParams
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
@@ -192,11 +193,7 @@ class SimNode(Node):
 
     def on_goals(self, msg):
         check = self.world.set_goals([(q.position.x, q.position.y) for q in msg.poses])
-        line = check.log_line(len(msg.poses), len(self.world.goals))
-        if check.problem:   # (rclpy: one call site, one severity)
-            self.get_logger().warn(line)
-        else:
-            self.get_logger().info(line)
+        check.log(self.get_logger(), len(msg.poses), len(self.world.goals))
 
     def on_step(self):
         world = self.world
@@ -268,7 +265,6 @@ class SimNode(Node):
         values.update(world.safety.stats())
         for key, v in world.metrics().items():
             values[key] = f'{v:.3f}' if isinstance(v, float) else 'nan' if v is None else v
-        status = DiagnosticStatus(name='lgpf_sim', hardware_id='sim_node')
         problems = []
         if real_time_factor < 0.8 * self.rate_factor:
             problems.append(f'running at {real_time_factor:.2f}x of requested {self.rate_factor:g}x')
@@ -282,13 +278,12 @@ class SimNode(Node):
         problems += [mismatch] if mismatch else []
         if world.goal_problem:
             problems.append(f'last goal set: {world.goal_problem}')
-        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
-        status.message = ('; '.join(problems) if problems
-                          else 'waiting for goals' if not len(world.goals) else 'following goals')
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = sim_stamp(world.time)   # the poses' time: one timeline in a bag
-        self.diag_pub.publish(msg)
+        message = ('; '.join(problems) if problems
+                   else 'waiting for goals' if not len(world.goals) else 'following goals')
+        status = diagnostics.status('lgpf_sim', diagnostics.WARN if problems else diagnostics.OK, message, values,
+                                    hardware_id='sim_node')
+        # stamped with the poses' time: one timeline in a bag
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [status], stamp=sim_stamp(world.time)))
 
 
 def main(args=None):

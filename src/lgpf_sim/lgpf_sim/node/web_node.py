@@ -7,12 +7,13 @@ Once its server accepts connections it logs "live view on URL" and says the URL 
 
     ros2 run lgpf_sim web_view --ros-args --params-file config/swarm.yaml --params-file config/web.yaml
 """
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float32, String
 
+from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
@@ -62,11 +63,8 @@ class WebViewNode(Node):
         self.create_timer(1.0, self.publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))   # also on sim time
 
     def publish_status(self):
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=STATUS_NAME, message=f"serving {self.url}",
-                                  hardware_id="lgpf", values=[KeyValue(key="url", value=self.url)])
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(array)
+        status = diagnostics.status(STATUS_NAME, diagnostics.OK, f"serving {self.url}", {"url": self.url})
+        self.diag_pub.publish(diagnostics.diagnostic_array(self, [status]))
 
     def on_goals(self, msg):
         self.state.on_goals([(q.position.x, q.position.y) for q in msg.poses],
