@@ -73,19 +73,21 @@ def device_type(x) -> str:
     return x.device.type if is_torch(x) else "cpu"
 
 
-def search_method(method: str, n_rows: int, n_points: int, batch: int = 1, *, device: str = "cpu",
-                  max_k: int = DENSE_MAX_K, blocks: bool = True) -> str:
-    """The search a method argument asks for: 'dense', 'kdtree' or 'blocks' as given; 'auto': dense unless
-    use_index(n_rows, max(n_rows, n_points), batch, max_k) says otherwise, beyond that 'blocks' on a CUDA device
-    (where the caller has a blocks path: blocks) and 'kdtree' elsewhere. ValueError for any other method."""
+def search_method(method: str, pos, goals, *, max_k: int = DENSE_MAX_K, blocks: bool = True) -> str:
+    """The search that method asks for, for robots pos [..., K, 2] and goals [..., G, 2]: 'dense', 'kdtree' or
+    'blocks' (torch tensors only) as given; 'auto': dense unless use_index(K, max(K, G), batches, max_k) says
+    otherwise, beyond that 'blocks' for tensors on CUDA (where the caller has a blocks path: blocks) and 'kdtree'
+    elsewhere. ValueError for any other method."""
     if method not in METHODS or (method == "blocks" and not blocks):
         known = METHODS if blocks else tuple(m for m in METHODS if m != "blocks")
         raise ValueError(f"method must be one of {', '.join(known)}, got {method!r}")
+    if method == "blocks" and not is_torch(pos):
+        raise ValueError("the blocks method works on torch tensors; numpy arrays use kdtree")
     if method != "auto":
         return method
-    if not use_index(n_rows, max(n_rows, n_points), batch, max_k):
+    if not use_index(pos.shape[-2], max(pos.shape[-2], goals.shape[-2]), batch_size(pos), max_k):
         return "dense"
-    return "blocks" if blocks and device != "cpu" else "kdtree"
+    return "blocks" if blocks and device_type(pos) != "cpu" else "kdtree"
 
 
 def batch_size(points) -> int:

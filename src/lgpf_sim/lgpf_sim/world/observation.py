@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (DENSE_LIMIT, METHODS, batch_size, concat, copy_of, device_type, distance_blocks, distances,
-                            gather_points, is_torch, like, nearest_k, search_method, smallest_k, to_numpy,
-                            zeros_like_shape)
+from .array_backend import (DENSE_LIMIT, METHODS, concat, copy_of, distance_blocks, distances, gather_points, like,
+                            nearest_k, search_method, smallest_k, to_numpy, zeros_like_shape)
 from .observation_kinds import KINDS, kind_of
 
 
@@ -101,10 +100,8 @@ def observe(pos, vel, goals, k: int, *, goal_dist=None, robot_dist=None, method:
     if k < 0:
         raise ValueError(f"k must be >= 0, got {k}")
     given = goal_dist is not None or robot_dist is not None
-    method = search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), device=device_type(pos))
+    method = search_method(method, pos, goals)
     if method == "blocks" and not given:
-        if not is_torch(pos):
-            raise ValueError("observe's blocks method works on torch tensors; numpy arrays use kdtree")
         return _observe_blocks(pos, vel, goals, k, block_entries)
     if method == "kdtree" and not given:
         return _observe_kdtree(pos, vel, goals, k)

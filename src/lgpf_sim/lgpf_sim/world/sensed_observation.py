@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, batch_size, cast_like, clip,
-                            concat, cross_pairs_within, device_type, distances, full_like, gather_points, like,
-                            min_and_argmin, nearest_k, norm, pad, pairs_within, point_distances, search_method,
-                            smallest_k, take, to_numpy, true_indices, where)
+from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, cast_like, clip, concat,
+                            cross_pairs_within, distances, full_like, gather_points, like, min_and_argmin, nearest_k,
+                            norm, pad, pairs_within, point_distances, search_method, smallest_k, take, to_numpy,
+                            true_indices, where)
 from .observation_kinds import KINDS
 
 
@@ -48,8 +48,7 @@ def sensed_obs_dim(k: int, velocities: bool = False) -> int:
 def sensed_search(method: str, pos, goals) -> str:
     """The path a sensed observation of robots pos [..., K, 2] and goals [..., G, 2] takes: 'dense' or 'kdtree' as
     given, 'auto': kdtree above SENSED_DENSE_MAX_K robots (array_backend.search_method; no blocks path)."""
-    return search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), device=device_type(pos),
-                         max_k=SENSED_DENSE_MAX_K, blocks=False)
+    return search_method(method, pos, goals, max_k=SENSED_DENSE_MAX_K, blocks=False)
 
 
 STALL_SPEED = 0.1   # a robot slower than this, off every goal while one not known held exists, has stalled

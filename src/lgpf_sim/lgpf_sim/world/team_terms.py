@@ -83,7 +83,7 @@ def team_terms(pos, goals, radius: float, *, goal_dist=None, robot_dist=None, me
     'auto' (array_backend.search_method: dense for small worlds, the index beyond)."""
     if goals is None:
         return team_terms(pos, pos[..., :0, :], radius, robot_dist=robot_dist, method=method)._replace(nearest=None)
-    method = search_method(method, pos.shape[-2], goals.shape[-2], batch_size(pos), blocks=False)
+    method = search_method(method, pos, goals, blocks=False)
     if method == "kdtree" and goal_dist is None and robot_dist is None:
         return _indexed(pos, goals, radius)
     goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)

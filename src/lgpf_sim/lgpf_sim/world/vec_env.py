@@ -145,7 +145,7 @@ class VecFormationEnv:
         if sensed and step_path == "blocks":
             raise ValueError("the sensed observations have no blocks path: use step_path dense or kdtree (the "
                              "spatial index, on the CPU)")
-        step_path = search_method(step_path, num_robots, num_robots, num_envs, device=self.device.type,
+        step_path = search_method(step_path, self.positions, self.goals,
                                   max_k=SENSED_DENSE_MAX_K if sensed else DENSE_MAX_K, blocks=not sensed)
         if step_path == "kdtree" and self.device.type != "cpu" and not sensed:
             raise ValueError("step_path kdtree runs on the CPU; on CUDA use blocks")

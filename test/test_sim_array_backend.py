@@ -1,0 +1,69 @@
+"""lgpf_sim.world.array_backend is the one home of the numpy/torch shims and of the search choice: the other world
+modules that run on both never name torch, the search choice follows use_index, and the distance blocks are the
+dense distances cut in rows."""
+import io
+import tokenize
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from lgpf_sim.world import array_backend as ab
+
+WORLD = Path(ab.__file__).resolve().parent
+TORCH_ONLY = {"array_backend.py", "vec_env.py", "gymnasium_env.py", "pettingzoo_env.py"}
+"""array_backend itself, and the modules that are torch by design (the batched env and its RL adapters)."""
+
+
+def test_no_world_module_that_runs_on_both_names_torch():
+    offenders = {}
+    for path in sorted(WORLD.glob("*.py")):
+        if path.name in TORCH_ONLY:
+            continue
+        names = {t.string for t in tokenize.generate_tokens(io.StringIO(path.read_text()).readline)
+                 if t.type == tokenize.NAME}
+        hit = names & {"torch", "is_torch"}
+        if hit:
+            offenders[path.name] = sorted(hit)
+    assert not offenders, f"numpy/torch branches outside array_backend: {offenders}"
+
+
+def test_search_method_takes_the_index_above_dense_max_k_and_checks_its_argument():
+    small, large = np.zeros((ab.DENSE_MAX_K, 2)), np.zeros((ab.DENSE_MAX_K + 1, 2))
+    assert ab.search_method("auto", small, small) == "dense"
+    assert ab.search_method("auto", large, small) == ab.search_method("auto", small, large) == "kdtree"
+    assert ab.search_method("auto", torch.zeros(ab.DENSE_MAX_K + 1, 2), small) == "kdtree"   # a CPU tensor
+    assert ab.search_method("auto", np.zeros((60, 2)), np.zeros((60, 2)), max_k=ab.SENSED_DENSE_MAX_K) == "kdtree"
+    many = np.zeros((2, 1500, 2))      # 2 x 1500 x 1500 distances: above DENSE_LIMIT in all
+    assert ab.search_method("auto", many, many, max_k=10 ** 6) == "kdtree"
+    assert ab.search_method("dense", large, large) == "dense"
+    with pytest.raises(ValueError, match="blocks method works on torch"):
+        ab.search_method("blocks", small, small)
+    with pytest.raises(ValueError, match="method must be one of auto, dense, kdtree, got 'blocks'"):
+        ab.search_method("blocks", torch.zeros(3, 2), torch.zeros(3, 2), blocks=False)
+    with pytest.raises(ValueError, match="method must be one of"):
+        ab.search_method("fast", small, small)
+
+
+@pytest.mark.parametrize("to", [np.asarray, torch.from_numpy])
+def test_distance_blocks_are_the_dense_distances_in_rows(to):
+    rng = np.random.default_rng(0)
+    pos, goals = to(rng.uniform(-2, 2, (3, 23, 2))), to(rng.uniform(-2, 2, (3, 17, 2)))
+    goal_dist, robot_dist = ab.distances(pos, goals)
+    assert (ab.to_numpy(robot_dist)[:, np.arange(23), np.arange(23)] == np.inf).all()
+    blocks = list(ab.distance_blocks(pos, goals, block_entries=3 * 23 * 4))    # 4 rows a block
+    assert len(blocks) == 6 and [b[0].start for b in blocks] == [0, 4, 8, 12, 16, 20]
+    assert np.array_equal(np.concatenate([ab.to_numpy(b[1]) for b in blocks], axis=1), ab.to_numpy(goal_dist))
+    assert np.array_equal(np.concatenate([ab.to_numpy(b[2]) for b in blocks], axis=1), ab.to_numpy(robot_dist))
+    # a given robot matrix gets its +inf diagonal in a copy
+    given = ab.pairwise_distances(pos, pos)
+    _, masked = ab.distances(pos, goals, robot_dist=given)
+    assert np.array_equal(ab.to_numpy(masked), ab.to_numpy(robot_dist))
+    assert (ab.to_numpy(given)[:, np.arange(23), np.arange(23)] == 0).all()
+
+
+def test_like_keeps_the_shape_of_zero_d_values():
+    ref = torch.zeros(2)
+    assert ab.like(np.int64(3), ref).shape == () and ab.like(np.zeros((2, 0)), ref).shape == (2, 0)
+    assert ab.like(np.arange(6).reshape(2, 3).T, ref).tolist() == [[0, 3], [1, 4], [2, 5]]   # not contiguous
