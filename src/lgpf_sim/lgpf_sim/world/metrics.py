@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import nearest_k, pairs_within, pairwise_distances, use_index
+from .array_backend import mask_own_entries, nearest_k, pairs_within, pairwise_distances, search_method
 from .team_terms import team_terms
 
 
@@ -40,7 +40,7 @@ def colliding_pairs(positions, radius) -> np.ndarray:
     """[n, 2] index pairs (i < j) of robots closer than 2R, in pdist order (by i, then j): which robots collide
     (team_terms counts them)."""
     step = _as_points("positions", positions, 2)
-    if use_index(len(step), len(step)):
+    if search_method("auto", step, step) == "kdtree":
         i, j, _ = pairs_within(step, 2 * radius, strict=True)
         order = np.lexsort((j, i))
         return np.column_stack([i[order], j[order]])
@@ -77,15 +77,11 @@ def nearest_other_distances(trajectory) -> np.ndarray:
     trajectory = _as_points("trajectory", trajectory, 3)
     if trajectory.shape[1] < 2:
         raise ValueError("inter-robot distances need at least two robots")
-    k = trajectory.shape[1]
-    if use_index(k, k):
+    if len(trajectory) == 0:
+        return np.empty(trajectory.shape[:2])
+    if search_method("auto", trajectory[0], trajectory[0]) == "kdtree":
         return np.stack([nearest_k(step, step, 1, exclude_self=True)[1][:, 0] for step in trajectory])
-    out = np.empty(trajectory.shape[:2])
-    for t, step in enumerate(trajectory):
-        dist = pairwise_distances(step, step)
-        dist[np.arange(k), np.arange(k)] = np.inf
-        out[t] = dist.min(axis=1)
-    return out
+    return np.stack([mask_own_entries(pairwise_distances(step, step), 0).min(axis=1) for step in trajectory])
 
 
 def inter_agent_distance(trajectory, radius) -> float:
