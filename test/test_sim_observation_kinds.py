@@ -3,7 +3,8 @@ config accepts, what an actor's spec records and what picks the default actor.""
 import numpy as np
 import pytest
 
-from lgpf_policy.checkpoint import CheckpointError, NumpyActor, default_checkpoint, load_training_info, make_spec
+from lgpf_policy.checkpoint import (UNLABELLED_OBSERVATION, CheckpointError, NumpyActor, default_checkpoint,
+                                    load_training_info, make_spec)
 from lgpf_sim.world.config import OBSERVATIONS, SENSED_OBSERVATIONS, WorldConfig, observation_kind
 from lgpf_sim.world.observation import WorldObserver, observation_spec, observe_world, senses_velocities, world_obs_dim
 from lgpf_sim.world.observation_kinds import KINDS, SPECS, kind_of
@@ -72,6 +73,6 @@ def test_the_default_actor_of_a_kind_is_a_shipped_actor_of_its_family_reading_it
         except CheckpointError:       # no shipped actor reads this kind (the ones trained on it were not shipped)
             continue
         assert chosen.startswith(kind.default_actor + "_")
-        assert load_training_info(chosen)["spec"].get("observation", "paper/1") == kind.spec
+        assert load_training_info(chosen)["spec"].get("observation", UNLABELLED_OBSERVATION) == kind.spec
     assert default_checkpoint(10, observation="paper") == "pic_k10"
     assert default_checkpoint(10, observation="sensed_claims") == "imitation_claims"

@@ -23,6 +23,8 @@ from lgpf_sim.world.observation_kinds import KINDS, SPECS, kind_of
 
 FORMAT = "lgpf-actor/2"
 READABLE_FORMATS = ("lgpf-actor/1", FORMAT)
+UNLABELLED_OBSERVATION = KINDS["paper"].spec
+"""The observation of a checkpoint whose spec names none (lgpf-actor/1 files): the paper's."""
 LAYERS = ("l0", "l1", "l2")
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "data" / "checkpoints"
 ACTION_NAMES = ("idle", "right", "left", "up", "down")
@@ -51,7 +53,7 @@ def default_checkpoint(robots: int | None = None, kind: str | None = None, obser
     reads = kind_of(observation or SHIPPED_OBSERVATION["observation"])
     kind, observation = kind or reads.default_actor, reads.spec
     names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
-             and load_training_info(n).get("spec", {}).get("observation", "paper/1") == observation]
+             and load_training_info(n).get("spec", {}).get("observation", UNLABELLED_OBSERVATION) == observation]
     if not names:
         raise CheckpointError(f"no shipped {kind} checkpoint reading the {observation} observation in {CHECKPOINT_DIR}")
     if robots is None or f"{kind}_k{robots}" in names:
@@ -96,7 +98,7 @@ class NumpyActor:
             self._b = [np.asarray(weights[f"{n}.bias"], dtype=np.float32) for n in LAYERS]
         except KeyError as e:
             raise CheckpointError(f"checkpoint lacks the array {e.args[0]!r}") from None
-        self.spec.setdefault("observation", "paper/1")
+        self.spec.setdefault("observation", UNLABELLED_OBSERVATION)
         if self.spec.setdefault("action_output", "softmax") not in ACTOR_OUTPUTS:
             raise CheckpointError(f"checkpoint action_output {self.spec['action_output']!r} is not one this code "
                                   f"computes ({', '.join(ACTOR_OUTPUTS)})")
