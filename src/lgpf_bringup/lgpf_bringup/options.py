@@ -18,7 +18,7 @@ from lgpf_sim.world.config import SENSED_OBSERVATIONS, observation_kind
 PROCESSES = ("container", "per-robot")
 BRIDGE_MODES = DRIVE_INPUTS   # what the bridge sends is what the simulated robots take
 ACTIONS = tuple(action_table()["action"].choices)   # the policy node's own parameter
-WEB = Either(Boolean(), Integer(1, 65535), hint="0 is no 'off' here: false turns the view off")
+WEB = Either(Boolean(), Integer(1, 65535), hint="a TCP port is 1..65535, and 0 is no 'off' here: false turns the view off")
 
 
 def checkpoint_world(checkpoint: str | None) -> dict:
