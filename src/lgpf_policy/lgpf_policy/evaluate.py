@@ -24,7 +24,7 @@ from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world import baselines
 from lgpf_sim.world import episodes as lgpf_episodes
 from lgpf_sim.world.config import SHIPPED_OBSERVATION
-from lgpf_sim.world.metrics import METRICS, colliding_robots, formation_metrics
+from lgpf_sim.world.metrics import METRICS, formation_metrics
 from lgpf_sim.world.observation_kinds import KINDS
 
 from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
@@ -259,38 +259,12 @@ def bar_chart(summary, path: Path):
 
 
 def render_gif(trajectory, goals, cfg, path: Path, title: str, size: int = 320):
-    """Animated GIF of one episode: the arena's edge, goals as crosses, robots as discs (red while
-    colliding), whole even at the edge; the caption in a scalable font (Pillow's own)."""
-    import imageio.v2 as imageio
-    from PIL import Image, ImageDraw, ImageFont
-    hw, R = cfg.half_width, cfg.radius
-    pad = R * size / (2 * hw) + 3            # room for a robot's disc beyond the arena's edge
-    scale = (size - 2 * pad) / (2 * hw)
-    caption = [title, ""]   # the title, then the step; each line in the largest size (14 .. 10 px) that fits
-    font = next(f for f in (ImageFont.load_default(size=s) for s in (14, 13, 12, 11, 10))
-                if f.getlength(title) <= size - 8 or f.size == 10)
-
-    def px(p):
-        return pad + (p[0] + hw) * scale, pad + (hw - p[1]) * scale
-    frames = []
-    for t in range(len(trajectory)):
-        img = Image.new("RGB", (size, size + 2 * font.size + 10), "white")
-        d = ImageDraw.Draw(img)
-        d.rectangle([*px((-hw, hw)), *px((hw, -hw))], outline=(160, 160, 160))
-        pos = trajectory[t]
-        hit = colliding_robots(pos, R)
-        for p, h in zip(pos, hit):
-            x, y = px(p)
-            r = R * scale
-            d.ellipse([x - r, y - r, x + r, y + r], outline=(0, 0, 0), fill=(220, 40, 40) if h else (60, 110, 220))
-        for g in goals:  # drawn over the robots so covered goals stay visible
-            x, y = px(g)
-            d.line([x - 4, y - 4, x + 4, y + 4], fill=(0, 160, 0), width=2)
-            d.line([x - 4, y + 4, x + 4, y - 4], fill=(0, 160, 0), width=2)
-        caption[1] = f"step {t}"
-        d.multiline_text((4, size + 3), "\n".join(caption), fill=(0, 0, 0), font=font, spacing=2)
-        frames.append(np.asarray(img))
-    imageio.mimsave(path, frames, duration=0.08, loop=0)
+    """Animated GIF of one episode, drawn as lgpf-up draws a run (lgpf_sim.world.recording.draw_frame):
+    the title and the step under each frame."""
+    from lgpf_sim.world.recording import draw_frame, write_gif
+    frames = [draw_frame(goals, trajectory[t], f"{title}\nstep {t}", cfg.half_width, cfg.radius, size)
+              for t in range(len(trajectory))]
+    write_gif(frames, path, 80)
 
 
 def file_name(name: str) -> str:

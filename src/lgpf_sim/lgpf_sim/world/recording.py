@@ -96,28 +96,40 @@ def shape_label(named: tuple[str, int, int], labels: list[str], goal_set: int) -
 
 
 def draw_frame(goals, pos, caption: str, half_width: float, radius: float, size: int = 480):
-    """One PIL image: arena, goals (hollow green), robots (blue; red while closer than 2R to another),
-    the caption in a scalable font (Pillow's own)."""
+    """One PIL image: the arena's edge, the robots (blue; red while closer than 2R to another), the goals
+    as hollow green rings over them (a covered goal stays visible), and under it the caption, one or more
+    lines in the largest of Pillow's scalable sizes (15 .. 10 px) that fits the width. A 20 px margin
+    keeps a robot at the edge whole."""
     from PIL import Image, ImageDraw, ImageFont
 
+    lines = caption.split("\n")
+    font = next(f for f in (ImageFont.load_default(size=s) for s in (15, 14, 13, 12, 11, 10))
+                if max(f.getlength(line) for line in lines) <= size - 16 or f.size == 10)
     scale = (size - 40) / (2 * half_width)
 
     def px(x, y):
         return 20 + (x + half_width) * scale, 20 + (half_width - y) * scale
 
-    img = Image.new("RGB", (size, size + 24), "white")
+    img = Image.new("RGB", (size, size + len(lines) * (font.size + 2) + 10), "white")
     d = ImageDraw.Draw(img)
     d.rectangle([*px(-half_width, half_width), *px(half_width, -half_width)], outline=(120, 120, 120))
     r = radius * scale
-    for gx, gy in goals:
-        cx, cy = px(gx, gy)
-        d.ellipse([cx - r, cy - r, cx + r, cy + r], outline=(20, 150, 40), width=2)
     hit = colliding_robots(pos, radius)
     for (x, y), h in zip(pos, hit):
         cx, cy = px(x, y)
         d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 30, 30) if h else (40, 90, 220))
-    d.text((8, size + 4), caption, fill=(0, 0, 0), font=ImageFont.load_default(size=15))
+    for gx, gy in goals:
+        cx, cy = px(gx, gy)
+        d.ellipse([cx - r, cy - r, cx + r, cy + r], outline=(20, 150, 40), width=2)
+    d.multiline_text((8, size + 4), caption, fill=(0, 0, 0), font=font, spacing=2)
     return img
+
+
+def write_gif(frames, path: Path, frame_ms: int) -> Path:
+    """The frames (PIL images) as a looping GIF, frame_ms milliseconds each."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    frames[0].save(path, save_all=True, append_images=frames[1:], loop=0, duration=max(20, int(frame_ms)))
+    return Path(path)
 
 
 def _caption(recorder, k, t, pos, radius):
@@ -144,9 +156,7 @@ def write_recording(recorder: TrajectoryRecorder, path: Path, half_width: float,
         frames = [draw_frame(recorder.segments[k].goals, trajectories[k][t],
                              _caption(recorder, k, t, trajectories[k][t], radius), half_width, radius)
                   for k, t in picked]
-        frames[0].save(path, save_all=True, append_images=frames[1:], loop=0,
-                       duration=max(20, int(1000 * recorder.dt * stride / 2)))
-        written.append(path)
+        written.append(write_gif(frames, path, 1000 * recorder.dt * stride / 2))
     finals = [draw_frame(recorder.segments[k].goals, traj[-1], _caption(recorder, k, len(traj) - 1, traj[-1], radius),
                          half_width, radius) for k, traj in enumerate(trajectories) if len(traj)]
     panel = Image.new("RGB", (sum(f.width for f in finals), finals[0].height), "white")
