@@ -52,6 +52,7 @@ NODES = {   # each node executable alone, and when it is running (it reports on 
     "sim_node": (["lgpf_sim.node.sim_node"], ["-p", "robots:=4"], None),
     "bridge_node": (["lgpf_robot_bridge.bridge_node"], ["-p", "robots:=4"], None),
     "formation_node": (["lgpf_robot_bridge.formation_node"], ["-p", "robots:=4"], None),
+    "pose_relay": (["lgpf_robot_bridge.pose_relay_node"], ["-p", "robots:=4"], None),
     "policy_node": (["lgpf_policy.policy_node"], ["-p", "robot_id:=2"], None),
     "policy_container": (["lgpf_policy.policy_node", "--container"], ["-p", "robots:=4"], None),
     "web_view": (["lgpf_sim.node.web_node"], ["-p", "port:=0"], "live view on http://"),

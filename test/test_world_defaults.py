@@ -22,11 +22,12 @@ def node_tables():
     """Every node's parameter table, by node."""
     from lgpf_pattern_synth import synth_node
     from lgpf_policy import policy_node
-    from lgpf_robot_bridge import formation_node, parameters
+    from lgpf_robot_bridge import formation_node, parameters, pose_relay_node
     from lgpf_sim.node import sim_node, web_node
     return {"sim_node": sim_node.parameter_table(), "web_view": web_node.parameter_table(),
             "policy": {**policy_node.action_table(), **policy_node.world_and_checkpoint_table()},
             "bridge_node": parameters.parameter_table(), "formation_node": formation_node.parameter_table(),
+            "pose_relay": pose_relay_node.parameter_table(),
             "synth_node": synth_node.parameter_table()}
 
 

@@ -22,6 +22,7 @@ setup(
         'console_scripts': [
             'bridge_node = lgpf_robot_bridge.bridge_node:main',
             'formation_node = lgpf_robot_bridge.formation_node:main',
+            'pose_relay = lgpf_robot_bridge.pose_relay_node:main',
         ],
     },
 )

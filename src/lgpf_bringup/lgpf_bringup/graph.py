@@ -15,7 +15,7 @@ from lgpf_bringup import options
 
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
             "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge",
-            "formation_node": "lgpf_robot_bridge", "web_view": "lgpf_sim"}
+            "formation_node": "lgpf_robot_bridge", "pose_relay": "lgpf_robot_bridge", "web_view": "lgpf_sim"}
 
 
 @dataclass

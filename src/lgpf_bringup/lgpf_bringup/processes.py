@@ -28,6 +28,7 @@ EXECUTABLES = {
     "bridge_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.bridge_node"]),
     "web_view": ("lgpf_sim", ["lgpf_sim.node.web_node"]),
     "formation_node": ("lgpf_robot_bridge", ["lgpf_robot_bridge.formation_node"]),
+    "pose_relay": ("lgpf_robot_bridge", ["lgpf_robot_bridge.pose_relay_node"]),
 }
 
 

@@ -5,7 +5,9 @@ With robot_id >= 0 (or started in a namespace robot_<i>) it is the bridge of tha
 robot's own host (docs/DEPLOYMENT.md): it runs in /<swarm>/robot_<i>, reads every robot's pose and the
 swarm's goals from the swarm namespace, hears the others' velocity offsets (so its shield and finishing
 assist know whose policy still speaks), and commands and observes its robot alone; /lgpf/completion is
-then the base host's (lgpf_robot_bridge formation_node).
+then the base host's (lgpf_robot_bridge formation_node). With poses_from: relay (what robot.launch.py
+starts) it reads instead robot_<i>/neighbours from the base's pose_relay: its own pose and those of the
+robots it senses, with whose policy speaks, in one message a frame (the bandwidth budget).
 
 Only message and parameter translation lives here; the work is lgpf_robot_bridge.core.BridgeCore.
 """
@@ -20,6 +22,7 @@ from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 
 from lgpf_robot_bridge.core import BridgeCore, TargetCommand, pose_time
 from lgpf_robot_bridge.parameters import bridge_config, parameter_table
+from lgpf_robot_bridge.relay import LABEL, decode
 from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros import diagnostics
@@ -107,13 +110,16 @@ class BridgeNode(Node):
         topic = self.swarm_topic
 
         self.target_pubs, self.cmd_pubs, self.obs_pubs = {}, {}, {}
-        for i in range(cfg.robots):
-            ns = f'robot_{i}'
-            self.create_subscription(PoseStamped, topic(ns + '/pose'), lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
-        for i in range(cfg.robots):   # one robot's bridge hears the others' offsets: who still speaks
-            if not self.core.drives(i):
-                self.create_subscription(TwistStamped, topic(f'robot_{i}/velocity_offset'),
-                                         lambda m, i=i: self.core.on_peer_offset(i, self.now()), BEST_EFFORT)
+        self.relayed = p['poses_from'] == 'relay'
+        if self.relayed:   # the base's pose_relay: its own pose and the robots it senses, one message a frame
+            if cfg.robot_id < 0:
+                raise ValueError('poses_from relay is for a one-robot bridge (robot_id >= 0 or a robot_<i> '
+                                 'namespace): the relay sends each robot its own neighbours')
+            self.bad_tables = 0
+            self.create_subscription(Float32MultiArray, topic(f'robot_{cfg.robot_id}/neighbours'), self.on_neighbours,
+                                     BEST_EFFORT)
+        else:
+            self.subscribe_tracker(cfg.robots)
         for i in self.core.driven:
             ns = f'robot_{i}'
             self.create_subscription(TwistStamped, topic(ns + '/velocity_offset'),
@@ -131,6 +137,37 @@ class BridgeNode(Node):
         which = f'{cfg.robots} robots' if cfg.robot_id < 0 else f'robot_{cfg.robot_id} of {cfg.robots}'
         self.get_logger().info(
             f'bridging {which} in {cfg.mode} mode: gain {cfg.gain}, halt after {cfg.halt_after} s')
+
+    def subscribe_tracker(self, robots: int) -> None:
+        """poses_from tracker: every robot's pose and, in one-robot mode, the others' offsets (who still speaks)."""
+        topic = self.swarm_topic
+        for i in range(robots):
+            self.create_subscription(PoseStamped, topic(f'robot_{i}/pose'), lambda m, i=i: self.on_pose(i, m),
+                                     BEST_EFFORT)
+            if not self.core.drives(i):
+                self.create_subscription(TwistStamped, topic(f'robot_{i}/velocity_offset'),
+                                         lambda m, i=i: self.core.on_peer_offset(i, self.now()), BEST_EFFORT)
+
+    def on_neighbours(self, msg):
+        """A relayed table (lgpf_robot_bridge.relay): each row's pose dated now - its age on the base, and
+        the robots whose policy the base heard counted as speaking."""
+        now = self.now()
+        labels = [d.label for d in msg.layout.dim]
+        try:
+            if labels[-1:] != [LABEL]:
+                raise ValueError(f'its columns are {labels[-1:]}, not {LABEL}')
+            rows = decode(msg.data)
+        except ValueError as error:
+            self.bad_tables += 1
+            self.get_logger().warn(f'robot_{self.core.cfg.robot_id}/neighbours dropped: {error}',
+                                   throttle_duration_sec=10.0)
+            return
+        for robot, x, y, yaw, age, speaks in rows:
+            if robot >= self.core.cfg.robots:
+                continue
+            self.core.on_pose(robot, now - age, x, y, yaw)
+            if speaks and not self.core.drives(robot):
+                self.core.on_peer_offset(robot, now)
 
     def swarm_topic(self, name: str) -> str:
         """A swarm-level name: relative for the swarm's bridge, under the swarm namespace for one robot's."""

@@ -18,6 +18,8 @@ OWN = tuple(f.name for f in fields(BridgeConfig) if f.name not in ('robots', 'wo
 # fixed at start: mode (a velocity base switched to position targets mid-motion would keep its last
 # cmd_vel) and robot_id (which robots the bridge drives); the swarm's are fixed too
 FIXED = ('robot_id', 'mode')
+POSE_SOURCES = ('tracker', 'relay')
+"""Where a bridge's poses come from (parameter poses_from)."""
 BOUNDS = {'robot_id': dict(low=-1), 'halt_after': dict(low=0.0), 'assist_patience': dict(low=0.0),
           'goal_hold': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
           'mode': dict(choices=MODES)}
@@ -42,6 +44,11 @@ def parameter_table() -> dict[str, Param]:
         'enable_stamped_cmd_vel': Param(True, 'cmd_vel as geometry_msgs/TwistStamped (true: ros2_control '
                                               'diff_drive_controller in Jazzy, the sim node) or Twist (false: '
                                               'Nav2 Jazzy\'s default, turtlebot3_node)'),
+        'poses_from': Param('tracker', "where a one-robot bridge gets the swarm's poses: tracker (every "
+                                       'robot_<j>/pose and robot_<j>/velocity_offset) or relay (robot_<i>/neighbours '
+                                       "from the base's pose_relay: its own pose and the robots it senses, one "
+                                       'message a frame; docs/DEPLOYMENT.md, the bandwidth budget)',
+                            choices=POSE_SOURCES),
         'stamp_tolerance': Param(1.0, 's: a pose stamp within this of the bridge\'s clock dates the pose (its age '
                                       'is measured from it); one further off (another clock, or none) is dated '
                                       'by its arrival; 0 = always by arrival', low=0.0),

@@ -15,7 +15,7 @@ CONFIG_PACKAGE = "lgpf_bringup"
 SWARM_FILE = "swarm.yaml"
 NODE_FILES = {"synth_node": "synth.yaml", "sim_node": "sim.yaml", "policy_node": "policy.yaml",
               "policy_container": "policy.yaml", "bridge_node": "bridge.yaml", "formation_node": "bridge.yaml",
-              "web_view": "web.yaml"}
+              "pose_relay": "bridge.yaml", "web_view": "web.yaml"}
 
 
 def read_parameters(path) -> dict:
