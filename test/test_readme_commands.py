@@ -1,10 +1,15 @@
 """Every command in a README's shell code block (the root README, the package READMEs and docs/*.md,
-fences marked bash/sh/shell) is run here as written or, where it is a long run or needs a ROS host,
-checked: the program exists, its arguments parse (the command's own argparse parser, stopped before
-the work), the files it names are there, a launch file declares the arguments given, a ros2 executable
-is installed, a message type and its fields exist, a bag recorder's topic filter takes the run's topics.
-A command that no longer exists, an argument it no longer takes or a file that is gone fails. The test
-prints how many commands it ran and how many it checked (each with its reason); none is skipped."""
+fences marked bash/sh/shell) is run here as written, unless the README marks it. A mark is a shell
+comment that begins with a kind and a colon, then the reason: `# long run: ...`, `# ROS host: ...`,
+`# network: ...` or `# root: ...` (MARKS). At the end of a command's line it marks that command; on a
+line of its own it marks every command below it, up to a blank line or the block's end (a mark at the
+end of a line wins). A marked command is checked instead: the program exists, its arguments parse (the
+command's own argparse parser, stopped before the work), the files it names are there, a launch file
+declares the arguments given, a ros2 executable is installed, a message type and its fields exist, a
+bag recorder's topic filter takes the run's topics. A command that no longer exists, an argument it no
+longer takes, a file that is gone, an unmarked command that fails as written, or a mark without a
+reason fails. The test prints how many commands it ran and how many it checked (per kind of mark);
+none is skipped."""
 import argparse
 import contextlib
 import functools
@@ -17,6 +22,7 @@ import runpy
 import shlex
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -31,46 +37,98 @@ SHELL_FENCE = re.compile(r"^```(bash|sh|shell)\s*\n(.*?)^```", re.S | re.M)
 OUTPUT_FLAGS = {"--png", "--record", "--out", "--bag", "--metrics-json", "-o", "--html", "--log-dir", "--json-out"}
 REPO_DIRS = ("config/", "scripts/", "benchmarks/", "examples/", "test/", "src/", "docs/")
 
-# Commands run as written: quick, offline, writing only into the working directory (a temporary one).
-RUN = [re.compile(p) for p in (
-    r"^lgpf-synth (?!.*--backend openai)",            # the built-in synthesizer: seconds
-    r"^lgpf-synth-eval .*--backends builtin( |$)(?!.*--local-llm)(?!.*my_prompts)",
-    r"^ros2 launch \S+ \S+ --show-args$",
-    r"^source ",
-)]
-# Why the others are checked rather than run (the first pattern that matches says).
-CHECKED = [(re.compile(p), why) for p, why in (
-    (r"^make (demo|test)$", "long run: the whole setup, then a formation or the whole suite"),
-    (r"^make lock$", "network: resolves every package against the index and rewrites requirements.lock"),
-    (r"^colcon build", "ROS host: builds the workspace in place (make setup does it here)"),
-    (r"^lgpf-up ", "long run: a whole ROS graph until formation (test_bringup, test_bag_replay, test_web_view run it)"),
-    (r"^lgpf-replay ", "long run: needs the bag the lgpf-up line above it records (test_bag_replay runs it)"),
-    (r"^lgpf-train ", "long run: training (minutes to hours of CPU)"),
-    (r"^lgpf-eval ", "long run: evaluation episodes"),
-    (r"^lgpf-synth(-eval)? .*(--backend(s)? \S*openai|--local-llm)", "long run: the LLM (a server or the bundled model)"),
-    (r"^lgpf-synth-eval ", "long run: a prompt file of one's own or many samples"),
-    (r"^lgpf-llm-serve", "long run: serves until Ctrl-C"),
-    (r"^python benchmarks/", "long run: a benchmark"),
-    (r"^(ros2|\.venv/bin/\S+|python -m lgpf_\S+) ", "ROS host: a node or the ROS 2 CLI on a running graph"),
-    (r"^sudo ", "root: network namespaces (docs/DEPLOYMENT.md)"),
-)]
+# What a README's mark says of a command, the reason it is checked rather than run here.
+MARKS = {
+    "long run": "minutes or more, or until Ctrl-C: a ROS graph until formation, training, evaluation, a server",
+    "ROS host": "a ROS 2 host: a node or launch that runs until Ctrl-C, or the ROS 2 CLI on a running graph",
+    "network": "reaches beyond this machine (the package index)",
+    "root": "needs root (network namespaces)",
+}
+MARK = re.compile(rf"({'|'.join(MARKS)})\b(:?)\s*(.*)")
+MIN_REASON_WORDS = 2
+
+
+@dataclass
+class Command:
+    doc: str
+    line: int          # the line of the doc where the command starts
+    words: list
+    mark: tuple        # (kind, reason) or None: run as written
+
+    def where(self):
+        return f"{self.doc}:{self.line}"
+
+
+def split_comment(line):
+    """(code, comment): the line without its shell comment, and the comment's text after '#'
+    ('' where it has none). A '#' inside quotes or inside a word is no comment."""
+    for found in re.finditer(r"(?:^|(?<=\s))#", line):
+        try:
+            shlex.split(line[:found.start()])
+        except ValueError:   # an open quote: the '#' is inside it
+            continue
+        return line[:found.start()], line[found.end():].strip()
+    return line, ""
+
+
+def mark_of(comment, where, problems):
+    """(kind, reason) where the comment is a mark, else None; a comment that begins with a mark's kind
+    but gives no reason after a colon is a problem."""
+    found = MARK.match(comment)
+    if not found:
+        return None
+    kind, colon, reason = found.groups()
+    if not colon or len(reason.split()) < MIN_REASON_WORDS:
+        problems.append(f"{where}: `# {comment}` begins like a mark but gives no reason: write `# {kind}: <why>`")
+        return None
+    return kind, reason
+
+
+def logical_lines(block, first_line):
+    """(line number, text) of a shell block's lines, a line continued with a backslash joined to the next."""
+    pending, start = "", None
+    for number, text in enumerate(block.splitlines(), first_line):
+        if start is None:
+            start = number
+        if text.endswith("\\"):
+            pending += text[:-1] + " "
+            continue
+        yield start, pending + text
+        pending, start = "", None
+    if start is not None:
+        yield start, pending
+
+
+def doc_commands(doc, text, problems):
+    """The commands of every shell block of one doc's text, each with its mark; `a && b` split (both
+    have the line's mark), prompts dropped, `[--opt]` (optional) taken as given, `...` (any other options)
+    kept. A malformed mark is added to problems."""
+    out = []
+    for fence in SHELL_FENCE.finditer(text):
+        block_mark = None
+        for number, line in logical_lines(fence.group(2), text.count("\n", 0, fence.start(2)) + 1):
+            code, comment = split_comment(line)
+            mark = mark_of(comment, f"{doc}:{number}", problems)
+            if not code.strip():
+                if not comment:      # a blank line ends a mark line's reach
+                    block_mark = None
+                elif mark:
+                    block_mark = mark
+                continue
+            words = shlex.split(code)
+            while words:
+                cut = words.index("&&") if "&&" in words else len(words)
+                if words[:cut]:
+                    out.append(Command(doc, number, [w.strip("[]") if re.fullmatch(r"\[-[^ ]+\]", w) else w
+                                                     for w in words[:cut]], mark or block_mark))
+                words = words[cut + 1:]
+    return out
 
 
 def commands():
-    """(doc, command) for every command line of every shell block: continuations joined, comments and
-    prompts dropped, `a && b` split, `[--opt]` (optional) taken as given, `...` (any other options) kept."""
-    out = []
-    for doc in DOCS:
-        for _, block in SHELL_FENCE.findall((REPO / doc).read_text()):
-            for line in block.replace("\\\n", " ").splitlines():
-                words = shlex.split(line, comments=True)
-                while words:
-                    cut = words.index("&&") if "&&" in words else len(words)
-                    if words[:cut]:
-                        out.append((doc, [w.strip("[]") if re.fullmatch(r"\[-[^ ]+\]", w) else w
-                                          for w in words[:cut]]))
-                    words = words[cut + 1:]
-    return out
+    """(the commands of every doc, the problems with their marks)."""
+    problems = []
+    return [c for doc in DOCS for c in doc_commands(doc, (REPO / doc).read_text(), problems)], problems
 
 
 def shown(words):
@@ -215,9 +273,11 @@ def check_ros(words):
 
 
 def check(words):
-    """What a command that is not run is checked for."""
+    """What a marked command (not run) is checked for."""
     program = words[0]
-    if program == "make":
+    if program == "source":
+        assert (REPO / words[1]).is_file(), f"{words[1]} does not exist"
+    elif program == "make":
         targets = set(re.findall(r"^([\w-]+):", (REPO / "Makefile").read_text(), re.M))
         assert set(words[1:]) <= targets, f"make: no target {sorted(set(words[1:]) - targets)}"
     elif program == "colcon":
@@ -236,15 +296,26 @@ def check(words):
         check_ros(words)
 
 
+RUN_TIMEOUT_S = 300   # an unmarked command that runs longer wants a `# long run: ...` mark
+
+
 def run(words, workdir):
-    if words[0] == "source":
-        assert (REPO / words[1]).is_file(), f"{words[1]} does not exist"
-        out = subprocess.run(["bash", "-c", f"source {shlex.quote(words[1])}"], cwd=REPO, capture_output=True,
-                             text=True, timeout=60)
-    else:
-        check_files(words)
-        argv = [str(BIN / words[0]) if (BIN / words[0]).is_file() else words[0], *words[1:]]
-        out = subprocess.run(argv, cwd=workdir, capture_output=True, text=True, timeout=300, env=ros_env())
+    """Runs an unmarked command as written (in workdir: what it writes lands there)."""
+    try:
+        if words[0] == "source":
+            assert (REPO / words[1]).is_file(), f"{words[1]} does not exist"
+            out = subprocess.run(["bash", "-c", f"source {shlex.quote(words[1])}"], cwd=REPO, capture_output=True,
+                                 text=True, timeout=60)
+        else:
+            check_files(words)
+            argv = [str(BIN / words[0]) if (BIN / words[0]).is_file() else words[0], *words[1:]]
+            out = subprocess.run(argv, cwd=workdir, capture_output=True, text=True, timeout=RUN_TIMEOUT_S,
+                                 env=ros_env())
+    except subprocess.TimeoutExpired as e:
+        pytest.fail(f"{shown(words)}: still running after {e.timeout:g} s (stopped): a long run wants the "
+                    f"README's `# long run: <why>` mark")
+    except OSError as e:
+        pytest.fail(f"{shown(words)}: cannot run: {e}")
     assert out.returncode == 0, f"{shown(words)} exited {out.returncode}:\n{out.stdout[-1500:]}\n{out.stderr[-1500:]}"
 
 
@@ -257,27 +328,62 @@ def workdir_beside_the_repository(tmp_path):
 
 
 def test_every_readme_command_runs_or_is_checked(tmp_path, capsys):
-    cmds = commands()
+    cmds, problems = commands()
     assert len(cmds) > 50, f"only {len(cmds)} commands found in {DOCS}"
     workdir = workdir_beside_the_repository(tmp_path)
-    ran, checked, failures = [], {}, []
-    for doc, words in cmds:
-        line = shown(words)
+    ran, checked, failures = [], {kind: [] for kind in MARKS}, list(problems)
+    for cmd in cmds:
+        line = shown(cmd.words)
         try:
-            if any(p.search(line) for p in RUN):
-                run(words, workdir)
-                ran.append(line)
-                continue
-            why = next((why for p, why in CHECKED if p.search(line)), None)
-            assert why, f"no rule says whether to run or check it: add it to RUN or CHECKED"
-            check(words)
-            checked.setdefault(why, []).append(line)
+            if cmd.mark is None:
+                run(cmd.words, workdir)
+                ran.append(cmd)
+            else:
+                check(cmd.words)
+                checked[cmd.mark[0]].append(cmd)
         except (AssertionError, pytest.fail.Exception) as e:
-            failures.append(f"{doc}: {line}\n    {str(e).splitlines()[0] if str(e) else e!r}\n{e}")
+            how = "checked (marked " + cmd.mark[0] + ")" if cmd.mark else "run as written (no mark)"
+            failures.append(f"{cmd.where()}: {line}\n    {how}: {str(e).splitlines()[0] if str(e) else e!r}\n{e}")
     with capsys.disabled():
         print(f"\nREADME commands: {len(cmds)}; run as written {len(ran)}, checked for arguments only "
               f"{sum(map(len, checked.values()))}, failed {len(failures)}, skipped 0")
-        for why, lines in checked.items():
-            print(f"  checked ({why}): {len(lines)}")
+        for kind, marked in checked.items():
+            docs = sorted({c.doc for c in marked})
+            print(f"  checked, marked `# {kind}: ...` ({MARKS[kind]}): {len(marked)}"
+                  + (f" in {', '.join(docs)}" if docs else ""))
     assert not failures, "\n".join(failures)
-    assert ran and checked
+    assert ran and any(checked.values())
+
+
+def test_marks_are_read_as_the_readme_says():
+    """A trailing mark marks its line, a mark line the commands below it up to a blank line, a trailing mark
+    wins over a mark line's, a '#' inside quotes is no comment, and a mark without a reason is a problem."""
+    text = "\n".join([
+        "```bash",
+        "lgpf-synth \"a #1 star\" -k 10          # the built-in synthesizer",
+        "lgpf-up --robots 6 --prompt x   # long run: a whole graph until it forms",
+        "# ROS host: each runs until Ctrl-C",
+        "ros2 run a b",
+        "colcon build && source install/setup.bash",
+        "lgpf-eval --episodes 100 \\",
+        "    --robots 10                  # long run: 100 episodes",
+        "",
+        "lgpf-synth x -k 10",
+        "ros2 run c d                    # ROS host only",
+        "make lock                       # network:",
+        "```", "", "```text", "lgpf-never-run", "```", ""])
+    problems = []
+    got = [(c.line, c.words, c.mark and c.mark[0]) for c in doc_commands("X.md", text, problems)]
+    assert got == [
+        (2, ["lgpf-synth", "a #1 star", "-k", "10"], None),
+        (3, ["lgpf-up", "--robots", "6", "--prompt", "x"], "long run"),
+        (5, ["ros2", "run", "a", "b"], "ROS host"),
+        (6, ["colcon", "build"], "ROS host"),
+        (6, ["source", "install/setup.bash"], "ROS host"),
+        (7, ["lgpf-eval", "--episodes", "100", "--robots", "10"], "long run"),
+        (10, ["lgpf-synth", "x", "-k", "10"], None),
+        (11, ["ros2", "run", "c", "d"], None),
+        (12, ["make", "lock"], None),
+    ], got
+    assert len(problems) == 2 and problems[0].startswith("X.md:11: `# ROS host only`") \
+        and problems[1].startswith("X.md:12: `# network:`"), problems
