@@ -1,8 +1,9 @@
 """The live web view: its core (what a typed prompt is answered with, and to whom), its real aiohttp
 server over HTTP and WebSocket, and the page in a real browser (Debian's Chromium, driven by
-playwright) on the real graph: a prompt typed in the page forms, the page shows it with its label and the
-chart's axis titles, and a refused prompt's error is shown to the page that typed it and, as the synth
-node's newest refusal, to every other viewer."""
+playwright) on the real graph: a prompt typed in the page after one sent from outside it (as lgpf-up or
+`ros2 topic pub` sends it) forms, the page labels each goal set by the prompt that made it (the typed one
+by the typed prompt), the chart has its axis titles, and a refused prompt's error is shown to the page
+that typed it and, as the synth node's newest refusal, to every other viewer."""
 import asyncio
 import json
 import os
@@ -13,7 +14,8 @@ import httpx
 import numpy as np
 import pytest
 from conftest import wait_for
-from helpers import POLICY_SEED, PYTHON, params
+from helpers import POLICY_SEED, PYTHON, Probe, params
+from std_msgs.msg import String
 
 from lgpf_sim.node.web_view import (DEFAULT_PORT, STATUS_NAME, PromptRefused, WebViewServer, WebViewState,
                                     check_prompt, colliding_pairs, names_prompt)
@@ -243,6 +245,18 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
     page.wait_for_selector(f"#health tr[data-node='{SYNTH}']", timeout=300_000)
     page.wait_for_selector("#health tr[data-node='lgpf_sim']", timeout=300_000)
 
+    # first a prompt from outside the page, as lgpf-up --prompt (or ros2 topic pub) sends it: the page labels
+    # its goal set with it, and the typed prompt's goal set below with the typed prompt, not with this one
+    probe = Probe("command_line_prompt")
+    try:
+        wait_for(lambda: probe.subscribers("/lgpf/prompt") >= 1, 60, message="the synth node on /lgpf/prompt")
+        probe.publisher("/lgpf/prompt", String).publish(String(data="a circle"))
+        page.wait_for_selector("#shape[data-label='a circle']")
+        page.wait_for_function("() => { const c = document.getElementById('chart'); "
+                               "return !!(c && c.data && c.data.some(t => t.name.includes('a circle'))); }")
+    finally:
+        probe.close()
+
     page.fill("#prompt", "the letter L")
     page.click("#send")
     page.wait_for_selector("#prompt-answer[data-state='accepted']")
@@ -250,8 +264,9 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
     page.wait_for_function("Number(document.getElementById('completion').dataset.value) >= 0.8", timeout=300_000)
     arena = page.locator("#arena")
     assert arena.get_attribute("data-robots-drawn") == str(k) and arena.get_attribute("data-goals-drawn") == str(k)
-    assert page.inner_text("#chain").startswith("shape 1 of 1")
+    assert page.inner_text("#chain").startswith("shape 1 of 1") and "'the letter L'" in page.inner_text("#chain")
     assert page.locator("#shape").get_attribute("data-label") == "the letter L"   # the synth node's label
+    assert page.inner_text("#shape").startswith('"the letter L" (goal set ')
     # plotly drew the L's completion curve (an earlier goal set's flat line at 0 has no height: not "visible")
     page.wait_for_function("() => { const c = document.getElementById('chart'); return !!(c && c.data && c.data.some("
                            "t => t.name.includes('the letter L') && Math.max(...t.y) >= 0.8)); }")
@@ -260,7 +275,12 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
     page.wait_for_selector("#chart .g-ytitle text")
     assert page.text_content("#chart .g-ytitle text") == "completion"
     assert page.text_content("#chart .g-xtitle text") == "s since the view started"
-    assert "the letter L" in page.text_content("#chart .legendtext")
+    # one curve per goal set, each named by its own prompt
+    names = page.evaluate("() => document.getElementById('chart').data.map(t => t.name)")
+    assert [n for n in names if "the letter L" in n] and [n for n in names if "a circle" in n], names
+    assert not [n for n in names if "the letter L" in n and "a circle" in n], names
+    legend = page.locator("#chart .legendtext").all_text_contents()
+    assert any("the letter L" in t for t in legend) and any("a circle" in t for t in legend), legend
     levels = dict(zip(page.locator("#health tr[data-node] td:first-child").all_inner_texts(),
                       page.locator("#health tr[data-node]").evaluate_all("rows => rows.map(r => r.dataset.level)")))
     assert levels.get("lgpf_sim") in ("OK", "WARN") and levels.get(SYNTH) == "OK", levels
@@ -288,6 +308,7 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
     assert STATUS_NAME in other.locator("#health tr[data-node] td:first-child").all_inner_texts()
     page.screenshot(path=str(tmp_path / "refused.png"))
     assert page.inner_text("#chain").startswith("shape 1 of 1")   # the formed L stays the goal set
+    assert page.locator("#shape").get_attribute("data-label") == "the letter L"
 
 
 # ---- wiring: the graph description and lgpf-up's flags ------------------------------------------
