@@ -14,7 +14,7 @@ from lgpf_pattern_synth.shape_language import (PROGRAM_GRAMMAR, PROGRAM_SCHEMA, 
                                                from_json, named, node_to_json, primitives, to_json)
 from lgpf_pattern_synth.shape_program import check_answers_prompt, validate_program
 from lgpf_pattern_synth.errors import LLMReplyError
-from lgpf_pattern_synth.synthesis import _goals_per_part, program_result, synthesize, synthesize_detailed
+from lgpf_pattern_synth.synthesis import _goals_per_part, allot, program_result, synthesize, synthesize_detailed
 
 from helpers import scripted_llm
 
@@ -145,6 +145,40 @@ def test_when_the_parts_do_not_fit_k_the_error_says_so_with_the_numbers():
         parse_shape_prompt("seven circles in a 2 by 3 grid")
     with pytest.raises(UnknownShape, match=r"7 parts in 2 rows"):
         parse_shape_prompt("seven circles in two rows")
+
+
+def test_allot_gives_each_part_its_floor_and_the_rest_by_length():
+    assert list(allot([1.0, 1.0], [2, 2], 10)) == [5, 5]
+    assert list(allot([8.0, 1.0], [4, 8], 12)) == [4, 8]          # the short part's floor, the rest the other's
+    assert list(allot([6.0, 3.0, 0.0, 0.0], [3, 4, 1, 1], 12)) == [6, 4, 1, 1]   # dots: one each
+    assert list(allot([2.0, 1.0], [1, 1], 10)) == [7, 3]           # largest remainder
+    assert allot([1.0, 1.0], [8, 8], 12) is None                   # the floors alone exceed K
+
+
+@pytest.mark.parametrize("prompt, k", [("a heart inside a circle", 12), ("a square around a star", 12),
+                                       ("a hexagon inside a circle", 12), ("a smiley face", 9)])
+def test_a_part_short_of_its_floor_by_length_is_drawn_part_by_part(prompt, k):
+    # By stroke length the inner part would get too few (a heart 2 of 12); drawn part by part each
+    # part gets at least what it needs to be seen, at the spacing.
+    cfg = SynthConfig(robots=k)
+    result = synthesize_detailed(prompt, cfg)
+    _check(result.goals, cfg)
+    strokes, labels, leaves = draw_parts(result.program, goals=k)
+    from lgpf_pattern_synth.geometry import image_to_world
+    from lgpf_pattern_synth.shape_language import min_goals, to_image
+    world = image_to_world(to_image(strokes), cfg.half_width, cfg.margin)
+    s = np.ptp(result.goals, axis=0).max() / np.ptp(np.concatenate(world), axis=0).max()
+    counts = _goals_per_part(result.goals / s, world, labels, len(leaves), 1e-6)
+    assert all(counts[i] >= min_goals(leaf) for i, leaf in enumerate(leaves)), counts
+
+
+def test_where_the_floors_do_not_fit_the_refusal_names_the_robots_that_do():
+    with pytest.raises(ShapeDoesNotFit, match=r"use at least 16 robots"):
+        synthesize("two stars side by side", SynthConfig(robots=12))
+    synthesize("two stars side by side", SynthConfig(robots=16))
+    # Three goals on the face of a smiley are a triangle: a round part keeps half its share.
+    with pytest.raises(ShapeDoesNotFit, match=r"use at least 9 robots"):
+        synthesize("a smiley face", SynthConfig(robots=8))
 
 
 @pytest.mark.parametrize("prompt, k", [

@@ -68,7 +68,7 @@ INSIDE_SCALE = 0.5        # an inner part's size relative to the outer one
 MARKS_AROUND_SCALE = 0.75  # ... where the outer one is dots ("eight dots around a heart")
 # The fewest goals a part needs to read as itself (a star its tips and the notches between them);
 # a composition whose parts get fewer at K is refused, naming the numbers.
-MIN_GOALS = {"dot": 1, "line": 2, "arc": 2, "wave": 4, "spiral": 5, "rectangle": 4, "heart": 4, "cross": 4}
+MIN_GOALS = {"dot": 1, "line": 2, "arc": 3, "wave": 4, "spiral": 5, "rectangle": 4, "heart": 4, "cross": 4}
 MIN_GOALS_DEFAULT = 3     # the fewest that enclose anything (a circle, a drop, a crescent)
 
 

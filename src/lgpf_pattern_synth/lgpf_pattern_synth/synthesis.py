@@ -7,7 +7,7 @@ import numpy as np
 
 from .config import SynthConfig
 from .errors import ShapeDoesNotFit, SynthesisError, shorten
-from .geometry import image_to_world, order_into_strokes, points_along, resample_to_k
+from .geometry import image_to_world, min_pairwise_distance, order_into_strokes, points_along, resample_to_k
 from .image_frame import BOX_PX
 from .llm_backend import request_points
 from .phrasing import parse_shape_prompt
@@ -142,8 +142,11 @@ def program_result(prompt, program, cfg, backend):
     beyond = None if thin and not word else not texts(program.shape)
     goals, strokes_world, scale = _goals_from_strokes(prompt, strokes_image, cfg, size=program.size, word=word,
                                                       thin=thin, beyond=beyond)
-    if marks is None and len(leaves) > 1:
-        _check_parts(prompt, goals, strokes_world, labels, leaves, k)
+    if marks is None and len(leaves) > 1 and _short_parts(goals, strokes_world, labels, leaves):
+        allotted = _allotted_goals(strokes_world, labels, leaves, cfg, scale)
+        if allotted is None:
+            _refuse_short_parts(prompt, goals, strokes_world, labels, leaves, k)
+        goals = allotted
     return SynthResult(prompt, backend, goals, None, to_image(shape_strokes) if marks is not None else strokes_image,
                        scale, program)
 
@@ -188,15 +191,97 @@ def _goals_per_part(points, strokes, labels, parts, tol):
     return (dist <= dist.min(axis=1, keepdims=True) + tol).sum(axis=0)
 
 
-def _check_parts(prompt, goals, strokes_world, labels, leaves, k):
-    """Raises ShapeDoesNotFit when a part gets fewer goals than it needs to be seen."""
+def _part_lengths(strokes_world, labels, parts):
+    lengths = np.zeros(parts)
+    for st, label in zip(strokes_world, labels):
+        lengths[label] += float(np.linalg.norm(np.diff(st, axis=0), axis=1).sum())
+    return lengths
+
+
+def _part_counts(goals, strokes_world, labels, parts):
+    """How many of the goals lie on each part, the goals brought back to the strokes' scale."""
     pts = np.concatenate(strokes_world)
     extent = float(np.ptp(pts, axis=0).max())
     s = float(np.ptp(goals, axis=0).max()) / extent if extent > 0 else 1.0
-    counts = _goals_per_part(goals / s, strokes_world, labels, len(leaves), 1e-3 * extent)
-    lengths = np.zeros(len(leaves))
-    for st, label in zip(strokes_world, labels):
-        lengths[label] += float(np.linalg.norm(np.diff(st, axis=0), axis=1).sum())
+    return _goals_per_part(goals / s, strokes_world, labels, parts, 1e-3 * extent)
+
+
+def _short_parts(goals, strokes_world, labels, leaves):
+    """(part index, the goals it needs) of each part that got fewer goals than it needs to be seen."""
+    counts = _part_counts(goals, strokes_world, labels, len(leaves))
+    return [(i, min_goals(leaf)) for i, leaf in enumerate(leaves)
+            if min_goals(leaf) is not None and counts[i] < min_goals(leaf)]
+
+
+ROUND_KINDS = ("circle", "ellipse")   # parts without corners: their fewest goals enclose, not draw, them
+ROUND_SHARE = 0.5   # drawn part by part, a round part keeps at least this much of its share by length
+
+
+def _floors(leaves, shares=None):
+    """The goals each part needs to be seen (a text, judged on its own: 2, its two ends). With
+    shares (each part's goals by stroke length), a round part also keeps ROUND_SHARE of its share:
+    a polygon's corners draw it, but three goals on the face of a smiley at K = 8 are a triangle."""
+    floors = np.array([min_goals(leaf) or 2 for leaf in leaves])
+    if shares is not None:
+        round_part = np.array([leaf.kind in ROUND_KINDS for leaf in leaves])
+        floors = np.where(round_part, np.maximum(floors, np.ceil(ROUND_SHARE * np.asarray(shares) - 1e-9)), floors)
+    return floors.astype(int)
+
+
+def allot(lengths, floors, k):
+    """k goals allotted to parts by stroke length, each at least its floor: the parts whose share
+    falls below their floor get the floor, the rest share what is left by length (largest
+    remainder). None where the floors alone exceed k."""
+    lengths, floors = np.asarray(lengths, dtype=float), np.asarray(floors, dtype=int)
+    if floors.sum() > k:
+        return None
+    at_floor = np.zeros(len(lengths), dtype=bool)
+    while True:
+        free = ~at_floor & (lengths > 0)
+        rest = k - floors[~free].sum()
+        share = np.zeros(len(lengths))
+        if free.any():
+            share[free] = rest * lengths[free] / lengths[free].sum()
+        low = free & (share < floors)
+        if not low.any():
+            break
+        at_floor |= low
+    counts = np.where(free, np.floor(share), floors).astype(int)
+    left = k - counts.sum()
+    order = np.argsort(-(share - np.floor(share)) * free, kind="stable")
+    counts[order[:left]] += 1
+    return counts
+
+
+def _allotted_goals(strokes_world, labels, leaves, cfg, scale):
+    """The goals of a composition drawn part by part: each part its allotment (`allot`: by stroke
+    length, at least the goals it needs to be seen), resampled along its own strokes, the whole
+    at the scale the shared walk used or up to the arena limit. None where the allotment or the
+    spacing between the parts' goals does not hold."""
+    lengths = _part_lengths(strokes_world, labels, len(leaves))
+    counts = allot(lengths, _floors(leaves, cfg.robots * lengths / lengths.sum()), cfg.robots)
+    if counts is None:
+        return None
+    nominal = float(np.abs(np.concatenate(strokes_world)).max())
+    limit = cfg.arena_limit / nominal if nominal > 0 else 1.0
+    for s in sorted({max(1.0, scale), max(1.0, limit)}):
+        parts = []
+        try:
+            for i, n in enumerate(counts):
+                part = [st * s for st, label in zip(strokes_world, labels) if label == i]
+                parts.append(resample_to_k(part, int(n), cfg.min_spacing, max_scale=1.0))
+        except SynthesisError:
+            continue
+        goals = np.concatenate(parts)
+        if min_pairwise_distance(goals) >= cfg.min_spacing and np.abs(goals).max() <= cfg.arena_limit + 1e-9:
+            return goals
+    return None
+
+
+def _refuse_short_parts(prompt, goals, strokes_world, labels, leaves, k):
+    """Raises ShapeDoesNotFit naming the part that gets fewer goals than it needs to be seen."""
+    counts = _part_counts(goals, strokes_world, labels, len(leaves))
+    lengths = _part_lengths(strokes_world, labels, len(leaves))
     short = [(i, min_goals(leaf)) for i, leaf in enumerate(leaves)
              if min_goals(leaf) is not None and counts[i] < min_goals(leaf)]
     if not short:
@@ -208,6 +293,9 @@ def _check_parts(prompt, goals, strokes_world, labels, leaves, k):
     needed = max(int(np.ceil(round(need * total / lengths[i], 9))) if lengths[i] > 0 else k + 1
                  for i, need in short) + dots
     needed = max(needed, k + 1)   # where the shares would do, the goals fell unevenly: more it is
+    # Drawn part by part (`allot`), fewer may do: the fewest whose allotment gives every part its floor.
+    needed = next((n for n in range(k + 1, needed) if allot(lengths, _floors(leaves, n * lengths / total), n)
+                   is not None), needed)
     i, need = short[0]
     kind = leaves[i].kind
     alike = sum(leaf == leaves[i] for leaf in leaves)
