@@ -15,7 +15,9 @@ this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 """
 import argparse
 import array
+import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -206,6 +208,162 @@ def measure(k, mode, ckpt, obs, seconds, log_dir):
         stop(procs)
 
 
+def graph_world(k):
+    """The deployed world (config/swarm.yaml) grown to K = 30's density beyond K = 30, as lgpf-eval
+    --density-robots 30 grows it."""
+    from lgpf_sim.world.config import deployed_world
+    return deployed_world().for_robots(k, 30)
+
+
+class GraphRun:
+    """The sim node (lgpf_sim.node.sim_node.SimNode, in this process, spun as its executable spins it) and
+    one policy container process: the deployed graph of the simulation. Records when each step's
+    observations go out and when each robot's velocity offset comes back into the sim node."""
+
+    def __init__(self, k, log_dir, container_prefix=(), executor="events"):
+        import rclpy
+        from rclpy.parameter import Parameter
+        from lgpf_sim.node.sim_node import SimNode
+        from lgpf_sim.world.sampling import poisson_disc
+        self.k, self.cfg = k, graph_world(k)
+        overrides = [Parameter("robots", value=k), Parameter("half_width", value=float(self.cfg.half_width)),
+                     Parameter("publish_clock", value=True), Parameter("executor", value=executor)]
+        run = self
+
+        class TimedSim(SimNode):
+            def publish_observations(self, observations):
+                run.sent_observations()
+                super().publish_observations(observations)
+
+            def on_step(self):
+                t = time.perf_counter()
+                super().on_step()
+                run.step_s.append(time.perf_counter() - t)
+
+        self.sim = TimedSim(parameter_overrides=overrides)
+        world = self.sim.world
+        set_offset = world.set_offset
+
+        def timed_set_offset(i, u):
+            if math.isnan(self.arrived[i]):
+                self.arrived[i] = time.perf_counter()
+            set_offset(i, u)
+        world.set_offset = timed_set_offset
+        self.arrived = np.full(k, np.nan)
+        self.sent = None
+        self.latencies, self.step_s = [], []
+        self.goals = poisson_disc(k, self.cfg.goal_spacing, self.cfg.half_width - self.cfg.radius,
+                                  np.random.default_rng(1))
+        params = ["--ros-args", "--params-file", str(CONFIG / "swarm.yaml"), "--params-file",
+                  str(CONFIG / "policy.yaml"), "-p", f"robots:={k}", "-p", f"half_width:={self.cfg.half_width}"]
+        with open(Path(log_dir) / f"graph_{k}.log", "w") as log:
+            self.container = subprocess.Popen([*container_prefix, sys.executable, "-m", "lgpf_policy.policy_node",
+                                               "--container", *params, "-p", f"executor:={executor}"],
+                                              stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        from lgpf_ros.node_runner import make_executor
+        self.executor = make_executor(self.sim.parameters["executor"])
+        self.executor.add_node(self.sim)
+        self.rclpy = rclpy
+
+    def sent_observations(self):
+        if self.sent is not None:
+            self.latencies.append(self.arrived - self.sent)
+        self.arrived = np.full(self.k, np.nan)
+        self.sent = time.perf_counter()
+
+    def spin(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def ready(self):
+        sim = self.sim
+        return all(p.get_subscription_count() >= 1 for p in sim.obs_pubs) and all(
+            sim.count_publishers(f"/robot_{i}/velocity_offset") >= 1 for i in range(self.k))
+
+    def measure(self, seconds, profile=None):
+        t0 = time.monotonic()
+        while not self.ready():
+            if self.container.poll() is not None:
+                raise RuntimeError("the policy container exited; see its log")
+            if time.monotonic() - t0 > 120 + 0.3 * self.k:
+                raise RuntimeError("policy nodes were not discovered in time")
+            self.spin(1.0)
+        startup = time.monotonic() - t0
+        self.sim.world.set_goals(self.goals)
+        self.spin(3.0)                                     # warm-up: first messages, discovery tails
+        world = self.sim.world
+        cpu0, _ = proc_stats([self.container.pid])
+        me0, w0, sim0 = time.process_time(), time.monotonic(), world.time
+        missed0, steps0 = world.missed_cycles, world.robot_steps
+        self.latencies, self.step_s, self.sent = [], [], None
+        if profile is not None:
+            profile.enable()
+        self.spin(seconds)
+        if profile is not None:
+            profile.disable()
+        wall = time.monotonic() - w0
+        cpu1, rss_container = proc_stats([self.container.pid])
+        _, rss_sim = proc_stats([os.getpid()])
+        lat = np.concatenate(self.latencies) if self.latencies else np.full(1, np.nan)
+        ok = np.isfinite(lat)
+        return {"startup_s": startup, "rtf": (world.time - sim0) / wall,
+                "lat_med_ms": 1e3 * np.median(lat[ok]) if ok.any() else float("nan"),
+                "lat_p99_ms": 1e3 * np.percentile(lat[ok], 99) if ok.any() else float("nan"),
+                "lost": 1 - ok.mean(), "missed": (world.missed_cycles - missed0) / max(1, world.robot_steps - steps0),
+                "step_ms": 1e3 * np.median(self.step_s) if self.step_s else float("nan"),
+                "step_p99_ms": 1e3 * np.percentile(self.step_s, 99) if self.step_s else float("nan"),
+                "cpu": 100 * (cpu1 - cpu0) / wall, "sim_cpu": 100 * (time.process_time() - me0) / wall,
+                "rss": rss_container, "sim_rss": rss_sim}
+
+    def close(self):
+        stop([self.container])
+        self.executor.shutdown(timeout_sec=5.0)
+        self.sim.destroy_node()
+
+
+GRAPH_HEADER = (f"{'K':>5} {'rtf':>5} {'lat_med_ms':>10} {'lat_p99_ms':>10} {'lost':>5} {'missed':>6} {'step_ms':>7} "
+                f"{'step_p99':>8} {'cpu_%':>13} {'rss_MB':>13} {'start_s':>7}")
+
+
+def graph_row(k, r):
+    return (f"{k:>5} {r['rtf']:>5.2f} {r['lat_med_ms']:>10.2f} {r['lat_p99_ms']:>10.2f} {r['lost']:>5.1%} "
+            f"{r['missed']:>6.1%} {r['step_ms']:>7.1f} {r['step_p99_ms']:>8.1f} {r['cpu']:>6.0f} ({r['sim_cpu']:>4.0f})"
+            f" {r['rss']:>6.0f} ({r['sim_rss']:>4.0f}) {r['startup_s']:>7.1f}")
+
+
+def run_graph(robots, seconds, profile_dir, executor):
+    """The graph table: one line per K."""
+    print(f"graph: sim node (this process, its figures in ()) + one policy container process, both on the {executor} "
+          "executor, 10 Hz of simulated control at rate_factor 1, arena at K = 30's density; latency from the step's "
+          "observations going out to each robot's offset handled in the sim node")
+    print(GRAPH_HEADER)
+    print("-" * len(GRAPH_HEADER), flush=True)
+    for k in robots:
+        with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
+            prefix, profile = (), None
+            if profile_dir:
+                import cProfile
+                profile = cProfile.Profile()
+                spy = shutil.which("py-spy")
+                if spy:
+                    prefix = (spy, "record", "-r", "50", "-f", "raw", "-o", str(Path(profile_dir) / f"container_{k}.txt"),
+                              "--")
+            run = GraphRun(k, tmp, prefix, executor)
+            try:
+                r = run.measure(seconds, profile)
+            except RuntimeError as e:
+                print(f"{k:>5} failed: {e}; {Path(tmp, f'graph_{k}.log').read_text()[-400:]}")
+                continue
+            finally:
+                run.close()
+            print(graph_row(k, r), flush=True)
+            if profile is not None:
+                import pstats
+                with open(Path(profile_dir) / f"sim_{k}.txt", "w") as f:
+                    pstats.Stats(profile, stream=f).sort_stats("cumulative").print_stats(40)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, nargs="+", default=[10, 30, 100])
@@ -213,10 +371,25 @@ def main():
     ap.add_argument("--max-per-robot", type=int, default=30,
                     help="largest K run with one process per robot (each process holds rclpy + numpy)")
     ap.add_argument("--seconds", type=float, default=4.0, help="seconds per measurement phase")
+    ap.add_argument("--graph", type=int, nargs="*", default=None, metavar="K",
+                    help="instead: the sim node and one policy container at these K (default 100 300 1000)")
+    ap.add_argument("--executor", default="events", choices=["events", "single_threaded"],
+                    help="--graph: the executor of the sim node and of the container (their 'executor' parameter)")
+    ap.add_argument("--profile", default="", metavar="DIR",
+                    help="--graph: the sim node's cProfile (sim_<K>.txt) and, where py-spy is on PATH, the container's "
+                         "py-spy samples (container_<K>.txt) into DIR")
     args = ap.parse_args()
     import rclpy
     from lgpf_policy.checkpoint import load_actor
     rclpy.init()
+    if args.graph is not None:
+        print(f"bench_graph: {os.cpu_count()} CPUs, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}; "
+              f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}")
+        if args.profile:
+            Path(args.profile).mkdir(parents=True, exist_ok=True)
+        run_graph(args.graph or [100, 300, 1000], args.seconds, args.profile, args.executor)
+        rclpy.try_shutdown()
+        return
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
         ckpt, label = checkpoint(tmp)

@@ -12,6 +12,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from hypothesis import HealthCheck, given, settings, strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float32, Float32MultiArray, String
 
 from helpers import goal_seeking_actor
@@ -204,11 +205,11 @@ def test_policy_node_translates_any_observation(policy, values):
     before_sent, before_rejected = len(sent), node.rejected
     m = Float32MultiArray()
     m.data = [float(v) for v in values]
-    callbacks(node)["/robot_0/observation"](m)
+    callbacks(node)["/robot_0/observation"](serialize_message(m))   # a raw subscription
     valid = len(values) == node.actor.obs_dim and all(math.isfinite(v) for v in values)
     if valid:
         assert len(sent) == before_sent + 1
-        u = sent[-1].twist.linear
+        u = deserialize_message(sent[-1], TwistStamped).twist.linear   # published serialized
         assert math.isfinite(u.x) and math.isfinite(u.y) and abs(u.x) <= 1 and abs(u.y) <= 1
     else:
         assert len(sent) == before_sent and node.rejected == before_rejected + 1
@@ -222,11 +223,11 @@ def test_policy_node_refuses_an_observation_labelled_for_another_actor(policy):
     m = Float32MultiArray()
     m.data = [0.0] * node.actor.obs_dim
     m.layout.dim = [MultiArrayDimension(label="sensed/1", size=node.actor.obs_dim, stride=node.actor.obs_dim)]
-    callbacks(node)["/robot_0/observation"](m)
+    callbacks(node)["/robot_0/observation"](serialize_message(m))   # a raw subscription
     assert len(sent) == before_sent and node.rejected == before_rejected + 1
     assert f"labelled sensed/1 but the actor reads {node.actor.observation}" in node.last_error
     m.layout.dim[0].label = node.actor.observation   # its own spec: answered
-    callbacks(node)["/robot_0/observation"](m)
+    callbacks(node)["/robot_0/observation"](serialize_message(m))   # a raw subscription
     assert len(sent) == before_sent + 1
 
 

@@ -18,10 +18,11 @@ from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
+from lgpf_sim.node.wire import read_float32_multiarray, twist_stamped_payload
 from lgpf_sim.world.observation_kinds import SPECS
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
-from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.node_runner import EXECUTORS, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, RELIABLE
 
 ACTIONS = ('auto', 'sampled', 'deterministic')
@@ -63,9 +64,11 @@ def load_configured_actor(node: Node):
 class PolicyNode(Node):
     """One robot's decentralized policy."""
 
-    def __init__(self, actor=None, robot_id=None, namespace=None, name='policy', **kwargs):
+    def __init__(self, actor=None, robot_id=None, namespace=None, name='policy', batch=None, **kwargs):
         """robot_id and namespace: where this node lives (robot_node_place; namespace None with a robot_id:
-        /robot_<robot_id>); both None: the command line's."""
+        /robot_<robot_id>); both None: the command line's. batch: an ObservationBatch (a container's) that
+        answers this node's observations together with the other hosted nodes'; None: each on arrival."""
+        self.batch = batch
         overrides = [] if robot_id is None else [Parameter('robot_id', value=int(robot_id))]
         if namespace is None and robot_id is not None:
             namespace = f'/robot_{int(robot_id)}'
@@ -85,7 +88,9 @@ class PolicyNode(Node):
         self.actor = actor if actor is not None else load_configured_actor(self)
         self.set_action(self.parameters['action'], self.parameters['seed'])
         self.pub = self.create_publisher(TwistStamped, 'velocity_offset', BEST_EFFORT)
-        self.create_subscription(Float32MultiArray, 'observation', self.on_observation, BEST_EFFORT)
+        # serialized both ways (lgpf_sim.node.wire): the observation read from the message's bytes, the
+        # offset written as bytes; no message objects
+        self.create_subscription(Float32MultiArray, 'observation', self.on_observation, BEST_EFFORT, raw=True)
         self.answered = 0
         self.rejected = 0
         self.inference_s = 0.0
@@ -108,9 +113,8 @@ class PolicyNode(Node):
         self.parameters = {**self.parameters, **changes}
         self.set_action(self.parameters['action'], self.parameters['seed'])
 
-    def on_observation(self, msg):
-        obs = np.frombuffer(msg.data, dtype=np.float32) if len(msg.data) else np.zeros(0, np.float32)
-        label = msg.layout.dim[0].label if msg.layout.dim else ''
+    def on_observation(self, data: bytes):
+        label, obs = read_float32_multiarray(data)
         if label in SPECS and label != self.actor.observation:
             self.rejected += 1
             self.last_error = (f'observation labelled {label} but the actor reads {self.actor.observation}; set '
@@ -121,18 +125,22 @@ class PolicyNode(Node):
             self.last_error = (f'observation with {obs.shape[0]} values (finite: {bool(np.all(np.isfinite(obs)))}); '
                                f'the actor needs {self.actor.obs_dim} finite values')
             return
+        if self.batch is not None:
+            self.batch.add(self, obs)
+            return
         start = time.perf_counter()
         u = self.actor.offset(obs[None, :], self.rng)[0]
         self.inference_s += time.perf_counter() - start
+        self.answer(u)
+
+    def answer(self, u) -> None:
+        """Publishes the offset u [2] on velocity_offset (a non-finite one is refused)."""
         if not np.all(np.isfinite(u)):
             self.rejected += 1
             self.last_error = 'the actor answered a non-finite offset; nothing sent'
             return
-        out = TwistStamped()
-        out.header.stamp = self.get_clock().now().to_msg()
-        out.header.frame_id = 'world'
-        out.twist.linear.x, out.twist.linear.y = float(u[0]), float(u[1])
-        self.pub.publish(out)
+        sec, nanosec = self.get_clock().now().seconds_nanoseconds()
+        self.pub.publish(twist_stamped_payload(sec, nanosec, 'world', float(u[0]), float(u[1])))
         self.answered += 1
 
     def status(self) -> DiagnosticStatus:
@@ -148,6 +156,51 @@ class PolicyNode(Node):
         self.diag_pub.publish(diagnostics.diagnostic_array(self, [self.status()]))
 
 
+class ObservationBatch:
+    """The observations a container's hosted nodes received in one turn of its executor, answered
+    together: one actor call for all of them where the robots act deterministically (a sampled robot
+    draws its own noise from its own generator, so it keeps its own call), then each node publishes its
+    own offset. The observations wait while more are ready to be read, never for one that has not come."""
+
+    def __init__(self, actor):
+        self.actor = actor
+        self.nodes, self.rows = [], []
+        self.received = 0          # observations added, ever
+        self._seen = 0             # received at the end of the last turn
+
+    def add(self, node: 'PolicyNode', obs: np.ndarray) -> None:
+        self.nodes.append(node)
+        self.rows.append(obs)
+        self.received += 1
+
+    def after_turn(self, hosted: int) -> bool:
+        """After an executor turn: answers the observations held when that turn read none (nothing more is
+        ready) or when every one of the hosted nodes has one waiting. Returns whether some are held."""
+        if self.nodes and (self.received == self._seen or len(self.nodes) >= hosted):
+            self.answer()
+        self._seen = self.received
+        return bool(self.nodes)
+
+    def answer(self) -> None:
+        nodes, rows = self.nodes, self.rows
+        self.nodes, self.rows = [], []
+        together = [i for i, node in enumerate(nodes) if node.rng is None]
+        offsets = [None] * len(nodes)
+        if together:
+            start = time.perf_counter()
+            u = self.actor.offset(np.stack([rows[i] for i in together]))
+            share = (time.perf_counter() - start) / len(together)
+            for i, ui in zip(together, u):
+                offsets[i] = ui
+                nodes[i].inference_s += share
+        for node, obs, u in zip(nodes, rows, offsets):
+            if u is None:
+                start = time.perf_counter()
+                u = self.actor.offset(obs[None, :], node.rng)[0]
+                node.inference_s += time.perf_counter() - start
+            node.answer(u)
+
+
 class PolicyContainer(Node):
     """Loads the actor once and reports the health of the K policy nodes it hosts."""
 
@@ -157,6 +210,8 @@ class PolicyContainer(Node):
         # /policy_container action deterministic` sets it for all of them
         self.parameters = declare_parameters(self, {
             'robot_ids': Param(None, 'the robots hosted here; unset = 0 .. robots-1'),
+            'executor': Param('events', "the container's executor: events (rclpy's EventsExecutor: a callback per "
+                              "middleware event) or single_threaded (rclpy's SingleThreadedExecutor)", choices=EXECUTORS),
             **action_table(),
             **world_and_checkpoint_table(),
         }, self.apply_parameters)
@@ -168,6 +223,7 @@ class PolicyContainer(Node):
             raise ValueError(f'robots must be >= 1 and robot_ids distinct whole numbers >= 0, got robots={robots}, '
                              f'robot_ids={self.parameters["robot_ids"]}')
         self.actor = load_configured_actor(self)
+        self.batch = ObservationBatch(self.actor)
         self.policies = []
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
         self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics,
@@ -234,13 +290,17 @@ def _container_nodes():
     container = PolicyContainer()
     ns = container.get_namespace().rstrip('/')
     # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
-    container.policies = [PolicyNode(container.actor, i, namespace=f'{ns}/robot_{i}', start_parameter_services=False)
+    container.policies = [PolicyNode(container.actor, i, namespace=f'{ns}/robot_{i}', batch=container.batch,
+                                     start_parameter_services=False)
                           for i in container.robot_ids]
     return [container, *container.policies]
 
 
 def container_main(args=None):
-    run_nodes('policy_container', _container_nodes, start_up_errors=(CheckpointError,), args=args)
+    # K hosted nodes: the events executor (no wait set of K subscriptions rebuilt per turn), and the
+    # observations of a turn answered together
+    run_nodes('policy_container', _container_nodes, start_up_errors=(CheckpointError,), args=args,
+              executor=lambda nodes: nodes[0].parameters['executor'], after_turn=lambda nodes: nodes[0].batch.after_turn(len(nodes) - 1))
 
 
 if __name__ == '__main__':

@@ -98,10 +98,13 @@ class StopSignals:
                 self._record(signum)
 
 
-def run_nodes(name, build, start_up_errors=(), args=None):
-    """Builds the nodes with build() -> list of Node, spins them on one executor until SIGINT, SIGTERM
-    or an rclpy shutdown, then stops them in order (the module docstring). start_up_errors: further
-    exception types that mean bad configuration."""
+def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threaded", after_turn=None):
+    """Builds the nodes with build() -> list of Node, spins them on one executor (make_executor(executor))
+    until SIGINT, SIGTERM or an rclpy shutdown, then stops them in order (the module docstring).
+    executor: an EXECUTORS name, or a function of the built nodes that returns one (a node parameter's).
+    start_up_errors: further exception types that mean bad configuration. after_turn(nodes), when given,
+    runs after every executor turn and returns whether it holds work that waits for the callbacks ready
+    now (then the next turn does not block: it runs one that is ready, or none)."""
     stop = StopSignals()   # before init: a Ctrl-C while the nodes are being built stops them once built
     log = rclpy.logging.get_logger(name)
     argv = sys.argv if args is None else args
@@ -120,15 +123,16 @@ def run_nodes(name, build, start_up_errors=(), args=None):
         log.fatal(f'cannot start: {error}')
         rclpy.try_shutdown()
         raise SystemExit(2)
-    executor = SingleThreadedExecutor()
+    executor = make_executor(executor(nodes) if callable(executor) else executor)
     for node in nodes:
         executor.add_node(node)
-    wake = nodes[0].create_guard_condition(lambda: None) if nodes else None
-    if wake is not None:
-        stop.on_stop(wake.trigger)
+    stop.on_stop(executor.wake)
+    idle = turn_timeout(executor)
+    busy = False
     try:
         while not stop.requested and rclpy.ok():
-            executor.spin_once()
+            executor.spin_once(timeout_sec=0.0 if busy else idle)
+            busy = after_turn is not None and after_turn(nodes)
     except (ExternalShutdownException, ShutdownException):
         pass
     finally:
@@ -137,12 +141,36 @@ def run_nodes(name, build, start_up_errors=(), args=None):
             for timer in list(node.timers):
                 timer.cancel()
         executor.shutdown(timeout_sec=5.0)
-        if wake is not None:
-            nodes[0].destroy_guard_condition(wake)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
         stop.ignore_from_now()
+
+
+EXECUTORS = ("single_threaded", "events")
+EVENTS_TURN = 0.1
+"""Seconds an idle turn of the EventsExecutor waits: on this build (rclpy 7.1) its wake() does not end a
+waiting spin_once and spin_once(None) never returns nor runs a callback, so a stop request is seen within
+this time."""
+
+
+def make_executor(kind: str = "single_threaded"):
+    """The executor a node executable spins on: rclpy's SingleThreadedExecutor, or 'events', rclpy's
+    EventsExecutor (rclpy.experimental), which runs each callback from its middleware event instead of
+    rebuilding a wait set of every entity per turn: for the processes with thousands of topics (the sim
+    node, the policy container). The EventsExecutor holds no guard conditions (stop wakes it with wake())."""
+    if kind == "events":
+        from rclpy.experimental.events_executor import EventsExecutor
+        return EventsExecutor()
+    if kind != "single_threaded":
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    return SingleThreadedExecutor()
+
+
+def turn_timeout(executor) -> float | None:
+    """How long an idle turn of executor waits for work: until there is some (or wake()) for the
+    SingleThreadedExecutor, EVENTS_TURN for the EventsExecutor."""
+    return None if isinstance(executor, SingleThreadedExecutor) else EVENTS_TURN
 
 
 def missing_params_files(argv) -> str:

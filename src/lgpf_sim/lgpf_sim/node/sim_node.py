@@ -6,7 +6,6 @@ system would), so the bridge builds observations and completion from tracked pos
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers and /diagnostics (metrics) out.
 The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
-import array
 import math
 
 import numpy as np
@@ -16,7 +15,7 @@ from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, Twist
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension
+from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.safety.assist import FinishingAssist
@@ -26,11 +25,12 @@ from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
-from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.node_runner import EXECUTORS, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 from lgpf_sim.node.swarm_parameters import swarm_table, world_config
+from lgpf_sim.node.wire import observation_payloads, pose_payloads, read_twist_linear_xy
 
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 
@@ -64,6 +64,9 @@ def parameter_table() -> dict[str, Param]:
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
+        'executor': Param('events', "the node's executor: events (rclpy's EventsExecutor: a callback per middleware "
+                          "event, for K robots' topics) or single_threaded (rclpy's SingleThreadedExecutor)",
+                          choices=EXECUTORS),
         'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield', dynamic=True),
         'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
                         dynamic=True),
@@ -122,9 +125,10 @@ class SimNode(Node):
             self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
             if world.dynamics == 'holonomic':
                 self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
+                # serialized: the offset read from the message's bytes (lgpf_sim.node.wire), no message object
                 self.create_subscription(TwistStamped, ns + '/velocity_offset',
-                                         lambda m, i=i: world.set_offset(i, (m.twist.linear.x, m.twist.linear.y)),
-                                         BEST_EFFORT)
+                                         lambda data, i=i: world.set_offset(i, read_twist_linear_xy(data)),
+                                         BEST_EFFORT, raw=True)
             elif world.dd.drive_input == 'target_position':
                 self.create_subscription(PointStamped, ns + '/target_position',
                                          lambda m, i=i: world.set_target(i, (m.point.x, m.point.y)), RELIABLE)
@@ -210,21 +214,19 @@ class SimNode(Node):
         if self.publish_clock:
             self.clock_pub.publish(ClockMsg(clock=stamp))
         if world.steps % self.pose_every == 0:
-            for i, pub in enumerate(self.pose_pubs):
-                msg = PoseStamped()
-                msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
-                msg.pose.position.x, msg.pose.position.y = float(world.pos[i, 0]), float(world.pos[i, 1])
-                msg.pose.orientation.z = math.sin(world.yaw[i] / 2)
-                msg.pose.orientation.w = math.cos(world.yaw[i] / 2)
-                pub.publish(msg)
+            poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
+            for pub, data in zip(self.pose_pubs, poses):
+                pub.publish(data)
         if self.obs_pubs and len(world.goals):
-            spec = observation_spec(world.cfg)   # the label tells each policy which observation it gets
-            for pub, row in zip(self.obs_pubs, world.observations()):
-                msg = Float32MultiArray()
-                msg.layout.dim = [MultiArrayDimension(label=spec, size=len(row), stride=len(row))]
-                msg.data = array.array('f', row.tobytes())
-                pub.publish(msg)
+            self.publish_observations(world.observations())
             self.completion_pub.publish(Float32(data=world.completion()))
+
+    def publish_observations(self, observations: np.ndarray) -> None:
+        """Robot i's row of observations [K, D] on /robot_<i>/observation, labelled with the observation spec
+        (the label tells each policy which observation it gets); the K messages serialized at once
+        (lgpf_sim.node.wire) and published as bytes."""
+        for pub, data in zip(self.obs_pubs, observation_payloads(observations, observation_spec(self.world.cfg))):
+            pub.publish(data)
 
     def on_markers(self):
         world = self.world
@@ -287,7 +289,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    run_nodes('sim_node', lambda: [SimNode()], args=args)
+    run_nodes('sim_node', lambda: [SimNode()], args=args, executor=lambda nodes: nodes[0].parameters['executor'])
 
 
 if __name__ == '__main__':

@@ -99,9 +99,11 @@ class SimWorld:
     # ---- commands -----------------------------------------------------------------------------
     def set_offset(self, i: int, u) -> None:
         """Holonomic mode: robot i's velocity offset (clipped to [-1, 1]^2)."""
-        u = np.asarray(u, dtype=np.float64)
-        if u.shape == (2,) and np.all(np.isfinite(u)):
-            self.u[i] = np.clip(u, -1.0, 1.0)
+        if len(u) != 2:
+            return
+        x, y = float(u[0]), float(u[1])
+        if math.isfinite(x) and math.isfinite(y):
+            self.u[i] = (min(1.0, max(-1.0, x)), min(1.0, max(-1.0, y)))
             self.command_time[i] = self.time
 
     def set_target(self, i: int, xy) -> None:
