@@ -2,7 +2,8 @@
 
 Each cell is the median and the minimum wall time of synthesize(prompt, cfg) over --repeats
 calls (after the warm-up call that finds the arena), in milliseconds; on a shared machine the
-minimum is the steadier figure. The arena grows with K where the default (half-width 3.0) is too
+minimum is the steadier figure (--cpu: the process's CPU time instead, steadier still where
+other jobs share the cores). The arena grows with K where the default (half-width 3.0) is too
 small for K robots at 3R spacing: the half-width used is the smallest of 3.0 * 1.25^n that fits,
 printed next to the time.
 
@@ -45,10 +46,13 @@ def main(argv=None):
     p.add_argument("--prompts", nargs="+", default=PROMPTS)
     p.add_argument("--max-lanes", type=int, default=None,
                    help="the synthesizer's max_lanes (1: the arena grows until one lane holds K)")
+    p.add_argument("--cpu", action="store_true", help="time by the process's CPU time, not the wall clock")
     args = p.parse_args(argv)
+    clock = time.process_time if args.cpu else time.perf_counter
     extra = {} if args.max_lanes is None else {"max_lanes": args.max_lanes}
     header = f"{'shape':<22}" + "".join(f"{'K=' + str(k):>26}" for k in args.robots)
-    print("builtin backend: median / min ms per synthesize() call (arena half-width used)")
+    print(f"builtin backend: median / min ms{' of CPU time' if args.cpu else ''} per synthesize() call "
+          f"(arena half-width used)")
     print(header)
     print("-" * len(header))
     for prompt in args.prompts:
@@ -58,9 +62,9 @@ def main(argv=None):
             cfg = SynthConfig(robots=k, half_width=half_width, **extra)
             times = []
             for _ in range(args.repeats):
-                start = time.perf_counter()
+                start = clock()
                 synthesize(prompt, cfg)
-                times.append(time.perf_counter() - start)
+                times.append(clock() - start)
             cells.append(f"{1000 * statistics.median(times):6.1f} /{1000 * min(times):6.1f} (hw {half_width:5.1f})")
         print(f"{prompt:<22}" + "".join(f"{c:>26}" for c in cells), flush=True)
 

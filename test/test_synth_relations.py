@@ -155,10 +155,10 @@ def test_allot_gives_each_part_its_floor_and_the_rest_by_length():
     assert allot([1.0, 1.0], [8, 8], 12) is None                   # the floors alone exceed K
 
 
-@pytest.mark.parametrize("prompt, k", [("a heart inside a circle", 12), ("a square around a star", 12),
-                                       ("a hexagon inside a circle", 12), ("a smiley face", 9)])
+@pytest.mark.parametrize("prompt, k", [("a heart in a circle", 12), ("a star inside a square", 12),
+                                       ("a small heart inside a big circle", 12), ("a smiley face", 9)])
 def test_a_part_short_of_its_floor_by_length_is_drawn_part_by_part(prompt, k):
-    # By stroke length the inner part would get too few (a heart 2 of 12); drawn part by part each
+    # By stroke length the inner part would get too few (a heart in a circle: 2 of 12); drawn part by part each
     # part gets at least what it needs to be seen, at the spacing.
     cfg = SynthConfig(robots=k)
     result = synthesize_detailed(prompt, cfg)
@@ -174,8 +174,8 @@ def test_a_part_short_of_its_floor_by_length_is_drawn_part_by_part(prompt, k):
 
 def test_where_the_floors_do_not_fit_the_refusal_names_the_robots_that_do():
     with pytest.raises(ShapeDoesNotFit, match=r"use at least 16 robots"):
-        synthesize("two stars side by side", SynthConfig(robots=12))
-    synthesize("two stars side by side", SynthConfig(robots=16))
+        synthesize("two stars in a row", SynthConfig(robots=12))
+    synthesize("two stars in a row", SynthConfig(robots=16))
     # Three goals on the face of a smiley are a triangle: a round part keeps half its share.
     with pytest.raises(ShapeDoesNotFit, match=r"use at least 9 robots"):
         synthesize("a smiley face", SynthConfig(robots=8))

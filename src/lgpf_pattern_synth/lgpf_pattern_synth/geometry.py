@@ -132,6 +132,9 @@ def _densify(strokes, step):
             continue
         seg = np.diff(s, axis=0)
         seglen = np.linalg.norm(seg, axis=1)
+        if not math.isfinite(step):   # the vertices themselves
+            dense.append((s.copy(), np.concatenate([[0.0], np.cumsum(seglen)])))
+            continue
         pieces = [s[:1]]
         for a, v, length in zip(s[:-1], seg, seglen):
             m = max(1, int(math.ceil(length / step))) if math.isfinite(step) else 1
@@ -162,21 +165,23 @@ def shape_anchors(strokes):
         n = len(pts)
         if n < 3:
             continue
-        idx = range(n) if closed else range(1, n - 1)
-        for i in idx:
-            a = pts[i] - pts[i - 1]
-            b = pts[(i + 1) % n] - pts[i]
-            na, nb = np.linalg.norm(a), np.linalg.norm(b)
-            if na > 0 and nb > 0 and float(a @ b) / (na * nb) < cos_limit:
-                anchors.append(pts[i])
+        idx = np.arange(n) if closed else np.arange(1, n - 1)
+        a = pts[idx] - pts[idx - 1]
+        b = pts[(idx + 1) % n] - pts[idx]
+        na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        ok = (na > 0) & (nb > 0)
+        cos = np.einsum("ij,ij->i", a, b) / np.where(ok, na * nb, 1.0)
+        anchors.extend(pts[idx[ok & (cos < cos_limit)]])
     return np.array(anchors, dtype=float).reshape(-1, 2)
 
 
-def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
+def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
     """Keeps the anchors first, then walks every stroke in order and keeps a point whenever it is
     at least `spacing` from every point kept so far: arc-length resampling that also respects
     corners and crossings between strokes. With a list as origins, appends (stroke index, arc
-    position) of every kept point, (-1, 0) for anchors."""
+    position) of every kept point, (-1, 0) for anchors. stop: the walk ends once it has kept that
+    many points (for a search that asks only whether it keeps as many)."""
+    stop = math.inf if stop is None else stop
     cell = spacing
     grid = {}
     kept = []
@@ -184,14 +189,15 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
     # one spacing apart (the caller's scale-up adds the hair back).
     sq = spacing * spacing * (1.0 - 1e-9)
 
-    def free(p):
+    def blocker(p):
+        """A kept point closer to p than the spacing, or None where p is free."""
         cx, cy = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
         for ix in (cx - 1, cx, cx + 1):
             for iy in (cy - 1, cy, cy + 1):
                 for q in grid.get((ix, iy), ()):
                     if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < sq:
-                        return False
-        return True
+                        return q
+        return None
 
     def keep(p):
         kept.append(p)
@@ -203,13 +209,17 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
             origins.append((-1, 0.0))
     for a in anchors:
         p = (float(a[0]), float(a[1]))
-        if free(p):
+        if blocker(p) is None:
             keep(p)
             if origins is not None:
                 origins.append((-1, 0.0))
-    # Where a candidate is blocked (a crossing, a tight curve), step on by a small fraction.
-    scan = spacing / 32.0
+    # Where a candidate is blocked (a crossing, a tight curve), the walk goes on to where the
+    # stroke leaves the blocking point's disc (on this segment, else at its end), as a scan in
+    # small steps would find it, only exactly; at least `nudge` on, so it always advances.
+    nudge = spacing * 1e-6
     for index, (pts, arc) in enumerate(dense):
+        if len(kept) >= stop:
+            break
         # Plain lists and bisect: this loop runs thousands of times per walk, and np.interp on
         # one scalar costs more than the rest of the iteration together.
         arcs, xs, ys = arc.tolist(), pts[:, 0].tolist(), pts[:, 1].tolist()
@@ -218,18 +228,42 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=()):
         while pos <= total + 1e-12:
             j = min(max(bisect.bisect_right(arcs, pos), 1), last) if last else 0
             if last:
-                t = min(1.0, max(0.0, (pos - arcs[j - 1]) / (arcs[j] - arcs[j - 1])))
-                p = (xs[j - 1] + t * (xs[j] - xs[j - 1]), ys[j - 1] + t * (ys[j] - ys[j - 1]))
+                seg = arcs[j] - arcs[j - 1]   # 0 where a piece is shorter than arc's last bit
+                t = min(1.0, max(0.0, (pos - arcs[j - 1]) / seg)) if seg > 0 else 1.0
+                vx, vy = xs[j] - xs[j - 1], ys[j] - ys[j - 1]
+                p = (xs[j - 1] + t * vx, ys[j - 1] + t * vy)
             else:
                 p = (xs[0], ys[0])
-            if free(p):
+            q = blocker(p)
+            if q is None:
                 keep(p)
                 if origins is not None:
                     origins.append((index, pos))
+                if len(kept) >= stop:
+                    break
                 # Nothing closer along the stroke than one spacing of arc length can fit.
                 pos += spacing
+            elif not last or not seg > 0:
+                pos += nudge if last else math.inf
             else:
-                pos += scan
+                # Past the vertices inside q's disc, then on the segment where the stroke leaves
+                # it: p + u (v / |v|) leaves it at the larger root u of |p - q + u v / |v||^2 = spacing^2.
+                qx, qy = q
+                m, start = j, pos
+                while m < last and (xs[m] - qx) ** 2 + (ys[m] - qy) ** 2 < sq:
+                    m += 1
+                if m > j:
+                    start, p = arcs[m - 1], (xs[m - 1], ys[m - 1])
+                    seg, vx, vy = arcs[m] - arcs[m - 1], xs[m] - xs[m - 1], ys[m] - ys[m - 1]
+                if not seg > 0:
+                    pos = max(pos + nudge, arcs[m])
+                    continue
+                ux, uy = vx / seg, vy / seg
+                rx, ry = p[0] - qx, p[1] - qy
+                b = rx * ux + ry * uy
+                c = rx * rx + ry * ry - spacing * spacing
+                u = -b + math.sqrt(max(b * b - c, 0.0))
+                pos = max(pos + nudge, min(start + u, arcs[m]))
     return np.array(kept, dtype=float).reshape(-1, 2)
 
 
@@ -529,22 +563,37 @@ def _largest_spacing_for(dense, anchors, k, diag, fixed=()):
     spare = k - len(dense) - len(anchors) - len(fixed)
     if spare >= 1:
         hi = min(hi, length / spare * 1.001 + 1e-12)
+    # Whether a walk keeps >= k is all the search asks: each walk stops at its k-th point.
     lo = hi / 2.0
-    lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed)
+    lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed, stop=k)
     while len(lo_pts) < k:
         hi = lo
         lo /= 2.0
         if lo < 1e-9:
-            break
-        lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed)
-    while (hi - lo) > 1e-3 * hi:
+            return lo, lo_pts
+        lo_pts = _greedy_walk(dense, lo, anchors, fixed=fixed, stop=k)
+
+    def walk(d):
+        pts = _greedy_walk(dense, d, anchors, fixed=fixed, stop=k)
+        return len(pts), pts
+    return _largest_holding(walk, k, lo, lo_pts, hi)
+
+
+SEARCH_TOLERANCE = 1e-3   # the spacing searches stop with the largest spacing known to 0.1 %
+
+
+def _largest_holding(count_at, k, lo, lo_value, hi):
+    """Bisection: the largest spacing (to SEARCH_TOLERANCE) at which count_at(d) -> (count,
+    value) still counts >= k, and its value, from lo (which does, value lo_value) and hi (which
+    does not)."""
+    while (hi - lo) > SEARCH_TOLERANCE * hi:
         mid = 0.5 * (lo + hi)
-        pts = _greedy_walk(dense, mid, anchors, fixed=fixed)
-        if len(pts) >= k:
-            lo, lo_pts = mid, pts
+        count, value = count_at(mid)
+        if count >= k:
+            lo, lo_value = mid, value
         else:
             hi = mid
-    return lo, lo_pts
+    return lo, lo_value
 
 
 SHORT_STROKE_GOALS = 4   # a short open stroke (Q's tail, G's bar) gets up to this many goals
@@ -737,37 +786,32 @@ def _bold_at(stroke_list, lanes, spacing, limit, inward=False, with_scale=False)
     return (None, 0.0) if with_scale else None
 
 
-def _bold_count(stroke_list, lanes, spacing, limit, inward=False):
+def _bold_count(stroke_list, lanes, spacing, limit, inward=False, stop=None):
+    """How many points the walk keeps on the lanes at this spacing (counting stops at `stop`),
+    and the walk's (dense, anchors)."""
     strokes = _bold_at(stroke_list, lanes, spacing, limit, inward)
     if strokes is None:
         return 0, None
     dense = _densify(strokes, math.inf)
     anchors = shape_anchors(strokes)
-    return len(_greedy_walk(dense, spacing, anchors)), (dense, anchors)
+    return len(_greedy_walk(dense, spacing, anchors, stop=stop)), (dense, anchors)
 
 
 def _bold_spacing(stroke_list, k, min_spacing, lanes, limit, inward=False):
     """The largest spacing (along and across the lanes) at which the strokes drawn `lanes` thick
     hold k points, and the walk's (dense, anchors) there; None when even min_spacing holds fewer."""
     lo = min_spacing * (1.0 + 2e-9)
-    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit, inward)
+    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit, inward, stop=k)
     if count < k:
         return None
     hi = lo * 1.25
     for _ in range(40):
-        count, walk = _bold_count(stroke_list, lanes, hi, limit, inward)
+        count, walk = _bold_count(stroke_list, lanes, hi, limit, inward, stop=k)
         if count < k:
             break
         lo, lo_walk = hi, walk
         hi *= 1.25
-    while (hi - lo) > 1e-3 * hi:
-        mid = 0.5 * (lo + hi)
-        count, walk = _bold_count(stroke_list, lanes, mid, limit, inward)
-        if count >= k:
-            lo, lo_walk = mid, walk
-        else:
-            hi = mid
-    return lo, lo_walk
+    return _largest_holding(lambda d: _bold_count(stroke_list, lanes, d, limit, inward, stop=k), k, lo, lo_walk, hi)
 
 
 def _resample_bold(stroke_list, k, min_spacing, lanes, limit, inward=False):
