@@ -11,7 +11,21 @@ Columns:
 Observations are real ones (lgpf_sim.world.observation.observe of Poisson-disc robots and goals). DDS stays on
 this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 
+--graph K ...: the simulation graph itself instead, the sim node (lgpf_sim.node.sim_node.SimNode, in this
+process) and one policy container process, the shipped actor, arena grown to K = 30's density, 10 Hz of
+simulated control at rate_factor 1 (not lockstep). Columns:
+  rtf        real-time factor: simulated s per wall s over the measurement
+  lat_med/p99_ms  a step's observations going out -> each robot's velocity offset handled in the sim node
+  lost       offsets that had not come back when the next step's observations went out
+  missed     the sim node's own missed_cycles share (a robot stepped with a command older than one step)
+  step_ms    the sim node's step callback (world step, K poses, K observations, completion), median and p99
+  cpu_%      the container's CPU (the sim node's in ()); cpu_s/sim_s the same per simulated second, the CPU
+             the graph needs to keep real time whatever else runs on the machine
+  rss_MB     the container's resident memory (the sim node's process in ())
+--profile DIR writes the sim node's cProfile and (py-spy on PATH) the container's py-spy samples.
+
     python benchmarks/bench_graph.py [--robots 10 30 100] [--max-per-robot 30] [--seconds 4]
+    python benchmarks/bench_graph.py --graph 100 300 1000 [--executor events|single_threaded] [--profile DIR]
 """
 import argparse
 import array
@@ -323,13 +337,14 @@ class GraphRun:
 
 
 GRAPH_HEADER = (f"{'K':>5} {'rtf':>5} {'lat_med_ms':>10} {'lat_p99_ms':>10} {'lost':>5} {'missed':>6} {'step_ms':>7} "
-                f"{'step_p99':>8} {'cpu_%':>13} {'rss_MB':>13} {'start_s':>7}")
+                f"{'step_p99':>8} {'cpu_%':>13} {'cpu_s/sim_s':>13} {'rss_MB':>13} {'start_s':>7}")
 
 
 def graph_row(k, r):
+    per_sim = [c / 100 / max(r['rtf'], 1e-9) for c in (r['cpu'], r['sim_cpu'])]
     return (f"{k:>5} {r['rtf']:>5.2f} {r['lat_med_ms']:>10.2f} {r['lat_p99_ms']:>10.2f} {r['lost']:>5.1%} "
             f"{r['missed']:>6.1%} {r['step_ms']:>7.1f} {r['step_p99_ms']:>8.1f} {r['cpu']:>6.0f} ({r['sim_cpu']:>4.0f})"
-            f" {r['rss']:>6.0f} ({r['sim_rss']:>4.0f}) {r['startup_s']:>7.1f}")
+            f" {per_sim[0]:>6.2f} ({per_sim[1]:>4.2f}) {r['rss']:>6.0f} ({r['sim_rss']:>4.0f}) {r['startup_s']:>7.1f}")
 
 
 def run_graph(robots, seconds, profile_dir, executor):

@@ -241,17 +241,20 @@ class SimNode(Node):
             m.color = color
             return m
 
+        def points(xy):   # plain floats, no per-field checks: a thousand points per marker, ten times a second
+            return [Point(x=x, y=y, check_fields=False) for x, y in np.asarray(xy, float).reshape(-1, 2).tolist()]
+
+        red, blue = ColorRGBA(r=0.9, g=0.1, b=0.1, a=1.0), ColorRGBA(r=0.2, g=0.4, b=0.9, a=1.0)
         goals = marker('goals', Marker.SPHERE_LIST, r, ColorRGBA(r=0.1, g=0.7, b=0.2, a=0.6))
-        goals.points = [Point(x=float(x), y=float(y)) for x, y in world.goals]
+        goals.points = points(world.goals)
         pairs = world.colliding_pairs()
         hit = np.zeros(world.num_robots, bool)
         hit[pairs.ravel()] = True
-        robots = marker('robots', Marker.SPHERE_LIST, 2 * r, ColorRGBA(r=0.2, g=0.4, b=0.9, a=1.0))
-        robots.points = [Point(x=float(x), y=float(y)) for x, y in world.pos]
-        robots.colors = [ColorRGBA(r=0.9, g=0.1, b=0.1, a=1.0) if h else ColorRGBA(r=0.2, g=0.4, b=0.9, a=1.0)
-                         for h in hit]
-        lines = marker('collisions', Marker.LINE_LIST, 0.03, ColorRGBA(r=0.9, g=0.1, b=0.1, a=1.0))
-        lines.points = [Point(x=float(world.pos[k, 0]), y=float(world.pos[k, 1])) for pair in pairs for k in pair]
+        robots = marker('robots', Marker.SPHERE_LIST, 2 * r, blue)
+        robots.points = points(world.pos)
+        robots.colors = [red if h else blue for h in hit.tolist()]
+        lines = marker('collisions', Marker.LINE_LIST, 0.03, red)
+        lines.points = points(world.pos[pairs.ravel()])
         self.marker_pub.publish(MarkerArray(markers=[goals, robots, lines]))
 
     def on_diagnostics(self):

@@ -32,6 +32,8 @@ from typing import Callable
 
 import numpy as np
 
+from lgpf_sim.world import metrics
+
 SYNTH_STATUS_PREFIX = "lgpf_pattern_synth"
 STATUS_NAME = "lgpf_web_view"
 """The view's own /diagnostics status: OK with value url once its server accepts connections."""
@@ -67,12 +69,12 @@ def names_prompt(shown: str, prompt: str) -> bool:
 
 
 def colliding_pairs(positions: np.ndarray, radius: float) -> list[tuple[int, int]]:
-    """Robot pairs closer than 2R (strict, as lgpf_sim.world.metrics.collisions counts them); NaN rows skipped."""
+    """Robot pairs (i < j) closer than 2R (strict, lgpf_sim.world.metrics.colliding_pairs, a spatial index at
+    large K); NaN rows (robots not seen yet) skipped."""
     pos = np.asarray(positions, float)
-    seen = np.all(np.isfinite(pos), axis=1)
-    d = np.sqrt(((pos[:, None] - pos[None]) ** 2).sum(-1))
-    i, j = np.nonzero(np.triu(d < 2 * radius, 1) & seen[:, None] & seen[None])
-    return list(zip(i.tolist(), j.tolist()))
+    seen = np.flatnonzero(np.all(np.isfinite(pos), axis=1))
+    pairs = seen[metrics.colliding_pairs(pos[seen], radius)] if len(seen) else np.zeros((0, 2), int)
+    return list(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist()))
 
 
 @dataclass

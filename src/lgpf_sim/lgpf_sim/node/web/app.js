@@ -11,6 +11,17 @@ function showAnswer(state, text) {
   answer.textContent = text;
 }
 
+// One frame: each kind of thing (goals, free robots, colliding robots, collision lines) is one path,
+// stroked or filled once, so a thousand robots cost a thousand arcs and four draw calls.
+function circles(points, px, radius) {
+  ctx.beginPath();
+  for (const [x, y] of points) {
+    const [cx, cy] = px(x, y);
+    ctx.moveTo(cx + radius, cy);
+    ctx.arc(cx, cy, radius, 0, 2 * Math.PI);
+  }
+}
+
 function draw(s) {
   const hw = s.arena.half_width, r = s.arena.radius, margin = 10;
   const scale = (arena.width - 2 * margin) / (2 * hw);
@@ -18,26 +29,27 @@ function draw(s) {
   ctx.clearRect(0, 0, arena.width, arena.height);
   ctx.strokeStyle = "#888";
   ctx.strokeRect(margin, margin, 2 * hw * scale, 2 * hw * scale);
-  ctx.lineWidth = 2;
+  ctx.lineWidth = Math.min(2, Math.max(0.5, 0.3 * r * scale));
   ctx.strokeStyle = "#149628";
-  for (const [x, y] of s.goals) {
-    const [cx, cy] = px(x, y);
-    ctx.beginPath(); ctx.arc(cx, cy, r * scale, 0, 2 * Math.PI); ctx.stroke();
-  }
+  circles(s.goals, px, r * scale);
+  ctx.stroke();
   const hit = new Set(s.collisions.flat());
-  let drawn = 0;
-  s.robots.forEach((p, i) => {
-    if (p === null) return;
-    const [cx, cy] = px(p[0], p[1]);
-    ctx.fillStyle = hit.has(i) ? "#dc1e1e" : "#285adc";
-    ctx.beginPath(); ctx.arc(cx, cy, r * scale, 0, 2 * Math.PI); ctx.fill();
-    drawn += 1;
-  });
+  const free = [], colliding = [];
+  s.robots.forEach((p, i) => { if (p !== null) (hit.has(i) ? colliding : free).push(p); });
+  ctx.fillStyle = "#285adc";
+  circles(free, px, r * scale);
+  ctx.fill();
+  ctx.fillStyle = "#dc1e1e";
+  circles(colliding, px, r * scale);
+  ctx.fill();
+  const drawn = free.length + colliding.length;
   ctx.strokeStyle = "#dc1e1e";
+  ctx.beginPath();
   for (const [i, j] of s.collisions) {
     const [ax, ay] = px(...s.robots[i]), [bx, by] = px(...s.robots[j]);
-    ctx.beginPath(); ctx.moveTo(ax, ay); ctx.lineTo(bx, by); ctx.stroke();
+    ctx.moveTo(ax, ay); ctx.lineTo(bx, by);
   }
+  ctx.stroke();
   arena.dataset.robotsDrawn = drawn;
   arena.dataset.goalsDrawn = s.goals.length;
   arena.dataset.collisionsDrawn = s.collisions.length;
