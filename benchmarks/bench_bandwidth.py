@@ -14,10 +14,16 @@ user data unicast, one copy per matched remote participant; each node here is it
 
 OVERHEAD is RTPS (header, INFO_TS, DATA submessage) + UDP + IPv4 headers, about 84 bytes a message.
 Discovery, heartbeats and acknowledgements are not counted; neither is the probe's own subscription.
+With simulate:=true the sim node on the base stands in for each robot's driver, so a robot's commands
+(target_position, cmd_vel) cross its link here; on a real robot they stay on its host: the per-host table
+gives both figures. It also reports how long the shape took to form (completion 1.0 after its goals) and
+the machine's load average (the machine is shared).
 
     source .venv/bin/activate && source .venv/opt/ros2cli/setup.bash && source scripts/ros_env.sh
     python benchmarks/bench_bandwidth.py --robots 6 | tee benchmarks/results/bench_bandwidth.txt
 """
+LOCAL_ON_REAL_ROBOTS = ("/target_position", "/cmd_vel")
+"""A robot's commands: to its own driver on a real robot, to the sim node on the base here."""
 import argparse
 import collections
 import os
@@ -97,15 +103,21 @@ def measure(probe_node, seconds, lock):  # noqa: C901
 
 def report(counts, endpoints, seconds, robots):
     rows, out_b, in_b = [], collections.Counter(), collections.Counter()
+    real_out, real_in = collections.Counter(), collections.Counter()
     for topic in sorted(counts):
         pubs, subs = endpoints[topic]
         sub_hosts = collections.Counter(host_of(s.node_namespace) for s in subs)
+        local_on_robots = topic.endswith(LOCAL_ON_REAL_ROBOTS)
         for pub_host, (n, payload) in counts[topic].items():
             wire = payload + OVERHEAD * n
             remote = {h: c for h, c in sub_hosts.items() if h != pub_host}
             out_b[pub_host] += wire * sum(remote.values())
             for h, c in remote.items():
                 in_b[h] += wire * c
+            if not local_on_robots:
+                real_out[pub_host] += wire * sum(remote.values())
+                for h, c in remote.items():
+                    real_in[h] += wire * c
             rows.append((topic, pub_host, n / seconds, payload / max(n, 1), payload / seconds,
                          sum(remote.values())))
     print(f"\n## K = {robots}: per topic ({seconds:g} s, payload = serialized CDR bytes)\n")
@@ -122,10 +134,16 @@ def report(counts, endpoints, seconds, robots):
         m[3] = max(m[3], remote)
     for (topic, host), (rate, bytes_rate, bps, remote) in sorted(merged.items(), key=lambda kv: -kv[1][2]):
         print(f"| {topic} | {host} | {rate:.1f} | {bytes_rate / max(rate, 1e-9):.0f} | {bps * 8 / 1000:.1f} | {remote} |")
-    pubs, subs = endpoints.get("/robot_0/pose", ([], []))
-    print(f"\n/robot_0/pose: published by {sorted(p.node_namespace + '/' + p.node_name for p in pubs)}, read by "
-          f"{sorted(s.node_namespace + '/' + s.node_name for s in subs)}")
-    print(f"\n## K = {robots}: per host (payload + {OVERHEAD} B a message, x remote subscribing nodes)\n")
+    for name in ("/robot_0/pose", "/robot_0/neighbours"):
+        pubs, subs = endpoints.get(name, ([], []))
+        print(f"\n{name}: published by {sorted(p.node_namespace + '/' + p.node_name for p in pubs)}, read by "
+              f"{sorted(s.node_namespace + '/' + s.node_name for s in subs)}")
+    host_table(out_b, in_b, seconds, robots, "as run here (the robots' commands cross to the sim node on the base)")
+    host_table(real_out, real_in, seconds, robots, "real robots (their commands stay on their own hosts)")
+
+
+def host_table(out_b, in_b, seconds, robots, what):
+    print(f"\n## K = {robots}: per host, {what} (payload + {OVERHEAD} B a message, x remote subscribing nodes)\n")
     print("| host | out kbit/s | in kbit/s |")
     print("| --- | --- | --- |")
     robots_out = [out_b[f"robot_{i}"] * 8 / 1000 / seconds for i in range(robots)]
@@ -140,6 +158,7 @@ def main():
     ap.add_argument("--robots", type=int, default=6)
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--prompt", default="a circle")
+    ap.add_argument("--form-timeout", type=float, default=60.0, help="s after the goals to wait for completion 1.0")
     args = ap.parse_args()
     if shutil.which("ros2") is None:
         sys.exit("ros2 is not on PATH: source .venv/opt/ros2cli/setup.bash first")
@@ -154,13 +173,35 @@ def main():
     procs = [start(cmd, root / label, environment(domain, root / label)) for label, cmd in launches]
     probe = Probe("bandwidth_probe")
     lock = threading.Lock()
+    from geometry_msgs.msg import PoseArray
+    from std_msgs.msg import Float32
+    from helpers import LATCHED, RELIABLE
+    seen = {"goals": None, "formed": None}
+
+    def on_goals(msg):
+        if len(msg.poses) == k and seen["goals"] is None:
+            seen["goals"] = time.monotonic()
+
+    def on_completion(msg):
+        if seen["goals"] is not None and seen["formed"] is None and msg.data >= 1.0 - 1e-6:
+            seen["formed"] = time.monotonic()
+    probe.subscribe("/lgpf/goals", PoseArray, LATCHED, callback=on_goals)
+    probe.subscribe("/lgpf/completion", Float32, RELIABLE, callback=on_completion)
     try:
-        follow_goals(probe, k, prompt=args.prompt, timeout=300)
+        follow_goals(probe, k, prompt=args.prompt, timeout=600)
+        load = os.getloadavg()
         print(f"# bench_bandwidth: K = {k}, per-robot deployment on one machine (base.launch.py simulate:=true + "
-              f"{k} x robot.launch.py), prompt {args.prompt!r}, recorded for {args.seconds:g} s while forming")
+              f"{k} x robot.launch.py), prompt {args.prompt!r}, recorded for {args.seconds:g} s while forming; "
+              f"load average {load[0]:.1f} at the start", flush=True)
         counts, endpoints = measure(probe.node, args.seconds, lock)
         with lock:
             report(counts, endpoints, args.seconds, k)
+        deadline = seen["goals"] + args.form_timeout
+        while seen["formed"] is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        formed = (f"formed {seen['formed'] - seen['goals']:.1f} s after its goals" if seen["formed"] is not None
+                  else f"not formed within {args.form_timeout:g} s of its goals")
+        print(f"\nthe shape {formed}; load average {os.getloadavg()[0]:.1f} at the end")
     finally:
         probe.close()
         for proc in procs:

@@ -13,10 +13,16 @@ Columns:
   base_rss_MB  resident memory of those processes
   robot_cpu_%  mean CPU of one robot host (policy + bridge), robot_rss_MB its memory
   formed_s     time from the prompt's goals to completion >= 0.95 (or the completion reached in --form-timeout)
-The sim publishes every robot's pose at 20 Hz and every robot's bridge reads all of them (its observation
-needs its neighbours): K^2 * 20 pose deliveries per second leave the base.
+and, on a second line, the bytes each host's link carried over the same --seconds (its veth end's counters:
+every byte on the wire, discovery, heartbeats and acknowledgements included): each robot host's in and out
+(mean and max over the robots) and the base's, in kbit/s. The simulated robots' commands (target_position)
+cross each robot's link to the sim node here; a real robot's stay on its host.
 
-    sudo python benchmarks/bench_multihost.py [--robots 10 30 50] [--seconds 15] [--form-timeout 90]
+With --discovery server every host's participants discover each other through a Fast DDS discovery server
+on the base host (fast-discovery-server, ROS_DISCOVERY_SERVER on every host: docs/DEPLOYMENT.md) instead of
+simple discovery's multicast and unicast announcements from every participant to every other.
+
+    sudo python benchmarks/bench_multihost.py [--robots 10 30 50] [--seconds 15] [--form-timeout 90] [--discovery server]
 """
 import argparse
 import json
@@ -31,7 +37,7 @@ sys.path.insert(0, str(REPO / "test"))     # the namespace lab and the base prob
 
 import psutil  # noqa: E402
 import yaml  # noqa: E402
-from netns_lab import NetnsLab  # noqa: E402
+from netns_lab import HOST_IFACE, NetnsLab, _run  # noqa: E402
 
 from lgpf_bringup.processes import node_commands  # noqa: E402
 from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
@@ -81,18 +87,44 @@ def rss_mb(procs):
     return total / 2 ** 20
 
 
-def measure(k, seconds, form_timeout, wait_s=600.0):
+def link_bytes(lab, hosts):
+    """host -> (bytes received, bytes sent) on its link so far."""
+    out = {}
+    for host in hosts:
+        stats = json.loads(_run(lab.namespaces[host], "ip", "-j", "-s", "link", "show", HOST_IFACE).stdout)[0]["stats64"]
+        out[host] = (stats["rx"]["bytes"], stats["tx"]["bytes"])
+    return out
+
+
+def rates(before, after, seconds):
+    """host -> (in kbit/s, out kbit/s) between two link_bytes readings."""
+    return {h: tuple(8 * (b - a) / 1000 / seconds for a, b in zip(before[h], after[h])) for h in before}
+
+
+DISCOVERY_PORT = 11811
+
+
+def measure(k, seconds, form_timeout, wait_s=600.0, discovery="simple"):
     with tempfile.TemporaryDirectory(prefix="lgpf-bench-multihost-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         tmp = Path(tmp)
         config, logs = config_for(k, tmp), tmp / "logs"
         logs.mkdir()
         ev, commands = tmp / "events.jsonl", tmp / "commands.jsonl"
+        env = None
+        if discovery == "server":
+            address = lab.addresses["base"]
+            libs = [Path(sys.prefix) / "lib", *Path(sys.prefix).glob("lib/python3*/site-packages/ros_fastrtps.libs")]
+            lab.start("base", [str(Path(sys.executable).parent / "fast-discovery-server"), "-i", "0", "-l", str(address),
+                               "-p", str(DISCOVERY_PORT)], logs / "discovery-server.log",
+                      {"LD_LIBRARY_PATH": ":".join(map(str, libs))})   # the wheel's Fast DDS libraries
+            env = {"ROS_DISCOVERY_SERVER": f"{address}:{DISCOVERY_PORT}"}
         lab.start("base", [sys.executable, str(REPO / "test" / "multihost_probe.py"), "--robots", str(k), "--events",
-                           str(ev), "--commands", str(commands)], logs / "probe.log")
+                           str(ev), "--commands", str(commands)], logs / "probe.log", env)
 
         def start(host, nodes):
-            return [lab.start(host, argv, logs / f"{host}-{label}.log") for label, argv in node_commands(nodes, logs)]
+            return [lab.start(host, argv, logs / f"{host}-{label}.log", env)
+                    for label, argv in node_commands(nodes, logs)]
         t0 = time.time()
         base = start("base", base_host_nodes(k, config))
         robots = [start(f"robot_{i}", robot_host_nodes(i, k, config)) for i in range(k)]
@@ -115,9 +147,11 @@ def measure(k, seconds, form_timeout, wait_s=600.0):
         t_seen = time.time()
         commands.write_text(json.dumps({"prompt": "a circle"}) + "\n")
         time.sleep(2.0)
-        c0, r0, w0 = cpu_times(base), [cpu_times(r) for r in robots], time.time()
+        hosts = ["base"] + [f"robot_{i}" for i in range(k)]
+        b0, c0, r0, w0 = link_bytes(lab, hosts), cpu_times(base), [cpu_times(r) for r in robots], time.time()
         time.sleep(seconds)
-        c1, r1, w1 = cpu_times(base), [cpu_times(r) for r in robots], time.time()
+        b1, c1, r1, w1 = link_bytes(lab, hosts), cpu_times(base), [cpu_times(r) for r in robots], time.time()
+        wire = rates(b0, b1, w1 - w0)
         share = {}
         for proc in base:
             label = Path(proc.log_path).stem.split("-", 1)[1]
@@ -132,7 +166,7 @@ def measure(k, seconds, form_timeout, wait_s=600.0):
         return {"robots": k, "start_s": t_seen - t0, "discovery_s": t_seen - t_started,
                 "base_cpu": 100 * (c1 - c0) / (w1 - w0), "base_share": share, "base_rss": rss_mb(base),
                 "robot_cpu": 100 * sum(b - a for a, b in zip(r0, r1)) / (w1 - w0) / k,
-                "robot_rss": sum(rss_mb(r) for r in robots) / k,
+                "robot_rss": sum(rss_mb(r) for r in robots) / k, "wire": wire,
                 "formed": None if goals is None else (formed - goals["t"] if formed else f"not in {form_timeout:.0f} s "
                                                                                            f"(best {best:.2f})")}
 
@@ -142,17 +176,19 @@ def main(argv=None):
     ap.add_argument("--robots", type=int, nargs="+", default=[10, 30, 50])
     ap.add_argument("--seconds", type=float, default=15.0)
     ap.add_argument("--form-timeout", type=float, default=90.0)
+    ap.add_argument("--discovery", choices=("simple", "server"), default="simple",
+                    help="simple discovery, or a Fast DDS discovery server on the base host")
     args = ap.parse_args(argv)
     reason = NetnsLab.unavailable()
     if reason:
         print(f"bench_multihost needs network namespaces: {reason}")
         return 2
     print(f"machine: {os.cpu_count()} CPUs, {psutil.virtual_memory().total / 2 ** 30:.0f} GiB, "
-          f"load {os.getloadavg()[0]:.1f} at the start")
+          f"load {os.getloadavg()[0]:.1f} at the start; {args.discovery} discovery")
     print(f"{'K':>4} {'start_s':>8} {'discovery_s':>11} {'base_cpu_%':>10} {'base_rss_MB':>11} {'robot_cpu_%':>11} "
           f"{'robot_rss_MB':>12}  formed_s")
     for k in args.robots:
-        r = measure(k, args.seconds, args.form_timeout)
+        r = measure(k, args.seconds, args.form_timeout, discovery=args.discovery)
         if "error" in r:
             print(f"{k:>4}  {r['error']}", flush=True)
             continue
@@ -160,6 +196,11 @@ def main(argv=None):
                   "no goals: the circle does not fit K robots" if r["formed"] is None else str(r["formed"]))
         print(f"{k:>4} {r['start_s']:>8.1f} {r['discovery_s']:>11.1f} {r['base_cpu']:>10.0f} {r['base_rss']:>11.0f} "
               f"{r['robot_cpu']:>11.1f} {r['robot_rss']:>12.0f}  {formed}", flush=True)
+        robot = [v for h, v in r["wire"].items() if h != "base"]
+        print(f"      link kbit/s (wire): each robot host in {sum(v[0] for v in robot) / k:.0f} (max "
+              f"{max(v[0] for v in robot):.0f}), out {sum(v[1] for v in robot) / k:.0f} (max {max(v[1] for v in robot):.0f}); "
+              f"base in {r['wire']['base'][0]:.0f}, out {r['wire']['base'][1]:.0f}; load {os.getloadavg()[0]:.1f}",
+              flush=True)
         print("      base CPU s by process over the run: " + ", ".join(f"{n} {v:.1f}" for n, v in r["base_share"].items()),
               flush=True)
     return 0

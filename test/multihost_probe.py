@@ -22,7 +22,7 @@ BEST_EFFORT = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 class MultihostProbe(Node):
-    def __init__(self, robots, events, commands):
+    def __init__(self, robots, events, commands, snapshot_period=0.5):
         super().__init__("multihost_probe")
         self.out = open(events, "a", buffering=1)
         self.commands, self.done = commands, 0
@@ -33,7 +33,7 @@ class MultihostProbe(Node):
         self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics, RELIABLE)
         for i in range(robots):
             self.create_subscription(PoseStamped, f"robot_{i}/pose", lambda m, i=i: self.on_pose(i, m), BEST_EFFORT)
-        self.create_timer(0.5, self.on_snapshot)
+        self.create_timer(snapshot_period, self.on_snapshot)
         self.create_timer(0.2, self.on_commands)
         self.write("probe", pid=os.getpid())
 
@@ -75,9 +75,10 @@ def main():
     ap.add_argument("--robots", type=int, required=True)
     ap.add_argument("--events", required=True)
     ap.add_argument("--commands", required=True)
+    ap.add_argument("--snapshot-period", type=float, default=0.5, help="s between pose snapshots")
     args = ap.parse_args()
     rclpy.init()
-    node = MultihostProbe(args.robots, args.events, args.commands)
+    node = MultihostProbe(args.robots, args.events, args.commands, args.snapshot_period)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
