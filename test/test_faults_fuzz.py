@@ -130,9 +130,9 @@ def test_sim_node_translates_any_offset_and_goal_message(sim, offsets, goals):
     for i, x, y in offsets:
         m = TwistStamped()
         m.twist.linear.x, m.twist.linear.y = x, y
-        cb[f"/robot_{i}/velocity_offset"](m)
+        cb[f"/robot_{i}/velocity_offset"](serialize_message(m))   # a raw subscription
     sim.on_step()
-    sim.on_markers()
+    sim.marker_array()
     sim.on_diagnostics()
     w = sim.world
     assert np.all(np.isfinite(w.goals))

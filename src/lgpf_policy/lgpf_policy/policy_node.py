@@ -4,11 +4,18 @@
 hosts K policy nodes in one process and one executor, sharing one loaded actor (for simulation).
 No torch at run time: lgpf_policy.checkpoint.load_actor is numpy only.
 """
+import math
+import os
 import re
 import sys
 import time
 
-import numpy as np
+# one BLAS thread, set before numpy loads its BLAS (this module is the policy executables' first numpy import):
+# a container answers K small observations per turn on one executor thread, where OpenBLAS's own threads
+# only wait for one another (a [100, 47] batch: 0.5 ms on one thread, 20 ms on its default threads on 2 busy cores)
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+
+import numpy as np  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped
 from rclpy.clock import Clock, ClockType
@@ -135,12 +142,13 @@ class PolicyNode(Node):
 
     def answer(self, u) -> None:
         """Publishes the offset u [2] on velocity_offset (a non-finite one is refused)."""
-        if not np.all(np.isfinite(u)):
+        x, y = float(u[0]), float(u[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
             self.rejected += 1
             self.last_error = 'the actor answered a non-finite offset; nothing sent'
             return
         sec, nanosec = self.get_clock().now().seconds_nanoseconds()
-        self.pub.publish(twist_stamped_payload(sec, nanosec, 'world', float(u[0]), float(u[1])))
+        self.pub.publish(twist_stamped_payload(sec, nanosec, 'world', x, y))
         self.answered += 1
 
     def status(self) -> DiagnosticStatus:

@@ -229,6 +229,11 @@ class SimNode(Node):
             pub.publish(data)
 
     def on_markers(self):
+        if self.marker_pub.get_subscription_count():   # nobody draws them (RViz, a bag): none built (~20 ms at K = 1000)
+            self.marker_pub.publish(self.marker_array())
+
+    def marker_array(self) -> MarkerArray:
+        """Goals and robots as one SPHERE_LIST marker each (robots red while colliding), collisions as a LINE_LIST."""
         world = self.world
         stamp = sim_stamp(world.time)
         r = world.cfg.radius
@@ -255,7 +260,7 @@ class SimNode(Node):
         robots.colors = [red if h else blue for h in hit.tolist()]
         lines = marker('collisions', Marker.LINE_LIST, 0.03, red)
         lines.points = points(world.pos[pairs.ravel()])
-        self.marker_pub.publish(MarkerArray(markers=[goals, robots, lines]))
+        return MarkerArray(markers=[goals, robots, lines])
 
     def on_diagnostics(self):
         world = self.world
