@@ -117,6 +117,7 @@ def main():
     ap.add_argument("--loss", type=float, default=0.3)
     ap.add_argument("--burst", type=float, nargs=2, default=(2.0, 5.0), metavar=("MIN_S", "MAX_S"))
     ap.add_argument("--seed", type=int, default=31)
+    ap.add_argument("--prompts", nargs="+", default=list(PROMPTS), help="one a run, in turn")
     ap.add_argument("--bridge", nargs="*", default=[], metavar="NAME=VALUE",
                     help="bridge parameters for every robot host (YAML values)")
     args = ap.parse_args()
@@ -144,7 +145,7 @@ def main():
               "goal sets | packets dropped | load |")
         print("| --- | --- | --- | --- | --- | --- | --- | --- |", flush=True)
         results = []
-        for run, prompt in zip(range(1, args.runs + 1), itertools.cycle(PROMPTS)):
+        for run, prompt in zip(range(1, args.runs + 1), itertools.cycle(args.prompts)):
             r = bursty_run(lab, s, prompt, args.seconds, args.loss, args.burst, rng)
             results.append(r)
             formed = f"{r['formed']:.1f}" if r["formed"] is not None else f"not in {args.seconds:g}"

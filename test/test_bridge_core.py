@@ -407,3 +407,18 @@ def test_the_goal_hold_lets_a_robot_go_for_a_robot_passing_by_and_for_new_goals(
     assert core.robots[0].held_goal is None
     core.on_offset(0, 0.3, 1.0, 0.0)
     assert core.robots[0].target[0] > 0.2
+
+
+def test_safety_sees_each_robot_where_its_last_pose_and_velocity_put_it_now():
+    """Age-aware positions for the shield and the assist: a pose 0.3 s old of a robot moving at 1 m/s is
+    0.3 m behind it; one older than pose_timeout is moved on for pose_timeout only."""
+    core = BridgeCore(BridgeConfig(robots=2, robot_id=0, velocity_smoothing=1.0, pose_timeout=0.5))
+    core.on_pose(1, 0.0, 0.0, 0.0)
+    core.on_pose(1, 0.1, 0.1, 0.0)            # 1 m/s along x
+    core.on_pose(0, 0.4, -1.0, 0.0)
+    ids, pos, vel = core.tracked()
+    now = core.predicted(ids, pos, vel, 0.4)
+    np.testing.assert_allclose(now[list(ids).index(1)], [0.4, 0.0], atol=1e-9)
+    np.testing.assert_allclose(now[list(ids).index(0)], [-1.0, 0.0], atol=1e-9)   # its pose is new
+    late = core.predicted(ids, pos, vel, 5.0)
+    np.testing.assert_allclose(late[list(ids).index(1)], [0.6, 0.0], atol=1e-9)

@@ -304,7 +304,15 @@ class BridgeCore:
         ids, pos, vel = self.tracked()
         n = int(np.flatnonzero(ids == i)[0])
         active = np.array([self._speaks(self.robots[j], t) for j in ids])
-        return self.safety.robot(n, pos, vel, self.goals, u, t, active)
+        return self.safety.robot(n, self.predicted(ids, pos, vel, t), vel, self.goals, u, t, active)
+
+    def predicted(self, ids, pos, vel, t: float) -> np.ndarray:
+        """Age-aware positions: each tracked robot where its last pose and tracked velocity put it at t (its
+        pose's age, at most pose_timeout: a robot whose pose is older is halted or an obstacle standing
+        still). Under loss, a neighbour's last pose is up to pose_timeout old while it keeps moving; the
+        shield and the assist see it where it is likely to be now, not where it was."""
+        age = np.array([min(max(t - self.robots[j].pose_time, 0.0), self.cfg.pose_timeout) for j in ids])
+        return pos + vel * age[:, None] if len(ids) else pos
 
     def _holds_goal(self, i: int, r: _Robot) -> bool:
         """cmd_vel mode's goal hold: robot i, within goal_hold of a goal that no other robot is held on and
