@@ -126,8 +126,12 @@ def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threa
     executor = make_executor(executor(nodes) if callable(executor) else executor)
     for node in nodes:
         executor.add_node(node)
-    stop.on_stop(executor.wake)
     idle = turn_timeout(executor)
+    # a stop request ends a waiting turn: a guard condition's callback (the executor's own wake() only
+    # rebuilds its wait set and waits on); the EventsExecutor holds none, its turns end within EVENTS_TURN
+    wake = nodes[0].create_guard_condition(lambda: None) if nodes and idle is None else None
+    if wake is not None:
+        stop.on_stop(wake.trigger)
     busy = False
     try:
         while not stop.requested and rclpy.ok():
@@ -141,6 +145,8 @@ def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threa
             for timer in list(node.timers):
                 timer.cancel()
         executor.shutdown(timeout_sec=5.0)
+        if wake is not None:
+            nodes[0].destroy_guard_condition(wake)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
@@ -158,7 +164,7 @@ def make_executor(kind: str = "single_threaded"):
     """The executor a node executable spins on: rclpy's SingleThreadedExecutor, or 'events', rclpy's
     EventsExecutor (rclpy.experimental), which runs each callback from its middleware event instead of
     rebuilding a wait set of every entity per turn: for the processes with thousands of topics (the sim
-    node, the policy container). The EventsExecutor holds no guard conditions (stop wakes it with wake())."""
+    node, the policy container). The EventsExecutor holds no guard conditions."""
     if kind == "events":
         from rclpy.experimental.events_executor import EventsExecutor
         return EventsExecutor()
