@@ -169,12 +169,12 @@ LGPF_UP = [PYTHON, "-m", "lgpf_bringup.up", "--seed", "0", "--prompt", "a circle
 
 
 @pytest.mark.parametrize("flags, message", [
-    (["--timeout", "nan"], "--timeout must be a finite number"),
-    (["--rate-factor", "inf"], "--rate-factor must be a finite number"),
+    (["--timeout", "nan"], "argument --timeout: 'nan' is not finite (it takes a number > 0 (s))"),
+    (["--rate-factor", "inf"], "argument --rate-factor: 'inf' is not finite (it takes a number > 0)"),
     (["--config-dir", "/nonexistent"], "--config-dir /nonexistent: no swarm.yaml there"),
-    (["--hold", "-1"], "--hold must be >= 0"),
-    (["--formed-at", "5.0"], "--formed-at must lie in (0, 1]"),
-    (["--startup-timeout", "0"], "--startup-timeout must be > 0"),
+    (["--hold", "-1"], "argument --hold: '-1' is out of range: it takes a number >= 0 (s)"),
+    (["--formed-at", "5.0"], "argument --formed-at: '5.0' is out of range: it takes a number > 0 and <= 1"),
+    (["--startup-timeout", "0"], "argument --startup-timeout: '0' is out of range: it takes a number > 0 (s)"),
 ], ids=["timeout-nan", "rate-inf", "config-dir", "hold", "formed-at", "startup"])
 def test_lgpf_up_refuses_flags_out_of_range(flags, message, tmp_path):
     out = subprocess.run(LGPF_UP + flags, capture_output=True, text=True, timeout=60,
