@@ -125,7 +125,7 @@ def test_sim_launch_stops_cleanly_mid_formation(ros_domain, tmp_path, cli_env, h
 @pytest.mark.ros_cli
 def test_robot_and_base_launch_files_stop_cleanly(ros_domain, tmp_path, cli_env):  # noqa: F811
     """A per-robot deployment on one host: two robot.launch.py (policy node and bridge each) and
-    base.launch.py simulate:=true (synth, formation, sim), each stopped by Ctrl-C."""
+    base.launch.py simulate:=true (synth, formation, pose relay, sim), each stopped by Ctrl-C."""
     procs = []
     try:
         for i in range(2):
@@ -146,7 +146,7 @@ def test_robot_and_base_launch_files_stop_cleanly(ros_domain, tmp_path, cli_env)
             end(proc, run_dir)
     for s in stopped:
         assert_clean(s)
-    assert [len(s.started) for s in stopped] == [2, 2, 3], [s.summary() for s in stopped]
+    assert [len(s.started) for s in stopped] == [2, 2, 4], [s.summary() for s in stopped]
 
 
 def test_lgpf_up_stops_its_graph_cleanly_on_ctrl_c(ros_domain, tmp_path):

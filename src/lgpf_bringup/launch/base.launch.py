@@ -1,5 +1,6 @@
 """The base host of a deployed swarm (docs/DEPLOYMENT.md): the synth node, the formation node
-(/lgpf/completion from the tracked poses) and, with simulate:=true, the sim node standing in for the
+(/lgpf/completion from the tracked poses), the pose relay (each robot's robot_<i>/neighbours, what its
+bridge reads) and, with simulate:=true, the sim node standing in for the
 robots and the tracking system, as lgpf_bringup.deployment.base_host_nodes describes them. Each robot's host
 runs robot.launch.py. Each argument says what it takes (`--show-args`).
 

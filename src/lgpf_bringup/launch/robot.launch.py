@@ -1,5 +1,6 @@
-"""One robot's own host (docs/DEPLOYMENT.md): its policy node and its one-robot bridge, in /robot_<i>, on
-the host's wall clock, as lgpf_bringup.deployment.robot_host_nodes describes them. The base host runs
+"""One robot's own host (docs/DEPLOYMENT.md): its policy node and its one-robot bridge (its poses from the
+base's pose relay: poses_from:=tracker reads every robot_<j>/pose instead), in /robot_<i>, on the host's
+wall clock, as lgpf_bringup.deployment.robot_host_nodes describes them. The base host runs
 base.launch.py; nothing central drives this robot.
 
     ros2 launch lgpf_bringup robot.launch.py robot_id:=3 robots:=10 mode:=cmd_vel
