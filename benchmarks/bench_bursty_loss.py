@@ -54,19 +54,6 @@ class Swarm(OutageSwarm):
                                              "--snapshot-period", "0.1"], self.logs / "base-probe.log")
 
 
-def collisions_since(swarm, t0):
-    """Pair-steps closer than 2R the sim node counted after t0: its count per goal set, summed over the sets."""
-    total, last = 0, 0
-    for e in swarm.since(t0, "diag"):
-        if e["name"] != "lgpf_sim" or "collisions" not in e["values"]:
-            continue
-        value = int(e["values"]["collisions"])
-        if value < last:        # a new goal set: its count starts again
-            total += last
-        last = value
-    return total + last
-
-
 def nearest_pair(swarm, t0, t1):
     best = np.inf
     for e in swarm.since(t0, "poses"):
@@ -81,30 +68,14 @@ def nearest_pair(swarm, t0, t1):
 
 def bursty_run(lab, swarm, prompt, seconds, loss, burst, rng):
     """One run: the prompt, then every robot link's loss switched on and off for `seconds`."""
-    k = swarm.k
     t = swarm.prompt(prompt)
     goals = mh.wait(lambda: swarm.goals_after(t), 30, "the prompt's goals")
     t_goals = goals["t"]
     end = t_goals + seconds
-    switch = {i: t_goals + rng.uniform(0, burst[1]) for i in range(k)}   # each link's first switch
-    lossy, dropped = {i: False for i in range(k)}, 0
-    while time.time() < end:
-        now = time.time()
-        for i in range(k):
-            if now >= switch[i]:
-                if lossy[i]:
-                    dropped += lab.packets_dropped(f"robot_{i}")
-                lossy[i] = not lossy[i]
-                lab.set_loss(f"robot_{i}", loss if lossy[i] else 0.0)
-                switch[i] = now + rng.uniform(*burst)
-        time.sleep(0.1)
-    for i in range(k):
-        if lossy[i]:
-            dropped += lab.packets_dropped(f"robot_{i}")
-            lab.set_loss(f"robot_{i}", 0.0)
+    dropped = mh.bursty_loss(lab, [f"robot_{i}" for i in range(swarm.k)], loss, burst, lambda: time.time() >= end, rng)
     formed = swarm.formed_after(t_goals + 1.0, threshold=1.0 - 1e-6)
     sets = [len(e["goals"]) for e in swarm.since(t_goals, "goals") if e["t"] <= end]
-    return {"prompt": prompt, "collisions": collisions_since(swarm, t_goals), "goal_sets": sets,
+    return {"prompt": prompt, "collisions": mh.collisions_since(swarm, t_goals + mh.SETTLE), "goal_sets": sets,
             "nearest": nearest_pair(swarm, t_goals, end), "dropped": dropped,
             "formed": None if formed is None or formed > end else formed - t_goals}
 

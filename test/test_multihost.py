@@ -6,7 +6,9 @@ node, the formation node and the sim node standing in for the diff-drive robots 
 host i runs /robot_i/policy and its one-robot bridge. In order, on one set-up:
 
 - a chained prompt published on the base ("the letter L, then a circle") is formed by the robots;
-- with 2 % and with 10 % random loss on every robot link, a prompt is still formed;
+- with 2 % and with 10 % random loss on every robot link, a prompt is still formed, and with 30 % loss
+  switched on and off in bursts of 2-5 s on every robot link it is formed with no two robots ever closer
+  than 2R and no re-plan;
 - one robot's link cut mid-formation: its bridge halts it within its watchdog, the base reports it lost
   on /diagnostics and the nine others form the re-planned shape; the link restored: it rejoins (same
   processes) and the ten form the shape again;
@@ -18,6 +20,7 @@ the reason elsewhere. Marker: multihost.
 """
 import json
 import os
+import random
 import re
 import signal
 import time
@@ -40,6 +43,7 @@ POSE_TIMEOUT = 0.5      # the bridges' watchdog (config/bridge.yaml)
 HALT_MARGIN = 4.0       # on top of it: 23 processes share the machine's cores, a watchdog tick can come late
 RADIUS = 0.15
 FORM_TIMEOUT = 180.0
+SETTLE = 1.5            # s from a goal set on the base to the sim node's reports being of it
 HERE = Path(__file__).resolve().parent
 
 
@@ -132,6 +136,45 @@ def wait(condition, timeout, what):
         time.sleep(0.2)
 
 
+def bursty_loss(lab, hosts, loss, burst, until, rng):
+    """Switches `loss` on and off on every host's link, each on its own random schedule (each period lasts
+    burst[0] to burst[1] s, from rng), until until() is true; the loss is off at the end. Packets dropped."""
+    switch = {h: time.time() + rng.uniform(0, burst[1]) for h in hosts}
+    lossy, dropped = dict.fromkeys(hosts, False), 0
+    try:
+        while not until():
+            now = time.time()
+            for h in hosts:
+                if now >= switch[h]:
+                    if lossy[h]:
+                        dropped += lab.packets_dropped(h)
+                    lossy[h] = not lossy[h]
+                    lab.set_loss(h, loss if lossy[h] else 0.0)
+                    switch[h] = now + rng.uniform(*burst)
+            time.sleep(0.1)
+    finally:
+        for h in hosts:
+            if lossy[h]:
+                dropped += lab.packets_dropped(h)
+                lab.set_loss(h, 0.0)
+    return dropped
+
+
+def collisions_since(swarm, t0):
+    """Pair-steps closer than 2R the sim node counted for the goal sets it followed after t0 (its /diagnostics'
+    count per goal set, cumulative, summed over the goal sets): a goal set's count includes its first steps,
+    so t0 may lie after the goals' arrival (SETTLE: the sim's reports after it are of the new goals)."""
+    total, last = 0, 0
+    for e in swarm.since(t0, "diag"):
+        if e["name"] != "lgpf_sim" or "collisions" not in e["values"]:
+            continue
+        value = int(e["values"]["collisions"])
+        if value < last:        # a new goal set: its count starts again
+            total += last
+        last = value
+    return total + last
+
+
 def watchdog_halts(proc, robot, since):
     """Wall times of the bridge's watchdog halts of robot (its log lines) after since."""
     pattern = re.compile(r"\[(\d+\.\d+)\] \[[^\]]*\]: robot_%d halted: watchdog: pose stale" % robot)
@@ -200,6 +243,26 @@ def test_formation_with_loss_on_every_robot_link(swarm, loss, prompt):
     print(f"\n{loss:.0%} loss on every robot link: {prompt} formed in {formed - goals['t']:.1f} s "
           f"({dropped} packets dropped)")
     assert dropped > 0     # the loss was real
+
+
+def test_no_contact_under_bursty_loss_on_every_robot_link(swarm):
+    reason = NetnsLab.loss_unavailable()
+    if reason:
+        pytest.skip(reason)
+    robots = [f"robot_{i}" for i in range(ROBOTS)]
+    t = swarm.prompt("a square")
+    goals = wait(lambda: swarm.goals_after(t, ROBOTS), 30, "10 goals")
+    deadline = goals["t"] + FORM_TIMEOUT
+    dropped = bursty_loss(swarm.lab, robots, 0.30, (2.0, 5.0),
+                          lambda: swarm.formed_after(goals["t"] + 1.0) or time.time() > deadline, random.Random(31))
+    formed = swarm.formed_after(goals["t"] + 1.0)
+    assert formed, f"the square did not form within {FORM_TIMEOUT:.0f} s under bursty loss"
+    time.sleep(2.0)             # the sim's count for the last steps reaches the probe (1 Hz diagnostics)
+    contacts = collisions_since(swarm, goals["t"] + SETTLE)
+    sets = [len(e["goals"]) for e in swarm.since(goals["t"], "goals")]
+    print(f"\n30% bursty loss on every robot link: the square formed in {formed - goals['t']:.1f} s, "
+          f"{contacts} pair-steps closer than 2R, goal sets {sets} ({dropped} packets dropped)")
+    assert dropped > 0 and contacts == 0 and sets == [ROBOTS], (dropped, contacts, sets)
 
 
 def test_link_cut_halts_the_robot_and_the_others_finish_then_it_rejoins(swarm):
