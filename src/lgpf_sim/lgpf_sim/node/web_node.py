@@ -15,9 +15,10 @@ from std_msgs.msg import Float32, String
 
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
-from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.node_runner import EXECUTORS, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 from lgpf_sim.node.swarm_parameters import swarm_table
+from lgpf_sim.node.wire import read_pose_xy
 from lgpf_sim.node.web_view import (DEFAULT_PORT, PORT_TRIES, STATUS_NAME, PromptRefused, WebViewServer,
                                     WebViewState)
 
@@ -34,13 +35,16 @@ def parameter_table():
                             "a second swarm's view takes the next free one", low=1, high=1000),
         "push_period": Param(0.2, "seconds between the state updates pushed to each open page", **positive),
         "history_seconds": Param(600.0, "seconds of completion history the chart shows", **positive),
+        "executor": Param("events", "the node's executor: events (rclpy's EventsExecutor: a callback per middleware "
+                          "event, for K robots' pose topics) or single_threaded (rclpy's SingleThreadedExecutor)",
+                          choices=EXECUTORS),
     }
 
 
 class WebViewNode(Node):
     def __init__(self):
         super().__init__("web_view")
-        p = declare_parameters(self, parameter_table(), None)
+        self.parameters = p = declare_parameters(self, parameter_table(), None)
         self.state = WebViewState(p["robots"], p["half_width"], p["radius"], p["history_seconds"])
         self.prompt_pub = self.create_publisher(String, "lgpf/prompt", RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", RELIABLE)
@@ -48,10 +52,10 @@ class WebViewNode(Node):
         self.create_subscription(Float32, "lgpf/completion", lambda m: self.state.on_completion(m.data), RELIABLE)
         self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics,
                                  deeper(RELIABLE, 50))   # every node reports there
-        for i in range(p["robots"]):
+        for i in range(p["robots"]):   # serialized: the position read from the bytes (lgpf_sim.node.wire)
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda m, i=i: self.state.on_pose(i, m.pose.position.x, m.pose.position.y),
-                                     BEST_EFFORT)
+                                     lambda data, i=i: self.state.on_pose(i, *read_pose_xy(data)),
+                                     BEST_EFFORT, raw=True)
         self.server = WebViewServer(self.state, self.publish_prompt, p["host"], p["port"], p["push_period"],
                                     p["port_tries"])
         port = self.server.start()   # OSError (every port taken) ends the start, naming who holds them
@@ -88,7 +92,8 @@ class WebViewNode(Node):
 
 
 def main(args=None):
-    run_nodes("web_view", lambda: [WebViewNode()], start_up_errors=(OSError,), args=args)
+    run_nodes("web_view", lambda: [WebViewNode()], start_up_errors=(OSError,), args=args,
+              executor=lambda nodes: nodes[0].parameters["executor"])
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 with numpy for all K robots at once, for rclpy's serialized publish (publish(bytes)) and raw subscriptions
 (create_subscription(..., raw=True)): the sim node's robot_<i>/observation (std_msgs/Float32MultiArray) and
 robot_<i>/pose (geometry_msgs/PoseStamped), and the policies' robot_<i>/velocity_offset
-(geometry_msgs/TwistStamped). The bytes are those rclpy.serialization.serialize_message writes for the same
+(geometry_msgs/TwistStamped), and the poses as the web view reads them. The bytes are those rclpy.serialization.serialize_message writes for the same
 message, but for the padding bytes (test_sim_node_wire); a message in any other encapsulation is read with
 deserialize_message.
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float32MultiArray
 
@@ -106,12 +106,25 @@ def twist_stamped_payload(sec: int, nanosec: int, frame_id: str, x: float, y: fl
     return _stamped_head(sec, nanosec, frame_id) + struct.pack("<6d", x, y, 0.0, 0.0, 0.0, 0.0)
 
 
+def _first_two_after_header(data: bytes) -> tuple[float, float]:
+    """The two float64 values right after the std_msgs/Header of a stamped message in CDR_LE."""
+    length, = struct.unpack_from("<I", data, 12)
+    at = 16 + length
+    at += _pad(at - 4, 8)
+    return struct.unpack_from("<2d", data, at)
+
+
 def read_twist_linear_xy(data: bytes) -> tuple[float, float]:
     """(twist.linear.x, twist.linear.y) of a serialized TwistStamped."""
     if data[:4] != CDR_LE:
         msg = deserialize_message(data, TwistStamped)
         return msg.twist.linear.x, msg.twist.linear.y
-    length, = struct.unpack_from("<I", data, 12)
-    at = 16 + length
-    at += _pad(at - 4, 8)
-    return struct.unpack_from("<2d", data, at)
+    return _first_two_after_header(data)
+
+
+def read_pose_xy(data: bytes) -> tuple[float, float]:
+    """(pose.position.x, pose.position.y) of a serialized PoseStamped."""
+    if data[:4] != CDR_LE:
+        msg = deserialize_message(data, PoseStamped)
+        return msg.pose.position.x, msg.pose.position.y
+    return _first_two_after_header(data)
