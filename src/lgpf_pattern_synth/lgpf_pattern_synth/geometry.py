@@ -246,25 +246,33 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
             elif not last or not seg > 0:
                 pos += nudge if last else math.inf
             else:
-                # Past the vertices inside q's disc, then on the segment where the stroke leaves
-                # it: p + u (v / |v|) leaves it at the larger root u of |p - q + u v / |v||^2 = spacing^2.
-                qx, qy = q
-                m, start = j, pos
-                while m < last and (xs[m] - qx) ** 2 + (ys[m] - qy) ** 2 < sq:
-                    m += 1
-                if m > j:
-                    start, p = arcs[m - 1], (xs[m - 1], ys[m - 1])
-                    seg, vx, vy = arcs[m] - arcs[m - 1], xs[m] - xs[m - 1], ys[m] - ys[m - 1]
-                if not seg > 0:
-                    pos = max(pos + nudge, arcs[m])
-                    continue
-                ux, uy = vx / seg, vy / seg
-                rx, ry = p[0] - qx, p[1] - qy
-                b = rx * ux + ry * uy
-                c = rx * rx + ry * ry - spacing * spacing
-                u = -b + math.sqrt(max(b * b - c, 0.0))
-                pos = max(pos + nudge, min(start + u, arcs[m]))
+                pos = _beyond_disc(q, p, pos, j, (seg, vx, vy), (arcs, xs, ys), spacing, nudge)
     return np.array(kept, dtype=float).reshape(-1, 2)
+
+
+def _beyond_disc(q, p, pos, j, segment, stroke, spacing, nudge):
+    """Where a walk blocked at p (arc position pos, on segment j of the stroke (arcs, xs, ys); segment =
+    its (length, vx, vy)) by the kept point q goes on: past the vertices inside q's disc, then on the
+    segment where the stroke leaves it; p + u (v / |v|) leaves it at the larger root u of
+    |p - q + u v / |v||^2 = spacing^2. At least `nudge` on, so the walk always advances."""
+    arcs, xs, ys = stroke
+    seg, vx, vy = segment
+    last, sq = len(arcs) - 1, spacing * spacing * (1.0 - 1e-9)   # the walk's own tolerance
+    qx, qy = q
+    m, start = j, pos
+    while m < last and (xs[m] - qx) ** 2 + (ys[m] - qy) ** 2 < sq:
+        m += 1
+    if m > j:
+        start, p = arcs[m - 1], (xs[m - 1], ys[m - 1])
+        seg, vx, vy = arcs[m] - arcs[m - 1], xs[m] - xs[m - 1], ys[m] - ys[m - 1]
+    if not seg > 0:
+        return max(pos + nudge, arcs[m])
+    ux, uy = vx / seg, vy / seg
+    rx, ry = p[0] - qx, p[1] - qy
+    b = rx * ux + ry * uy
+    c = rx * rx + ry * ry - spacing * spacing
+    u = -b + math.sqrt(max(b * b - c, 0.0))
+    return max(pos + nudge, min(start + u, arcs[m]))
 
 
 def _thin_indices(points, k, protected):
