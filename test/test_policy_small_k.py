@@ -1,13 +1,10 @@
-"""Small swarms form with the shipped default actor alone (issue 29's small-K defect: at K = 3 and 4 it left robots
-standing off their goals, or wandering out of the arena, for the whole episode).
+"""Small swarms form with the shipped default actor alone (issue 29's small-K defect: imitation_claims, fitted at
+K = 10 ... 50 only, left robots standing off their goals at K = 3 and 4, or wandering out of the arena).
 
-Offline (lgpf_sim's episode runner, the world the nodes run: deployed_world), no shield, no assist: fixed-seed
-episodes of built-in shapes and of random Poisson-disc goals at K = 3 and 4 end with every goal covered.
-
-The shipped imitation_claims, fitted at K = 10 ... 50 only, does not (expected to fail, strictly: the mark goes when
-an actor that forms small swarms is shipped). The DAgger fine-tune with small K in the mix
-(config/train/imitation_claims_small_k.yaml, resume/imitation_claims_small_k/best.npz) passes these tests but was
-not shipped: it is slower at K = 20 and 30 in Table I (benchmarks/results/eval_small_k_after.txt)."""
+The default for K = 2 ... 5 is imitation_claims_small (its spec's serves_robots), the same recipe fine-tuned with
+small K in the mix (config/train/imitation_claims_small_k.yaml). Offline (lgpf_sim's episode runner, the world the
+nodes run: deployed_world), no shield, no assist: fixed-seed episodes of built-in shapes and of random Poisson-disc
+goals at K = 3 and 4 end with every goal covered; the default at K >= 6 stays imitation_claims."""
 import numpy as np
 import pytest
 
@@ -19,8 +16,6 @@ from lgpf_sim.world.controllers import run_episode
 
 SHAPES = ["a square", "a triangle", "the letter L"]
 SEED = 29
-SHIPPED_STALLS = pytest.mark.xfail(strict=True, reason="issue 29: the shipped imitation_claims never saw K < 10 and "
-                                   "stalls at K = 3 and 4 (benchmarks/results/eval_small_k_before.txt)")
 
 
 def completions(robots: int, episodes: int, shapes) -> list[float]:
@@ -34,15 +29,18 @@ def completions(robots: int, episodes: int, shapes) -> list[float]:
     return out
 
 
-@SHIPPED_STALLS
 @pytest.mark.parametrize("robots", [3, 4])
 def test_small_swarm_forms_shapes(robots):
     got = completions(robots, 6, SHAPES)
     assert got == [1.0] * len(got), f"K = {robots} shape episodes ended at completion {np.round(got, 3).tolist()}"
 
 
-@SHIPPED_STALLS
 @pytest.mark.parametrize("robots", [3, 4])
 def test_small_swarm_forms_random_goals(robots):
     got = completions(robots, 4, [])
     assert got == [1.0] * len(got), f"K = {robots} random-goal episodes ended at completion {np.round(got, 3).tolist()}"
+
+
+def test_the_small_swarm_actor_serves_only_its_range():
+    assert [default_checkpoint(k) for k in (2, 3, 4, 5)] == ["imitation_claims_small"] * 4
+    assert [default_checkpoint(k) for k in (1, 6, 10, 20, 30, 1000)] == ["imitation_claims"] * 6

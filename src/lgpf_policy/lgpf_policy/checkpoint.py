@@ -48,19 +48,26 @@ def shipped_checkpoints() -> list[str]:
 
 def default_checkpoint(robots: int | None = None, kind: str | None = None, observation: str | None = None) -> str:
     """The shipped <kind>_* checkpoint for K robots that reads `observation` (an observation kind or its spec;
-    None: the nodes' default, SHIPPED_OBSERVATION): <kind>_k<K> when shipped, else the one trained at the nearest
-    robot count. kind None: the observation kind's default_actor ('maddpg' names the baseline's)."""
+    None: the nodes' default, SHIPPED_OBSERVATION): the one whose spec says it serves K (`serves_robots`,
+    [lowest, highest]), else <kind>_k<K> when shipped, else the one trained at the nearest robot count among
+    those that serve no declared range. kind None: the observation kind's default_actor ('maddpg' names the
+    baseline's)."""
     reads = kind_of(observation or SHIPPED_OBSERVATION["observation"])
     kind, observation = kind or reads.default_actor, reads.spec
-    names = [n for n in shipped_checkpoints() if n.startswith(kind + "_")
-             and load_training_info(n).get("spec", {}).get("observation", UNLABELLED_OBSERVATION) == observation]
-    if not names:
+    specs = {n: load_training_info(n).get("spec", {}) for n in shipped_checkpoints() if n.startswith(kind + "_")}
+    specs = {n: spec for n, spec in specs.items() if spec.get("observation", UNLABELLED_OBSERVATION) == observation}
+    if not specs:
         raise CheckpointError(f"no shipped {kind} checkpoint reading the {observation} observation in {CHECKPOINT_DIR}")
+    serving = [n for n, spec in specs.items() if robots is not None and spec.get("serves_robots")
+               and spec["serves_robots"][0] <= robots <= spec["serves_robots"][1]]
+    if serving:
+        return serving[0]
+    names = [n for n, spec in specs.items() if not spec.get("serves_robots")]
     if robots is None or f"{kind}_k{robots}" in names:
         return f"{kind}_k{robots}" if robots is not None else (f"{kind}_k10" if f"{kind}_k10" in names else names[0])
 
     def gap(name):
-        trained = load_training_info(name).get("spec", {}).get("trained_robots") or [0]
+        trained = specs[name].get("trained_robots") or [0]
         return min(abs(int(t) - robots) for t in trained)
     return min(names, key=gap)
 
