@@ -367,3 +367,37 @@ def test_the_approach_weight_needs_sensed_velocities_and_sane_values():
     args = load_args(None, dict(imitation={"approach_weight": 5.0},
                                 world={"observation": "sensed_memory", "sensing_radius": 4.0}))
     assert args.imitation.approach_weight == 5.0 and args.imitation.approach_horizon == 1.0
+
+
+def test_a_stop_signal_during_the_warm_start_ends_the_run_promptly(tmp_path):
+    """SIGTERM while DAgger runs: lgpf-train stops after the episode under way and says the warm start starts
+    over (exit 130), instead of imitating on to its end."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import yaml
+    config = tmp_path / "long_warm_start.yaml"
+    config.write_text(yaml.safe_dump(dict(TINY, exp_name="stopped", runs_dir=str(tmp_path), robot_counts=[3],
+                                          world={"observation": "sensed", "sensing_radius": 2.5},
+                                          imitation=dict(teacher="free_goal_orca", iterations=500, episodes=4,
+                                                         steps=40, epochs=2))))
+    proc = subprocess.Popen([sys.executable, "-m", "lgpf_policy.train", "--config", str(config), "--no-progress"],
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        seen = []
+        deadline = time.monotonic() + 120
+        while not any("imitation 1/500" in line for line in seen):   # DAgger is under way
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(seen)
+            seen.append(proc.stderr.readline())
+        proc.send_signal(signal.SIGTERM)
+        err = proc.communicate(timeout=60)[1]
+        assert proc.returncode == 130, err
+        assert "stopped during the imitation warm start" in err and "Traceback" not in err
+        assert not any("imitation 500/500" in line for line in seen + err.splitlines())
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()

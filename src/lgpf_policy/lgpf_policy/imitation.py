@@ -85,6 +85,10 @@ class ImitationSettings:
                              f"{self.approach_weight!r} and {self.approach_horizon!r}")
 
 
+class ImitationStopped(Exception):
+    """A stop signal came during the warm start; it starts over when the run is started again."""
+
+
 def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None = None,
                  stall_turn: float | None = None):
     """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart, a stalled robot R (1 + margin) +
@@ -172,13 +176,14 @@ def fit(actor: Actor, opt, x: torch.Tensor, y: torch.Tensor, weight: torch.Tenso
 
 
 def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: dict, seed: int,
-            log=print) -> list[dict]:
+            log=print, should_stop=lambda: False) -> list[dict]:
     """DAgger into actor (on the CPU, in place) at every K of worlds {K: WorldConfig}; goal_sets {K:
     [(label, goals)]} are the shape goals mixed with random ones (half each), chain_fraction of the shape
     episodes starting on the shape before (chained): on its goals (chain_start "goals") or where the
     episode before left the robots ("end": the actor's own end state, formed or not). After the last
     iteration, polish_epochs more passes over all gathered samples with the learning rate falling to 0.
-    Returns one dict per iteration and polish pass: iteration, beta, samples, loss."""
+    Returns one dict per iteration and polish pass: iteration, beta, samples, loss. ImitationStopped once
+    should_stop() says so (checked after every episode and every fit)."""
     from lgpf_sim.world.episodes import episode_sets
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
@@ -202,6 +207,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
             for _, starts, goals, link in sets:
                 if link and settings.chain_start == "end" and end is not None:
                     starts = end    # where the robots stopped, formed or not, as in a soak
+                if should_stop():
+                    raise ImitationStopped
                 x, y, end = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
                 xs.append(x)
                 ys.append(y)
@@ -221,6 +228,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         # moving it as far as the earlier ones did
         for group in opt.param_groups:
             group["lr"] = settings.lr * 0.5 * (1 + np.cos(np.pi * epoch / settings.polish_epochs))
+        if should_stop():
+            raise ImitationStopped
         loss = fit(actor, opt, x, y, weight, 1, settings.batch_size, gen)
         history.append({"iteration": settings.iterations + epoch, "beta": 0.0, "samples": len(x), "loss": loss})
         log(f"[lgpf-train] imitation polish {epoch + 1}/{settings.polish_epochs}: lr "
@@ -228,27 +237,28 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     return history
 
 
-def warm_start(args, nets, worlds: dict, device) -> list[dict]:
+def warm_start(args, nets, worlds: dict, device, should_stop=lambda: False) -> list[dict]:
     """DAgger from args.imitation.teacher (on the CPU) into nets.actor; the actor's target copy and optimizer then
     start from the imitated actor. Returns the DAgger history (imitate)."""
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()
-    history = imitate(student, args.imitation, worlds, shapes, args.seed, log=lambda line: print(line, file=sys.stderr))
+    history = imitate(student, args.imitation, worlds, shapes, args.seed, log=lambda line: print(line, file=sys.stderr),
+                      should_stop=should_stop)
     nets.actor.load_state_dict(student.to(device).state_dict())
     nets.actor_target.load_state_dict(nets.actor.state_dict())
     nets.actor_opt = torch.optim.Adam(nets.actor.parameters(), lr=args.actor_lr)
     return history
 
 
-def start_from_imitation(args, run, nets, worlds: dict, obs_dim: int, device):
+def start_from_imitation(args, run, nets, worlds: dict, obs_dim: int, device, should_stop=lambda: False):
     """A fresh run: the imitation warm start, its history and evaluation, the imitated actor saved as
     imitated.npz and best.npz, then a resume point, so that running the command again (an imitation-only
     run, or one stopped in its MADDPG phase) resumes after the warm start instead of repeating it. A warm
     start stopped part-way starts over. Returns the frozen imitated actor that anchor_weight pulls toward
     (read back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
     if not run.env_steps and not run.imitation:
-        run.imitation = warm_start(args, nets, worlds, device)
+        run.imitation = warm_start(args, nets, worlds, device, should_stop)
         run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
         write_imitation_log(run.dir, run.imitation)
         imitated = evaluate_counts(nets.actor, args, worlds, device)

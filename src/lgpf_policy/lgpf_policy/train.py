@@ -25,7 +25,7 @@ import torch.nn.functional as F
 import yaml
 
 from .checkpoint import load_actor
-from .imitation import ImitationSettings, expected_offset, start_from_imitation
+from .imitation import ImitationSettings, ImitationStopped, expected_offset, start_from_imitation
 from .networks import Actor, actor_from_weights, make_critic, soft_update
 from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish)
 
@@ -411,7 +411,8 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
         return evaluate_counts(nets.actor, args, worlds, device)
 
     with run, StopOnSignals() as stop:
-        anchor = (start_from_imitation(args, run, nets, worlds, D, device) if args.imitation.teacher
+        anchor = (start_from_imitation(args, run, nets, worlds, D, device, lambda: stop.requested)
+                  if args.imitation.teacher
                   else start_from_actor(args, run, nets, worlds, D, device) if args.init_actor else None)
         obs = {K: env.reset() for K, env in envs.items()}
         while run.env_steps < args.total_env_steps and not stop.requested:
@@ -453,7 +454,12 @@ def main(argv=None):
     if ns.publish:
         print(publish(args, ns.publish, ns.config))
         return 0
-    train(args, ns.config, progress=not ns.no_progress)
+    try:
+        train(args, ns.config, progress=not ns.no_progress)
+    except ImitationStopped:
+        print("[lgpf-train] stopped during the imitation warm start: it starts over when the command is run again",
+              file=sys.stderr)
+        return 130
     return 0
 
 
