@@ -180,7 +180,10 @@ def pairs_within(points, r: float, strict: bool = False, tree=None):
     tree = _tree(points) if tree is None else tree
     found = tree.query_pairs(_widen(r), output_type="ndarray")
     i, j = found[:, 0].astype(np.intp, copy=False), found[:, 1].astype(np.intp, copy=False)
-    d = point_distances(points[i], points[j])
+    # point_distances from the columns: gathering 1-D columns is cheaper than gathering rows
+    x, y = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+    dx, dy = x.take(i) - x.take(j), y.take(i) - y.take(j)
+    d = np.sqrt(dx * dx + dy * dy)
     keep = d < r if strict else d <= r
     return i[keep], j[keep], d[keep]
 
@@ -223,7 +226,7 @@ def nearest_k(points, queries, k: int, exclude_self: bool = False, tree=None, up
         keep[keep.sum(axis=1) > take, -1] = False
         found = found[keep].reshape(n, take)
     missing = found >= m
-    near = points[np.where(missing, 0, found)]                   # [n, take, 2]
+    near = points[np.where(missing, 0, found) if missing.any() else found]          # [n, take, 2]
     x, y = queries[:, None, 0] - near[..., 0], queries[:, None, 1] - near[..., 1]
     d = np.sqrt(x * x + y * y)                                    # point_distances, row by row
     missing |= d > upper

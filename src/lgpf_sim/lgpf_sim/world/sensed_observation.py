@@ -234,7 +234,8 @@ class SensedNeighbourhood:
         i, j = np.concatenate([i, j]), np.concatenate([j, i])
         order = np.argsort(i.astype(np.uint16) if k <= 1 << 16 else i, kind="stable")
         self.sense_i, self.sense_j = i[order], j[order]
-        self.sense_start = np.concatenate([[0], np.cumsum(np.bincount(self.sense_i, minlength=k))])
+        self.sense_start = np.zeros(k + 1, np.intp)
+        np.cumsum(np.bincount(self.sense_i, minlength=k), out=self.sense_start[1:])
         # each robot's k nearest sensed robots come from one more query (observe)
         self._robot_tree = robot_tree
         if g:
@@ -276,7 +277,7 @@ class SensedNeighbourhood:
         if memory is None:
             return held
         memory = np.asarray(memory, dtype=bool)
-        stale = true_indices(memory & ~held)
+        stale = true_indices(np.greater(memory, held))       # memory & ~held in one pass
         stale_robot, stale_goal = np.divmod(stale, max(1, len(self.goals)))
         out = memory | held
         d = point_distances(self.pos[stale_robot], self.goals[stale_goal])
@@ -372,13 +373,14 @@ class SensedNeighbourhood:
             index, dist = nearest_k(pos, pos, k, exclude_self=True, tree=self._robot_tree, upper=self.sensing_radius)
             oi, slot = np.nonzero(dist < np.inf)
             oj = index[oi, slot]
-            rel = np.zeros((n, k, 2), pos.dtype)
-            rel[oi, slot] = pos[oj] - pos[oi]
+            at = oi * k + slot                                       # flat [n * k] slots: cheaper than 2-D indexing
+            rel = np.zeros((n * k, 2), pos.dtype)
+            rel[at] = pos[oj] - pos[oi]
             out[:, slots["robot_rel"]] = rel.reshape(n, 2 * k)
             out[:, slots["present"]][oi, slot] = 1.0
             if velocities:
                 rel[:] = 0.0
-                rel[oi, slot] = vel[oj] - vel[oi]
+                rel[at] = vel[oj] - vel[oi]
                 out[:, slots["robot_vel"]] = rel.reshape(n, 2 * k)
         rows = np.arange(n)
         free, _, free_found = self._first_open(rows, rows, self.claimed(held, into=held.copy()) if claims else held)
