@@ -31,7 +31,7 @@ def score(recognizer, symbol, strokes, cfg):
 
 def main(ks):
     recognizer = LetterRecognizer()
-    redrawn = sorted(builtin_shapes._ROBOT_GLYPHS)
+    redrawn = [g for g in GLYPHS if g in builtin_shapes._ROBOT_GLYPHS]   # the order the cells are made in
     print(f"redrawn: {' '.join(redrawn)}")
     print(f"{'K':>3}  " + "  ".join(f"{g:>11}" for g in redrawn) + "   (font -> now)")
     totals = {"font": [0, 0], "now": [0, 0]}
