@@ -178,13 +178,14 @@ def formation(args):
         for e, (label, starts, goals) in enumerate(sets, start=args.first_episode):
             ctrl = make_controller("imitation_claims", k, cfg, {}, shield)
             ctrl.reset(starts.copy(), goals.copy())
+            observer = WorldObserver(cfg)    # the episode's observation: the actor's own (cfg is its world)
             pos, vel = starts.copy(), np.zeros_like(starts)
             record = FormationRecord(goals, cfg.radius, max_steps=1)
             first_99 = formed = None
             wall = time.perf_counter()
             for t in range(cfg.episode_steps):
-                # the controller builds the observation its actor reads (PolicyController)
-                u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, None), dtype=np.float64)
+                obs = observer.observe(pos, vel, goals)
+                u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, obs), dtype=np.float64)
                 pos, vel = mpe_step(pos, vel, np.clip(u, -1.0, 1.0), cfg)
                 record.add(pos)
                 covered = goals_covered(pos, goals, cfg.radius).mean()
