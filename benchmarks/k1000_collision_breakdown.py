@@ -1,0 +1,65 @@
+"""Where and when the shipped imitation_claims collides at K = 1000 on a synthesized shape (arena at K = 30's
+density, no shield): collision pair-steps (closer than 2R) per 30 s window, split by whether each robot of the
+pair is seated (within R of a goal), and how far from the goals' centroid they happen.
+
+    python benchmarks/k1000_collision_breakdown.py "a star" 3000
+"""
+import os
+import sys
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+import bench_large_k as b  # noqa: E402
+from lgpf_policy.evaluate import make_controller, shape_goal_sets  # noqa: E402
+from lgpf_sim.world.array_backend import nearest_k, pairs_within  # noqa: E402
+from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
+from lgpf_sim.world.episodes import episode_sets  # noqa: E402
+from lgpf_sim.world.metrics import goals_covered  # noqa: E402
+from lgpf_sim.world.observation import WorldObserver  # noqa: E402
+
+
+def main(shape: str, steps: int, k: int = 1000) -> None:
+    torch.set_num_threads(1)
+    cfg = b.world(k).replace(episode_steps=steps)
+    radius = cfg.radius
+    (_, starts, goals), = episode_sets(k, 1, cfg, 0, shape_goal_sets([shape], k, cfg))
+    ctrl = make_controller("imitation_claims", k, cfg, {}, False)
+    ctrl.reset(starts.copy(), goals.copy())
+    observer = WorldObserver(cfg)
+    pos, vel = starts.copy(), np.zeros_like(starts)
+    window = int(round(30.0 / cfg.dt))
+    counts, spots, total, near_goals = np.zeros(4, int), [], 0, 0
+    print(f"{shape!r}, K = {k}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
+          f"seated-seated, all")
+    for t in range(steps):
+        u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)), np.float64)
+        pos, vel = mpe_step(pos, vel, np.clip(u, -1, 1), cfg)
+        i, j, _ = pairs_within(pos, 2 * radius, strict=True)
+        if len(i):
+            goal_dist = nearest_k(goals, pos, 1)[1][:, 0]
+            seated = goal_dist < radius
+            counts[:3] += np.bincount(seated[i].astype(int) + seated[j], minlength=3)
+            counts[3] += len(i)
+            near_goals += int(((goal_dist[i] < 3 * radius) & (goal_dist[j] < 3 * radius)).sum())
+            total += len(i)
+            spots.append(pos[i])
+        if (t + 1) % window == 0:
+            print(f"t = {(t + 1) * cfg.dt:5.0f} s  completion {goals_covered(pos, goals, radius).mean():.3f}  "
+                  f"collisions {counts.tolist()}", flush=True)
+            counts[:] = 0
+    print(f"total {total} pair-steps, {near_goals} with both robots within 3R of a goal")
+    if spots:
+        centre = goals.mean(axis=0)
+        q = np.quantile(np.linalg.norm(np.concatenate(spots) - centre, axis=1), [0.1, 0.5, 0.9])
+        qg = np.quantile(np.linalg.norm(goals - centre, axis=1), [0.1, 0.5, 0.9])
+        print(f"distance from the goals' centroid, 10/50/90 %: collisions {q.round(1).tolist()}, "
+              f"goals {qg.round(1).tolist()}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 3000)
