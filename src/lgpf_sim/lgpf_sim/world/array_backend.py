@@ -145,16 +145,6 @@ def like(values, ref):
     return torch.from_numpy(values if values.flags.c_contiguous else np.ascontiguousarray(values)).to(ref.device)
 
 
-def true_indices(mask):
-    """np.flatnonzero of a boolean numpy array, faster where few are True: it scans the array 8 bytes at a time."""
-    flat = np.ascontiguousarray(mask).reshape(-1)
-    if flat.dtype != np.bool_ or len(flat) % 8:
-        return np.flatnonzero(flat)
-    words = np.flatnonzero(flat.view(np.uint64))
-    rows, cols = np.nonzero(flat.reshape(-1, 8)[words])
-    return words[rows] * 8 + cols
-
-
 def point_distances(a, b):
     """Euclidean distances [N] between matching rows of a [N, 2] and b [N, 2] (numpy), computed exactly as
     pairwise_distances computes each entry."""

@@ -30,7 +30,7 @@ import numpy as np
 from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, cast_like, clip, concat,
                             cross_pairs_within, distances, full_like, gather_points, like, min_and_argmin, nearest_k,
                             norm, pad, pairs_within, point_distances, search_method, smallest_k, take, to_numpy,
-                            true_indices, where)
+                            where)
 from .observation_kinds import KINDS
 
 
@@ -277,7 +277,7 @@ class SensedNeighbourhood:
         if memory is None:
             return held
         memory = np.asarray(memory, dtype=bool)
-        stale = true_indices(np.greater(memory, held))       # memory & ~held in one pass
+        stale = np.flatnonzero(np.greater(memory, held))     # memory & ~held in one pass
         stale_robot, stale_goal = np.divmod(stale, max(1, len(self.goals)))
         out = memory | held
         d = point_distances(self.pos[stale_robot], self.goals[stale_goal])
