@@ -213,10 +213,10 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
             keep(p)
             if origins is not None:
                 origins.append((-1, 0.0))
-    # Where a candidate is blocked (a crossing, a tight curve), the walk goes on to where the
-    # stroke leaves the blocking point's disc (on this segment, else at its end), as a scan in
-    # small steps would find it, only exactly; at least `nudge` on, so it always advances.
-    nudge = spacing * 1e-6
+    # Where a candidate is blocked (a crossing, a tight curve), the walk steps on in `scan` steps:
+    # straight to the first step past where the stroke leaves the blocking point's disc (every
+    # step before it is blocked by that point), so the points kept are those of scanning step by step.
+    scan = spacing / 32.0
     for index, (pts, arc) in enumerate(dense):
         if len(kept) >= stop:
             break
@@ -244,17 +244,17 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
                 # Nothing closer along the stroke than one spacing of arc length can fit.
                 pos += spacing
             elif not last or not seg > 0:
-                pos += nudge if last else math.inf
+                pos += scan
             else:
-                pos = _beyond_disc(q, p, pos, j, (seg, vx, vy), (arcs, xs, ys), spacing, nudge)
+                pos = _beyond_disc(q, p, pos, j, (seg, vx, vy), (arcs, xs, ys), spacing, scan)
     return np.array(kept, dtype=float).reshape(-1, 2)
 
 
-def _beyond_disc(q, p, pos, j, segment, stroke, spacing, nudge):
+def _beyond_disc(q, p, pos, j, segment, stroke, spacing, scan):
     """Where a walk blocked at p (arc position pos, on segment j of the stroke (arcs, xs, ys); segment =
-    its (length, vx, vy)) by the kept point q goes on: past the vertices inside q's disc, then on the
-    segment where the stroke leaves it; p + u (v / |v|) leaves it at the larger root u of
-    |p - q + u v / |v||^2 = spacing^2. At least `nudge` on, so the walk always advances."""
+    its (length, vx, vy)) by the kept point q goes on: the first of the steps pos + n scan (n >= 1) past
+    where the stroke leaves q's disc, found past the vertices inside the disc and then on the segment
+    where it leaves; p + u (v / |v|) leaves it at the larger root u of |p - q + u v / |v||^2 = spacing^2."""
     arcs, xs, ys = stroke
     seg, vx, vy = segment
     last, sq = len(arcs) - 1, spacing * spacing * (1.0 - 1e-9)   # the walk's own tolerance
@@ -265,14 +265,19 @@ def _beyond_disc(q, p, pos, j, segment, stroke, spacing, nudge):
     if m > j:
         start, p = arcs[m - 1], (xs[m - 1], ys[m - 1])
         seg, vx, vy = arcs[m] - arcs[m - 1], xs[m] - xs[m - 1], ys[m] - ys[m - 1]
-    if not seg > 0:
-        return max(pos + nudge, arcs[m])
-    ux, uy = vx / seg, vy / seg
-    rx, ry = p[0] - qx, p[1] - qy
-    b = rx * ux + ry * uy
-    c = rx * rx + ry * ry - spacing * spacing
-    u = -b + math.sqrt(max(b * b - c, 0.0))
-    return max(pos + nudge, min(start + u, arcs[m]))
+    if seg > 0:
+        ux, uy = vx / seg, vy / seg
+        rx, ry = p[0] - qx, p[1] - qy
+        b = rx * ux + ry * uy
+        c = rx * rx + ry * ry - spacing * spacing
+        leave = min(start - b + math.sqrt(max(b * b - c, 0.0)), arcs[m])
+    else:
+        leave = arcs[m]
+    # one step less than the exit's: the last steps are taken one by one, as the scan took them, so
+    # the step that lands is the scan's to the last bit of its floating-point sum
+    steps = max(0, math.ceil((leave - pos) / scan) - 2)
+    pos += steps * scan
+    return pos + scan
 
 
 def _thin_indices(points, k, protected):
