@@ -39,6 +39,18 @@ class Swarm(mh.Swarm):
     def start_robot(self, i):
         self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, self.k, self.config))
 
+    def start_all(self) -> float:
+        """The probe, the base and every robot host started; returns once the base has seen every robot's
+        policy and the synth node. The time they were started (time.time()) is returned."""
+        t0 = time.time()
+        self.start_probe()
+        self.start_base()
+        for i in range(self.k):
+            self.start_robot(i)
+        mh.wait(lambda: all(self.status(t0, f"lgpf_policy robot_{i}") for i in range(self.k))
+                and self.status(t0, "lgpf_pattern_synth"), 300, "every robot's policy seen on the base")
+        return t0
+
     def start_probe(self):
         self.probe = self.lab.start("base", [mh.PYTHON, str(mh.HERE / "multihost_probe.py"), "--robots", str(self.k),
                                              "--events", str(self.events_path), "--commands", str(self.commands)],
@@ -74,13 +86,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="lgpf-outage-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         s = Swarm(lab, tmp, k)
-        t0 = time.time()
-        s.start_probe()
-        s.start_base()
-        for i in range(k):
-            s.start_robot(i)
-        mh.wait(lambda: all(s.status(t0, f"lgpf_policy robot_{i}") for i in range(k))
-                and s.status(t0, "lgpf_pattern_synth"), 300, "every robot's policy seen on the base")
+        t0 = s.start_all()
         print(f"# bench_base_outage: K = {k} robot hosts + base in network namespaces; every participant seen "
               f"on the base {time.time() - t0:.1f} s after start", flush=True)
         t = s.prompt("a circle")

@@ -100,13 +100,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="lgpf-bursty-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         s = Swarm(lab, tmp, k, bridge)
-        t0 = time.time()
-        s.start_probe()
-        s.start_base()
-        for i in range(k):
-            s.start_robot(i)
-        mh.wait(lambda: all(s.status(t0, f"lgpf_policy robot_{i}") for i in range(k))
-                and s.status(t0, "lgpf_pattern_synth"), 300, "every robot's policy seen on the base")
+        t0 = s.start_all()
         print(f"# bench_bursty_loss: K = {k} robot hosts + base in network namespaces, every participant seen on "
               f"the base {time.time() - t0:.1f} s after start; {args.loss:.0%} loss on every robot link in bursts "
               f"({args.burst[0]:g}-{args.burst[1]:g} s on, as long off, each link its own schedule), "

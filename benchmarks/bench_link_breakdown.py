@@ -20,7 +20,6 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "test"))
 
 from netns_lab import HOST_IFACE, NetnsLab, _run  # noqa: E402
-import test_multihost as mh  # noqa: E402
 from bench_base_outage import Swarm  # noqa: E402
 
 PARTICIPANTS = 24   # participant ids counted on each host (a host here has at most 6)
@@ -64,13 +63,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="lgpf-breakdown-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         s = Swarm(lab, tmp, k)
-        t0 = time.time()
-        s.start_probe()
-        s.start_base()
-        for i in range(k):
-            s.start_robot(i)
-        mh.wait(lambda: all(s.status(t0, f"lgpf_policy robot_{i}") for i in range(k))
-                and s.status(t0, "lgpf_pattern_synth"), 300, "every robot's policy seen on the base")
+        s.start_all()
         ns = lab.namespaces["robot_0"]
         rules(ns, base)
         s.prompt("a circle")
