@@ -83,10 +83,8 @@ def _takes_booleans(kind: Kind) -> bool:
     return isinstance(kind, Boolean) or (isinstance(kind, Either) and any(isinstance(k, Boolean) for k in kind.kinds))
 
 
-def argument_type(name: str):
-    """An argparse type that parses a flag's text as the option's kind, refusing with its reason."""
-    kind = GRAPH_OPTIONS[name].kind
-
+def argparse_type(kind: Kind):
+    """An argparse type that parses a flag's text as the kind, refusing with its reason."""
     def parse(text: str):
         try:
             return kind.parse(text)
@@ -94,6 +92,11 @@ def argument_type(name: str):
             raise argparse.ArgumentTypeError(f"{text!r} {error}") from None
     parse.__name__ = kind.accepts   # argparse names the type in its message
     return parse
+
+
+def argument_type(name: str):
+    """The argparse type of the option `name`."""
+    return argparse_type(GRAPH_OPTIONS[name].kind)
 
 
 def add_arguments(parser: argparse.ArgumentParser, names, helps: dict[str, str] | None = None) -> None:

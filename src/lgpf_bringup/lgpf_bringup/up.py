@@ -21,7 +21,7 @@ from pathlib import Path
 import yaml
 
 from lgpf_bringup.graph import GraphPlan
-from lgpf_bringup.options import add_arguments, argument_type
+from lgpf_bringup.options import add_arguments, argparse_type, argument_type
 from lgpf_bringup.monitor import FormationWatch, GraphMonitor, announce_web, open_bag, wait_for_graph
 from lgpf_bringup.processes import (BringupError, ProcessSet, check_alive, config_dir, cpu_seconds, interrupt_on_signals,
                                     local_dds_environment, node_commands, raise_if_interrupted, tail)
@@ -44,20 +44,10 @@ UP_HELPS = {   # lgpf-up's wording where its flag differs from the launch argume
 POSITIVE, AT_LEAST_ZERO = Number(0.0, low_open=True, unit="s"), Number(0.0, unit="s")
 
 
-def _typed(kind: Number):
-    def parse(text):
-        try:
-            return kind.parse(text)
-        except ValueError as error:
-            raise argparse.ArgumentTypeError(f"{text!r} {error}") from None
-    parse.__name__ = kind.accepts
-    return parse
-
-
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="lgpf-up", description=__doc__.split("\n\n")[0])
     p.add_argument("--prompt", required=True, help='shape description, e.g. "the letter R, then a heart"')
-    p.add_argument("--timeout", type=_typed(POSITIVE), default=None,
+    p.add_argument("--timeout", type=argparse_type(POSITIVE), default=None,
                    help="seconds (wall clock, from start) before giving up with exit status 1")
     p.add_argument("--metrics-json", type=Path, default=None, help="write the final metrics here")
     p.add_argument("--record", type=Path, default=None,
@@ -90,15 +80,15 @@ def parse_args(argv):
                         "the bridge config/bridge.yaml, on)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
     add_arguments(p, ("checkpoint", "action", "seed"), UP_HELPS)
-    p.add_argument("--formed-at", type=_typed(Number(0.0, 1.0, low_open=True)), default=None,
+    p.add_argument("--formed-at", type=argparse_type(Number(0.0, 1.0, low_open=True)), default=None,
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
-    p.add_argument("--hold", type=_typed(AT_LEAST_ZERO), default=None,
+    p.add_argument("--hold", type=argparse_type(AT_LEAST_ZERO), default=None,
                    help="simulated seconds completion must stay there (default: config/synth.yaml)")
     add_arguments(p, ("start_seed",), UP_HELPS)
     p.add_argument("--config-dir", default=None, help="directory with swarm.yaml, sim.yaml, ...")
     p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
     p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
-    p.add_argument("--startup-timeout", type=_typed(POSITIVE), default=None,
+    p.add_argument("--startup-timeout", type=argparse_type(POSITIVE), default=None,
                    help="seconds to wait for the graph to come up (default 30 + 0.5 s per process)")
     args = p.parse_args(argv)
     if args.bag is not None and args.bag.exists():
