@@ -8,6 +8,8 @@ array_backend's (dense for small teams, a spatial index above DENSE_MAX_K robots
 """
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from .array_backend import mask_own_entries, nearest_k, pairs_within, pairwise_distances, search_method
@@ -72,6 +74,13 @@ def collisions(trajectory, radius) -> int:
     return int(team_terms(trajectory, None, radius).colliding.sum())
 
 
+def _nearest_other(step) -> np.ndarray:
+    """[K] distance of each robot to its nearest other robot (K >= 2)."""
+    if search_method("auto", step, step) == "kdtree":
+        return nearest_k(step, step, 1, exclude_self=True)[1][:, 0]
+    return mask_own_entries(pairwise_distances(step, step), 0).min(axis=1)
+
+
 def nearest_other_distances(trajectory) -> np.ndarray:
     """[T, K] distance of each robot to its nearest other robot at each step."""
     trajectory = _as_points("trajectory", trajectory, 3)
@@ -79,15 +88,17 @@ def nearest_other_distances(trajectory) -> np.ndarray:
         raise ValueError("inter-robot distances need at least two robots")
     if len(trajectory) == 0:
         return np.empty(trajectory.shape[:2])
-    if search_method("auto", trajectory[0], trajectory[0]) == "kdtree":
-        return np.stack([nearest_k(step, step, 1, exclude_self=True)[1][:, 0] for step in trajectory])
-    return np.stack([mask_own_entries(pairwise_distances(step, step), 0).min(axis=1) for step in trajectory])
+    return np.stack([_nearest_other(step) for step in trajectory])
+
+
+def _inter_agent_from_nearest(nearest, radius) -> float:
+    per_robot = np.percentile(nearest, 25, axis=0)
+    return float(np.median(per_robot) / radius)
 
 
 def inter_agent_distance(trajectory, radius) -> float:
     """Median over robots of each robot's 25th-percentile nearest-neighbour distance, in units of R."""
-    per_robot = np.percentile(nearest_other_distances(trajectory), 25, axis=0)
-    return float(np.median(per_robot) / radius)
+    return _inter_agent_from_nearest(nearest_other_distances(trajectory), radius)
 
 
 def _first_formed(covered) -> int:
@@ -114,23 +125,25 @@ def formation_metrics(trajectory, goals, radius) -> dict:
 
 
 class FormationRecord:
-    """The four metrics of a goal set while it runs: positions are added a step at a time, collisions
-    and the formation step counted as they come (so a record capped at max_steps still counts every
-    step), the distance metric over the steps kept."""
+    """The four metrics of a goal set while it runs: positions are added a step at a time, collisions,
+    the formation step and each robot's nearest-other distance computed as they come (so a summary
+    costs no search, and a record capped at max_steps still counts every step), the distance metric
+    over the steps kept."""
 
     def __init__(self, goals, radius: float, max_steps: int | None = None):
         self.goals = _as_points("goals", goals, 2)
         self.radius, self.max_steps = float(radius), max_steps
-        self.trajectory: list[np.ndarray] = []
+        self.last: np.ndarray | None = None
+        # per kept step, [K] (an empty array for a lone robot); the oldest drop out past max_steps
+        self.nearest_other: deque[np.ndarray] = deque(maxlen=max_steps)
         self.collisions = 0
         self.added = 0                      # every step added, kept or not
         self.formed_step: int | None = None
 
     def add(self, positions) -> None:
         positions = _as_points("positions", positions, 2).copy()
-        if self.max_steps is not None and len(self.trajectory) >= self.max_steps:
-            self.trajectory.pop(0)
-        self.trajectory.append(positions)
+        self.last = positions
+        self.nearest_other.append(_nearest_other(positions) if len(positions) > 1 else np.empty(0))
         terms = team_terms(positions, self.goals, self.radius)
         self.collisions += int(terms.colliding)
         self.added += 1
@@ -140,13 +153,12 @@ class FormationRecord:
     def summary(self) -> dict:
         """{} before the first step; else the four metrics (time_to_formation: the steps so far while not
         formed; counted over every step added, as collisions are) and steps (those kept)."""
-        if not self.trajectory:
+        if self.last is None:
             return {}
-        steps = len(self.trajectory)
-        last = self.trajectory[-1]
+        last = self.last
         return {"completion": completion_rate(last, self.goals, self.radius),
                 "collisions": self.collisions,
-                "inter_agent_distance": (inter_agent_distance(np.array(self.trajectory), self.radius)
+                "inter_agent_distance": (_inter_agent_from_nearest(np.stack(self.nearest_other), self.radius)
                                          if len(last) > 1 else None),
                 "time_to_formation": self.added if self.formed_step is None else self.formed_step,
-                "steps": steps}
+                "steps": len(self.nearest_other)}
