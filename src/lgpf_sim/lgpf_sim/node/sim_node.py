@@ -213,12 +213,15 @@ class SimNode(Node):
         stamp = sim_stamp(world.time)
         if self.publish_clock:
             self.clock_pub.publish(ClockMsg(clock=stamp))
+        # Observations first: they are what the policies answer, so at large K the containers work on them
+        # while the poses go out.
+        if self.obs_pubs and len(world.goals):
+            self.publish_observations(world.observations())
         if world.steps % self.pose_every == 0:
             poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
             for pub, data in zip(self.pose_pubs, poses):
                 pub.publish(data)
         if self.obs_pubs and len(world.goals):
-            self.publish_observations(world.observations())
             self.completion_pub.publish(Float32(data=world.completion()))
 
     def publish_observations(self, observations: np.ndarray) -> None:
