@@ -46,7 +46,7 @@ def one_run(args, prompt, seed, noise, workdir):
     from geometry_msgs.msg import PoseArray
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float32, String
-    record = Path(workdir) / f"run_{seed}_{noise}.npz"
+    record = Path(workdir) / f"run_{prompt.replace(' ', '_')}_{seed}_{noise}.npz"
     k = args.robots
     commands = [
         [sys.executable, str(REPO / "test" / "mujoco_node.py"), "--robots", str(k), "--start-seed", str(seed),
@@ -63,8 +63,8 @@ def one_run(args, prompt, seed, noise, workdir):
     node = rclpy.create_node("bench_mujoco_bridge")
     state = {"goals": None, "c": None, "after": []}
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(PoseArray, "/lgpf/goals", lambda m: state.update(goals=(time.time(), len(m.poses))),
-                             latched)
+    node.create_subscription(PoseArray, "/lgpf/goals", lambda m: state.update(
+        goals=(time.time(), len(m.poses)), goal_xy=[(q.position.x, q.position.y) for q in m.poses]), latched)
 
     def on_completion(m):
         state["c"] = m.data
@@ -121,10 +121,15 @@ def one_run(args, prompt, seed, noise, workdir):
     if offsets:
         out["offset_median"] = float(np.median(offsets))
         out["offset_p90"] = float(np.percentile(offsets, 90))
+    if args.keep:
+        np.savez(record.with_suffix(".run.npz"), goals=np.array(state.get("goal_xy", [])).reshape(-1, 2),
+                 goals_at=state["goals"][0] if state["goals"] else np.nan, formed_at=state.get("formed_at") or np.nan)
     if record.is_file():
         r = np.load(record)
         out.update(pairs=len(r["pairs"]), closest=float(r["closest"]), clipped=int(r["clipped"]),
                    commands=int(r["commands"]))
+        if state["goals"] and "touches" in r:
+            out["touches"] = [(float(w - state["goals"][0]), int(a), int(b)) for w, a, b in r["touches"]]
         if formed is not None:
             t, poses = r["t"], r["poses"]
             after = (t >= state["formed_at"] + args.settle) & (t <= state["formed_at"] + args.after)
@@ -153,6 +158,8 @@ def main(argv=None):
     p.add_argument("--settle", type=float, default=2.0, help="drift and turning counted from this many s after forming")
     p.add_argument("--checkpoint", default="", help="the actor (policies and the bridge's observation); '' = the files'")
     p.add_argument("--bridge-args", nargs="*", default=[], help="more bridge.launch.py arguments")
+    p.add_argument("--keep", default="", help="a folder to keep each run's records in (the MuJoCo node's .npz: true "
+                                              "poses, wheel speeds, when pairs began touching; .run.npz: goals, times)")
     args = p.parse_args(argv)
     print(f"# MuJoCo bases behind bridge.launch.py mode:=cmd_vel {' '.join(args.bridge_args)}, actor "
           f"{args.checkpoint or 'the default'}, K = {args.robots}, "
@@ -162,7 +169,9 @@ def main(argv=None):
     print(f"{'prompt':14s} {'noise':>5s} {'seed':>4s} {'formed_s':>8s} {'pairs':>5s} {'closest':>7s} "
           f"{'clip%':>6s} {'min_c_after':>11s} {'drift/10s':>9s} {'med_w':>6s} {'med|u|':>6s} {'p90|u|':>6s} {'drifting':>8s} {'min_held':>8s}",
           flush=True)
-    with tempfile.TemporaryDirectory() as workdir:
+    with tempfile.TemporaryDirectory() as scratch:
+        workdir = args.keep or scratch
+        Path(workdir).mkdir(parents=True, exist_ok=True)
         for noise in args.noise:
             for prompt in args.prompts:
                 rows = []
@@ -175,6 +184,9 @@ def main(argv=None):
                           f"{f('closest', '7.3f')} {clip:6.2f} {f('after_min', '11.2f')} {f('drift_max', '9.3f')} "
                           f"{f('turn_median', '6.3f')} {f('offset_median', '6.3f')} {f('offset_p90', '6.3f')} {f('drifting', '8d')} {f('held_min', '8d')}",
                           flush=True)
+                    if r.get("touches"):
+                        print("#   touched: " + ", ".join(f"robots {a}-{b} at {w:.1f} s" for w, a, b in r["touches"]),
+                              flush=True)
                 formed = [r["formed"] for r in rows if r["formed"] is not None]
                 print(f"# {prompt!r} noise {noise}: formed {len(formed)}/{len(rows)}"
                       + (f", median {statistics.median(formed):.1f} s" if formed else ""), flush=True)

@@ -2,7 +2,8 @@
 driven only through robot_<i>/cmd_vel (TwistStamped, or Twist with --twist), whose chassis poses go out
 on robot_<i>/pose (PoseStamped, frame world, stamped with the capture time) at --pose-rate Hz, with
 Gaussian noise (m per axis, and rad on the yaw) and a delay, in real time on the wall clock. With --record,
-the true poses (10 Hz), the pairs that touched, the closest centres and the clipped commands are written to
+the true poses and the wheel speeds last commanded (10 Hz), the pairs that touched (and when each touch
+began), the closest centres and the clipped commands are written to
 an .npz when it stops (SIGINT or SIGTERM).
 
     python test/mujoco_node.py --robots 10 --noise 0.01 --delay 0.075 --record run.npz
@@ -47,7 +48,8 @@ class MujocoNode(Node):
                           for i in range(args.robots)]
         self.queue = collections.deque()        # (release wall time, capture wall time, poses [K, 3])
         self.start = self.last = time.time()
-        self.record_t, self.record_poses, self.record_contacts = [], [], []
+        self.record_t, self.record_poses, self.record_contacts, self.record_rims = [], [], [], []
+        self.touches = []   # (wall s, a, b): a pair starts touching
         self.create_timer(0.005, self.on_physics)
         self.create_timer(1.0 / args.pose_rate, self.on_capture)
         self.create_timer(0.1, self.on_record)
@@ -58,7 +60,9 @@ class MujocoNode(Node):
 
     def on_physics(self):
         now = time.time()
+        seen = len(self.world.touch_starts)
         self.world.step(min(now - self.last, 0.05))      # real time (a slow tick loses time, not stability)
+        self.touches += [(now, a, b) for _, a, b in self.world.touch_starts[seen:]]
         self.last = now
         while self.queue and self.queue[0][0] <= now:
             _, captured, poses = self.queue.popleft()
@@ -81,11 +85,13 @@ class MujocoNode(Node):
         self.record_t.append(time.time())
         self.record_poses.append(self.world.poses())
         self.record_contacts.append(len(self.world.contacts()))
+        self.record_rims.append([rims for _, rims in self.world.last_command])
 
     def save(self, path):
         w = self.world
         np.savez(path, t=np.array(self.record_t), poses=np.array(self.record_poses),
-                 contacts_now=np.array(self.record_contacts), pairs=np.array(sorted(w.pairs_seen)).reshape(-1, 2),
+                 contacts_now=np.array(self.record_contacts), touches=np.array(self.touches).reshape(-1, 3),
+                 rims=np.array(self.record_rims), pairs=np.array(sorted(w.pairs_seen)).reshape(-1, 2),
                  contact_steps=w.contact_steps, closest=w.closest, commands=w.commands, clipped=w.clipped,
                  sim_time=w.time(), wall_time=time.time() - self.start)
 

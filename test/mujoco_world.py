@@ -90,6 +90,8 @@ class MujocoBases:
         self.last_command = [(None, np.zeros(2)) for _ in range(self.k)]
         self.contact_steps = 0          # physics steps with at least one pair of chassis touching
         self.pairs_seen: set[tuple[int, int]] = set()
+        self.touch_starts: list[tuple[float, int, int]] = []   # (sim s, a, b) each time a pair starts touching
+        self._touching: set[tuple[int, int]] = set()
         self.closest = math.inf
 
     def set_command(self, i: int, v: float, omega: float, t: float) -> bool:
@@ -116,6 +118,8 @@ class MujocoBases:
             if touching:
                 self.contact_steps += 1
                 self.pairs_seen |= touching
+            self.touch_starts += [(self.time(), a, b) for a, b in sorted(touching - self._touching)]
+            self._touching = touching
         p = self.poses()[:, :2]
         d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
         d[np.diag_indices(self.k)] = np.inf

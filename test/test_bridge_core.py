@@ -422,3 +422,76 @@ def test_safety_sees_each_robot_where_its_last_pose_and_velocity_put_it_now():
     np.testing.assert_allclose(now[list(ids).index(0)], [-1.0, 0.0], atol=1e-9)   # its pose is new
     late = core.predicted(ids, pos, vel, 5.0)
     np.testing.assert_allclose(late[list(ids).index(1)], [0.6, 0.0], atol=1e-9)
+
+
+def approach_run(cfg, starts, aims, seconds=8.0, noise=0.01, delay=0.075, seed=0):
+    """Robots behind the core in cmd_vel mode, each a base executing its commands exactly (the unicycle),
+    tracked at 30 Hz with Gaussian noise and a delay; robot i's policy stand-in steers it at aims[i] (a
+    point, or None: it sends nothing and stands still). Returns the closest two centres came, and the
+    commands of every driven robot."""
+    from lgpf_sim.world.diff_drive import diff_drive_step
+    rng = np.random.default_rng(seed)
+    core = BridgeCore(cfg)
+    poses = np.array(starts, dtype=float)
+    commands = {i: (0.0, 0.0) for i in range(len(poses))}
+    sent = {i: [] for i in range(len(poses))}
+    queue, closest, dt = [], math.inf, 0.01
+    for step in range(int(round(seconds / dt))):
+        t = step * dt
+        if step % 3 == 0:    # ~30 Hz
+            queue.append((t + delay, t, poses[:, :2] + rng.normal(0.0, noise, (len(poses), 2)), poses[:, 2].copy()))
+        while queue and queue[0][0] <= t + 1e-9:
+            _, stamp, xy, yaw = queue.pop(0)
+            for i in range(len(poses)):
+                core.on_pose(i, stamp, xy[i, 0], xy[i, 1], yaw[i])
+        out = []
+        if step % 10 == 0:
+            for i, aim in enumerate(aims):
+                if aim is not None and core.robots[i].position is not None:
+                    u = np.clip((np.asarray(aim) - core.robots[i].position) / cfg.gain, -1.0, 1.0)
+                    out += core.on_offset(i, t, *u)
+        out += core.tick(t)
+        for c in out:
+            commands[c.robot] = (c.linear, c.angular)
+            sent[c.robot].append((t, c))
+        for i in range(len(poses)):
+            poses[i] = diff_drive_step(poses[i], *commands[i], dt)
+        d = np.hypot(*(poses[:, None, :2] - poses[None, :, :2]).transpose(2, 0, 1))
+        closest = min(closest, float(d[np.triu_indices(len(poses), 1)].min()))
+    return closest, {i: c for i, c in sent.items() if c}
+
+
+@pytest.mark.parametrize("case", ["at a robot standing still", "head on", "crossing"])
+def test_the_clearance_brake_keeps_a_diff_drive_robot_off_the_others(case):
+    """What touched in MuJoCo (benchmarks/results/bench_mujoco_bridge.txt): a robot driving at full speed at
+    one seated on its goal, which can only turn in place. The follower's clearance brake stops it short,
+    under 1 cm pose noise and a 75 ms delay, within the base's limits; without the brake it touches."""
+    starts, aims = {
+        "at a robot standing still": ([(-1.2, 0.02, 0.0), (0.0, 0.0, 2.0)], [(0.6, 0.0), None]),
+        "head on": ([(-1.0, 0.0, 0.0), (1.0, 0.03, math.pi)], [(1.5, 0.0), (-1.5, 0.0)]),
+        "crossing": ([(-1.0, 0.0, 0.0), (0.0, -1.0, math.pi / 2)], [(1.5, 0.0), (0.0, 1.5)]),
+    }[case]
+    cfg = BridgeConfig(robots=2, mode="cmd_vel", assist=False, goal_hold=0.0)
+    contact = 2 * cfg.world.radius
+    closest, sent = approach_run(cfg, starts, aims)
+    assert closest > contact + 0.01, f"closest centres {closest:.3f} m, contact at {contact}"
+    for commands in sent.values():
+        assert within_base_limits(cfg, commands)
+    unbraked, _ = approach_run(dataclasses.replace(cfg, clearance=0.0), starts, aims)
+    assert unbraked < contact
+
+
+def test_the_clearance_brake_lets_a_robot_turn_and_drive_away():
+    from lgpf_robot_bridge.follower import Follower, FollowerConfig
+    f = Follower(FollowerConfig())
+    ahead = [(0.34, 0.0)]                                          # inside contact + clearance, dead ahead
+    assert f.clear_speed((0.0, 0.0, 0.0), ahead, contact=0.3) == 0.0
+    assert f.clear_speed((0.0, 0.0, math.pi), ahead, contact=0.3) == math.inf    # behind it: free
+    for k in range(30):
+        f.drive((0.0, 0.0, 0.0), (0.5, 0.0), 0.01 * k, ahead, contact=0.3)
+    assert f.unicycle()[0] == 0.0                                  # it does not close in
+    for k in range(30):
+        f.drive((0.0, 0.0, math.pi), (-0.5, 0.0), 0.3 + 0.01 * k, ahead, contact=0.3)
+    assert f.unicycle()[0] > 0.1                                   # away from it, it drives
+    with pytest.raises(ValueError, match="clearance"):
+        FollowerConfig(clearance=-0.01)

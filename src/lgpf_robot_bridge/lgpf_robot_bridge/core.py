@@ -83,6 +83,11 @@ class BridgeConfig:
     """m: a robot this close to its target is seated and held still."""
     depart_tolerance: float = FOLLOWER.depart_tolerance
     """m: a seated robot moves again only for a target farther than this (>= arrive_tolerance)."""
+    clearance: float = FOLLOWER.clearance
+    """m (cmd_vel mode; 0 = off): the follower's clearance brake keeps this gap beyond contact (2R) to every
+    tracked robot: its forward speed toward one is capped so that it stops within its half of the gap left
+    (lgpf_robot_bridge.follower). The cmd_vel mode's collision layer, on by default: a diff-drive base cannot
+    sidestep a robot driving at it, as the policy's avoidance, learned on holonomic robots, expects."""
     goal_hold: float = 0.1
     """m (cmd_vel mode; 0 = off): a robot this close to a goal, the goal's nearest robot, is held still
     there until new goals (released beyond 1.6x, out of pose noise's reach); the policy's offsets to it are
@@ -425,8 +430,22 @@ class BridgeCore:
         return VelocityCommand(i, *r.follower.stop(t))
 
     def _drive(self, i: int, r: _Robot, t: float) -> VelocityCommand:
-        v, w = r.follower.drive((r.position[0], r.position[1], r.yaw), r.target, t)
+        """The follower's command toward r's target, its clearance brake against every other tracked robot
+        where its last pose and, for a robot this bridge drives, its own last command put it now (each
+        robot's follower brakes for its own half of each gap)."""
+        others = [self._now_at(j, o, t) for j, o in enumerate(self.robots) if o is not r and o.position is not None]
+        v, w = r.follower.drive((r.position[0], r.position[1], r.yaw), r.target, t, others,
+                                contact=2.0 * self.world.radius, age=max(t - r.pose_time, 0.0))
         return VelocityCommand(i, v, w)
+
+    def _now_at(self, j: int, o: _Robot, t: float) -> np.ndarray:
+        """Robot j's centre at t: its last pose, advanced along its heading at the forward speed this bridge
+        last commanded it for the pose's age (at most pose_timeout); a robot it does not drive at its pose."""
+        if not self.drives(j) or self.cfg.mode != "cmd_vel":
+            return o.position
+        age = min(max(t - o.pose_time, 0.0), self.cfg.pose_timeout)
+        speed = max(o.follower.unicycle()[0], 0.0)
+        return o.position + speed * age * np.array([math.cos(o.yaw), math.sin(o.yaw)])
 
     # ---- outputs for the policy and the synthesizer -------------------------------------------
     def tracked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -7,6 +7,11 @@ Two deadbands with hysteresis keep a robot under pose noise from chasing the noi
   a few cm away across the first threshold, not across both);
 - heading: a robot turns on the spot once its heading error exceeds `heading_tolerance` and drives again
   only when the error is below `heading_resume`.
+A clearance brake keeps it off the other robots: its forward speed toward a tracked robot is capped so
+that, braking at `max_wheel_accel`, it stops within its half of the gap left beyond `clearance` (the
+other robot's follower takes the other half), from where its own pose puts it now (the pose's age times
+its own speed, along its heading). A differential-drive base cannot sidestep: the policy's avoidance,
+learned on holonomic robots, turns it in place while a robot driving at it keeps coming.
 Every command is reachable from the previous one: each wheel's rim speed changes by at most
 `max_wheel_accel` per second (both wheels scaled together, so the path's curvature is kept) and never
 exceeds `max_wheel_speed`, so a base with those limits executes the commands without clipping them.
@@ -45,13 +50,19 @@ class FollowerConfig:
     """m: a robot this close to its target is seated and held still."""
     depart_tolerance: float = 0.05
     """m: a seated robot moves again only for a target farther than this."""
+    clearance: float = 0.05
+    """m of gap kept beyond contact to every tracked robot by the clearance brake (0 = no brake): 1 cm pose
+    noise on either robot and the distance a robot covers while its pose is a frame and the delay old, with
+    room to spare."""
 
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
+            zero = f.name == "clearance"   # 0 turns the brake off
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
-                raise ValueError(f"{f.name} must be a positive finite number, got {value!r}")
+                    or value < 0 or (value == 0 and not zero):
+                raise ValueError(f"{f.name} must be a {'non-negative' if zero else 'positive'} finite number, "
+                                 f"got {value!r}")
         if self.heading_resume > self.heading_tolerance:
             raise ValueError(f"heading_resume {self.heading_resume} must not exceed heading_tolerance "
                              f"{self.heading_tolerance} (the hysteresis band)")
@@ -85,9 +96,31 @@ class Follower:
         left, right = self.wheels
         return float(0.5 * (left + right)), float((right - left) / self.cfg.wheel_base)
 
-    def drive(self, pose, target, t: float) -> tuple[float, float]:
-        """The command at time t toward target (x, y) from pose (x, y, yaw)."""
-        return self._ramp(self._wanted(pose, target), t)
+    def drive(self, pose, target, t: float, others=(), contact: float = 0.0, age: float = 0.0) -> tuple[float, float]:
+        """The command at time t toward target (x, y) from pose (x, y, yaw), taken `age` s ago, with the
+        clearance brake against the other robots' centres `others` [m, 2] (contact: the centre distance at
+        which two robots touch, 2R)."""
+        v, omega = self._wanted(pose, target)
+        if v > 0 and len(others) and self.cfg.clearance > 0:
+            v = min(v, self.clear_speed(pose, others, contact, age))
+        return self._ramp((v, omega), t)
+
+    def clear_speed(self, pose, others, contact: float, age: float = 0.0) -> float:
+        """The fastest forward speed (m/s) from which the robot, braking at max_wheel_accel, stops within
+        half of each gap ahead of it (centre distance - contact - clearance, from where it is now: its pose
+        advanced age s at its last commanded speed); a robot beside or behind it does not limit it."""
+        cfg = self.cfg
+        heading = np.array([math.cos(float(pose[2])), math.sin(float(pose[2]))])
+        here = np.asarray(pose[:2], dtype=float) + heading * max(self.unicycle()[0], 0.0) * age
+        offsets = np.asarray(others, dtype=float).reshape(-1, 2) - here
+        distance = np.hypot(offsets[:, 0], offsets[:, 1])
+        closing = offsets @ heading / np.maximum(distance, 1e-9)     # cos of the angle between heading and it
+        ahead = closing > 0
+        if not np.any(ahead):
+            return math.inf
+        gap = np.maximum(distance[ahead] - contact - cfg.clearance, 0.0)
+        # forward speed v closes at v cos; braking at a stops it within (v cos)^2 / (2 a cos) = v^2 cos / (2 a)
+        return float(np.min(np.sqrt(cfg.max_wheel_accel * gap / closing[ahead])))
 
     def stop(self, t: float) -> tuple[float, float]:
         """The command at time t toward a standstill, as fast as the acceleration limit allows."""

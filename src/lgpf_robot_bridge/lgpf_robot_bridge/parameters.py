@@ -21,7 +21,7 @@ FIXED = ('robot_id', 'mode')
 POSE_SOURCES = ('tracker', 'relay')
 """Where a bridge's poses come from (parameter poses_from)."""
 BOUNDS = {'robot_id': dict(low=-1), 'halt_after': dict(low=0.0), 'assist_patience': dict(low=0.0),
-          'goal_hold': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
+          'goal_hold': dict(low=0.0), 'clearance': dict(low=0.0), 'velocity_smoothing': dict(low=0.0, low_open=True, high=1.0),
           'mode': dict(choices=MODES)}
 POSITIVE = dict(low=0.0, low_open=True)
 
