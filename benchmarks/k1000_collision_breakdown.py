@@ -1,9 +1,13 @@
-"""Where and when the shipped imitation_claims collides at K = 1000 on a synthesized shape (arena at K = 30's
-density, no shield): collision pair-steps (closer than 2R) per 30 s window, split by whether each robot of the
-pair is seated (within R of a goal), and how far from the goals' centroid they happen.
+"""Where and when a controller (default: the shipped imitation_claims) collides at K = 1000 (or --robots) on a
+synthesized shape (arena at K = 30's density, no shield): collision pair-steps (closer than 2R) per 30 s window,
+split by whether each robot of the pair is seated (within R of a goal), and how far from the goals' centroid they
+happen. --controller takes an lgpf-eval controller name, "teacher" (free_goal_orca as imitation_claims' DAgger
+fitted it: margin 0.3, stall_margin 0, stall_turn -45) or a checkpoint path (.npz).
 
     python benchmarks/k1000_collision_breakdown.py "a star" 3000
+    python benchmarks/k1000_collision_breakdown.py "a star" 600 --robots 300 --controller teacher
 """
+import argparse
 import os
 import sys
 
@@ -23,18 +27,28 @@ from lgpf_sim.world.metrics import goals_covered  # noqa: E402
 from lgpf_sim.world.observation import WorldObserver  # noqa: E402
 
 
-def main(shape: str, steps: int, k: int = 1000) -> None:
+def controller(name: str, k: int, cfg):
+    """An lgpf-eval controller by name, the DAgger teacher ("teacher") or a checkpoint's actor (a .npz path)."""
+    if name == "teacher":
+        from lgpf_policy.imitation import make_teacher
+        return make_teacher("free_goal_orca", cfg, margin=0.3, stall_margin=0.0, stall_turn=-45.0)
+    if name.endswith(".npz"):
+        return make_controller("imitation_claims", k, cfg, {"imitation_claims": name}, False)
+    return make_controller(name, k, cfg, {}, False)
+
+
+def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", seed: int = 0) -> None:
     torch.set_num_threads(1)
     cfg = b.world(k).replace(episode_steps=steps)
     radius = cfg.radius
-    (_, starts, goals), = episode_sets(k, 1, cfg, 0, shape_goal_sets([shape], k, cfg))
-    ctrl = make_controller("imitation_claims", k, cfg, {}, False)
+    (_, starts, goals), = episode_sets(k, 1, cfg, seed, shape_goal_sets([shape], k, cfg))
+    ctrl = controller(name, k, cfg)
     ctrl.reset(starts.copy(), goals.copy())
     observer = WorldObserver(cfg)
     pos, vel = starts.copy(), np.zeros_like(starts)
     window = int(round(30.0 / cfg.dt))
     counts, spots, total, near_goals = np.zeros(4, int), [], 0, 0
-    print(f"{shape!r}, K = {k}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
+    print(f"{name}, {shape!r}, K = {k}, seed {seed}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
           f"seated-seated, all")
     for t in range(steps):
         u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)), np.float64)
@@ -62,4 +76,11 @@ def main(shape: str, steps: int, k: int = 1000) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 3000)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("shape")
+    parser.add_argument("steps", type=int, nargs="?", default=3000)
+    parser.add_argument("--robots", type=int, default=1000)
+    parser.add_argument("--controller", default="imitation_claims")
+    parser.add_argument("--seed", type=int, default=0, help="episode_sets seed (the start positions)")
+    a = parser.parse_args()
+    main(a.shape, a.steps, a.robots, a.controller, a.seed)

@@ -271,6 +271,39 @@ def test_a_chained_imitation_episode_starts_on_the_goals_or_where_the_one_before
         assert not np.allclose(before_end, before_goals)     # 20 steps do not form a shape: they differ
 
 
+def test_episodes_at_gives_a_robot_count_its_own_number_of_dagger_episodes(monkeypatch):
+    from lgpf_policy import imitation
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    cfg = WorldConfig(observation="sensed", sensing_radius=2.5)
+    seen, real = [], imitation.rollout
+
+    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng):
+        seen.append(len(starts))
+        return real(actor, teacher, cfg, starts, goals, steps, beta, rng)
+    monkeypatch.setattr(imitation, "rollout", recording)
+    settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=4, steps=5, epochs=1,
+                                           episodes_at={"6": 1})
+    assert settings.episodes_at == {6: 1}
+    imitation.imitate(Actor(sensed_obs_dim(cfg.k_nearest), 16), settings, {3: cfg, 6: cfg}, {}, seed=3,
+                      log=lambda *_: None)
+    assert seen == [3, 3, 6]     # no shapes: the random half of each count's episodes (4 - 2 and 1 - 0)
+    with pytest.raises(ValueError, match="episodes_at must give each K at least 1 episode"):
+        imitation.ImitationSettings("free_goal_orca", episodes_at={6: 0})
+
+
+def test_imitation_robot_counts_add_dagger_worlds_grown_to_the_run_density():
+    from lgpf_policy.imitation import ImitationSettings, dagger_worlds
+    from lgpf_sim.world.config import WorldConfig
+    cfg = WorldConfig()
+    args = load_args(None, {"density_robots": 30, "imitation.robot_counts": [10, 120]})
+    worlds = dagger_worlds(args, cfg, {10: cfg})
+    assert list(worlds) == [10, 120] and worlds[10] is cfg
+    assert worlds[120].half_width == pytest.approx(2 * cfg.half_width)
+    with pytest.raises(ValueError, match="imitation robot_counts must be robot counts >= 1"):
+        ImitationSettings("free_goal_orca", robot_counts=[0])
+
+
 def test_imitation_chain_start_is_checked():
     with pytest.raises(ValueError, match="imitation chain_start must be 'goals' or 'end'"):
         load_args(None, {"imitation.chain_start": "middle"})

@@ -42,6 +42,13 @@ class ImitationSettings:
     """DAgger iterations (the first rolls out the teacher, later ones the actor)"""
     episodes: int = 12
     """episodes per K per iteration (half random goals, half built-in shapes)"""
+    episodes_at: dict | None = None
+    """{K: episodes} where a robot count gets another number of episodes per iteration than `episodes` (e.g. a
+    few at large K, whose episodes each hold many robots' samples)"""
+    robot_counts: list | None = None
+    """more K the DAgger episodes roll out at besides the run's robot_counts (in the arena grown to
+    density_robots' density), with no vec env, replay buffer or evaluation of their own: large K, whose
+    vec env's dense per-pair arrays would not fit in memory"""
     steps: int = 150
     """steps per imitation episode"""
     epochs: int = 4
@@ -78,6 +85,12 @@ class ImitationSettings:
     """seconds ahead that approach_weight looks"""
 
     def __post_init__(self):
+        self.episodes_at = {int(k): int(n) for k, n in (self.episodes_at or {}).items()}
+        self.robot_counts = [int(k) for k in (self.robot_counts or [])]
+        if any(k < 1 for k in self.robot_counts):
+            raise ValueError(f"imitation robot_counts must be robot counts >= 1, got {self.robot_counts!r}")
+        if any(n < 1 for n in self.episodes_at.values()):
+            raise ValueError(f"imitation episodes_at must give each K at least 1 episode, got {self.episodes_at!r}")
         if self.chain_start not in ("goals", "end"):
             raise ValueError(f"imitation chain_start must be 'goals' or 'end', got {self.chain_start!r}")
         if not self.approach_weight >= 0 or not self.approach_horizon > 0:
@@ -196,8 +209,9 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
         for K, cfg in worlds.items():
             teacher = make_teacher(settings.teacher, cfg, settings.margin, settings.stall_margin, settings.stall_turn)
-            half = settings.episodes // 2
-            sets = [(*e, False) for e in episode_sets(K, settings.episodes - half, cfg, 1000 * seed + 2 * it)]
+            episodes = settings.episodes_at.get(K, settings.episodes)
+            half = episodes // 2
+            sets = [(*e, False) for e in episode_sets(K, episodes - half, cfg, 1000 * seed + 2 * it)]
             shapes = goal_sets.get(K) or []
             if shapes:   # the next shapes in turn, so every iteration sees others
                 turn = (it * half) % len(shapes)
@@ -237,9 +251,16 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     return history
 
 
+def dagger_worlds(args, cfg, worlds: dict) -> dict:
+    """The worlds {K: WorldConfig} the DAgger episodes roll out in: the run's, then args.imitation.robot_counts'
+    (cfg, the run's world, grown to density_robots' density)."""
+    return {**worlds, **{K: cfg.for_robots(K, args.density_robots) for K in args.imitation.robot_counts
+                         if K not in worlds}}
+
+
 def warm_start(args, nets, worlds: dict, device, should_stop=lambda: False) -> list[dict]:
-    """DAgger from args.imitation.teacher (on the CPU) into nets.actor; the actor's target copy and optimizer then
-    start from the imitated actor. Returns the DAgger history (imitate)."""
+    """DAgger from args.imitation.teacher (on the CPU) into nets.actor at every K of worlds (dagger_worlds); the
+    actor's target copy and optimizer then start from the imitated actor. Returns the DAgger history (imitate)."""
     shapes = {K: [(str(i), g) for i, g in enumerate(builtin_goal_sets(args.shapes, cfg, K))]
               for K, cfg in worlds.items()} if args.shape_fraction > 0 else {}
     student = copy.deepcopy(nets.actor).cpu()
@@ -258,7 +279,7 @@ def start_from_imitation(args, run, nets, worlds: dict, obs_dim: int, device, sh
     start stopped part-way starts over. Returns the frozen imitated actor that anchor_weight pulls toward
     (read back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
     if not run.env_steps and not run.imitation:
-        run.imitation = warm_start(args, nets, worlds, device, should_stop)
+        run.imitation = warm_start(args, nets, dagger_worlds(args, run.cfg, worlds), device, should_stop)
         run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
         write_imitation_log(run.dir, run.imitation)
         imitated = evaluate_counts(nets.actor, args, worlds, device)
