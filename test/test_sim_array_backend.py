@@ -67,3 +67,52 @@ def test_like_keeps_the_shape_of_zero_d_values():
     ref = torch.zeros(2)
     assert ab.like(np.int64(3), ref).shape == () and ab.like(np.zeros((2, 0)), ref).shape == (2, 0)
     assert ab.like(np.arange(6).reshape(2, 3).T, ref).tolist() == [[0, 3], [1, 4], [2, 5]]   # not contiguous
+
+
+def _float32_rows(rng):
+    """Rows that make selection hard: few distinct values (exact ties), +inf, negatives, -0.0 next to 0.0 and
+    neighbours one bit apart (equal but for the bits a float32 key gives up to the column)."""
+    base = rng.integers(0, 4, (200, 33)).astype(np.float32)
+    base[rng.random(base.shape) < 0.2] = np.inf
+    base[:20] *= -1
+    base[20:40, ::2] = -0.0
+    base[40:60] = np.nextafter(np.float32(1), np.float32(2)) * np.float32(1) + rng.integers(0, 3, (20, 33))
+    base[60:80] = np.float32(1) + np.float32(2 ** -23) * rng.integers(0, 40, (20, 33))
+    return np.concatenate([base, rng.uniform(0, 5, (300, 33)).astype(np.float32)])
+
+
+@pytest.mark.parametrize("columns", [1, 2, 30, 33])
+def test_smallest_k_is_the_reference_selection_on_float32_ties_and_signs(columns):
+    rng = np.random.default_rng(3)
+    rows = _float32_rows(rng)[:, :columns].reshape(5, 100, columns)
+    for k in sorted({1, 2, 5, min(9, columns), columns}):
+        if k > columns:
+            continue
+        assert np.array_equal(ab.smallest_k(rows, k), ab._smallest_k_reference(rows, k)), k
+        tensor = torch.from_numpy(rows)
+        assert torch.equal(ab.smallest_k(tensor, k), torch.topk(tensor, k, dim=-1, largest=False).indices), k
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("to", [np.asarray, torch.from_numpy])
+def test_relative_points_are_the_gathered_points_less_pos(dtype, to):
+    rng = np.random.default_rng(4)
+    points = to(rng.uniform(-3, 3, (4, 3, 11, 2)).astype(dtype))
+    pos = to(rng.uniform(-3, 3, (4, 3, 7, 2)).astype(dtype))
+    index = to(rng.integers(0, 11, (4, 3, 7, 5)))
+    expected = ab.gather_points(points, index) - pos[..., :, None, :]
+    got = ab.relative_points(points, index, pos)
+    assert type(got) is type(expected) and np.array_equal(ab.to_numpy(got), ab.to_numpy(expected))
+    one = ab.relative_points(points[0, 0], index[0, 0], pos[0, 0])    # one world, no leading dimensions
+    assert np.array_equal(ab.to_numpy(one), ab.to_numpy(expected[0, 0]))
+
+
+def test_count_at_most_and_amin_are_torchs_on_tensors():
+    values = torch.from_numpy(np.random.default_rng(5).integers(0, 5, (6, 8, 9)).astype(np.float32))
+    for strict in (False, True):
+        expected = (values < 2 if strict else values <= 2).sum((-2, -1))
+        got = ab.count_at_most(values, 2.0, strict=strict)
+        assert got.dtype == expected.dtype and torch.equal(got, expected)
+    assert torch.equal(ab.amin(values, -2), values.amin(-2))
+    grad = values.clone().requires_grad_()   # inside autograd: torch's own reduction, which keeps the graph
+    assert ab.amin(grad, -1).requires_grad

@@ -242,8 +242,42 @@ def count_pairs_within(points, r: float, strict: bool = False, tree=None) -> int
     return len(pairs_within(points, r, strict, tree)[0])
 
 
-def smallest_k(dist, k: int):
-    """Indices [..., N, k] of the k smallest entries along the last axis, smallest first."""
+def _smallest_k_float32(dist, k: int):
+    """(index, unsure) of numpy float32 dist [..., M] (M < 2^31) in one integer partition. A non-negative float's
+    bits, read as an integer, order as the float: each entry's key is its bits with the lowest ones replaced by its
+    column, so the smallest keys are the smallest entries to within those bits, and the columns come back from the
+    keys. index [..., k] smallest first; unsure [...]: the rows where that is not certain (a negative entry, or
+    two of the k + 1 smallest equal but for those bits), which the caller takes from the reference."""
+    m = dist.shape[-1]
+    low = (1 << max(1, (m - 1).bit_length())) - 1
+    keys = np.ascontiguousarray(dist).view(np.int32) & ~low
+    keys |= np.arange(m, dtype=np.int32)
+    first = min(k + 1, m)
+    if first < m:
+        keys.partition(first - 1, axis=-1)   # in place: keys is this call's own
+    column = _sorted_columns([keys[..., j] for j in range(first)])
+    unsure = column[0] < 0   # a negative float: its bits as an integer order backwards
+    for a, b in zip(column[:-1], column[1:]):
+        unsure |= (a ^ b) <= low   # equal but for the column bits
+    return np.stack(column[:k], axis=-1) & low, unsure
+
+
+def _sorted_columns(column):
+    """The arrays column, each a column of rows, sorted row by row (entry-wise, smallest first): an odd-even
+    transposition network of np.minimum / np.maximum for a few columns (numpy sorts short rows one by one)."""
+    n = len(column)
+    if n > 8:
+        rows = np.sort(np.stack(column, axis=-1), axis=-1)
+        return [rows[..., j] for j in range(n)]
+    column = list(column)
+    for turn in range(n):
+        for j in range(turn % 2, n - 1, 2):
+            a, b = column[j], column[j + 1]
+            column[j], column[j + 1] = np.minimum(a, b), np.maximum(a, b)
+    return column
+
+
+def _smallest_k_reference(dist, k: int):
     if is_torch(dist):
         return torch.topk(dist, k, dim=-1, largest=False, sorted=True).indices
     if k < dist.shape[-1]:
@@ -252,6 +286,41 @@ def smallest_k(dist, k: int):
         part = np.broadcast_to(np.arange(dist.shape[-1]), dist.shape).copy()
     order = np.argsort(np.take_along_axis(dist, part, axis=-1), axis=-1, kind="stable")
     return np.take_along_axis(part, order, axis=-1)
+
+
+def smallest_k(dist, k: int):
+    """Indices [..., N, k] of the k smallest entries along the last axis, smallest first (equal entries: in the
+    order of torch's topk for tensors, of numpy's stable argsort after argpartition for arrays)."""
+    tensor = is_torch(dist)
+    if k < 1 or dist.dtype != (torch.float32 if tensor else np.float32) or device_type(dist) != "cpu":
+        return _smallest_k_reference(dist, k)
+    # float32 on the CPU: one integer partition of the whole array (torch's topk sorts each short row apart, ~4x
+    # slower); the rare rows it is unsure of are the reference's
+    values = dist.detach().numpy() if tensor else dist
+    index, unsure = _smallest_k_float32(values, k)
+    rows = np.flatnonzero(unsure)
+    if len(rows):
+        flat_dist = dist.reshape(-1, dist.shape[-1])[torch.from_numpy(rows) if tensor else rows]
+        reference = _smallest_k_reference(flat_dist, k)
+        index.reshape(-1, k)[rows] = reference.numpy() if tensor else reference
+    return torch.from_numpy(index) if tensor else index
+
+
+def relative_points(points, index, pos):
+    """points [..., M, 2] gathered by index [..., N, k], less pos [..., N, 2]: [..., N, k, 2] (gather_points(points,
+    index) - pos[..., :, None, :], the same numbers)."""
+    p, q, i = cpu_values(points), cpu_values(pos), cpu_values(index)
+    complex_type = {np.dtype(np.float32): np.complex64, np.dtype(np.float64): np.complex128}.get(
+        getattr(p, "dtype", None))
+    if p is None or q is None or i is None or complex_type is None or q.dtype != p.dtype:
+        return gather_points(points, index) - pos[..., :, None, :]
+    # each point one complex number: a 1-D take of whole points, then one complex subtraction
+    lead, m = i.shape[:-2], p.shape[-2]
+    flat = np.ascontiguousarray(np.broadcast_to(p, (*lead, m, 2))).view(complex_type).reshape(-1)
+    offsets = (np.arange(int(np.prod(lead, dtype=np.int64)), dtype=i.dtype) * m).reshape(*lead, 1, 1)
+    out = flat.take(i + offsets)
+    out -= np.ascontiguousarray(q).view(complex_type)
+    return like(out.view(p.dtype).reshape(*i.shape, 2), points)
 
 
 def gather_points(points, index):
@@ -325,9 +394,28 @@ def norm(x):
     return x.norm(dim=-1) if is_torch(x) else np.linalg.norm(x, axis=-1)
 
 
+def cpu_values(x):
+    """numpy's view of x when numpy can compute with it (an array, or a CPU tensor outside autograd), else None:
+    numpy's reductions over short rows run faster than torch's, on the same numbers."""
+    if not is_torch(x):
+        return x
+    return x.numpy() if x.device.type == "cpu" and not x.requires_grad else None
+
+
 def amin(x, axis: int):
     """The smallest entry along axis."""
-    return x.amin(axis) if is_torch(x) else x.min(axis=axis)
+    values = cpu_values(x)
+    if values is None:
+        return x.amin(axis)
+    return like(values.min(axis=axis), x)
+
+
+def count_at_most(x, bound: float, strict: bool = False, axis=(-2, -1)):
+    """How many entries along axis are <= bound (strict: < bound), as int64."""
+    values = cpu_values(x)
+    if values is None:
+        return (x < bound if strict else x <= bound).sum(axis)
+    return like(np.count_nonzero(values < bound if strict else values <= bound, axis=axis).astype(np.int64), x)
 
 
 def minimum(a, b):

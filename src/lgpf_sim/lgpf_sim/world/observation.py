@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (DENSE_LIMIT, METHODS, concat, copy_of, distance_blocks, distances, gather_points, like,
-                            nearest_k, search_method, smallest_k, to_numpy, zeros_like_shape)
+from .array_backend import (DENSE_LIMIT, METHODS, concat, copy_of, distance_blocks, distances, like,
+                            nearest_k, relative_points, search_method, smallest_k, to_numpy, zeros_like_shape)
 from .observation_kinds import KINDS, kind_of
 
 
@@ -32,8 +32,7 @@ def _nearest_relative(points, pos, dist, k, exclude_self):
     lead = pos.shape[:-1]
     if take == 0:
         return zeros_like_shape(pos, (*lead, k, 2))
-    index = smallest_k(dist, take)
-    rel = gather_points(points, index) - pos[..., :, None, :]
+    rel = relative_points(points, smallest_k(dist, take), pos)
     if take < k:
         rel = concat([rel, zeros_like_shape(pos, (*lead, k - take, 2))], axis=-2)
     return rel

@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .array_backend import (amin, batch_size, distances, like, minimum, nearest_distance, pairs_within, search_method,
-                            to_numpy, zeros_like_shape)
+from .array_backend import (amin, batch_size, count_at_most, distances, like, minimum, nearest_distance, pairs_within,
+                            search_method, to_numpy, zeros_like_shape)
 
 
 class TeamTerms(NamedTuple):
@@ -40,8 +40,8 @@ class RowTerms:
         """goal_dist_rows [..., n, G] and robot_dist_rows [..., n, K] of n robots."""
         nearest = amin(goal_dist_rows, -2)
         # ordered pairs: each pair is counted from both of its robots' rows, halved in terms()
-        within = (robot_dist_rows <= 2 * self.radius).sum((-2, -1))
-        colliding = (robot_dist_rows < 2 * self.radius).sum((-2, -1))
+        within = count_at_most(robot_dist_rows, 2 * self.radius)
+        colliding = count_at_most(robot_dist_rows, 2 * self.radius, strict=True)
         if self.nearest is None:
             self.nearest, self._within, self._colliding = nearest, within, colliding
         else:
