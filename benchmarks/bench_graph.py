@@ -269,7 +269,8 @@ class GraphRun:
         self.goals = poisson_disc(k, self.cfg.goal_spacing, self.cfg.half_width - self.cfg.radius,
                                   np.random.default_rng(1))
         params = ["--ros-args", "--params-file", str(CONFIG / "swarm.yaml"), "--params-file",
-                  str(CONFIG / "policy.yaml"), "-p", f"robots:={k}", "-p", f"half_width:={self.cfg.half_width}"]
+                  str(CONFIG / "policy.yaml"), "-p", f"robots:={k}", "-p", f"half_width:={self.cfg.half_width}",
+                  "-p", "use_sim_time:=true"]    # as lgpf-up and sim.launch.py run it (lgpf_bringup.graph)
         with open(Path(log_dir) / f"graph_{k}.log", "w") as log:
             self.container = subprocess.Popen([*container_prefix, sys.executable, "-m", "lgpf_policy.policy_node",
                                                "--container", *params, "-p", f"executor:={executor}"],

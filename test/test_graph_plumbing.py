@@ -91,6 +91,42 @@ def _sec(pose):
     return pose.header.stamp.sec + 1e-9 * pose.header.stamp.nanosec
 
 
+def test_hosted_policies_on_sim_time_share_one_clock_subscription_and_stamp_in_sim_time(ros_domain, processes,
+                                                                                          tmp_path, greedy):
+    """use_sim_time on a container: its K hosted nodes stamp their offsets with the simulated clock, and the
+    process subscribes to /clock once or twice (the container's own time source and the hosted nodes'), not K times."""
+    from geometry_msgs.msg import TwistStamped
+    k = 6
+    sim = processes.start(node_cmd("lgpf_sim.node.sim_node", "-p", f"robots:={k}", "--params-file",
+                                   str(_sim_overrides(tmp_path, rate_factor=0.5))), name="sim_node")
+    container = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p", "use_sim_time:=true",
+                                         "-p", f"checkpoint:={greedy}", container=True), name="policy_container")
+    probe = Probe()
+    try:
+        from rosgraph_msgs.msg import Clock
+        clock = probe.record(Clock, "/clock", qos(best_effort=True), keep=5)
+        offsets = [probe.record(TwistStamped, f"/robot_{i}/velocity_offset", qos(best_effort=True), keep=5)
+                   for i in range(k)]
+        from geometry_msgs.msg import PoseArray
+        goals_pub = probe.node.create_publisher(PoseArray, "/lgpf/goals", qos(latched=True, depth=1))
+        n = probe.node
+        wait_for(lambda: all(n.count_publishers(f"/robot_{i}/velocity_offset") for i in range(k))
+                 or container.poll() is not None, 40, message="the 6 hosted policy nodes")
+        assert container.poll() is None, processes.log(container)
+        goals_pub.publish(goals_msg(np.array([(1.5 * np.cos(a), 1.5 * np.sin(a))
+                                              for a in np.linspace(0, 2 * np.pi, k, endpoint=False)])))
+        wait_for(lambda: all(offsets) and clock, 40, message="an offset from every hosted node")
+        with probe.lock:
+            sim_now = clock[-1][1].clock.sec + 1e-9 * clock[-1][1].clock.nanosec
+            stamps = [o[-1][1].header.stamp.sec + 1e-9 * o[-1][1].header.stamp.nanosec for o in offsets]
+        # simulated time started at 0 with the sim node; the wall clock is ~1.8e9 s
+        assert all(abs(t - sim_now) < 30 for t in stamps), (stamps, sim_now)
+        # the sim node's, the probe's, and at most two of the container's
+        assert n.count_subscribers("/clock") <= 4, n.count_subscribers("/clock")
+    finally:
+        probe.close()
+
+
 def _sim_overrides(tmp_path, **values):
     path = tmp_path / "sim_overrides.yaml"
     path.write_text(yaml.safe_dump({"sim_node": {"ros__parameters": values}}))

@@ -21,6 +21,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time_source import TimeSource
 from std_msgs.msg import Float32MultiArray
 
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
@@ -71,18 +72,25 @@ def load_configured_actor(node: Node):
 class PolicyNode(Node):
     """One robot's decentralized policy."""
 
-    def __init__(self, actor=None, robot_id=None, namespace=None, name='policy', batch=None, **kwargs):
+    def __init__(self, actor=None, robot_id=None, namespace=None, name='policy', batch=None, time_source=None,
+                 **kwargs):
         """robot_id and namespace: where this node lives (robot_node_place; namespace None with a robot_id:
         /robot_<robot_id>); both None: the command line's. batch: an ObservationBatch (a container's) that
-        answers this node's observations together with the other hosted nodes'; None: each on arrival."""
+        answers this node's observations together with the other hosted nodes'; None: each on arrival.
+        time_source: a TimeSource (a container's) that drives this node's clock, so that with use_sim_time
+        the K hosted nodes share one /clock subscription; None: the node's own."""
         self.batch = batch
         overrides = [] if robot_id is None else [Parameter('robot_id', value=int(robot_id))]
+        if time_source is not None:
+            overrides.append(Parameter('use_sim_time', value=False))   # no /clock subscription of its own
         if namespace is None and robot_id is not None:
             namespace = f'/robot_{int(robot_id)}'
         # a node-local remap wins over the process-wide one, so K hosted nodes of one process each
         # get their own full name (/robot_<i>/policy), whatever __ns or __node the process was given
         cli = [] if namespace is None else ['--ros-args', '-r', f'__ns:={namespace}', '-r', f'__node:={name}']
         super().__init__(name, parameter_overrides=overrides, cli_args=cli, **kwargs)
+        if time_source is not None:
+            time_source.attach_clock(self.get_clock())
         self.parameters = declare_parameters(self, {
             'robot_id': Param(-1, 'this robot: its index i >= 0 (the node is /robot_<i>/policy); -1, the default, means '
                                   'not given: i comes from the namespace robot_<i> (-r __ns:=/robot_3)', low=-1),
@@ -297,9 +305,12 @@ def main(args=None):
 def _container_nodes():
     container = PolicyContainer()
     ns = container.get_namespace().rstrip('/')
-    # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor
+    # hosted nodes skip parameter services: K x 6 services would slow every wait in one executor; and
+    # their clocks follow one time source on the container, which follows its use_sim_time: with sim
+    # time, one /clock subscription instead of K (at K = 1000, 10,000 clock callbacks a second)
+    clock = TimeSource(node=container)
     container.policies = [PolicyNode(container.actor, i, namespace=f'{ns}/robot_{i}', batch=container.batch,
-                                     start_parameter_services=False)
+                                     time_source=clock, start_parameter_services=False)
                           for i in container.robot_ids]
     return [container, *container.policies]
 
