@@ -116,3 +116,20 @@ def test_count_at_most_and_amin_are_torchs_on_tensors():
     assert torch.equal(ab.amin(values, -2), values.amin(-2))
     grad = values.clone().requires_grad_()   # inside autograd: torch's own reduction, which keeps the graph
     assert ab.amin(grad, -1).requires_grad
+
+
+def test_nearest_points_is_nearest_k_step_after_step():
+    rng = np.random.default_rng(6)
+    goals = np.round(rng.uniform(-5, 5, (300, 2)), 1)          # a grid of 0.1: many equal distances
+    queries = np.round(rng.uniform(-5, 5, (200, 2)), 1)
+    index = ab.NearestPoints(goals, 8)
+    for step in range(40):
+        got, expected = index.query(queries), ab.nearest_k(goals, queries, 8, tree=index.tree)
+        assert np.array_equal(got[0], expected[0]) and np.array_equal(got[1], expected[1]), step
+        queries = queries + rng.normal(0, 0.02, queries.shape)
+        queries[step % 7::7] += rng.uniform(-2, 2, (len(queries[step % 7::7]), 2))   # some jump far
+        if step == 20:
+            queries = np.round(queries, 1)                    # back on the grid: ties again
+    assert index.matches(goals, 8) and not index.matches(goals + 1, 8) and not index.matches(goals, 5)
+    few = ab.NearestPoints(goals[:5], 8)                      # fewer points than k: nearest_k's missing slots
+    assert np.array_equal(few.query(queries)[0], ab.nearest_k(goals[:5], queries, 8)[0])

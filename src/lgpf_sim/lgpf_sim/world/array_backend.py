@@ -202,34 +202,111 @@ def nearest_k(points, queries, k: int, exclude_self: bool = False, tree=None, up
     own index."""
     n, m = len(queries), len(points)
     take = min(k, m - 1 if exclude_self else m)
-    index = np.full((n, k), m, dtype=np.intp)
-    dist = np.full((n, k), np.inf, dtype=np.result_type(points.dtype, queries.dtype))
+    dtype = np.result_type(points.dtype, queries.dtype)
     if take <= 0 or n == 0:
-        return index, dist
+        return np.full((n, k), m, dtype=np.intp), np.full((n, k), np.inf, dtype=dtype)
     tree = _tree(points) if tree is None else tree
     query = min(m, take + 1 if exclude_self else take)
     _, found = tree.query(queries, k=query, distance_upper_bound=_widen(upper))
     found = found.reshape(n, query).astype(np.intp, copy=False)
     if exclude_self:
-        # drop each query's own index (normally first; not first only on exact ties)
-        keep = found != np.arange(n)[:, None]
-        keep[keep.sum(axis=1) > take, -1] = False
-        found = found[keep].reshape(n, take)
+        own = np.arange(n)
+        if (found[:, 0] == own).all():   # each query's own index first: the usual case
+            found = found[:, 1:]
+        else:   # drop each query's own index (not first only on exact ties)
+            keep = found != own[:, None]
+            keep[keep.sum(axis=1) > take, -1] = False
+            found = found[keep].reshape(n, take)
     missing = found >= m
-    near = points[np.where(missing, 0, found) if missing.any() else found]          # [n, take, 2]
-    x, y = queries[:, None, 0] - near[..., 0], queries[:, None, 1] - near[..., 1]
-    d = np.sqrt(x * x + y * y)                                    # point_distances, row by row
-    missing |= d > upper
-    d[missing], found[missing] = np.inf, m
-    # the tree's order by its own rounding: rows where the exact distances disagree are sorted again
-    a, b = d[:, :-1], d[:, 1:]
-    unsorted = np.flatnonzero(((b < a) | ((b == a) & (found[:, 1:] < found[:, :-1]))).any(axis=1))
-    if len(unsorted):
-        order = np.lexsort((found[unsorted], d[unsorted]), axis=-1)
-        found[unsorted] = np.take_along_axis(found[unsorted], order, axis=-1)
-        d[unsorted] = np.take_along_axis(d[unsorted], order, axis=-1)
+    some_missing = bool(missing.any())
+    d = _row_distances(queries, points, np.where(missing, 0, found) if some_missing else found)
+    if np.isfinite(upper):
+        missing |= d > upper
+        some_missing = bool(missing.any())
+    if some_missing:
+        d[missing], found[missing] = np.inf, m
+    _exact_order(found, d)
+    if take == k:
+        return found, d
+    index, dist = np.full((n, k), m, dtype=np.intp), np.full((n, k), np.inf, dtype=dtype)
     index[:, :take], dist[:, :take] = found, d
     return index, dist
+
+
+def _exact_order(found, d):
+    """Rows of found [N, j] and their distances d [N, j], ordered by the tree's rounding, sorted in place where the
+    exact distances disagree (nearest first, equal distances lower index first; only rows with a non-increasing
+    step can disagree)."""
+    a, b = d[:, :-1], d[:, 1:]
+    rows = np.flatnonzero((b <= a).any(axis=1))
+    if len(rows):
+        fa, fb, da, db = found[rows, :-1], found[rows, 1:], a[rows], b[rows]
+        rows = rows[((db < da) | ((db == da) & (fb < fa))).any(axis=1)]
+    if len(rows):
+        order = np.lexsort((found[rows], d[rows]), axis=-1)
+        found[rows] = np.take_along_axis(found[rows], order, axis=-1)
+        d[rows] = np.take_along_axis(d[rows], order, axis=-1)
+
+
+class NearestPoints:
+    """nearest_k(points, queries, k) call after call for fixed points and queries that move a little between calls
+    (the goals and the robots of a world, step after step), the same numbers. A query's k nearest are looked up in
+    the tree again only once it has moved half the gap between its k-th and (k + 1)-th nearest distances from where
+    they were last looked up (less a margin for rounding): until then no other point can have come as near (the
+    triangle inequality), so they are the same k points, their distances recomputed and ordered as nearest_k
+    orders them. Each row of queries is its own query, whichever robot it is."""
+
+    def __init__(self, points, k: int):
+        self.points, self.k = np.array(points, copy=True), int(k)
+        self.tree = _tree(self.points) if len(self.points) else None
+        self._anchor = self._found = self._slack = None
+
+    def matches(self, points, k: int) -> bool:
+        """Whether this serves nearest_k(points, ., k)."""
+        return k == self.k and points.shape == self.points.shape and np.array_equal(points, self.points)
+
+    def query(self, queries):
+        """(index [N, k], distance [N, k]): nearest_k(points, queries, k, tree=self.tree)."""
+        n, m, k = len(queries), len(self.points), self.k
+        if m <= k or n == 0 or k < 1:
+            return nearest_k(self.points, queries, k, tree=self.tree)
+        if self._anchor is None or len(self._anchor) != n or self._anchor.dtype != queries.dtype:
+            self._anchor, self._found = np.zeros((n, 2), queries.dtype), np.zeros((n, k), np.intp)
+            self._slack = np.full(n, -np.inf)
+            stale = np.arange(n)
+        else:
+            moved = queries - self._anchor
+            stale = np.flatnonzero(~(np.sqrt(moved[:, 0] * moved[:, 0] + moved[:, 1] * moved[:, 1]) < self._slack))
+        if len(stale):
+            self._look_up(queries, stale)
+        found = self._found.copy()
+        d = _row_distances(queries, self.points, found)
+        _exact_order(found, d)
+        return found, d
+
+    def _look_up(self, queries, stale):
+        """The k nearest of the queries stale, and how far each may move before they are looked up again."""
+        k, at = self.k, queries[stale]
+        dist, index = self.tree.query(at, k=k + 1)
+        slack = 0.5 * (dist[:, k] - dist[:, k - 1]) - (1e-9 * dist[:, k] + 1e-12)
+        found = index[:, :k].astype(np.intp)
+        tight = np.flatnonzero(slack <= 0)      # a near tie at the k-th: nearest_k's own query decides
+        if len(tight):
+            found[tight] = self.tree.query(at[tight], k=k)[1].reshape(len(tight), k)
+        self._anchor[stale], self._found[stale], self._slack[stale] = at, found, slack
+
+
+def _row_distances(queries, points, index):
+    """[N, j] point_distances from each query [N, 2] to the points [M, 2] of its row of index [N, j]."""
+    complex_type = {np.dtype(np.float32): np.complex64, np.dtype(np.float64): np.complex128}.get(points.dtype)
+    if complex_type is None or queries.dtype != points.dtype:
+        near = points[index]                                         # [n, j, 2]
+        x, y = queries[:, None, 0] - near[..., 0], queries[:, None, 1] - near[..., 1]
+    else:   # each point one complex number: a 1-D take, one subtraction (the same differences)
+        diff = np.ascontiguousarray(queries).view(complex_type) - np.ascontiguousarray(points).view(
+            complex_type).reshape(-1).take(index)
+        x, y = diff.real, diff.imag
+    return np.sqrt(x * x + y * y)
 
 
 def nearest_distance(points, queries, tree=None):

@@ -165,6 +165,7 @@ class WorldObserver:
         self.cfg = cfg
         self.kind = kind_of(cfg.observation)
         self._memory = self._goals = self._ids = None
+        self._nearest_goals = []   # each world's goal candidates, kept from step to step (NearestPoints)
 
     @property
     def remembers(self) -> bool:
@@ -174,6 +175,7 @@ class WorldObserver:
         """Forget everything, or (env_ids, a batch's indices) the memory of those worlds."""
         if env_ids is None or self._memory is None:
             self._memory = self._goals = self._ids = None
+            self._nearest_goals = []
         else:
             self._memory[env_ids] = False
 
@@ -193,7 +195,7 @@ class WorldObserver:
             obs, held = observe_sensed_indexed(
                 pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                 sensing_radius=cfg.sensing_radius, velocities=self.kind.velocities, claims=self.kind.claims,
-                memory=memory, remember=True)
+                memory=memory, remember=True, nearest_goals=self._nearest_goals if env_ids is None else None)
             self._store(held, goals, robot_ids, env_ids)
             return obs
         goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)

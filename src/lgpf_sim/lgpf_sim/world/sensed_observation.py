@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .array_backend import (SENSED_DENSE_MAX_K, _tree, amin, any_along, arange_like, cast_like, clip, concat,
-                            cross_pairs_within, distances, full_like, gather_points, like, min_and_argmin, nearest_k,
-                            norm, pad, pairs_within, point_distances, search_method, smallest_k, take, to_numpy,
-                            where)
+from .array_backend import (SENSED_DENSE_MAX_K, NearestPoints, _tree, amin, any_along, arange_like, cast_like, clip,
+                            concat, cross_pairs_within, distances, full_like, gather_points, like, min_and_argmin,
+                            nearest_k, norm, pad, pairs_within, point_distances, search_method, smallest_k, take,
+                            to_numpy, where)
 from .observation_kinds import KINDS
 
 
@@ -223,12 +223,14 @@ class SensedNeighbourhood:
     dense path's (array_backend.point_distances; the tree's own only away from any threshold), so both paths give
     the same observations."""
 
-    def __init__(self, pos, goals, radius: float, sensing_radius: float):
-
+    def __init__(self, pos, goals, radius: float, sensing_radius: float, nearest_goals: NearestPoints | None = None):
+        """nearest_goals: the goals' NearestPoints for _CANDIDATES nearest (nearest_goals_of), kept from one step
+        to the next by the caller; None: looked up afresh."""
         self.pos, self.goals = pos, goals
         self.radius, self.sensing_radius = float(radius), float(sensing_radius)
         k, g = len(pos), len(goals)
-        robot_tree, goal_tree = (_tree(pos) if k else None), (_tree(goals) if g else None)
+        robot_tree = _tree(pos) if k else None
+        goal_tree = (nearest_goals.tree if nearest_goals is not None else _tree(goals)) if g else None
         # who senses whom, both ways, grouped by observer (a radix sort of the observer's index)
         i, j, d = pairs_within(pos, sensing_radius, tree=robot_tree)
         i, j = np.concatenate([i, j]), np.concatenate([j, i])
@@ -240,7 +242,8 @@ class SensedNeighbourhood:
         self._robot_tree = robot_tree
         if g:
             # each robot's nearest goals (the goal slots, its pick and its free goal come from them)
-            self.cand, self.cand_dist = nearest_k(goals, pos, min(g, _CANDIDATES), tree=goal_tree)
+            self.cand, self.cand_dist = (nearest_k(goals, pos, min(g, _CANDIDATES), tree=goal_tree)
+                                         if nearest_goals is None else nearest_goals.query(pos))
             within = self.cand_dist < radius
             if within[:, -1].any() and g > _CANDIDATES:      # a robot within R of more goals than it looked up
                 occ_robot, occ_goal, _ = cross_pairs_within(pos, goals, radius, strict=True, tree_a=robot_tree,
@@ -393,12 +396,21 @@ class SensedNeighbourhood:
         return out
 
 
+def nearest_goals_of(goals, kept: NearestPoints | None = None) -> NearestPoints:
+    """The NearestPoints of SensedNeighbourhood's goal candidates for goals [G, 2] (numpy): kept if it serves
+    them, else a new one."""
+    count = min(len(goals), _CANDIDATES)
+    return kept if kept is not None and kept.matches(goals, count) else NearestPoints(goals, count)
+
+
 def observe_sensed_indexed(pos, vel, goals, k: int, *, radius: float, half_width: float, sensing_radius: float,
                            velocities: bool = False, claims: bool = False, held=None, memory=None,
-                           remember: bool = False):
+                           remember: bool = False, nearest_goals: list | None = None):
     """(observations [..., K, D], held [..., K, G]) of observe_sensed from SensedNeighbourhood, world by world
     (numpy, or tensors through numpy and back to their device). held: what each robot knows held (as
-    observe_sensed's); else remember: remember_held of memory (None: nothing remembered); else held_goals."""
+    observe_sensed's); else remember: remember_held of memory (None: nothing remembered); else held_goals.
+    nearest_goals: a list the caller keeps from step to step, of each world's NearestPoints (nearest_goals_of),
+    updated in place."""
     ref = pos
     pos, vel, goals = to_numpy(pos), to_numpy(vel), to_numpy(goals)
     lead, n, g = pos.shape[:-2], pos.shape[-2], goals.shape[-2]
@@ -408,7 +420,11 @@ def observe_sensed_indexed(pos, vel, goals, k: int, *, radius: float, half_width
     recall = None if memory is None else to_numpy(memory).reshape(-1, n, g)
     obs, known = [], []
     for b, (p, v, q) in enumerate(zip(*flat)):
-        hood = SensedNeighbourhood(p, q, radius, sensing_radius)
+        kept = None
+        if nearest_goals is not None:
+            nearest_goals.extend([None] * (b + 1 - len(nearest_goals)))
+            kept = nearest_goals[b] = nearest_goals_of(q, nearest_goals[b])
+        hood = SensedNeighbourhood(p, q, radius, sensing_radius, kept)
         if given is not None:
             known.append(given[b])
         else:
