@@ -287,3 +287,18 @@ def test_numpy_and_torch_observers_agree_and_a_batch_resets_one_world():
             np.testing.assert_allclose(got[e], singles[e].observe(pos[e], vel[e], goals[e]), atol=1e-12)
         remembered += int(np.abs(got - observe_world(pos, vel, goals, cfg)).max() > 0)
     assert remembered >= 2   # memory changed the observations, so the comparison saw it at work
+
+
+@pytest.mark.parametrize("grid", [False, True])
+def test_the_nearest_sensed_robots_from_the_sorted_pairs_are_nearest_ks(grid):
+    from lgpf_sim.world.array_backend import nearest_k
+    from lgpf_sim.world.sensed_observation import SensedNeighbourhood
+    rng = np.random.default_rng(7)
+    pos = rng.uniform(-6, 6, (400, 2))
+    if grid:                      # a 0.25 grid: many robots at equal distances (the fixed-point ties)
+        pos = np.round(pos * 4) / 4
+    hood = SensedNeighbourhood(pos, rng.uniform(-6, 6, (50, 2)), 0.15, 1.5)
+    index, present = hood._nearest_sensed(5)
+    expected, dist = nearest_k(pos, pos, 5, exclude_self=True, upper=1.5)
+    assert np.array_equal(index, expected) and np.array_equal(present, dist < np.inf)
+    assert (~present).any() and present.any()     # some robots sense fewer than 5

@@ -158,9 +158,13 @@ class NumpyActor:
                 f"observation has {x.shape[-1]} values but this actor was trained on {self.obs_dim} "
                 f"({self.observation}, k_nearest={self.spec.get('k_nearest')})")
         x = x * self._scale
-        x = np.maximum(x @ self._w[0].T + self._b[0], 0.0)
-        x = np.maximum(x @ self._w[1].T + self._b[1], 0.0)
-        return x @ self._w[2].T + self._b[2]
+        for layer in (0, 1):      # in place: the same numbers without two temporaries a layer
+            x = x @ self._w[layer].T
+            x += self._b[layer]
+            np.maximum(x, 0.0, out=x)
+        x = x @ self._w[2].T
+        x += self._b[2]
+        return x
 
     def probabilities(self, obs, rng: np.random.Generator | None = None) -> np.ndarray:
         """The 5 action values: softmax(logits); with rng, the Gumbel-softmax sample softmax(logits + g)

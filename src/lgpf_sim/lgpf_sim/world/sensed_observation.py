@@ -29,8 +29,8 @@ import numpy as np
 
 from .array_backend import (SENSED_DENSE_MAX_K, NearestPoints, _tree, amin, any_along, arange_like, cast_like, clip,
                             concat, cross_pairs_within, distances, full_like, gather_points, like, min_and_argmin,
-                            nearest_k, norm, pad, pairs_within, point_distances, search_method, smallest_k, take,
-                            to_numpy, where)
+                            nearest_k, norm, pad, pairs_within, point_distances, relative_points, search_method,
+                            smallest_k, take, to_numpy, where)
 from .observation_kinds import KINDS
 
 
@@ -231,14 +231,11 @@ class SensedNeighbourhood:
         k, g = len(pos), len(goals)
         robot_tree = _tree(pos) if k else None
         goal_tree = (nearest_goals.tree if nearest_goals is not None else _tree(goals)) if g else None
-        # who senses whom, both ways, grouped by observer (a radix sort of the observer's index)
-        i, j, d = pairs_within(pos, sensing_radius, tree=robot_tree)
-        i, j = np.concatenate([i, j]), np.concatenate([j, i])
-        order = np.argsort(i.astype(np.uint16) if k <= 1 << 16 else i, kind="stable")
-        self.sense_i, self.sense_j = i[order], j[order]
+        # who senses whom, both ways, grouped by observer, nearest first (each robot's k nearest sensed: observe)
+        self.sense_i, self.sense_j, self._sense_q = _grouped_pairs(*pairs_within(pos, sensing_radius, tree=robot_tree),
+                                                                   k, sensing_radius)
         self.sense_start = np.zeros(k + 1, np.intp)
         np.cumsum(np.bincount(self.sense_i, minlength=k), out=self.sense_start[1:])
-        # each robot's k nearest sensed robots come from one more query (observe)
         self._robot_tree = robot_tree
         if g:
             # each robot's nearest goals (the goal slots, its pick and its free goal come from them)
@@ -257,6 +254,22 @@ class SensedNeighbourhood:
         self.occ_robot, self.occ_goal = occ_robot, occ_goal
         self._goal_tree = goal_tree
         self._more = None       # _more_candidates: looked up on demand
+
+    def _nearest_sensed(self, k: int):
+        """(index [K, k], present [K, k]) of nearest_k(pos, pos, k, exclude_self=True, upper=sensing_radius): each
+        robot's k nearest sensed robots, from the grouped pairs, whose fixed-point distances order them exactly
+        where no two of a robot's k + 1 nearest share one; where two do (all but never), nearest_k itself."""
+        n, pairs = len(self.pos), len(self.sense_j)
+        start, count = self.sense_start[:-1], np.diff(self.sense_start)
+        slot = np.arange(k + 1)
+        at = np.minimum(start[:, None] + slot, max(pairs - 1, 0))
+        q = self._sense_q[at] if pairs else np.zeros((n, k + 1), np.int64)
+        if ((q[:, 1:] == q[:, :-1]) & (slot[1:] < count[:, None])).any():
+            index, dist = nearest_k(self.pos, self.pos, k, exclude_self=True, tree=self._robot_tree,
+                                    upper=self.sensing_radius)
+            return index, dist < np.inf
+        present = slot[:k] < count[:, None]
+        return (np.where(present, self.sense_j[at[:, :k]], n) if pairs else np.full((n, k), n, np.intp)), present
 
     def _observers_of(self, robots):
         """(which [n], observer [n]): for each robot in robots, every robot that senses it (sensing is mutual)."""
@@ -311,9 +324,11 @@ class SensedNeighbourhood:
                 step = max(1, (1 << 20) // g)
                 for s in range(0, len(rest), step):
                     q = rest[s:s + step]
-                    row = point_distances(np.repeat(self.pos[robot[q]], g, axis=0),
-                                          np.tile(self.goals, (len(q), 1))).reshape(len(q), g)
-                    row[closed[observer[q]]] = np.inf
+                    at = self.pos[robot[q]]
+                    x = at[:, 0, None] - self.goals[None, :, 0]     # point_distances, broadcast
+                    y = at[:, 1, None] - self.goals[None, :, 1]
+                    row = np.sqrt(x * x + y * y)
+                    np.putmask(row, closed[observer[q]], np.inf)
                     best = row.argmin(axis=1)
                     goal[q], dist[q] = best, row[np.arange(len(q)), best]
                 break
@@ -369,22 +384,20 @@ class SensedNeighbourhood:
         take_goals = min(k, g)
         if take_goals:
             index = self.cand[:, :take_goals]
-            out[:, slots["goal_rel"]][:, :2 * take_goals] = (goals[index] - pos[:, None, :]).reshape(n, -1)
+            out[:, slots["goal_rel"]][:, :2 * take_goals] = relative_points(goals, index, pos).reshape(n, -1)
             out[:, slots["goal_held"]][:, :take_goals] = held.reshape(-1)[np.arange(n)[:, None] * g + index]
         if n > 1:
             # the k nearest sensed robots
-            index, dist = nearest_k(pos, pos, k, exclude_self=True, tree=self._robot_tree, upper=self.sensing_radius)
-            oi, slot = np.nonzero(dist < np.inf)
-            oj = index[oi, slot]
-            at = oi * k + slot                                       # flat [n * k] slots: cheaper than 2-D indexing
-            rel = np.zeros((n * k, 2), pos.dtype)
-            rel[at] = pos[oj] - pos[oi]
-            out[:, slots["robot_rel"]] = rel.reshape(n, 2 * k)
-            out[:, slots["present"]][oi, slot] = 1.0
-            if velocities:
-                rel[:] = 0.0
-                rel[at] = vel[oj] - vel[oi]
-                out[:, slots["robot_vel"]] = rel.reshape(n, 2 * k)
+            index, present = self._nearest_sensed(k)
+            missing = None if present.all() else ~present
+            index = index if missing is None else np.where(present, index, 0)
+            parts = [("robot_rel", pos)] + ([("robot_vel", vel)] if velocities else [])
+            for name, values in parts:
+                rel = relative_points(values, index, values)
+                if missing is not None:
+                    rel[missing] = 0.0
+                out[:, slots[name]] = rel.reshape(n, 2 * k)
+            out[:, slots["present"]] = present
         rows = np.arange(n)
         free, _, free_found = self._first_open(rows, rows, self.claimed(held, into=held.copy()) if claims else held)
         if claims:
@@ -394,6 +407,23 @@ class SensedNeighbourhood:
         out[free_found, slots["free_rel"]] = goals[free[free_found]] - pos[free_found]
         out[:, slots["free_exists"].start] = free_found
         return out
+
+
+def _grouped_pairs(i, j, d, count: int, reach: float):
+    """(observer, other, q) of the pairs i < j [P] of count robots, d <= reach apart, both ways: sorted by observer,
+    then by distance, then by other, in one sort of integer keys (observer, q, other), q each distance in fixed
+    point (q_a < q_b only where d_a < d_b; equal q: too near to tell)."""
+    bits = max(1, (count - 1).bit_length())
+    q_bits = 63 - 2 * bits
+    if q_bits < 1:
+        raise ValueError(f"{count} robots are too many to sort their pairs by one 64-bit key")
+    top = (1 << q_bits) - 1
+    q = np.minimum((d * (top / reach)).astype(np.int64), top) if np.isfinite(reach) else np.zeros(len(d), np.int64)
+    q <<= bits
+    shift = q_bits + bits
+    keys = np.concatenate([(i.astype(np.int64) << shift) | q | j, (j.astype(np.int64) << shift) | q | i])
+    keys.sort()
+    return keys >> shift, keys & ((1 << bits) - 1), (keys >> bits) & top
 
 
 def nearest_goals_of(goals, kept: NearestPoints | None = None) -> NearestPoints:
