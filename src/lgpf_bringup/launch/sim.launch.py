@@ -38,7 +38,7 @@ def graph(arg):
             rate_factor=arg['rate_factor'], checkpoint=arg['checkpoint'], action=arg['action'], seed=arg['seed'],
             shield=arg['shield'],
             sim_overrides={'start_seed': arg['start_seed']} if arg['start_seed'] is not None else {},
-            assist=arg['assist'], web=arg['web'])
+            assist=arg['assist'], web=arg['web'], half_width=arg['half_width'])
     except ValueError as error:
         raise LaunchArgumentError(str(error)) from None
     graph_ns, remaps = swarm_namespace(arg['namespace'])

@@ -10,8 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE
+from lgpf_ros.parameter_files import NODE_FILES, SWARM_FILE, read_parameters
+from lgpf_sim.world.config import deployed_world
 from lgpf_bringup import options
+
+ARENA_DENSITY_ROBOTS = 30
+"""Beyond this many robots the arena grows (half-width x sqrt(K / 30)), so that a swarm keeps the density of
+the paper's densest (K = 30 in swarm.yaml's arena) and any K has room to start and to form."""
 
 PACKAGES = {"synth_node": "lgpf_pattern_synth", "sim_node": "lgpf_sim", "policy_node": "lgpf_policy",
             "policy_container": "lgpf_policy", "bridge_node": "lgpf_robot_bridge",
@@ -58,6 +63,8 @@ class GraphPlan:
     of its port_tries), a number that port alone."""
     synth_overrides: dict = field(default_factory=dict)
     """Synth node parameters over synth.yaml's (backend, base_url, model, llm_mode: lgpf-up's flags)."""
+    half_width: float | None = None
+    """The arena's half-width on every node; None: swarm.yaml's, grown beyond ARENA_DENSITY_ROBOTS robots."""
     world: dict = field(init=False, default_factory=dict)
     """The observation the checkpoint reads (options.checkpoint_world), set on every node that observes."""
 
@@ -72,6 +79,13 @@ class GraphPlan:
             raise ValueError("robots must be an integer >= 1, got None")
         self.world = options.checkpoint_world(self.checkpoint)
 
+    def arena_half_width(self, config_dir: Path) -> float:
+        """The half-width every node is given: half_width, else config_dir/swarm.yaml's grown for K robots."""
+        if self.half_width is not None:
+            return float(self.half_width)
+        files = float(read_parameters(Path(config_dir) / SWARM_FILE).get("half_width", deployed_world().half_width))
+        return deployed_world().replace(half_width=files).for_robots(self.robots, ARENA_DENSITY_ROBOTS).half_width
+
     def nodes(self, config_dir: Path) -> list[GraphNode]:
         """Every process of the graph, with the parameter files of config_dir it reads."""
         config_dir = Path(config_dir)
@@ -79,7 +93,7 @@ class GraphPlan:
         def files(executable):
             return [p for p in (config_dir / SWARM_FILE, config_dir / NODE_FILES[executable]) if p.is_file()]
 
-        robots = {"robots": self.robots}
+        robots = {"robots": self.robots, "half_width": self.arena_half_width(config_dir)}
         # the sim node publishes the clock: the policies and the view stamp their messages in simulated time
         policy = {**robots, **self.world, "use_sim_time": True}
         for name, value in (("checkpoint", self.checkpoint), ("action", self.action), ("seed", self.seed)):

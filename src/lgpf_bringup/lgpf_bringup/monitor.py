@@ -144,10 +144,11 @@ def open_bag(path: Path, robots: int, dt: float, radius: float, half_width: floa
         raise BringupError(f"--bag {path}: {e}") from None
 
 
-def wait_for_graph(monitor, procs, dead_policies, processes: int, args, t_start: float) -> None:
+def wait_for_graph(monitor, procs, dead_policies, processes: int, robots: int, args, t_start: float) -> None:
     """Until every node is up and connected; BringupError past the start-up time or the timeout."""
     deadline = None if args.timeout is None else t_start + args.timeout
-    startup = args.startup_timeout or 30.0 + 0.5 * processes
+    # each process starts an interpreter; each robot's node brings topics for DDS discovery to match
+    startup = args.startup_timeout or 30.0 + 0.5 * processes + 0.1 * robots
     startup_deadline = time.monotonic() + startup
     missing = monitor.graph_ready()
     while missing:

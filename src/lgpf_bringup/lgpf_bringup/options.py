@@ -50,6 +50,8 @@ GRAPH_OPTIONS = {
     "action": Arg(Choice(*ACTIONS), "how the policies act (auto: as the checkpoint declares)", empty="policy.yaml"),
     "seed": Arg(Integer(0), "sampled policies: robot i draws from seed + i", empty="policy.yaml"),
     "start_seed": Arg(Integer(0), "seed of the Poisson-disc start positions", empty="swarm.yaml"),
+    "half_width": Arg(Number(0.0, low_open=True), "the square arena's half-width in m, on every node",
+                      empty="swarm.yaml's, grown beyond 30 robots to the density it has at 30"),
     "shield": Arg(Boolean(), "collision shield on the sim node (holonomic) or the bridge (diff_drive)",
                   default="false", empty=None),
     "assist": Arg(ASSIST.kind, ASSIST.text + ", on the sim node or the bridge",

@@ -84,12 +84,12 @@ def parse_args(argv):
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
     p.add_argument("--hold", type=argparse_type(AT_LEAST_ZERO), default=None,
                    help="simulated seconds completion must stay there (default: config/synth.yaml)")
-    add_arguments(p, ("start_seed",), UP_HELPS)
+    add_arguments(p, ("start_seed", "half_width"), UP_HELPS)
     p.add_argument("--config-dir", default=None, help="directory with swarm.yaml, sim.yaml, ...")
     p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
     p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
     p.add_argument("--startup-timeout", type=argparse_type(POSITIVE), default=None,
-                   help="seconds to wait for the graph to come up (default 30 + 0.5 s per process)")
+                   help="seconds to wait for the graph to come up (default 30 + 0.5 s per process + 0.1 s per robot)")
     args = p.parse_args(argv)
     if args.bag is not None and args.bag.exists():
         p.error(f"--bag {args.bag}: exists; the bag is written into a new directory")
@@ -124,7 +124,7 @@ def read_setup(args, cdir: Path) -> RunSetup:
     synth = read_parameters(cdir / NODE_FILES["synth_node"])
     sim = read_parameters(cdir / NODE_FILES["sim_node"])
     robots = args.robots or int(swarm.get("robots", ROBOTS))
-    dt, radius, half_width = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius", "half_width"))
+    dt, radius = (float(swarm.get(k, getattr(WORLD, k))) for k in ("dt", "radius"))
     threshold = args.formed_at if args.formed_at is not None else float(synth.get("completion_threshold", 0.95))
     hold = args.hold if args.hold is not None else float(synth.get("hold_time", 1.0))
     rate_factor = args.rate_factor if args.rate_factor is not None else float(sim.get("rate_factor", 1.0))
@@ -135,7 +135,9 @@ def read_setup(args, cdir: Path) -> RunSetup:
                      web=False if args.web is None else args.web,
                      synth_overrides={k: v for k, v in (("backend", args.backend), ("base_url", args.base_url),
                                                         ("model", args.model), ("llm_mode", args.llm_mode))
-                                      if v is not None})
+                                      if v is not None},
+                     half_width=args.half_width)
+    half_width = plan.arena_half_width(cdir)
     return RunSetup(cdir, robots, dt, radius, half_width, threshold, hold, rate_factor, labels, plan,
                     running_actor(args.checkpoint, swarm, read_parameters(cdir / NODE_FILES["policy_node"]), robots))
 
@@ -151,7 +153,8 @@ def running_actor(checkpoint: str | None, swarm: dict, policy: dict, robots: int
 
 def announce(args, run: RunSetup, processes: int, log_dir: Path) -> None:
     labels = run.labels
-    print(f"lgpf-up: actor {run.actor}; {run.robots} robots, {args.dynamics}, policies in "
+    print(f"lgpf-up: actor {run.actor}; {run.robots} robots in a {2 * run.half_width:g} m arena, {args.dynamics}, "
+          f"policies in "
           f"{'one container' if args.processes == 'container' else f'{run.robots} processes'}, "
           f"{run.rate_factor:g}x real time; prompt {args.prompt!r} ({len(labels)} shape{'s' * (len(labels) > 1)}); "
           f"formed at completion >= {run.threshold:g} for {run.hold:g} s"
@@ -179,7 +182,7 @@ def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
         monitor = GraphMonitor(run.robots, recorder, run.labels, run.plan.required_nodes(), tap=bag and bag.tap)
         if bag is not None:
             bag.subscribe_rest(monitor.node, monitor.topics)
-        wait_for_graph(monitor, procs, dead_policies, len(commands), args, t_start)
+        wait_for_graph(monitor, procs, dead_policies, len(commands), run.robots, args, t_start)
         print(f"[{time.monotonic() - t_start:6.1f} s] graph up: {len(commands)} processes; "
               f"publishing the prompt", flush=True)
         watch = FormationWatch(args, run, monitor, recorder, t_start)
