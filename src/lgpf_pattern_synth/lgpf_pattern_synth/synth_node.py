@@ -17,9 +17,10 @@ from std_msgs.msg import Float32, String
 
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
-from lgpf_ros.node_runner import run_nodes
+from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.node.swarm_parameters import swarm_table
+from lgpf_sim.node.wire import read_pose_xy
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
@@ -67,6 +68,7 @@ def parameter_table():
                               low=0.0, low_open=True, dynamic=True),
         "return_time": Param(2.0, "a lost robot counts again once heard this many s without a break (doubled for "
                                   "each earlier loss of that robot, at most 60 s)", low=0.0, dynamic=True),
+        "executor": EXECUTOR_PARAM,
         "replan_interval": Param(10.0, "s between two re-plans at least (doubled for each re-plan in the 60 s "
                                        "before, at most 8x); prompts and chain steps are never delayed",
                                  low=0.0, dynamic=True),
@@ -156,11 +158,14 @@ class SynthNode(Node):
         """Subscribes to the pose and velocity offset of every robot of K not yet watched."""
         k = self.swarm_k()
         for i in range(self.liveness.robots, k):
+            # raw: at K = 1000 the 2K topics bring 20,000 messages a second, and only arrival and position
+            # matter (read from the bytes, lgpf_sim.node.wire), not message objects
             self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda m, i=i: self.liveness.on_pose(i, time.monotonic(), m.pose.position.x,
-                                                                          m.pose.position.y), BEST_EFFORT)
+                                     lambda data, i=i: self.liveness.on_pose(i, time.monotonic(), *read_pose_xy(data)),
+                                     BEST_EFFORT, raw=True)
             self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
-                                     lambda m, i=i: self.liveness.on_offset(i, time.monotonic()), BEST_EFFORT)
+                                     lambda data, i=i: self.liveness.on_offset(i, time.monotonic()), BEST_EFFORT,
+                                     raw=True)
         if k > self.liveness.robots:
             self.liveness.resize(k)
         if self.liveness.robots != self.replanner.robots:
@@ -451,7 +456,7 @@ def _error_text(exc, prompt):
 
 
 def main(args=None):
-    run_nodes("synth_node", lambda: [SynthNode()], args=args)
+    run_nodes("synth_node", lambda: [SynthNode()], args=args, executor=lambda nodes: nodes[0].parameters["executor"])
 
 
 if __name__ == "__main__":

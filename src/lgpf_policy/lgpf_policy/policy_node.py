@@ -30,7 +30,7 @@ from lgpf_sim.node.wire import read_float32_multiarray, twist_stamped_payload
 from lgpf_sim.world.observation_kinds import SPECS
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
-from lgpf_ros.node_runner import EXECUTORS, run_nodes
+from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, RELIABLE
 
 ACTIONS = ('auto', 'sampled', 'deterministic')
@@ -226,8 +226,7 @@ class PolicyContainer(Node):
         # /policy_container action deterministic` sets it for all of them
         self.parameters = declare_parameters(self, {
             'robot_ids': Param(None, 'the robots hosted here; unset = 0 .. robots-1'),
-            'executor': Param('events', "the container's executor: events (rclpy's EventsExecutor: a callback per "
-                              "middleware event) or single_threaded (rclpy's SingleThreadedExecutor)", choices=EXECUTORS),
+            'executor': EXECUTOR_PARAM,
             **action_table(),
             **world_and_checkpoint_table(),
         }, self.apply_parameters)

@@ -27,6 +27,7 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from lgpf_ros.node_params import Param
 from lgpf_ros.parameter_files import installed_config_dir
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -154,6 +155,10 @@ def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threa
 
 
 EXECUTORS = ("single_threaded", "events")
+EXECUTOR_PARAM = Param("events", "the node's executor: events (rclpy's EventsExecutor: a callback per middleware event, "
+                       "for the K robots' topics) or single_threaded (rclpy's SingleThreadedExecutor)", choices=EXECUTORS)
+"""The 'executor' parameter of the nodes that watch every robot's topics (sim node, policy container, web view,
+synth node): at K = 1000 a SingleThreadedExecutor rebuilds a wait set of thousands of entities every turn."""
 EVENTS_TURN = 0.1
 """Seconds an idle turn of the EventsExecutor waits: on this build (rclpy 7.1) its wake() does not end a
 waiting spin_once and spin_once(None) never returns nor runs a callback, so a stop request is seen within

@@ -25,7 +25,7 @@ from lgpf_sim.world.goal_sets import goal_count_warning
 from lgpf_sim.world.observation import observation_spec
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
-from lgpf_ros.node_runner import EXECUTORS, run_nodes
+from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
@@ -64,9 +64,7 @@ def parameter_table() -> dict[str, Param]:
         'marker_period': Param(0.1, 'wall s between /lgpf/markers', **positive),
         'diagnostics_period': Param(1.0, 'wall s between metrics on /diagnostics', **positive),
         'frame_id': Param('world', 'frame of poses and markers'),
-        'executor': Param('events', "the node's executor: events (rclpy's EventsExecutor: a callback per middleware "
-                          "event, for K robots' topics) or single_threaded (rclpy's SingleThreadedExecutor)",
-                          choices=EXECUTORS),
+        'executor': EXECUTOR_PARAM,
         'shield': Param(False, 'holonomic: filter the offsets through lgpf_sim.safety.shield.SafetyShield', dynamic=True),
         'assist': Param(False, 'holonomic: pull robots stranded off every goal to the uncovered goals',
                         dynamic=True),

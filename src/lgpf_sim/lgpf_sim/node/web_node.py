@@ -15,7 +15,7 @@ from std_msgs.msg import Float32, String
 
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
-from lgpf_ros.node_runner import EXECUTORS, run_nodes
+from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 from lgpf_sim.node.swarm_parameters import swarm_table
 from lgpf_sim.node.wire import read_pose_xy
@@ -35,9 +35,7 @@ def parameter_table():
                             "a second swarm's view takes the next free one", low=1, high=1000),
         "push_period": Param(0.2, "seconds between the state updates pushed to each open page", **positive),
         "history_seconds": Param(600.0, "seconds of completion history the chart shows", **positive),
-        "executor": Param("events", "the node's executor: events (rclpy's EventsExecutor: a callback per middleware "
-                          "event, for K robots' pose topics) or single_threaded (rclpy's SingleThreadedExecutor)",
-                          choices=EXECUTORS),
+        "executor": EXECUTOR_PARAM,
     }
 
 
