@@ -2,12 +2,14 @@
 
 For K robots and B parallel envs, each simulator steps with fixed actions for about --seconds
 seconds, in --rounds turns taken in alternation (the best turn counts, since the machine is shared);
-printed are env-steps/s (B x steps / s), robot-steps/s (x K) and lgpf's ratio to each.
+printed are env-steps/s (B x steps / s, by CPU time unless --clock wall), robot-steps/s (x K) and lgpf's ratio
+to each.
 Every simulator runs on CPU with one torch thread. MPE2 is not vectorized: B envs are B instances
 stepped one after another. A cell stops (and larger cells of the same simulator are skipped) when
 building it or one step takes longer than --cell-limit seconds.
 
-Run: python benchmarks/bench_env.py   (extras: pip install -r requirements-bench.txt)
+Run: python benchmarks/bench_env.py   (extras: pip install --require-hashes -r requirements-bench.lock)
+     python benchmarks/bench_env.py --robots 30 --envs 1024 --simulators lgpf vmas   (one cell, two simulators)
 """
 from __future__ import annotations
 
@@ -39,13 +41,17 @@ def arena_half_width(k: int) -> float:
     return max(3.0, 3.0 * math.sqrt(k / 30))
 
 
-def rate(step, seconds: float, batch: int) -> float:
-    """Env-steps per second of step() over about `seconds` (at least one step)."""
-    count, start = 0, time.perf_counter()
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+"""How a turn is timed: this process's CPU time (fair on a shared machine) or the wall clock."""
+
+
+def rate(step, seconds: float, batch: int, clock=time.perf_counter) -> float:
+    """Env-steps per second of step() over about `seconds` of clock (at least one step)."""
+    count, start = 0, clock()
     while True:
         step()
         count += 1
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if elapsed >= seconds:
             return batch * count / elapsed
 
@@ -95,12 +101,19 @@ def main():
     parser.add_argument("--seconds", type=float, default=1.5, help="timed stepping per simulator and cell")
     parser.add_argument("--rounds", type=int, default=3, help="turns per cell; the best rate counts")
     parser.add_argument("--cell-limit", type=float, default=20.0, help="seconds before a cell is given up")
+    parser.add_argument("--simulators", nargs="+", choices=list(BACKENDS), default=list(BACKENDS),
+                        help="which simulators to run (default: all)")
+    parser.add_argument("--clock", choices=list(CLOCKS), default="cpu",
+                        help="time the turns by this process's CPU time (default) or the wall clock")
     args = parser.parse_args()
     torch.set_num_threads(1)
     signal.signal(signal.SIGALRM, _alarm)
 
     available = {}
     for name in BACKENDS:
+        if name not in args.simulators:
+            available[name] = False
+            continue
         try:
             __import__({"lgpf": "lgpf_sim", "vmas": "vmas", "mpe2": "mpe2"}[name])
             available[name] = True
@@ -139,7 +152,7 @@ def main():
                 for name, step in steppers.items():
                     signal.setitimer(signal.ITIMER_REAL, args.cell_limit + args.seconds)
                     try:
-                        r = rate(step, args.seconds / args.rounds, b)
+                        r = rate(step, args.seconds / args.rounds, b, CLOCKS[args.clock])
                         results[k, b, name] = max(results[k, b, name] or 0.0, r)
                     except CellTimeout:
                         pass
@@ -158,8 +171,9 @@ def main():
 
     header = (f"{'K':>5} {'B':>5} | {'lgpf env-st/s':>14} {'robot-st/s':>13} | {'vmas env-st/s':>13} "
               f"{'robot-st/s':>12} {'lgpf/vmas':>9} | {'mpe2 env-st/s':>13} {'robot-st/s':>12} {'lgpf/mpe2':>9}")
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread, CPU, {args.seconds:.1f} s per "
-          f"simulator and cell in {args.rounds} turns (best counts); arena half-width max(3, 3 sqrt(K/30))")
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread, CPU, {args.seconds:.1f} s "
+          f"({'CPU time' if args.clock == 'cpu' else 'wall clock'}) per simulator and cell in {args.rounds} turns "
+          f"(best counts); arena half-width max(3, 3 sqrt(K/30))")
     print(header)
     print("-" * len(header))
     for k in args.robots:
