@@ -18,11 +18,12 @@ every byte on the wire, discovery, heartbeats and acknowledgements included): ea
 (mean and max over the robots) and the base's, in kbit/s. The simulated robots' commands (target_position)
 cross each robot's link to the sim node here; a real robot's stay on its host.
 
-With --discovery server every host's participants discover each other through a Fast DDS discovery server
-on the base host (fast-discovery-server, ROS_DISCOVERY_SERVER on every host: docs/DEPLOYMENT.md) instead of
-simple discovery's multicast and unicast announcements from every participant to every other.
+By default (the deployment's default across hosts: lgpf_bringup.deployment.discovery_mode) every host's
+participants discover each other through the base host's Fast DDS discovery server
+(lgpf_bringup.discovery_server; ROS_DISCOVERY_SERVER on every host: docs/DEPLOYMENT.md); --discovery simple
+measures simple discovery's multicast and unicast announcements from every participant to every other.
 
-    sudo python benchmarks/bench_multihost.py [--robots 10 30 50] [--seconds 15] [--form-timeout 90] [--discovery server]
+    sudo python benchmarks/bench_multihost.py [--robots 10 30 50] [--seconds 15] [--form-timeout 90] [--discovery simple]
 """
 import argparse
 import json
@@ -40,7 +41,8 @@ import yaml  # noqa: E402
 from netns_lab import HOST_IFACE, NetnsLab, _run  # noqa: E402
 
 from lgpf_bringup.processes import node_commands  # noqa: E402
-from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
+from lgpf_bringup.deployment import (DISCOVERY_MODES, DISCOVERY_PORT, base_host_nodes, client_environment,  # noqa: E402
+                                     discovery_mode, discovery_server_command, robot_host_nodes)
 
 
 def config_for(robots, tmp):
@@ -101,29 +103,24 @@ def rates(before, after, seconds):
     return {h: tuple(8 * (b - a) / 1000 / seconds for a, b in zip(before[h], after[h])) for h in before}
 
 
-DISCOVERY_PORT = 11811
-
-
-def measure(k, seconds, form_timeout, wait_s=600.0, discovery="simple"):
+def measure(k, seconds, form_timeout, wait_s=600.0, discovery="server"):
     with tempfile.TemporaryDirectory(prefix="lgpf-bench-multihost-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
         tmp = Path(tmp)
         config, logs = config_for(k, tmp), tmp / "logs"
         logs.mkdir()
         ev, commands = tmp / "events.jsonl", tmp / "commands.jsonl"
-        env = None
-        if discovery == "server":
-            address = lab.addresses["base"]
-            libs = [Path(sys.prefix) / "lib", *Path(sys.prefix).glob("lib/python3*/site-packages/ros_fastrtps.libs")]
-            lab.start("base", [str(Path(sys.executable).parent / "fast-discovery-server"), "-i", "0", "-l", str(address),
-                               "-p", str(DISCOVERY_PORT)], logs / "discovery-server.log",
-                      {"LD_LIBRARY_PATH": ":".join(map(str, libs))})   # the wheel's Fast DDS libraries
-            env = {"ROS_DISCOVERY_SERVER": f"{address}:{DISCOVERY_PORT}"}
+        env = {h: {} for h in lab.hosts}
+        if discovery == "server":      # the deployment's default across hosts (base.launch.py, robot.launch.py)
+            lab.start("base", discovery_server_command(DISCOVERY_PORT, {**os.environ, **lab.env()}),
+                      logs / "discovery-server.log")
+            env = {h: client_environment(f"{'127.0.0.1' if h == 'base' else lab.addresses['base']}:{DISCOVERY_PORT}")
+                   for h in lab.hosts}
         lab.start("base", [sys.executable, str(REPO / "test" / "multihost_probe.py"), "--robots", str(k), "--events",
-                           str(ev), "--commands", str(commands)], logs / "probe.log", env)
+                           str(ev), "--commands", str(commands)], logs / "probe.log", env["base"])
 
         def start(host, nodes):
-            return [lab.start(host, argv, logs / f"{host}-{label}.log", env)
+            return [lab.start(host, argv, logs / f"{host}-{label}.log", env[host])
                     for label, argv in node_commands(nodes, logs)]
         t0 = time.time()
         base = start("base", base_host_nodes(k, config))
@@ -176,8 +173,9 @@ def main(argv=None):
     ap.add_argument("--robots", type=int, nargs="+", default=[10, 30, 50])
     ap.add_argument("--seconds", type=float, default=15.0)
     ap.add_argument("--form-timeout", type=float, default=90.0)
-    ap.add_argument("--discovery", choices=("simple", "server"), default="simple",
-                    help="simple discovery, or a Fast DDS discovery server on the base host")
+    ap.add_argument("--discovery", choices=DISCOVERY_MODES, default=discovery_mode(None, NetnsLab([]).env()),
+                    help="a Fast DDS discovery server on the base host (the deployment's default across hosts), "
+                         "or simple discovery")
     args = ap.parse_args(argv)
     reason = NetnsLab.unavailable()
     if reason:

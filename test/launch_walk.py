@@ -26,8 +26,9 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BRIDGE_PARAMETERS = parameter_table()
 TEXT = {   # text arguments: values each must take
     'frame_id': ['map'], 'base_url': ['http://127.0.0.1:8080/v1'], 'model': ['qwen2.5-7b-instruct'],
+    'base_address': ['10.0.0.1', 'base.local:11811'],
 }
-REQUIRED = {'robot.launch.py': {'robot_id': '0'}}   # a value for each required argument the others run with
+REQUIRED = {'robot.launch.py': {'robot_id': '0', 'base_address': '10.0.0.1'}}   # a value for each required argument the others run with
 
 
 def samples(kind, default):

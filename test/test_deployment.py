@@ -4,8 +4,10 @@ and, for each robot, its own policy node and one-robot bridge. A prompt is forme
 die: the synth node reports it lost on /diagnostics and re-plans the shape for the robots still live,
 which form it; the robot's processes start again: back to K goals, formed again. Times are printed
 (benchmarks and docs/DEPLOYMENT.md carry the measured figures)."""
+import os
 import time
 
+import pytest
 from conftest import wait_for
 from helpers import Probe, diag_values, qos, seeded_config
 
@@ -108,3 +110,42 @@ def test_robots_on_their_own_processes_form_degrade_and_recover(ros_domain, proc
             assert all(p.poll() is None for p in procs), [processes.log(p)[-2000:] for p in procs if p.poll() is not None]
     finally:
         watch.probe.close()
+
+
+def test_discovery_default_is_the_base_server_where_dds_leaves_the_host():
+    from lgpf_bringup.deployment import discovery_mode
+    assert discovery_mode(None, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}) == "server"
+    assert discovery_mode(None, {}) == "server"            # unset: Jazzy's SUBNET
+    assert discovery_mode(None, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "localhost"}) == "simple"
+    assert discovery_mode(None, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "OFF"}) == "simple"
+    assert discovery_mode("simple", {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}) == "simple"
+    with pytest.raises(ValueError, match="discovery must be one of server, simple"):
+        discovery_mode("multicast", {})
+
+
+@pytest.mark.parametrize("text, locator", [("10.0.0.1", "10.0.0.1:11811"), ("10.0.0.1:7400", "10.0.0.1:7400"),
+                                           ("base-1.field.lan", "base-1.field.lan:11811")])
+def test_the_base_address_becomes_a_discovery_server_locator(text, locator):
+    from lgpf_bringup.deployment import client_environment, server_locator
+    assert server_locator(text) == locator
+    assert client_environment(locator) == {"ROS_DISCOVERY_SERVER": locator}
+
+
+@pytest.mark.parametrize("text, why", [("10.0.0.1:0", "port"), ("10.0.0.1:65536", "port"), ("10.0.0.1:x", "port"),
+                                       ("10.0.0.300", "IPv4"), ("a b", "IPv4"), ("", "IPv4")])
+def test_a_bad_base_address_is_refused_with_the_reason(text, why):
+    from lgpf_bringup.deployment import server_locator
+    with pytest.raises(ValueError, match=why):
+        server_locator(text)
+
+
+def test_the_discovery_server_listens_on_loopback_only_where_dds_stays_on_this_machine():
+    from lgpf_bringup.deployment import discovery_server_command
+    from lgpf_bringup.discovery_server import lease_s
+    from lgpf_bringup.deployment import server_profile
+    local = discovery_server_command(11900, {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    field = discovery_server_command(11900, {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+    assert local[local.index("--address") + 1] == "127.0.0.1" and field[field.index("--address") + 1] == "0.0.0.0"
+    assert "11900" in local and lease_s(server_profile()) > 0
+    with pytest.raises(ValueError, match="not on PATH"):
+        discovery_server_command(11900, {"PATH": "/nonexistent"})

@@ -1,9 +1,11 @@
 """The swarm deployed on 11 hosts of one machine: a base host and 10 robot hosts, each a network
 namespace of its own linked to a switch namespace by a veth pair (test/netns_lab.py; nothing attached to
 the machine's own interfaces, checked), each running its own processes with their own DDS participants
-(ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET and UDPv4 only inside those namespaces). The base runs the synth
-node, the formation node and the sim node standing in for the diff-drive robots and the tracker; robot
-host i runs /robot_i/policy and its one-robot bridge. In order, on one set-up:
+(ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET and UDPv4 only inside those namespaces), discovering each other as a
+field deployment does by default: through the base's Fast DDS discovery server (lgpf_bringup.deployment).
+The base runs the discovery server, the synth node, the formation node, the pose relay and the sim node
+standing in for the diff-drive robots and the tracker; robot host i runs /robot_i/policy and its one-robot
+bridge. In order, on one set-up:
 
 - a chained prompt published on the base ("the letter L, then a circle") is formed by the robots;
 - with 2 % and with 10 % random loss on every robot link, a prompt is still formed, and with 30 % loss
@@ -12,8 +14,8 @@ host i runs /robot_i/policy and its one-robot bridge. In order, on one set-up:
 - one robot's link cut mid-formation: its bridge halts it within its watchdog, the base reports it lost
   on /diagnostics and the nine others form the re-planned shape; the link restored: it rejoins (same
   processes) and the ten form the shape again;
-- the base killed mid-formation: every robot's bridge halts its robot; the base restarted (the simulated
-  robots where they stood): the robots resume the latest goals.
+- the base killed mid-formation (its discovery server too): every robot's bridge halts its robot; the base
+  restarted (the simulated robots where they stood): the robots rediscover it and resume the latest goals.
 
 Times are printed (docs/DEPLOYMENT.md, benchmarks/results/multihost_test.txt). Needs root; skipped with
 the reason elsewhere. Marker: multihost.
@@ -32,7 +34,8 @@ from netns_lab import NetnsLab
 from helpers import PYTHON, seeded_config
 
 from lgpf_bringup.processes import node_commands
-from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes
+from lgpf_bringup.deployment import (DISCOVERY_PORT, base_host_nodes, client_environment, discovery_mode,
+                                     discovery_server_command, robot_host_nodes)
 from lgpf_sim.world.metrics import completion_rate
 
 pytestmark = pytest.mark.multihost
@@ -59,17 +62,29 @@ class Swarm:
         self.events, self._offset = [], 0
         self.base, self.robots, self.probe = [], {}, None
         self.starts = 0
+        # the deployment's default discovery for hosts whose DDS crosses links (the lab's: SUBNET): a Fast DDS
+        # discovery server on the base, every participant its client (the base's through loopback, as
+        # base.launch.py sets it, the robots' through the base's address)
+        self.discovery = discovery_mode(None, lab.env())
+        server = self.discovery == "server"
+        self.env = {h: client_environment(f"{'127.0.0.1' if h == 'base' else lab.addresses['base']}:{DISCOVERY_PORT}")
+                    if server else {} for h in lab.hosts}
 
     def start_nodes(self, host, nodes):
         out = []
         for label, argv in node_commands(nodes, self.logs):
             self.starts += 1
-            out.append(self.lab.start(host, argv, self.logs / f"{host}-{label}-{self.starts}.log"))
+            out.append(self.lab.start(host, argv, self.logs / f"{host}-{label}-{self.starts}.log", self.env[host]))
         return out
 
     def start_base(self, sim=None):
-        self.base = self.start_nodes("base", base_host_nodes(ROBOTS, self.config, synth={"loss_timeout": LOSS_TIMEOUT},
-                                                             sim=sim))
+        """The base host's processes: the discovery server (with discovery: server) and its nodes."""
+        self.starts += 1
+        server = ([self.lab.start("base", discovery_server_command(DISCOVERY_PORT, {**os.environ, **self.lab.env()}),
+                                  self.logs / f"base-discovery-server-{self.starts}.log")]
+                  if self.discovery == "server" else [])
+        self.base = server + self.start_nodes("base", base_host_nodes(ROBOTS, self.config,
+                                                                      synth={"loss_timeout": LOSS_TIMEOUT}, sim=sim))
 
     def start_robot(self, i):
         self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, ROBOTS, self.config))
@@ -77,7 +92,7 @@ class Swarm:
     def start_probe(self):
         self.probe = self.lab.start("base", [PYTHON, str(HERE / "multihost_probe.py"), "--robots", str(ROBOTS),
                                              "--events", str(self.events_path), "--commands", str(self.commands)],
-                                    self.logs / "base-probe.log")
+                                    self.logs / "base-probe.log", self.env["base"])
 
     # ---- what the probe saw -------------------------------------------------------------------
     def poll(self):
@@ -213,7 +228,7 @@ def test_hosts_discover_each_other_and_form_a_chained_prompt(swarm):
          and swarm.status(t0, "lgpf_pattern_synth") and swarm.status(t0, "lgpf_formation"), 240,
          "every robot host's bridge and policy seen on the base host's /diagnostics")
     discovered = time.time()
-    print(f"\n{ROBOTS} robot hosts + base: every participant seen on the base {discovered - t0:.1f} s after start")
+    print(f"\n{ROBOTS} robot hosts + base ({swarm.discovery} discovery): every participant seen on the base {discovered - t0:.1f} s after start")
     bridge = swarm.status(t0, "lgpf_robot_bridge", "/robot_4/bridge_node")
     assert bridge["values"]["robot_id"] == "4", bridge
     t = swarm.prompt("the letter L, then a circle")
