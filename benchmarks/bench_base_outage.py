@@ -23,21 +23,17 @@ sys.path.insert(0, str(REPO / "test"))
 from netns_lab import NetnsLab, _run  # noqa: E402
 import test_multihost as mh  # noqa: E402
 
-from lgpf_bringup.deployment import base_host_nodes, robot_host_nodes  # noqa: E402
+from lgpf_bringup.deployment import base_host_nodes  # noqa: E402
 
 
 class Swarm(mh.Swarm):
     """The multi-host test's swarm with K robots."""
 
     def __init__(self, lab, workdir, robots):
-        super().__init__(lab, workdir)
-        self.k = robots
+        super().__init__(lab, workdir, robots)
 
-    def start_base(self, sim=None):
-        self.base = self.start_nodes("base", base_host_nodes(self.k, self.config, sim=sim))
-
-    def start_robot(self, i):
-        self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, self.k, self.config))
+    def base_nodes(self, sim=None):
+        return base_host_nodes(self.k, self.config, sim=sim)      # config/synth.yaml's loss_timeout
 
     def start_all(self) -> float:
         """The probe, the base and every robot host started; returns once the base has seen every robot's
@@ -50,11 +46,6 @@ class Swarm(mh.Swarm):
         mh.wait(lambda: all(self.status(t0, f"lgpf_policy robot_{i}") for i in range(self.k))
                 and self.status(t0, "lgpf_pattern_synth"), 300, "every robot's policy seen on the base")
         return t0
-
-    def start_probe(self):
-        self.probe = self.lab.start("base", [mh.PYTHON, str(mh.HERE / "multihost_probe.py"), "--robots", str(self.k),
-                                             "--events", str(self.events_path), "--commands", str(self.commands)],
-                                    self.logs / "base-probe.log")
 
 
 def goal_sets(swarm, t0, t1=float("inf")):

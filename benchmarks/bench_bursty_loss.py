@@ -49,9 +49,7 @@ class Swarm(OutageSwarm):
         self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, self.k, self.config, bridge=self.bridge))
 
     def start_probe(self):
-        self.probe = self.lab.start("base", [mh.PYTHON, str(mh.HERE / "multihost_probe.py"), "--robots", str(self.k),
-                                             "--events", str(self.events_path), "--commands", str(self.commands),
-                                             "--snapshot-period", "0.1"], self.logs / "base-probe.log")
+        super().start_probe("--snapshot-period", "0.1")
 
 
 def nearest_pair(swarm, t0, t1):

@@ -23,6 +23,7 @@ sys.path.insert(0, str(REPO / "test"))    # the run reader and the probe node th
 
 from shutdown_check import end, environment, follow_goals, lgpf_up_command, signal_and_read, start  # noqa: E402
 
+DISCOVERY_PORT_FROM = 11811
 SCENARIOS = {   # name -> (launches: [(label, command)], robots, prompt published here)
     "sim diff_drive": ([("sim", ["ros2", "launch", "lgpf_bringup", "sim.launch.py", "robots:=7", "dynamics:=diff_drive"])],
                        7, True),
@@ -30,6 +31,13 @@ SCENARIOS = {   # name -> (launches: [(label, command)], robots, prompt publishe
     "base + 2 robots": ([("base", ["ros2", "launch", "lgpf_bringup", "base.launch.py", "robots:=2", "simulate:=true"]),
                          *[(f"robot_{i}", ["ros2", "launch", "lgpf_bringup", "robot.launch.py", f"robot_id:={i}",
                                            "robots:=2"]) for i in range(2)]], 2, True),
+    # the field deployment's default discovery (a discovery server on the base, every node its client), on
+    # loopback: DISCOVERY_PORT_FROM + the domain id keeps each user's server apart on a shared machine
+    "base + 2 robots, discovery server": (
+        [("base", ["ros2", "launch", "lgpf_bringup", "base.launch.py", "robots:=2", "simulate:=true", "discovery:=server",
+                   "discovery_port:={port}"]),
+         *[(f"robot_{i}", ["ros2", "launch", "lgpf_bringup", "robot.launch.py", f"robot_id:={i}", "robots:=2",
+                           "base_address:=127.0.0.1:{port}"]) for i in range(2)]], 2, True),
     "lgpf-up": ([("lgpf-up", lgpf_up_command("--robots", "7", "--prompt", "a circle", "--stay", "--timeout", "600"))], 7, False),
 }
 
@@ -38,7 +46,14 @@ def one_run(scenario, run_dir, domain, move, pythonpath):
     from helpers import Probe
     launches, robots, prompt = SCENARIOS[scenario]
     procs = []
+    port = DISCOVERY_PORT_FROM + domain
+    server = "discovery:=server" in " ".join(c for _, cmd in launches for c in cmd)
+    if server:      # the probe too: a client of the base's server
+        os.environ["ROS_DISCOVERY_SERVER"] = f"127.0.0.1:{port}"
+    else:
+        os.environ.pop("ROS_DISCOVERY_SERVER", None)
     for label, cmd in launches:
+        cmd = [c.format(port=port) for c in cmd]
         env = environment(domain, run_dir / label)
         if pythonpath:
             env["PYTHONPATH"] = f"{pythonpath}:{env.get('PYTHONPATH', '')}"

@@ -53,8 +53,8 @@ HERE = Path(__file__).resolve().parent
 class Swarm:
     """The lab, its processes, and what the probe on the base host saw (events.jsonl)."""
 
-    def __init__(self, lab, workdir):
-        self.lab, self.dir = lab, Path(workdir)
+    def __init__(self, lab, workdir, robots=ROBOTS):
+        self.lab, self.dir, self.k = lab, Path(workdir), robots
         self.config = seeded_config(self.dir)
         self.logs = self.dir / "logs"
         self.logs.mkdir()
@@ -83,16 +83,18 @@ class Swarm:
         server = ([self.lab.start("base", discovery_server_command(DISCOVERY_PORT, {**os.environ, **self.lab.env()}),
                                   self.logs / f"base-discovery-server-{self.starts}.log")]
                   if self.discovery == "server" else [])
-        self.base = server + self.start_nodes("base", base_host_nodes(ROBOTS, self.config,
-                                                                      synth={"loss_timeout": LOSS_TIMEOUT}, sim=sim))
+        self.base = server + self.start_nodes("base", self.base_nodes(sim))
+
+    def base_nodes(self, sim=None):
+        return base_host_nodes(self.k, self.config, synth={"loss_timeout": LOSS_TIMEOUT}, sim=sim)
 
     def start_robot(self, i):
-        self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, ROBOTS, self.config))
+        self.robots[i] = self.start_nodes(f"robot_{i}", robot_host_nodes(i, self.k, self.config))
 
-    def start_probe(self):
-        self.probe = self.lab.start("base", [PYTHON, str(HERE / "multihost_probe.py"), "--robots", str(ROBOTS),
-                                             "--events", str(self.events_path), "--commands", str(self.commands)],
-                                    self.logs / "base-probe.log", self.env["base"])
+    def start_probe(self, *options):
+        self.probe = self.lab.start("base", [PYTHON, str(HERE / "multihost_probe.py"), "--robots", str(self.k),
+                                             "--events", str(self.events_path), "--commands", str(self.commands),
+                                             *options], self.logs / "base-probe.log", self.env["base"])
 
     # ---- what the probe saw -------------------------------------------------------------------
     def poll(self):
