@@ -59,6 +59,7 @@ def test_pose_and_twist_payloads_are_the_messages_rclpy_reads(frame_id):
         m.pose.orientation.z, m.pose.orientation.w = math.sin(yaw[i] / 2), math.cos(yaw[i] / 2)
         assert deserialize_message(data, PoseStamped) == m
         assert wire.read_pose_xy(serialize_message(m)) == (m.pose.position.x, m.pose.position.y)
+        assert wire.read_pose_stamped_xy(serialize_message(m)) == (7 + 123456e-9, m.pose.position.x, m.pose.position.y)
     t = TwistStamped()
     t.header.stamp, t.header.frame_id = Time(sec=3, nanosec=9), frame_id
     t.twist.linear.x, t.twist.linear.y = 0.25, -1.0

@@ -163,8 +163,9 @@ class GraphBagRecorder:
         return self.clock_ns if self.sim_time else None   # None: RunBagWriter.write takes the wall time
 
     def tap(self, topic: str, msg) -> None:
+        """msg: a message, or its bytes (a raw subscription's)."""
         self.tapped.add(topic)
-        self.writer.write(topic, self.serialize(msg), self._log_time())
+        self.writer.write(topic, msg if isinstance(msg, bytes) else self.serialize(msg), self._log_time())
 
     def on_raw(self, topic: str, data: bytes) -> None:
         if topic == "/clock":

@@ -9,11 +9,13 @@ from pathlib import Path
 
 from lgpf_bringup.processes import BringupError, check_alive, raise_if_interrupted
 from lgpf_sim.node.web_view import STATUS_NAME as WEB_STATUS_NAME
+from lgpf_sim.node.wire import read_pose_stamped_xy
 from lgpf_sim.world.recording import TrajectoryRecorder, named_shape, shape_label
 
 
 class GraphMonitor:
-    """An rclpy node that publishes the prompt and records goals, completion and poses."""
+    """An rclpy node that publishes the prompt and records goals, completion and poses, on the events
+    executor; the K pose topics are read raw (at K = 1000, 10,000 poses a second)."""
 
     def __init__(self, robots: int, recorder: TrajectoryRecorder, labels: list[str], required_nodes=(), tap=None):
         import rclpy
@@ -23,8 +25,13 @@ class GraphMonitor:
 
         from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 
+        from lgpf_ros.node_runner import make_executor
+
         self.rclpy = rclpy
         self.node = rclpy.create_node("lgpf_up")
+        self.executor = make_executor("events")
+        self.executor.add_node(self.node)
+        self.callbacks = 0   # every callback of this monitor's, counted (spin_once runs what is ready)
         self.topics: list[str] = []
         self.robots, self.recorder, self.labels = robots, recorder, labels
         self.required_nodes = list(required_nodes)
@@ -40,7 +47,7 @@ class GraphMonitor:
         subscribe(Float32, "/lgpf/completion", self.on_completion, RELIABLE)
         subscribe(DiagnosticArray, "/diagnostics", self.on_diagnostics, deeper(RELIABLE, 50))
         for i in range(robots):
-            subscribe(PoseStamped, f"/robot_{i}/pose", lambda m, i=i: self.on_pose(i, m), poses)
+            subscribe(PoseStamped, f"/robot_{i}/pose", lambda data, i=i: self.on_pose(i, data), poses, raw=True)
         self.String = String
         self.ERROR, self.OK = DiagnosticStatus.ERROR, DiagnosticStatus.OK
         self.problems: dict[str, str] = {}
@@ -49,15 +56,19 @@ class GraphMonitor:
         self.web_url: str | None = None   # the live view's address, once its server accepts connections
         self.web_announced = False
 
-    def _subscribe(self, msg_type, topic, callback, qos):
-        if self.tap is not None:
-            callback = (lambda m, cb=callback: (self.tap(topic, m), cb(m)))
-        self.node.create_subscription(msg_type, topic, callback, qos)
+    def _subscribe(self, msg_type, topic, callback, qos, raw=False):
+        tap = self.tap
+
+        def counted(m):
+            self.callbacks += 1
+            if tap is not None:
+                tap(topic, m)
+            callback(m)
+        self.node.create_subscription(msg_type, topic, counted, qos, raw=raw)
         self.topics.append(topic)
 
-    def on_pose(self, i, msg):
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        self.recorder.on_pose(i, stamp, msg.pose.position.x, msg.pose.position.y)
+    def on_pose(self, i, data: bytes):
+        self.recorder.on_pose(i, *read_pose_stamped_xy(data))
 
     def on_goals(self, msg):
         # a goal set counts as a shape of this prompt only once the synth node's status names its stamp
@@ -128,8 +139,18 @@ class GraphMonitor:
     def publish_prompt(self, prompt: str) -> None:
         self.prompt_pub.publish(self.String(data=prompt))
 
-    def spin_once(self, timeout: float) -> None:
-        self.rclpy.spin_once(self.node, timeout_sec=timeout)
+    def spin_once(self, timeout: float, budget: float = 0.05) -> None:
+        """Waits up to timeout for a callback, then runs the ones ready after it for up to budget s."""
+        ran = self.callbacks
+        self.executor.spin_once(timeout_sec=timeout)
+        end = time.monotonic() + budget
+        while self.callbacks != ran and time.monotonic() < end:
+            ran = self.callbacks
+            self.executor.spin_once(timeout_sec=0.0)
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
 
 
 def open_bag(path: Path, robots: int, dt: float, radius: float, half_width: float, actor: str = ""):

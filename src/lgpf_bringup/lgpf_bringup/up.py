@@ -207,7 +207,7 @@ def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
         return 2, "internal error", monitor, None, None
     finally:
         if monitor is not None:
-            monitor.node.destroy_node()
+            monitor.close()
         rclpy.try_shutdown()
         procs.stop()
         if bag is not None:

@@ -128,3 +128,12 @@ def read_pose_xy(data: bytes) -> tuple[float, float]:
         msg = deserialize_message(data, PoseStamped)
         return msg.pose.position.x, msg.pose.position.y
     return _first_two_after_header(data)
+
+
+def read_pose_stamped_xy(data: bytes) -> tuple[float, float, float]:
+    """(header stamp in s, pose.position.x, pose.position.y) of a serialized PoseStamped."""
+    if data[:4] != CDR_LE:
+        msg = deserialize_message(data, PoseStamped)
+        return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, msg.pose.position.x, msg.pose.position.y
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return (sec + 1e-9 * nanosec, *_first_two_after_header(data))
