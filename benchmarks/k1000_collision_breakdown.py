@@ -2,7 +2,9 @@
 synthesized shape (arena at K = 30's density, no shield): collision pair-steps (closer than 2R) per 30 s window,
 split by whether each robot of the pair is seated (within R of a goal), and how far from the goals' centroid they
 happen. --controller takes an lgpf-eval controller name, "teacher" (free_goal_orca as imitation_claims' DAgger
-fitted it: margin 0.3, stall_margin 0, stall_turn -45) or a checkpoint path (.npz).
+fitted it: margin 0.3, stall_margin 0, stall_turn -45) or a checkpoint path (.npz); --shield filters it through
+the safety shield as lgpf-eval --shield does. At the end: the goals left empty, and the robots off every goal,
+how far they are from the nearest empty goal and how fast they move (standing still: held up, not searching).
 
     python benchmarks/k1000_collision_breakdown.py "a star" 3000
     python benchmarks/k1000_collision_breakdown.py "a star" 600 --robots 300 --controller teacher
@@ -19,7 +21,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 import bench_large_k as b  # noqa: E402
-from lgpf_policy.evaluate import make_controller, shape_goal_sets  # noqa: E402
+from lgpf_policy.evaluate import SafeController, make_controller, shape_goal_sets  # noqa: E402
 from lgpf_sim.world.array_backend import nearest_k, pairs_within  # noqa: E402
 from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
 from lgpf_sim.world.episodes import episode_sets  # noqa: E402
@@ -37,18 +39,21 @@ def controller(name: str, k: int, cfg):
     return make_controller(name, k, cfg, {}, False)
 
 
-def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", seed: int = 0) -> None:
+def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", seed: int = 0,
+         shield: bool = False) -> None:
     torch.set_num_threads(1)
     cfg = b.world(k).replace(episode_steps=steps)
     radius = cfg.radius
     (_, starts, goals), = episode_sets(k, 1, cfg, seed, shape_goal_sets([shape], k, cfg))
     ctrl = controller(name, k, cfg)
+    if shield:
+        ctrl = SafeController(ctrl, cfg, True, None)
     ctrl.reset(starts.copy(), goals.copy())
     observer = WorldObserver(cfg)
     pos, vel = starts.copy(), np.zeros_like(starts)
     window = int(round(30.0 / cfg.dt))
     counts, spots, total, near_goals = np.zeros(4, int), [], 0, 0
-    print(f"{name}, {shape!r}, K = {k}, seed {seed}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
+    print(f"{name}{'+shield' if shield else ''}, {shape!r}, K = {k}, seed {seed}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
           f"seated-seated, all")
     for t in range(steps):
         u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)), np.float64)
@@ -73,6 +78,33 @@ def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", 
         qg = np.quantile(np.linalg.norm(goals - centre, axis=1), [0.1, 0.5, 0.9])
         print(f"distance from the goals' centroid, 10/50/90 %: collisions {q.round(1).tolist()}, "
               f"goals {qg.round(1).tolist()}")
+    empty_goals(pos, vel, goals, radius)
+
+
+def empty_goals(pos, vel, goals, radius) -> None:
+    """Prints the goals left empty and the robots off every goal: their distance (in R) to the nearest empty goal
+    and their speed, and how many seated robots stand between (within R of the segment from robot to goal)."""
+    empty = ~goals_covered(pos, goals, radius)
+    off = nearest_k(goals, pos, 1)[1][:, 0] >= radius
+    centre = goals.mean(axis=0)
+    print(f"end: {int(empty.sum())} goals empty, {int(off.sum())} robots off every goal")
+    if not empty.any() or not off.any():
+        return
+    gap_goals, free = goals[empty], pos[off]
+    idx, d = nearest_k(gap_goals, free, 1)
+    d, idx = d[:, 0], idx[:, 0]
+    speed = np.linalg.norm(vel[off], axis=1)
+    seated = pos[~off]
+    between = []
+    for p, g in zip(free, gap_goals[idx]):
+        seg = g - p
+        t = np.clip(((seated - p) @ seg) / max(seg @ seg, 1e-12), 0, 1)
+        between.append(int((np.linalg.norm(seated - (p + t[:, None] * seg), axis=1) < 2 * radius).sum()))
+    print(f"empty goals' distance from the goals' centroid: {np.sort(np.linalg.norm(gap_goals - centre, axis=1)).round(1).tolist()}")
+    print("robots off every goal: distance to the nearest empty goal (R), speed, seated robots within 2R of the "
+          "straight path to it")
+    for order in np.argsort(d)[:30]:
+        print(f"  {d[order] / radius:6.1f} R  speed {speed[order]:.3f}  {between[order]} in the way")
 
 
 if __name__ == "__main__":
@@ -82,5 +114,6 @@ if __name__ == "__main__":
     parser.add_argument("--robots", type=int, default=1000)
     parser.add_argument("--controller", default="imitation_claims")
     parser.add_argument("--seed", type=int, default=0, help="episode_sets seed (the start positions)")
+    parser.add_argument("--shield", action="store_true")
     a = parser.parse_args()
-    main(a.shape, a.steps, a.robots, a.controller, a.seed)
+    main(a.shape, a.steps, a.robots, a.controller, a.seed, a.shield)
