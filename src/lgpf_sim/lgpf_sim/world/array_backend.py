@@ -476,7 +476,12 @@ def cpu_values(x):
     numpy's reductions over short rows run faster than torch's, on the same numbers."""
     if not is_torch(x):
         return x
-    return x.numpy() if x.device.type == "cpu" and not x.requires_grad else None
+    if x.device.type != "cpu" or x.requires_grad:
+        return None
+    try:
+        return x.numpy()
+    except (TypeError, RuntimeError):   # a dtype numpy lacks (bfloat16)
+        return None
 
 
 def amin(x, axis: int):
