@@ -79,6 +79,10 @@ def main():
     ap.add_argument("--pythonpath", default="")
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs' logs here")
     args = ap.parse_args()
+    servers = {"discovery:=server" in " ".join(c for _, cmd in SCENARIOS[name][0] for c in cmd) for name in args.scenarios}
+    if len(servers) > 1:     # Fast DDS reads ROS_DISCOVERY_SERVER once a process: this process's probe keeps the first
+        sys.exit("a discovery server scenario runs alone (its probe is a discovery client for the rest of the process): "
+                 "give it its own --scenarios")
     if shutil.which("ros2") is None:
         sys.exit("ros2 is not on PATH: source .venv/opt/ros2cli/setup.bash first")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
