@@ -149,3 +149,25 @@ def test_the_discovery_server_listens_on_loopback_only_where_dds_stays_on_this_m
     assert "11900" in local and lease_s(server_profile()) > 0
     with pytest.raises(ValueError, match="not on PATH"):
         discovery_server_command(11900, {"PATH": "/nonexistent"})
+
+
+def test_the_discovery_server_starts_after_its_lease_and_stops_with_status_0(tmp_path):
+    import signal
+    import subprocess
+    from lgpf_bringup.deployment import discovery_server_command
+    port = 20000 + int(os.environ["ROS_DOMAIN_ID"])
+    argv = discovery_server_command(port, {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    for wait_for_server in (False, True):
+        log = tmp_path / f"server-{wait_for_server}.log"
+        with open(log, "w") as out:
+            proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            wait_for(lambda: ("Server is running" if wait_for_server else "after its lease") in log.read_text(),
+                     timeout=60, message=f"the discovery server's log: {log.read_text()}")
+            os.killpg(proc.pid, signal.SIGINT)
+            assert proc.wait(timeout=30) == 0, log.read_text()
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        assert ("Server is running" in log.read_text()) == wait_for_server, log.read_text()
