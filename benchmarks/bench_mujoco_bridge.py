@@ -10,7 +10,10 @@ the median angular speed over robots and samples (true poses, 10 Hz), the polici
 many robots drifted more than 2 cm per 10 s, and the fewest robots the bridge held on goals (goal_hold).
 
     python benchmarks/bench_mujoco_bridge.py [--seeds 0 1 2 3 4] [--prompts "a circle" "the letter E" "a heart"]
-        [--noise 0 0.01] [--delay 0.075] [--after 30]
+        [--noise 0 0.01] [--delay 0.075] [--after 30] [--bridge-args clearance:=0.0 ...] [--keep DIR]
+
+Each run that touched prints which pairs began touching when (s from the goals); --keep DIR keeps each
+run's records (the MuJoCo node's true poses and wheel speeds at 10 Hz, the touches; the goals).
 """
 import argparse
 import os
