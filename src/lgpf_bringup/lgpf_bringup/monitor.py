@@ -32,6 +32,7 @@ class GraphMonitor:
         self.executor = make_executor("events")
         self.executor.add_node(self.node)
         self.callbacks = 0   # every callback of this monitor's, counted (spin_once runs what is ready)
+        self._missing = None   # graph_ready: what was not found yet (None: not asked yet)
         self.topics: list[str] = []
         self.robots, self.recorder, self.labels = robots, recorder, labels
         self.required_nodes = list(required_nodes)
@@ -121,19 +122,27 @@ class GraphMonitor:
                 self.synth_error = s.message
 
     def graph_ready(self) -> list[str]:
-        """What is still missing from the graph ([] when every node is up and connected)."""
+        """What is still missing from the graph ([] when every node is up and connected). What was found once
+        is not asked again (a process that dies is check_alive's): at K = 1000 each call would otherwise
+        ask DDS about 4000 topic ends."""
         n = self.node
+        if self._missing is None:
+            topics = [f"/robot_{i}/{t}" for i in range(self.robots) for t in ("observation", "velocity_offset")]
+            self._missing = ["synth node (/lgpf/prompt)", *self.required_nodes, *topics]
+        names = None
         missing = []
-        if self.prompt_pub.get_subscription_count() < 1:
-            missing.append("synth node (/lgpf/prompt)")
-        names = {f"{ns.rstrip('/')}/{name}" for name, ns in n.get_node_names_and_namespaces()}
-        for name in self.required_nodes:
-            if name not in names:
-                missing.append(name)
-        for i in range(self.robots):
-            for topic in (f"/robot_{i}/observation", f"/robot_{i}/velocity_offset"):
-                if n.count_publishers(topic) < 1 or n.count_subscribers(topic) < 1:
-                    missing.append(topic)
+        for item in self._missing:
+            if item.startswith("synth node"):
+                found = self.prompt_pub.get_subscription_count() >= 1
+            elif item.endswith(("/observation", "/velocity_offset")):
+                found = n.count_publishers(item) >= 1 and n.count_subscribers(item) >= 1
+            else:
+                if names is None:
+                    names = {f"{ns.rstrip('/')}/{name}" for name, ns in n.get_node_names_and_namespaces()}
+                found = item in names
+            if not found:
+                missing.append(item)
+        self._missing = missing
         return missing
 
     def publish_prompt(self, prompt: str) -> None:
