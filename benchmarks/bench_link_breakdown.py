@@ -5,6 +5,9 @@ and a base in network namespaces (test/netns_lab.py; needs root), the deployment
 
 Fast DDS's well-known ports for domain d (RTPS): 7400 + 250 d multicast discovery, + 1 multicast user
 data; 7410 + 250 d + 2 p unicast discovery of participant p, 7411 + 250 d + 2 p its unicast user data.
+The swarm discovers as the multi-host test's does (the deployment's default: the base's discovery server, UDP
+11811 on the base, which these port classes do not name; benchmarks/results/bench_link_breakdown.txt was
+measured with simple discovery, before the server became the default).
 
     sudo -E .venv/bin/python benchmarks/bench_link_breakdown.py --robots 6
 """
