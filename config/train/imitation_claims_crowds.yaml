@@ -10,7 +10,10 @@
 # 15 GB before the first episode; the evaluations stay at K = 10 ... 50), the shape list led by shapes that leave the arena's corners and gaps empty (the large K
 # get the first 8 in turn: 2 shape episodes an iteration at K = 200, 1 at K = 400), 4 iterations of 3 epochs at
 # lr 2e-4 (as imitation_claims_small_k.yaml). Run with --set runs_dir=resume; the warm start is not resumable part-way
-# (a stopped one starts over), the run folder after it is.
+# (a stopped one starts over), the run folder after it is. 16.5 CPU-minutes; the run is resume/imitation_claims_crowds/
+# (not shipped). On the K = 500 star it collides 6 pair-steps in 60 s instead of 198 (k1000_crowds_teacher_vs_actor.txt);
+# it is worse than the shipped actor at K = 20 in Table I and at K = 6 (shapes 0.944 against 1.000;
+# eval_imitation_claims_crowds.txt), K = 6 and 8 having been left out of the mix.
 exp_name: imitation_claims_crowds
 init_actor: imitation_claims
 robot_counts: [10, 20, 30, 50]
