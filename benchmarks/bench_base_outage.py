@@ -23,14 +23,14 @@ sys.path.insert(0, str(REPO / "test"))
 from netns_lab import NetnsLab, _run  # noqa: E402
 import test_multihost as mh  # noqa: E402
 
-from lgpf_bringup.deployment import base_host_nodes  # noqa: E402
+from lgpf_bringup.deployment import DISCOVERY_MODES, base_host_nodes  # noqa: E402
 
 
 class Swarm(mh.Swarm):
     """The multi-host test's swarm with K robots."""
 
-    def __init__(self, lab, workdir, robots):
-        super().__init__(lab, workdir, robots)
+    def __init__(self, lab, workdir, robots, discovery=None):
+        super().__init__(lab, workdir, robots, discovery)
 
     def base_nodes(self, sim=None):
         return base_host_nodes(self.k, self.config, sim=sim)      # config/synth.yaml's loss_timeout
@@ -69,6 +69,8 @@ def main():
     ap.add_argument("--rate", default="256kbit")
     ap.add_argument("--slow-seconds", type=float, default=90.0)
     ap.add_argument("--scenarios", nargs="+", default=["cut", "slow"], choices=["cut", "slow"])
+    ap.add_argument("--discovery", choices=DISCOVERY_MODES, default=None,
+                    help="the deployment's default across hosts (the base's discovery server) when not given")
     args = ap.parse_args()
     reason = NetnsLab.unavailable()
     if reason:
@@ -76,9 +78,9 @@ def main():
     k = args.robots
     with tempfile.TemporaryDirectory(prefix="lgpf-outage-") as tmp, \
             NetnsLab(["base"] + [f"robot_{i}" for i in range(k)]) as lab:
-        s = Swarm(lab, tmp, k)
+        s = Swarm(lab, tmp, k, args.discovery)
         t0 = s.start_all()
-        print(f"# bench_base_outage: K = {k} robot hosts + base in network namespaces; every participant seen "
+        print(f"# bench_base_outage: K = {k} robot hosts + base in network namespaces, {s.discovery} discovery; every participant seen "
               f"on the base {time.time() - t0:.1f} s after start", flush=True)
         t = s.prompt("a circle")
         first, formed = mh.form(s, t, count=k, what="the circle")

@@ -53,7 +53,7 @@ HERE = Path(__file__).resolve().parent
 class Swarm:
     """The lab, its processes, and what the probe on the base host saw (events.jsonl)."""
 
-    def __init__(self, lab, workdir, robots=ROBOTS):
+    def __init__(self, lab, workdir, robots=ROBOTS, discovery=None):
         self.lab, self.dir, self.k = lab, Path(workdir), robots
         self.config = seeded_config(self.dir)
         self.logs = self.dir / "logs"
@@ -65,7 +65,7 @@ class Swarm:
         # the deployment's default discovery for hosts whose DDS crosses links (the lab's: SUBNET): a Fast DDS
         # discovery server on the base, every participant its client (the base's through loopback, as
         # base.launch.py sets it, the robots' through the base's address)
-        self.discovery = discovery_mode(None, lab.env())
+        self.discovery = discovery_mode(discovery, lab.env())
         server = self.discovery == "server"
         self.env = {h: client_environment(f"{'127.0.0.1' if h == 'base' else lab.addresses['base']}:{DISCOVERY_PORT}")
                     if server else {} for h in lab.hosts}
