@@ -62,7 +62,7 @@ def one_run(args, prompt, seed, noise, workdir):
     ]
     procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
              for c in commands]
-    rclpy.init()
+    rclpy.init(args=[])   # not the benchmark's argv: --bridge-args name:=value would read as remap rules
     node = rclpy.create_node("bench_mujoco_bridge")
     state = {"goals": None, "c": None, "after": []}
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
