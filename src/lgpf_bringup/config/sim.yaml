@@ -16,8 +16,9 @@
     diff_drive:
       substep: 0.02                   # integration step and /clock resolution (simulated s)
       drive_input: target_position    # target_position (position-controlled robots) | cmd_vel
-      wheel_base: 0.16                # m (lgpf_sim.world.diff_drive.DiffDriveParams): a TurtleBot3 Burger-class base,
-      max_wheel_speed: 0.22           # m/s per wheel   the geometry the bridge's follower assumes (config/bridge.yaml)
+      wheel_base: 0.16                # m (lgpf_sim.world.diff_drive.DiffDriveParams): the bridge follower's (config/bridge.yaml)
+      max_wheel_speed: 0.5            # m/s per wheel: position-controlled robots' firmware; in cmd_vel mode the
+                                      # follower caps its commands at its own TurtleBot-class 0.22 m/s
       linear_gain: 10.0               # the robots' own position controller: 1 / dt, an MPE robot's speed
       angular_gain: 4.0
       heading_tolerance: 1.0          # rad: turn on the spot above this heading error
