@@ -54,8 +54,10 @@ def _check(robots: int, mode: str) -> None:
 def robot_host_nodes(robot_id: int, robots: int, config_dir: Path, mode: str = "target_position",
                      policy: dict | None = None, bridge: dict | None = None) -> list[GraphNode]:
     """The processes of robot robot_id's own host: /robot_<i>/policy and /robot_<i>/bridge_node (its poses
-    from the base's pose relay). policy, bridge: further parameters of each (checkpoint, seed; command_timeout,
-    poses_from: tracker for a base without the relay ...)."""
+    from the base's pose relay; in target_position mode the shield on, since the bridge's position targets
+    have no other collision layer, where cmd_vel has the follower's clearance brake). policy, bridge: further
+    parameters of each (checkpoint, seed; command_timeout, shield, poses_from: tracker for a base without the
+    relay ...)."""
     _check(robots, mode)
     if not (isinstance(robot_id, int) and 0 <= robot_id < robots):
         raise ValueError(f"robot_id must be one of 0 .. {robots - 1}, got {robot_id!r}")
@@ -64,7 +66,8 @@ def robot_host_nodes(robot_id: int, robots: int, config_dir: Path, mode: str = "
     return [GraphNode(f"policy_{robot_id}", "policy_node", ns, _files(config_dir, "policy_node"),
                       {**common, **(policy or {})}),
             GraphNode(f"bridge_{robot_id}", "bridge_node", ns, _files(config_dir, "bridge_node"),
-                      {**common, "mode": mode, "poses_from": "relay", **(bridge or {})})]
+                      {**common, "mode": mode, "poses_from": "relay", "shield": mode == "target_position",
+                       **(bridge or {})})]
 
 
 def base_host_nodes(robots: int, config_dir: Path, mode: str = "target_position", simulate: bool = True,
