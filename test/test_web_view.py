@@ -319,7 +319,8 @@ def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
 
     assert "web_view" not in [n.label for n in GraphPlan(4).nodes(REPO_CONFIG)]
     web = [n for n in GraphPlan(4, web=8123).nodes(REPO_CONFIG) if n.label == "web_view"]
-    assert len(web) == 1 and web[0].parameters == {"robots": 4, "use_sim_time": True, "port": 8123, "port_tries": 1}
+    assert len(web) == 1 and web[0].parameters == {"robots": 4, "half_width": 3.0, "use_sim_time": True, "port": 8123,
+                                                   "port_tries": 1}
     assert web[0].namespace == ""
     assert [f.name for f in web[0].files] == ["swarm.yaml", "web.yaml"]
     assert "port" not in [n for n in GraphPlan(4, web=True).nodes(REPO_CONFIG) if n.label == "web_view"][0].parameters
