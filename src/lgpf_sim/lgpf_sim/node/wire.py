@@ -124,10 +124,7 @@ def read_twist_linear_xy(data: bytes) -> tuple[float, float]:
 
 def read_pose_xy(data: bytes) -> tuple[float, float]:
     """(pose.position.x, pose.position.y) of a serialized PoseStamped."""
-    if data[:4] != CDR_LE:
-        msg = deserialize_message(data, PoseStamped)
-        return msg.pose.position.x, msg.pose.position.y
-    return _first_two_after_header(data)
+    return read_pose_stamped_xy(data)[1:]
 
 
 def read_pose_stamped_xy(data: bytes) -> tuple[float, float, float]:
