@@ -11,9 +11,10 @@ RATE = 10.0      # Hz of each robot's pose and offset
 TICK = 0.5       # s between steps (the synth node's timer)
 
 
-def run(k, heard, until, rules=None, start=0.0, **kw):
-    """Steps ReplanRules from start to until; heard(i, t) -> whether robot i's messages reach the base at t.
-    Returns the rules and the list of (t, decision)."""
+def run(k, heard, until, rules=None, start=0.0, stepping=None, **kw):
+    """Steps ReplanRules from start to until; heard(i, t) -> whether robot i's messages reach the base at t;
+    stepping(t) -> whether the base runs its step at that tick (default: every tick). Returns the rules and
+    the list of (t, decision)."""
     rules = rules or ReplanRules(k, loss_timeout=3.0, **kw)
     pose, offset = [None] * k, [None] * k
     out = []
@@ -23,7 +24,7 @@ def run(k, heard, until, rules=None, start=0.0, **kw):
         for i in range(k):
             if heard(i, t):
                 pose[i] = offset[i] = t
-        if step % int(TICK * RATE) == 0:
+        if step % int(TICK * RATE) == 0 and (stepping is None or stepping(t)):
             out.append((t, rules.step(t, list(pose), list(offset))))
     return rules, out
 
@@ -91,6 +92,42 @@ def test_short_stalls_of_the_base_do_not_hold_off_a_real_loss():
     rules, hist = run(6, heard, 40.0)
     assert hist[-1][1].lost == (1,), hist[-1][1]
     assert sizes(hist) == [5]
+
+
+def behind(t, every=5.0, stall=3.5):
+    """The base falling behind on every robot (K = 1000 on a loaded host): from t = 10, every `every` s its
+    process stalls for `stall` s, taking no message and running no step."""
+    return t >= 10.0 and (t - 10.0) % every < stall
+
+
+def test_a_base_that_falls_behind_on_every_robot_loses_none():
+    """Each stall ends with the base taking the robots' messages a few at a time: at its first step
+    after the stall it has taken those of 6 robots of 10, the others' only by the next step. Every robot
+    then looks silent for longer than loss_timeout while most of them are heard; none is lost."""
+    def heard(i, t):
+        if behind(t):
+            return False
+        caught_up = (t - 10.0) % 5.0 >= 4.0    # the second step after the stall
+        return t < 10.0 or i < 6 or caught_up
+    rules, hist = run(10, heard, 60.0, stepping=lambda t: not behind(t))
+    assert any(t > 13.5 and d.heard == 6 and not d.deaf for t, d in hist)    # the stimulus: 4 silent, 6 heard
+    assert sizes(hist) == [] and all(not d.lost and len(d.live) == 10 for _, d in hist), hist[-1]
+
+
+def test_a_robot_that_stops_is_lost_all_the_same_while_the_base_falls_behind():
+    rules, hist = run(10, lambda i, t: not behind(t) and not (i == 3 and t >= 12.0), 60.0,
+                      stepping=lambda t: not behind(t))
+    assert hist[-1][1].lost == (3,) and sizes(hist) == [9]
+    lost_at = next(t for t, d in hist if d.newly_lost)
+    assert lost_at < 40.0, lost_at
+
+
+def test_a_base_that_steps_late_every_time_still_loses_a_robot_that_stops():
+    """Overloaded for good: the base steps every 1.5 s instead of 0.5 s. The 0.5 s of each gap beyond
+    heard_within are its own; the rest counts, so a robot that stops is lost within a few steps."""
+    rules, hist = run(6, lambda i, t: not (i == 2 and t >= 10.0), 40.0, stepping=lambda t: round(t * 2) % 3 == 0)
+    assert hist[-1][1].lost == (2,) and sizes(hist) == [5]
+    assert 13.0 < next(t for t, d in hist if d.newly_lost) <= 16.5
 
 
 def test_a_short_blip_is_no_return_and_a_second_loss_doubles_the_wait():

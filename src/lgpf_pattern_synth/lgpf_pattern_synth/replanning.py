@@ -16,7 +16,12 @@ fraction of a second before the others (docs/DEPLOYMENT.md has the numbers). The
    than `loss_timeout` s *while the base heard the swarm*: the time in which the base was deaf does not
    count, so neither an outage nor a short stall of the base's own (a loaded host) makes a robot lost,
    and one that died during an outage is lost once the base has heard the others for the rest of the
-   timeout. A robot never seen counts as live.
+   timeout. Nor does the time in which the base was not listening at all: a step that comes more than
+   `heard_within` s after the one before finds a base that fell behind itself (its process stalled or
+   starved, so it neither stepped nor took the robots' messages, and it may take them a few at a time
+   once it runs again); that gap beyond `heard_within` counts as deaf time too, so a base behind on every
+   robot loses none of them, while a robot that really stopped is lost once the base has listened for
+   the timeout. A robot never seen counts as live.
 4. Back: a lost robot counts again once heard without a break for `return_time` s, doubled for each
    earlier loss of the same robot (return_time x 2^(losses - 1), at most 60 s): a robot on a flaky link is
    kept out of the goal set for longer each time.
@@ -62,6 +67,7 @@ class ReplanRules:
         self.replan_interval, self.heard_within = float(replan_interval), float(heard_within)
         self.deaf = False
         self.deaf_spans: list[list] = []           # [start, end or None (deaf now)] of the base's deaf spans
+        self.last_step: float | None = None        # t of the step before (a longer gap: the base fell behind)
         self.heard_since: list[float | None] = []  # per robot: since when heard without a break
         self.losses: list[int] = []
         self.lost: set[int] = set()
@@ -103,12 +109,19 @@ class ReplanRules:
     def step(self, t: float, pose_time, offset_time) -> Decision:
         """The rules at time t, given each robot's last pose and offset arrival times (None: never)."""
         k = self.robots
+        if self.last_step is not None and not self.deaf and t - self.last_step > self.heard_within:
+            # the base fell behind itself (rule 3): the gap beyond heard_within is its own, as if deaf
+            self.deaf_spans.append([self.last_step + self.heard_within, t])
+        self.last_step = t
         silent_since = [None if p is None or o is None else min(p, o) for p, o in zip(pose_time, offset_time)]
         silent_since += [None] * (k - len(silent_since))
         seen = [i for i in range(k) if silent_since[i] is not None]
         heard = [i for i in seen if t - silent_since[i] <= self.heard_within]
+        is_heard = [False] * k
+        for i in heard:
+            is_heard[i] = True
         for i in range(k):
-            if i not in heard:
+            if not is_heard[i]:
                 self.heard_since[i] = None
             elif self.heard_since[i] is None:
                 self.heard_since[i] = t
@@ -119,17 +132,20 @@ class ReplanRules:
             self.deaf_spans.append([t, None])
         elif deaf_ended:
             self.deaf_spans[-1][1] = t
-        self.deaf_spans = [s for s in self.deaf_spans if s[1] is None or t - s[1] < DEAF_KEPT_S]
+        # a span matters while it ends after the silence of a robot not lost began (the others' is not timed)
+        oldest = min((silent_since[i] for i in seen if i not in self.lost), default=t)
+        self.deaf_spans = [s for s in self.deaf_spans if s[1] is None or (t - s[1] < DEAF_KEPT_S and s[1] > oldest)]
         newly_lost, back = [], []
         if not deaf and self.enabled():
             for i in seen:
-                quiet = t - silent_since[i] - self.deaf_time(silent_since[i], t)   # silent while the base heard
-                if i not in self.lost and quiet > self.loss_timeout:
-                    self.lost.add(i)
-                    self.losses[i] += 1
-                    newly_lost.append(i)
-                elif i in self.lost and self.heard_since[i] is not None and \
-                        t - self.heard_since[i] >= self.return_wait(i):
+                if i not in self.lost:
+                    since = silent_since[i]
+                    quiet = t - since - self.deaf_time(since, t) if t - since > self.loss_timeout else 0.0
+                    if quiet > self.loss_timeout:   # silent for longer than the timeout while the base heard
+                        self.lost.add(i)
+                        self.losses[i] += 1
+                        newly_lost.append(i)
+                elif self.heard_since[i] is not None and t - self.heard_since[i] >= self.return_wait(i):
                     self.lost.discard(i)
                     back.append(i)
         elif not self.enabled() and self.lost:   # loss_timeout set to 0: every robot counts again
