@@ -164,3 +164,32 @@ def test_a_slow_llm_does_not_block_the_executor(ros_domain, processes):
         if probe:
             probe.close()
         server.close()
+
+
+def test_k_comes_from_the_sim_nodes_status_among_the_other_nodes_words(ros_domain, processes):
+    """robots 0: K is the running swarm's, as the sim node's status on /diagnostics says it. The node reads
+    that status alone (the others, such as a policy container's thousand statuses, it leaves unconverted);
+    a policy's status with a 'robots' value says nothing about K."""
+    from lgpf_ros import diagnostics
+    node = processes.start([SYNTH_NODE, "--ros-args", "-p", "robots:=0"], name="synth_node_k")
+    probe = Probe()
+    try:
+        diag_pub = probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        wait_for(lambda: probe.prompt_pub.get_subscription_count() > 0 and diag_pub.get_subscription_count() > 1,
+                 timeout=30, message=f"synth_node to subscribe (log: {processes.log(node)[-500:]})")
+        policies = diagnostics.diagnostic_array(probe.node, [
+            diagnostics.status(f"lgpf_policy robot_{i}", diagnostics.OK, "answering", {"robots": "99"})
+            for i in range(1000)])
+        sim = diagnostics.diagnostic_array(probe.node, [diagnostics.status("lgpf_sim", diagnostics.OK, "running",
+                                                                           {"robots": "7"})])
+
+        def k_known():
+            diag_pub.publish(policies)
+            diag_pub.publish(sim)
+            return any(v.key == "swarm_robots" and v.value == "7" for s in list(probe.diagnostics) for v in s.values)
+        wait_for(k_known, timeout=30, interval=0.5, message="the synth node reporting the sim node's K = 7")
+        probe.prompt_pub.publish(String(data="a circle"))
+        wait_for(lambda: probe.received("early"), timeout=30, message="goals")
+        assert probe.received("early")[-1].shape == (7, 2)
+    finally:
+        probe.close()

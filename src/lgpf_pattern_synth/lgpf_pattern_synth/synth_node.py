@@ -1,8 +1,8 @@
 """synth_node: /lgpf/prompt (std_msgs/String) -> /lgpf/goals (geometry_msgs/PoseArray, frame
 world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion; re-plans
 the current shape for the robots still live when one is lost (robot_<i>/pose and robot_<i>/velocity_offset
-arrival times in degradation.RobotLiveness; when the goal set changes, and when the silence is the base's own,
-by replanning.ReplanRules)."""
+taken every half second by RobotStreams, their arrival in degradation.RobotLiveness; when the goal set
+changes, and when the silence is the base's own, by replanning.ReplanRules)."""
 import dataclasses
 import queue
 import threading
@@ -13,6 +13,7 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float32, String
 
 from lgpf_ros import diagnostics
@@ -30,6 +31,8 @@ from .replanning import ReplanRules, describe
 from .synthesis import llm_client, split_chain, synthesize_chain
 
 STATUS_NAME = "lgpf_pattern_synth: synth_node"
+SWARM_STATUSES = ("lgpf_sim", "lgpf_robot_bridge")   # the statuses that say how many robots the swarm has
+LIVENESS_PERIOD_S = 0.5   # s between two liveness steps (each takes every robot's newest messages first)
 # An LLM request outstanding this long (or half the timeout, if less) turns the status WARN.
 LLM_WAIT_WARN_S = 5.0
 
@@ -64,7 +67,9 @@ def parameter_table():
                                    "robots still live (0 = never; lgpf_pattern_synth.replanning)",
                               low=0.0, dynamic=True),
         "heard_within": Param(1.0, "a robot is heard when its pose and its offset both arrived within this many s; "
-                                   "while fewer than half the robots are heard the base itself is deaf: no re-plan",
+                                   "while fewer than half the robots are heard the base itself is deaf: no re-plan; "
+                                   "a liveness step this much later than the one before finds the base itself behind: "
+                                   "the rest of that gap counts toward no loss",
                               low=0.0, low_open=True, dynamic=True),
         "return_time": Param(2.0, "a lost robot counts again once heard this many s without a break (doubled for "
                                   "each earlier loss of that robot, at most 60 s)", low=0.0, dynamic=True),
@@ -85,7 +90,9 @@ class SynthNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", RELIABLE)
         self.create_subscription(String, "lgpf/prompt", self.on_prompt, RELIABLE)
         self.create_subscription(Float32, "lgpf/completion", self.on_completion, RELIABLE)
-        self.create_subscription(DiagnosticArray, "diagnostics", self.on_swarm_diagnostics, RELIABLE)
+        # raw: at K = 1000 the policy container's array of 1000 statuses is 170 kB a second, 30 ms to
+        # convert; only the sim node's or the bridge's status is read (on_swarm_diagnostics)
+        self.create_subscription(DiagnosticArray, "diagnostics", self.on_raw_diagnostics, RELIABLE, raw=True)
         self.create_timer(1.0, self.publish_status)
         # LLM calls take seconds: they run on this worker, never on the executor's thread.
         self.worker = Worker("synth", self.get_logger())
@@ -105,8 +112,9 @@ class SynthNode(Node):
         self.decision = None   # the replanner's last step
         self.lost = []         # robots the published goal set leaves out (halted where they stood)
         self.chain = None   # {"prompt", "request", "sets": {robots: goal sets}}
+        self.streams = RobotStreams(self)
         self.watch_robots()
-        self.create_timer(0.5, self.check_liveness)
+        self.create_timer(LIVENESS_PERIOD_S, self.check_liveness)
 
     def config(self, p=None, need_robots=False):
         """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense.
@@ -122,9 +130,15 @@ class SynthNode(Node):
                            structured=p["structured"], llm_mode=p["llm_mode"], max_tokens=p["max_tokens"] or None,
                            max_prompt_chars=p["max_prompt_chars"])
 
+    def on_raw_diagnostics(self, data: bytes):
+        """A /diagnostics message, converted only when it may hold a swarm status (its name, a CDR string,
+        ends in NUL: a message without one of those bytes has none)."""
+        if any(name.encode() + b"\0" in data for name in SWARM_STATUSES):
+            self.on_swarm_diagnostics(deserialize_message(data, DiagnosticArray))
+
     def on_swarm_diagnostics(self, msg):
         for status in msg.status:
-            if status.name in ("lgpf_sim", "lgpf_robot_bridge"):
+            if status.name in SWARM_STATUSES:
                 robots = next((kv.value for kv in status.values if kv.key == "robots"), "")
                 if robots.isdigit() and int(robots) != self.swarm_robots:
                     self.swarm_robots = int(robots)
@@ -157,15 +171,7 @@ class SynthNode(Node):
     def watch_robots(self):
         """Subscribes to the pose and velocity offset of every robot of K not yet watched."""
         k = self.swarm_k()
-        for i in range(self.liveness.robots, k):
-            # raw: at K = 1000 the 2K topics bring 20,000 messages a second, and only arrival and position
-            # matter (read from the bytes, lgpf_sim.node.wire), not message objects
-            self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda data, i=i: self.liveness.on_pose(i, time.monotonic(), *read_pose_xy(data)),
-                                     BEST_EFFORT, raw=True)
-            self.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
-                                     lambda data, i=i: self.liveness.on_offset(i, time.monotonic()), BEST_EFFORT,
-                                     raw=True)
+        self.streams.watch(k)
         if k > self.liveness.robots:
             self.liveness.resize(k)
         if self.liveness.robots != self.replanner.robots:
@@ -179,11 +185,14 @@ class SynthNode(Node):
 
     def check_liveness(self):
         # on the steady clock: a simulator that runs behind real time is no robot going silent
-        d = self.replanner.step(time.monotonic(), self.liveness.pose_time, self.liveness.offset_time)
+        t = time.monotonic()
+        self.streams.take(self.liveness, t)   # every robot's messages since the last step, all at once
+        d = self.replanner.step(t, self.liveness.pose_time, self.liveness.offset_time)
         previous, k, log = self.decision, self.swarm_k(), self.get_logger()
         with self.lock:
             self.decision = d
-            self.lost = [i for i in range(self.replanner.robots) if i not in d.live]
+            live = set(d.live)
+            self.lost = [i for i in range(self.replanner.robots) if i not in live]
             chain = self.chain
         names = lambda robots: ", ".join(f"robot_{i}" for i in robots)   # noqa: E731
         if d.deaf_began:
@@ -389,7 +398,58 @@ class SynthNode(Node):
         with self.publishing:   # after this no message goes out, from any thread
             self.closed = True
         self.worker.shutdown()
+        self.streams.destroy()
         return super().destroy_node()
+
+
+class RobotStreams:
+    """Each robot's robot_<i>/pose and robot_<i>/velocity_offset as the synth node hears them: 2K raw
+    subscriptions of depth 1 on a node of their own that no executor spins, so each holds its robot's
+    newest message until take() takes them all, once per liveness step. A callback per message (20,000 a
+    second at K = 1000) costs far more, and a node short of CPU runs them late and a few robots at a time,
+    so that the robots it has not got to yet look silent; taken so, a robot counts as heard at the step
+    that finds a message of its, however late the node itself gets to run."""
+
+    def __init__(self, node: Node):
+        self.node = Node(f"{node.get_name()}_robots", namespace=node.get_namespace(), context=node.context,
+                         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self.poses, self.offsets = [], []
+
+    @property
+    def robots(self) -> int:
+        return len(self.poses)
+
+    def watch(self, robots: int) -> None:
+        """Subscribes to the streams of the robots below `robots` not yet watched."""
+        for i in range(len(self.poses), robots):
+            self.poses.append(self.node.create_subscription(PoseStamped, f"robot_{i}/pose", _taken_not_called,
+                                                            BEST_EFFORT, raw=True))
+            self.offsets.append(self.node.create_subscription(TwistStamped, f"robot_{i}/velocity_offset",
+                                                              _taken_not_called, BEST_EFFORT, raw=True))
+
+    def take(self, liveness: RobotLiveness, t: float) -> None:
+        """Gives liveness, as heard at t, each robot's newest pose (its position read from the bytes,
+        lgpf_sim.node.wire) and offset that arrived since the last take."""
+        for i, sub in enumerate(self.poses):
+            if (data := _take(sub)) is not None:
+                liveness.on_pose(i, t, *read_pose_xy(data))
+        for i, sub in enumerate(self.offsets):
+            if _take(sub) is not None:
+                liveness.on_offset(i, t)
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+def _take(subscription):
+    """The subscription's newest message (raw bytes) not yet taken, or None."""
+    with subscription.handle:
+        taken = subscription.handle.take_message(subscription.msg_type, True)
+    return None if taken is None else taken[0]
+
+
+def _taken_not_called(_data):
+    """RobotStreams' subscriptions are taken from, never spun: rclpy wants a callback all the same."""
 
 
 class Worker:
