@@ -98,3 +98,19 @@ def test_a_bold_c_keeps_its_mouth_open():
     # Still bold: more goals than one lane holds, some of them off the thin C.
     thin = image_to_world(shape_strokes("C"), cfg.half_width, cfg.margin)[0] * (cfg.arena_limit / 2.6)
     assert _on(goals, thin, tol=1e-3) < 30
+
+
+def test_where_every_stroke_is_short_none_is_fixed_and_the_walk_spaces_them_all():
+    # An E for 10 robots: each bar's share is under 3, so each would fix its ends and more, 11 goals
+    # for 10 in all, and the stem kept only its two ends and the middle bar's end.
+    from lgpf_pattern_synth import geometry
+    cfg = SynthConfig(robots=10)
+    strokes = image_to_world(shape_strokes("E"), cfg.half_width, cfg.margin)
+    dense = geometry._densify(strokes, np.inf)
+    total = sum(arc[-1] for _, arc in dense)
+    assert all(10 * arc[-1] / total < SHORT_STROKE_GOALS - 1 for _, arc in dense[1:])   # the bars are short
+    assert len(geometry._short_stroke_points(dense, 10, cfg.min_spacing)) == 0
+    goals = synthesize("the letter E", cfg)
+    stem = strokes[0]
+    assert _on(goals, stem) == 5          # its ends, the middle bar's end and one goal on each half
+    assert min_pairwise_distance(goals) >= cfg.min_spacing

@@ -610,6 +610,7 @@ def _largest_holding(count_at, k, lo, lo_value, hi):
 
 
 SHORT_STROKE_GOALS = 4   # a short open stroke (Q's tail, G's bar) gets up to this many goals
+SHORT_STROKE_SHARE = 0.5   # ... while the short strokes' fixed goals are at most this share of k
 
 
 def _short_stroke_points(dense, k, floor):
@@ -619,7 +620,11 @@ def _short_stroke_points(dense, k, floor):
     with a share below SHORT_STROKE_GOALS - 1 gets ceil(share) + 1 goals, at most
     SHORT_STROKE_GOALS and no closer than `floor` (to each other, also across strokes): without them a short stroke that crosses or
     touches a longer one walked before it (the tail of a Q through its bowl) keeps only its two
-    end anchors, and its outer end is a lone dot. Returns [n, 2] points (empty when none)."""
+    end anchors, and its outer end is a lone dot. The rule is for a few short strokes on a longer
+    shape: where every stroke is short (an E, a W or a Z for 10-12 robots) the fixed goals would
+    take more than SHORT_STROKE_SHARE of k (each stroke counts its shared ends again: an E at
+    k = 10 fixed 11), the walk left nothing to space and the long stroke kept its ends only; there
+    none are fixed and the walk spaces every stroke. Returns [n, 2] points (empty when none)."""
     total = sum(arc[-1] for _, arc in dense)
     out = []
     for pts, arc in dense:
@@ -639,7 +644,9 @@ def _short_stroke_points(dense, k, floor):
         # that folds back, two short strokes side by side: those keep their anchors only).
         if min_pairwise_distance(np.concatenate(out + [new])) >= floor:
             out.append(new)
-    return np.concatenate(out) if out else np.zeros((0, 2))
+    if not out or sum(len(o) for o in out) > SHORT_STROKE_SHARE * k:
+        return np.zeros((0, 2))
+    return np.concatenate(out)
 
 
 def stroke_capacity(strokes, spacing):
