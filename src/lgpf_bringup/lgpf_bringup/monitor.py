@@ -12,15 +12,22 @@ from lgpf_sim.node.web_view import STATUS_NAME as WEB_STATUS_NAME
 from lgpf_sim.node.wire import read_pose_stamped_xy
 from lgpf_sim.world.recording import TrajectoryRecorder, named_shape, shape_label
 
+LARGE_DIAGNOSTICS = 16_000   # bytes: a /diagnostics message this large (a policy container's K statuses) ...
+LARGE_EVERY_S = 5.0          # ... that holds none of the statuses the monitor reads is converted once per this many s
+
 
 class GraphMonitor:
     """An rclpy node that publishes the prompt and records goals, completion and poses, on the events
-    executor; the K pose topics are read raw (at K = 1000, 10,000 poses a second)."""
+    executor; the K pose topics are read raw (at K = 1000, 10,000 poses a second), and so is /diagnostics:
+    a large message (the policy container's K statuses, slow to convert) that names none of the sim
+    node's, the synth node's or the web view's statuses only holds problems to print, and those are
+    printed once per 5 s at most: it is converted once per LARGE_EVERY_S."""
 
     def __init__(self, robots: int, recorder: TrajectoryRecorder, labels: list[str], required_nodes=(), tap=None):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PoseArray, PoseStamped
+        from rclpy.serialization import deserialize_message
         from std_msgs.msg import Float32, String
 
         from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
@@ -46,7 +53,11 @@ class GraphMonitor:
         subscribe = self._subscribe
         subscribe(PoseArray, "/lgpf/goals", self.on_goals, LATCHED)
         subscribe(Float32, "/lgpf/completion", self.on_completion, RELIABLE)
-        subscribe(DiagnosticArray, "/diagnostics", self.on_diagnostics, deeper(RELIABLE, 50))
+        subscribe(DiagnosticArray, "/diagnostics", self.on_raw_diagnostics, deeper(RELIABLE, 50), raw=True)
+        self.DiagnosticArray, self.deserialize = DiagnosticArray, deserialize_message
+        self.read_statuses = tuple(name.encode() + b"\0" for name in ("lgpf_sim", WEB_STATUS_NAME)) + (
+            b"lgpf_pattern_synth",)   # CDR strings end in NUL; the synth node's status names start so
+        self.large_converted = -math.inf
         for i in range(robots):
             subscribe(PoseStamped, f"/robot_{i}/pose", lambda data, i=i: self.on_pose(i, data), poses, raw=True)
         self.String = String
@@ -100,6 +111,14 @@ class GraphMonitor:
 
     def on_completion(self, msg):
         self.completion = float(msg.data)
+
+    def on_raw_diagnostics(self, data: bytes):
+        if len(data) >= LARGE_DIAGNOSTICS and not any(name in data for name in self.read_statuses):
+            now = time.monotonic()
+            if now - self.large_converted < LARGE_EVERY_S:
+                return
+            self.large_converted = now
+        self.on_diagnostics(self.deserialize(data, self.DiagnosticArray))
 
     def on_diagnostics(self, msg):
         for s in msg.status:

@@ -90,8 +90,8 @@ class SynthNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", RELIABLE)
         self.create_subscription(String, "lgpf/prompt", self.on_prompt, RELIABLE)
         self.create_subscription(Float32, "lgpf/completion", self.on_completion, RELIABLE)
-        # raw: at K = 1000 the policy container's array of 1000 statuses is 170 kB a second, 30 ms to
-        # convert; only the sim node's or the bridge's status is read (on_swarm_diagnostics)
+        # raw: the policy container's array of K statuses is large and slow to convert, and only the sim
+        # node's or the bridge's status is read (on_swarm_diagnostics)
         self.create_subscription(DiagnosticArray, "diagnostics", self.on_raw_diagnostics, RELIABLE, raw=True)
         self.create_timer(1.0, self.publish_status)
         # LLM calls take seconds: they run on this worker, never on the executor's thread.
