@@ -175,6 +175,42 @@ def shape_anchors(strokes):
     return np.array(anchors, dtype=float).reshape(-1, 2)
 
 
+def stroke_crossings(strokes):
+    """Points where strokes cross (the middle of an X, where a Q's tail goes through its bowl, the
+    waist of an 8 drawn as one stroke): [n, 2], not counting the strokes' ends (a stroke ending on
+    another, the bar of an H, has its end for an anchor already) nor strokes that run together."""
+    from shapely.geometry import LineString
+    from shapely.ops import unary_union
+
+    stroke_list = [s for s in _as_stroke_list(strokes) if len(s) >= 2]
+    if not stroke_list:
+        return np.zeros((0, 2))
+    allpts = np.concatenate(stroke_list)
+    tol = 1e-9 * max(1.0, float(np.ptp(allpts, axis=0).max()))
+    lines = [LineString(s) for s in stroke_list]
+    found = []
+    for i in range(len(lines)):
+        for j in range(i + 1, len(lines)):
+            if lines[i].distance(lines[j]) > tol:
+                continue
+            meet = lines[i].intersection(lines[j])
+            found += [g.coords[0] for g in getattr(meet, "geoms", [meet]) if g.geom_type == "Point"]
+        if not lines[i].is_simple:
+            # Noded at its self-crossings, the line's pieces end four at a time where it crosses.
+            ends = {}
+            for piece in getattr(unary_union(lines[i]), "geoms", []):
+                for c in (piece.coords[0], piece.coords[-1]):
+                    key = (round(c[0] / tol), round(c[1] / tol))
+                    ends[key] = (ends.get(key, (0, c))[0] + 1, c)
+            found += [c for n, c in ends.values() if n >= 4]
+    if not found:
+        return np.zeros((0, 2))
+    found = np.array(found, dtype=float)
+    stroke_ends = np.array([e for s in stroke_list for e in (s[0], s[-1])])
+    far = np.linalg.norm(found[:, None, :] - stroke_ends[None], axis=-1).min(axis=1) > tol
+    return np.unique(found[far], axis=0).reshape(-1, 2)
+
+
 def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
     """Keeps the anchors first, then walks every stroke in order and keeps a point whenever it is
     at least `spacing` from every point kept so far: arc-length resampling that also respects
@@ -915,7 +951,9 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
     if not diag > 0:
         raise SynthesisError("the shape is a single point; it needs at least two distinct points")
     dense = _densify(stroke_list, math.inf)
-    anchors = shape_anchors(stroke_list)
+    # Where strokes cross, both need the goal there: without it the walk keeps one goal somewhere
+    # near the crossing and the arms of an X come out uneven.
+    anchors = np.vstack([shape_anchors(stroke_list), stroke_crossings(stroke_list)])
     fixed = _short_stroke_points(dense, k, min_spacing * (1.0 + 1e-8))
     if len(fixed):
         spacing, pts = _largest_spacing_for(dense, anchors, k, diag, fixed)
