@@ -2,8 +2,9 @@
 resampling next to stroke ends and corners)."""
 import numpy as np
 
-from lgpf_pattern_synth import SynthConfig, synthesize
-from lgpf_pattern_synth.geometry import min_pairwise_distance, resample_to_k, stroke_crossings
+from lgpf_pattern_synth import SynthConfig
+from lgpf_pattern_synth.builtin_shapes import shape_strokes
+from lgpf_pattern_synth.geometry import image_to_world, min_pairwise_distance, resample_to_k, stroke_crossings
 
 
 def test_crossings_of_two_strokes_and_of_a_stroke_with_itself_not_ends_or_touching_ends():
@@ -30,7 +31,7 @@ def test_a_cross_gets_a_goal_on_its_crossing_and_even_arms():
 def test_the_letter_x_for_few_robots_has_its_crossing():
     for k in (10, 11):
         cfg = SynthConfig(robots=k)
-        goals = synthesize("the letter X", cfg)
+        goals = resample_to_k(image_to_world(shape_strokes("X"), cfg.half_width, cfg.margin), k, cfg.min_spacing)
         centre = (goals.min(axis=0) + goals.max(axis=0)) / 2.0
         assert np.linalg.norm(goals - centre, axis=1).min() < 1e-6 * cfg.half_width
         assert min_pairwise_distance(goals) >= cfg.min_spacing
