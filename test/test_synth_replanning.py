@@ -64,6 +64,14 @@ def test_most_robots_silent_at_once_is_the_base_even_with_a_few_still_heard():
     assert hist[-1][1].deaf and hist[-1][1].heard == 2
 
 
+def test_the_decision_counts_the_poses_and_the_offsets_heard_apart():
+    """The tracker still hears every robot, 4 of 6 policies are silent: the base hears the poses of 6."""
+    rules = ReplanRules(6, loss_timeout=3.0)
+    d = rules.step(10.0, [10.0] * 6, [10.0, 10.0, 5.0, 5.0, 5.0, None])
+    assert (d.heard, d.seen, d.heard_poses, d.heard_offsets) == (2, 5, 6, 2) and d.deaf
+    assert "the poses of 6, the offsets of 2" in describe(d, 6, 3.0, 1.0)
+
+
 def test_half_the_robots_gone_with_the_other_half_heard_is_a_real_loss():
     """Three robot hosts killed (the issue's first run): the shape re-planned for 3 of 6."""
     rules, hist = run(6, lambda i, t: i % 2 == 1 or t < 20.0, 40.0)

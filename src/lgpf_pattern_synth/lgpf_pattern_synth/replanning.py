@@ -56,6 +56,8 @@ class Decision:
     deaf_began: bool = False
     deaf_ended: bool = False
     wait_s: float = 0.0             # > 0: a re-plan is due but waits this long (rule 5)
+    heard_poses: int = 0            # robots whose pose arrived within heard_within (the tracker's word) ...
+    heard_offsets: int = 0          # ... and whose offset did (the robot's own)
 
 
 class ReplanRules:
@@ -117,6 +119,8 @@ class ReplanRules:
         silent_since += [None] * (k - len(silent_since))
         seen = [i for i in range(k) if silent_since[i] is not None]
         heard = [i for i in seen if t - silent_since[i] <= self.heard_within]
+        heard_poses, heard_offsets = (sum(1 for x in times if x is not None and t - x <= self.heard_within)
+                                      for times in (pose_time, offset_time))
         is_heard = [False] * k
         for i in heard:
             is_heard[i] = True
@@ -161,15 +165,16 @@ class ReplanRules:
             else:
                 wait = due - t
         return Decision(self.live, tuple(sorted(self.lost)), len(heard), len(seen), deaf, replan,
-                        tuple(newly_lost), tuple(back), deaf_began, deaf_ended, wait)
+                        tuple(newly_lost), tuple(back), deaf_began, deaf_ended, wait, heard_poses, heard_offsets)
 
 
 def describe(d: Decision, robots: int, loss_timeout: float, heard_within: float) -> str:
     """The status line of a decision ('' when every robot is live and heard)."""
     parts = []
     if d.deaf:
-        parts.append(f"the base hears {d.heard} of {d.seen} robots (within {heard_within:g} s): its own link or "
-                     f"tracking is down, not the robots; the goals stay for {len(d.live)} robots")
+        parts.append(f"the base hears {d.heard} of {d.seen} robots (within {heard_within:g} s; the poses of "
+                     f"{d.heard_poses}, the offsets of {d.heard_offsets}): its own link or tracking is down, not "
+                     f"the robots; the goals stay for {len(d.live)} robots")
     if d.lost:
         names = ", ".join(f"robot_{i}" for i in d.lost)
         parts.append(f"{names} lost (no pose or offset for > {loss_timeout:g} s while the others were heard)")

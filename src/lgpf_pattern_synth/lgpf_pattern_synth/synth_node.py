@@ -386,6 +386,7 @@ class SynthNode(Node):
         extra["live_robots"] = str(self.live_robots())
         if d is not None:
             extra["heard_robots"] = str(d.heard)
+            extra["heard_poses"], extra["heard_offsets"] = str(d.heard_poses), str(d.heard_offsets)
             extra["base_deaf"] = str(d.deaf).lower()
             line = describe(d, k, self.replanner.loss_timeout, self.replanner.heard_within)
             if line:
