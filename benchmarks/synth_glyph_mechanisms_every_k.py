@@ -13,9 +13,19 @@ synthesizer's resampler; each is swapped in for the run of its row only:
   mirrored (where the parity of K allows, and the goals stay >= 0.8 x the shipped spacing);
 - paired lanes: a glyph drawn 2 (or 3) lanes bold gets its goals in rows across the stroke (the
   centre line walked at the spacing, each point offset along the normal, mitred at corners)
-  instead of walking each lane's outline on its own.
+  instead of walking each lane's outline on its own;
+- curvature-weighted runs: every run (not only a hairpin, geometry._round_hairpins) is spread
+  evenly in arc length plus w spacings per radian of turn (the turn at corners, which are anchors
+  already, not counted), its goals down to 0.55 of the walk's spacing;
+- runs re-spaced at the even floor: geometry._rebalance run again with the floor of
+  geometry._even_runs (EVEN_FRACTION x the walk's spacing), where at the walk's spacing it left a
+  run uneven (acute junctions: an N, an M);
+- judge without clipping: the same goals, the recognizer's picture drawn on a canvas wide enough
+  that no box at the outline is cut by the image border (boxes wider than the 34 px margin, gaps of
+  more than ~85 px, i.e. 10-12 goals on a letter, were cut on the outer side).
 
-    python benchmarks/synth_glyph_mechanisms_every_k.py [K ...]   (default: the K of synth_robot_glyphs)
+    python benchmarks/synth_glyph_mechanisms_every_k.py [--only TEXT] [K ...]
+        (default: the K of synth_robot_glyphs; --only: the variants whose name contains TEXT)
 """
 import contextlib
 import math
@@ -202,6 +212,73 @@ def paired(lanes_to_pair):
     return resample
 
 
+# --- curvature-weighted runs, re-spacing at the even floor, the judge's picture unclipped --------
+
+def curvature_weighted(weight, fraction=0.55):
+    """geometry._round_hairpins for every run: arc length plus `weight` spacings per radian of
+    turn, the turn at anchor corners left out; goals down to `fraction` of the walk's spacing."""
+    def spread(dense, points, origins, spacing, floor):
+        points = points.copy()
+        low = max(fraction * spacing, floor)
+        sq = low * low * (1.0 - 1e-9)
+        for s, b0, b1, run, loop in geometry._runs(dense, points, origins):
+            pts, arc = dense[s]
+            if not len(run) or len(pts) < 3:
+                continue
+            turn = np.abs(geometry._turn_at_vertices(pts))
+            if np.allclose(pts[0], pts[-1]):
+                v0, v1 = pts[1] - pts[0], pts[-1] - pts[-2]
+                turn[0] = turn[-1] = abs((math.atan2(v0[1], v0[0]) - math.atan2(v1[1], v1[0]) + math.pi)
+                                         % (2 * math.pi) - math.pi) / 2
+            turn = np.where(turn > math.radians(geometry.CORNER_DEGREES), 0.0, turn)
+            warped = arc + weight * spacing * (np.cumsum(turn) - 0.5 * turn)
+            length, total = arc[-1], warped[-1]
+
+            def warp(b):
+                return np.interp(b, arc, warped) if b <= length else total + np.interp(b - length, arc, warped)
+            w0, w1 = warp(b0), warp(b1)
+            steps = np.arange(len(run)) / len(run) if loop else np.arange(1, len(run) + 1) / (len(run) + 1)
+            ws = (w0 + (w1 - w0) * steps) % total if loop else w0 + (w1 - w0) * steps
+            targets = np.where(ws <= total, np.interp(ws, warped, arc), length + np.interp(ws - total, warped, arc))
+            new = geometry._points_at(pts, arc, targets % length if b1 > length or loop else targets)
+            if geometry._fits(points, run, new, sq):
+                points[run] = new
+        return points
+    return spread
+
+
+def rebalanced_at_even_floor():
+    """geometry._select with the runs re-spaced once more at the even floor before the goals move
+    between runs."""
+    import inspect
+    src = inspect.getsource(geometry._select)
+    old = "        points, origins = _even_runs(dense, points, origins, floor)\n"
+    if old not in src:
+        raise RuntimeError("geometry._select changed: update this variant")
+    namespace = {}
+    exec(src.replace(old, "        points, origins = _rebalance(dense, points, origins, floor)\n" + old),
+         vars(geometry), namespace)
+    return namespace["_select"]
+
+
+def unclipped_stroke_image():
+    """LetterRecognizer.stroke_image on a canvas one box wider on every side (nothing cut)."""
+    from lgpf_pattern_synth.image_frame import BOX_PX, IMAGE_SIZE
+    from lgpf_pattern_synth.quality import letters
+    from lgpf_pattern_synth.quality.render import box_image_array, fit_to_image, median_spacing
+    plain = letters.LetterRecognizer.stroke_image
+
+    def stroke_image(points, image_points=False):
+        pts = fit_to_image(points, flip_y=not image_points)
+        gap = median_spacing(pts)
+        side = BOX_PX if not np.isfinite(gap) else max(BOX_PX, letters.STROKE_FRACTION * gap)
+        border = int(math.ceil(side))
+        canvas = box_image_array(pts + border, size=IMAGE_SIZE + 2 * border, box=side)
+        with patched(letters, box_image_array=lambda p, box: canvas, fit_to_image=lambda p, flip_y: pts):
+            return plain(points, image_points)
+    return staticmethod(stroke_image)
+
+
 def variants():
     """(name, context manager) for every variant."""
     rows = [("shipped", contextlib.nullcontext())]
@@ -218,13 +295,25 @@ def variants():
     rows.append(("mirror halves", patched(synthesis, resample_to_k=mirrored)))
     for lanes in ((2,), (3,)):
         rows.append((f"paired lanes ({lanes[0]} lanes)", patched(synthesis, resample_to_k=paired(lanes))))
+    for weight in (0.5, 1.0, 2.0):
+        rows.append((f"curvature-weighted runs, {weight} spacings per radian",
+                     patched(geometry, _round_hairpins=curvature_weighted(weight))))
+    for fraction in (0.9, 0.8):
+        rows.append((f"runs re-spaced at the even floor, EVEN_FRACTION = {fraction}",
+                     patched(geometry, _select=rebalanced_at_even_floor(), EVEN_FRACTION=fraction)))
+    from lgpf_pattern_synth.quality.letters import LetterRecognizer
+    rows.append(("judge without clipping (same goals)",
+                 patched(LetterRecognizer, stroke_image=unclipped_stroke_image())))
     return rows
 
 
-def main(ks):
+def main(ks, only=""):
     recognizer = LetterRecognizer()
     base = scores(recognizer, ks)
+    print(f"shipped: {sum(s >= TARGET for s in base.values())} of {len(base)} >= {TARGET}", flush=True)
     for name, context in variants():
+        if only not in name or name == "shipped":
+            continue
         with context:
             now = scores(recognizer, ks)
         hit = sum(s >= TARGET for s in now.values())
@@ -235,4 +324,9 @@ def main(ks):
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or KS)
+    import argparse
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("ks", nargs="*", type=int, help="the K to score (default: those of synth_robot_glyphs)")
+    parser.add_argument("--only", default="", help="run only the variants whose name contains this text")
+    args = parser.parse_args()
+    main(args.ks or KS, args.only)
