@@ -8,7 +8,6 @@ counts >= 0.95 over all K (cases that do not fit K are left out).
     python benchmarks/synth_robot_glyphs.py [K ...]      (default 10 ... 20, 22, 25, 30, 35, 40)
 """
 import string
-import sys
 
 from lgpf_pattern_synth import builtin_shapes
 from lgpf_pattern_synth.config import SynthConfig
@@ -60,4 +59,7 @@ def main(ks):
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or list(range(10, 21)) + [22, 25, 30, 35, 40])
+    import argparse
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("ks", nargs="*", type=int, help="the K to score (default 10 ... 20, 22, 25, 30, 35, 40)")
+    main(parser.parse_args().ks or list(range(10, 21)) + [22, 25, 30, 35, 40])
