@@ -30,7 +30,6 @@ synthesizer's resampler; each is swapped in for the run of its row only:
 import contextlib
 import math
 import string
-import sys
 
 import numpy as np
 from scipy.spatial import cKDTree
