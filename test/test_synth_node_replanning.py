@@ -1,14 +1,17 @@
 """The synth node's re-planning over real DDS (replanning.ReplanRules in the node): the test's probe
 plays K = 4 robots (pose and velocity offset at 10 Hz each). Every robot falling silent within a second
 is the base going deaf: the node says so and publishes no goal set for fewer robots, however long it lasts;
-when the base hears the robots again and one of them stays silent, the shape is re-planned for 3."""
+when the base hears the robots again and one of them stays silent, the shape is re-planned for 3. On sim
+time the node judges on the simulation's clock: a simulation far slower than real time is no silence."""
 import os
 import signal
 import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from conftest import PYTHON, wait_for
@@ -80,6 +83,63 @@ def test_a_deaf_base_keeps_the_goals_and_a_robot_silent_among_heard_ones_is_re_p
         lost = [v for _, v in synth(t_back) if v["lost_robots"] == "robot_3"]
         assert lost and "re-planned for 3 of 4" in lost[-1]["_message"], synth(t_back)[-1:]
         assert [len(m.poses) for t, m in goals if t > t_deaf] == [K - 1]
+    finally:
+        probe.close()
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except Exception:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def test_on_sim_time_a_slow_simulation_is_no_silence_and_a_robot_that_stops_is_lost(ros_domain, tmp_path):
+    """The graph on sim time, the simulation at 0.08x real time (a step of 0.1 s every 1.25 s): every robot
+    speaks once a step, so on the wall clock none is heard within heard_within (1 s) and the base would be
+    deaf throughout; on the simulation's clock every robot is heard. Robot 3 stops: lost after loss_timeout
+    (1 s) of simulated time, the shape re-planned for 3."""
+    run_dir = tmp_path / "synth_sim"
+    proc = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
+                  "-p", "loss_timeout:=1.0", "-p", "use_sim_time:=true"], run_dir, environment(ros_domain, run_dir))
+    probe = Probe()
+    lock = threading.Lock()
+    state = {"step": 0, "speaking": set(range(K))}
+    try:
+        goals = probe.record(PoseArray, "/lgpf/goals", LATCHED)
+        statuses = probe.record(DiagnosticArray, "/diagnostics", RELIABLE, keep=5000)
+        clock = probe.publisher("/clock", Clock, RELIABLE)
+        poses = [probe.publisher(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT) for i in range(K)]
+        offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
+
+        def sim_step():   # one step of a simulation at 0.08x real time: /clock, then each robot's word
+            with lock:
+                state["step"] += 1
+                ns, now = state["step"] * 100_000_000, list(state["speaking"])
+            clock.publish(Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+            for i in now:
+                pose = PoseStamped()
+                pose.pose.position.x, pose.pose.position.y = -1.0 + 0.6 * i, -1.0
+                poses[i].publish(pose)
+                offsets[i].publish(TwistStamped())
+        probe.node.create_timer(1.25, sim_step)
+        prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
+        wait_for(lambda: prompt.get_subscription_count() > 0, 60, message="the synth node subscribing to prompts")
+        prompt.publish(String(data="a circle"))
+        wait_for(lambda: goals and len(goals[-1][1].poses) == K, 60, message=f"{K} goals")
+
+        def synth():
+            return [v for _, m in list(statuses) if (v := diag_values(m, "lgpf_pattern_synth")) is not None]
+        wait_for(lambda: any(v.get("heard_robots") == str(K) for v in synth()), 60,
+                 message=f"the synth node hearing all {K} robots on the simulation's clock")
+        with lock:
+            stopped_at = state["step"]
+            state["speaking"].discard(3)
+        wait_for(lambda: [m for _, m in goals if len(m.poses) == K - 1], 90, message=f"a goal set for {K - 1} robots")
+        with lock:
+            steps = state["step"] - stopped_at
+        assert 10 <= steps <= 30, steps   # lost after 1 s of simulated time (10 steps), checked every 0.5 s
+        assert not any(v.get("base_deaf") == "true" for v in synth()), [v["_message"] for v in synth()][-3:]
+        assert synth()[-1]["lost_robots"] == "robot_3"
     finally:
         probe.close()
         os.killpg(proc.pid, signal.SIGINT)

@@ -11,7 +11,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from builtin_interfaces.msg import Time
-from rclpy.clock import Clock
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float32, String
@@ -114,7 +114,12 @@ class SynthNode(Node):
         self.chain = None   # {"prompt", "request", "sets": {robots: goal sets}}
         self.streams = RobotStreams(self)
         self.watch_robots()
-        self.create_timer(LIVENESS_PERIOD_S, self.check_liveness)
+        # the liveness clock: the simulation's where the graph runs on it (/clock, the stamp of the sim's
+        # newest step: a sim or a base that runs behind real time stretches every robot's silence alike),
+        # else the steady clock (a system clock that jumps is no robot going silent)
+        self.on_sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.liveness_clock = self.get_clock() if self.on_sim_time else Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(LIVENESS_PERIOD_S, self.check_liveness, clock=self.liveness_clock)
 
     def config(self, p=None, need_robots=False):
         """The SynthConfig of the parameters p (default: the node's); ValueError when they make no sense.
@@ -184,8 +189,15 @@ class SynthNode(Node):
         return min(k, len(self.replanner.live)) if self.replanner.robots else k
 
     def check_liveness(self):
-        # on the steady clock: a simulator that runs behind real time is no robot going silent
-        t = time.monotonic()
+        t = self.liveness_clock.now().nanoseconds * 1e-9
+        if t == 0.0:
+            return   # on sim time, before the first /clock
+        if self.replanner.last_step is not None and t < self.replanner.last_step:
+            # the simulation started again: a new swarm, every robot unseen and live
+            self.get_logger().info("the simulation's clock went back: every robot counts as unseen again")
+            k = self.liveness.robots
+            self.liveness = RobotLiveness(k, self.parameters["loss_timeout"])
+            self.replanner = ReplanRules(k, **self.replan_parameters(self.parameters))
         self.streams.take(self.liveness, t)   # every robot's messages since the last step, all at once
         d = self.replanner.step(t, self.liveness.pose_time, self.liveness.offset_time)
         previous, k, log = self.decision, self.swarm_k(), self.get_logger()
