@@ -26,6 +26,7 @@ from lgpf_sim.world.array_backend import nearest_k, pairs_within  # noqa: E402
 from lgpf_sim.world.dynamics import mpe_step  # noqa: E402
 from lgpf_sim.world.episodes import episode_sets  # noqa: E402
 from lgpf_sim.world.metrics import goals_covered  # noqa: E402
+from lgpf_sim.safety.shield import SafetyShield  # noqa: E402
 from lgpf_sim.world.observation import WorldObserver  # noqa: E402
 
 
@@ -40,23 +41,37 @@ def controller(name: str, k: int, cfg):
 
 
 def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", seed: int = 0,
-         shield: bool = False) -> None:
+         shield: bool = False, shield_margin: float | None = None, goal_scale: float = 1.0) -> None:
     torch.set_num_threads(1)
     cfg = b.world(k).replace(episode_steps=steps)
     radius = cfg.radius
     (_, starts, goals), = episode_sets(k, 1, cfg, seed, shape_goal_sets([shape], k, cfg))
+    goals = goals * goal_scale
+    if np.abs(goals).max() > cfg.half_width - radius:
+        raise SystemExit(f"--goal-scale {goal_scale} puts goals outside the arena (|x|, |y| <= {cfg.half_width - radius:.2f})")
     ctrl = controller(name, k, cfg)
     if shield:
         ctrl = SafeController(ctrl, cfg, True, None)
+        if shield_margin is not None:
+            ctrl.safety.shield = SafetyShield(cfg, margin=shield_margin * radius)
     ctrl.reset(starts.copy(), goals.copy())
     observer = WorldObserver(cfg)
     pos, vel = starts.copy(), np.zeros_like(starts)
     window = int(round(30.0 / cfg.dt))
     counts, spots, total, near_goals = np.zeros(4, int), [], 0, 0
-    print(f"{name}{'+shield' if shield else ''}, {shape!r}, K = {k}, seed {seed}, half-width {cfg.half_width:.2f}; per window: free-free, seated-free, "
-          f"seated-seated, all")
+    spacing = nearest_k(goals, goals, 2)[1][:, 1] / radius
+    print(f"{name}{'+shield' if shield else ''}, {shape!r}, K = {k}, seed {seed}, half-width {cfg.half_width:.2f}; "
+          + (f"shield margin {ctrl.safety.shield.margin / radius:.2f} R; " if shield else "")
+          + f"goal spacing (R) median {np.median(spacing):.2f}; per window: free-free, seated-free, seated-seated, all")
+    u_nom = None
     for t in range(steps):
-        u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, observer.observe(pos, vel, goals)), np.float64)
+        obs = observer.observe(pos, vel, goals)
+        if shield:   # the pipeline's steps one by one, to keep the command the shield was handed
+            u_nom = np.asarray(ctrl.inner.act(pos.copy(), vel.copy(), goals, obs), np.float64)
+            u = np.asarray(ctrl.safety.team(pos.copy(), vel.copy(), goals, u_nom, ctrl.steps * cfg.dt), np.float64)
+            ctrl.steps += 1
+        else:
+            u = np.asarray(ctrl.act(pos.copy(), vel.copy(), goals, obs), np.float64)
         pos, vel = mpe_step(pos, vel, np.clip(u, -1, 1), cfg)
         i, j, _ = pairs_within(pos, 2 * radius, strict=True)
         if len(i):
@@ -78,12 +93,14 @@ def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", 
         qg = np.quantile(np.linalg.norm(goals - centre, axis=1), [0.1, 0.5, 0.9])
         print(f"distance from the goals' centroid, 10/50/90 %: collisions {q.round(1).tolist()}, "
               f"goals {qg.round(1).tolist()}")
-    empty_goals(pos, vel, goals, radius)
+    empty_goals(pos, vel, goals, radius, u_nom, u)
 
 
-def empty_goals(pos, vel, goals, radius) -> None:
+def empty_goals(pos, vel, goals, radius, u_nom=None, u=None) -> None:
     """Prints the goals left empty and the robots off every goal: their distance (in R) to the nearest empty goal
-    and their speed, and how many seated robots stand between (within R of the segment from robot to goal)."""
+    and their speed, and how many seated robots stand between (within R of the segment from robot to goal); with
+    the shield (u_nom: the controller's last command, u: the shield's), how much of each one's command the shield
+    let through and how near its nearest seated robot stands."""
     empty = ~goals_covered(pos, goals, radius)
     off = nearest_k(goals, pos, 1)[1][:, 0] >= radius
     centre = goals.mean(axis=0)
@@ -103,8 +120,15 @@ def empty_goals(pos, vel, goals, radius) -> None:
     print(f"empty goals' distance from the goals' centroid: {np.sort(np.linalg.norm(gap_goals - centre, axis=1)).round(1).tolist()}")
     print("robots off every goal: distance to the nearest empty goal (R), speed, seated robots within 2R of the "
           "straight path to it")
+    if u_nom is not None:
+        print("  ... and |command| before / after the shield, nearest seated robot (R)")
+        nearest_seated = nearest_k(seated, free, 1)[1][:, 0] / radius if len(seated) else np.full(len(free), np.inf)
+        before, after = np.linalg.norm(u_nom[off], axis=1), np.linalg.norm(u[off], axis=1)
     for order in np.argsort(d)[:30]:
-        print(f"  {d[order] / radius:6.1f} R  speed {speed[order]:.3f}  {between[order]} in the way")
+        line = f"  {d[order] / radius:6.1f} R  speed {speed[order]:.3f}  {between[order]} in the way"
+        if u_nom is not None:
+            line += f"  |u| {before[order]:.2f} -> {after[order]:.2f}  seated at {nearest_seated[order]:.2f} R"
+        print(line)
 
 
 if __name__ == "__main__":
@@ -115,5 +139,7 @@ if __name__ == "__main__":
     parser.add_argument("--controller", default="imitation_claims")
     parser.add_argument("--seed", type=int, default=0, help="episode_sets seed (the start positions)")
     parser.add_argument("--shield", action="store_true")
+    parser.add_argument("--shield-margin", type=float, default=None, help="the shield's margin in R (default 0.1)")
+    parser.add_argument("--goal-scale", type=float, default=1.0, help="scale the goal set about the centre")
     a = parser.parse_args()
-    main(a.shape, a.steps, a.robots, a.controller, a.seed, a.shield)
+    main(a.shape, a.steps, a.robots, a.controller, a.seed, a.shield, a.shield_margin, a.goal_scale)
