@@ -20,9 +20,10 @@ synthesizer's resampler; each is swapped in for the run of its row only:
 - runs re-spaced at the even floor: geometry._rebalance run again with the floor of
   geometry._even_runs (EVEN_FRACTION x the walk's spacing), where at the walk's spacing it left a
   run uneven (acute junctions: an N, an M);
-- judge without clipping: the same goals, the recognizer's picture drawn on a canvas wide enough
-  that no box at the outline is cut by the image border (boxes wider than the 34 px margin, gaps of
-  more than ~85 px, i.e. 10-12 goals on a letter, were cut on the outer side).
+- bold lanes: the lanes of geometry.lane_strokes (the outlines of the strokes buffered, shipped
+  with flat ends and round corners) with square ends (each lane carried on past the stroke's end by
+  its offset, so a bold foot or bar keeps its length) and / or mitred corners (limit 2: a right
+  angle stays square, an acute one is bevelled).
 
     python benchmarks/synth_glyph_mechanisms_every_k.py [--only TEXT] [K ...]
         (default: the K of synth_robot_glyphs; --only: the variants whose name contains TEXT)
@@ -211,7 +212,7 @@ def paired(lanes_to_pair):
     return resample
 
 
-# --- curvature-weighted runs, re-spacing at the even floor, the judge's picture unclipped --------
+# --- curvature-weighted runs, re-spacing at the even floor, bold lanes' ends and corners ------------
 
 def curvature_weighted(weight, fraction=0.55):
     """geometry._round_hairpins for every run: arc length plus `weight` spacings per radian of
@@ -260,22 +261,20 @@ def rebalanced_at_even_floor():
     return namespace["_select"]
 
 
-def unclipped_stroke_image():
-    """LetterRecognizer.stroke_image on a canvas one box wider on every side (nothing cut)."""
-    from lgpf_pattern_synth.image_frame import BOX_PX, IMAGE_SIZE
-    from lgpf_pattern_synth.quality import letters
-    from lgpf_pattern_synth.quality.render import box_image_array, fit_to_image, median_spacing
-    plain = letters.LetterRecognizer.stroke_image
-
-    def stroke_image(points, image_points=False):
-        pts = fit_to_image(points, flip_y=not image_points)
-        gap = median_spacing(pts)
-        side = BOX_PX if not np.isfinite(gap) else max(BOX_PX, letters.STROKE_FRACTION * gap)
-        border = int(math.ceil(side))
-        canvas = box_image_array(pts + border, size=IMAGE_SIZE + 2 * border, box=side)
-        with patched(letters, box_image_array=lambda p, box: canvas, fit_to_image=lambda p, flip_y: pts):
-            return plain(points, image_points)
-    return staticmethod(stroke_image)
+def lanes_drawn(cap, join, mitre_limit=2.0):
+    """geometry.lane_strokes with the lanes' ends and corners drawn another way: cap "square"
+    carries every lane on past the stroke's end by its offset (the foot of a bold L keeps its
+    length), join "mitre" keeps a right-angled corner square (bevelled beyond mitre_limit)."""
+    import inspect
+    src = inspect.getsource(geometry.lane_strokes)
+    old = """cap_style="flat" if centre.length > 0 else "square",
+                              join_style="round")"""
+    if old not in src:
+        raise RuntimeError("geometry.lane_strokes changed: update this variant")
+    namespace = {}
+    exec(src.replace(old, f"""cap_style={cap!r} if centre.length > 0 else "square",
+                              join_style={join!r}, mitre_limit={mitre_limit!r})"""), vars(geometry), namespace)
+    return namespace["lane_strokes"]
 
 
 def variants():
@@ -300,9 +299,9 @@ def variants():
     for fraction in (0.9, 0.8):
         rows.append((f"runs re-spaced at the even floor, EVEN_FRACTION = {fraction}",
                      patched(geometry, _select=rebalanced_at_even_floor(), EVEN_FRACTION=fraction)))
-    from lgpf_pattern_synth.quality.letters import LetterRecognizer
-    rows.append(("judge without clipping (same goals)",
-                 patched(LetterRecognizer, stroke_image=unclipped_stroke_image())))
+    for cap, join in (("square", "mitre"), ("square", "round"), ("flat", "mitre")):
+        rows.append((f"bold lanes: {cap} ends, {join} corners",
+                     patched(geometry, lane_strokes=lanes_drawn(cap, join))))
     return rows
 
 

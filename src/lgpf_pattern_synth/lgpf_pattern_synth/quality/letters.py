@@ -14,7 +14,7 @@ import string
 
 import numpy as np
 
-from ..image_frame import BOX_PX
+from ..image_frame import BOX_PX, IMAGE_SIZE
 from .render import box_image_array, fit_to_image, median_spacing
 
 LETTERS = string.ascii_uppercase
@@ -79,7 +79,11 @@ class LetterRecognizer:
         pts = fit_to_image(points, flip_y=not image_points)
         gap = median_spacing(pts)
         side = BOX_PX if not np.isfinite(gap) else max(BOX_PX, STROKE_FRACTION * gap)
-        img = Image.fromarray(box_image_array(pts, box=side))
+        # The picture has room for every box and its blur on each side: fit_to_image leaves a
+        # margin of (IMAGE_SIZE - SPAN_PX) / 2 = 34 px, and the boxes of 10-12 goals are wider than
+        # twice that, so a border there would cut the outer strokes thinner than the inner ones.
+        border = int(np.ceil(side))
+        img = Image.fromarray(box_image_array(pts + border, size=IMAGE_SIZE + 2 * border, box=side))
         img = img.filter(ImageFilter.GaussianBlur(radius=max(1.0, BLUR_FRACTION * side)))
         arr = np.asarray(img)
         ink = np.argwhere(arr < 128)
