@@ -5,9 +5,15 @@ synthesizer draws from the font's glyph and from the glyph it draws now (the red
 there is one, else the same font glyph); then, per K, the symbols below 0.95 with each, and the
 counts >= 0.95 over all K (cases that do not fit K are left out).
 
-    python benchmarks/synth_robot_glyphs.py [K ...]      (default 10 ... 20, 22, 25, 30, 35, 40)
+    python benchmarks/synth_robot_glyphs.py [--perturbed] [K ...]      (default 10 ... 20, 22, 25, 30, 35, 40)
+
+--perturbed scores each case by the mean over nine pictures of the same goals, turned by -3, 0, +3
+degrees and stretched in x by 0.96, 1, 1.04: a case that reads >= 0.95 in one picture and not in
+its neighbours sits within what the judge moves by, not in the goals.
 """
 import string
+
+import numpy as np
 
 from lgpf_pattern_synth import builtin_shapes
 from lgpf_pattern_synth.config import SynthConfig
@@ -20,15 +26,31 @@ GLYPHS = string.ascii_uppercase + string.digits
 TARGET = 0.95
 
 
-def score(recognizer, symbol, strokes, cfg):
+TURNS_DEGREES = (-3.0, 0.0, 3.0)
+STRETCHES = (0.96, 1.0, 1.04)
+
+
+def perturbed(goals):
+    """The goals turned by each of TURNS_DEGREES and stretched in x by each of STRETCHES."""
+    out = []
+    for degrees in TURNS_DEGREES:
+        a = np.radians(degrees)
+        turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        out.extend((goals * [stretch, 1.0]) @ turn.T for stretch in STRETCHES)
+    return out
+
+
+def score(recognizer, symbol, strokes, cfg, perturb=False):
     try:
         goals, _, _ = _goals_from_strokes(shape_prompt(symbol), strokes, cfg)
     except ShapeDoesNotFit:
         return None
+    if perturb:
+        return float(np.mean([recognizer.score(p, symbol) for p in perturbed(goals)]))
     return recognizer.score(goals, symbol)
 
 
-def main(ks):
+def main(ks, perturb=False):
     recognizer = LetterRecognizer()
     redrawn = [g for g in GLYPHS if g in builtin_shapes._ROBOT_GLYPHS]   # the order the cells are made in
     print(f"redrawn: {' '.join(redrawn)}")
@@ -39,8 +61,8 @@ def main(ks):
         cfg = SynthConfig(robots=k)
         cells, low = [], {"font": [], "now": []}
         for g in GLYPHS:
-            pair = {"font": score(recognizer, g, builtin_shapes.font_strokes(g), cfg),
-                    "now": score(recognizer, g, builtin_shapes.text_strokes(g), cfg)}
+            pair = {"font": score(recognizer, g, builtin_shapes.font_strokes(g), cfg, perturb),
+                    "now": score(recognizer, g, builtin_shapes.text_strokes(g), cfg, perturb)}
             for key, s in pair.items():
                 if s is None:
                     continue
@@ -62,4 +84,7 @@ if __name__ == "__main__":
     import argparse
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("ks", nargs="*", type=int, help="the K to score (default 10 ... 20, 22, 25, 30, 35, 40)")
-    main(parser.parse_args().ks or list(range(10, 21)) + [22, 25, 30, 35, 40])
+    parser.add_argument("--perturbed", action="store_true",
+                        help="score the mean over the goals turned by +-3 degrees and stretched by +-4 %% in x")
+    args = parser.parse_args()
+    main(args.ks or list(range(10, 21)) + [22, 25, 30, 35, 40], args.perturbed)
