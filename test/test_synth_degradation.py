@@ -76,3 +76,35 @@ def test_clear_of_stays_inside_the_arena_and_does_its_best_where_nothing_frees_t
     assert np.abs(moved).max() <= 2.85 + 1e-9
     gap = np.linalg.norm(moved[:, None] - halted[None], axis=2).min()
     assert gap > np.linalg.norm(goals[:, None] - halted[None], axis=2).min()
+
+
+def _clear_of_by_every_pair(goals, obstacles, half_width, radius, max_shift=0.6, step=0.05):
+    """clear_of's rule measured the plain way: every goal against every obstacle for each shift in turn."""
+    clearance, limit = 3.0 * radius, half_width - radius
+
+    def gap(shift):
+        return np.linalg.norm(goals[:, None] + shift - obstacles[None], axis=2).min()
+    if gap(np.zeros(2)) >= clearance:
+        return goals
+    steps = np.arange(-round(max_shift / step), round(max_shift / step) + 1) * step
+    shifts = sorted(((dx, dy) for dx in steps for dy in steps), key=lambda s: np.hypot(*s))
+    best, best_gap = np.zeros(2), gap(np.zeros(2))
+    for shift in map(np.array, shifts):
+        if np.abs(goals + shift).max() > limit:
+            continue
+        if gap(shift) >= clearance:
+            return goals + shift
+        if gap(shift) > best_gap:
+            best, best_gap = shift, gap(shift)
+    return goals + best
+
+
+def test_clear_of_finds_what_measuring_every_pair_finds_in_crowded_and_cornered_sets():
+    rng = np.random.default_rng(7)
+    for case in range(60):
+        goals = rng.uniform(-2.7, 2.7, (int(rng.integers(1, 80)), 2))
+        lost = int(rng.integers(1, 10))
+        halted = (goals[rng.integers(0, len(goals), lost)] + rng.normal(0, 0.2, (lost, 2)) if case % 2
+                  else rng.uniform(-3, 3, (lost, 2)))
+        np.testing.assert_allclose(clear_of(goals, halted, 3.0, 0.15),
+                                   _clear_of_by_every_pair(goals, halted, 3.0, 0.15), err_msg=f"case {case}")

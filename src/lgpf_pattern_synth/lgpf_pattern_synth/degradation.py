@@ -78,33 +78,41 @@ def clear_of(goals, obstacles, half_width: float, radius: float, clearance: floa
     """goals [G, 2] moved by the smallest translation (on a step grid, at most max_shift per axis) that
     keeps every goal at least clearance (default 3R, the goal spacing) from every obstacle and inside the
     arena (|x|, |y| <= half_width - radius); where none does, the translation that keeps the obstacles
-    farthest from the goals. Goals unchanged when no obstacle is near."""
+    farthest from the goals. Goals unchanged when no obstacle is near.
+
+    Only the (goal, obstacle) pairs a shift can bring within clearance are measured (a KD-tree finds
+    them), every shift at once: at K = 1000 with a hundred robots lost the dense G x O distances for
+    each of the 625 shifts were most of the re-plan's time."""
     goals = np.asarray(goals, float).reshape(-1, 2)
     obstacles = np.asarray(obstacles, float).reshape(-1, 2)
     clearance = 3.0 * radius if clearance is None else float(clearance)
     if len(goals) == 0 or len(obstacles) == 0:
         return goals
+    from scipy.spatial import cKDTree
 
-    def gap(shift):
-        return float(np.linalg.norm(goals[:, None, :] + shift - obstacles[None], axis=2).min())
-    if gap(np.zeros(2)) >= clearance:
+    # a pair farther apart than clearance + the longest shift stays clear under every shift
+    reach = clearance + max_shift * math.sqrt(2.0) + 1e-9
+    near = cKDTree(goals).query_ball_tree(cKDTree(obstacles), reach)
+    pairs = [(g, o) for g, row in enumerate(near) for o in row]
+    if not pairs:
         return goals
-    limit = half_width - radius
+    g_index, o_index = np.array(pairs).T
+    apart = goals[g_index] - obstacles[o_index]                                   # [P, 2]
+    if float(np.hypot(apart[:, 0], apart[:, 1]).min()) >= clearance:
+        return goals
     n = int(round(max_shift / step))
     steps = np.arange(-n, n + 1) * step
     shifts = np.array([(dx, dy) for dx in steps for dy in steps])
-    shifts = shifts[np.argsort(np.hypot(shifts[:, 0], shifts[:, 1]), kind="stable")]
-    best, best_gap = np.zeros(2), gap(np.zeros(2))
-    for shift in shifts:
-        moved = goals + shift
-        if np.abs(moved).max() > limit:
-            continue
-        g = gap(shift)
-        if g >= clearance:
-            return moved
-        if g > best_gap:
-            best, best_gap = shift, g
-    return goals + best
+    shifts = shifts[np.argsort(np.hypot(shifts[:, 0], shifts[:, 1]), kind="stable")]   # the zero shift first
+    gaps = np.concatenate([np.hypot(*(apart[None] + part[:, None]).transpose(2, 0, 1)).min(axis=1)
+                           for part in np.array_split(shifts, -(-len(shifts) * len(apart) // 1_000_000))])
+    lo, hi = goals.min(axis=0), goals.max(axis=0)
+    inside = np.maximum(np.abs(lo + shifts), np.abs(hi + shifts)).max(axis=1) <= half_width - radius
+    clear = np.flatnonzero(inside & (gaps >= clearance))
+    if len(clear):
+        return goals + shifts[clear[0]]
+    inside[0] = True                               # where nothing clears, staying put is the fallback
+    return goals + shifts[int(np.argmax(np.where(inside, gaps, -np.inf)))]
 
 
 def describe_loss(lost: list[int], robots: int, timeout: float) -> str:
