@@ -495,3 +495,82 @@ def test_the_clearance_brake_lets_a_robot_turn_and_drive_away():
     assert f.unicycle()[0] > 0.1                                   # away from it, it drives
     with pytest.raises(ValueError, match="clearance"):
         FollowerConfig(clearance=-0.01)
+
+
+# The standstill bench_mujoco_bridge.txt recorded (the letter E seed 1, assist off): robot 2 (here 0) held 0.350 m
+# = 2R + clearance from robot 8 (here 1), which stands off its goal, its policy's offset pointing it at 161 deg,
+# a way that passes robot 8 at 0.326 m; robot 8 lies 69 deg off that heading.
+STALL_POSE = (-1.456, -1.021, math.radians(161.0))
+STALL_OFFSET = (-0.893, 0.300)
+
+
+def stall_start():
+    bearing = STALL_POSE[2] + math.radians(69.0)
+    other = np.array(STALL_POSE[:2]) + 0.350 * np.array([math.cos(bearing), math.sin(bearing)])
+    return [STALL_POSE, (other[0], other[1], 0.5)]
+
+
+def stall_run(cfg, seconds=10.0, noise=0.0, delay=0.0, seed=0):
+    """The two robots behind the core in cmd_vel mode, bases executing the commands exactly, tracked at
+    30 Hz with Gaussian noise and a delay; robot 0's policy stand-in sends the recorded offset at 10 Hz,
+    robot 1 nothing (it stands). Returns (the closest the two centres came, robot 0's true poses, its
+    commands)."""
+    from lgpf_sim.world.diff_drive import diff_drive_step
+    rng = np.random.default_rng(seed)
+    core = BridgeCore(cfg)
+    poses = np.array(stall_start(), dtype=float)
+    command, sent, track, queue, closest, dt = (0.0, 0.0), [], [], [], math.inf, 0.01
+    for step in range(int(round(seconds / dt))):
+        t = step * dt
+        if step % 3 == 0:
+            xy = poses[:, :2] + (rng.normal(0.0, noise, (2, 2)) if noise else 0.0)
+            queue.append((t + delay, t, xy, poses[:, 2].copy()))
+        while queue and queue[0][0] <= t + 1e-9:
+            _, stamp, xy, yaw = queue.pop(0)
+            for i in range(2):
+                core.on_pose(i, stamp, xy[i, 0], xy[i, 1], yaw[i])
+        out = core.on_offset(0, t, *STALL_OFFSET) if step % 10 == 0 and core.robots[0].position is not None else []
+        for c in out + core.tick(t):
+            if c.robot == 0:
+                command = (c.linear, c.angular)
+                sent.append((t, c))
+        poses[0] = diff_drive_step(poses[0], *command, dt)
+        track.append(poses[0].copy())
+        closest = min(closest, float(np.hypot(*(poses[0, :2] - poses[1, :2]))))
+    return closest, np.array(track), sent
+
+
+def test_the_brake_holds_the_recorded_standstill_where_the_other_robot_is_not_known_to_stand():
+    """The stall itself: the brake leaves robot 0 no forward speed (robot 1 counts ahead, no gap beyond the
+    clearance) and the heading error is too small to turn on the spot; told nothing of robot 1 standing,
+    the follower commands a standstill, as the follower without the escape did for good."""
+    from lgpf_robot_bridge.follower import Follower, FollowerConfig
+    pose, other = stall_start()
+    target = np.array(pose[:2]) + 0.2 * np.array(STALL_OFFSET)
+    f = Follower(FollowerConfig())
+    assert f.clear_speed(pose, [other[:2]], contact=0.3) < 1e-6
+    for k in range(50):
+        f.drive(pose, target, 0.01 * k, [other[:2]], contact=0.3)
+    v, omega = f.unicycle()
+    assert abs(v) < 1e-6 and abs(omega) < 0.02     # at most a slow turn onto the target it is already facing
+
+
+@pytest.mark.parametrize("noise,delay", [(0.0, 0.0), (0.01, 0.075)])
+def test_a_robot_held_by_a_standing_robot_escapes_round_it(noise, delay):
+    """Behind the core, robot 1 stands (the bridge commands it nothing): robot 0 turns on the spot to the
+    tangent of robot 1's clearance circle, drives round it and goes on past it, never nearer than contact
+    + 1 cm, within the base's limits, without and with 1 cm pose noise + 75 ms delay."""
+    from lgpf_sim.world.config import deployed_world
+    cfg = BridgeConfig(robots=2, mode="cmd_vel", assist=False, goal_hold=0.0, world=deployed_world())
+    contact = 2 * cfg.world.radius
+    for seed in range(3 if noise else 1):
+        closest, track, sent = stall_run(cfg, noise=noise, delay=delay, seed=seed)
+        assert closest > contact + 0.01, f"seed {seed}: closest centres {closest:.3f} m, contact at {contact}"
+        assert within_base_limits(cfg, sent)
+        heading = np.array([math.cos(STALL_POSE[2]), math.sin(STALL_POSE[2])])
+        other = np.array(stall_start()[1][:2])
+        gone = (track[-1, :2] - other) @ heading
+        assert gone > 0.5, f"seed {seed}: robot 0 ended {gone:.3f} m past robot 1 along its way (a standstill)"
+        if not noise:   # held exactly at the clearance, it turns on the spot first
+            first = next(c for _, c in sent if c.linear or c.angular)
+            assert abs(first.linear) < 1e-9 and abs(first.angular) > 0

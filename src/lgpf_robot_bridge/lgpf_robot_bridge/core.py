@@ -28,6 +28,8 @@ from lgpf_robot_bridge.follower import Follower, FollowerConfig
 
 MODES = ("target_position", "cmd_vel")
 FOLLOWER = FollowerConfig()   # a TurtleBot-class base
+STANDING_SPEED = 0.02
+"""m/s: a robot this bridge does not drive stands still for the follower's escape below this tracked speed."""
 GOAL_HOLD_CLEARANCE = 3.0
 """A robot held on a goal is let go while a robot held on none is closer than this many radii (3R: the
 closest two goals may lie, so two robots held on neighbouring goals keep each other held)."""
@@ -432,11 +434,21 @@ class BridgeCore:
     def _drive(self, i: int, r: _Robot, t: float) -> VelocityCommand:
         """The follower's command toward r's target, its clearance brake against every other tracked robot
         where its last pose and, for a robot this bridge drives, its own last command put it now (each
-        robot's follower brakes for its own half of each gap)."""
-        others = [self._now_at(j, o, t) for j, o in enumerate(self.robots) if o is not r and o.position is not None]
+        robot's follower brakes for its own half of each gap; a robot held by a standing one escapes round
+        it)."""
+        near = [(j, o) for j, o in enumerate(self.robots) if o is not r and o.position is not None]
+        others = [self._now_at(j, o, t) for j, o in near]
         v, w = r.follower.drive((r.position[0], r.position[1], r.yaw), r.target, t, others,
-                                contact=2.0 * self.world.radius, age=max(t - r.pose_time, 0.0))
+                                contact=2.0 * self.world.radius, age=max(t - r.pose_time, 0.0),
+                                standing=[self._standing(j, o) for j, o in near])
         return VelocityCommand(i, v, w)
+
+    def _standing(self, j: int, o: _Robot) -> bool:
+        """True for robot j standing still: its last command from this bridge a standstill, or, for a robot
+        it does not drive, its tracked speed below STANDING_SPEED."""
+        if self.drives(j) and self.cfg.mode == "cmd_vel":
+            return o.follower.resting
+        return float(np.hypot(*o.velocity)) < STANDING_SPEED
 
     def _now_at(self, j: int, o: _Robot, t: float) -> np.ndarray:
         """Robot j's centre at t: its last pose, advanced along its heading at the forward speed this bridge

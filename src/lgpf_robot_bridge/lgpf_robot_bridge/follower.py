@@ -12,6 +12,14 @@ that, braking at `max_wheel_accel`, it stops within its half of the gap left bey
 other robot's follower takes the other half), from where its own pose puts it now (the pose's age times
 its own speed, along its heading). A differential-drive base cannot sidestep: the policy's avoidance,
 learned on holonomic robots, turns it in place while a robot driving at it keeps coming.
+A robot the brake holds at a standing robot's clearance while its target lies beyond that robot would
+stand there for good (the policy points it past the other robot closer than the clearance): it escapes
+instead. It turns on the spot to the tangent of the standing robot's clearance circle on its target's
+side, turned ESCAPE_OUTWARD away from that robot, and drives only along headings that do not close on
+it, so the pair's gap never shrinks by its motion; it goes back to its target once the straight way
+there clears the standing robot by the clearance, the other robot moves, or the target falls where
+that robot stands (within contact of it). A robot moving at it keeps the plain brake (each robot's brake stops it
+within its half of the gap).
 Every command is reachable from the previous one: each wheel's rim speed changes by at most
 `max_wheel_accel` per second (both wheels scaled together, so the path's curvature is kept) and never
 exceeds `max_wheel_speed`, so a base with those limits executes the commands without clipping them.
@@ -23,6 +31,13 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+ESCAPE_GAP = 0.02
+"""m: a robot the clearance brake holds within this of a standing robot's clearance may escape round it."""
+ESCAPE_OUTWARD = 0.35
+"""rad beyond the tangent of a standing robot's clearance circle, away from it, that a robot escaping the
+brake's hold heads; it drives the faster the nearer its heading is to that, not at all once it is this far
+off (so it never heads inside the tangent: the bearing's error under 1 cm pose noise at 2R + clearance is
+~2 deg)."""
 MAX_STEP = 0.02
 """s: the longest time one command step is taken to span (a base at rest gets a first step, not a jump)."""
 
@@ -85,6 +100,7 @@ class Follower:
         self.time: float | None = None   # when they were commanded
         self.seated = False
         self.turning = False
+        self.escaping: np.ndarray | None = None   # the standing robot's centre while escaping its hold
 
     @property
     def resting(self) -> bool:
@@ -96,14 +112,70 @@ class Follower:
         left, right = self.wheels
         return float(0.5 * (left + right)), float((right - left) / self.cfg.wheel_base)
 
-    def drive(self, pose, target, t: float, others=(), contact: float = 0.0, age: float = 0.0) -> tuple[float, float]:
+    def drive(self, pose, target, t: float, others=(), contact: float = 0.0, age: float = 0.0,
+              standing=None) -> tuple[float, float]:
         """The command at time t toward target (x, y) from pose (x, y, yaw), taken `age` s ago, with the
         clearance brake against the other robots' centres `others` [m, 2] (contact: the centre distance at
-        which two robots touch, 2R)."""
+        which two robots touch, 2R); `standing` [bool per other robot]: which of them stand still (the
+        robots a held robot may escape round; none when not given)."""
         v, omega = self._wanted(pose, target)
-        if v > 0 and len(others) and self.cfg.clearance > 0:
+        others = np.asarray(others, dtype=float).reshape(-1, 2)
+        if not len(others) or self.cfg.clearance <= 0:
+            self.escaping = None
+            return self._ramp((v, omega), t)
+        standing = np.zeros(len(others), bool) if standing is None else np.asarray(standing, bool)
+        escape = self._escape(pose, target, others, standing, contact, v)
+        if escape is not None:
+            v, omega = escape
+        if v > 0:
             v = min(v, self.clear_speed(pose, others, contact, age))
         return self._ramp((v, omega), t)
+
+    def _escape(self, pose, target, others, standing, contact: float, v: float):
+        """(v, omega) along the clearance circle of the standing robot whose clearance holds this one off
+        a target beyond it, or None: no such robot (the escape entered, kept or left here)."""
+        cfg = self.cfg
+        here = np.asarray(pose[:2], dtype=float)
+        to = np.asarray(target, dtype=float) - here
+        reach = float(np.hypot(*to))
+        keep = contact + cfg.clearance
+        if self.seated or reach < 1e-9:
+            self.escaping = None
+            return None
+        offsets = others - here
+        distance = np.hypot(offsets[:, 0], offsets[:, 1])
+        if self.escaping is not None:   # the same robot: the standing one nearest where it stood
+            j = int(np.argmin(np.hypot(*(others - self.escaping).T)))
+            if not standing[j] or np.hypot(*(others[j] - self.escaping)) > cfg.clearance \
+                    or distance[j] > keep + ESCAPE_GAP:
+                self.escaping = None
+        if self.escaping is None:       # held: driving ahead, the brake binds within ESCAPE_GAP of its clearance
+            heading = np.array([math.cos(float(pose[2])), math.sin(float(pose[2]))])
+            closing = offsets @ heading / np.maximum(distance, 1e-9)
+            held = standing & (closing > 0) & (distance < keep + ESCAPE_GAP)
+            if v <= 0 or not np.any(held) or self.clear_speed(pose, others, contact) >= v:
+                return None
+            j = int(np.flatnonzero(held)[np.argmin(distance[held])])
+        towards = offsets[j] / max(distance[j], 1e-9)
+        # the straight way to the target: its closest approach to robot j within the target's reach
+        along = float(np.clip(to @ offsets[j] / reach, 0.0, reach))
+        passing = float(np.hypot(*(here + to / reach * along - others[j])))
+        if passing >= keep or np.hypot(*(np.asarray(target, float) - others[j])) <= contact:
+            self.escaping = None
+            return None
+        self.escaping = others[j].copy()
+        side = 1.0 if towards[0] * to[1] - towards[1] * to[0] >= 0 else -1.0   # the target's side of j
+        angle = math.atan2(towards[1], towards[0]) + side * (0.5 * math.pi + ESCAPE_OUTWARD)
+        error = angle - float(pose[2])
+        error = math.atan2(math.sin(error), math.cos(error))
+        speed = min(cfg.linear_gain * reach, math.sqrt(2.0 * cfg.max_wheel_accel * reach), cfg.max_wheel_speed)
+        # the bearing turns at speed / distance as it drives round: fed forward, the gain takes the rest
+        omega = cfg.angular_gain * error + side * speed / max(distance[j], 1e-9)
+        v = speed * max(0.0, 1.0 - abs(error) / ESCAPE_OUTWARD)   # on the spot until it heads out
+        half = 0.5 * cfg.wheel_base * omega
+        peak = max(abs(v - half), abs(v + half))
+        scale = min(1.0, cfg.max_wheel_speed / peak) if peak > 0 else 1.0
+        return v * scale, omega * scale
 
     def clear_speed(self, pose, others, contact: float, age: float = 0.0) -> float:
         """The fastest forward speed (m/s) from which the robot, braking at max_wheel_accel, stops within
