@@ -23,8 +23,8 @@ synthesizer's resampler; each is swapped in for the run of its row only:
 - bold lanes: the lanes of geometry.lane_strokes (the outlines of the strokes buffered, shipped
   with flat ends and round corners) with square ends (each lane carried on past the stroke's end by
   its offset, so a bold foot or bar keeps its length) and / or mitred corners (limit 2: a right
-  angle stays square, an acute one is bevelled); or the straight free ends only carried on, the
-  middle lane of odd lanes with them (`straight_ends_carried_on`).
+  angle stays square, an acute one is bevelled); on top of the shipped straight free ends carried
+  on (geometry._straight_ends_carried_on); "ends not carried on" is the lanes before that.
 
     python benchmarks/synth_glyph_mechanisms_every_k.py [--only TEXT] [K ...]
         (default: the K of synth_robot_glyphs; --only: the variants whose name contains TEXT)
@@ -278,55 +278,6 @@ def lanes_drawn(cap, join, mitre_limit=2.0):
     return namespace["lane_strokes"]
 
 
-def straight_ends_carried_on(lanes_fn, turn_degrees=10.0):
-    """lanes_fn (a lane_strokes) on the strokes joined end to end, each free end (farther than
-    geometry.OPENING_TOUCH x the shape's larger side from the other strokes and from the rest of
-    its own) carried on along its last segment by the outermost lane offset where the stroke is
-    straight there (it turns at most turn_degrees over twice that length; an S's curled ends are
-    not), so every lane, the middle one of odd lanes too, ends on one cap line that far out."""
-    from shapely.geometry import LineString, Point
-    from shapely.ops import substring
-
-    def straight(seq, length):
-        seg = np.diff(seq, axis=0)
-        upto = int(np.searchsorted(np.cumsum(np.linalg.norm(seg, axis=1)), 2.0 * length)) + 1
-        ang = np.arctan2(seg[:upto, 1], seg[:upto, 0])
-        return float(np.degrees(np.abs(np.angle(np.exp(1j * (ang - ang[0]))))).max()) <= turn_degrees
-
-    def carried_on(joined, length):
-        tol = geometry.OPENING_TOUCH * float(np.ptp(np.concatenate(joined), axis=0).max())
-        shapes = [Point(s[0]) if len(s) == 1 else LineString(s) for s in joined]
-        out = []
-        for i, s in enumerate(joined):
-            if len(s) < 2 or np.allclose(s[0], s[-1], atol=1e-9):
-                out.append(s)
-                continue
-            line = shapes[i]
-            rests = (substring(line, min(2.0 * tol, line.length), line.length),
-                     substring(line, 0.0, max(line.length - 2.0 * tol, 0.0)))
-            for at_start, rest in zip((True, False), rests):
-                seq = s if at_start else s[::-1]
-                end = Point(seq[0])
-                if (rest.length > 0 and rest.distance(end) <= tol) or not straight(seq, length) or any(
-                        shapes[j].distance(end) <= tol for j in range(len(shapes)) if j != i):
-                    continue
-                d = seq[0] - seq[1]
-                seq = np.vstack([seq[0] + d / np.linalg.norm(d) * length, seq])
-                s = seq if at_start else seq[::-1]
-            out.append(s)
-        return out
-
-    def lane_strokes(strokes, lanes, spacing, inward=False):
-        if int(lanes) <= 1 or inward:
-            return lanes_fn(strokes, lanes, spacing, inward)
-        joined = []
-        for s in geometry._join_strokes(geometry._as_stroke_list(strokes)):
-            keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0])
-            joined.append(s[keep])
-        return lanes_fn(carried_on(joined, (int(lanes) - 1) / 2.0 * spacing), lanes, spacing)
-    return lane_strokes
-
-
 def variants():
     """(name, context manager) for every variant."""
     rows = [("shipped", contextlib.nullcontext())]
@@ -352,8 +303,8 @@ def variants():
     for cap, join in (("square", "mitre"), ("square", "round"), ("flat", "mitre")):
         rows.append((f"bold lanes: {cap} ends, {join} corners",
                      patched(geometry, lane_strokes=lanes_drawn(cap, join))))
-    rows.append(("bold lanes: straight free ends carried on, mitre corners",
-                 patched(geometry, lane_strokes=straight_ends_carried_on(lanes_drawn("flat", "mitre")))))
+    rows.append(("bold lanes: ends not carried on",
+                 patched(geometry, _straight_ends_carried_on=lambda joined, length: joined)))
     return rows
 
 

@@ -740,7 +740,9 @@ def lane_strokes(strokes, lanes, spacing, inward=False):
     offsets spacing/2, 3*spacing/2, ... (even lanes) or the strokes themselves plus curves at
     spacing, 2*spacing, ... (odd lanes), so that neighbouring lanes lie exactly `spacing` apart
     across the stroke. They are the outlines of the strokes buffered (flat ends, round corners),
-    so where strokes meet or cross the lanes merge instead of overlapping. Corners are round:
+    so where strokes meet or cross the lanes merge instead of overlapping; the straight free ends
+    are first carried on by the outermost offset (`_straight_ends_carried_on`), so the flat ends lie
+    where a pen that wide would end the stroke. Corners are round:
     every lane stays exactly its offset from the stroke, also around the corner of an L (a mitre
     would put the corner up to twice as far out, a lone goal off the letter).
 
@@ -760,14 +762,14 @@ def lane_strokes(strokes, lanes, spacing, inward=False):
         if lanes != 2:
             raise ValueError(f"inward lanes are drawn 2 lanes thick, got {lanes}")
         return stroke_list + _inward_lanes(stroke_list, spacing)
-    parts = []
+    half = (lanes - 1) / 2.0
+    joined = []
     for s in _join_strokes(stroke_list):
         keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0]) if len(s) > 1 else [True]
-        s = s[keep]
-        parts.append(Point(s[0]) if len(s) == 1 else LineString(s))
-    centre = unary_union(parts)
+        joined.append(s[keep])
+    joined = _straight_ends_carried_on(joined, half * spacing)
+    centre = unary_union([Point(s[0]) if len(s) == 1 else LineString(s) for s in joined])
     out = []
-    half = (lanes - 1) / 2.0
     for j in range(lanes // 2):
         offset = (half - j) * spacing
         grown = centre.buffer(offset, cap_style="flat" if centre.length > 0 else "square",
@@ -779,8 +781,56 @@ def lane_strokes(strokes, lanes, spacing, inward=False):
             for ring in [poly.exterior, *poly.interiors]:
                 out.append(np.asarray(ring.coords, dtype=float))
     if lanes % 2:
-        out.extend(stroke_list)
+        out.extend(joined)
     return out
+
+
+END_STRAIGHT_DEGREES = 10.0   # a stroke is straight at its end if it turns at most this much there
+
+
+def _straight_ends_carried_on(joined, length):
+    """The strokes with each free end carried on along its last segment by `length` (a bold
+    stroke's half-thickness), where the stroke is straight there: it turns at most
+    END_STRAIGHT_DEGREES over twice that length. A free end is an end of an open stroke farther
+    than OPENING_TOUCH x the shape's larger side from the other strokes and from the rest of its
+    own (not the end of a bar on a stem). So every lane, the middle one of odd lanes too, ends on
+    one cap line that far out, and a bold foot, bar or tail keeps its length beside the stroke's
+    thickness; a curled end (an S's, a C's) is left where it is, since carried on along its
+    tangent it would leave the curve and close the opening."""
+    from shapely.geometry import LineString, Point
+    from shapely.ops import substring
+
+    if not length > 0 or not joined:
+        return joined
+    tol = OPENING_TOUCH * float(np.ptp(np.concatenate(joined), axis=0).max())
+    shapes = [Point(s[0]) if len(s) == 1 else LineString(s) for s in joined]
+    out = []
+    for i, s in enumerate(joined):
+        if len(s) < 2 or np.allclose(s[0], s[-1], atol=1e-9):
+            out.append(s)
+            continue
+        line = shapes[i]
+        rests = (substring(line, min(2.0 * tol, line.length), line.length),
+                 substring(line, 0.0, max(line.length - 2.0 * tol, 0.0)))
+        for at_start, rest in zip((True, False), rests):
+            seq = s if at_start else s[::-1]
+            end = Point(seq[0])
+            if (rest.length > 0 and rest.distance(end) <= tol) or not _straight_at_start(seq, 2.0 * length) or any(
+                    shapes[j].distance(end) <= tol for j in range(len(shapes)) if j != i):
+                continue
+            d = seq[0] - seq[1]
+            seq = np.vstack([seq[0] + d / np.linalg.norm(d) * length, seq])
+            s = seq if at_start else seq[::-1]
+        out.append(s)
+    return out
+
+
+def _straight_at_start(seq, length):
+    """Whether the polyline turns at most END_STRAIGHT_DEGREES over its first `length` of arc."""
+    seg = np.diff(seq, axis=0)
+    upto = int(np.searchsorted(np.cumsum(np.linalg.norm(seg, axis=1)), length)) + 1
+    ang = np.arctan2(seg[:upto, 1], seg[:upto, 0])
+    return float(np.degrees(np.abs(np.angle(np.exp(1j * (ang - ang[0]))))).max()) <= END_STRAIGHT_DEGREES
 
 
 def _inward_lanes(stroke_list, spacing):
