@@ -95,3 +95,18 @@ def test_random_strokes_drawn_bold_keep_spacing_and_limit(seed):
         k = exc.largest_k
     assert len(goals) == k and min_pairwise_distance(goals) >= 0.45 * (1 - 1e-9)
     assert np.abs(goals).max() <= limit + 1e-9
+
+
+def test_straight_free_ends_are_carried_on_by_the_outer_lane_offset():
+    ell = [np.array([[0.0, 4.0], [0.0, 0.0]]), np.array([[0.0, 0.0], [2.0, 0.0]])]
+    lanes = lane_strokes(ell, 3, 0.5)
+    pts = np.concatenate(lanes)
+    assert np.isclose(pts[:, 0].max(), 2.5) and np.isclose(pts[:, 1].max(), 4.5)   # foot and stem, + 0.5
+    middle = lanes[-1]                                                             # the centre line, carried on too
+    assert {tuple(middle[0].round(9)), tuple(middle[-1].round(9))} == {(0.0, 4.5), (2.5, 0.0)}
+    tee = [np.array([[0.0, 0.0], [0.0, 4.0]]), np.array([[0.0, 2.0], [2.0, 2.0]])]
+    bar = lane_strokes(tee, 3, 0.5)[-1]                                            # ends on the stem: not carried on there
+    assert np.isclose(bar[:, 0].min(), 0.0) and np.isclose(bar[:, 0].max(), 2.5)
+    t = np.linspace(0.0, np.pi, 60)
+    arc = [np.c_[np.cos(t), np.sin(t)]]                                            # curled ends stay where they are
+    assert np.concatenate(lane_strokes(arc, 3, 0.25))[:, 1].min() > -0.05           # not -0.25: the flat cap only
