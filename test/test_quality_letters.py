@@ -98,6 +98,16 @@ def test_the_crop_is_square_with_the_glyph_centred_on_white(recognizer):
     assert (img < 128).sum() > 3 * 10 * 20 ** 2
 
 
+def test_boxes_at_the_edge_of_a_sparse_pattern_are_drawn_whole(recognizer):
+    # Three goals in a row: fitted 444 px wide, boxes of 0.8 x the 222 px gap (178 px), far wider
+    # than the 34 px the fitted picture leaves at its edge; every box is drawn whole.
+    img = np.asarray(recognizer.stroke_image(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])))
+    ink = np.argwhere(img < 128)
+    width = ink[:, 1].max() - ink[:, 1].min() + 1
+    height = ink[:, 0].max() - ink[:, 0].min() + 1
+    assert abs(width - (444 + 0.8 * 222)) < 6 and abs(height - 0.8 * 222) < 6
+
+
 def test_ctc_single_symbol_probability_matches_brute_force():
     rng = np.random.default_rng(0)
     q = rng.dirichlet(np.ones(4), size=5)                  # T = 5, blank + 3 symbols
