@@ -4,8 +4,8 @@
 # 400 episodes led with) and regressed at K = 6 (shapes 0.944 against 1.000) and K = 20, which it had left out of
 # or thinned in its mix (eval_imitation_claims_crowds.txt). This run, from the shipped actor (init_actor) on the
 # same teacher and weights (imitation_claims.yaml's imitation block): the shape list led by the densest fills and
-# lanes (star, T, E, heart: the large K see the first 4 -- K = 300 / 400 -- or 8 -- K = 200 -- in turn; the T at
-# K = 300 / 400 is drawn 3.0 / 3.1 R apart, as at K = 1000), K = 200 (4 episodes an iteration), 300 (2) and 400 (2)
+# lanes (the large K take them in turn: K = 300 and 400 one an iteration, star, T, E; K = 200 two, the first 6; the
+# T at K = 300 / 400 is drawn 3.0 / 3.1 R apart, as at K = 1000), K = 200 (4 episodes an iteration), 300 (2) and 400 (2)
 # in arenas at K = 30's density as DAgger-only counts (imitation.robot_counts), and K = 6 and 8 in the run's counts
 # with 36 episodes an iteration each (12 for K = 10 ... 50), so small K keep about an eighth of the samples.
 # 3 iterations of 3 epochs at lr 2e-4, one torch thread: 5.7 CPU-minutes, 12.5 min wall under nice -n 19 on the
