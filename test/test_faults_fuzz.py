@@ -105,7 +105,7 @@ def test_any_prompt_gives_valid_goal_sets_or_a_typed_error(prompt):
 # ---- sim node ---------------------------------------------------------------------------------------
 def safety_on(on):
     """Parameter overrides that put the shield and the finishing assist (no patience) in the path, or
-    take both out (the bridge's assist is on by default)."""
+    take both out."""
     from rclpy.parameter import Parameter
     return ([Parameter("shield", value=True), Parameter("assist", value=True),
              Parameter("assist_patience", value=0.0)] if on

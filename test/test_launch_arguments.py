@@ -1,7 +1,7 @@
 """Every launch argument of every launch file accepts what its description says and refuses the rest
 with a reason (test/launch_walk.py runs each launch file's own code in a launch context, in the ROS CLI's
-environment), and the issue's cases through the real `ros2 launch`: `assist:=false` turns the bridge's
-assist off, `assist:=0` is refused, the follower's parameters and the cmd_vel type reach the node."""
+environment), and the issue's cases through the real `ros2 launch`: `assist:=true` turns the bridge's
+assist on (off by default), `assist:=0` is refused, the follower's parameters and the cmd_vel type reach the node."""
 import json
 import os
 import subprocess
@@ -83,12 +83,12 @@ def test_the_assist_argument_refuses_what_could_mean_off_or_nothing(text):
 
 
 @pytest.mark.ros_cli
-def test_bridge_launch_assist_false_and_the_follower_through_ros2_launch(ros_domain, processes, cli_env):
+def test_bridge_launch_assist_true_and_the_follower_through_ros2_launch(ros_domain, processes, cli_env):
     start(processes, cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "robots:=2", "mode:=cmd_vel",
-          "assist:=false", "max_wheel_speed:=0.3", "wheel_base:=0.2", "enable_stamped_cmd_vel:=false",
+          "assist:=true", "max_wheel_speed:=0.3", "wheel_base:=0.2", "enable_stamped_cmd_vel:=false",
           "checkpoint:=pic_k10", name="bridge")
     wait_for_nodes(cli_env, ["/bridge_node"])
-    assert param(cli_env, "/bridge_node", "assist") == "False"
+    assert param(cli_env, "/bridge_node", "assist") == "True"      # off by default (bridge.yaml)
     assert param(cli_env, "/bridge_node", "max_wheel_speed") == "0.3"
     assert param(cli_env, "/bridge_node", "wheel_base") == "0.2"
     assert param(cli_env, "/bridge_node", "observation") == "paper"          # pic_k10's observation
@@ -103,11 +103,11 @@ def test_bridge_launch_assist_false_and_the_follower_through_ros2_launch(ros_dom
 
 @pytest.mark.ros_cli
 def test_the_readme_bridge_commands_as_written(ros_domain, processes, cli_env):
-    """README, real robots: the bridge with the base's geometry and the assist off, and --show-args."""
+    """README, real robots: the bridge with the base's geometry (the assist off by default), and --show-args."""
     code, out = ros2(cli_env, "launch", "lgpf_bringup", "bridge.launch.py", "--show-args")
     assert code == 0 and "'max_wheel_accel':" in out and "[true | false | a number > 0 (s)" in out, out
     start(processes, cli_env, *"launch lgpf_bringup bridge.launch.py robots:=10 mode:=cmd_vel wheel_base:=0.16 "
-          "max_wheel_speed:=0.22 assist:=false".split(), name="bridge")
+          "max_wheel_speed:=0.22".split(), name="bridge")
     wait_for_nodes(cli_env, ["/bridge_node"])
     assert param(cli_env, "/bridge_node", "assist") == "False"
     assert param(cli_env, "/bridge_node", "wheel_base") == "0.16"

@@ -14,7 +14,7 @@
     tick_rate: 100.0          # Hz of halts, watchdog and cmd_vel updates
     diagnostics_period: 1.0
     shield: false             # filter each policy offset through lgpf_sim.safety.shield.SafetyShield (tracked neighbours)
-    assist: true              # pull robots stranded off every goal to the uncovered goals (lgpf_sim.safety.assist): a policy trained on holonomic robots leaves a diff-drive robot stranded (benchmarks/results/bench_diff_drive.txt)
+    assist: false             # true: pull robots stranded off every goal to the uncovered goals (lgpf_sim.safety.assist); off: the actor forms alone behind the bridge in both modes (benchmarks/results/bench_launch_formation.txt, bench_mujoco_bridge.txt)
     assist_patience: 10.0     # s off every goal before the assist takes a robot
     frame_id: world           # REP 105 fixed frame of the tracked poses and the targets (metres, x/y in the floor plane); poses in another frame are dropped
     stamp_tolerance: 1.0      # s: a pose stamp this close to the bridge's clock dates the pose; else its arrival does (0 = always arrival)

@@ -57,7 +57,7 @@ class GraphPlan:
     shield: bool = False
     assist: float | bool | None = None
     """Finishing assist on the sim node or, diff-drive, the bridge: a patience in seconds turns it on,
-    False off, None leaves the parameter files' choice (bridge.yaml: on; sim.yaml: off)."""
+    False off, None leaves the parameter files' choice (bridge.yaml and sim.yaml: off)."""
     web: int | bool = False
     """The live web view (lgpf_sim.node.web_node): False none, True on web.yaml's port (or the next free one
     of its port_tries), a number that port alone."""

@@ -55,7 +55,7 @@ GRAPH_OPTIONS = {
     "shield": Arg(Boolean(), "collision shield on the sim node (holonomic) or the bridge (diff_drive)",
                   default="false", empty=None),
     "assist": Arg(ASSIST.kind, ASSIST.text + ", on the sim node or the bridge",
-                  empty="the files: on behind the bridge, off on the sim node"),
+                  empty="the files: off"),
     "web": Arg(WEB, "the live web view on 127.0.0.1: true (web.yaml's port), false, or a port",
                default="false", empty=None),
 }

@@ -76,8 +76,8 @@ def parse_args(argv):
     p.add_argument("--assist", type=argument_type("assist"), nargs="?", const=10.0, default=None,
                    metavar="PATIENCE",
                    help="finishing assist on (lgpf_sim.safety.assist): robots off every goal for PATIENCE simulated s "
-                        "(default 10) are pulled to the uncovered goals (default: config/sim.yaml, off; behind "
-                        "the bridge config/bridge.yaml, on)")
+                        "(default 10) are pulled to the uncovered goals (default: off, config/sim.yaml and, behind "
+                        "the bridge, config/bridge.yaml)")
     p.add_argument("--no-assist", dest="assist", action="store_false", help="finishing assist off")
     add_arguments(p, ("checkpoint", "action", "seed"), UP_HELPS)
     p.add_argument("--formed-at", type=argparse_type(Number(0.0, 1.0, low_open=True)), default=None,

@@ -100,12 +100,11 @@ class BridgeConfig:
     models it as that single integrator (MPE with damping -> 1, gain = sensitivity dt^2 / mass), so a
     robot never moves more than its share of the gap to any neighbour; robots whose commands or poses
     are stale count as obstacles that do not move."""
-    assist: bool = True
+    assist: bool = False
     """Pass each offset through lgpf_sim.safety.assist.FinishingAssist over the tracked robots (before the
     shield): a robot off every goal for assist_patience seconds is pulled to an uncovered goal; the
-    others' offsets pass unchanged. On by default behind the bridge: the policy, trained on holonomic
-    MPE robots, can leave a differential-drive robot wandering inside a formation it never joins
-    (lgpf_robot_bridge README and benchmarks/results/bench_diff_drive.txt: the measurements)."""
+    others' offsets pass unchanged. Off by default: the shipped actor forms alone behind the bridge in
+    both modes (lgpf_robot_bridge README: the measurements)."""
     assist_patience: float = 10.0
     """s off every goal before the assist takes a robot (0: at once)."""
 
