@@ -28,6 +28,8 @@ from lgpf_sim.world.config import deployed_world
 from lgpf_sim.world.diff_drive import diff_drive_step
 from lgpf_sim.world.sampling import poisson_disc
 
+from bench_mujoco_bridge import scenario_arguments
+
 BASE_RADIUS = 0.15    # test/mujoco_world.BaseSpec.radius: the MuJoCo bases' starts are drawn with it
 HALF_WIDTH = 3.0      # test/mujoco_node.py's --half-width default
 DT = 0.01             # s: the bases' step and the bridge's tick (tick_rate 100 Hz)
@@ -101,14 +103,8 @@ def value(text: str):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--robots", type=int, default=10)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    p.add_argument("--prompts", nargs="+", default=["a circle", "the letter E", "a heart"])
-    p.add_argument("--noise", type=float, nargs="+", default=[0.0, 0.01], help="pose noise, m per axis")
-    p.add_argument("--delay", type=float, default=0.075, help="s of pose delay (with noise)")
+    scenario_arguments(p, clock="simulated")
     p.add_argument("--pose-rate", type=float, default=30.0, help="Hz of tracked poses (test/mujoco_node.py's)")
-    p.add_argument("--timeout", type=float, default=60.0, help="simulated s from the goals to form")
-    p.add_argument("--hold", type=float, default=1.0)
     p.add_argument("--assist", type=value, default=False, help="the bridge's assist: false, true or a patience")
     p.add_argument("--bridge", nargs="*", default=[], metavar="NAME=VALUE",
                    help="more BridgeConfig fields (defaults: BridgeConfig's, mode cmd_vel)")

@@ -147,16 +147,21 @@ def one_run(args, prompt, seed, noise, workdir):
     return out
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def scenario_arguments(p, clock="wall"):
+    """The runs' arguments this benchmark and bench_bridge_loop.py share (the same starts, goals and noise)."""
     p.add_argument("--robots", type=int, default=10)
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     p.add_argument("--prompts", nargs="+", default=["a circle", "the letter E", "a heart"])
     p.add_argument("--noise", type=float, nargs="+", default=[0.0, 0.01], help="pose noise, m per axis")
     p.add_argument("--delay", type=float, default=0.075, help="s of pose delay (with noise)")
-    p.add_argument("--timeout", type=float, default=60.0, help="wall s from the goals to form")
-    p.add_argument("--startup", type=float, default=60.0)
+    p.add_argument("--timeout", type=float, default=60.0, help=f"{clock} s from the goals to form")
     p.add_argument("--hold", type=float, default=1.0)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    scenario_arguments(p)
+    p.add_argument("--startup", type=float, default=60.0)
     p.add_argument("--after", type=float, default=30.0, help="wall s watched after forming")
     p.add_argument("--settle", type=float, default=2.0, help="drift and turning counted from this many s after forming")
     p.add_argument("--checkpoint", default="", help="the actor (policies and the bridge's observation); '' = the files'")

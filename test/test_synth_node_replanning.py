@@ -22,6 +22,29 @@ K = 4
 LOSS_TIMEOUT = 2.0
 
 
+class FakeSwarm:
+    """The probe's K robots: each one's pose (robot i at x = -1 + 0.6 i) and offset topics; say(robots) publishes
+    one word of each robot named; start(probe, goals) sends 'a circle' and waits for its K goals."""
+
+    def __init__(self, probe):
+        self.poses = [probe.publisher(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT) for i in range(K)]
+        self.offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
+
+    def say(self, robots):
+        for i in robots:
+            pose = PoseStamped()
+            pose.pose.position.x, pose.pose.position.y = -1.0 + 0.6 * i, -1.0
+            self.poses[i].publish(pose)
+            self.offsets[i].publish(TwistStamped())
+
+    @staticmethod
+    def start(probe, goals):
+        prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
+        wait_for(lambda: prompt.get_subscription_count() > 0, 60, message="the synth node subscribing to prompts")
+        prompt.publish(String(data="a circle"))
+        wait_for(lambda: goals and len(goals[-1][1].poses) == K, 60, message=f"{K} goals")
+
+
 def test_a_deaf_base_keeps_the_goals_and_a_robot_silent_among_heard_ones_is_re_planned_for(ros_domain, tmp_path):
     run_dir = tmp_path / "synth"
     proc = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
@@ -32,22 +55,14 @@ def test_a_deaf_base_keeps_the_goals_and_a_robot_silent_among_heard_ones_is_re_p
     try:
         goals = probe.record(PoseArray, "/lgpf/goals", LATCHED)
         statuses = probe.record(DiagnosticArray, "/diagnostics", RELIABLE, keep=5000)
-        poses = [probe.publisher(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT) for i in range(K)]
-        offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
+        swarm = FakeSwarm(probe)
 
         def speak():
             with lock:
                 now = list(speaking)
-            for i in now:
-                pose = PoseStamped()
-                pose.pose.position.x, pose.pose.position.y = -1.0 + 0.6 * i, -1.0
-                poses[i].publish(pose)
-                offsets[i].publish(TwistStamped())
+            swarm.say(now)
         probe.node.create_timer(0.1, speak)
-        prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
-        wait_for(lambda: prompt.get_subscription_count() > 0, 60, message="the synth node subscribing to prompts")
-        prompt.publish(String(data="a circle"))
-        wait_for(lambda: goals and len(goals[-1][1].poses) == K, 60, message=f"{K} goals")
+        swarm.start(probe, goals)
 
         def synth(since):
             out = []
@@ -108,24 +123,16 @@ def test_on_sim_time_a_slow_simulation_is_no_silence_and_a_robot_that_stops_is_l
         goals = probe.record(PoseArray, "/lgpf/goals", LATCHED)
         statuses = probe.record(DiagnosticArray, "/diagnostics", RELIABLE, keep=5000)
         clock = probe.publisher("/clock", Clock, RELIABLE)
-        poses = [probe.publisher(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT) for i in range(K)]
-        offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
+        swarm = FakeSwarm(probe)
 
         def sim_step():   # one step of a simulation at 0.08x real time: /clock, then each robot's word
             with lock:
                 state["step"] += 1
                 ns, now = state["step"] * 100_000_000, list(state["speaking"])
             clock.publish(Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
-            for i in now:
-                pose = PoseStamped()
-                pose.pose.position.x, pose.pose.position.y = -1.0 + 0.6 * i, -1.0
-                poses[i].publish(pose)
-                offsets[i].publish(TwistStamped())
+            swarm.say(now)
         probe.node.create_timer(1.25, sim_step)
-        prompt = probe.publisher("/lgpf/prompt", String, RELIABLE)
-        wait_for(lambda: prompt.get_subscription_count() > 0, 60, message="the synth node subscribing to prompts")
-        prompt.publish(String(data="a circle"))
-        wait_for(lambda: goals and len(goals[-1][1].poses) == K, 60, message=f"{K} goals")
+        swarm.start(probe, goals)
 
         def synth():
             return [v for _, m in list(statuses) if (v := diag_values(m, "lgpf_pattern_synth")) is not None]
