@@ -3,8 +3,6 @@ plays K = 4 robots (pose and velocity offset at 10 Hz each). Every robot falling
 is the base going deaf: the node says so and publishes no goal set for fewer robots, however long it lasts;
 when the base hears the robots again and one of them stays silent, the shape is re-planned for 3. On sim
 time the node judges on the simulation's clock: a simulation far slower than real time is no silence."""
-import os
-import signal
 import threading
 import time
 
@@ -16,7 +14,7 @@ from std_msgs.msg import String
 
 from conftest import PYTHON, wait_for
 from helpers import LATCHED, RELIABLE, BEST_EFFORT, Probe, diag_values, params
-from shutdown_check import environment, start
+from shutdown_check import end, environment, start
 
 K = 4
 LOSS_TIMEOUT = 2.0
@@ -100,12 +98,7 @@ def test_a_deaf_base_keeps_the_goals_and_a_robot_silent_among_heard_ones_is_re_p
         assert [len(m.poses) for t, m in goals if t > t_deaf] == [K - 1]
     finally:
         probe.close()
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except Exception:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        end(proc, run_dir, grace=20)
 
 
 def test_on_sim_time_a_slow_simulation_is_no_silence_and_a_robot_that_stops_is_lost(ros_domain, tmp_path):
@@ -149,9 +142,4 @@ def test_on_sim_time_a_slow_simulation_is_no_silence_and_a_robot_that_stops_is_l
         assert synth()[-1]["lost_robots"] == "robot_3"
     finally:
         probe.close()
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except Exception:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        end(proc, run_dir, grace=20)
