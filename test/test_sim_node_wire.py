@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
@@ -93,6 +94,24 @@ def hosted(actor, ids, batch):
 
 def offsets(sent):
     return {i: [wire.read_twist_linear_xy(b) for b in out] for i, out in sent.items()}
+
+
+def diagnostics_bytes(*names):
+    return serialize_message(DiagnosticArray(status=[
+        DiagnosticStatus(name=n, message="lgpf_sim_x", values=[KeyValue(key="robots", value="10")]) for n in names]))
+
+
+def test_may_name_status_finds_a_whole_name_or_a_prefix_and_never_misses():
+    assert wire.may_name_status(diagnostics_bytes("policy: robot_0", "lgpf_sim"), ["lgpf_sim"])
+    # a name that only starts so, or the bytes inside another field, is no whole name (a CDR string ends in NUL)
+    assert not wire.may_name_status(diagnostics_bytes("lgpf_simulator", "policy"), ["lgpf_sim"])
+    assert wire.may_name_status(diagnostics_bytes("lgpf_pattern_synth: goals"), [], ["lgpf_pattern_synth"])
+    assert not wire.may_name_status(diagnostics_bytes("policy: robot_0"), ["lgpf_robot_bridge"], ["lgpf_pattern"])
+    for names in (["lgpf_sim"], ["a", "lgpf_robot_bridge"], ["lgpf_robot_bridge"]):
+        data = diagnostics_bytes(*names)
+        held = {s.name for s in deserialize_message(data, DiagnosticArray).status}
+        assert wire.may_name_status(data, ["lgpf_sim", "lgpf_robot_bridge"]) == bool(
+            held & {"lgpf_sim", "lgpf_robot_bridge"})
 
 
 def test_a_turns_observations_answered_together_as_alone(ros, actor):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from lgpf_bringup.processes import BringupError, check_alive, raise_if_interrupted
 from lgpf_sim.node.web_view import STATUS_NAME as WEB_STATUS_NAME
-from lgpf_sim.node.wire import read_pose_stamped_xy
+from lgpf_sim.node.wire import may_name_status, read_pose_stamped_xy
 from lgpf_sim.world.recording import TrajectoryRecorder, named_shape, shape_label
 
 LARGE_DIAGNOSTICS = 16_000   # bytes: a /diagnostics message this large (a policy container's K statuses) ...
@@ -55,8 +55,8 @@ class GraphMonitor:
         subscribe(Float32, "/lgpf/completion", self.on_completion, RELIABLE)
         subscribe(DiagnosticArray, "/diagnostics", self.on_raw_diagnostics, deeper(RELIABLE, 50), raw=True)
         self.DiagnosticArray, self.deserialize = DiagnosticArray, deserialize_message
-        self.read_statuses = tuple(name.encode() + b"\0" for name in ("lgpf_sim", WEB_STATUS_NAME)) + (
-            b"lgpf_pattern_synth",)   # CDR strings end in NUL; the synth node's status names start so
+        self.read_statuses = ("lgpf_sim", WEB_STATUS_NAME)
+        self.read_prefixes = ("lgpf_pattern_synth",)   # the synth node's status names start so
         self.large_converted = -math.inf
         for i in range(robots):
             subscribe(PoseStamped, f"/robot_{i}/pose", lambda data, i=i: self.on_pose(i, data), poses, raw=True)
@@ -113,7 +113,7 @@ class GraphMonitor:
         self.completion = float(msg.data)
 
     def on_raw_diagnostics(self, data: bytes):
-        if len(data) >= LARGE_DIAGNOSTICS and not any(name in data for name in self.read_statuses):
+        if len(data) >= LARGE_DIAGNOSTICS and not may_name_status(data, self.read_statuses, self.read_prefixes):
             now = time.monotonic()
             if now - self.large_converted < LARGE_EVERY_S:
                 return

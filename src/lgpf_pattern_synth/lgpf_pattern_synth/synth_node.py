@@ -21,7 +21,7 @@ from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.node.swarm_parameters import swarm_table
-from lgpf_sim.node.wire import read_pose_xy
+from lgpf_sim.node.wire import may_name_status, read_pose_xy
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
@@ -136,9 +136,8 @@ class SynthNode(Node):
                            max_prompt_chars=p["max_prompt_chars"])
 
     def on_raw_diagnostics(self, data: bytes):
-        """A /diagnostics message, converted only when it may hold a swarm status (its name, a CDR string,
-        ends in NUL: a message without one of those bytes has none)."""
-        if any(name.encode() + b"\0" in data for name in SWARM_STATUSES):
+        """A /diagnostics message, converted only when it may hold a swarm status."""
+        if may_name_status(data, SWARM_STATUSES):
             self.on_swarm_diagnostics(deserialize_message(data, DiagnosticArray))
 
     def on_swarm_diagnostics(self, msg):

@@ -122,6 +122,15 @@ def read_twist_linear_xy(data: bytes) -> tuple[float, float]:
     return _first_two_after_header(data)
 
 
+def may_name_status(data: bytes, names=(), prefixes=()) -> bool:
+    """Whether a serialized diagnostic_msgs/DiagnosticArray may hold a status named one of names, or whose name
+    starts with one of prefixes, without converting it: a CDR string is its bytes then a NUL, so a message
+    without those bytes holds no such status (a large array, such as the policy container's K statuses, is slow
+    to convert). True may be a false alarm (the bytes in another field); False is certain."""
+    return (any(name.encode() + b"\0" in data for name in names)
+            or any(prefix.encode() in data for prefix in prefixes))
+
+
 def read_pose_xy(data: bytes) -> tuple[float, float]:
     """(pose.position.x, pose.position.y) of a serialized PoseStamped."""
     return read_pose_stamped_xy(data)[1:]
