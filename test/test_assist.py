@@ -87,7 +87,8 @@ def test_assignment_ends_when_another_robot_covers_the_goal():
     assert assist.target[holder] == -1 and np.array_equal(out[holder], [0.0, 0.0])
 
 
-@pytest.mark.parametrize("kwargs", [dict(patience=-1.0), dict(gain=0.0), dict(damping_gain=float("nan"))])
+@pytest.mark.parametrize("kwargs", [dict(patience=-1.0), dict(gain=0.0), dict(damping_gain=float("nan")),
+                                    dict(dense_cells=-1), dict(neighbours=0), dict(free_edges=2.5)])
 def test_bad_settings_raise(kwargs):
     with pytest.raises(ValueError, match="FinishingAssist"):
         FinishingAssist(CFG, **kwargs)
@@ -147,8 +148,9 @@ def test_an_assisted_robot_blocked_by_a_seated_row_goes_around_it():
     assert world.safety.assist.stats["detours"] >= 1
 
 
+@pytest.mark.parametrize("dense_cells", [2_000_000, 0])
 @pytest.mark.parametrize("blocker_cost, fills", [(2.0, True), (0.0, False)])
-def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(blocker_cost, fills):
+def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(blocker_cost, fills, dense_cells):
     """A 2 x 5 block of goals 3.6 R apart against the bottom wall, the free goal in the middle of the
     wall row: no robot can get in (gaps of 3.6 R, the wall behind), so the block's robots slide one goal
     along the row and the stranded robot takes the goal freed at the block's end. Priced by distance
@@ -160,7 +162,8 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
     goals = wall_row + inner_row
     seated = [g for n, g in enumerate(goals) if n != 2]                  # (0, -2.85) is free
     world = SimWorld(CFG, seated + [[0.0, -1.0]], safety=SafetyPipeline(
-        SafetyShield(CFG), FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost)))
+        SafetyShield(CFG), FinishingAssist(CFG, patience=0.5, blocker_cost=blocker_cost, dense_cells=dense_cells,
+                                           neighbours=4)))
     world.set_goals(goals)
     closest = np.inf
     for _ in range(300):
@@ -171,3 +174,47 @@ def test_a_free_goal_inside_a_block_against_the_wall_is_filled_by_a_shift_chain(
                                    for i in range(10) for j in range(i)))
     assert closest >= 2 * R
     assert (completion_rate(world.pos, np.array(goals), R) == 1.0) == fills, world.safety.assist.stats
+
+
+def _grid_scene(seed, goals=40, robots=40, stranded=8):
+    """Goals on a jittered grid 3.6 R apart, a robot on each but `stranded` of them (those stand anywhere)."""
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(np.sqrt(goals)))
+    g = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:goals] * 3.6 * R
+    g = g - g.mean(axis=0) + rng.normal(0, 0.2 * R, (goals, 2))
+    pos = np.concatenate([g, rng.uniform(-2.5, 2.5, (max(robots - goals, 0), 2))])[:robots]
+    pos = pos + rng.normal(0, 0.3 * R, pos.shape)
+    pos[rng.choice(robots, stranded, replace=False)] = rng.uniform(-2.5, 2.5, (stranded, 2))
+    return pos, g
+
+
+@pytest.mark.parametrize("goals, robots", [(40, 40), (30, 36), (40, 32)])
+def test_the_sparse_matching_on_every_edge_assigns_as_the_dense_one(goals, robots):
+    """With every goal a neighbour of every row the sparse graph is the dense one: the same assignment, scene
+    for scene, also with more robots than goals (rows left unmatched), fewer, and silent robots."""
+    for seed in range(12):
+        pos, g = _grid_scene(seed, goals, robots)
+        active = np.random.default_rng(seed).random(robots) > 0.1
+        targets = []
+        for kwargs in (dict(), dict(dense_cells=0, neighbours=goals, free_edges=10 ** 6)):
+            assist = FinishingAssist(CFG, patience=0.0, **kwargs)
+            assist.apply(pos, np.zeros_like(pos), g, np.zeros_like(pos), 0.0, active=active)
+            targets.append(assist.target.copy())
+        assert (targets[0] >= 0).any()
+        assert np.array_equal(targets[0], targets[1]), seed
+
+
+def test_above_dense_cells_no_dense_blocker_array_is_built(monkeypatch):
+    """K = 200: rows x goals x seated robots is 10^6 and more; with dense_cells below it the [rows, goals,
+    seated] arrays are never made, and every stranded robot is still sent to a free goal."""
+    pos, g = _grid_scene(5, 200, 200, stranded=20)
+    def dense(*args, **kwargs):
+        raise AssertionError("the dense blocker array was built")
+    assist = FinishingAssist(CFG, patience=0.0, dense_cells=10 ** 5)
+    monkeypatch.setattr(assist, "_blockers", dense)
+    assist.apply(pos, np.zeros_like(pos), g, np.zeros_like(pos), 0.0)
+    off = np.linalg.norm(pos[:, None] - g[None], axis=2).min(axis=1) >= R
+    assert off.sum() >= 10 and (assist.target[off] >= 0).all()
+    covered_after = set(assist.target[assist.target >= 0]) | set(np.flatnonzero(
+        (np.linalg.norm(pos[:, None] - g[None], axis=2) < R).any(axis=0)))
+    assert len(covered_after) == len(g)                    # each empty goal is someone's target
