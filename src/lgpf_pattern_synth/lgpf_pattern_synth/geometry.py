@@ -19,6 +19,13 @@ def _as_stroke_list(strokes):
     return out
 
 
+def _same_point(a, b, atol=1e-8):
+    """np.allclose(a, b, atol=atol) for two 2-d points (|a - b| <= atol + 1e-5 |b| in x and in y),
+    without numpy's cost per call: the resampling asks it of every stroke in every walk."""
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    return abs(ax - bx) <= atol + 1e-5 * abs(bx) and abs(ay - by) <= atol + 1e-5 * abs(by)
+
+
 def image_to_world(strokes, half_width=3.0, margin=0.4, size=1.0):
     """Maps image-frame coordinates (image_frame.py: y down) to world coordinates (y up).
 
@@ -118,6 +125,11 @@ def stroke_length(strokes):
     return float(sum(np.linalg.norm(np.diff(s, axis=0), axis=1).sum() for s in _as_stroke_list(strokes)))
 
 
+def _row_lengths(v):
+    """np.linalg.norm(v, axis=1) for an [n, 2] array, to the last bit, without its checks."""
+    return np.sqrt(np.add.reduce(v * v, axis=1))
+
+
 def _densify(strokes, step):
     """Each stroke as points at most `step` apart along it, with cumulative arc length (the walk
     interpolates between them, so the step bounds only the error on curved strokes)."""
@@ -125,13 +137,15 @@ def _densify(strokes, step):
     for s in strokes:
         if len(s) > 1:
             # Repeated vertices would make the arc length stall (np.interp needs it increasing).
-            keep = np.concatenate([[True], np.linalg.norm(np.diff(s, axis=0), axis=1) > 0])
-            s = s[keep]
+            seg = np.diff(s, axis=0)
+            seglen = _row_lengths(seg)
+            if not (seglen > 0).all():
+                s = s[np.concatenate([[True], seglen > 0])]
+                seg = np.diff(s, axis=0)
+                seglen = _row_lengths(seg)
         if len(s) == 1:
             dense.append((s.copy(), np.zeros(1)))
             continue
-        seg = np.diff(s, axis=0)
-        seglen = np.linalg.norm(seg, axis=1)
         if not math.isfinite(step):   # the vertices themselves
             dense.append((s.copy(), np.concatenate([[0.0], np.cumsum(seglen)])))
             continue
@@ -158,7 +172,7 @@ def shape_anchors(strokes):
         if len(s) < 2:
             anchors.append(s[0])
             continue
-        closed = len(s) > 2 and np.allclose(s[0], s[-1])
+        closed = len(s) > 2 and _same_point(s[0], s[-1])
         if not closed:
             anchors.extend([s[0], s[-1]])
         pts = s[:-1] if closed else s
@@ -168,7 +182,7 @@ def shape_anchors(strokes):
         idx = np.arange(n) if closed else np.arange(1, n - 1)
         a = pts[idx] - pts[idx - 1]
         b = pts[(idx + 1) % n] - pts[idx]
-        na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        na, nb = _row_lengths(a), _row_lengths(b)
         ok = (na > 0) & (nb > 0)
         cos = np.einsum("ij,ij->i", a, b) / np.where(ok, na * nb, 1.0)
         anchors.extend(pts[idx[ok & (cos < cos_limit)]])
@@ -225,27 +239,27 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
     # one spacing apart (the caller's scale-up adds the hair back).
     sq = spacing * spacing * (1.0 - 1e-9)
 
+    floor = math.floor
+    # Each kept point is listed in its grid cell and the eight around it: the points that may
+    # block p are those listed in p's own cell.
+
     def blocker(p):
         """A kept point closer to p than the spacing, or None where p is free."""
-        cx, cy = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
-        for ix in (cx - 1, cx, cx + 1):
-            for iy in (cy - 1, cy, cy + 1):
-                for q in grid.get((ix, iy), ()):
-                    if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < sq:
-                        return q
+        for q in grid.get((int(floor(p[0] / cell)), int(floor(p[1] / cell))), ()):
+            if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < sq:
+                return q
         return None
 
     def keep(p):
         kept.append(p)
-        grid.setdefault((int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))), []).append(p)
+        cx, cy = int(floor(p[0] / cell)), int(floor(p[1] / cell))
+        for ix in (cx - 1, cx, cx + 1):
+            for iy in (cy - 1, cy, cy + 1):
+                grid.setdefault((ix, iy), []).append(p)
 
-    for a in fixed:
-        keep((float(a[0]), float(a[1])))
-        if origins is not None:
-            origins.append((-1, 0.0))
-    for a in anchors:
+    for a, always in [(a, True) for a in fixed] + [(a, False) for a in anchors]:   # fixed points always
         p = (float(a[0]), float(a[1]))
-        if blocker(p) is None:
+        if always or blocker(p) is None:
             keep(p)
             if origins is not None:
                 origins.append((-1, 0.0))
@@ -253,6 +267,7 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
     # straight to the first step past where the stroke leaves the blocking point's disc (every
     # step before it is blocked by that point), so the points kept are those of scanning step by step.
     scan = spacing / 32.0
+    bisect_right, get = bisect.bisect_right, grid.get
     for index, (pts, arc) in enumerate(dense):
         if len(kept) >= stop:
             break
@@ -262,15 +277,20 @@ def _greedy_walk(dense, spacing, anchors=(), origins=None, fixed=(), stop=None):
         total, last = arcs[-1], len(arcs) - 1
         pos = 0.0
         while pos <= total + 1e-12:
-            j = min(max(bisect.bisect_right(arcs, pos), 1), last) if last else 0
+            j = min(max(bisect_right(arcs, pos), 1), last) if last else 0
             if last:
                 seg = arcs[j] - arcs[j - 1]   # 0 where a piece is shorter than arc's last bit
                 t = min(1.0, max(0.0, (pos - arcs[j - 1]) / seg)) if seg > 0 else 1.0
                 vx, vy = xs[j] - xs[j - 1], ys[j] - ys[j - 1]
-                p = (xs[j - 1] + t * vx, ys[j - 1] + t * vy)
+                px, py = xs[j - 1] + t * vx, ys[j - 1] + t * vy
             else:
-                p = (xs[0], ys[0])
-            q = blocker(p)
+                px, py = xs[0], ys[0]
+            p = (px, py)
+            q = None   # blocker(p), written out: the call costs as much as the test
+            for r in get((int(floor(px / cell)), int(floor(py / cell))), ()):
+                if (px - r[0]) ** 2 + (py - r[1]) ** 2 < sq:
+                    q = r
+                    break
             if q is None:
                 keep(p)
                 if origins is not None:
@@ -389,7 +409,7 @@ def _runs(dense, points, origins):
         if len(pts) < 2:
             continue
         length = arc[-1]
-        closed = len(pts) > 2 and np.allclose(pts[0], pts[-1])
+        closed = len(pts) > 2 and _same_point(pts[0], pts[-1])
         members = np.flatnonzero(origins[:, 0] == s)
         members = members[np.argsort(origins[members, 1])]
         pos = origins[members, 1]
@@ -665,7 +685,7 @@ def _short_stroke_points(dense, k, floor):
     out = []
     for pts, arc in dense:
         length = arc[-1]
-        if len(pts) < 2 or not length > 0 or np.allclose(pts[0], pts[-1]):
+        if len(pts) < 2 or not length > 0 or _same_point(pts[0], pts[-1]):
             continue
         share = k * length / total
         if share >= SHORT_STROKE_GOALS - 1:
@@ -716,14 +736,14 @@ def _join_strokes(strokes, tol=1e-9):
         merged = False
         for i in range(len(out)):
             a = out[i]
-            if len(a) < 2 or np.allclose(a[0], a[-1], atol=tol):
+            if len(a) < 2 or _same_point(a[0], a[-1], atol=tol):
                 continue
             for j in range(i + 1, len(out)):
                 b = out[j]
-                if len(b) < 2 or np.allclose(b[0], b[-1], atol=tol):
+                if len(b) < 2 or _same_point(b[0], b[-1], atol=tol):
                     continue
                 for x, y in ((a, b), (a, b[::-1]), (a[::-1], b), (a[::-1], b[::-1])):
-                    if np.allclose(x[-1], y[0], atol=tol):
+                    if _same_point(x[-1], y[0], atol=tol):
                         out[i] = np.vstack([x, y[1:]])
                         del out[j]
                         merged = True
@@ -806,7 +826,7 @@ def _straight_ends_carried_on(joined, length):
     shapes = [Point(s[0]) if len(s) == 1 else LineString(s) for s in joined]
     out = []
     for i, s in enumerate(joined):
-        if len(s) < 2 or np.allclose(s[0], s[-1], atol=1e-9):
+        if len(s) < 2 or _same_point(s[0], s[-1], atol=1e-9):
             out.append(s)
             continue
         line = shapes[i]
@@ -861,7 +881,7 @@ def _inward_lanes(stroke_list, spacing):
                 best = (mean, parts)
         if best is None:
             continue
-        closed = len(s) > 2 and np.allclose(s[0], s[-1])
+        closed = len(s) > 2 and _same_point(s[0], s[-1])
         others = [g for j, g in enumerate(shapes) if j != i]
         tol = 1e-9 * max(1.0, shapes[i].length)
         free = [not closed and all(o.distance(Point(e)) > tol for o in others) for e in (s[0], s[-1])]
@@ -903,11 +923,12 @@ def _bold_count(stroke_list, lanes, spacing, limit, inward=False, stop=None):
     return len(_greedy_walk(dense, spacing, anchors, stop=stop)), (dense, anchors)
 
 
-def _bold_spacing(stroke_list, k, min_spacing, lanes, limit, inward=False):
+def _bold_spacing(stroke_list, k, min_spacing, lanes, limit, inward=False, at_min=None):
     """The largest spacing (along and across the lanes) at which the strokes drawn `lanes` thick
-    hold k points, and the walk's (dense, anchors) there; None when even min_spacing holds fewer."""
+    hold k points, and the walk's (dense, anchors) there; None when even min_spacing holds fewer.
+    at_min: _bold_count's answer at min_spacing * (1 + 2e-9), where the caller has it already."""
     lo = min_spacing * (1.0 + 2e-9)
-    count, lo_walk = _bold_count(stroke_list, lanes, lo, limit, inward, stop=k)
+    count, lo_walk = at_min if at_min is not None else _bold_count(stroke_list, lanes, lo, limit, inward, stop=k)
     if count < k:
         return None
     hi = lo * 1.25
@@ -952,7 +973,7 @@ def shape_opening(strokes, touch=OPENING_TOUCH):
     shapes = [LineString(s) for s in joined]
     ends = []   # (stroke index, point)
     for i, s in enumerate(joined):
-        if np.allclose(s[0], s[-1], atol=1e-9):
+        if _same_point(s[0], s[-1], atol=1e-9):
             continue
         length = shapes[i].length
         if not length > 4.0 * tol:
@@ -1009,19 +1030,21 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
         spacing, pts = _largest_spacing_for(dense, anchors, k, diag, fixed)
         if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
             return _select(dense, anchors, spacing, k, fixed, _even_floor(spacing, min_spacing), min_spacing)
-    spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
-    # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
-    if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
-        return _select(dense, anchors, spacing, k, floor=_even_floor(spacing, min_spacing),
-                       min_spacing=min_spacing)
-    needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
-    if len(pts) >= k and needed <= max_scale:
-        # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
-        return _select(dense, anchors, spacing, k) * needed
-    at_limit = _greedy_walk(dense, min_spacing / max_scale * (1.0 + 2e-9), anchors)
+    # One lane holds k (at the closest spacing the largest scale allows) or bolder lanes are
+    # needed: asked first, so a shape that needs lanes skips the search for the widest spacing.
+    at_limit = _greedy_walk(dense, min_spacing / max_scale * (1.0 + 2e-9), anchors, stop=k)
     if len(at_limit) >= k:
+        spacing, pts = _largest_spacing_for(dense, anchors, k, diag)
+        # The walk's float tolerance (1e-9) is paid back here, so spacing >= min_spacing holds exactly.
+        if len(pts) >= k and spacing >= min_spacing * (1.0 + 1e-8):
+            return _select(dense, anchors, spacing, k, floor=_even_floor(spacing, min_spacing),
+                           min_spacing=min_spacing)
+        needed = max(1.0, min_spacing / max(spacing, 1e-12)) * (1.0 + 2e-9)
+        if len(pts) >= k and needed <= max_scale:
+            # Walking the shape scaled by s at spacing s*d keeps the same points scaled by s.
+            return _select(dense, anchors, spacing, k) * needed
         return _select(dense, anchors, min_spacing / max_scale * (1.0 + 2e-9), k) * max_scale
-    largest = len(at_limit)
+    largest = len(at_limit)   # the walk stopped short of k: all it keeps
     lanes_tried = 1
     if max_lanes > 1 and min_spacing > 0:
         if limit is None:
@@ -1029,9 +1052,10 @@ def resample_to_k(strokes, k, min_spacing, max_scale=1.0, max_lanes=1, limit=Non
         opening = shape_opening(stroke_list)
         for lanes in range(2, int(max_lanes) + 1):
             lanes_tried = lanes
-            count, _ = _bold_count(stroke_list, lanes, min_spacing * (1.0 + 2e-9), limit)
+            count, walk = _bold_count(stroke_list, lanes, min_spacing * (1.0 + 2e-9), limit)
             if count >= k:
-                spacing, (dense, anchors) = _bold_spacing(stroke_list, k, min_spacing, lanes, limit)
+                spacing, (dense, anchors) = _bold_spacing(stroke_list, k, min_spacing, lanes, limit,
+                                                          at_min=(count, walk))
                 if lanes == 2 and math.isfinite(opening):
                     # Lanes centred on the strokes narrow every opening by a lane spacing (and
                     # shrink the letter); where that leaves less than OPENING_SPACINGS spacings
