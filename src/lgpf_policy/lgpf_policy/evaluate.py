@@ -43,7 +43,9 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
                             f"{KINDS['sensed_claims'].spec}",
               "orca": "ORCA after a central assignment", "capt": "CAPT: central optimal assignment",
               "greedy": "greedy nearest goal", "local_orca": "decentralized ORCA, nearest goal",
-              "free_goal_orca": "decentralized ORCA, nearest free goal (imitation_claims' teacher)"}
+              "free_goal_orca": "decentralized ORCA, nearest free goal (imitation_claims' teacher)",
+              "assigned_orca": "decentralized ORCA, each robot's goal of the optimal assignment among the robots it "
+                               "senses (lgpf_policy.assigned_orca)"}
 """controller name -> the algorithm that made its rows (printed under every table)."""
 DEFAULT_CONTROLLERS = ["imitation_claims", "pic", "free_goal_orca", "orca", "capt"]
 """lgpf-eval's default set: the shipped actor, the paper's PIC, the decentralized teacher and the central limits.
@@ -112,11 +114,16 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         mode = actor.action if action == "auto" else action
         ctrl = PolicyController(actor, cfg, sample_seed=robots if mode == "sampled" else None)
         ctrl.name = name + ("" if mode == "sampled" else "(deterministic)")
+    elif name == "assigned_orca":   # the teacher of lgpf_policy, at its measured settings
+        from .assigned_orca import AssignedGoalOrcaController
+        ctrl = AssignedGoalOrcaController(cfg)
+        ctrl.name = name
     elif name in BASELINES:
         ctrl = getattr(baselines, BASELINES[name])(cfg)
         ctrl.name = name
     else:
-        raise EvaluationError(f"unknown controller {name!r}; choose from {', '.join((*LEARNED, *BASELINES))}")
+        raise EvaluationError(f"unknown controller {name!r}; choose from "
+                              f"{', '.join((*LEARNED, *BASELINES, 'assigned_orca'))}")
     return SafeController(ctrl, cfg, shield, assist) if shield or assist is not None else ctrl
 
 
@@ -303,7 +310,8 @@ def main(argv=None):
     p.add_argument("--controllers", nargs="+", default=DEFAULT_CONTROLLERS,
                    help="imitation_claims (the shipped actor), pic, maddpg (the paper's, shipped checkpoints), "
                         "claims_pic (imitation + MADDPG/PIC: --checkpoint claims_pic=runs/claims_pic/best.npz), "
-                        "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines); "
+                        "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
+                        "assigned_orca (decentralized, lgpf_policy.assigned_orca); "
                         f"default: {' '.join(DEFAULT_CONTROLLERS)}; the paper's Table I: pic maddpg orca")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")

@@ -30,14 +30,17 @@ from .checkpoint import load_actor
 from .networks import Actor, actor_from_weights
 from .run_book import builtin_goal_sets, checkpoint_score, evaluate_counts, write_imitation_log
 
-TEACHERS = {"free_goal_orca": "FreeGoalOrcaController", "local_orca": "LocalOrcaController"}
+TEACHERS = {"free_goal_orca": "FreeGoalOrcaController", "local_orca": "LocalOrcaController",
+            "assigned_orca": "AssignedGoalOrcaController"}
+"""teacher name -> its class: lgpf_sim.world.baselines', or lgpf_policy.assigned_orca's for assigned_orca"""
 
 
 @dataclass
 class ImitationSettings:
     """The imitation warm start of lgpf_policy.train.Args (its `imitation` block)."""
     teacher: str = ""
-    """'' (none), 'free_goal_orca' or 'local_orca': the decentralized baseline the actor imitates first"""
+    """'' (none), 'free_goal_orca', 'local_orca' or 'assigned_orca': the decentralized teacher the actor imitates
+    first"""
     iterations: int = 6
     """DAgger iterations (the first rolls out the teacher, later ones the actor)"""
     episodes: int = 12
@@ -106,14 +109,19 @@ def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None
                  stall_turn: float | None = None):
     """The teacher by name; its ORCA keeps robots 2 R (1 + margin) apart, a stalled robot R (1 + margin) +
     R (1 + stall_margin) from the others when stall_margin is given, and a stalled robot's preferred velocity
-    turns by stall_turn degrees when that is given (both free_goal_orca only)."""
+    turns by stall_turn degrees when that is given (both free_goal_orca and assigned_orca only; assigned_orca's
+    other settings are its class defaults, time horizon 0.5 s and keep 0.2)."""
     from lgpf_sim.world import baselines
     if name not in TEACHERS:
         raise ValueError(f"unknown imitation teacher {name!r}; choose from {sorted(TEACHERS)}")
+    if name == "assigned_orca":
+        from .assigned_orca import AssignedGoalOrcaController
+        return AssignedGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin, stall_turn=stall_turn)
     if stall_margin is None and stall_turn is None:
         return getattr(baselines, TEACHERS[name])(cfg, radius_margin=margin)
     if name != "free_goal_orca":
-        raise ValueError(f"imitation stall_margin and stall_turn need the free_goal_orca teacher, not {name!r}")
+        raise ValueError(f"imitation stall_margin and stall_turn need the free_goal_orca or assigned_orca teacher, "
+                         f"not {name!r}")
     return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin, stall_turn=stall_turn)
 
 

@@ -1,0 +1,98 @@
+"""Assigned-goal ORCA: a decentralized teacher whose robots agree on who goes where without messages.
+
+Each robot, every step, solves the optimal assignment (squared distances, as CAPT's) of the goals to itself and
+every robot it senses (within the sensing radius, on a goal or not), and heads for its own goal of that
+assignment, avoiding with ORCA among the robots it senses (free-goal ORCA's avoidance, stall options included).
+What a robot uses, and nothing else:
+- its own position;
+- the positions of the robots within its sensing radius (the sensed observation's neighbourhood, not only its
+  k nearest);
+- the shared goal list, and what the sensed/3 memory gives (sensed_observation.remember_held): the goals it has
+  seen held; a goal it remembers held whose holder it does not sense now is left out of its assignment, as
+  taken by a robot it cannot see;
+- its own choice of the step before: that goal's cost is multiplied by (1 - keep), so a robot does not dither
+  between two goals of nearly equal cost.
+
+Robots that sense the same robots compute the same assignment, so neighbours split the goals among themselves
+consistently; a robot already on a goal takes part too, so it leaves that goal to a farther robot and moves to a
+nearer empty one when that lowers the neighbourhood's sum of squared distances (the pairwise swaps of D-CAPT, made
+implicit). The nearest-free-goal rule (FreeGoalOrcaController, sensed/4's free-goal slot) leaves the last goals far
+from the robots that take them; this assignment leaves them near.
+"""
+from __future__ import annotations
+
+import numpy as np
+from lgpf_sim.world.baselines import FreeGoalOrcaController
+from lgpf_sim.world.sensed_observation import remember_held
+from scipy.optimize import linear_sum_assignment
+from scipy.spatial.distance import cdist
+
+
+def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
+                             sensing_radius: float, previous: np.ndarray | None = None,
+                             keep: float = 0.0) -> np.ndarray:
+    """Goal index [K] each robot picks (-1: none left for it).
+
+    pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held). Robot i
+    assigns the goals not held by a robot it cannot sense now to itself and the robots within sensing_radius
+    (squared distances, scipy's linear_sum_assignment) and takes its own; previous [K] (its last choices, -1 none)
+    costs (1 - keep) of its distance. Where the assignment leaves i without a goal (more robots near than goals
+    left), it takes its nearest goal left."""
+    if not 0.0 <= keep < 1.0:
+        raise ValueError(f"keep must be in [0, 1), got {keep!r}")
+    goal_dist = cdist(pos, goals)
+    robot_dist = cdist(pos, pos)
+    np.fill_diagonal(robot_dist, np.inf)
+    senses = robot_dist <= sensing_radius
+    held_by_sensed = (senses.astype(float) @ (goal_dist < radius).astype(float)) > 0.5
+    cost = goal_dist ** 2
+    chosen = np.full(len(pos), -1)
+    for i in range(len(pos)):
+        open_goals = np.flatnonzero(~(held[i] & ~held_by_sensed[i]))
+        if not len(open_goals):
+            continue
+        group = np.concatenate(([i], np.flatnonzero(senses[i])))
+        c = cost[np.ix_(group, open_goals)]
+        if keep and previous is not None and previous[i] >= 0:
+            c[0] = np.where(open_goals == previous[i], c[0] * (1.0 - keep), c[0])
+        rows, cols = linear_sum_assignment(c)
+        mine = np.flatnonzero(rows == 0)
+        chosen[i] = open_goals[cols[mine[0]]] if len(mine) else open_goals[goal_dist[i, open_goals].argmin()]
+    return chosen
+
+
+class AssignedGoalOrcaController(FreeGoalOrcaController):
+    """Free-goal ORCA with the goal of each robot from neighbourhood_assignment instead of the nearest free goal.
+
+    Defaults are the teacher settings measured best (benchmarks/results/teacher_assignment_29.txt): ORCA keeps
+    robots 2 R (1 + radius_margin) apart with radius_margin 0.3, time horizon 0.5 s, stalled robots turn by
+    stall_turn -45 degrees with stall_margin 0, keep 0.2. The observer's memory (held goals) is its own sensed/3
+    memory at the controller's sensing radius, whatever cfg.observation says."""
+
+    name = "assigned_orca"
+
+    def __init__(self, cfg=None, time_horizon: float = 0.5, sensing_radius: float | None = None,
+                 k: int | None = None, radius_margin: float = 0.3, stall_margin: float | None = 0.0,
+                 stall_turn: float | None = -45.0, keep: float = 0.2):
+        super().__init__(cfg, time_horizon, sensing_radius, k, radius_margin, stall_margin, stall_turn)
+        if not 0.0 <= keep < 1.0:
+            raise ValueError(f"keep must be in [0, 1), got {keep!r}")
+        self.keep = float(keep)
+        self.memory = self.previous = None
+
+    def reset(self, starts, goals):
+        super().reset(starts, goals)
+        self.memory = self.previous = None
+
+    def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
+        """[K, 2]: each robot's goal of its neighbourhood's assignment, or its own position when none is left."""
+        goals = np.asarray(goals, dtype=np.float64)
+        goal_dist = cdist(pos, goals)
+        robot_dist = cdist(pos, pos)
+        np.fill_diagonal(robot_dist, np.inf)
+        if self.memory is not None and self.memory.shape != goal_dist.shape:
+            self.memory = self.previous = None      # another goal list or team: forget
+        self.memory = remember_held(self.memory, goal_dist, robot_dist, self.cfg.radius, self.sensing_radius)
+        self.previous = neighbourhood_assignment(pos, goals, self.memory, self.cfg.radius, self.sensing_radius,
+                                                 self.previous, self.keep)
+        return np.where(self.previous[:, None] >= 0, goals[np.maximum(self.previous, 0)], pos)
