@@ -32,7 +32,8 @@ def test_team_is_the_assist_then_the_shield():
         assert np.array_equal(safety.team(POS, VEL, GOALS, U, now, active=active), expected)
     stats = safety.stats()
     assert stats["shield_robots_changed"] > 0
-    assert set(stats) == {f"shield_{k}" for k in shield.stats} | {f"assist_{k}" for k in assist.stats}
+    assert set(stats) == ({f"shield_{k}" for k in shield.stats} | {f"assist_{k}" for k in assist.stats}
+                          | {f"walk_{k}" for k in ("walking_now", "steps_in", "arrivals")})
 
 
 def test_robot_form_is_one_row_of_the_assist_then_the_shield_against_the_others():
