@@ -397,10 +397,16 @@ def main():
     args = ap.parse_args()
     import rclpy
     from lgpf_policy.checkpoint import load_actor
+    dds = None
+    if args.graph is not None:   # the graph's DDS profile, as lgpf-up picks it, for the largest K (one per process)
+        from lgpf_bringup import dds_profile
+        from lgpf_bringup.processes import config_dir
+        dds = dds_profile.choose(max(args.graph or [100, 300, 1000]), config_dir())
+        os.environ.update(dds.environment())   # this process (the sim node) and the container it starts
     rclpy.init()
     if args.graph is not None:
         print(f"bench_graph: {os.cpu_count()} CPUs, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}; "
-              f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}")
+              f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; {dds.describe()}")
         if args.profile:
             Path(args.profile).mkdir(parents=True, exist_ok=True)
         run_graph(args.graph or [100, 300, 1000], args.seconds, args.profile, args.executor)

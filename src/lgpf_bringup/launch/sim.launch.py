@@ -7,12 +7,18 @@ same processes with the same parameters).
     ros2 launch lgpf_bringup sim.launch.py namespace:=swarm_a      # a second swarm beside the first
     ros2 launch lgpf_bringup sim.launch.py web:=true               # with the live view on http://127.0.0.1:8088/
     ros2 topic pub --once /lgpf/prompt std_msgs/String "data: 'the letter R, then a heart'"
+
+From large_swarm_from robots on (default lgpf_bringup.dds_profile.LARGE_SWARM_ROBOTS) the swarm-wide nodes load
+config/fastdds_large_swarm.xml, as under lgpf-up, when the RMW is Fast DDS, ROS_AUTOMATIC_DISCOVERY_RANGE is
+LOCALHOST and no profile of the user's is set; the launch log says which profile the graph uses.
 """
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from launch.actions import LogInfo
 from launch_ros.actions import Node
 
+from lgpf_bringup import dds_profile
 from lgpf_bringup.graph import GraphPlan
 from lgpf_bringup.options import GRAPH_OPTIONS
 from lgpf_ros.launch_support import Arg, Directory, LaunchArgumentError, Namespace, launch_description, swarm_namespace
@@ -42,10 +48,14 @@ def graph(arg):
     except ValueError as error:
         raise LaunchArgumentError(str(error)) from None
     graph_ns, remaps = swarm_namespace(arg['namespace'])
-    return [Node(package=n.package, executable=n.executable, output='screen',
-                 namespace=f'{graph_ns}/{n.namespace}'.rstrip('/') or '/',
-                 parameters=[*map(str, n.files), n.parameters], remappings=remaps)
-            for n in plan.nodes(config_dir)]
+    dds = dds_profile.choose(plan.robots, os.path.join(get_package_share_directory('lgpf_bringup'), 'config'),
+                             threshold=arg['large_swarm_from'])
+    return [LogInfo(msg=f'lgpf_bringup sim.launch.py: {plan.robots} robots; {dds.describe()}'),
+            *(Node(package=n.package, executable=n.executable, output='screen',
+                   namespace=f'{graph_ns}/{n.namespace}'.rstrip('/') or '/',
+                   parameters=[*map(str, n.files), n.parameters], remappings=remaps,
+                   additional_env=dds.environment() if dds_profile.swarm_wide(n.executable) else None)
+              for n in plan.nodes(config_dir))]
 
 
 def generate_launch_description():

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 
 from lgpf_ros.launch_support import ASSIST, Arg, Boolean, Checked, Choice, Either, Integer, Kind, Number
+from lgpf_bringup.dds_profile import LARGE_SWARM_FILE, LARGE_SWARM_ROBOTS
 from lgpf_policy.checkpoint import CheckpointError, load_actor
 from lgpf_policy.policy_node import action_table
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS
@@ -58,6 +59,9 @@ GRAPH_OPTIONS = {
                   empty="the files: off"),
     "web": Arg(WEB, "the live web view on 127.0.0.1: true (web.yaml's port), false, or a port",
                default="false", empty=None),
+    "large_swarm_from": Arg(Integer(1), f"robots from which the swarm-wide processes load the shipped Fast DDS profile "
+                                        f"config/{LARGE_SWARM_FILE} (only with Fast DDS, LOCALHOST discovery and no "
+                                        f"profile of the user's)", empty=str(LARGE_SWARM_ROBOTS)),
 }
 FLAGS = {"mode": "--bridge-mode"}   # lgpf-up's flag where it is not --<name with dashes>
 PLAN_FIELDS = {"mode": "bridge_mode"}   # GraphPlan's field where it is not the option's name

@@ -126,11 +126,12 @@ class ProcessSet:
         self.log_dir, self.env = log_dir, env
         self.procs: list[tuple[str, subprocess.Popen, Path]] = []
 
-    def start(self, name: str, argv: list[str]) -> None:
+    def start(self, name: str, argv: list[str], extra_env: dict | None = None) -> None:
+        """Starts argv in its own process group, in the set's environment with extra_env on top."""
         log = self.log_dir / f"{name}.log"
         with open(log, "w") as out:
             proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                    start_new_session=True, env=self.env)
+                                    start_new_session=True, env={**self.env, **(extra_env or {})})
         self.procs.append((name, proc, log))
 
     def dead(self) -> list[tuple[str, int, Path]]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import yaml
 
+from lgpf_bringup import dds_profile
 from lgpf_bringup.graph import GraphPlan
 from lgpf_bringup.options import add_arguments, argparse_type, argument_type
 from lgpf_bringup.monitor import FormationWatch, GraphMonitor, announce_web, open_bag, wait_for_graph
@@ -84,7 +86,7 @@ def parse_args(argv):
                    help="completion that counts as formed, also the chain's threshold (default: config/synth.yaml)")
     p.add_argument("--hold", type=argparse_type(AT_LEAST_ZERO), default=None,
                    help="simulated seconds completion must stay there (default: config/synth.yaml)")
-    add_arguments(p, ("start_seed", "half_width"), UP_HELPS)
+    add_arguments(p, ("start_seed", "half_width", "large_swarm_from"), UP_HELPS)
     p.add_argument("--config-dir", default=None, help="directory with swarm.yaml, sim.yaml, ...")
     p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
     p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
@@ -114,10 +116,14 @@ class RunSetup:
     plan: GraphPlan
     actor: str = ""
     """the checkpoint the policies run: --checkpoint, policy.yaml's, or the shipped actor for swarm.yaml's observation"""
+    dds: dds_profile.DdsProfile | None = None
+    """the Fast DDS profile of the swarm-wide processes and lgpf-up's own monitor (lgpf_bringup.dds_profile)"""
 
 
-def read_setup(args, cdir: Path) -> RunSetup:
-    """Raises ValueError, TypeError or yaml.YAMLError when the files or the flags make no graph."""
+def read_setup(args, cdir: Path, env: dict) -> RunSetup:
+    """The run of these flags and files, its DDS profile chosen for the nodes' environment `env`. Raises
+    ValueError, TypeError or yaml.YAMLError when the files or the flags make no graph, FileNotFoundError
+    when the chosen DDS profile is missing."""
     from lgpf_pattern_synth.synthesis import split_chain
 
     swarm = read_parameters(cdir / SWARM_FILE)
@@ -139,7 +145,8 @@ def read_setup(args, cdir: Path) -> RunSetup:
                      half_width=args.half_width)
     half_width = plan.arena_half_width(cdir)
     return RunSetup(cdir, robots, dt, radius, half_width, threshold, hold, rate_factor, labels, plan,
-                    running_actor(args.checkpoint, swarm, read_parameters(cdir / NODE_FILES["policy_node"]), robots))
+                    running_actor(args.checkpoint, swarm, read_parameters(cdir / NODE_FILES["policy_node"]), robots),
+                    dds_profile.choose(robots, config_dir(), env, args.large_swarm_from))
 
 
 def running_actor(checkpoint: str | None, swarm: dict, policy: dict, robots: int) -> str:
@@ -160,7 +167,8 @@ def announce(args, run: RunSetup, processes: int, log_dir: Path) -> None:
           f"formed at completion >= {run.threshold:g} for {run.hold:g} s"
           f"{'; shield on' if args.shield else ''}"
           f"{'; assist off' if args.assist is False else ''}"
-          f"{f'; assist after {args.assist:g} s' if isinstance(args.assist, float) else ''}", flush=True)
+          f"{f'; assist after {args.assist:g} s' if isinstance(args.assist, float) else ''}"
+          f"; {run.dds.describe()}", flush=True)
     print(f"lgpf-up: parameters from {run.config_dir} and <node>.params.yaml, node logs in {log_dir}", flush=True)
 
 
@@ -170,13 +178,14 @@ def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    os.environ.update(run.dds.environment())   # the monitor takes the whole swarm's poses too
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)   # Ctrl-C is a KeyboardInterrupt here
     interrupt_on_signals()
     monitor = bag = None
     dead_policies: set = set()
     try:
-        for name, argv_ in commands:
-            procs.start(name, argv_)
+        for name, argv_, extra_env in commands:
+            procs.start(name, argv_, extra_env)
         if args.bag is not None:
             bag = open_bag(args.bag, run.robots, run.dt, run.radius, run.half_width, run.actor)
         monitor = GraphMonitor(run.robots, recorder, run.labels, run.plan.required_nodes(), tap=bag and bag.tap)
@@ -222,6 +231,7 @@ def report(args, run: RunSetup, status, reason, monitor, procs, recorder, t_star
             print(f"--- {name} (exit {code}), last lines of {log}:\n{tail(log)}", file=sys.stderr)
     result = summarize(recorder, run.radius, status, reason, args, run.robots, t_start, graph_cpu, graph_wall)
     result["actor"] = run.actor
+    result["dds_profile"] = run.dds.as_json()
     sim_status = monitor.sim_status if monitor is not None else {}
     if sim_status.get("robot_steps", "0") not in ("0", ""):
         # robot-steps whose command was not the answer to the previous observation (machine load)
@@ -251,17 +261,22 @@ def main(argv=None) -> int:
         return 2
     from lgpf_pattern_synth.errors import SynthesisError
     try:
-        run = read_setup(args, cdir)
+        run = read_setup(args, cdir, env)
     except SynthesisError as e:   # --prompt refused before any node starts (empty, a chain step left empty)
         print(f"lgpf-up: --prompt: {e}", file=sys.stderr)
         return 2
     except (ValueError, TypeError, yaml.YAMLError) as e:
         print(f"lgpf-up: the parameter files in {cdir} or the flags make no graph: {e}", file=sys.stderr)
         return 2
+    except FileNotFoundError as e:
+        print(f"lgpf-up: {e}", file=sys.stderr)
+        return 2
     tmp = None if args.log_dir else Path(tempfile.mkdtemp(prefix="lgpf-up-"))
     log_dir = args.log_dir or tmp
     log_dir.mkdir(parents=True, exist_ok=True)
-    commands = node_commands(run.plan.nodes(cdir), log_dir)
+    nodes = run.plan.nodes(cdir)
+    commands = [(label, argv_, run.dds.environment() if dds_profile.swarm_wide(node.executable) else {})
+                for node, (label, argv_) in zip(nodes, node_commands(nodes, log_dir))]
     announce(args, run, len(commands), log_dir)
     procs = ProcessSet(log_dir, env)
     recorder = TrajectoryRecorder(run.robots, run.dt)

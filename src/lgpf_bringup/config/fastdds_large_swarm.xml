@@ -1,9 +1,11 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- A Fast DDS profile for the graph at K = 1000 on one host (benchmarks/results/lgpf_up_k1000.txt): a shared-memory
-     port that queues 16384 messages (Fast DDS's default: 512) in a 16 MB segment (default 512 kB), so that a node
-     taking 1000 poses and 1000 offsets a step is not handed only the part of each burst its port could hold; UDP
-     kept for discovery, on the loopback interface only. Not wired into lgpf-up yet; use it with
-       FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/benchmarks/fastdds_large_swarm.xml lgpf-up --robots 1000 --prompt "a heart" -->
+<!-- The Fast DDS profile of a large simulated swarm on one host (lgpf_bringup.dds_profile: lgpf-up and
+     sim.launch.py give it to the swarm-wide processes from dds_profile.LARGE_SWARM_ROBOTS robots on, when the RMW is
+     Fast DDS, discovery is LOCALHOST and the user names no profile of their own). A shared-memory port that queues
+     16384 messages (Fast DDS's default: 512) in a 16 MB segment (default 512 kB), so that a node taking a burst of
+     K poses and K offsets a step is not handed only the part its port could hold (a full port drops, it does not
+     block); UDP kept for discovery, on the loopback interface only, so DDS stays on this host as
+     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST asks. Measurements: benchmarks/results/lgpf_up_k1000.txt. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
