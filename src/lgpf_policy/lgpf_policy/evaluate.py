@@ -33,7 +33,7 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
-           "claims_pic": ("claims_pic", "sensed_claims")}
+           "claims_pic": ("claims_pic", "sensed_claims"), "imitation_assigned": ("imitation_assigned", "sensed_claims")}
 """controller name -> (checkpoint family, observation kind it reads: lgpf_sim.world.observation_kinds.KINDS): which
 shipped actor serves it."""
 ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
@@ -41,6 +41,8 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
               "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
               "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
                             f"{KINDS['sensed_claims'].spec}",
+              "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA, "
+                                    f"config/train/imitation_assigned.yaml), {KINDS['sensed_claims'].spec}",
               "orca": "ORCA after a central assignment", "capt": "CAPT: central optimal assignment",
               "greedy": "greedy nearest goal", "local_orca": "decentralized ORCA, nearest goal",
               "free_goal_orca": "decentralized ORCA, nearest free goal (imitation_claims' teacher)",
