@@ -147,10 +147,10 @@ def test_a_short_blip_is_no_return_and_a_second_loss_doubles_the_wait():
     assert [d.back for _, d in hist if d.back] == [(1,)]
     assert 32.0 <= next(t for t, d in hist if d.back) <= 32.5
     assert sizes(hist) == [3, 4]
-    # lost again at 40 for 10 s: the way back now takes 2 x return_time
-    rules, hist = run(4, lambda i, t: i != 1 or not (40.0 <= t < 50.0), 70.0, rules=rules, start=35.0)
+    # lost again at 65 for 10 s: the way back now takes 2 x return_time
+    rules, hist = run(4, lambda i, t: i != 1 or not (65.0 <= t < 75.0), 95.0, rules=rules, start=60.0)
     back_at = next(t for t, d in hist if d.back)
-    assert 54.0 <= back_at <= 54.5
+    assert 79.0 <= back_at <= 79.5
 
 
 def test_the_rate_limit_holds_a_quick_return_and_drops_a_change_that_is_undone_meanwhile():
@@ -197,3 +197,14 @@ def test_turning_losses_off_brings_every_robot_back_and_resize_forgets_robots_be
     assert rules.robots == 2 and rules.live == (0, 1)
     with pytest.raises(ValueError):
         rules.resize(-1)
+
+
+def test_a_clock_that_goes_back_restarts_the_rules_and_re_plans_for_every_robot():
+    """A robot lost in one run of the simulation, then the clock going back (a new run, every robot heard):
+    the rules forget the loss and re-plan for all K at the first step of the new run, not at the next
+    prompt; its arrival times on the new clock are taken as they come."""
+    rules, hist = run(6, lambda i, t: i != 2 or t < 5.0, 20.0)
+    assert sizes(hist) == [5] and rules.lost == {2}
+    rules, again = run(6, lambda i, t: True, 6.0, rules=rules)   # t from 0 again, every robot heard
+    assert again[0][1].replan and len(again[0][1].live) == 6 and not again[0][1].lost
+    assert sizes(again) == [6] and not any(d.newly_lost or d.deaf for _, d in again)

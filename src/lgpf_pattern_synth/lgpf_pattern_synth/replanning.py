@@ -29,6 +29,9 @@ fraction of a second before the others (docs/DEPLOYMENT.md has the numbers). The
    the 60 s before (10, 20, 40 s ...; at most 8x). A change that has to wait is made when its time comes,
    for the robots live then (none, if they came back meanwhile); a prompt or a step of a chain is no
    re-plan and is never delayed.
+6. Restart: a step earlier than the one before is a clock that went back (the simulation started again):
+   a new swarm, every robot unseen and live, no loss, deaf span or re-plan remembered; a goal set made
+   for fewer robots is re-planned for all K at once.
 """
 from __future__ import annotations
 
@@ -108,8 +111,18 @@ class ReplanRules:
         """s in [since, t] during which the base was deaf."""
         return sum(max(0.0, min(t, t if end is None else end) - max(since, start)) for start, end in self.deaf_spans)
 
+    def restart(self) -> None:
+        """Rule 6: forget every robot's timing, losses and the re-plans made; the goal set stays as published
+        (self.live) until the next step re-plans it for every robot."""
+        k = self.robots
+        self.deaf, self.deaf_spans, self.last_step, self.replans = False, [], None, []
+        self.heard_since, self.losses, self.lost = [None] * k, [0] * k, set()
+
     def step(self, t: float, pose_time, offset_time) -> Decision:
-        """The rules at time t, given each robot's last pose and offset arrival times (None: never)."""
+        """The rules at time t, given each robot's last pose and offset arrival times (None: never), on the
+        clock of t (after a restart, only times from the new run)."""
+        if self.last_step is not None and t < self.last_step:
+            self.restart()
         k = self.robots
         if self.last_step is not None and not self.deaf and t - self.last_step > self.heard_within:
             # the base fell behind itself (rule 3): the gap beyond heard_within is its own, as if deaf

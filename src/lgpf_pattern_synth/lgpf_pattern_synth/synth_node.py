@@ -69,8 +69,9 @@ def parameter_table():
         "heard_within": Param(1.0, "a robot is heard when its pose and its offset both arrived within this many s; "
                                    "while fewer than half the robots are heard the base itself is deaf: no re-plan; "
                                    "a liveness step this much later than the one before finds the base itself behind: "
-                                   "the rest of that gap counts toward no loss",
-                              low=0.0, low_open=True, dynamic=True),
+                                   "the rest of that gap counts toward no loss (at least the liveness step, "
+                                   f"{LIVENESS_PERIOD_S:g} s, or every step would count as one)",
+                              low=LIVENESS_PERIOD_S, dynamic=True),
         "return_time": Param(2.0, "a lost robot counts again once heard this many s without a break (doubled for "
                                   "each earlier loss of that robot, at most 60 s)", low=0.0, dynamic=True),
         "executor": EXECUTOR_PARAM,
@@ -192,11 +193,11 @@ class SynthNode(Node):
         if t == 0.0:
             return   # on sim time, before the first /clock
         if self.replanner.last_step is not None and t < self.replanner.last_step:
-            # the simulation started again: a new swarm, every robot unseen and live
+            # the simulation started again: its arrival times are on the old run's clock (the rules restart
+            # themselves at this step: replanning rule 6)
             self.get_logger().info("the simulation's clock went back: every robot counts as unseen again")
-            k = self.liveness.robots
-            self.liveness = RobotLiveness(k, self.parameters["loss_timeout"])
-            self.replanner = ReplanRules(k, **self.replan_parameters(self.parameters))
+            with self.lock:
+                self.liveness = RobotLiveness(self.liveness.robots, self.parameters["loss_timeout"])
         self.streams.take(self.liveness, t)   # every robot's messages since the last step, all at once
         d = self.replanner.step(t, self.liveness.pose_time, self.liveness.offset_time)
         previous, k, log = self.decision, self.swarm_k(), self.get_logger()
