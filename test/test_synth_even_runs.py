@@ -77,3 +77,26 @@ def test_the_letter_p_at_15_goals_has_the_stem_below_its_bowl_as_dense_as_the_re
     # Was 0.91 above the junction and 1.24 below it; now every gap on the stem within 15 %.
     assert gaps.max() / gaps.min() < 1.15
     assert min_pairwise_distance(goals) >= 3 * 0.15
+
+
+def test_two_short_runs_side_by_side_each_get_a_goal_at_once():
+    """The 5 for 10 robots: its top bar and its stem are two short runs that the walk leaves with
+    their corners only; one goal moved at a time cannot fill either (neither move alone lowers
+    the ratio by EVEN_GAIN), both filled at once (geometry._allot_runs) can."""
+    from lgpf_pattern_synth.builtin_shapes import text_strokes
+    from lgpf_pattern_synth.geometry import image_to_world
+    cfg = SynthConfig(robots=10)
+    (five,) = image_to_world(text_strokes("5"), cfg.half_width, cfg.margin)
+    goals = resample_to_k([five], 10, cfg.min_spacing)
+    top = five[:, 1].max()
+    bar = five[np.abs(five[:, 1] - top) < 1e-9]
+    corner = bar[np.argmin(bar[:, 0])]
+    stem_end = five[2]   # where the stem meets the bowl (the font's third vertex)
+    on_bar = goals[(np.abs(goals[:, 1] - top) < 1e-6) & (goals[:, 0] > corner[0] + 0.1)
+                   & (goals[:, 0] < bar[:, 0].max() - 0.1)]
+    seg = stem_end - corner
+    t = (goals - corner) @ seg / (seg @ seg)
+    off = np.abs((goals - corner) @ np.array([-seg[1], seg[0]])) / np.linalg.norm(seg)
+    on_stem = goals[(t > 0.1) & (t < 0.9) & (off < 1e-6)]
+    assert len(on_bar) == 1 and len(on_stem) == 1
+    assert min_pairwise_distance(goals) >= cfg.min_spacing

@@ -488,8 +488,53 @@ def _rebalance(dense, points, origins, spacing):
     return points, origins
 
 
-EVEN_FRACTION = 0.9   # evening the runs out may bring goals this close (x the walk's spacing)
+EVEN_FRACTION = 0.85  # evening the runs out may bring goals this close (x the walk's spacing)
 EVEN_GAIN = 0.05      # ... where it lowers the longest / shortest gap between runs by this much
+
+
+def _allot_runs(dense, points, origins, floor):
+    """The runs' goals allotted again all at once, so that the longest gap along the strokes is as
+    short as it can be: one goal at a time to the run whose gap is then the longest, no run's gap
+    below `floor`. Made where it lowers the longest / shortest gap ratio over all runs by
+    EVEN_GAIN and every goal stays `floor` from all others; else the points as they were.
+
+    One goal moved at a time (`_even_runs`) can leave two short runs side by side without a goal
+    each where neither move alone lowers the ratio enough: the bar and the stem of a 5 for 10 robots
+    keep only their corners (gaps 2.48 and 2.24, the bowl's 1.33; read as an 8), and both take one
+    from the bowl at once (1.24, 1.12, 1.87: read as a 5)."""
+    runs = [r for r in _runs(dense, points, origins) if not r[4]]
+    if len(runs) < 2:
+        return points, origins
+    lengths = np.array([b1 - b0 for _, b0, b1, _, _ in runs])
+    have = np.array([len(r[3]) for r in runs])
+    room = np.maximum(np.floor(lengths / floor * (1.0 - 1e-9)).astype(int) - 1, 0)   # gaps >= floor
+    alloc = np.zeros(len(runs), dtype=int)
+    for _ in range(int(have.sum())):
+        gaps = np.where(alloc < room, lengths / (alloc + 1), -np.inf)
+        if not np.isfinite(gaps.max()):
+            return points, origins
+        alloc[int(np.argmax(gaps))] += 1
+
+    def ratio(members):
+        gaps = lengths / (members + 1)
+        return gaps.max() / gaps.min()
+    if (alloc == have).all() or ratio(alloc) > (1.0 - EVEN_GAIN) * ratio(have):
+        return points, origins
+    pool = iter([int(i) for r in runs for i in r[3]])
+    members, new, targets, strokes = [], [], [], []
+    for (s, b0, b1, _, _), m in zip(runs, alloc):
+        if m:
+            t, at = _run_targets(dense, s, b0, b1, int(m))
+            members += [next(pool) for _ in range(m)]
+            new.append(at)
+            targets.append(t)
+            strokes += [s] * int(m)
+    new = np.concatenate(new)
+    if not _fits(points, np.array(members), new, floor * floor * (1.0 - 1e-9)):
+        return points, origins
+    points, origins = points.copy(), origins.copy()
+    points[members], origins[members, 0], origins[members, 1] = new, strokes, np.concatenate(targets)
+    return points, origins
 
 
 def _even_runs(dense, points, origins, floor):
@@ -503,7 +548,9 @@ def _even_runs(dense, points, origins, floor):
     from the run whose gaps would stay the shortest to the one with the longest gaps, and both are
     re-spaced evenly, where both runs' new gaps are shorter than the longest was and the ratio of
     the longest to the shortest gap over all runs drops by at least EVEN_GAIN (a move that only
-    trades one uneven run for another is not made)."""
+    trades one uneven run for another is not made). First the runs' goals are allotted all at
+    once (`_allot_runs`), where that does better than moves one at a time."""
+    points, origins = _allot_runs(dense, points, origins, floor)
     points = points.copy()
     origins = origins.copy()
     sq = floor * floor * (1.0 - 1e-9)
