@@ -85,3 +85,27 @@ def test_lgpf_eval_and_the_imitation_know_the_teacher_by_name():
     assert isinstance(make_controller("assigned_orca", 10, CFG, {}, shield=False), AssignedGoalOrcaController)
     teacher = make_teacher("assigned_orca", CFG, margin=0.3, stall_margin=0.0, stall_turn=-45.0)
     assert isinstance(teacher, AssignedGoalOrcaController) and teacher.radius == pytest.approx(1.3 * R)
+
+
+def test_the_assigned_slot_policy_reads_sensed_4_with_the_assignment_goal_in_the_free_goal_slot():
+    from lgpf_sim.world.observation import WorldObserver
+    from lgpf_sim.world.observation_kinds import KINDS
+
+    from lgpf_policy.assigned_orca import AssignedSlotPolicy
+    policy = AssignedSlotPolicy("imitation_claims", CFG)
+    _, starts, goals = episode_sets(10, 1, CFG, 5)[0]
+    policy.reset(starts, goals)
+    vel = np.zeros_like(starts)
+    obs = policy.observe(starts, vel, goals)
+    plain = WorldObserver(CFG).observe(starts, vel, goals)
+    slots = KINDS["sensed_claims"].slots(CFG.k_nearest)
+    free = np.r_[slots["free_rel"], slots["free_exists"]]
+    others = np.setdiff1d(np.arange(obs.shape[1]), free)
+    np.testing.assert_allclose(obs[:, others], plain[:, others])
+    chosen = neighbourhood_assignment(starts, goals, np.zeros((10, 10), dtype=bool), R, CFG.sensing_radius)
+    np.testing.assert_allclose(obs[:, slots["free_rel"]], goals[chosen] - starts)
+    assert (obs[:, slots["free_exists"]] == 1).all()
+    traj = run_episode(policy, starts, goals, CFG)
+    assert metrics.completion_rate(traj[-1], goals, R) == 1.0
+    with pytest.raises(ValueError, match="sensed/4"):
+        AssignedSlotPolicy("pic_k10", CFG)

@@ -96,3 +96,46 @@ class AssignedGoalOrcaController(FreeGoalOrcaController):
         self.previous = neighbourhood_assignment(pos, goals, self.memory, self.cfg.radius, self.sensing_radius,
                                                  self.previous, self.keep)
         return np.where(self.previous[:, None] >= 0, goals[np.maximum(self.previous, 0)], pos)
+
+
+class AssignedSlotPolicy:
+    """A sensed/4 actor whose free-goal slot carries each robot's goal of neighbourhood_assignment instead of its
+    nearest goal not known held or claimed: the observation it reads is sensed/4's (WorldObserver of cfg's
+    sensed_claims world) with free_rel = that goal - own position and free_exists = whether one is left. Every
+    robot computes its slot from what AssignedGoalOrcaController's robots use (own position, the robots within the
+    sensing radius, the goals, its sensed/3 memory, its previous choice), so the team stays decentralized. It is
+    an observation no spec names yet: the checkpoint declares sensed/4, so no node runs it (lgpf-eval and the
+    benchmarks only)."""
+
+    def __init__(self, actor, cfg, keep: float = 0.2, name: str = "imitation_claims_assigned"):
+        from lgpf_sim.world.observation import WorldObserver
+        from lgpf_sim.world.observation_kinds import KINDS
+
+        from .checkpoint import NumpyActor, load_actor
+        self.actor = actor if isinstance(actor, NumpyActor) else load_actor(actor)
+        kind = KINDS["sensed_claims"]
+        if self.actor.observation != kind.spec:
+            raise ValueError(f"AssignedSlotPolicy rewrites a {kind.spec} observation; the actor reads "
+                             f"{self.actor.observation}")
+        self.world = cfg.replace(observation=kind.name, sensing_radius=self.actor.spec["sensing_radius"])
+        self.actor.check_compatible(self.world)
+        self.observer = WorldObserver(self.world)
+        self.assigner = AssignedGoalOrcaController(self.world, keep=keep)
+        self.slots = kind.slots(self.world.k_nearest)
+        self.name = name
+
+    def reset(self, starts, goals) -> None:
+        self.observer.reset()
+        self.assigner.reset(starts, goals)
+
+    def observe(self, pos, vel, goals) -> np.ndarray:
+        """[K, D]: the sensed/4 observations with the assignment's goal in the free-goal slot."""
+        obs = self.observer.observe(pos, vel, goals).copy()
+        target = self.assigner.targets(pos, vel, goals)
+        left = (self.assigner.previous >= 0)[:, None]
+        obs[:, self.slots["free_rel"]] = (target - pos) * left
+        obs[:, self.slots["free_exists"]] = left
+        return obs
+
+    def act(self, pos, vel, goals, obs) -> np.ndarray:
+        return self.actor.offset(self.observe(pos, vel, np.asarray(goals, dtype=np.float64))).astype(np.float64)

@@ -43,6 +43,8 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
                             f"{KINDS['sensed_claims'].spec}",
               "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA, "
                                     f"config/train/imitation_assigned.yaml), {KINDS['sensed_claims'].spec}",
+              "imitation_claims_assigned": "imitation_claims reading sensed/4 with its free-goal slot from the "
+                                           "neighbourhood assignment (lgpf_policy.assigned_orca.AssignedSlotPolicy)",
               "orca": "ORCA after a central assignment", "capt": "CAPT: central optimal assignment",
               "greedy": "greedy nearest goal", "local_orca": "decentralized ORCA, nearest goal",
               "free_goal_orca": "decentralized ORCA, nearest free goal (imitation_claims' teacher)",
@@ -116,6 +118,10 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         mode = actor.action if action == "auto" else action
         ctrl = PolicyController(actor, cfg, sample_seed=robots if mode == "sampled" else None)
         ctrl.name = name + ("" if mode == "sampled" else "(deterministic)")
+    elif name == "imitation_claims_assigned":   # the shipped actor, its free-goal slot from the assignment
+        from .assigned_orca import AssignedSlotPolicy
+        ctrl = AssignedSlotPolicy(checkpoint_for("imitation_claims", robots, overrides) if name not in overrides
+                                  else overrides[name], cfg)
     elif name == "assigned_orca":   # the teacher of lgpf_policy, at its measured settings
         from .assigned_orca import AssignedGoalOrcaController
         ctrl = AssignedGoalOrcaController(cfg)
@@ -125,7 +131,7 @@ def make_controller(name: str, robots: int, cfg, overrides: dict, shield: bool, 
         ctrl.name = name
     else:
         raise EvaluationError(f"unknown controller {name!r}; choose from "
-                              f"{', '.join((*LEARNED, *BASELINES, 'assigned_orca'))}")
+                              f"{', '.join((*LEARNED, *BASELINES, 'assigned_orca', 'imitation_claims_assigned'))}")
     return SafeController(ctrl, cfg, shield, assist) if shield or assist is not None else ctrl
 
 
@@ -313,7 +319,8 @@ def main(argv=None):
                    help="imitation_claims (the shipped actor), pic, maddpg (the paper's, shipped checkpoints), "
                         "claims_pic (imitation + MADDPG/PIC: --checkpoint claims_pic=runs/claims_pic/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
-                        "assigned_orca (decentralized, lgpf_policy.assigned_orca); "
+                        "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned (the "
+                        "shipped actor, its free-goal slot from assigned_orca's assignment); "
                         f"default: {' '.join(DEFAULT_CONTROLLERS)}; the paper's Table I: pic maddpg orca")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
