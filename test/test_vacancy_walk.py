@@ -2,11 +2,12 @@
 fill a goal enclosed by seated robots when the shield keeps it out of the crowd."""
 import numpy as np
 import pytest
+from scipy.sparse import csr_matrix
 
 from lgpf_sim.node.sim_world import SimWorld
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.safety.vacancy import VacancyWalk, goal_depths
+from lgpf_sim.safety.vacancy import VacancyWalk, goal_graph, hops_to
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.metrics import completion_rate
 
@@ -23,15 +24,18 @@ def hex_block(rings: int) -> np.ndarray:
     return SPACING * np.stack([a + 0.5 * b, np.sqrt(3) / 2 * b], axis=1)
 
 
-def test_depth_is_the_hops_to_the_edge():
+def test_frontier_hops_count_neighbour_hops_from_the_goals_a_free_robot_stands_by():
     goals = hex_block(3)
-    depth, pairs = goal_depths(goals)
+    pairs, reach = goal_graph(goals)
+    assert reach == pytest.approx(1.5 * SPACING) and len(pairs) == 90    # a hex patch of 3 rings: 90 neighbour pairs
+    graph = csr_matrix((np.ones(2 * len(pairs)), (np.r_[pairs[:, 0], pairs[:, 1]], np.r_[pairs[:, 1], pairs[:, 0]])),
+                       shape=(len(goals), len(goals)))
     a = np.rint(goals[:, 0] / SPACING - goals[:, 1] / (np.sqrt(3) * SPACING)).astype(int)
     b = np.rint(2 * goals[:, 1] / (np.sqrt(3) * SPACING)).astype(int)
     ring = (np.abs(a) + np.abs(b) + np.abs(a + b)) // 2
-    assert np.array_equal(depth, 3 - ring)           # the outer ring is the edge, the centre 3 hops in
-    assert len(pairs) == 3 * 3 * (3 * 3 + 1)           # a hex patch of 3 rings: 90 neighbour pairs
-    assert np.array_equal(goal_depths(goals[:2])[0], [0, 0])
+    assert np.array_equal(hops_to(graph, [0], len(goals)), ring)          # from the centre: the ring number
+    assert np.isinf(hops_to(graph, [], len(goals))).all()
+    assert len(goal_graph(goals[:1])[0]) == 0
 
 
 def _run(walk: bool, steps: int = 900):

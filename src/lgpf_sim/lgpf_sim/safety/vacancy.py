@@ -1,25 +1,29 @@
-"""The vacancy walk, beside the collision shield (beyond the paper): an empty goal enclosed by seated robots is
-walked out to the formation's edge, one goal at a time, where a free robot can take it.
+"""The vacancy walk, beside the collision shield (beyond the paper): an empty goal that no free robot can reach
+(enclosed by seated robots, or far from every free robot) is walked, one goal at a time, to where one can.
 
 What for. A large formation fills from outside in: robots arrive from around it, the outer goals fill first, and
 the last empty goals are its interior, enclosed by rows of seated robots. The shield keeps every pair 2R + margin
 apart, so a free robot cannot push through those rows, and the actor does not try (benchmarks/results/
 eval_k1000_shield_stranding.txt: the K = 1000 star ends at 0.962 with its interior empty).
 
-The rule, each robot's own from what it senses. From the goal set alone (which every robot has) every goal gets a
-depth: goals are neighbours within 1.5 times the goals' median nearest-neighbour spacing; a goal is on the edge
-when its neighbours leave a gap of more than 120 degrees around it (or it has fewer than 3); depth is the number
-of neighbour hops to the nearest edge goal. A seated robot (within R of its goal g, not already walking) steps
-to an empty neighbouring goal h that is deeper than g (depth(h) > depth(g)) once h has stood empty for ``hold``
-seconds, if it is the seated candidate nearest to a robot off every goal (within the sensing radius; else
-the one nearest to h; index breaks ties), so the vacancy walks towards the robots that can take it. The hold
-gives a robot on its way the time to arrive; one that arrives first ends the walk. Of several such h it takes the deepest, then the nearest. Walking, its offset is a
-PD pull u = clip(gain (h - p) - damping_gain v, -1, 1) until it is within R of h, another robot covers h, or
-``give_up`` seconds pass. Its old goal g, now empty and shallower, is then taken the same way from one row
-further out, so the vacancy walks outward hop by hop and a robot only ever moves deeper: every walk ends. Every
-robot involved stands within a few goal spacings of h, inside the sensing radius, so a robot can decide this
-itself; here it is computed for the whole team at once (KD-trees over goals and robots, no K x K array).
-Robots that are not walking keep the policy's offsets bit for bit. It runs before the shield, which keeps the
+The rule, each robot's own from what it and its neighbours sense. Goals are neighbours within 1.5 times the
+goals' median nearest-neighbour spacing (the goal set is every robot's). A goal is at the frontier when a robot
+off every goal (a free robot) stands within that distance of it with no seated robot (but the goal's own) within
+2R + margin of the straight line between them: there a free robot can take it. Every goal has
+a distance to the frontier, f, in neighbour hops; each seated robot can keep f of its own goal by hearing its
+neighbours' (f = 0 at the frontier, else 1 + the least of its neighbour goals'), a gradient that settles within
+the formation's diameter in steps; here it is computed exactly each step (scipy's dijkstra over the goal graph).
+A seated robot (within R of its goal g, not already walking) steps to an empty neighbouring goal h that is
+farther from the frontier (f(h) > f(g)) once h has stood empty for ``hold`` seconds, if of h's seated
+neighbours its goal is the nearest to the frontier (then the nearest to h, then the lowest index). Of several
+such h it takes the one farthest from the frontier, then the nearest. The hold gives a free robot on its way
+the time to arrive; one that arrives first ends the walk. Walking, its offset is a PD pull
+u = clip(gain (h - p) - damping_gain v, -1, 1) until it is within R of h, another robot covers h, or
+``give_up`` seconds pass. Its old goal g, now empty and nearer the frontier, is then taken the same way, so
+the vacancy walks hop by hop to the free robots (an enclosed interior out to the edge, an edge goal that no
+free robot comes to along the edge to where they stand). No free robot, no frontier: nothing walks.
+Everything is found with KD-trees over goals and robots, no K x K array. Robots that are not walking keep
+the policy's offsets bit for bit. It runs before the shield, which keeps the
 walking robots apart from the rest.
 """
 from __future__ import annotations
@@ -34,44 +38,27 @@ from scipy.spatial import cKDTree
 from lgpf_sim.world.config import WorldConfig
 
 
-def goal_depths(goals, neighbour_factor: float = 1.5, edge_gap_deg: float = 120.0):
-    """(depth [G] int, neighbour pairs [P, 2]): neighbour hops from each goal to the goal set's edge (module
-    docstring); edge goals have depth 0. Fewer than 2 goals: depth 0, no pairs."""
+def goal_graph(goals, neighbour_factor: float = 1.5):
+    """(pairs [P, 2], reach): goal pairs closer than reach = `neighbour_factor` times the goals' median
+    nearest-neighbour spacing (neighbours). Fewer than 2 goals: no pairs, reach 0."""
     goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-    n = len(goals)
-    if n < 2:
-        return np.zeros(n, dtype=np.intp), np.zeros((0, 2), dtype=np.intp)
+    if len(goals) < 2:
+        return np.zeros((0, 2), dtype=np.intp), 0.0
     tree = cKDTree(goals)
-    spacing = np.median(tree.query(goals, k=2)[0][:, 1])
-    pairs = tree.query_pairs(neighbour_factor * spacing, output_type="ndarray")
-    both = np.concatenate([pairs, pairs[:, ::-1]])
-    d = goals[both[:, 1]] - goals[both[:, 0]]
-    angle = np.arctan2(d[:, 1], d[:, 0])
-    order = np.lexsort((angle, both[:, 0]))
-    owner, angle = both[order, 0], angle[order]
-    count = np.bincount(owner, minlength=n)
-    first = np.concatenate([[0], np.cumsum(count)[:-1]])
-    gaps = np.diff(angle)
-    gaps[np.diff(owner) != 0] = 0.0                      # only gaps between one goal's own neighbours
-    largest = np.zeros(n)
-    if len(gaps):
-        np.maximum.at(largest, owner[:-1], gaps)
-    has = count > 0
-    wrap = np.zeros(n)
-    last = first + count - 1
-    wrap[has] = 2 * math.pi - (angle[last[has]] - angle[first[has]])   # from the last neighbour round to the first
-    largest = np.maximum(largest, wrap)
-    edge = (count < 3) | (largest > math.radians(edge_gap_deg))
-    if not edge.any():
-        return np.zeros(n, dtype=np.intp), pairs
-    graph = csr_matrix((np.ones(len(both)), (both[:, 0], both[:, 1])), shape=(n, n))
-    hops = dijkstra(graph, unweighted=True, indices=np.flatnonzero(edge), min_only=True)
-    hops[~np.isfinite(hops)] = 0                          # a part with no edge goal of its own: not walked
-    return hops.astype(np.intp), pairs
+    reach = neighbour_factor * float(np.median(tree.query(goals, k=2)[0][:, 1]))
+    return tree.query_pairs(reach, output_type="ndarray").astype(np.intp), reach
+
+
+def hops_to(graph, sources, n: int) -> np.ndarray:
+    """[n] float: neighbour hops from each goal to the nearest goal of `sources` (inf where none connects)."""
+    if len(sources) == 0:
+        return np.full(n, np.inf)
+    return dijkstra(graph, unweighted=True, indices=sources, min_only=True)
 
 
 class VacancyWalk:
-    """Seated robots step deeper into enclosed empty goals, walking the vacancy out (module docstring).
+    """Seated robots step into empty goals farther from the free robots, walking the vacancy to them (module
+    docstring).
 
     cfg: the world (radius R). hold: seconds a goal stands empty before a neighbour steps into it.
     gain, damping_gain: the walking robot's PD pull. give_up: seconds a walk may last.
@@ -93,6 +80,7 @@ class VacancyWalk:
         """A new goal set (apply also notices one by itself)."""
         self._goals, self._reset_at = None, now
         self.target = None
+        self.frontier_hops = None
 
     def apply(self, pos, vel, goals, u, now: float, active=None, busy=None) -> np.ndarray:
         """Offsets [K, 2]: u with the walking robots' rows replaced. pos, vel, u [K, 2]; goals [G, 2]; now in
@@ -108,8 +96,10 @@ class VacancyWalk:
         busy = np.zeros(k, dtype=bool) if busy is None else np.asarray(busy, dtype=bool)
         if self._goals is None or self._goals.shape != goals.shape or not np.array_equal(self._goals, goals):
             self._goals = goals.copy()
-            self._depth, pairs = goal_depths(goals)
+            pairs, self._reach = goal_graph(goals)
             self._neighbours = np.concatenate([pairs, pairs[:, ::-1]])
+            self._graph = csr_matrix((np.ones(len(self._neighbours)), (self._neighbours[:, 0], self._neighbours[:, 1])),
+                                     shape=(len(goals), len(goals)))
             start = now if self._reset_at is None else self._reset_at
             self._empty_since = np.full(len(goals), float(start))
             self._reset_at = None
@@ -131,13 +121,17 @@ class VacancyWalk:
         others_on = covered[self.target[walking]] & ~arrived
         stop = arrived | others_on | (now - self._since[walking] > self.give_up) | ~active[walking] | busy[walking]
         self.target[walking[stop]] = -1
-        # new steps in: an empty goal held empty for `hold`, a seated, shallower neighbour nearest to it
+        # new steps in: an empty goal held empty for `hold`, a seated neighbour nearer the frontier steps in
         sitter = active & seated & ~busy & (self.target < 0)
         claimed = np.zeros(len(goals), dtype=bool)
         claimed[self.target[self.target >= 0]] = True
         ripe = ~covered & ~claimed & (now - self._empty_since >= self.hold)
-        if ripe.any() and sitter.any():
-            self._step_in(pos, goals, seat, seated, sitter, ripe, now)
+        # free robots: off every goal, steered by their policy, moved by no stage
+        free = np.flatnonzero(active & ~seated & ~busy & (self.target < 0))
+        if ripe.any() and sitter.any() and len(free):
+            frontier = self._frontier(pos, goals, free, np.flatnonzero(seated), seat)
+            self.frontier_hops = hops_to(self._graph, frontier, len(goals))
+            self._step_in(pos, goals, seat, sitter, ripe, now)
         walking = np.flatnonzero(self.target >= 0)
         if len(walking):
             pull = self.gain * (goals[self.target[walking]] - pos[walking]) - self.damping_gain * vel[walking]
@@ -145,10 +139,32 @@ class VacancyWalk:
         self.stats["walking_now"] = int(len(walking))
         return u
 
-    def _step_in(self, pos, goals, seat, seated, sitter, ripe, now) -> None:
+    def _frontier(self, pos, goals, free, seated, seat) -> np.ndarray:
+        """Goals with a free robot within reach and a clear line to it (module docstring)."""
+        clearance = 2.1 * self.cfg.radius
+        pairs = cKDTree(pos[free]).sparse_distance_matrix(cKDTree(goals), self._reach, output_type="ndarray")
+        robot, goal = free[pairs["i"]], pairs["j"].astype(np.intp)
+        if len(robot) == 0 or len(seated) == 0:
+            return np.unique(goal)
+        start, seg = pos[robot], goals[goal] - pos[robot]
+        length = np.sqrt((seg ** 2).sum(axis=1))
+        mid = start + 0.5 * seg
+        near = cKDTree(mid).sparse_distance_matrix(cKDTree(pos[seated]), 0.5 * self._reach + clearance,
+                                                   output_type="ndarray")
+        e, other = near["i"].astype(np.intp), seated[near["j"]]
+        unit = seg[e] / np.maximum(length[e], 1e-12)[:, None]
+        rel = pos[other] - start[e]
+        along = rel[:, 0] * unit[:, 0] + rel[:, 1] * unit[:, 1]
+        across = np.abs(rel[:, 0] * unit[:, 1] - rel[:, 1] * unit[:, 0])
+        blocks = (along > 0) & (along < length[e]) & (across < clearance) & (seat[other] != goal[e])
+        clear = np.ones(len(robot), dtype=bool)
+        clear[e[blocks]] = False
+        return np.unique(goal[clear])
+
+    def _step_in(self, pos, goals, seat, sitter, ripe, now) -> None:
         """Start the walks of this step (the rule of the module docstring)."""
         nb = self._neighbours
-        # (robot, empty goal) offers: the robot sits on g, h = a ripe neighbour of g deeper than g
+        # (robot, empty goal) offers: the robot sits on g, h = a ripe neighbour of g farther from the frontier
         by_goal = np.full(len(goals), -1)
         robots = np.flatnonzero(sitter)
         # the nearest sitter of each goal stands for that goal (two robots within R of one goal: the nearer)
@@ -157,21 +173,18 @@ class VacancyWalk:
         first = np.unique(seat[robots[order]], return_index=True)[1]
         by_goal[seat[robots[order[first]]]] = robots[order[first]]
         g, h = nb[:, 0], nb[:, 1]
-        ok = ripe[h] & (by_goal[g] >= 0) & (self._depth[h] > self._depth[g])
+        f = self.frontier_hops
+        ok = ripe[h] & (by_goal[g] >= 0) & (f[h] > f[g])
         if not ok.any():
             return
-        robot, h = by_goal[g[ok]], h[ok]
+        robot, g, h = by_goal[g[ok]], g[ok], h[ok]
         d = np.linalg.norm(pos[robot] - goals[h], axis=1)
-        # each empty goal goes to the candidate nearest a free robot it senses, else to the one nearest to it
-        free = np.flatnonzero(~seated)
-        to_free = np.full(len(robot), np.inf)
-        if len(free):
-            to_free = cKDTree(pos[free]).query(pos[robot], k=1, distance_upper_bound=self.cfg.sensing_radius)[0]
-        order = np.lexsort((robot, d, to_free, h))
+        # each empty goal goes to the candidate whose goal is nearest the frontier, then nearest to it
+        order = np.lexsort((robot, d, f[g], h))
         win = np.unique(h[order], return_index=True)[1]
         robot, h, d = robot[order[win]], h[order[win]], d[order[win]]
         # each robot takes one goal: the deepest, then the nearest
-        order = np.lexsort((d, -self._depth[h], robot))
+        order = np.lexsort((d, -f[h], robot))
         one = np.unique(robot[order], return_index=True)[1]
         robot, h = robot[order[one]], h[order[one]]
         self.target[robot], self._since[robot] = h, now
