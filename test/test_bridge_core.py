@@ -543,7 +543,7 @@ def stall_run(cfg, seconds=10.0, noise=0.0, delay=0.0, seed=0):
 def test_the_brake_holds_the_recorded_standstill_where_the_other_robot_is_not_known_to_stand():
     """The stall itself: the brake leaves robot 0 no forward speed (robot 1 counts ahead, no gap beyond the
     clearance) and the heading error is too small to turn on the spot; told nothing of robot 1 standing,
-    the follower commands a standstill, as the follower without the escape did for good."""
+    the follower commands a standstill."""
     from lgpf_robot_bridge.follower import Follower, FollowerConfig
     pose, other = stall_start()
     target = np.array(pose[:2]) + 0.2 * np.array(STALL_OFFSET)
@@ -555,13 +555,16 @@ def test_the_brake_holds_the_recorded_standstill_where_the_other_robot_is_not_kn
     assert abs(v) < 1e-6 and abs(omega) < 0.02     # at most a slow turn onto the target it is already facing
 
 
+@pytest.mark.parametrize("robot_id", [-1, 0])
 @pytest.mark.parametrize("noise,delay", [(0.0, 0.0), (0.01, 0.075)])
-def test_a_robot_held_by_a_standing_robot_escapes_round_it(noise, delay):
-    """Behind the core, robot 1 stands (the bridge commands it nothing): robot 0 turns on the spot to the
-    tangent of robot 1's clearance circle, drives round it and goes on past it, never nearer than contact
-    + 1 cm, within the base's limits, without and with 1 cm pose noise + 75 ms delay."""
+def test_a_robot_held_by_a_standing_robot_escapes_round_it(noise, delay, robot_id):
+    """Behind the core, robot 1 stands: robot 0 turns on the spot to the tangent of robot 1's clearance
+    circle, drives round it and goes on past it, never nearer than contact + 1 cm, within the base's limits,
+    without and with 1 cm pose noise + 75 ms delay; both where one bridge drives both robots (robot 1 stands:
+    commanded nothing) and on robot 0's own host (robot_id 0: robot 1 stands by its tracked poses alone)."""
     from lgpf_sim.world.config import deployed_world
-    cfg = BridgeConfig(robots=2, mode="cmd_vel", assist=False, goal_hold=0.0, world=deployed_world())
+    cfg = BridgeConfig(robots=2, mode="cmd_vel", assist=False, goal_hold=0.0, world=deployed_world(),
+                       robot_id=robot_id)
     contact = 2 * cfg.world.radius
     for seed in range(3 if noise else 1):
         closest, track, sent = stall_run(cfg, noise=noise, delay=delay, seed=seed)
@@ -571,6 +574,36 @@ def test_a_robot_held_by_a_standing_robot_escapes_round_it(noise, delay):
         other = np.array(stall_start()[1][:2])
         gone = (track[-1, :2] - other) @ heading
         assert gone > 0.5, f"seed {seed}: robot 0 ended {gone:.3f} m past robot 1 along its way (a standstill)"
-        if not noise:   # held exactly at the clearance, it turns on the spot first
+        if not noise and robot_id < 0:   # held exactly at the clearance, it turns on the spot first
             first = next(c for _, c in sent if c.linear or c.angular)
             assert abs(first.linear) < 1e-9 and abs(first.angular) > 0
+
+
+def test_a_robot_whose_target_lies_within_a_standing_robots_clearance_stands():
+    """A target just short of a standing robot, inside its clearance ring, is one the brake would never let
+    the robot reach: the follower does not escape (it would spin round on the spot), it stands."""
+    from lgpf_robot_bridge.follower import Follower, FollowerConfig
+    f = Follower(FollowerConfig())
+    other = [(0.35, 0.0)]                      # 2R + clearance ahead, standing
+    for k in range(300):
+        v, omega = f.drive((0.0, 0.0, 0.0), (0.04, 0.0), 0.01 * k, other, contact=0.3, standing=[True])
+    assert f.escaping is None and abs(v) < 1e-6 and abs(omega) < 1e-6
+
+
+def test_a_tracked_robot_counts_as_standing_through_pose_noise_and_not_while_it_creeps():
+    """In one-robot mode the others stand by their tracked poses: one standing still under 1 cm pose noise
+    at 30 Hz counts as standing after STANDING_TIME on nearly every tick (its finite-difference speed does
+    not), and one creeping at 5 cm/s never does."""
+    from lgpf_robot_bridge.core import STANDING_TIME
+    rng = np.random.default_rng(3)
+    for speed, wanted in ((0.0, True), (0.05, False)):
+        core = BridgeCore(BridgeConfig(robots=2, robot_id=0, mode="cmd_vel"))
+        ticks = []
+        for k in range(300):
+            t = k / 30.0
+            xy = np.array([speed * t, 0.0]) + rng.normal(0.0, 0.01, 2)
+            core.on_pose(1, t, *xy)
+            if t > STANDING_TIME + 1.0:
+                ticks.append(core._standing(1, core.robots[1], t))
+        share = float(np.mean(ticks))
+        assert (share > 0.95) if wanted else (share == 0.0), f"{speed} m/s: standing on {share:.0%} of ticks"

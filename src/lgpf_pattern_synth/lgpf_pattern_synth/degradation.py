@@ -81,8 +81,7 @@ def clear_of(goals, obstacles, half_width: float, radius: float, clearance: floa
     farthest from the goals. Goals unchanged when no obstacle is near.
 
     Only the (goal, obstacle) pairs a shift can bring within clearance are measured (a KD-tree finds
-    them), every shift at once: at K = 1000 with a hundred robots lost the dense G x O distances for
-    each of the 625 shifts were most of the re-plan's time."""
+    them), every shift at once, not the G x O distances for each shift."""
     goals = np.asarray(goals, float).reshape(-1, 2)
     obstacles = np.asarray(obstacles, float).reshape(-1, 2)
     clearance = 3.0 * radius if clearance is None else float(clearance)

@@ -28,8 +28,14 @@ from lgpf_robot_bridge.follower import Follower, FollowerConfig
 
 MODES = ("target_position", "cmd_vel")
 FOLLOWER = FollowerConfig()   # a TurtleBot-class base
-STANDING_SPEED = 0.02
-"""m/s: a robot this bridge does not drive stands still for the follower's escape below this tracked speed."""
+STANDING_DRIFT = 0.03
+"""m: a robot this bridge does not drive stands still, for the follower's escape, while its settled position
+(its poses smoothed over SETTLE_TIME) stays within this of where it settled, for STANDING_TIME; the finite-
+difference speed of poses with 1 cm noise is too noisy to tell a standing robot from a slow one."""
+STANDING_TIME = 1.0
+"""s: how long a robot's settled position stays put before it counts as standing."""
+SETTLE_TIME = 0.3
+"""s: the time constant of the settled position's exponential smoothing of the tracked poses."""
 GOAL_HOLD_CLEARANCE = 3.0
 """A robot held on a goal is let go while a robot held on none is closer than this many radii (3R: the
 closest two goals may lie, so two robots held on neighbouring goals keep each other held)."""
@@ -194,6 +200,9 @@ class _Robot:
     stale: str = ""                          # why the watchdog halted it ('' when healthy)
     follower: Follower | None = None         # cmd_vel mode: its wheel speeds, seated, turning
     held_goal: int | None = None             # cmd_vel mode: the goal it is held on (goal_hold)
+    settled: np.ndarray | None = None        # its poses smoothed over SETTLE_TIME
+    still_at: np.ndarray | None = None       # where its settled position last came to rest ...
+    still_since: float | None = None         # ... and since when (it has not drifted STANDING_DRIFT from there)
 
 
 class BridgeCore:
@@ -271,6 +280,13 @@ class BridgeCore:
             r.velocity = a * measured + (1 - a) * r.velocity
         elif r.position is None:
             r.velocity = np.zeros(2)
+        if r.settled is None:
+            r.settled = p.copy()
+        else:
+            a = 1.0 - math.exp(-max(t - r.pose_time, 0.0) / SETTLE_TIME)
+            r.settled = a * p + (1 - a) * r.settled
+        if r.still_at is None or np.hypot(*(r.settled - r.still_at)) > STANDING_DRIFT:
+            r.still_at, r.still_since = r.settled.copy(), t
         r.position, r.yaw, r.pose_time = p, float(yaw), t
         return True
 
@@ -439,15 +455,15 @@ class BridgeCore:
         others = [self._now_at(j, o, t) for j, o in near]
         v, w = r.follower.drive((r.position[0], r.position[1], r.yaw), r.target, t, others,
                                 contact=2.0 * self.world.radius, age=max(t - r.pose_time, 0.0),
-                                standing=[self._standing(j, o) for j, o in near])
+                                standing=[self._standing(j, o, t) for j, o in near])
         return VelocityCommand(i, v, w)
 
-    def _standing(self, j: int, o: _Robot) -> bool:
-        """True for robot j standing still: its last command from this bridge a standstill, or, for a robot
-        it does not drive, its tracked speed below STANDING_SPEED."""
+    def _standing(self, j: int, o: _Robot, t: float) -> bool:
+        """True for robot j standing still at time t: its last command from this bridge a standstill, or, for a
+        robot it does not drive, its settled position within STANDING_DRIFT of one place for STANDING_TIME."""
         if self.drives(j) and self.cfg.mode == "cmd_vel":
             return o.follower.resting
-        return float(np.hypot(*o.velocity)) < STANDING_SPEED
+        return o.still_since is not None and t - o.still_since >= STANDING_TIME
 
     def _now_at(self, j: int, o: _Robot, t: float) -> np.ndarray:
         """Robot j's centre at t: its last pose, advanced along its heading at the forward speed this bridge

@@ -17,8 +17,9 @@ stand there for good (the policy points it past the other robot closer than the 
 instead. It turns on the spot to the tangent of the standing robot's clearance circle on its target's
 side, turned ESCAPE_OUTWARD away from that robot, and drives only along headings that do not close on
 it, so the pair's gap never shrinks by its motion; it goes back to its target once the straight way
-there clears the standing robot by the clearance, the other robot moves, or the target falls where
-that robot stands (within contact of it). A robot moving at it keeps the plain brake (each robot's brake stops it
+there clears the standing robot by the clearance, the other robot moves off by the clearance, or the
+target falls where that robot stands (within contact of it) or within its clearance right by the robot (it
+stands: the clearance circle's point nearest the target is within depart_tolerance of it). A robot moving at it keeps the plain brake (each robot's brake stops it
 within its half of the gap).
 Every command is reachable from the previous one: each wheel's rim speed changes by at most
 `max_wheel_accel` per second (both wheels scaled together, so the path's curvature is kept) and never
@@ -124,14 +125,14 @@ class Follower:
             self.escaping = None
             return self._ramp((v, omega), t)
         standing = np.zeros(len(others), bool) if standing is None else np.asarray(standing, bool)
-        escape = self._escape(pose, target, others, standing, contact, v)
+        escape = self._escape(pose, target, others, standing, contact, v, age)
         if escape is not None:
             v, omega = escape
         if v > 0:
             v = min(v, self.clear_speed(pose, others, contact, age))
         return self._ramp((v, omega), t)
 
-    def _escape(self, pose, target, others, standing, contact: float, v: float):
+    def _escape(self, pose, target, others, standing, contact: float, v: float, age: float = 0.0):
         """(v, omega) along the clearance circle of the standing robot whose clearance holds this one off
         a target beyond it, or None: no such robot (the escape entered, kept or left here)."""
         cfg = self.cfg
@@ -144,23 +145,28 @@ class Follower:
             return None
         offsets = others - here
         distance = np.hypot(offsets[:, 0], offsets[:, 1])
-        if self.escaping is not None:   # the same robot: the standing one nearest where it stood
+        if self.escaping is not None:   # the same robot: the one nearest where it stood, until it moves away
             j = int(np.argmin(np.hypot(*(others - self.escaping).T)))
-            if not standing[j] or np.hypot(*(others[j] - self.escaping)) > cfg.clearance \
-                    or distance[j] > keep + ESCAPE_GAP:
+            if np.hypot(*(others[j] - self.escaping)) > cfg.clearance or distance[j] > keep + ESCAPE_GAP:
                 self.escaping = None
         if self.escaping is None:       # held: driving ahead, the brake binds within ESCAPE_GAP of its clearance
             heading = np.array([math.cos(float(pose[2])), math.sin(float(pose[2]))])
             closing = offsets @ heading / np.maximum(distance, 1e-9)
             held = standing & (closing > 0) & (distance < keep + ESCAPE_GAP)
-            if v <= 0 or not np.any(held) or self.clear_speed(pose, others, contact) >= v:
+            if v <= 0 or not np.any(held) or self.clear_speed(pose, others, contact, age) >= v:
                 return None
             j = int(np.flatnonzero(held)[np.argmin(distance[held])])
         towards = offsets[j] / max(distance[j], 1e-9)
         # the straight way to the target: its closest approach to robot j within the target's reach
         along = float(np.clip(to @ offsets[j] / reach, 0.0, reach))
         passing = float(np.hypot(*(here + to / reach * along - others[j])))
-        if passing >= keep or np.hypot(*(np.asarray(target, float) - others[j])) <= contact:
+        # the straight way clears it; or the target lies where it stands, or within its clearance with the
+        # robot already at the point of the clearance circle nearest the target (the brake holds it there)
+        beyond = np.asarray(target, float) - others[j]
+        spread = float(np.hypot(*beyond))
+        nearest = others[j] + beyond / max(spread, 1e-9) * keep
+        if passing >= keep or spread <= contact or (
+                spread < keep and np.hypot(*(nearest - here)) <= cfg.depart_tolerance):
             self.escaping = None
             return None
         self.escaping = others[j].copy()
@@ -168,14 +174,11 @@ class Follower:
         angle = math.atan2(towards[1], towards[0]) + side * (0.5 * math.pi + ESCAPE_OUTWARD)
         error = angle - float(pose[2])
         error = math.atan2(math.sin(error), math.cos(error))
-        speed = min(cfg.linear_gain * reach, math.sqrt(2.0 * cfg.max_wheel_accel * reach), cfg.max_wheel_speed)
+        speed = min(self._approach_speed(reach), cfg.max_wheel_speed)
         # the bearing turns at speed / distance as it drives round: fed forward, the gain takes the rest
         omega = cfg.angular_gain * error + side * speed / max(distance[j], 1e-9)
         v = speed * max(0.0, 1.0 - abs(error) / ESCAPE_OUTWARD)   # on the spot until it heads out
-        half = 0.5 * cfg.wheel_base * omega
-        peak = max(abs(v - half), abs(v + half))
-        scale = min(1.0, cfg.max_wheel_speed / peak) if peak > 0 else 1.0
-        return v * scale, omega * scale
+        return self._within_wheel_speed(v, omega)
 
     def clear_speed(self, pose, others, contact: float, age: float = 0.0) -> float:
         """The fastest forward speed (m/s) from which the robot, braking at max_wheel_accel, stops within
@@ -219,9 +222,18 @@ class Follower:
         elif not self.turning and abs(error) > cfg.heading_tolerance:
             self.turning = True
         omega = cfg.angular_gain * error
-        # forward speed: proportional to the distance, and low enough to stop on the target at max_wheel_accel
-        v = 0.0 if self.turning else min(cfg.linear_gain * distance,
-                                         math.sqrt(2.0 * cfg.max_wheel_accel * distance)) * math.cos(error)
+        v = 0.0 if self.turning else self._approach_speed(distance) * math.cos(error)
+        return self._within_wheel_speed(v, omega)
+
+    def _approach_speed(self, distance: float) -> float:
+        """Forward speed toward a point this far: proportional to the distance, and low enough to stop on it
+        at max_wheel_accel."""
+        cfg = self.cfg
+        return min(cfg.linear_gain * distance, math.sqrt(2.0 * cfg.max_wheel_accel * distance))
+
+    def _within_wheel_speed(self, v: float, omega: float) -> tuple[float, float]:
+        """(v, omega) scaled together so that neither wheel exceeds max_wheel_speed (the curvature kept)."""
+        cfg = self.cfg
         half = 0.5 * cfg.wheel_base * omega
         peak = max(abs(v - half), abs(v + half))
         scale = min(1.0, cfg.max_wheel_speed / peak) if peak > 0 else 1.0
