@@ -15,11 +15,10 @@ from pathlib import Path
 from typing import Mapping
 
 LARGE_SWARM_FILE = "fastdds_large_swarm.xml"
-LARGE_SWARM_ROBOTS = 256
-"""From this many robots on the graph runs on the large-swarm profile. Fast DDS' default shared-memory port
-queues 512 messages, and the synth node's port takes a burst of K poses and K offsets each step: from
-K = 256 on one step's burst alone can fill it, and a full port drops messages (lost robots, re-plans).
-Measured: benchmarks/results/lgpf_up_k1000.txt."""
+LARGE_SWARM_ROBOTS = 150
+"""From this many robots on the graph runs on the large-swarm profile: below the K at which lgpf-up on Fast
+DDS' default shared-memory ports (512 messages; a full port drops what it cannot take) began to leave robots
+without fresh commands (benchmarks/results/lgpf_up_k1000.txt)."""
 PROFILE_VARIABLES = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
 """Fast DDS reads either (FASTRTPS_ for 2.x, FASTDDS_ from 2.13 and 3.x); the graph sets both."""
 WORKING_DIRECTORY_PROFILES = ("DEFAULT_FASTDDS_PROFILES.xml", "DEFAULT_FASTRTPS_PROFILES.xml")
