@@ -109,3 +109,25 @@ def test_the_assigned_slot_policy_reads_sensed_4_with_the_assignment_goal_in_the
     assert metrics.completion_rate(traj[-1], goals, R) == 1.0
     with pytest.raises(ValueError, match="sensed/4"):
         AssignedSlotPolicy("pic_k10", CFG)
+
+
+def test_a_dagger_episode_with_assigned_slot_fits_on_the_observations_the_assigned_slot_policy_reads():
+    from lgpf_sim.world.observation_kinds import KINDS
+
+    from lgpf_policy.assigned_orca import AssignedSlotPolicy
+    from lgpf_policy.imitation import ImitationSettings, make_teacher, rollout
+    from lgpf_policy.networks import Actor
+    with pytest.raises(ValueError, match="assigned_slot"):
+        ImitationSettings("free_goal_orca", assigned_slot=True)
+    _, starts, goals = episode_sets(10, 1, CFG, 9)[0]
+    actor = Actor(KINDS["sensed_claims"].dim(CFG.k_nearest), 32, output="sigmoid")
+    x, y, _ = rollout(actor, make_teacher("assigned_orca", CFG, 0.3), CFG, starts, goals, 5, 1.0,
+                      np.random.default_rng(0), assigned_slot=True)
+    # beta 1: the teacher drives, so the first step's observations are those of the start
+    slot = AssignedSlotPolicy(None, CFG)
+    slot.reset(starts, goals)
+    np.testing.assert_allclose(x[:10], slot.observe(starts, np.zeros_like(starts), goals), atol=1e-6)
+    plain, _, _ = rollout(actor, make_teacher("assigned_orca", CFG, 0.3), CFG, starts, goals, 5, 1.0,
+                          np.random.default_rng(0))
+    free = KINDS["sensed_claims"].slots(CFG.k_nearest)["free_rel"]
+    assert not np.allclose(x[:10, free], plain[:10, free])     # the nearest free goal is not the assignment's

@@ -108,17 +108,21 @@ class AssignedSlotPolicy:
     benchmarks only)."""
 
     def __init__(self, actor, cfg, keep: float = 0.2, name: str = "imitation_claims_assigned"):
+        """actor: a NumpyActor, checkpoint path or shipped name reading sensed/4; None: no actor (rewrite only, in
+        cfg's world, as the imitation's DAgger uses it)."""
         from lgpf_sim.world.observation import WorldObserver
         from lgpf_sim.world.observation_kinds import KINDS
 
         from .checkpoint import NumpyActor, load_actor
-        self.actor = actor if isinstance(actor, NumpyActor) else load_actor(actor)
         kind = KINDS["sensed_claims"]
-        if self.actor.observation != kind.spec:
+        self.actor = actor if actor is None or isinstance(actor, NumpyActor) else load_actor(actor)
+        if self.actor is not None and self.actor.observation != kind.spec:
             raise ValueError(f"AssignedSlotPolicy rewrites a {kind.spec} observation; the actor reads "
                              f"{self.actor.observation}")
-        self.world = cfg.replace(observation=kind.name, sensing_radius=self.actor.spec["sensing_radius"])
-        self.actor.check_compatible(self.world)
+        radius = cfg.sensing_radius if self.actor is None else self.actor.spec["sensing_radius"]
+        self.world = cfg.replace(observation=kind.name, sensing_radius=radius)
+        if self.actor is not None:
+            self.actor.check_compatible(self.world)
         self.observer = WorldObserver(self.world)
         self.assigner = AssignedGoalOrcaController(self.world, keep=keep)
         self.slots = kind.slots(self.world.k_nearest)
@@ -130,7 +134,12 @@ class AssignedSlotPolicy:
 
     def observe(self, pos, vel, goals) -> np.ndarray:
         """[K, D]: the sensed/4 observations with the assignment's goal in the free-goal slot."""
-        obs = self.observer.observe(pos, vel, goals).copy()
+        return self.rewrite(self.observer.observe(pos, vel, goals), pos, vel, goals)
+
+    def rewrite(self, obs, pos, vel, goals) -> np.ndarray:
+        """A copy of sensed/4 observations obs [K, D] of this state with the assignment's goal in the free-goal
+        slot (the assignment steps on: call once per step)."""
+        obs = np.array(obs, copy=True)
         target = self.assigner.targets(pos, vel, goals)
         left = (self.assigner.previous >= 0)[:, None]
         obs[:, self.slots["free_rel"]] = (target - pos) * left

@@ -86,6 +86,10 @@ class ImitationSettings:
     kept their velocities (sensed_observation.approaching; needs sensed_velocities, sensed_memory or sensed_claims)"""
     approach_horizon: float = 1.0
     """seconds ahead that approach_weight looks"""
+    assigned_slot: bool = False
+    """the DAgger observations (sensed_claims worlds only) carry the neighbourhood assignment's goal in the
+    free-goal slot instead of the nearest free goal (lgpf_policy.assigned_orca.AssignedSlotPolicy): an actor fitted
+    so reads an observation no spec names yet, so it is an experiment, never a shipped actor"""
 
     def __post_init__(self):
         self.episodes_at = {int(k): int(n) for k, n in (self.episodes_at or {}).items()}
@@ -96,6 +100,8 @@ class ImitationSettings:
             raise ValueError(f"imitation episodes_at must give each K at least 1 episode, got {self.episodes_at!r}")
         if self.chain_start not in ("goals", "end"):
             raise ValueError(f"imitation chain_start must be 'goals' or 'end', got {self.chain_start!r}")
+        if self.assigned_slot and self.teacher != "assigned_orca":
+            raise ValueError(f"imitation assigned_slot needs the assigned_orca teacher, not {self.teacher!r}")
         if not self.approach_weight >= 0 or not self.approach_horizon > 0:
             raise ValueError(f"imitation approach_weight must be >= 0 and approach_horizon > 0, got "
                              f"{self.approach_weight!r} and {self.approach_horizon!r}")
@@ -148,16 +154,24 @@ class DaggerController(Controller):
     the robots follow the teacher with probability beta, else the actor's deterministic action. The observations
     and labels are kept for the fit."""
 
-    def __init__(self, actor: Actor, teacher, cfg, beta: float, rng):
+    def __init__(self, actor: Actor, teacher, cfg, beta: float, rng, assigned_slot: bool = False):
         self.actor, self.teacher, self.beta, self.rng = actor, teacher, beta, rng
+        self.slot = None
+        if assigned_slot:   # the observations get the assignment's goal in the free-goal slot
+            from .assigned_orca import AssignedSlotPolicy
+            self.slot = AssignedSlotPolicy(None, cfg, keep=teacher.keep)
         # a teacher that reads this world's observation takes the one just made instead of making it again
         self.shares = getattr(teacher, "reads", lambda _: False)(cfg)
         self.xs, self.ys = [], []
 
     def reset(self, starts, goals) -> None:
         self.teacher.reset(starts, goals)
+        if self.slot is not None:
+            self.slot.reset(starts, goals)
 
     def act(self, pos, vel, goals, obs) -> np.ndarray:
+        if self.slot is not None:
+            obs = self.slot.rewrite(obs, pos, vel, np.asarray(goals, dtype=np.float64))
         x = obs.astype(np.float32)
         label = (self.teacher.act(pos, vel, goals, x, sensed=obs) if self.shares
                  else self.teacher.act(pos, vel, goals, x))
@@ -170,10 +184,11 @@ class DaggerController(Controller):
             return expected_offset(self.actor, torch.from_numpy(x)).numpy().astype(np.float64)
 
 
-def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, rng) -> tuple:
+def rollout(actor: Actor, teacher, cfg, starts, goals, steps: int, beta: float, rng,
+            assigned_slot: bool = False) -> tuple:
     """One episode from rest (lgpf_sim.world.controllers.run_episode); returns (observations [T K, D], teacher
     offsets [T K, 2], the positions [K, 2] after the last step)."""
-    policy = DaggerController(actor, teacher, cfg, beta, rng)
+    policy = DaggerController(actor, teacher, cfg, beta, rng, assigned_slot)
     trajectory = run_episode(policy, np.asarray(starts, dtype=np.float64), goals, cfg, steps=steps)
     return np.concatenate(policy.xs), np.concatenate(policy.ys), trajectory[-1]
 
@@ -231,7 +246,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
                     starts = end    # where the robots stopped, formed or not, as in a soak
                 if should_stop():
                     raise ImitationStopped
-                x, y, end = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng)
+                x, y, end = rollout(actor, teacher, cfg, starts, goals, settings.steps, beta, rng,
+                                    settings.assigned_slot)
                 xs.append(x)
                 ys.append(y)
         x, y = torch.from_numpy(np.concatenate(xs)), torch.from_numpy(np.concatenate(ys))
