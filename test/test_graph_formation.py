@@ -1,6 +1,7 @@
 """Formation quality of the full graph with the shipped trained checkpoint, through lgpf-up over real
 DDS: K = 10 forms a letter to completion >= 0.9; the graph scores what the offline episode scores; a chained prompt reaches its last shape; the
-diff-drive robots behind the bridge (both bridge modes, finishing assist on) form every goal of a circle.
+diff-drive robots behind the bridge form every goal of a circle: in target_position mode as a user gets it
+(the assist off), in cmd_vel mode with the finishing assist on (so the assist's path through the graph runs too).
 The holonomic runs use --lockstep at 4x so that machine load slows the sim rather than delaying commands.
 lgpf-up's --timeout is wall time from its start, start-up included: generous, since a run that forms
 ends at once (a loaded CI machine takes many seconds to start the graph)."""
@@ -50,13 +51,12 @@ def test_chained_prompt_reaches_its_last_shape(ros_domain, tmp_path):
     assert metrics["shapes"][-1]["completion"] >= 0.9
 
 
-@pytest.mark.parametrize("bridge_mode", ["target_position", "cmd_vel"])
-def test_diff_drive_robots_behind_the_bridge_form_a_shape(ros_domain, tmp_path, bridge_mode):
+@pytest.mark.parametrize("bridge_mode,assist", [("target_position", []), ("cmd_vel", ["--assist", "10"])])
+def test_diff_drive_robots_behind_the_bridge_form_a_shape(ros_domain, tmp_path, bridge_mode, assist):
     # every goal: the robots' position controller moves them at the speed the policy was trained
-    # for (linear_gain 1/dt). The bridge's finishing assist is on: under load the policy alone can
-    # leave a robot stranded for minutes (one sat at the circle's centre, 0.7 completion for 240 s)
+    # for (linear_gain 1/dt)
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle", "--dynamics", "diff_drive",
                             "--bridge-mode", bridge_mode, "--formed-at", "1.0", "--rate-factor", "2",
-                            "--assist", "10", "--timeout", "200", timeout=290)
+                            *assist, "--timeout", "200", timeout=290)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert metrics["completion"] == 1.0, metrics
