@@ -25,15 +25,18 @@ def test_a_builtin_letter_reads_as_itself(recognizer, letter):
     assert recognizer.score(goals, letter) == p > 0.9
 
 
-def test_the_glyphs_redrawn_for_few_robots_read_better_at_k12_than_the_fonts(recognizer):
+def test_the_redrawn_glyphs_read_better_than_the_fonts_where_the_fonts_read_worst(recognizer):
+    """Of K = 12 (few robots: the M, C, G, K, L, 6, 9) and K = 30 (drawn bold: the F), where the
+    font's glyph reads worse, the redrawn one reads better."""
     from lgpf_pattern_synth import builtin_shapes
     from lgpf_pattern_synth.synthesis import _goals_from_strokes
-    cfg = SynthConfig(robots=12)
     for symbol in builtin_shapes._ROBOT_GLYPHS:
         font = builtin_shapes.font_strokes(symbol)
-        before = recognizer.score(_goals_from_strokes(symbol, font, cfg)[0], symbol)
+        before, k = min((recognizer.score(_goals_from_strokes(symbol, font, SynthConfig(robots=k))[0], symbol), k)
+                        for k in (12, 30))
+        cfg = SynthConfig(robots=k)
         now = recognizer.score(synthesize(f"the {'digit' if symbol.isdigit() else 'letter'} {symbol}", cfg), symbol)
-        assert now > before and now > 0.9, (symbol, before, now)
+        assert now > before and now > 0.9, (symbol, k, before, now)
 
 
 def test_a_u_with_its_goals_crowded_onto_its_bowl_reads_better_than_spread_evenly(recognizer, monkeypatch):

@@ -7,8 +7,8 @@ rectangle, arc, line, dot, text, heart, drop, cross, arrow, spiral, zigzag, wave
 "star:7") into the image frame (y down); phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
-centre-line glyphs read far better as a row of robots than the outline of a filled font. Seven
-symbols standing alone are redrawn for few robots (_ROBOT_GLYPHS). Glyphs are fitted into the
+centre-line glyphs read far better as a row of robots than the outline of a filled font. Eight
+symbols standing alone are redrawn for robots (_ROBOT_GLYPHS). Glyphs are fitted into the
 image frame, where the font's and the redrawn ones are defined.
 """
 import functools
@@ -177,12 +177,15 @@ def _line_glyph(*strokes):
     return tuple(np.array(s, dtype=float) for s in strokes)
 
 
-# Seven capitals and digits redrawn for a row of few robots: in the font's own design they read as
-# another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8). Each is a
+# Eight capitals and digits redrawn for a row of robots: in the font's own design they read as
+# another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8), or drawn
+# bold (an F as a P). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
 # - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
 # - C and G: the arc ends 20 px sooner, a wider mouth; K: the leg springs lower on the arm;
-# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in.
+# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in;
+# - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
+#   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
 _ROBOT_GLYPHS = {
@@ -196,6 +199,7 @@ _ROBOT_GLYPHS = {
                       [380, 399], [399, 361], [399, 304]], [[304, 304], [399, 304]]),
     "K": _line_glyph([[123, 56], [123, 456]], [[389, 56], [123, 323]], [[200, 245], [389, 456]]),
     "L": _line_glyph([[142, 56], [142, 456]], [[142, 456], [350, 456]]),
+    "F": _line_glyph([[132, 56], [132, 456]], [[132, 56], [380, 56]], [[132, 246], [342, 246]]),
     "6": _line_glyph([[323, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456],
                       [323, 437], [361, 399], [380, 342], [380, 323], [361, 266], [323, 227], [266, 208],
                       [246, 208], [189, 227], [151, 266], [132, 323]]),
