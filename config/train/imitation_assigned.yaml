@@ -5,8 +5,11 @@
 # sensed/4 observation as the shipped actor, whose free-goal slot is still the nearest free goal: the teacher's goal
 # is among its 5 nearest goal slots in 98% of the off-goal steps, but which of them is not in the observation.
 # imitation_claims.yaml's imitation block with the assigned_orca teacher, starting from the shipped actor
-# (init_actor), 6 iterations of 8 episodes of 400 steps, lr 5e-4: a short run to see how much of the teacher's
-# time the observation lets a student copy.
+# (init_actor), 6 iterations of 8 episodes of 400 steps, lr 5e-4 (2.9 CPU-minutes). It copies none of the teacher's
+# time: the DAgger loss rises from 0.042 to 0.073 over the iterations, and on Table I (30 episodes, seed 4242) the
+# student takes 47.0 / 58.9 / 65.4 steps at completion 0.983 / 0.978 / 0.970 where the shipped actor takes 32.1 /
+# 38.4 / 49.5 at 1.000 / 1.000 / 0.994 (benchmarks/results/teacher_assignment_29.txt). Not shipped; the run is
+# resume/imitation_assigned. With the teacher's goal in the free-goal slot: imitation_assigned_slot.yaml.
 exp_name: imitation_assigned
 init_actor: imitation_claims
 robot_counts: [10, 20, 30, 50]
