@@ -256,7 +256,7 @@ def test_a_chained_imitation_episode_starts_on_the_goals_or_where_the_one_before
                           [[0, 0], [1.5, 0], [-1.5, 0], [0, 1.5]]))]
     seen, real = [], imitation.rollout
 
-    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng):
+    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng, assigned_slot=False):
         out = real(actor, teacher, cfg, starts, goals, steps, beta, rng)
         seen.append((np.array(starts), np.array(goals), out[2]))
         return out
@@ -278,7 +278,7 @@ def test_episodes_at_gives_a_robot_count_its_own_number_of_dagger_episodes(monke
     cfg = WorldConfig(observation="sensed", sensing_radius=2.5)
     seen, real = [], imitation.rollout
 
-    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng):
+    def recording(actor, teacher, cfg, starts, goals, steps, beta, rng, assigned_slot=False):
         seen.append(len(starts))
         return real(actor, teacher, cfg, starts, goals, steps, beta, rng)
     monkeypatch.setattr(imitation, "rollout", recording)
