@@ -251,3 +251,19 @@ def test_random_strokes_give_exactly_k_on_the_shape_or_an_honest_largest_k(raw, 
     best = grid[np.argmin([off_shape(s) for s in grid])]
     fine = np.linspace(max(1.0, best - 0.01), min(max_scale, best + 0.01), 101)
     assert min(off_shape(s) for s in fine) < 0.01
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(coord, coord), st.tuples(st.floats(-1e-4, 1e-4), st.floats(-1e-4, 1e-4)),
+       st.sampled_from([1e-8, 1e-9, 1e-3]))
+def test_same_point_is_np_allclose_for_two_points(a, delta, atol):
+    from lgpf_pattern_synth.geometry import _same_point
+    a = np.array(a)
+    for b in (a + np.array(delta), a + np.array(delta) * 1e-5, a.copy()):
+        assert _same_point(a, b, atol=atol) == np.allclose(a, b, atol=atol)
+
+
+def test_row_lengths_are_np_linalg_norm_to_the_last_bit():
+    from lgpf_pattern_synth.geometry import _row_lengths
+    rows = np.random.default_rng(0).normal(size=(1000, 2)) * np.logspace(-6, 6, 1000)[:, None]
+    np.testing.assert_array_equal(_row_lengths(rows), np.linalg.norm(rows, axis=1))
