@@ -4,6 +4,11 @@
 # (config/train/imitation_assigned.yaml) the student cannot tell which goal the teacher picks and gets slower than
 # the shipped actor. The checkpoint still declares sensed/4, whose free-goal slot is the nearest free goal: an
 # experiment for a successor spec (sensed/5), never shipped as it is. Same block as imitation_assigned.yaml.
+# Measured (4.1 CPU-minutes; DAgger loss 0.006-0.007, where imitation_assigned's rose to 0.073; lgpf-eval
+# --controllers imitation_claims_assigned --checkpoint imitation_claims_assigned=runs/imitation_assigned_slot/best.npz):
+# Table I, 100 episodes, seed 4242: 1.28 / 1.63 / 1.95x CAPT's time at K = 10 / 20 / 30, completion 0.999 / 0.999 /
+# 1.000, collisions 0.01 / 0.00 / 0.03; 60 s shapes (20 episodes): completion 1.000, collisions 0.00 / 0.00 / 0.60
+# (the shipped actor 0.00 / 0.05 / 0.05). The run: resume/imitation_assigned_slot.
 exp_name: imitation_assigned_slot
 init_actor: imitation_claims
 robot_counts: [10, 20, 30, 50]
