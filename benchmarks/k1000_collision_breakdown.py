@@ -3,8 +3,9 @@ synthesized shape (arena at K = 30's density, no shield): collision pair-steps (
 split by whether each robot of the pair is seated (within R of a goal), and how far from the goals' centroid they
 happen. --controller takes an lgpf-eval controller name, "teacher" (free_goal_orca as imitation_claims' DAgger
 fitted it: margin 0.3, stall_margin 0, stall_turn -45) or a checkpoint path (.npz); --shield filters it through
-the safety shield as lgpf-eval --shield does. At the end: the goals left empty, and the robots off every goal,
-how far they are from the nearest empty goal and how fast they move (standing still: held up, not searching).
+the safety shield as lgpf-eval --shield does (with the vacancy walk; --no-walk leaves it out). At the end: the
+goals left empty, and the robots off every goal, how far they are from the nearest empty goal and how fast they
+move (standing still: held up, not searching).
 
     python benchmarks/k1000_collision_breakdown.py "a star" 3000
     python benchmarks/k1000_collision_breakdown.py "a star" 600 --robots 300 --controller teacher
@@ -41,7 +42,7 @@ def controller(name: str, k: int, cfg):
 
 
 def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", seed: int = 0,
-         shield: bool = False, shield_margin: float | None = None, goal_scale: float = 1.0) -> None:
+         shield: bool = False, shield_margin: float | None = None, goal_scale: float = 1.0, walk: bool = True) -> None:
     torch.set_num_threads(1)
     cfg = b.world(k).replace(episode_steps=steps)
     radius = cfg.radius
@@ -54,6 +55,7 @@ def main(shape: str, steps: int, k: int = 1000, name: str = "imitation_claims", 
         ctrl = SafeController(ctrl, cfg, True, None)
         if shield_margin is not None:
             ctrl.safety.shield = SafetyShield(cfg, margin=shield_margin * radius)
+        ctrl.safety.walk = walk
     ctrl.reset(starts.copy(), goals.copy())
     observer = WorldObserver(cfg)
     pos, vel = starts.copy(), np.zeros_like(starts)
@@ -141,5 +143,7 @@ if __name__ == "__main__":
     parser.add_argument("--shield", action="store_true")
     parser.add_argument("--shield-margin", type=float, default=None, help="the shield's margin in R (default 0.1)")
     parser.add_argument("--goal-scale", type=float, default=1.0, help="scale the goal set about the centre")
+    parser.add_argument("--no-walk", action="store_true",
+                        help="with --shield, leave the vacancy walk out (lgpf_sim.safety.vacancy; lgpf-eval --shield runs it)")
     a = parser.parse_args()
-    main(a.shape, a.steps, a.robots, a.controller, a.seed, a.shield, a.shield_margin, a.goal_scale)
+    main(a.shape, a.steps, a.robots, a.controller, a.seed, a.shield, a.shield_margin, a.goal_scale, not a.no_walk)
