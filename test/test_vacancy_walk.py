@@ -83,3 +83,18 @@ def test_no_vacancy_no_change_and_bad_settings_raise():
         VacancyWalk(CFG, hold=-1.0)
     with pytest.raises(ValueError, match="VacancyWalk.gain"):
         VacancyWalk(CFG, gain=0.0)
+
+
+def test_the_pipeline_walks_only_with_the_shield_and_walk_false_leaves_it_out():
+    goals = hex_block(2)
+    pos = np.concatenate([goals[1:], [[1.6, 0.2]]])       # the centre goal empty, one robot outside
+    vel, u = np.zeros_like(pos), np.zeros_like(pos)
+    plain, no_walk, walking = SafetyPipeline(walk=True), SafetyPipeline(SafetyShield(CFG), walk=False), \
+        SafetyPipeline(SafetyShield(CFG))
+    shield = SafetyShield(CFG)
+    for now in np.arange(0.0, 3.0, 0.1):
+        assert np.array_equal(plain.team(pos, vel, goals, u, now), u)
+        assert np.array_equal(no_walk.team(pos, vel, goals, u, now), shield.filter(pos, vel, u))
+        out = walking.team(pos, vel, goals, u, now)
+    assert "walk_steps_in" not in plain.stats() and "walk_steps_in" not in no_walk.stats()
+    assert walking.stats()["walk_steps_in"] == 1 and np.abs(out).sum() > 0   # after the 2 s hold, one steps in
