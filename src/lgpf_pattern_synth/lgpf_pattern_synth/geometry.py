@@ -488,7 +488,7 @@ def _rebalance(dense, points, origins, spacing):
     return points, origins
 
 
-EVEN_FRACTION = 0.85  # evening the runs out may bring goals this close (x the walk's spacing)
+EVEN_FRACTION = 0.75  # evening the runs out may bring goals this close (x the walk's spacing)
 EVEN_GAIN = 0.05      # ... where it lowers the longest / shortest gap between runs by this much
 
 
