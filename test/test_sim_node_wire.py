@@ -9,7 +9,7 @@ import pytest
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
@@ -66,6 +66,26 @@ def test_pose_and_twist_payloads_are_the_messages_rclpy_reads(frame_id):
     t.twist.linear.x, t.twist.linear.y = 0.25, -1.0
     assert deserialize_message(wire.twist_stamped_payload(3, 9, frame_id, 0.25, -1.0), TwistStamped) == t
     assert wire.read_twist_linear_xy(serialize_message(t)) == (0.25, -1.0)
+
+
+@pytest.mark.parametrize("frame_id", ["", "w", "world", "world_frame", "abcdefg"])
+@pytest.mark.parametrize("k", [0, 1, 5])
+def test_the_pose_array_payload_is_the_message_rclpy_reads(frame_id, k):
+    rng = np.random.default_rng(k + len(frame_id))
+    pos, yaw = rng.normal(size=(k, 2)), rng.normal(size=k)
+    m = PoseArray()
+    m.header.stamp, m.header.frame_id = Time(sec=7, nanosec=123456), frame_id
+    for (x, y), a in zip(pos, yaw):
+        q = Pose()
+        q.position.x, q.position.y = float(x), float(y)
+        q.orientation.z, q.orientation.w = math.sin(a / 2), math.cos(a / 2)
+        m.poses.append(q)
+    data = wire.pose_array_payload(7, 123456, frame_id, pos, yaw)
+    assert deserialize_message(data, PoseArray) == m
+    assert len(data) == len(serialize_message(m))
+    for raw in (data, serialize_message(m)):
+        stamp, xy = wire.read_pose_array_xy(raw)
+        assert stamp == 7 + 123456e-9 and np.array_equal(xy, pos.reshape(-1, 2))
 
 
 # ---- the container's batch ----------------------------------------------------------------------------

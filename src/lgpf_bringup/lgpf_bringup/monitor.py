@@ -9,7 +9,7 @@ from pathlib import Path
 
 from lgpf_bringup.processes import BringupError, check_alive, raise_if_interrupted
 from lgpf_sim.node.web_view import STATUS_NAME as WEB_STATUS_NAME
-from lgpf_sim.node.wire import may_name_status, read_pose_stamped_xy
+from lgpf_sim.node.wire import may_name_status, read_pose_array_xy, read_pose_stamped_xy
 from lgpf_sim.world.recording import TrajectoryRecorder, named_shape, shape_label
 
 LARGE_DIAGNOSTICS = 16_000   # bytes: a /diagnostics message this large (a policy container's K statuses) ...
@@ -18,7 +18,9 @@ LARGE_EVERY_S = 5.0          # ... that holds none of the statuses the monitor r
 
 class GraphMonitor:
     """An rclpy node that publishes the prompt and records goals, completion and poses, on the events
-    executor; the K pose topics are read raw (at K = 1000, 10,000 poses a second), and so is /diagnostics:
+    executor. The poses come from the sim node's /lgpf/poses, every robot's in one message a step (the K
+    pose topics would be 10,000 messages a second to receive at K = 1000), or, when a bag records the run
+    (tap), from each robot's own /robot_<i>/pose, read raw, as the bag keeps them. /diagnostics is read raw:
     a large message (the policy container's K statuses, slow to convert) that names none of the sim
     node's, the synth node's or the web view's statuses only holds problems to print, and those are
     printed once per 5 s at most: it is converted once per LARGE_EVERY_S."""
@@ -58,8 +60,11 @@ class GraphMonitor:
         self.read_statuses = ("lgpf_sim", WEB_STATUS_NAME)
         self.read_prefixes = ("lgpf_pattern_synth",)   # the synth node's status names start so
         self.large_converted = -math.inf
-        for i in range(robots):
-            subscribe(PoseStamped, f"/robot_{i}/pose", lambda data, i=i: self.on_pose(i, data), poses, raw=True)
+        if tap is None:
+            subscribe(PoseArray, "/lgpf/poses", self.on_poses, deeper(BEST_EFFORT, 10), raw=True)
+        else:
+            for i in range(robots):
+                subscribe(PoseStamped, f"/robot_{i}/pose", lambda data, i=i: self.on_pose(i, data), poses, raw=True)
         self.String = String
         self.ERROR, self.OK = DiagnosticStatus.ERROR, DiagnosticStatus.OK
         self.problems: dict[str, str] = {}
@@ -81,6 +86,12 @@ class GraphMonitor:
 
     def on_pose(self, i, data: bytes):
         self.recorder.on_pose(i, *read_pose_stamped_xy(data))
+
+    def on_poses(self, data: bytes):
+        stamp, xy = read_pose_array_xy(data)
+        on_pose = self.recorder.on_pose
+        for i, (x, y) in enumerate(xy[:self.robots].tolist()):
+            on_pose(i, stamp, x, y)
 
     def on_goals(self, msg):
         # a goal set counts as a shape of this prompt only once the synth node's status names its stamp
@@ -205,7 +216,8 @@ def wait_for_graph(monitor, procs, dead_policies, processes: int, robots: int, a
         check_alive(procs, dead_policies)
         now = time.monotonic()
         if now > startup_deadline or (deadline and now > deadline):
-            raise BringupError(f"the graph did not come up within {startup:.0f} s; still missing: "
+            within = f"{startup:.0f} s" if now > startup_deadline else f"--timeout {args.timeout:g} s"
+            raise BringupError(f"the graph did not come up within {within}; still missing: "
                                f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
         monitor.spin_once(0.1)
         announce_web(monitor)

@@ -3,7 +3,8 @@
 holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pose, /lgpf/completion out.
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
-Always: /lgpf/goals in; /clock (sim time), /lgpf/markers and /diagnostics (metrics) out.
+Always: /lgpf/goals in; /clock (sim time), /lgpf/markers, /diagnostics (metrics) and, while someone listens,
+/lgpf/poses (every robot's pose in one PoseArray, robot i's at i, with each step's poses) out.
 The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
 import math
@@ -30,7 +31,7 @@ from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
 from lgpf_sim.world.sampling import poisson_disc
 from lgpf_sim.node.sim_world import DRIVE_INPUTS, DYNAMICS, DiffDriveConfig, SimWorld
 from lgpf_sim.node.swarm_parameters import swarm_table, world_config
-from lgpf_sim.node.wire import observation_payloads, pose_payloads, read_twist_linear_xy
+from lgpf_sim.node.wire import observation_payloads, pose_array_payload, pose_payloads, read_twist_linear_xy
 
 DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 
@@ -98,6 +99,9 @@ class SimNode(Node):
         self.clock_pub = self.create_publisher(ClockMsg, 'clock', RELIABLE)
         self.marker_pub = self.create_publisher(MarkerArray, 'lgpf/markers', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        # every robot's pose in one message, for a watcher of the whole swarm (lgpf-up's monitor): at K = 1000 one
+        # message a step instead of 1000 received (each pose is still on its robot's own topic)
+        self.poses_pub = self.create_publisher(PoseArray, 'lgpf/poses', BEST_EFFORT)
         self.start_timers(p)
         driven = '' if holonomic else f' driven by {self.world.dd.drive_input}'
         driven += ' in lockstep with the policies' if self.lockstep else ''
@@ -219,6 +223,8 @@ class SimNode(Node):
             poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
             for pub, data in zip(self.pose_pubs, poses):
                 pub.publish(data)
+            if self.poses_pub.get_subscription_count():
+                self.poses_pub.publish(pose_array_payload(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw))
         if self.obs_pubs and len(world.goals):
             self.completion_pub.publish(Float32(data=world.completion()))
 

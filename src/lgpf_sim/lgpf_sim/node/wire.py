@@ -2,7 +2,8 @@
 with numpy for all K robots at once, for rclpy's serialized publish (publish(bytes)) and raw subscriptions
 (create_subscription(..., raw=True)): the sim node's robot_<i>/observation (std_msgs/Float32MultiArray) and
 robot_<i>/pose (geometry_msgs/PoseStamped), and the policies' robot_<i>/velocity_offset
-(geometry_msgs/TwistStamped), and the poses as the web view reads them. The bytes are those rclpy.serialization.serialize_message writes for the same
+(geometry_msgs/TwistStamped), and the poses as the web view reads them; every pose at once as the sim node's
+lgpf/poses (geometry_msgs/PoseArray, for lgpf-up's monitor). The bytes are those rclpy.serialization.serialize_message writes for the same
 message, but for the padding bytes (test_sim_node_wire); a message in any other encapsulation is read with
 deserialize_message.
 
@@ -15,7 +16,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseArray, PoseStamped, TwistStamped
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float32MultiArray
 
@@ -99,6 +100,39 @@ def pose_payloads(sec: int, nanosec: int, frame_id: str, pos: np.ndarray, yaw: n
     size = buf.shape[1]
     flat = buf.tobytes()
     return [flat[i * size:(i + 1) * size] for i in range(k)]
+
+
+def pose_array_payload(sec: int, nanosec: int, frame_id: str, pos: np.ndarray, yaw: np.ndarray) -> bytes:
+    """Every robot's pose in one serialized geometry_msgs/PoseArray (the sim node's lgpf/poses): pose i is
+    robot i's, position (x, y, 0) and the yaw about z, stamped (sec, nanosec) in frame_id."""
+    k = len(pos)
+    values = np.zeros((k, 7), "<f8")
+    values[:, :2] = pos
+    half = 0.5 * np.asarray(yaw, float)
+    values[:, 5], values[:, 6] = np.sin(half), np.cos(half)
+    body = struct.pack("<iI", sec, nanosec) + _string(frame_id)
+    body += b"\x00" * _pad(len(body), 4) + struct.pack("<I", k)
+    if k:   # the first float64 on its 8-byte boundary (none without a pose)
+        body += b"\x00" * _pad(len(body), 8)
+    return CDR_LE + body + values.tobytes()
+
+
+def read_pose_array_xy(data: bytes) -> tuple[float, np.ndarray]:
+    """(header stamp in s, [K, 2] positions x, y) of a serialized PoseArray."""
+    if data[:4] != CDR_LE:
+        msg = deserialize_message(data, PoseArray)
+        return (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                np.array([(q.position.x, q.position.y) for q in msg.poses], float).reshape(-1, 2))
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    length, = struct.unpack_from("<I", data, 12)
+    at = 16 + length
+    at += _pad(at - 4, 4)
+    k, = struct.unpack_from("<I", data, at)
+    at += 4
+    if k == 0:
+        return sec + 1e-9 * nanosec, np.zeros((0, 2))
+    at += _pad(at - 4, 8)
+    return sec + 1e-9 * nanosec, np.frombuffer(data, "<f8", 7 * k, at).reshape(k, 7)[:, :2]
 
 
 def twist_stamped_payload(sec: int, nanosec: int, frame_id: str, x: float, y: float) -> bytes:
