@@ -1,4 +1,4 @@
-"""The glyphs redrawn for few robots (builtin_shapes._ROBOT_GLYPHS) against the font's own, K by K.
+"""The glyphs redrawn for robots (builtin_shapes._ROBOT_GLYPHS) against the font's own, K by K.
 
 For every K and every letter and digit, the letter score (quality/letters.py) of the goals the
 synthesizer draws from the font's glyph and from the glyph it draws now (the redrawn one where
