@@ -2,7 +2,9 @@
 # observation (the teacher's goal in the free-goal slot), with approach_weight 10 (steps where a sensed robot would
 # come within 2 R in 1 s on the present velocities weigh 10 more): that actor forms the 60 s shapes at 1.000 but with
 # 0.60 collisions at K = 30, where its teacher has none. 4 iterations; the rest as imitation_assigned_slot.yaml.
-# An experiment for a successor spec, never shipped as it is.
+# An experiment for a successor spec, never shipped as it is. Measured (4.7 CPU-minutes): worse, 0.85 collisions on
+# the K = 30 60 s shapes (20 episodes) instead of 0.60, time to formation 26.1 steps; the run:
+# resume/imitation_assigned_slot_approach.
 exp_name: imitation_assigned_slot_approach
 init_actor: resume/imitation_assigned_slot/best.npz
 robot_counts: [10, 20, 30, 50]
