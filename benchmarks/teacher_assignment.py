@@ -82,8 +82,8 @@ def main(argv=None) -> int:
     if unknown:
         p.error(f"unknown variants {unknown}; choose from {list(VARIANTS)}")
     cfg = WorldConfig(**SHIPPED_OBSERVATION)
-    print(f"# {ns.episodes} episodes per K (lgpf-eval's, seed {ns.seed}), 75 steps, no shield, no assist; last robot: the one "
-          "that covers the last goal, its start-to-goal distance in steps at full speed and path / straight line")
+    print(f"# {ns.episodes} episodes per K (lgpf-eval's, seed {ns.seed}), 75 steps, no shield, no assist; last robot: "
+          "the one that covers the last goal, its start-to-goal distance in steps at full speed and path / straight line")
     print("| K | teacher | completion | collisions | time to formation | / CAPT | last robot: straight-line steps "
           "| path / straight |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -99,7 +99,8 @@ def main(argv=None) -> int:
             m = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
             capt = capt or m["time_to_formation"]
             print(f"| {K} | {name} | {m['completion']:.3f} | {m['collisions']:.2f} | {m['time_to_formation']:.1f} | "
-                  f"{m['time_to_formation'] / capt:.2f} | {m['straight_steps']:.1f} | {m['path_ratio']:.2f} |", flush=True)
+                  f"{m['time_to_formation'] / capt:.2f} | {m['straight_steps']:.1f} | {m['path_ratio']:.2f} |",
+                  flush=True)
     return 0
 
 
