@@ -311,7 +311,8 @@ def json_summary(summary) -> dict:
     return {str(K): {c: {m: v[m][0] for m in METRICS} for c, v in by_ctrl.items()} for K, by_ctrl in summary.items()}
 
 
-def main(argv=None):
+def argument_parser() -> argparse.ArgumentParser:
+    """lgpf-eval's command line."""
     p = argparse.ArgumentParser(prog="lgpf-eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
@@ -346,7 +347,11 @@ def main(argv=None):
     p.add_argument("--density-robots", type=int, default=0, metavar="N",
                    help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
                         "0: every K in the same arena")
-    ns = p.parse_args(argv)
+    return p
+
+
+def main(argv=None):
+    ns = argument_parser().parse_args(argv)
     import yaml
     from lgpf_sim.world.config import WorldConfig
     try:
