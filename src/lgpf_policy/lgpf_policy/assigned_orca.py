@@ -1,7 +1,7 @@
 """Assigned-goal ORCA: a decentralized teacher whose robots agree on who goes where without messages.
 
-Each robot, every step, solves the optimal assignment (squared distances, as CAPT's) of the goals to itself and
-every robot it senses (within the sensing radius, on a goal or not), and heads for its own goal of that
+Each robot, every step, solves the optimal assignment (squared distances, as CAPT's;
+lgpf_sim.world.assignment.neighbourhood_assignment) of the goals to itself and every robot it senses (within the sensing radius, on a goal or not), and heads for its own goal of that
 assignment, avoiding with ORCA among the robots it senses (free-goal ORCA's avoidance, stall options included).
 What a robot uses, and nothing else:
 - its own position;
@@ -22,43 +22,12 @@ from the robots that take them; this assignment leaves them near.
 from __future__ import annotations
 
 import numpy as np
+from lgpf_sim.world.assignment import neighbourhood_assignment
 from lgpf_sim.world.baselines import FreeGoalOrcaController
 from lgpf_sim.world.sensed_observation import remember_held
-from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-
-def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
-                             sensing_radius: float, previous: np.ndarray | None = None,
-                             keep: float = 0.0) -> np.ndarray:
-    """Goal index [K] each robot picks (-1: none left for it).
-
-    pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held). Robot i
-    assigns the goals not held by a robot it cannot sense now to itself and the robots within sensing_radius
-    (squared distances, scipy's linear_sum_assignment) and takes its own; previous [K] (its last choices, -1 none)
-    costs (1 - keep) of its distance. Where the assignment leaves i without a goal (more robots near than goals
-    left), it takes its nearest goal left."""
-    if not 0.0 <= keep < 1.0:
-        raise ValueError(f"keep must be in [0, 1), got {keep!r}")
-    goal_dist = cdist(pos, goals)
-    robot_dist = cdist(pos, pos)
-    np.fill_diagonal(robot_dist, np.inf)
-    senses = robot_dist <= sensing_radius
-    held_by_sensed = (senses.astype(float) @ (goal_dist < radius).astype(float)) > 0.5
-    cost = goal_dist ** 2
-    chosen = np.full(len(pos), -1)
-    for i in range(len(pos)):
-        open_goals = np.flatnonzero(~(held[i] & ~held_by_sensed[i]))
-        if not len(open_goals):
-            continue
-        group = np.concatenate(([i], np.flatnonzero(senses[i])))
-        c = cost[np.ix_(group, open_goals)]
-        if keep and previous is not None and previous[i] >= 0:
-            c[0] = np.where(open_goals == previous[i], c[0] * (1.0 - keep), c[0])
-        rows, cols = linear_sum_assignment(c)
-        mine = np.flatnonzero(rows == 0)
-        chosen[i] = open_goals[cols[mine[0]]] if len(mine) else open_goals[goal_dist[i, open_goals].argmin()]
-    return chosen
+__all__ = ["AssignedGoalOrcaController", "AssignedSlotPolicy", "neighbourhood_assignment"]
 
 
 class AssignedGoalOrcaController(FreeGoalOrcaController):
@@ -103,9 +72,9 @@ class AssignedSlotPolicy:
     nearest goal not known held or claimed: the observation it reads is sensed/4's (WorldObserver of cfg's
     sensed_claims world) with free_rel = that goal - own position and free_exists = whether one is left. Every
     robot computes its slot from what AssignedGoalOrcaController's robots use (own position, the robots within the
-    sensing radius, the goals, its sensed/3 memory, its previous choice), so the team stays decentralized. It is
-    an observation no spec names yet: the checkpoint declares sensed/4, so no node runs it (lgpf-eval and the
-    benchmarks only)."""
+    sensing radius, the goals, its sensed/3 memory, its previous choice), so the team stays decentralized. The
+    experiment that led to the sensed/5 observation (observation_kinds' sensed_assigned, which nodes compute and
+    checkpoints declare); this rewrite keeps the actor's sensed/4 spec and serves lgpf-eval and the DAgger only."""
 
     def __init__(self, actor, cfg, keep: float = 0.2, name: str = "imitation_claims_assigned"):
         """actor: a NumpyActor, checkpoint path or shipped name reading sensed/4; None: no actor (rewrite only, in

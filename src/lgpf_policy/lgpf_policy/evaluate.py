@@ -33,7 +33,7 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
-           "claims_pic": ("claims_pic", "sensed_claims"), "imitation_assigned": ("imitation_assigned", "sensed_claims")}
+           "claims_pic": ("claims_pic", "sensed_claims"), "imitation_assigned": ("imitation", "sensed_assigned")}
 """controller name -> (checkpoint family, observation kind it reads: lgpf_sim.world.observation_kinds.KINDS): which
 shipped actor serves it."""
 ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
@@ -41,8 +41,9 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
               "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
               "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
                             f"{KINDS['sensed_claims'].spec}",
-              "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA, "
-                                    f"config/train/imitation_assigned.yaml), {KINDS['sensed_claims'].spec}",
+              "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA on the "
+                                    "assignment slot, config/train/imitation_assigned_slot.yaml), "
+                                    f"{KINDS['sensed_assigned'].spec}",
               "imitation_claims_assigned": "imitation_claims reading sensed/4 with its free-goal slot from the "
                                            "neighbourhood assignment (lgpf_policy.assigned_orca.AssignedSlotPolicy)",
               "orca": "ORCA after a central assignment", "capt": "CAPT: central optimal assignment",

@@ -140,6 +140,13 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
     the search, block_entries serves the paper observation only: the sensed ones take 'dense' or 'kdtree'.
     held [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it sees held now."""
     kind = kind_of(cfg.observation)
+    if kind.assigns:
+        from .sensed_observation import held_goals
+        goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
+        held = held_goals(goal_dist, robot_dist, cfg.radius, cfg.sensing_radius) if held is None else held
+        obs = observe_world(pos, vel, goals, cfg.replace(observation="sensed_memory"), goal_dist=goal_dist,
+                            robot_dist=robot_dist, held=held)
+        return assigned_slot(obs, pos, goals, held, cfg)[0]
     if kind.sensed:
         from .sensed_observation import observe_sensed
         return observe_sensed(pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
@@ -152,6 +159,16 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
                    block_entries=block_entries)
 
 
+def assigned_slot(obs, pos, goals, held, cfg, previous=None):
+    """(observations, choices) of an assigning kind (ObservationKind.assigns): sensed/3 observations obs with the
+    free-goal slot from the neighbourhood assignment (lgpf_sim.world.assignment.write_assigned_slot) at cfg's
+    radius, sensing radius and the kind's keep; previous: each robot's choice of the step before (None: none)."""
+    from .assignment import write_assigned_slot
+    kind = kind_of(cfg.observation)
+    return write_assigned_slot(obs, pos, goals, held, kind.slots(cfg.k_nearest), cfg.radius, cfg.sensing_radius,
+                               kind.keep, previous)
+
+
 class WorldObserver:
     """observe_world step after step, for one world ([K, 2] inputs) or a batch of them ([B, K, 2]).
 
@@ -159,12 +176,15 @@ class WorldObserver:
     the goals it has seen held stay known held until it sees them free (sensed_observation.remember_held), so
     a robot searching for a free goal beyond what it senses does not turn back to goals it has already
     seen taken. A world's memory is forgotten when its goal list changes (a new shape), when the robots
-    observed change (robot_ids), and on reset. The other kinds remember nothing: observe is observe_world."""
+    observed change (robot_ids), and on reset. The assigning kinds (sensed/5) carry each robot's choice of the step
+before as well (its neighbourhood assignment's keep), forgotten with the memory. The other kinds remember
+nothing: observe is observe_world."""
 
     def __init__(self, cfg):
         self.cfg = cfg
         self.kind = kind_of(cfg.observation)
         self._memory = self._goals = self._ids = None
+        self._previous = None      # assigning kinds: each robot's choice of the step before ([..., K], -1 none)
         self._nearest_goals = []   # each world's goal candidates, kept from step to step (NearestPoints)
 
     @property
@@ -174,10 +194,12 @@ class WorldObserver:
     def reset(self, env_ids=None) -> None:
         """Forget everything, or (env_ids, a batch's indices) the memory of those worlds."""
         if env_ids is None or self._memory is None:
-            self._memory = self._goals = self._ids = None
+            self._memory = self._goals = self._ids = self._previous = None
             self._nearest_goals = []
         else:
             self._memory[env_ids] = False
+            if self._previous is not None:
+                self._previous[to_numpy(env_ids)] = -1
 
     def observe(self, pos, vel, goals, *, env_ids=None, robot_ids=None, goal_dist=None, robot_dist=None,
                 method: str = "auto", block_entries: int = DENSE_LIMIT):
@@ -190,42 +212,54 @@ class WorldObserver:
                                  method=method, block_entries=block_entries)
         from .sensed_observation import observe_sensed_indexed, remember_held, sensed_search
         cfg, shape = self.cfg, (*pos.shape[:-1], goals.shape[-2])
-        memory = self._recall(goals, robot_ids, env_ids, shape)
+        memory, previous = self._recall(goals, robot_ids, env_ids, shape)
         if goal_dist is None and robot_dist is None and sensed_search(_sensed_method(method), pos, goals) == "kdtree":
             obs, held = observe_sensed_indexed(
                 pos, vel, goals, cfg.k_nearest, radius=cfg.radius, half_width=cfg.half_width,
                 sensing_radius=cfg.sensing_radius, velocities=self.kind.velocities, claims=self.kind.claims,
                 memory=memory, remember=True, nearest_goals=self._nearest_goals if env_ids is None else None)
-            self._store(held, goals, robot_ids, env_ids)
-            return obs
-        goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
-        held = remember_held(memory, goal_dist, robot_dist, cfg.radius, cfg.sensing_radius)
-        self._store(held, goals, robot_ids, env_ids)
-        return observe_world(pos, vel, goals, cfg, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
+        else:
+            goal_dist, robot_dist = distances(pos, goals, goal_dist, robot_dist)
+            held = remember_held(memory, goal_dist, robot_dist, cfg.radius, cfg.sensing_radius)
+            world = cfg.replace(observation="sensed_memory") if self.kind.assigns else cfg
+            obs = observe_world(pos, vel, goals, world, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
+        choices = None
+        if self.kind.assigns:     # the free-goal slot from the assignment, each robot's choice kept for the next
+            obs, choices = assigned_slot(obs, pos, goals, held, cfg, previous)
+        self._store(held, goals, robot_ids, env_ids, choices)
+        return obs
 
     def _recall(self, goals, robot_ids, env_ids, shape):
-        """The memory of the worlds observed, False where their goals changed; None if nothing applies."""
+        """(memory, previous choices) of the worlds observed: the memory False and the choices -1 where their goals
+        changed; (None, None) if nothing applies (previous is None for the kinds that do not assign)."""
         if self._memory is None:
-            return None
+            return None, None
         if env_ids is None:
             if tuple(self._memory.shape) != shape or not _same_ids(self._ids, robot_ids):
-                return None
-            memory, before = self._memory, self._goals
+                return None, None
+            memory, before, previous = self._memory, self._goals, self._previous
         else:
             memory, before = self._memory[env_ids], self._goals[env_ids]
+            previous = None if self._previous is None else self._previous[to_numpy(env_ids)]
         if tuple(before.shape) != tuple(goals.shape):
-            return None
+            return None, None
         same = (before == goals).all(-1).all(-1)
-        return memory if bool(same.all()) else memory & same[..., None, None]
+        if bool(same.all()):
+            return memory, previous
+        if previous is not None:
+            previous = np.where(to_numpy(same)[..., None], previous, -1)
+        return memory & same[..., None, None], previous
 
-    def _store(self, held, goals, robot_ids, env_ids):
+    def _store(self, held, goals, robot_ids, env_ids, choices=None):
         copy = copy_of(goals)
         if env_ids is None:
-            self._memory, self._goals = held, copy
+            self._memory, self._goals, self._previous = held, copy, choices
             self._ids = None if robot_ids is None else list(robot_ids)
         elif self._memory is not None:
             self._memory[env_ids] = held
             self._goals[env_ids] = copy
+            if choices is not None and self._previous is not None:
+                self._previous[to_numpy(env_ids)] = choices
 
 
 def _same_ids(a, b) -> bool:

@@ -36,6 +36,11 @@ class ObservationKind:
     claims: bool = False
     """The nearest free goal skips the goals claimed by nearer sensed robots off their goals
     (sensed_observation.claimed_goals)."""
+    assigns: bool = False
+    """The free-goal slot is the robot's goal of the optimal assignment among itself and the robots it senses
+    (lgpf_sim.world.assignment.neighbourhood_assignment, from its own memory and its choice of the step before)."""
+    keep: float = 0.0
+    """With assigns: the discount on the robot's previous choice (its cost times 1 - keep); part of the spec."""
 
     def slots(self, k: int) -> dict[str, slice]:
         """Where each part sits in one robot's observation for k nearest goals and robots."""
@@ -63,6 +68,13 @@ _MEMORY_WORDS = _VELOCITY_WORDS + "; held = seen held and not seen free since (r
 _CLAIMS_WORDS = _MEMORY_WORDS + ("; the nearest goal skips those claimed (a sensed robot off every goal nearer to "
                                  "it, for which it is the nearest goal not known held)")
 
+ASSIGNED_KEEP = 0.5
+"""sensed/5's keep (ObservationKind.keep): its previous choice's cost times 1 - keep."""
+_ASSIGNED_WORDS = _MEMORY_WORDS + ("; the free-goal slot is instead the robot's goal of the optimal assignment (squared "
+                                   "distances) of the goals not remembered held by a robot it does not sense to "
+                                   f"itself and the robots it senses, its previous choice's cost times "
+                                   f"{1 - ASSIGNED_KEEP:g}")
+
 KINDS = {kind.name: kind for kind in (
     ObservationKind("paper", "paper/1", _PAPER_PARTS,
                     "own vel (2), own pos (2), k nearest goals - own pos (2k), k nearest robots - own pos (2k)",
@@ -74,8 +86,11 @@ KINDS = {kind.name: kind for kind in (
                     sensed=True, velocities=True, remembers=True),
     ObservationKind("sensed_claims", "sensed/4", _VELOCITY_PARTS, _CLAIMS_WORDS, default_actor="imitation",
                     sensed=True, velocities=True, remembers=True, claims=True),
+    ObservationKind("sensed_assigned", "sensed/5", _VELOCITY_PARTS, _ASSIGNED_WORDS, default_actor="imitation",
+                    sensed=True, velocities=True, remembers=True, assigns=True, keep=ASSIGNED_KEEP),
 )}
-"""Every observation kind by name: the paper's, then the sensed kinds, each adding to the one before."""
+"""Every observation kind by name: the paper's, then the sensed kinds, each adding to the one before (sensed/5:
+sensed/3's, its free-goal slot from the neighbourhood assignment instead of sensed/4's claims)."""
 
 SPECS = tuple(kind.spec for kind in KINDS.values())
 """Every kind's spec, in KINDS' order."""
