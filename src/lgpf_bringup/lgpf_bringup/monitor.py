@@ -207,8 +207,9 @@ def open_bag(path: Path, robots: int, dt: float, radius: float, half_width: floa
 def wait_for_graph(monitor, procs, dead_policies, processes: int, robots: int, args, t_start: float) -> None:
     """Until every node is up and connected; BringupError past the start-up time or the timeout."""
     deadline = None if args.timeout is None else t_start + args.timeout
-    # each process starts an interpreter; each robot's node brings topics for DDS discovery to match
-    startup = args.startup_timeout or 30.0 + 0.5 * processes + 0.1 * robots
+    # each process starts an interpreter; each robot's node brings topics for DDS discovery to match (at K = 1000 the
+    # graph came up in 50 s on a quiet machine and in 140-190 s at load 9-13: benchmarks/results/graph_k1000_profile.txt)
+    startup = args.startup_timeout or 30.0 + 0.5 * processes + 0.25 * robots
     startup_deadline = time.monotonic() + startup
     missing = monitor.graph_ready()
     while missing:

@@ -91,7 +91,7 @@ def parse_args(argv):
     p.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temporary directory)")
     p.add_argument("--stay", action="store_true", help="keep the graph running after formation until Ctrl-C")
     p.add_argument("--startup-timeout", type=argparse_type(POSITIVE), default=None,
-                   help="seconds to wait for the graph to come up (default 30 + 0.5 s per process + 0.1 s per robot)")
+                   help="seconds to wait for the graph to come up (default 30 + 0.5 s per process + 0.25 s per robot)")
     args = p.parse_args(argv)
     if args.bag is not None and args.bag.exists():
         p.error(f"--bag {args.bag}: exists; the bag is written into a new directory")
