@@ -78,6 +78,8 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
     sensed = robot_tree.query_ball_point(pos, sensing_radius)
     on_goal = goal_tree.query_ball_point(pos, radius)        # <= R; held_goals counts < R: checked below
+    ask = min(n_goals, 2 * max(len(s) for s in sensed) + 4)  # every robot's nearest goals, in one query
+    nearest = np.asarray(goal_tree.query(pos, k=ask)[1]).reshape(n_robots, ask)
     for i in range(n_robots):
         group = np.array([i] + sorted(j for j in sensed[i] if j != i))
         occupied = [g for j in group[1:] for g in on_goal[j]]
@@ -88,26 +90,25 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
             is_open[occupied] = True
         if not is_open.any():
             continue
-        candidates = _candidates(group, is_open, pos, goal_tree, n_goals)
+        candidates = _candidates(group, is_open, nearest, pos, goal_tree)
         if keep and previous is not None and previous[i] >= 0 and is_open[previous[i]]:
             candidates = np.union1d(candidates, [previous[i]])
         chosen[i] = _solve(i, group, candidates, pos, goals, previous, keep)
     return chosen
 
 
-def _candidates(group, is_open, pos, goal_tree, n_goals: int) -> np.ndarray:
-    """Sorted goal indices: the union of each group member's len(group) nearest open goals (is_open [G]), every
-    open goal where a member has fewer open ones within the ones looked up; the search widens until it has them."""
-    need = len(group)
-    ask = min(n_goals, 2 * need + 4)
+def _candidates(group, is_open, nearest, pos, goal_tree) -> np.ndarray:
+    """Sorted goal indices: the union of each group member's len(group) nearest open goals (is_open [G]), from
+    nearest [K, M] (every robot's M nearest goals); where a member has fewer open ones among them, the search
+    widens for the group, to every open goal at most."""
+    need, n_goals, index = len(group), len(is_open), nearest[group]
     while True:
-        _, index = goal_tree.query(pos[group], k=ask)
-        index = np.asarray(index).reshape(len(group), -1)
         opened = is_open[index]
-        if ask >= n_goals or (opened.sum(axis=1) >= need).all():
+        if index.shape[1] >= n_goals or (opened.sum(axis=1) >= need).all():
             break
-        ask = min(n_goals, 2 * ask)
-    if ask >= n_goals:
+        ask = min(n_goals, 2 * index.shape[1])
+        index = np.asarray(goal_tree.query(pos[group], k=ask)[1]).reshape(need, ask)
+    if index.shape[1] >= n_goals:
         return np.flatnonzero(is_open)
     rank = np.cumsum(opened, axis=1)
     return np.unique(index[opened & (rank <= need)])
