@@ -89,7 +89,8 @@ def main(argv=None) -> int:
                 runs = [one_call(cfg, pos, goals, dense) for _ in range(a.rounds)]
                 ms = min(r[0] for r in runs)
                 mb = max(r[1] for r in runs)
-                print(f"| {k} | {name} | {'dense' if dense else 'sparse'} | {runs[0][3]:.2e} | {ms:.1f} | {mb:.1f} | {runs[0][2]} |")
+                kind = "dense" if dense else "sparse"
+                print(f"| {k} | {name} | {kind} | {runs[0][3]:.2e} | {ms:.1f} | {mb:.1f} | {runs[0][2]} |")
     print(f"# load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

@@ -294,8 +294,8 @@ class FinishingAssist:
         j = np.arange(len(edge)) - first[edge]
         frac = np.where(steps[edge] > 0, j / np.maximum(steps[edge], 1), 0.0)
         samples = start[edge] + frac[:, None] * seg[edge]
-        found = cKDTree(samples).sparse_distance_matrix(cKDTree(pos[obstacles]), clearance * math.sqrt(2.0) * (1 + 1e-9),
-                                                        output_type="ndarray")
+        ball = clearance * math.sqrt(2.0) * (1 + 1e-9)
+        found = cKDTree(samples).sparse_distance_matrix(cKDTree(pos[obstacles]), ball, output_type="ndarray")
         key = np.unique(edge[found["i"]] * len(obstacles) + found["j"])
         e, point = key // len(obstacles), obstacles[key % len(obstacles)]
         unit = seg[e] / np.maximum(length[e], 1e-12)[:, None]

@@ -72,7 +72,8 @@ class VacancyWalk:
                 raise ValueError(f"VacancyWalk.{name} must be a finite number >= 0, got {value!r}")
         if gain == 0:
             raise ValueError("VacancyWalk.gain must be > 0 (a zero pull moves no robot)")
-        self.hold, self.gain, self.damping_gain, self.give_up = float(hold), float(gain), float(damping_gain), float(give_up)
+        self.hold, self.gain = float(hold), float(gain)
+        self.damping_gain, self.give_up = float(damping_gain), float(give_up)
         self.stats = {"walking_now": 0, "steps_in": 0, "arrivals": 0}
         self.reset()
 
