@@ -2,8 +2,11 @@
 # free-goal slot carries the teacher's own assignment goal (imitation.assigned_slot, lgpf_policy.assigned_orca.
 # AssignedSlotPolicy), so that the goal the teacher heads for is in what the student reads. Without it
 # (config/train/imitation_assigned.yaml) the student cannot tell which goal the teacher picks and gets slower than
-# the shipped actor. The checkpoint still declares sensed/4, whose free-goal slot is the nearest free goal: an
-# experiment for a successor spec (sensed/5), never shipped as it is. Same block as imitation_assigned.yaml.
+# the shipped actor. The run's checkpoint declares sensed/4 (the config names the sensed/4 world it rewrites), but
+# what the student reads is sensed/5 (observation_kinds' sensed_assigned): its best.npz, weights unchanged, is the
+# shipped imitation_assigned, re-stamped sensed/5 by benchmarks/restamp_checkpoint.py (sensed/5 declares keep 0.5,
+# measured better on the 60 s shapes than the 0.2 this run's teacher used: benchmarks/results/eval_imitation_assigned.txt).
+# Same block as imitation_assigned.yaml.
 # Measured (4.1 CPU-minutes; DAgger loss 0.006-0.007, where imitation_assigned's rose to 0.073; lgpf-eval
 # --controllers imitation_claims_assigned --checkpoint imitation_claims_assigned=runs/imitation_assigned_slot/best.npz):
 # Table I, 100 episodes, seed 4242: 1.28 / 1.63 / 1.95x CAPT's time at K = 10 / 20 / 30, completion 0.999 / 0.999 /

@@ -89,7 +89,8 @@ class ImitationSettings:
     assigned_slot: bool = False
     """the DAgger observations (sensed_claims worlds only) carry the neighbourhood assignment's goal in the
     free-goal slot instead of the nearest free goal (lgpf_policy.assigned_orca.AssignedSlotPolicy): an actor fitted
-    so reads an observation no spec names yet, so it is an experiment, never a shipped actor"""
+    so reads sensed/5 (sensed_assigned) while its run's spec says sensed/4; benchmarks/restamp_checkpoint.py ships
+    it with the sensed/5 spec (imitation_assigned)"""
 
     def __post_init__(self):
         self.episodes_at = {int(k): int(n) for k, n in (self.episodes_at or {}).items()}
