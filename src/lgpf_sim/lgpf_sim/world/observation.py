@@ -138,7 +138,9 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
 
     goal_dist / robot_dist are precomputed distances (either observation uses them); method (observe's) picks
     the search, block_entries serves the paper observation only: the sensed ones take 'dense' or 'kdtree'.
-    held [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it sees held now."""
+    held [..., K, G] (sensed kinds only): the goals each robot knows held, instead of those it sees held now. An
+    assigning kind (sensed/5) is sensed/3's with the free-goal slot from assigned_slot, no choice before (dense
+    distances: WorldObserver takes the indexed path at large K)."""
     kind = kind_of(cfg.observation)
     if kind.assigns:
         from .sensed_observation import held_goals
