@@ -218,7 +218,9 @@ def run_graph(args, run: RunSetup, commands, procs, recorder, t_start: float):
         if monitor is not None:
             monitor.close()
         rclpy.try_shutdown()
-        procs.stop()
+        # a node of K robots needs time to close its K topics (the container of 1000 about 28 s); one that SIGTERM or
+        # SIGKILL ends leaves its Fast DDS shared-memory segment in /dev/shm (16 MB on the large-swarm profile)
+        procs.stop(grace=5.0 + 0.05 * run.robots)
         if bag is not None:
             bag.writer.close()
             print(f"lgpf-up: {bag.writer.count} messages recorded in {args.bag} (rosbag2, MCAP)")
