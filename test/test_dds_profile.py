@@ -14,6 +14,7 @@ import pytest
 
 from conftest import PYTHON, REPO, wait_for
 from helpers import lgpf_up, seeded_config
+from netns_lab import HOST_IFACE, NetnsLab
 from test_ros_cli import cli_env, start  # noqa: F401  (cli_env: a fixture)
 from lgpf_bringup import dds_profile
 from lgpf_bringup.dds_profile import LARGE_SWARM_FILE, PROFILE_VARIABLES, choose
@@ -219,36 +220,53 @@ while time.monotonic() < end:
 """
 
 
-def _sent_off_host() -> int:
-    """Packets sent so far on every interface but loopback (Linux /proc/net/dev)."""
-    total = 0
-    for line in Path("/proc/net/dev").read_text().splitlines()[2:]:
+def _sent_on(lab, host: str) -> int:
+    """Packets sent so far on the lab host's one link (its /proc/net/dev, inside its namespace)."""
+    out = subprocess.run(["ip", "netns", "exec", lab.namespaces[host], "cat", "/proc/net/dev"], check=True,
+                         capture_output=True, text=True, timeout=30).stdout
+    for line in out.splitlines()[2:]:
         name, counters = line.split(":", 1)
-        if name.strip() != "lo":
-            total += int(counters.split()[9])
-    return total
+        if name.strip() == HOST_IFACE:
+            return int(counters.split()[9])
+    raise AssertionError(f"no {HOST_IFACE} in the lab host's /proc/net/dev:\n{out}")
 
 
-def _talk(processes, env) -> int:
-    """Packets sent off this host while a talker with `env` runs (about 4 s)."""
-    before = _sent_off_host()
-    proc = processes.start([PYTHON, "-c", TALKER], name="talker", env=env)
+def _quiet(lab) -> int:
+    """The lab host's sent count once its link has been quiet for 1 s (the kernel's own multicast reports
+    after a talker left its groups come within a second or two)."""
+    def settled():
+        before = _sent_on(lab, "talker")
+        time.sleep(1.0)   # the span over which the counter must not move
+        return (before,) if _sent_on(lab, "talker") == before else None
+    return wait_for(settled, timeout=30, message="the lab host's link to fall quiet")[0]
+
+
+def _talk(lab, log_dir: Path, env: dict) -> int:
+    """Packets the lab host sends on its link while a talker with `env` runs there (about 4 s)."""
+    before = _quiet(lab)
+    proc = lab.start("talker", [PYTHON, "-c", TALKER], log_dir / f"talker-{len(lab.procs)}.log", env)
     proc.wait(timeout=60)
-    assert proc.returncode == 0, processes.log(proc)
-    return _sent_off_host() - before
+    assert proc.returncode == 0, Path(proc.log_path).read_text()
+    return _sent_on(lab, "talker") - before
 
 
-def test_the_profile_keeps_dds_on_this_host(processes, ros_domain):
-    """With the profile a participant sends nothing off this host, even asked for SUBNET discovery; without
-    it, SUBNET discovery does (the check can see a leak). Others' traffic on this machine's interfaces can
-    add packets to a window, a leaking participant adds some to every one: three windows are tried."""
-    if not any(line.split(":")[0].strip() != "lo" for line in Path("/proc/net/dev").read_text().splitlines()[2:]):
-        pytest.skip("no network interface but loopback")
-    plain = {name: "" for name in PROFILE_VARIABLES}
-    leak = wait_for(lambda: _talk(processes, {**plain, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}), timeout=120,
-                    message="SUBNET discovery to send off this host (the control)")
-    assert leak > 0
-    shipped = {name: str(CONFIG / LARGE_SWARM_FILE) for name in PROFILE_VARIABLES}
-    for range_ in ("LOCALHOST", "SUBNET"):
-        sent = [_talk(processes, {**shipped, "ROS_AUTOMATIC_DISCOVERY_RANGE": range_}) for _ in range(3)]
-        assert min(sent) == 0, f"{range_}: packets sent off this host per window with the profile: {sent}"
+def test_the_profile_keeps_dds_on_this_host(tmp_path, ros_domain):
+    """With the profile a participant sends nothing on its host's network link, even asked for SUBNET
+    discovery; without it, SUBNET discovery does (the check can see a leak). The talker runs on a host of its
+    own: a network namespace whose one link goes to a switch namespace, never to this machine's interfaces
+    (test/netns_lab.py), with IPv6 off there so that the link carries nothing but what the talker sends."""
+    reason = NetnsLab.unavailable()
+    if reason:
+        pytest.skip(f"the host check needs a network namespace: {reason}")
+    with NetnsLab(["talker"], tag=f"lgd{os.getpid() % 10000}") as lab:
+        subprocess.run(["ip", "netns", "exec", lab.namespaces["talker"], "sysctl", "-qw",
+                        "net.ipv6.conf.all.disable_ipv6=1"], check=True, capture_output=True, timeout=30)
+        base = {"FASTDDS_BUILTIN_TRANSPORTS": "DEFAULT"}
+        plain = {**base, **{name: "" for name in PROFILE_VARIABLES}}
+        shipped = {**base, **{name: str(CONFIG / LARGE_SWARM_FILE) for name in PROFILE_VARIABLES}}
+        for range_ in ("LOCALHOST", "SUBNET"):
+            sent = [_talk(lab, tmp_path, {**shipped, "ROS_AUTOMATIC_DISCOVERY_RANGE": range_}) for _ in range(2)]
+            assert max(sent) == 0, f"{range_}: packets sent on the link per window with the profile: {sent}"
+        leak = _talk(lab, tmp_path, {**plain, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+        assert leak > 0, "the control: SUBNET discovery without the profile sent nothing on the link"
+        lab.check_isolated()

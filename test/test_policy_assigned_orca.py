@@ -8,7 +8,8 @@ from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.controllers import run_episode
 from lgpf_sim.world.episodes import episode_sets
 
-from lgpf_policy.assigned_orca import AssignedGoalOrcaController, neighbourhood_assignment
+from lgpf_policy.assigned_orca import AssignedGoalOrcaController
+from lgpf_sim.world.assignment import neighbourhood_assignment
 
 CFG = WorldConfig(observation="sensed_claims", sensing_radius=4.0)
 R = CFG.radius

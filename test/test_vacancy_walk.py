@@ -69,7 +69,6 @@ def test_an_enclosed_empty_goal_is_filled_only_with_the_walk(walk):
     assert done == walk, world.safety.stats()
     if walk:
         assert world.safety.stats()["walk_steps_in"] >= 3     # the vacancy walked out 3 rings
-        assert world.safety.stats()["shield_robots_changed"] >= 0
 
 
 def test_no_vacancy_no_change_and_bad_settings_raise():
@@ -98,3 +97,34 @@ def test_the_pipeline_walks_only_with_the_shield_and_walk_false_leaves_it_out():
         out = walking.team(pos, vel, goals, u, now)
     assert "walk_steps_in" not in plain.stats() and "walk_steps_in" not in no_walk.stats()
     assert walking.stats()["walk_steps_in"] == 1 and np.abs(out).sum() > 0   # after the 2 s hold, one steps in
+
+
+def _enclosed():
+    """The centre goal of a 2-ring hex block empty, every other goal seated, one free robot outside."""
+    goals = hex_block(2)
+    return goals, np.concatenate([goals[1:], [[1.6, 0.2]]])
+
+
+def test_no_robot_walks_into_a_goal_another_stage_moves_a_robot_to():
+    goals, pos = _enclosed()
+    vel, u = np.zeros_like(pos), np.zeros_like(pos)
+    for reserved, wanted in ((None, 1), ([0], 0)):
+        walk = VacancyWalk(CFG)
+        for now in np.arange(0.0, 3.0, 0.1):
+            walk.apply(pos, vel, goals, u, now, reserved=reserved)
+        assert walk.stats["steps_in"] == wanted, (reserved, walk.stats)
+
+
+def test_a_clock_that_goes_back_starts_the_holds_again():
+    """After the clock goes back (a simulation started again) the empty goal's hold counts from then, not
+    from the old run's times: no one steps in before `hold` s of the new clock."""
+    goals, pos = _enclosed()
+    vel, u = np.zeros_like(pos), np.zeros_like(pos)
+    walk = VacancyWalk(CFG)
+    walk.apply(pos, vel, goals, u, 100.0)
+    for now in np.arange(0.0, 1.9, 0.1):
+        walk.apply(pos, vel, goals, u, now)
+    assert walk.stats["steps_in"] == 0
+    for now in np.arange(1.9, 3.0, 0.1):
+        walk.apply(pos, vel, goals, u, now)
+    assert walk.stats["steps_in"] == 1

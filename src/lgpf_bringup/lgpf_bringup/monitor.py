@@ -158,12 +158,15 @@ class GraphMonitor:
         n = self.node
         if self._missing is None:
             topics = [f"/robot_{i}/{t}" for i in range(self.robots) for t in ("observation", "velocity_offset")]
-            self._missing = ["synth node (/lgpf/prompt)", *self.required_nodes, *topics]
+            poses = ["/lgpf/poses"] if self.tap is None else []   # the sim node's, published while heard
+            self._missing = ["synth node (/lgpf/prompt)", *self.required_nodes, *poses, *topics]
         names = None
         missing = []
         for item in self._missing:
             if item.startswith("synth node"):
                 found = self.prompt_pub.get_subscription_count() >= 1
+            elif item == "/lgpf/poses":
+                found = n.count_publishers(item) >= 1
             elif item.endswith(("/observation", "/velocity_offset")):
                 found = n.count_publishers(item) >= 1 and n.count_subscribers(item) >= 1
             else:

@@ -4,8 +4,8 @@ Starts the same executables `ros2 launch lgpf_bringup sim.launch.py` starts (syn
 nodes in one container or one process per robot, and the bridge in diff-drive mode), with the same
 parameter files, each in its own process group; waits for the graph; publishes the prompt; prints
 completion over time; exits 0 once the (last) shape of the chain is formed (1 on timeout), writing the
-metrics (lgpf_sim.world.metrics on the trajectory recorded from /robot_<i>/pose) and a GIF/PNG recorded
-from the same topics. Ctrl-C stops everything.
+metrics (lgpf_sim.world.metrics on the trajectory recorded from the sim node's /lgpf/poses, or from each
+/robot_<i>/pose when --bag records them) and a GIF/PNG recorded from the same poses. Ctrl-C stops everything.
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def parse_args(argv):
                    help="seconds (wall clock, from start) before giving up with exit status 1")
     p.add_argument("--metrics-json", type=Path, default=None, help="write the final metrics here")
     p.add_argument("--record", type=Path, default=None,
-                   help="write the formation recorded from /robot_<i>/pose: out.gif (+ out.png) or out.png")
+                   help="write the recorded formation (the robots' poses): out.gif (+ out.png) or out.png")
     p.add_argument("--bag", type=Path, default=None, metavar="DIR",
                    help="record the run's topics into the new directory DIR as a rosbag2 bag (MCAP storage; "
                         "lgpf-replay DIR draws and scores it again)")
@@ -120,8 +120,9 @@ class RunSetup:
     """the Fast DDS profile of the swarm-wide processes and lgpf-up's own monitor (lgpf_bringup.dds_profile)"""
 
 
-def read_setup(args, cdir: Path, env: dict) -> RunSetup:
-    """The run of these flags and files, its DDS profile chosen for the nodes' environment `env`. Raises
+def read_setup(args, cdir: Path, env: dict | None = None) -> RunSetup:
+    """The run of these flags and files, its DDS profile chosen for the nodes' environment `env` (default:
+    this process's). Raises
     ValueError, TypeError or yaml.YAMLError when the files or the flags make no graph, FileNotFoundError
     when the chosen DDS profile is missing."""
     from lgpf_pattern_synth.synthesis import split_chain
@@ -146,7 +147,8 @@ def read_setup(args, cdir: Path, env: dict) -> RunSetup:
     half_width = plan.arena_half_width(cdir)
     return RunSetup(cdir, robots, dt, radius, half_width, threshold, hold, rate_factor, labels, plan,
                     running_actor(args.checkpoint, swarm, read_parameters(cdir / NODE_FILES["policy_node"]), robots),
-                    dds_profile.choose(robots, config_dir(), env, args.large_swarm_from))
+                    dds_profile.choose(robots, config_dir(), os.environ if env is None else env,
+                                       args.large_swarm_from))
 
 
 def running_actor(checkpoint: str | None, swarm: dict, policy: dict, robots: int) -> str:

@@ -69,9 +69,9 @@ def parameter_table():
         "heard_within": Param(1.0, "a robot is heard when its pose and its offset both arrived within this many s; "
                                    "while fewer than half the robots are heard the base itself is deaf: no re-plan; "
                                    "a liveness step this much later than the one before finds the base itself behind: "
-                                   "the rest of that gap counts toward no loss (at least the liveness step, "
+                                   "the rest of that gap counts toward no loss (more than the liveness step, "
                                    f"{LIVENESS_PERIOD_S:g} s, or every step would count as one)",
-                              low=LIVENESS_PERIOD_S, dynamic=True),
+                              low=LIVENESS_PERIOD_S, low_open=True, dynamic=True),
         "return_time": Param(2.0, "a lost robot counts again once heard this many s without a break (doubled for "
                                   "each earlier loss of that robot, at most 60 s)", low=0.0, dynamic=True),
         "executor": EXECUTOR_PARAM,

@@ -27,7 +27,7 @@ from lgpf_sim.world.baselines import FreeGoalOrcaController
 from lgpf_sim.world.sensed_observation import remember_held
 from scipy.spatial.distance import cdist
 
-__all__ = ["AssignedGoalOrcaController", "AssignedSlotPolicy", "neighbourhood_assignment"]
+__all__ = ["AssignedGoalOrcaController", "AssignedSlotPolicy"]
 
 
 class AssignedGoalOrcaController(FreeGoalOrcaController):

@@ -60,7 +60,8 @@ class SafetyPipeline:
             u = self.assist.apply(pos, vel, goals, u, now, active=active)
         walker = self._walker()
         if walker is not None:
-            u = walker.apply(pos, vel, goals, u, now, active=active, busy=self._assisted(len(pos)))
+            u = walker.apply(pos, vel, goals, u, now, active=active, busy=self._assisted(len(pos)),
+                             reserved=self._assist_goals(len(pos)))
         if self.shield is not None:
             u = self.shield.filter(pos, vel, u, cooperative=active)
         return u
@@ -76,7 +77,8 @@ class SafetyPipeline:
         if walker is not None:
             rows = np.zeros_like(pos)
             rows[n] = u_n
-            u_n = walker.apply(pos, vel, goals, rows, now, active=active, busy=self._assisted(len(pos)))[n]
+            u_n = walker.apply(pos, vel, goals, rows, now, active=active, busy=self._assisted(len(pos)),
+                               reserved=self._assist_goals(len(pos)))[n]
         if self.shield is not None:
             others = np.arange(len(pos)) != n
             if others.any():
@@ -89,6 +91,11 @@ class SafetyPipeline:
         """bool [k]: the robots the assist moves now (None without the assist)."""
         target = None if self.assist is None else self.assist.target
         return None if target is None or len(target) != k else target >= 0
+
+    def _assist_goals(self, k: int):
+        """The goals the assist moves robots to now (None without the assist)."""
+        assisted = self._assisted(k)
+        return None if assisted is None else self.assist.target[assisted]
 
     def stats(self) -> dict:
         """The stages' counters for diagnostics: shield_<name>, assist_<name>, walk_<name>."""

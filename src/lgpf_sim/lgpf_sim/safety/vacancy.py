@@ -78,15 +78,19 @@ class VacancyWalk:
         self.reset()
 
     def reset(self, now: float | None = None) -> None:
-        """A new goal set (apply also notices one by itself)."""
-        self._goals, self._reset_at = None, now
+        """A new goal set (apply also notices one by itself, and a clock that goes back)."""
+        self._goals, self._reset_at, self._last_now = None, now, None
         self.target = None
         self.frontier_hops = None
 
-    def apply(self, pos, vel, goals, u, now: float, active=None, busy=None) -> np.ndarray:
+    def apply(self, pos, vel, goals, u, now: float, active=None, busy=None, reserved=None) -> np.ndarray:
         """Offsets [K, 2]: u with the walking robots' rows replaced. pos, vel, u [K, 2]; goals [G, 2]; now in
         seconds; active bool [K] (default all): robots whose policy steers them; busy bool [K]: robots another
-        stage already moves (the finishing assist's), which neither walk nor count as seated."""
+        stage already moves (the finishing assist's), which neither walk nor count as seated; reserved: indices
+        of the goals that stage moves them to, which no robot walks into."""
+        if self._last_now is not None and now < self._last_now:
+            self.reset(now)   # the clock went back (a simulation started again): its times are from before
+        self._last_now = now
         pos, vel = np.asarray(pos, dtype=np.float64), np.asarray(vel, dtype=np.float64)
         u = np.array(u, dtype=np.float64, copy=True)
         goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
@@ -126,6 +130,8 @@ class VacancyWalk:
         sitter = active & seated & ~busy & (self.target < 0)
         claimed = np.zeros(len(goals), dtype=bool)
         claimed[self.target[self.target >= 0]] = True
+        if reserved is not None:
+            claimed[np.asarray(reserved, dtype=np.intp)] = True
         ripe = ~covered & ~claimed & (now - self._empty_since >= self.hold)
         # free robots: off every goal, steered by their policy, moved by no stage
         free = np.flatnonzero(active & ~seated & ~busy & (self.target < 0))
