@@ -390,6 +390,33 @@ def test_the_approach_weight_weighs_the_steps_heading_into_contact(monkeypatch):
     torch.testing.assert_close(weighted - plain, 30.0 * hit.to(x.dtype))
 
 
+def test_the_moving_weight_weighs_the_steps_where_the_robot_moves(monkeypatch):
+    from lgpf_policy import imitation
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
+    cfg = WorldConfig(observation="sensed_memory", sensing_radius=2.5)
+    seen = []
+    real_fit = imitation.fit
+
+    def recording_fit(actor, opt, x, y, weight, epochs, batch_size, gen):
+        seen.append((x, weight))
+        return real_fit(actor, opt, x, y, weight, epochs, batch_size, gen)
+    monkeypatch.setattr(imitation, "fit", recording_fit)
+    for extra in (0.0, 20.0):
+        torch.manual_seed(0)
+        actor = Actor(sensed_obs_dim(cfg.k_nearest, velocities=True), 16)
+        settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=2, steps=40, epochs=1,
+                                               close_weight=5.0, moving_weight=extra, moving_speed=0.3)
+        imitation.imitate(actor, settings, {8: cfg}, {}, seed=3, log=lambda *_: None)
+    (x, plain), (x2, weighted) = seen
+    torch.testing.assert_close(x, x2)
+    fast = x[:, :2].norm(dim=-1) > 0.3      # the own velocity leads every sensed observation
+    assert 0 < fast.sum() < len(x)
+    torch.testing.assert_close(weighted - plain, 20.0 * fast.to(x.dtype))
+    with pytest.raises(ValueError, match="imitation moving_weight"):
+        imitation.ImitationSettings("free_goal_orca", moving_weight=-1.0)
+
+
 def test_the_approach_weight_needs_sensed_velocities_and_sane_values():
     for bad in (dict(imitation={"approach_weight": 5.0}, world={"observation": "sensed", "sensing_radius": 4.0}),
                 dict(imitation={"approach_weight": 5.0}),                                  # the paper's observation

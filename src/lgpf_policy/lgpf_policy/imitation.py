@@ -6,8 +6,9 @@ iteration rolls out the teacher; later ones roll out the actor (the teacher with
 step, beta falling to 0), so the actor learns on the states it visits itself. The offset of the
 actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u
 by mean squared error; steps where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
-and such steps are few, and steps where a sensed robot would come into contact within approach_horizon seconds on
-the present velocities (sensed_observation.approaching; sensed/2 and sensed/3) approach_weight more still. The fitted actor passes robots a little closer than its teacher (an MSE fit
+and such steps are few, steps where a sensed robot would come into contact within approach_horizon seconds on
+the present velocities (sensed_observation.approaching; sensed/2 and sensed/3) approach_weight more still, and steps
+where the robot itself moves faster than moving_speed moving_weight more. The fitted actor passes robots a little closer than its teacher (an MSE fit
 smooths the teacher's sharp avoidance), so a teacher that keeps a margin beyond contact (margin) leaves
 the actor clear of contact.
 
@@ -24,7 +25,8 @@ import torch
 
 from lgpf_sim.world.controllers import Controller, run_episode
 from lgpf_sim.world.dynamics import actions_to_offset
-from lgpf_sim.world.sensed_observation import approaching, closest_sensed, stalled   # the steps the *_weight options weigh
+from lgpf_sim.world.sensed_observation import (approaching, closest_sensed, sensed_layout,   # the steps the *_weight
+                                               stalled)                                       # options weigh
 
 from .checkpoint import load_actor
 from .networks import Actor, actor_from_weights
@@ -86,6 +88,12 @@ class ImitationSettings:
     kept their velocities (sensed_observation.approaching; needs sensed_velocities, sensed_memory or sensed_claims)"""
     approach_horizon: float = 1.0
     """seconds ahead that approach_weight looks"""
+    moving_weight: float = 0.0
+    """extra weight of the steps where the robot's own speed exceeds moving_speed: the rush to the goals, where
+    braking and avoidance are decided; at dense shapes every robot-step has a robot within 4 R, so close_weight
+    weighs the seated robots' near-zero offsets as much as those"""
+    moving_speed: float = 0.3
+    """the own speed above which moving_weight counts a step"""
     assigned_slot: bool = False
     """the DAgger observations (sensed_claims worlds only) carry the neighbourhood assignment's goal in the
     free-goal slot instead of the nearest free goal (lgpf_policy.assigned_orca.AssignedSlotPolicy): an actor fitted
@@ -103,6 +111,9 @@ class ImitationSettings:
             raise ValueError(f"imitation chain_start must be 'goals' or 'end', got {self.chain_start!r}")
         if self.assigned_slot and self.teacher != "assigned_orca":
             raise ValueError(f"imitation assigned_slot needs the assigned_orca teacher, not {self.teacher!r}")
+        if not self.moving_weight >= 0 or not self.moving_speed >= 0:
+            raise ValueError(f"imitation moving_weight and moving_speed must be >= 0, got {self.moving_weight!r} "
+                             f"and {self.moving_speed!r}")
         if not self.approach_weight >= 0 or not self.approach_horizon > 0:
             raise ValueError(f"imitation approach_weight must be >= 0 and approach_horizon > 0, got "
                              f"{self.approach_weight!r} and {self.approach_horizon!r}")
@@ -130,6 +141,11 @@ def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None
         raise ValueError(f"imitation stall_margin and stall_turn need the free_goal_orca or assigned_orca teacher, "
                          f"not {name!r}")
     return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin, stall_turn=stall_turn)
+
+
+def moving(obs: torch.Tensor, k: int, speed: float) -> torch.Tensor:
+    """[...] booleans from sensed observations [..., D]: the robot's own speed exceeds speed."""
+    return obs[..., sensed_layout(k)["vel"]].norm(dim=-1) > speed
 
 
 def expected_offset(actor: Actor, obs: torch.Tensor) -> torch.Tensor:
@@ -255,6 +271,8 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
         weight = 1.0 + settings.close_weight * (closest_sensed(x, k) < close_distance).to(x.dtype)
         if settings.stall_weight:
             weight = weight + settings.stall_weight * stalled(x, k, radius).to(x.dtype)
+        if settings.moving_weight:
+            weight = weight + settings.moving_weight * moving(x, k, settings.moving_speed).to(x.dtype)
         if settings.approach_weight:
             weight = weight + settings.approach_weight * approaching(x, k, radius,
                                                                      settings.approach_horizon).to(x.dtype)
