@@ -143,3 +143,52 @@ def test_on_sim_time_a_slow_simulation_is_no_silence_and_a_robot_that_stops_is_l
     finally:
         probe.close()
         end(proc, run_dir, grace=20)
+
+
+def test_with_swarm_streams_the_synth_node_hears_the_robots_through_the_sim_node_alone(ros_domain, tmp_path):
+    """The simulated graph's way (swarm_streams, lgpf_bringup.graph): a real sim node (K = 4, holonomic) tells
+    the synth node every robot's pose (lgpf/poses) and whose offsets it took (lgpf/answered), one message each a
+    step; the probe plays the four policies. The synth node reads no robot topic, so each velocity offset has one
+    reader, the sim node; robot 3 stops answering: lost, the shape re-planned for 3."""
+    env = environment(ros_domain, tmp_path)
+    sim = start([PYTHON, "-m", "lgpf_sim.node.sim_node", *params(), "-p", f"robots:={K}"], tmp_path / "sim", env)
+    synth = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
+                   "-p", "loss_timeout:=1.0", "-p", "use_sim_time:=true", "-p", "swarm_streams:=true"],
+                  tmp_path / "synth", env)
+    probe = Probe()
+    lock = threading.Lock()
+    speaking = set(range(K))
+    try:
+        goals = probe.record(PoseArray, "/lgpf/goals", LATCHED)
+        statuses = probe.record(DiagnosticArray, "/diagnostics", RELIABLE, keep=5000)
+        offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
+
+        def answer():   # every policy still speaking answers, at the sim's 10 Hz
+            with lock:
+                now = list(speaking)
+            for i in now:
+                offsets[i].publish(TwistStamped())
+        probe.node.create_timer(0.1, answer)
+        wait_for(lambda: all(probe.subscribers(f"/robot_{i}/velocity_offset") == 1 for i in range(K))
+                 and probe.publishers("/lgpf/answered") == 1 and probe.subscribers("/lgpf/answered") == 1
+                 and probe.subscribers("/lgpf/poses") == 1, 60,
+                 message="the sim node reading each offset, the synth node lgpf/answered and lgpf/poses")
+        FakeSwarm.start(probe, goals)
+
+        def synth_status():
+            return [v for _, m in list(statuses) if (v := diag_values(m, "lgpf_pattern_synth")) is not None]
+        wait_for(lambda: any(v.get("heard_robots") == str(K) and v.get("heard_poses") == str(K)
+                             for v in synth_status()), 60,
+                 message=f"the synth node hearing all {K} robots through the sim node")
+        # the synth node holds no reader of a robot topic: the sim node is each offset's one reader
+        assert all(probe.subscribers(f"/robot_{i}/velocity_offset") == 1 for i in range(K))
+        assert all(probe.subscribers(f"/robot_{i}/pose") == 0 for i in range(K))
+        with lock:
+            speaking.discard(3)
+        wait_for(lambda: [m for _, m in goals if len(m.poses) == K - 1], 60, message=f"a goal set for {K - 1} robots")
+        assert synth_status()[-1]["lost_robots"] == "robot_3"
+        assert not any(v.get("base_deaf") == "true" for v in synth_status())
+    finally:
+        probe.close()
+        end(synth, tmp_path / "synth", grace=20)
+        end(sim, tmp_path / "sim", grace=20)

@@ -113,6 +113,16 @@ def test_snapshot_draws_collisions_as_the_metrics_count_them():
     assert len(s["history"]) == 1 and s["robots"][2] == [2.0, 2.0]
 
 
+def test_every_robots_position_at_once_as_the_swarms_pose_array_gives_them():
+    state = WebViewState(robots=3, radius=0.15)
+    state.on_poses(np.array([[0.0, 0.0], [1.0, 0.5]]))          # a shorter array leaves the others unseen
+    assert state.snapshot()["robots"] == [[0.0, 0.0], [1.0, 0.5], None]
+    state.on_poses(np.array([[0.1, 0.0], [1.0, 0.6], [2.0, 2.0], [9.0, 9.0]]))   # rows beyond K ignored
+    assert state.snapshot()["robots"] == [[0.1, 0.0], [1.0, 0.6], [2.0, 2.0]]
+    state.on_pose(1, -1.0, -1.0)                                  # the robot topics' way still holds
+    assert state.snapshot()["robots"][1] == [-1.0, -1.0]
+
+
 def test_the_chart_keeps_one_point_per_history_step_and_a_new_one_per_goal_set():
     now = [0.0]
     state = WebViewState(robots=1, clock=lambda: now[0], history_step=0.5, history_seconds=10.0)
@@ -224,11 +234,11 @@ def browser(tmp_path):
 
 def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_domain, processes, tmp_path, browser):
     k = 10
-    nodes = {
-        "synth_node": node("synth_node", "-p", f"robots:={k}"),
+    nodes = {   # the synth node and the view hear the swarm through the sim node's lgpf/poses, as lgpf-up runs them
+        "synth_node": node("synth_node", "-p", f"robots:={k}", "-p", "swarm_streams:=true"),
         "sim_node": node("sim_node", "-p", f"robots:={k}", "-p", "rate_factor:=4.0", "-p", "lockstep:=true"),
         "policy_container": node("policy_container", "-p", f"robots:={k}", "-p", f"seed:={POLICY_SEED}"),
-        "web_view": node("web_view", "-p", f"robots:={k}", "-p", "port:=0"),
+        "web_view": node("web_view", "-p", f"robots:={k}", "-p", "port:=0", "-p", "swarm_streams:=true"),
     }
     procs = {name: processes.start(cmd, name=name) for name, cmd in nodes.items()}
 
@@ -319,8 +329,8 @@ def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
 
     assert "web_view" not in [n.label for n in GraphPlan(4).nodes(REPO_CONFIG)]
     web = [n for n in GraphPlan(4, web=8123).nodes(REPO_CONFIG) if n.label == "web_view"]
-    assert len(web) == 1 and web[0].parameters == {"robots": 4, "half_width": 3.0, "use_sim_time": True, "port": 8123,
-                                                   "port_tries": 1}
+    assert len(web) == 1 and web[0].parameters == {"robots": 4, "half_width": 3.0, "use_sim_time": True,
+                                                   "swarm_streams": True, "port": 8123, "port_tries": 1}
     assert web[0].namespace == ""
     assert [f.name for f in web[0].files] == ["swarm.yaml", "web.yaml"]
     assert "port" not in [n for n in GraphPlan(4, web=True).nodes(REPO_CONFIG) if n.label == "web_view"][0].parameters

@@ -115,7 +115,10 @@ class GraphPlan:
         bridge = {**robots, **self.world, "mode": self.bridge_mode, "use_sim_time": True}
         (bridge if self.dynamics == "diff_drive" else sim).update(safety)
         # the sim node publishes the clock: chain hold times and bridge halts run on simulated time
-        synth = {**robots, "use_sim_time": True, **self.synth_overrides}
+        # the synth node hears the swarm on the sim node's lgpf/poses and lgpf/answered where the sim node takes the
+        # offsets (holonomic), so each robot topic has one reader; the web view reads lgpf/poses
+        synth = {**robots, "use_sim_time": True, **({"swarm_streams": True} if self.dynamics == "holonomic" else {}),
+                 **self.synth_overrides}
         if self.completion_threshold is not None:
             synth["completion_threshold"] = float(self.completion_threshold)
         if self.hold_time is not None:
@@ -132,7 +135,7 @@ class GraphPlan:
             out.append(GraphNode("bridge_node", "bridge_node", "", files("bridge_node"), bridge))
         if self.web is not False:
             out.append(GraphNode("web_view", "web_view", "", files("web_view"),
-                                 {**robots, "use_sim_time": True,
+                                 {**robots, "use_sim_time": True, "swarm_streams": True,
                                   **({} if self.web is True else {"port": int(self.web), "port_tries": 1})}))
         return out
 

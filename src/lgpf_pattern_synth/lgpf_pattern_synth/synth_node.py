@@ -1,27 +1,29 @@
 """synth_node: /lgpf/prompt (std_msgs/String) -> /lgpf/goals (geometry_msgs/PoseArray, frame
 world, transient local) and /diagnostics; steps through chained shapes on /lgpf/completion; re-plans
 the current shape for the robots still live when one is lost (robot_<i>/pose and robot_<i>/velocity_offset
-taken every half second by RobotStreams, their arrival in degradation.RobotLiveness; when the goal set
-changes, and when the silence is the base's own, by replanning.ReplanRules)."""
+taken every half second by RobotStreams or, with swarm_streams, the sim node's lgpf/poses and lgpf/answered by
+SwarmStreams; their arrival in degradation.RobotLiveness; when the goal set changes, and when the silence is the
+base's own, by replanning.ReplanRules)."""
 import dataclasses
 import queue
 import threading
 import time
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TwistStamped
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Float32, String
+from std_msgs.msg import Float32, String, UInt8MultiArray
 
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters, field_docs
 from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
-from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE
+from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 from lgpf_sim.node.swarm_parameters import swarm_table
-from lgpf_sim.node.wire import may_name_status, read_pose_xy
+from lgpf_sim.node.wire import may_name_status, read_pose_array_xy, read_pose_xy
 
 from .chain import ChainSequencer
 from .config import BACKENDS, LLM_MODES, STRUCTURED_MODES, SynthConfig
@@ -75,6 +77,10 @@ def parameter_table():
         "return_time": Param(2.0, "a lost robot counts again once heard this many s without a break (doubled for "
                                   "each earlier loss of that robot, at most 60 s)", low=0.0, dynamic=True),
         "executor": EXECUTOR_PARAM,
+        "swarm_streams": Param(False, "hear the robots through the sim node's two swarm topics, lgpf/poses (every "
+                                      "robot's pose) and lgpf/answered (whose velocity offsets it took), one message "
+                                      "each a step, instead of the 2K robot topics; the simulated graph sets it "
+                                      "(lgpf_bringup.graph), a deployed base hears its robots on their own topics"),
         "replan_interval": Param(10.0, "s between two re-plans at least (doubled for each re-plan in the 60 s "
                                        "before, at most 8x); prompts and chain steps are never delayed",
                                  low=0.0, dynamic=True),
@@ -113,7 +119,7 @@ class SynthNode(Node):
         self.decision = None   # the replanner's last step
         self.lost = []         # robots the published goal set leaves out (halted where they stood)
         self.chain = None   # {"prompt", "request", "sets": {robots: goal sets}}
-        self.streams = RobotStreams(self)
+        self.streams = SwarmStreams(self) if self.parameters["swarm_streams"] else RobotStreams(self)
         self.watch_robots()
         # the liveness clock: the simulation's where the graph runs on it (/clock, the stamp of the sim's
         # newest step: a sim or a base that runs behind real time stretches every robot's silence alike),
@@ -449,6 +455,45 @@ class RobotStreams:
         for i, sub in enumerate(self.offsets):
             if _take(sub) is not None:
                 liveness.on_offset(i, t)
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+class SwarmStreams:
+    """The swarm as the sim node tells it, in two messages a step instead of 2K robot topics: lgpf/poses
+    (every robot's pose, robot i's at i) and lgpf/answered (1 at i where robot i's velocity offset reached
+    the sim node since its step before). Raw subscriptions on a node of their own that no executor spins, as
+    RobotStreams': take() gives liveness, at each liveness step, a pose for every robot in the newest
+    lgpf/poses and an offset for every robot that answered in any lgpf/answered since the last step. So each
+    robot_<i>/velocity_offset has one reader, the sim node, and is sent to it alone (a best-effort topic with
+    a second reader goes to every reader of the receiving process: benchmarks/results/graph_k1000_profile.txt)."""
+
+    ANSWERED_DEPTH = 50   # lgpf/answered messages kept between two takes: 5 s of 10 Hz steps
+
+    def __init__(self, node: Node):
+        self.node = Node(f"{node.get_name()}_swarm", namespace=node.get_namespace(), context=node.context,
+                         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self.poses = self.node.create_subscription(PoseArray, "lgpf/poses", _taken_not_called, BEST_EFFORT, raw=True)
+        self.answered = self.node.create_subscription(UInt8MultiArray, "lgpf/answered", _taken_not_called,
+                                                      deeper(BEST_EFFORT, self.ANSWERED_DEPTH), raw=True)
+        self.robots = 0
+
+    def watch(self, robots: int) -> None:
+        """Two topics whatever K: only the count of robots heard changes."""
+        self.robots = max(self.robots, robots)
+
+    def take(self, liveness: RobotLiveness, t: float) -> None:
+        if (data := _take(self.poses)) is not None:
+            _, xy = read_pose_array_xy(data)
+            for i, (x, y) in enumerate(xy[:self.robots].tolist()):
+                liveness.on_pose(i, t, x, y)
+        answered = np.zeros(self.robots, bool)
+        while (data := _take(self.answered)) is not None:
+            flags = np.frombuffer(bytes(deserialize_message(data, UInt8MultiArray).data), np.uint8)[:self.robots]
+            answered[:len(flags)] |= flags != 0
+        for i in np.flatnonzero(answered).tolist():
+            liveness.on_offset(i, t)
 
     def destroy(self) -> None:
         self.node.destroy_node()

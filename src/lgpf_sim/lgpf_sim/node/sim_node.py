@@ -4,9 +4,12 @@ holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pos
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers, /diagnostics (metrics) and, while someone listens,
-/lgpf/poses (every robot's pose in one PoseArray, robot i's at i, with each step's poses) out.
+/lgpf/poses (every robot's pose in one PoseArray, robot i's at i, with each step's poses) out; holonomic, while
+someone listens: /lgpf/answered (std_msgs/UInt8MultiArray, each step: 1 at i where robot i's velocity offset
+reached the sim node since the step before, the synth node's liveness) out.
 The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
+import array
 import math
 
 import numpy as np
@@ -16,7 +19,7 @@ from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, Twist
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray
+from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension, UInt8MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lgpf_sim.safety.assist import FinishingAssist
@@ -39,6 +42,16 @@ DIFF_DRIVE_PARAMETERS = tuple(DiffDriveParams.__dataclass_fields__)
 def sim_stamp(seconds: float) -> Time:
     sec = int(math.floor(seconds))
     return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+
+
+def answered_message(answered: np.ndarray) -> UInt8MultiArray:
+    """/lgpf/answered: one byte per robot, 1 where its velocity offset arrived since the last step, else 0
+    (layout: one dimension labelled 'robots' of size K)."""
+    flags = np.asarray(answered, bool).astype(np.uint8)
+    msg = UInt8MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='robots', size=len(flags), stride=len(flags))]
+    msg.data = array.array('B', flags.tobytes())
+    return msg
 
 
 def parameter_table() -> dict[str, Param]:
@@ -102,6 +115,10 @@ class SimNode(Node):
         # every robot's pose in one message, for a watcher of the whole swarm (lgpf-up's monitor): at K = 1000 one
         # message a step instead of 1000 received (each pose is still on its robot's own topic)
         self.poses_pub = self.create_publisher(PoseArray, 'lgpf/poses', BEST_EFFORT)
+        # which robots' offsets arrived, for the synth node's liveness: one message a step, so that each offset topic
+        # has one reader (this node) and is sent to it alone (a second reader of every offset cost the synth node
+        # 1.7 core-s per simulated s at K = 1000: benchmarks/results/graph_k1000_profile.txt)
+        self.answered_pub = self.create_publisher(UInt8MultiArray, 'lgpf/answered', BEST_EFFORT) if holonomic else None
         self.start_timers(p)
         driven = '' if holonomic else f' driven by {self.world.dd.drive_input}'
         driven += ' in lockstep with the policies' if self.lockstep else ''
@@ -211,6 +228,8 @@ class SimNode(Node):
             if len(world.goals) and not world.answered().all() and waited < self.step_period + self.lockstep_timeout:
                 return
             self._last_step_ns = now
+        if self.answered_pub is not None and self.answered_pub.get_subscription_count():
+            self.answered_pub.publish(answered_message(world.answered()))
         world.step()
         stamp = sim_stamp(world.time)
         if self.publish_clock:

@@ -1,6 +1,7 @@
 """web_view: the live web view of a running LGPF graph (lgpf_sim.node.web_view) on http://127.0.0.1:<port>/.
 
-Subscribes to lgpf/goals, robot_<i>/pose, lgpf/completion and diagnostics, and publishes the prompts typed
+Subscribes to lgpf/goals, the robots' poses (each robot_<i>/pose or, with swarm_streams, the sim node's lgpf/poses:
+every robot's in one message a step), lgpf/completion and diagnostics, and publishes the prompts typed
 in the page on lgpf/prompt; every topic name is relative, so the view follows the graph's namespace.
 Once its server accepts connections it logs "live view on URL" and says the URL on diagnostics
 (status lgpf_web_view, value url), once a second.
@@ -18,7 +19,7 @@ from lgpf_ros.node_params import Param, declare_parameters
 from lgpf_ros.node_runner import EXECUTOR_PARAM, run_nodes
 from lgpf_ros.qos import BEST_EFFORT, LATCHED, RELIABLE, deeper
 from lgpf_sim.node.swarm_parameters import swarm_table
-from lgpf_sim.node.wire import read_pose_xy
+from lgpf_sim.node.wire import read_pose_array_xy, read_pose_xy
 from lgpf_sim.node.web_view import (DEFAULT_PORT, PORT_TRIES, STATUS_NAME, PromptRefused, WebViewServer,
                                     WebViewState)
 
@@ -36,6 +37,9 @@ def parameter_table():
         "push_period": Param(0.2, "seconds between the state updates pushed to each open page", **positive),
         "history_seconds": Param(600.0, "seconds of completion history the chart shows", **positive),
         "executor": EXECUTOR_PARAM,
+        "swarm_streams": Param(False, "read every robot's pose from the sim node's lgpf/poses (one message a step) "
+                                      "instead of the K robot_<i>/pose topics; the simulated graph sets it "
+                                      "(lgpf_bringup.graph), a deployed base's tracker publishes the robot topics"),
     }
 
 
@@ -50,10 +54,14 @@ class WebViewNode(Node):
         self.create_subscription(Float32, "lgpf/completion", lambda m: self.state.on_completion(m.data), RELIABLE)
         self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics,
                                  deeper(RELIABLE, 50))   # every node reports there
-        for i in range(p["robots"]):   # serialized: the position read from the bytes (lgpf_sim.node.wire)
-            self.create_subscription(PoseStamped, f"robot_{i}/pose",
-                                     lambda data, i=i: self.state.on_pose(i, *read_pose_xy(data)),
-                                     BEST_EFFORT, raw=True)
+        # serialized: the positions read from the bytes (lgpf_sim.node.wire)
+        if p["swarm_streams"]:   # one message a step, not K pose topics with a second reader each
+            self.create_subscription(PoseArray, "lgpf/poses", self.on_poses, BEST_EFFORT, raw=True)
+        else:
+            for i in range(p["robots"]):
+                self.create_subscription(PoseStamped, f"robot_{i}/pose",
+                                         lambda data, i=i: self.state.on_pose(i, *read_pose_xy(data)),
+                                         BEST_EFFORT, raw=True)
         self.server = WebViewServer(self.state, self.publish_prompt, p["host"], p["port"], p["push_period"],
                                     p["port_tries"])
         port = self.server.start()   # OSError (every port taken) ends the start, naming who holds them
@@ -67,6 +75,10 @@ class WebViewNode(Node):
     def publish_status(self):
         status = diagnostics.status(STATUS_NAME, diagnostics.OK, f"serving {self.url}", {"url": self.url})
         self.diag_pub.publish(diagnostics.diagnostic_array(self, [status]))
+
+    def on_poses(self, data: bytes):
+        _, xy = read_pose_array_xy(data)
+        self.state.on_poses(xy)
 
     def on_goals(self, msg):
         self.state.on_goals([(q.position.x, q.position.y) for q in msg.poses],

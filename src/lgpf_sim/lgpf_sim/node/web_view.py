@@ -138,6 +138,12 @@ class WebViewState:
             with self.lock:
                 self.positions[i] = (x, y)
 
+    def on_poses(self, xy) -> None:
+        """Every robot's position at once, robot i's in row i ([n, 2]; rows beyond the robots drawn ignored)."""
+        xy = np.asarray(xy, float).reshape(-1, 2)[:self.robots]
+        with self.lock:
+            self.positions[:len(xy)] = xy
+
     def on_completion(self, value: float) -> None:
         with self.lock:
             now = self.clock() - self.t0
