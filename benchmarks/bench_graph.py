@@ -22,6 +22,7 @@ simulated control at rate_factor 1 (not lockstep). Columns:
   cpu_%      the container's CPU (the sim node's in ()); cpu_s/sim_s the same per simulated second, the CPU
              the graph needs to keep real time whatever else runs on the machine
   rss_MB     the container's resident memory (the sim node's process in ())
+Each K runs in a process of its own, on the Fast DDS profile lgpf-up picks for that K (lgpf_bringup.dds_profile).
 --profile DIR writes the sim node's cProfile and (py-spy on PATH) the container's py-spy samples.
 
     python benchmarks/bench_graph.py [--robots 10 30 100] [--max-per-robot 30] [--seconds 4]
@@ -348,13 +349,31 @@ def graph_row(k, r):
             f" {per_sim[0]:>6.2f} ({per_sim[1]:>4.2f}) {r['rss']:>6.0f} ({r['sim_rss']:>4.0f}) {r['startup_s']:>7.1f}")
 
 
-def run_graph(robots, seconds, profile_dir, executor):
-    """The graph table: one line per K."""
-    print(f"graph: sim node (this process, its figures in ()) + one policy container process, both on the {executor} "
-          "executor, 10 Hz of simulated control at rate_factor 1, arena at K = 30's density; latency from the step's "
-          "observations going out to each robot's offset handled in the sim node")
+def graph_table(robots, args):
+    """The graph table: one line per K, each K measured in a process of its own on the DDS profile lgpf-up picks
+    for that K (lgpf_bringup.dds_profile; Fast DDS reads its profile once per process)."""
+    from lgpf_bringup import dds_profile
+    from lgpf_bringup.processes import config_dir
+    profiles = {k: dds_profile.choose(k, config_dir()) for k in robots}
+    print(f"bench_graph: {os.cpu_count()} CPUs, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}; "
+          f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}")
+    for k, dds in profiles.items():
+        print(f"  K = {k}: {dds.describe()}")
+    print(f"graph: sim node (the benchmark's process for that K, its figures in ()) + one policy container process, both on the "
+          f"{args.executor} executor, 10 Hz of simulated control at rate_factor 1, arena at K = 30's density; latency "
+          "from the step's observations going out to each robot's offset handled in the sim node")
     print(GRAPH_HEADER)
     print("-" * len(GRAPH_HEADER), flush=True)
+    for k, dds in profiles.items():
+        argv = [sys.executable, str(Path(__file__).resolve()), "--graph-row", str(k), "--seconds", str(args.seconds),
+                "--executor", args.executor, *(["--profile", args.profile] if args.profile else [])]
+        done = subprocess.run(argv, env={**os.environ, **dds.environment()})   # the sim node and its container
+        if done.returncode:
+            print(f"{k:>5} failed: exit status {done.returncode}", flush=True)
+
+
+def run_graph(robots, seconds, profile_dir, executor):
+    """The rows of the graph table, one per K, measured in this process."""
     for k in robots:
         with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
             prefix, profile = (), None
@@ -394,22 +413,18 @@ def main():
     ap.add_argument("--profile", default="", metavar="DIR",
                     help="--graph: the sim node's cProfile (sim_<K>.txt) and, where py-spy is on PATH, the container's "
                          "py-spy samples (container_<K>.txt) into DIR")
+    ap.add_argument("--graph-row", type=int, default=None, help=argparse.SUPPRESS)   # one K's row, in this process
     args = ap.parse_args()
+    if args.graph is not None:
+        graph_table(args.graph or [100, 300, 1000], args)
+        return
     import rclpy
     from lgpf_policy.checkpoint import load_actor
-    dds = None
-    if args.graph is not None:   # the graph's DDS profile, as lgpf-up picks it, for the largest K (one per process)
-        from lgpf_bringup import dds_profile
-        from lgpf_bringup.processes import config_dir
-        dds = dds_profile.choose(max(args.graph or [100, 300, 1000]), config_dir())
-        os.environ.update(dds.environment())   # this process (the sim node) and the container it starts
     rclpy.init()
-    if args.graph is not None:
-        print(f"bench_graph: {os.cpu_count()} CPUs, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}; "
-              f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; {dds.describe()}")
+    if args.graph_row is not None:   # the graph of one K, on the DDS profile its parent set for it
         if args.profile:
             Path(args.profile).mkdir(parents=True, exist_ok=True)
-        run_graph(args.graph or [100, 300, 1000], args.seconds, args.profile, args.executor)
+        run_graph([args.graph_row], args.seconds, args.profile, args.executor)
         rclpy.try_shutdown()
         return
     rng = np.random.default_rng(0)
