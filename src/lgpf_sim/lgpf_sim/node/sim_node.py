@@ -3,6 +3,7 @@
 holonomic: /robot_<i>/velocity_offset in; /robot_<i>/observation, /robot_<i>/pose, /lgpf/completion out.
 diff_drive: /robot_<i>/target_position (or cmd_vel) in; /robot_<i>/pose out (as a motion-capture
 system would), so the bridge builds observations and completion from tracked poses.
+A robot's pose goes out while someone reads its topic.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers, /diagnostics (metrics) and, while someone listens,
 /lgpf/poses (every robot's pose in one PoseArray, robot i's at i, with each step's poses) out; holonomic, while
 someone listens: /lgpf/answered (std_msgs/UInt8MultiArray, each step: 1 at i where robot i's velocity offset
@@ -239,9 +240,13 @@ class SimNode(Node):
         if self.obs_pubs and len(world.goals):
             self.publish_observations(world.observations())
         if world.steps % self.pose_every == 0:
-            poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
-            for pub, data in zip(self.pose_pubs, poses):
-                pub.publish(data)
+            # each robot's pose where someone reads it (the synth node with swarm_streams reads none: writing 1000
+            # unread poses a step cost 9-20 ms at K = 1000, counting their readers 1.7 ms)
+            read = [(i, pub) for i, pub in enumerate(self.pose_pubs) if pub.get_subscription_count()]
+            if read:
+                poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
+                for i, pub in read:
+                    pub.publish(poses[i])
             if self.poses_pub.get_subscription_count():
                 self.poses_pub.publish(pose_array_payload(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw))
         if self.obs_pubs and len(world.goals):
