@@ -10,19 +10,32 @@ sense the same robots compute the same assignment, so neighbours split the goals
 The assigned_orca teacher (lgpf_policy.assigned_orca) heads for it; the sensed_assigned observation (sensed/5)
 carries it in its free-goal slot.
 
-Two paths give the same choices: neighbourhood_assignment_dense solves each robot's problem against every open
-goal ([K, G] distances), neighbourhood_assignment against only the goals that can be in its solution. A robot
-of a group of n has one of its n nearest open goals free whatever the others take, and moving to it lowers the
-sum, so in an optimal assignment every member holds one of its own n nearest open goals: the union of those
+Two problems give the same choices: neighbourhood_assignment_dense solves each robot's problem against every open
+goal ([K, G] distances), neighbourhood_assignment_per_robot against only the goals that can be in its solution. A
+robot of a group of n has one of its n nearest open goals free whatever the others take, and moving to it lowers
+the sum, so in an optimal assignment every member holds one of its own n nearest open goals: the union of those
 lists (and the robot's previous choice, which its discount may favour) is the whole problem, looked up in
 KD-trees. A step costs O(K n^3) instead of O(K G n^2).
+
+neighbourhood_assignment solves neighbourhood_assignment_per_robot's problems, the same matrices handed to the same
+solver, so its choices are that path's in every case, ties included; what is shared between robots (the sensed
+sets, the goals held by sensed robots, each robot's open goals, the squared distances) is built once for all of
+them, and where the first n goals of every member's nearest list are open (the common case) the candidates are
+their union, read off one mask. The solver itself is then most of a step.
 """
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import csr_matrix
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
+
+DENSE_DISTANCES = 4_000_000
+"""neighbourhood_assignment keeps every robot's squared distance to every goal ([K, G] float64, 32 MB at this many
+entries) up to K * G this large, and computes each group's block instead above it."""
 
 
 def _check_keep(keep: float) -> None:
@@ -61,14 +74,12 @@ def neighbourhood_assignment_dense(pos: np.ndarray, goals: np.ndarray, held: np.
     return chosen
 
 
-def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
-                             sensing_radius: float, previous: np.ndarray | None = None,
-                             keep: float = 0.0) -> np.ndarray:
-    """Goal index [K] each robot picks (-1: no goal open to it).
-
-    pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held);
-    previous [K]: each robot's choice of the step before (-1 none); keep in [0, 1): its discount. The same choices
-    as neighbourhood_assignment_dense, from each group's candidate goals only (the module's docstring)."""
+def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
+                                       sensing_radius: float, previous: np.ndarray | None = None,
+                                       keep: float = 0.0) -> np.ndarray:
+    """neighbourhood_assignment robot by robot, each building its own group, open goals and candidates: the
+    reference the shared path is checked against. The same choices as neighbourhood_assignment_dense, from each
+    group's candidate goals only (the module's docstring)."""
     _check_keep(keep)
     pos, goals = np.asarray(pos, dtype=np.float64), np.asarray(goals, dtype=np.float64)
     n_robots, n_goals = len(pos), len(goals)
@@ -112,6 +123,124 @@ def _candidates(group, is_open, nearest, pos, goal_tree) -> np.ndarray:
         return np.flatnonzero(is_open)
     rank = np.cumsum(opened, axis=1)
     return np.unique(index[opened & (rank <= need)])
+
+
+def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
+                             sensing_radius: float, previous: np.ndarray | None = None,
+                             keep: float = 0.0) -> np.ndarray:
+    """Goal index [K] each robot picks (-1: no goal open to it).
+
+    pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held);
+    previous [K]: each robot's choice of the step before (-1 none); keep in [0, 1): its discount.
+    neighbourhood_assignment_per_robot's choices, what the robots share built once (the module's docstring)."""
+    _check_keep(keep)
+    pos, goals = np.asarray(pos, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+    n_robots, n_goals = len(pos), len(goals)
+    chosen = np.full(n_robots, -1)
+    if n_robots == 0 or n_goals == 0:
+        return chosen
+    robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
+    sensed = robot_tree.query_ball_point(pos, sensing_radius, return_sorted=True)
+    sizes = np.fromiter(map(len, sensed), dtype=np.intp, count=n_robots)
+    start, members = _groups(sensed, sizes)
+    is_open = _open_goals(held, pos, goals, goal_tree, radius, start, members)
+    ask = min(n_goals, 2 * int(sizes.max()) + 4)           # every robot's nearest goals, in one query
+    nearest = np.asarray(goal_tree.query(pos, k=ask)[1]).reshape(n_robots, ask)
+    block = _squared_distances(pos, goals)
+    kept = [-1] * n_robots if not keep or previous is None else np.asarray(previous).tolist()
+    bounds = start.tolist()
+    mask = np.zeros(n_goals, dtype=bool)                  # one robot's candidates at a time, cleared after
+    order = robot_tree.indices[is_open.any(axis=1)[robot_tree.indices]]   # neighbours in turn: warm caches
+    for i in order.tolist():
+        group, own, mine = members[bounds[i]:bounds[i + 1]], is_open[i], kept[i]
+        if ask >= n_goals:
+            mask[own] = True
+        else:
+            _mark_candidates(mask, group, own, nearest, pos, goal_tree)
+        discounted = mine >= 0 and own[mine]
+        if discounted:
+            mask[mine] = True
+        candidates = mask.nonzero()[0]
+        mask[candidates] = False
+        c = block(group, candidates)
+        if discounted:
+            c[0, candidates.searchsorted(mine)] *= 1.0 - keep
+        rows, cols = linear_sum_assignment(c)
+        if rows[0] == 0:
+            chosen[i] = candidates[cols[0]]
+        else:                                             # more robots than goals, and i got none
+            chosen[i] = candidates[cdist(pos[i:i + 1], goals[candidates])[0].argmin()]
+    return chosen
+
+
+def _mark_candidates(mask, group, is_open, nearest, pos, goal_tree) -> None:
+    """Sets mask [G] True at _candidates(group, is_open, nearest, ...): each member's len(group) nearest open goals,
+    looked for among the first len(group) + 16 of its list, then the whole list, then (_candidates) a wider search."""
+    need = len(group)
+    for width in (min(need + 16, nearest.shape[1]), nearest.shape[1]):
+        index = nearest[group, :width]
+        opened = is_open[index]
+        rank = opened.cumsum(axis=1)
+        if (rank[:, -1] >= need).all():       # beyond width, an open goal of a row ranks past need
+            mask[index[opened & (rank <= need)]] = True
+            return
+    mask[_candidates(group, is_open, nearest, pos, goal_tree)] = True
+
+
+def _groups(sensed, sizes: np.ndarray) -> tuple:
+    """(start [K + 1], members): robot i's group members[start[i]:start[i + 1]] is [i, the others it senses in
+    increasing order], from sensed (robot i's list: every robot within the sensing radius, itself included,
+    sorted) and sizes (the lists' lengths)."""
+    n_robots = len(sizes)
+    flat = np.fromiter(chain.from_iterable(sensed), dtype=np.intp, count=int(sizes.sum()))
+    owner = np.repeat(np.arange(n_robots), sizes)
+    others = flat != owner
+    start = np.zeros(n_robots + 1, dtype=np.intp)
+    np.cumsum(1 + np.bincount(owner[others], minlength=n_robots), out=start[1:])
+    members = np.empty(start[-1], dtype=np.intp)
+    is_self = np.zeros(start[-1], dtype=bool)
+    is_self[start[:-1]] = True
+    members[is_self] = np.arange(n_robots)
+    members[~is_self] = flat[others]
+    return start, members
+
+
+def _open_goals(held, pos, goals, goal_tree, radius: float, start, members) -> np.ndarray:
+    """[K, G] bool: the goals open to each robot, those it does not know held (held) and those a robot it senses
+    holds. As neighbourhood_assignment_per_robot tests it, a sensed robot holds the goals the KD-tree finds within
+    radius of some sensed robot that are nearer than radius (cdist's distance) to some sensed robot."""
+    n_robots, n_goals = len(pos), len(goals)
+    is_self = np.zeros(len(members), dtype=bool)
+    is_self[start[:-1]] = True
+    owner = np.repeat(np.arange(n_robots), np.diff(start))[~is_self]
+    senses = csr_matrix((np.ones(len(owner)), (owner, members[~is_self])), shape=(n_robots, n_robots))
+    within = _pairs(goal_tree.query_ball_point(pos, radius), (n_robots, n_goals))
+    robot, goal = _pairs(goal_tree.query_ball_point(pos, radius * (1.0 + 1e-6)), (n_robots, n_goals)).nonzero()
+    dx, dy = pos[robot, 0] - goals[goal, 0], pos[robot, 1] - goals[goal, 1]
+    nearer = np.sqrt(dx * dx + dy * dy) < radius           # cdist's value, bit for bit
+    nearer = csr_matrix((np.ones(nearer.sum()), (robot[nearer], goal[nearer])), shape=(n_robots, n_goals))
+    rows, cols = (senses @ within).multiply(senses @ nearer).nonzero()
+    is_open = ~np.asarray(held, dtype=bool)
+    is_open[rows, cols] = True
+    return is_open
+
+
+def _pairs(lists, shape) -> csr_matrix:
+    """A [K, G] 0/1 matrix with row i's ones at lists[i]."""
+    sizes = np.fromiter(map(len, lists), dtype=np.intp, count=len(lists))
+    cols = np.fromiter(chain.from_iterable(lists), dtype=np.intp, count=int(sizes.sum()))
+    return csr_matrix((np.ones(len(cols)), (np.repeat(np.arange(len(lists)), sizes), cols)), shape=shape)
+
+
+def _squared_distances(pos, goals):
+    """block(group, goal indices) -> cdist(pos[group], goals[goal indices]) ** 2 (_solve's matrix, bit for bit),
+    looked up in one [K, G] table up to DENSE_DISTANCES entries, computed block by block above that."""
+    n_goals = len(goals)
+    if len(pos) * n_goals > DENSE_DISTANCES:
+        return lambda group, index: cdist(pos[group], goals[index]) ** 2
+    table = (cdist(pos, goals) ** 2).ravel()
+    return lambda group, index: table.take((group[:, None] * n_goals + index).ravel()).reshape(len(group),
+                                                                                               len(index))
 
 
 def write_assigned_slot(obs, pos, goals, held, slots: dict, radius: float, sensing_radius: float, keep: float,
