@@ -110,9 +110,21 @@ STAGES = {   # stage -> ([(callee, caller)] whose cumulative time it is, [(calle
                                                       ("_mark_candidates", TOP)], []),
     "open goals: those sensed robots hold (memory aside)": ([("unique", TOP), ("cdist", TOP), ("_open_goals", TOP)],
                                                             []),
-    "KD-tree queries (sensed sets, on-goal, nearest goals)": ([("query_ball_point", TOP), ("query", TOP)], []),
     "groups as arrays": ([("_groups", TOP)], []),
 }
+
+
+def kd_time(states, cfg) -> float:
+    """CPU s a step of the KD-trees both paths build and query at the top (cProfile does not see Cython's
+    methods, whose time it counts in their caller's): the trees, the sensed sets, the goals within radius, every
+    robot's nearest goals."""
+    start = time.process_time()
+    for pos, goals, _, _ in states:
+        robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
+        sensed = robot_tree.query_ball_point(pos, cfg.sensing_radius, return_sorted=True)
+        goal_tree.query_ball_point(pos, cfg.radius)
+        goal_tree.query(pos, k=min(len(goals), 2 * max(map(len, sensed)) + 4))
+    return (time.process_time() - start) / len(states)
 
 
 def breakdown(fn, states, cfg) -> dict:
@@ -130,6 +142,7 @@ def breakdown(fn, states, cfg) -> dict:
         caller = fn.__name__ if caller == TOP else caller
         return sum(c[3] for k, v in stats.items() if _named(k, callee) for f, c in v[4].items() if f[2] == caller)
     spent = {stage: sum(edge(*e) for e in add) - sum(edge(*e) for e in out) for stage, (add, out) in STAGES.items()}
+    spent["KD-trees: build, sensed sets, on-goal, nearest goals (timed apart)"] = kd_time(states, cfg) * len(states)
     spent["Python per robot: the loop, indexing, small numpy calls"] = total - sum(spent.values())
     spent["whole step (under cProfile)"] = total
     return {k: v / len(states) for k, v in spent.items()}

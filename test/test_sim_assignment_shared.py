@@ -111,3 +111,23 @@ def test_bad_keep_is_refused_by_both():
     for solve in (neighbourhood_assignment, neighbourhood_assignment_per_robot):
         with pytest.raises(ValueError, match="keep must be in"):
             solve(pos, pos, np.zeros((1, 1), dtype=bool), R, 1.0, keep=1.0)
+
+
+def test_the_sensed5_observer_gives_numpy_and_torch_worlds_the_same_slots_and_choices_step_after_step():
+    torch = pytest.importorskip("torch")
+    from lgpf_sim.world.config import deployed_world
+    from lgpf_sim.world.observation import WorldObserver
+    cfg = deployed_world().replace(observation="sensed_assigned", sensing_radius=4.0).for_robots(60, 30)
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(-cfg.half_width, cfg.half_width, (2, 60, 2))
+    goals = rng.uniform(-cfg.half_width, cfg.half_width, (2, 60, 2))
+    on_numpy, on_torch = WorldObserver(cfg), WorldObserver(cfg)
+    for _ in range(4):
+        vel = rng.normal(0, 0.1, pos.shape)
+        want = on_numpy.observe(pos, vel, goals)
+        got = on_torch.observe(*(torch.as_tensor(a) for a in (pos, vel, goals)))
+        assert isinstance(got, torch.Tensor)
+        np.testing.assert_array_equal(got.numpy(), want)
+        np.testing.assert_array_equal(np.asarray(on_torch._previous), on_numpy._previous)
+        pos = pos + rng.normal(0, 0.2, pos.shape)
+    assert (on_numpy._previous >= 0).all()

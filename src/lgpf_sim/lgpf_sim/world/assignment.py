@@ -239,8 +239,7 @@ def _squared_distances(pos, goals):
     if len(pos) * n_goals > DENSE_DISTANCES:
         return lambda group, index: cdist(pos[group], goals[index]) ** 2
     table = (cdist(pos, goals) ** 2).ravel()
-    return lambda group, index: table.take((group[:, None] * n_goals + index).ravel()).reshape(len(group),
-                                                                                               len(index))
+    return lambda group, index: table.take(np.add.outer(group * n_goals, index))
 
 
 def write_assigned_slot(obs, pos, goals, held, slots: dict, radius: float, sensing_radius: float, keep: float,
