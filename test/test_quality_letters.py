@@ -25,16 +25,22 @@ def test_a_builtin_letter_reads_as_itself(recognizer, letter):
     assert recognizer.score(goals, letter) == p > 0.9
 
 
-def test_the_redrawn_glyphs_read_better_than_the_fonts_where_the_fonts_read_worst(recognizer):
-    """Of K = 12 (few robots: the M, C, G, K, L, 6, 9) and K = 30 (drawn bold: the F), where the
-    font's glyph reads worse, the redrawn one reads better."""
+# The K each glyph of builtin_shapes._ROBOT_GLYPHS was redrawn for: few robots (10-12) or drawn bold (30).
+REDRAWN_FOR = {"M": 12, "C": 12, "G": 12, "K": 12, "L": 12, "6": 12, "9": 12, "F": 30,
+               "H": 10, "N": 11, "O": 10, "Q": 11, "3": 10, "8": 10}
+
+
+def test_the_redrawn_glyphs_read_better_than_the_fonts_where_they_were_redrawn_for(recognizer):
+    """At the K each redrawn glyph was made for (REDRAWN_FOR), where the font's glyph reads worse,
+    the redrawn one reads better."""
     from lgpf_pattern_synth import builtin_shapes
     from lgpf_pattern_synth.synthesis import _goals_from_strokes
+    assert set(builtin_shapes._ROBOT_GLYPHS) == set(REDRAWN_FOR)
     for symbol in builtin_shapes._ROBOT_GLYPHS:
         font = builtin_shapes.font_strokes(symbol)
-        before, k = min((recognizer.score(_goals_from_strokes(symbol, font, SynthConfig(robots=k))[0], symbol), k)
-                        for k in (12, 30))
+        k = REDRAWN_FOR[symbol]
         cfg = SynthConfig(robots=k)
+        before = recognizer.score(_goals_from_strokes(symbol, font, cfg)[0], symbol)
         now = recognizer.score(synthesize(f"the {'digit' if symbol.isdigit() else 'letter'} {symbol}", cfg), symbol)
         assert now > before and now > 0.9, (symbol, k, before, now)
 

@@ -7,7 +7,7 @@ rectangle, arc, line, dot, text, heart, drop, cross, arrow, spiral, zigzag, wave
 "star:7") into the image frame (y down); phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
-centre-line glyphs read far better as a row of robots than the outline of a filled font. Eight
+centre-line glyphs read far better as a row of robots than the outline of a filled font. Fourteen
 symbols standing alone are redrawn for robots (_ROBOT_GLYPHS). Glyphs are fitted into the
 image frame, where the font's and the redrawn ones are defined.
 """
@@ -177,15 +177,19 @@ def _line_glyph(*strokes):
     return tuple(np.array(s, dtype=float) for s in strokes)
 
 
-# Eight capitals and digits redrawn for a row of robots: in the font's own design they read as
+# Fourteen capitals and digits redrawn for a row of robots: in the font's own design they read as
 # another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8), or drawn
-# bold (an F as a P). Each is a
+# bold (an F as a P), or read as themselves with low confidence (below 0.95). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
 # - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
 # - C and G: the arc ends 20 px sooner, a wider mouth; K: the leg springs lower on the arm;
 # - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in;
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
-#   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl.
+#   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
+# - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
+# - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems;
+# - O: 89 % of the font's width; 8: 110 %; 3: the top bar starts 39 px later (shorter);
+# - Q: the tail 1.2 times as long, reaching further past the bowl down and right.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
 _ROBOT_GLYPHS = {
@@ -206,6 +210,20 @@ _ROBOT_GLYPHS = {
     "9": _line_glyph([[380, 189], [361, 246], [323, 285], [266, 304], [246, 304], [189, 285], [151, 246],
                       [132, 189], [132, 170], [151, 113], [189, 75], [246, 56], [266, 56], [323, 75],
                       [361, 113], [380, 189], [380, 285], [361, 380], [323, 437], [266, 456], [227, 456]]),
+    "H": _line_glyph([[123, 56], [123, 456]], [[389, 56], [389, 456]], [[123, 256], [389, 256]]),
+    "N": _line_glyph([[123, 56], [389, 456]], [[123, 56], [123, 456]], [[389, 56], [389, 456]]),
+    "O": _line_glyph([[222, 56], [188, 75], [155, 113], [138, 151], [121, 208], [121, 304], [138, 361], [155, 399],
+                      [188, 437], [222, 456], [290, 456], [324, 437], [357, 399], [374, 361], [391, 304], [391, 208],
+                      [374, 151], [357, 113], [324, 75], [290, 56], [222, 56]]),
+    "Q": _line_glyph([[221, 56], [186, 73], [152, 108], [134, 143], [117, 195], [117, 282], [134, 334], [152, 369],
+                      [186, 404], [221, 421], [291, 421], [326, 404], [360, 369], [378, 334], [395, 282], [395, 195],
+                      [378, 143], [360, 108], [326, 73], [291, 56], [221, 56]], [[273, 352], [400, 470]]),
+    "3": _line_glyph([[200, 56], [370, 56], [256, 208], [313, 208], [351, 227], [370, 246], [389, 304], [389, 342],
+                      [370, 399], [332, 437], [275, 456], [218, 456], [161, 437], [142, 418], [123, 380]]),
+    "8": _line_glyph([[214, 56], [152, 75], [131, 113], [131, 151], [152, 189], [193, 208], [277, 227], [340, 246],
+                      [381, 285], [402, 323], [402, 380], [381, 418], [360, 437], [298, 456], [214, 456], [152, 437],
+                      [131, 418], [110, 380], [110, 323], [131, 285], [172, 246], [235, 227], [319, 208], [360, 189],
+                      [381, 151], [381, 113], [360, 75], [298, 56], [214, 56]]),
 }
 
 
