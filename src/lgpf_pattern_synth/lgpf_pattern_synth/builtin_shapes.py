@@ -182,7 +182,8 @@ def _line_glyph(*strokes):
 # bold (an F as a P), or read as themselves with low confidence (below 0.95). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
 # - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
-# - C and G: the arc ends 20 px sooner, a wider mouth; K: the leg springs lower on the arm;
+# - C and G: the arc ends 20 px sooner, a wider mouth; C 80 % of that width; G's upper end 35 px
+#   sooner still; K: the leg springs lower on the arm;
 # - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in;
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
@@ -195,10 +196,10 @@ def _line_glyph(*strokes):
 _ROBOT_GLYPHS = {
     "M": _line_glyph([[104, 56], [104, 456]], [[104, 56], [256, 270]], [[408, 56], [256, 270]],
                      [[408, 56], [408, 456]]),
-    "C": _line_glyph([[361, 94], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208],
-                      [113, 304], [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437],
-                      [361, 418]]),
-    "G": _line_glyph([[380, 113], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208],
+    "C": _line_glyph([[340, 94], [325, 75], [294, 56], [233, 56], [202, 75], [172, 113], [157, 151], [142, 208],
+                      [142, 304], [157, 361], [172, 399], [202, 437], [233, 456], [294, 456], [325, 437],
+                      [340, 418]]),
+    "G": _line_glyph([[355, 88], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208],
                       [113, 304], [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437],
                       [380, 399], [399, 361], [399, 304]], [[304, 304], [399, 304]]),
     "K": _line_glyph([[123, 56], [123, 456]], [[389, 56], [123, 323]], [[200, 245], [389, 456]]),
