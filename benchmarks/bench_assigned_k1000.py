@@ -45,7 +45,7 @@ def timed(fn, *args):
 
 
 def episode(robots: int, steps: int):
-    """(cfg, [(pos, vel, goals, previous choices) per step], the sensed/5 and sensed/4 observe times per step)
+    """(cfg, [(pos, goals, memory, previous choices) per step], the sensed/5 and sensed/4 observe times per step)
     along an episode of the shipped sensed/5 actor."""
     cfg = deployed_world().replace(observation="sensed_assigned", sensing_radius=4.0).for_robots(robots, 30)
     rng = np.random.default_rng(0)
@@ -114,15 +114,16 @@ STAGES = {   # stage -> ([(callee, caller)] whose cumulative time it is, [(calle
 }
 
 
-def kd_time(states, cfg) -> float:
-    """CPU s a step of the KD-trees both paths build and query at the top (cProfile does not see Cython's
-    methods, whose time it counts in their caller's): the trees, the sensed sets, the goals within radius, every
-    robot's nearest goals."""
+def kd_time(states, cfg, on_goal: bool) -> float:
+    """CPU s a step of the KD-trees a path builds and queries at its top (cProfile does not see Cython's
+    methods, whose time it counts in their caller's): the trees, the sensed sets, every robot's nearest goals and
+    (on_goal: the per-robot path; the shared one queries them in _open_goals) the goals within radius."""
     start = time.process_time()
     for pos, goals, _, _ in states:
         robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
         sensed = robot_tree.query_ball_point(pos, cfg.sensing_radius, return_sorted=True)
-        goal_tree.query_ball_point(pos, cfg.radius)
+        if on_goal:
+            goal_tree.query_ball_point(pos, cfg.radius)
         goal_tree.query(pos, k=min(len(goals), 2 * max(map(len, sensed)) + 4))
     return (time.process_time() - start) / len(states)
 
@@ -142,7 +143,9 @@ def breakdown(fn, states, cfg) -> dict:
         caller = fn.__name__ if caller == TOP else caller
         return sum(c[3] for k, v in stats.items() if _named(k, callee) for f, c in v[4].items() if f[2] == caller)
     spent = {stage: sum(edge(*e) for e in add) - sum(edge(*e) for e in out) for stage, (add, out) in STAGES.items()}
-    spent["KD-trees: build, sensed sets, on-goal, nearest goals (timed apart)"] = kd_time(states, cfg) * len(states)
+    per_robot = fn is neighbourhood_assignment_per_robot
+    spent["KD-trees: build, sensed sets, nearest goals, on-goal (per robot) (timed apart)"] = (
+        kd_time(states, cfg, on_goal=per_robot) * len(states))
     spent["Python per robot: the loop, indexing, small numpy calls"] = total - sum(spent.values())
     spent["whole step (under cProfile)"] = total
     return {k: v / len(states) for k, v in spent.items()}

@@ -29,7 +29,6 @@ from itertools import chain
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse import csr_matrix
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
@@ -209,27 +208,37 @@ def _open_goals(held, pos, goals, goal_tree, radius: float, start, members) -> n
     """[K, G] bool: the goals open to each robot, those it does not know held (held) and those a robot it senses
     holds. As neighbourhood_assignment_per_robot tests it, a sensed robot holds the goals the KD-tree finds within
     radius of some sensed robot that are nearer than radius (cdist's distance) to some sensed robot."""
-    n_robots, n_goals = len(pos), len(goals)
+    shape = (len(pos), len(goals))
     is_self = np.zeros(len(members), dtype=bool)
     is_self[start[:-1]] = True
-    owner = np.repeat(np.arange(n_robots), np.diff(start))[~is_self]
-    senses = csr_matrix((np.ones(len(owner)), (owner, members[~is_self])), shape=(n_robots, n_robots))
-    within = _pairs(goal_tree.query_ball_point(pos, radius), (n_robots, n_goals))
-    robot, goal = _pairs(goal_tree.query_ball_point(pos, radius * (1.0 + 1e-6)), (n_robots, n_goals)).nonzero()
+    owner = np.repeat(np.arange(len(pos)), np.diff(start))[~is_self]
+    sensed = members[~is_self]
+    within = _held_by_sensed(owner, sensed, *_flat(goal_tree.query_ball_point(pos, radius)), shape)
+    robot, goal = _flat(goal_tree.query_ball_point(pos, radius * (1.0 + 1e-6)))
     dx, dy = pos[robot, 0] - goals[goal, 0], pos[robot, 1] - goals[goal, 1]
     nearer = np.sqrt(dx * dx + dy * dy) < radius           # cdist's value, bit for bit
-    nearer = csr_matrix((np.ones(nearer.sum()), (robot[nearer], goal[nearer])), shape=(n_robots, n_goals))
-    rows, cols = (senses @ within).multiply(senses @ nearer).nonzero()
-    is_open = ~np.asarray(held, dtype=bool)
-    is_open[rows, cols] = True
-    return is_open
+    nearer = _held_by_sensed(owner, sensed, robot[nearer], goal[nearer], shape)
+    return ~np.asarray(held, dtype=bool) | (within & nearer)
 
 
-def _pairs(lists, shape) -> csr_matrix:
-    """A [K, G] 0/1 matrix with row i's ones at lists[i]."""
+def _flat(lists) -> tuple:
+    """(robot, goal): every entry of lists (robot i's goals at lists[i]) as two flat arrays, robot by robot."""
     sizes = np.fromiter(map(len, lists), dtype=np.intp, count=len(lists))
-    cols = np.fromiter(chain.from_iterable(lists), dtype=np.intp, count=int(sizes.sum()))
-    return csr_matrix((np.ones(len(cols)), (np.repeat(np.arange(len(lists)), sizes), cols)), shape=shape)
+    return (np.repeat(np.arange(len(lists)), sizes),
+            np.fromiter(chain.from_iterable(lists), dtype=np.intp, count=int(sizes.sum())))
+
+
+def _held_by_sensed(owner, sensed, robot, goal, shape) -> np.ndarray:
+    """[K, G] bool: True at (i, g) where a robot i senses (sensed[n] for owner[n] == i) is paired with goal g in
+    (robot, goal), whose robots are in increasing order."""
+    counts = np.bincount(robot, minlength=shape[0])
+    first = np.cumsum(counts) - counts                    # where each robot's goals start in goal
+    reps = counts[sensed]
+    before = np.cumsum(reps) - reps
+    at = np.repeat(first[sensed] - before, reps) + np.arange(int(reps.sum()))
+    marks = np.zeros(shape, dtype=bool)
+    marks[np.repeat(owner, reps), goal[at]] = True
+    return marks
 
 
 def _squared_distances(pos, goals):
