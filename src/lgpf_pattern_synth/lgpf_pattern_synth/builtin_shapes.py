@@ -7,7 +7,7 @@ rectangle, arc, line, dot, text, heart, drop, cross, arrow, spiral, zigzag, wave
 "star:7") into the image frame (y down); phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
-centre-line glyphs read far better as a row of robots than the outline of a filled font. Fourteen
+centre-line glyphs read far better as a row of robots than the outline of a filled font. Sixteen
 symbols standing alone are redrawn for robots (_ROBOT_GLYPHS). Glyphs are fitted into the
 image frame, where the font's and the redrawn ones are defined.
 """
@@ -177,7 +177,7 @@ def _line_glyph(*strokes):
     return tuple(np.array(s, dtype=float) for s in strokes)
 
 
-# Fourteen capitals and digits redrawn for a row of robots: in the font's own design they read as
+# Sixteen capitals and digits redrawn for a row of robots: in the font's own design they read as
 # another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8), or drawn
 # bold (an F as a P), or read as themselves with low confidence (below 0.95). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
@@ -189,7 +189,7 @@ def _line_glyph(*strokes):
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
 # - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems;
-# - O: 89 % of the font's width; 8: 110 %; 3: the top bar starts 39 px later (shorter);
+# - O: 89 % of the font's width; D 80 %; B 85 %; 8: 110 %; 3: the top bar starts 39 px later (shorter);
 # - Q: the tail 1.2 times as long, reaching further past the bowl down and right.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
@@ -225,6 +225,13 @@ _ROBOT_GLYPHS = {
                       [381, 285], [402, 323], [402, 380], [381, 418], [360, 437], [298, 456], [214, 456], [152, 437],
                       [131, 418], [110, 380], [110, 323], [131, 285], [172, 246], [235, 227], [319, 208], [360, 189],
                       [381, 151], [381, 113], [360, 75], [298, 56], [214, 56]]),
+    "D": _line_glyph([[149, 56], [149, 456]], [[149, 56], [256, 56], [302, 75], [332, 113], [347, 151], [363, 208],
+                                               [363, 304], [347, 361], [332, 399], [302, 437], [256, 456], [149, 456]]),
+    "B": _line_glyph([[143, 56], [143, 456]],
+                     [[143, 56], [288, 56], [337, 75], [353, 94], [369, 132], [369, 170], [353, 208], [337, 227],
+                      [288, 246]],
+                     [[143, 246], [288, 246], [337, 266], [353, 285], [369, 323], [369, 380], [353, 418], [337, 437],
+                      [288, 456], [143, 456]]),
 }
 
 
