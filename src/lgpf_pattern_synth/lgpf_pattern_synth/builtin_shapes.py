@@ -181,7 +181,8 @@ def _line_glyph(*strokes):
 # another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8), or drawn
 # bold (an F as a P), or read as themselves with low confidence (below 0.95). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
-# - M: the vertex at 54 % of the height, not on the baseline, so its V keeps dots of its own;
+# - M: the vertex at 47 % of the height, not on the baseline, so its V keeps dots of its own, and
+#   its stems 354 px apart (the font's 304): a wider V;
 # - C and G: the arc ends 20 px sooner, a wider mouth; C 80 % of that width; G's upper end 35 px
 #   sooner still; K: the leg springs lower on the arm;
 # - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in;
@@ -194,8 +195,8 @@ def _line_glyph(*strokes):
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
 _ROBOT_GLYPHS = {
-    "M": _line_glyph([[104, 56], [104, 456]], [[104, 56], [256, 270]], [[408, 56], [256, 270]],
-                     [[408, 56], [408, 456]]),
+    "M": _line_glyph([[79, 56], [79, 456]], [[79, 56], [256, 245]], [[433, 56], [256, 245]],
+                     [[433, 56], [433, 456]]),
     "C": _line_glyph([[340, 94], [325, 75], [294, 56], [233, 56], [202, 75], [172, 113], [157, 151], [142, 208],
                       [142, 304], [157, 361], [172, 399], [202, 437], [233, 456], [294, 456], [325, 437],
                       [340, 418]]),
