@@ -38,7 +38,7 @@ def test_random_scenes_with_memories_and_previous_choices(seed, sensing_radius):
 
 def test_a_lattice_ties_everywhere_and_both_paths_break_the_ties_alike():
     # robots and goals on one integer lattice: equal squared distances, equal sums, robots exactly on goals (in
-    # the first scenes 40 of 240 robots' goals change when the solver is handed its columns reversed)
+    # these scenes 40 of 240 robots' goals change when the solver is handed its columns reversed)
     xs = np.arange(-4.0, 5.0)
     lattice = np.stack(np.meshgrid(xs, xs), axis=-1).reshape(-1, 2)
     rng = np.random.default_rng(3)
