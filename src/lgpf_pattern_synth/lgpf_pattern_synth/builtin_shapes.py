@@ -185,7 +185,8 @@ def _line_glyph(*strokes):
 #   its stems 354 px apart (the font's 304): a wider V;
 # - C and G: the arc ends 20 px sooner, a wider mouth; C 80 % of that width; G's upper end 35 px
 #   sooner still; K: the leg springs lower on the arm;
-# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in;
+# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in (the 6's
+#   steeper: its top 33 px further left);
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
@@ -206,7 +207,7 @@ _ROBOT_GLYPHS = {
     "K": _line_glyph([[123, 56], [123, 456]], [[389, 56], [123, 323]], [[200, 245], [389, 456]]),
     "L": _line_glyph([[142, 56], [142, 456]], [[142, 456], [350, 456]]),
     "F": _line_glyph([[132, 56], [132, 456]], [[132, 56], [380, 56]], [[132, 246], [342, 246]]),
-    "6": _line_glyph([[323, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456],
+    "6": _line_glyph([[290, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456],
                       [323, 437], [361, 399], [380, 342], [380, 323], [361, 266], [323, 227], [266, 208],
                       [246, 208], [189, 227], [151, 266], [132, 323]]),
     "9": _line_glyph([[380, 189], [361, 246], [323, 285], [266, 304], [246, 304], [189, 285], [151, 246],
