@@ -192,7 +192,7 @@ def _line_glyph(*strokes):
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
 # - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems;
 # - O: 89 % of the font's width; D 80 %; B 85 %; 8: 110 %; 3: the top bar starts 39 px later (shorter);
-# - Q: the tail 1.2 times as long, reaching further past the bowl down and right.
+# - Q: the tail flatter (31 degrees below the horizontal, the font's 45) and reaching further out.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
 _ROBOT_GLYPHS = {
@@ -220,7 +220,7 @@ _ROBOT_GLYPHS = {
                       [374, 151], [357, 113], [324, 75], [290, 56], [222, 56]]),
     "Q": _line_glyph([[221, 56], [186, 73], [152, 108], [134, 143], [117, 195], [117, 282], [134, 334], [152, 369],
                       [186, 404], [221, 421], [291, 421], [326, 404], [360, 369], [378, 334], [395, 282], [395, 195],
-                      [378, 143], [360, 108], [326, 73], [291, 56], [221, 56]], [[273, 352], [400, 470]]),
+                      [378, 143], [360, 108], [326, 73], [291, 56], [221, 56]], [[262, 388], [400, 470]]),
     "3": _line_glyph([[200, 56], [370, 56], [256, 208], [313, 208], [351, 227], [370, 246], [389, 304], [389, 342],
                       [370, 399], [332, 437], [275, 456], [218, 456], [161, 437], [142, 418], [123, 380]]),
     "8": _line_glyph([[214, 56], [152, 75], [131, 113], [131, 151], [152, 189], [193, 208], [277, 227], [340, 246],
