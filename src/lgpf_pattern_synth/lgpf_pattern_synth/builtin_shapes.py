@@ -7,7 +7,7 @@ rectangle, arc, line, dot, text, heart, drop, cross, arrow, spiral, zigzag, wave
 "star:7") into the image frame (y down); phrasing.py reads the prompts that name them.
 
 Letters, digits and words come from the Hershey single-stroke fonts (`hershey-fonts` package):
-centre-line glyphs read far better as a row of robots than the outline of a filled font. Sixteen
+centre-line glyphs read far better as a row of robots than the outline of a filled font. Seventeen
 symbols standing alone are redrawn for robots (_ROBOT_GLYPHS). Glyphs are fitted into the
 image frame, where the font's and the redrawn ones are defined.
 """
@@ -177,7 +177,7 @@ def _line_glyph(*strokes):
     return tuple(np.array(s, dtype=float) for s in strokes)
 
 
-# Sixteen capitals and digits redrawn for a row of robots: in the font's own design they read as
+# Seventeen capitals and digits redrawn for a row of robots: in the font's own design they read as
 # another symbol once 10-16 dots stand for them (an M as an H, a C as a G, a 6 as an 8), or drawn
 # bold (an F as a P), or read as themselves with low confidence (below 0.95). Each is a
 # common letterform, in the image frame (image_frame.py) the font's glyphs are fitted into:
@@ -191,7 +191,7 @@ def _line_glyph(*strokes):
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
 # - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems;
-# - O: 89 % of the font's width; D 80 %; B 85 %; 8: 110 %; 3: the top bar starts 39 px later (shorter);
+# - O: 89 % of the font's width; D 80 %; B 85 %; 8 110 %; U 106 %; 3: the top bar starts 39 px later;
 # - Q: the tail flatter (31 degrees below the horizontal, the font's 45) and reaching further out.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
 # glyphs, since a word needs many robots anyway. Measured: benchmarks/results/synth_robot_glyphs.txt.
@@ -234,6 +234,8 @@ _ROBOT_GLYPHS = {
                       [288, 246]],
                      [[143, 246], [288, 246], [337, 266], [353, 285], [369, 323], [369, 380], [353, 418], [337, 437],
                       [288, 456], [143, 456]]),
+    "U": _line_glyph([[115, 56], [115, 342], [135, 399], [175, 437], [236, 456], [276, 456], [337, 437], [377, 399],
+                      [397, 342], [397, 56]]),
 }
 
 
