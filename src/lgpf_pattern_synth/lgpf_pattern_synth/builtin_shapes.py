@@ -185,7 +185,7 @@ def _line_glyph(*strokes):
 #   its stems 354 px apart (the font's 304): a wider V;
 # - C and G: the arc ends 20 px sooner, a wider mouth; C 80 % of that width; G's upper end 35 px
 #   sooner still; K: the leg springs lower on the arm;
-# - L: a foot 20 px shorter; 6 and 9: a straight stem in place of the hook that curls in (the 6's
+# - L: a foot 35 px shorter; 6 and 9: a straight stem in place of the hook that curls in (the 6's
 #   steeper: its top 33 px further left);
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
@@ -205,7 +205,7 @@ _ROBOT_GLYPHS = {
                       [113, 304], [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437],
                       [380, 399], [399, 361], [399, 304]], [[304, 304], [399, 304]]),
     "K": _line_glyph([[123, 56], [123, 456]], [[389, 56], [123, 323]], [[200, 245], [389, 456]]),
-    "L": _line_glyph([[142, 56], [142, 456]], [[142, 456], [350, 456]]),
+    "L": _line_glyph([[142, 56], [142, 456]], [[142, 456], [335, 456]]),
     "F": _line_glyph([[132, 56], [132, 456]], [[132, 56], [380, 56]], [[132, 246], [342, 246]]),
     "6": _line_glyph([[290, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456],
                       [323, 437], [361, 399], [380, 342], [380, 323], [361, 266], [323, 227], [266, 208],
