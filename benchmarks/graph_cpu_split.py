@@ -81,6 +81,7 @@ def main():
     ap.add_argument("--tree", type=Path, default=None, help="run DIR/src/*'s packages (PYTHONPATH)")
     ap.add_argument("--startup-timeout", type=float, default=600.0)
     ap.add_argument("--rate-factor", type=float, default=None, help="lgpf-up --rate-factor (default: sim.yaml's)")
+    ap.add_argument("--lockstep", action="store_true", help="lgpf-up --lockstep")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=False)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
@@ -89,7 +90,7 @@ def main():
     out_file = args.out / "lgpf_up.log"
     argv = ["nice", "-n", "5", sys.executable, "-m", "lgpf_bringup.up", "--robots", str(args.robots), "--prompt",
             args.prompt, "--stay", "--startup-timeout", str(args.startup_timeout), "--log-dir", str(args.out / "logs"),
-            *(["--rate-factor", str(args.rate_factor)] if args.rate_factor else [])]
+            *(["--rate-factor", str(args.rate_factor)] if args.rate_factor else []), *(["--lockstep"] if args.lockstep else [])]
     t0 = time.monotonic()
     with open(out_file, "w") as log:
         up = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
@@ -108,6 +109,7 @@ def main():
     nodes = set()
     print(f"{time.strftime('%H:%M:%S', time.gmtime())} UTC, load {load()}: lgpf-up --robots {args.robots} --prompt "
           f"{args.prompt!r} --stay{f' --rate-factor {args.rate_factor:g}' if args.rate_factor else ''}"
+          f"{' --lockstep' if args.lockstep else ''}"
           f"{f' (packages of {args.tree})' if args.tree else ''}", flush=True)
     try:
         while "graph up" not in text():
