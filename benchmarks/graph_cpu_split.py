@@ -90,7 +90,8 @@ def main():
     out_file = args.out / "lgpf_up.log"
     argv = ["nice", "-n", "5", sys.executable, "-m", "lgpf_bringup.up", "--robots", str(args.robots), "--prompt",
             args.prompt, "--stay", "--startup-timeout", str(args.startup_timeout), "--log-dir", str(args.out / "logs"),
-            *(["--rate-factor", str(args.rate_factor)] if args.rate_factor else []), *(["--lockstep"] if args.lockstep else [])]
+            *(["--rate-factor", str(args.rate_factor)] if args.rate_factor else []),
+            *(["--lockstep"] if args.lockstep else [])]
     t0 = time.monotonic()
     with open(out_file, "w") as log:
         up = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
