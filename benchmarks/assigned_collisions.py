@@ -29,7 +29,9 @@ def run(actor, cfg, starts, goals, steps, keep, follow_teacher=()):
     """One episode with the student acting (robots in follow_teacher act as the teacher says); returns per-step
     arrays: pos [T+1, K, 2], vel, student u, teacher u [T, K, 2], teacher's goal index [T, K]."""
     student = PolicyController(actor, cfg)
-    teacher = AssignedGoalOrcaController(cfg, keep=keep)
+    # the teacher senses as the actor does (the DAgger's world: sensed_claims at the actor's sensing radius)
+    teacher = AssignedGoalOrcaController(cfg.replace(observation="sensed_claims",
+                                                     sensing_radius=actor.spec["sensing_radius"]), keep=keep)
     pos = np.array(starts, dtype=np.float64)
     vel = np.zeros_like(pos)
     student.reset(pos.copy(), goals)
@@ -98,6 +100,9 @@ def main(argv=None):
               f"({moving.mean():.3f} of robot-steps), still {err[~moving].mean():.3f}; |u_student| mean "
               f"{np.linalg.norm(US, axis=-1).mean():.3f}, max {np.linalg.norm(US, axis=-1).max():.3f}; "
               f"|u_teacher| max {np.linalg.norm(UT, axis=-1).max():.3f}; on goal at the end {on_goal.sum()}")
+        shared = np.array([[g >= 0 and (row == g).sum() > 1 for g in row] for row in G])   # [T, K]
+        print(f"  robot-steps whose assigned goal another robot also has: {shared[moving].mean():.3f} of the moving, "
+              f"{shared[~moving].mean():.3f} of the still")
         totals.append((len(hits), err[near].mean(), err[~near].mean(), err[moving].mean(), err[~moving].mean(),
                        moving.mean()))
         seen = set()
