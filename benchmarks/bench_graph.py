@@ -15,7 +15,10 @@ this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 process) and one policy container process, the shipped actor, arena grown to K = 30's density, 10 Hz of
 simulated control at rate_factor 1 (not lockstep). Columns:
   rtf        real-time factor: simulated s per wall s over the measurement
-  lat_med/p99_ms  a step's observations going out -> each robot's velocity offset handled in the sim node
+  lat_med/p99_ms  a step's observations going out -> each robot's velocity offset handled in the sim node, over the
+             offsets handled before the next step's observations went out (a robot's first offset handled after
+             that counts for the next step)
+  p99all     the p99 over every robot-step, a lost offset taken as later than the step: '>100' where over 1 % are lost
   lost       offsets that had not come back when the next step's observations went out
   missed     the sim node's own missed_cycles share (a robot stepped with a command older than one step)
   step_ms    the sim node's step callback (world step, K poses, K observations, completion), median and p99
@@ -288,9 +291,17 @@ class GraphRun:
         self.sent = time.perf_counter()
 
     def spin(self, seconds):
+        """Spins the sim node for seconds as lgpf_ros.node_runner.run_nodes spins it (the EventsExecutor's events
+        run in C++ turns of at most EVENTS_TURN)."""
+        from lgpf_ros.node_runner import EVENTS_TURN, turn_timeout
+        from rclpy.task import Future
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
+        in_cpp, turn = turn_timeout(self.executor) is not None, Future()
+        while (left := end - time.monotonic()) > 0:
+            if in_cpp:
+                self.executor.spin_until_future_complete(turn, timeout_sec=min(EVENTS_TURN, left))
+            else:
+                self.executor.spin_once(timeout_sec=min(0.05, left))
 
     def ready(self):
         sim = self.sim
@@ -326,6 +337,7 @@ class GraphRun:
         return {"startup_s": startup, "rtf": (world.time - sim0) / wall,
                 "lat_med_ms": 1e3 * np.median(lat[ok]) if ok.any() else float("nan"),
                 "lat_p99_ms": 1e3 * np.percentile(lat[ok], 99) if ok.any() else float("nan"),
+                "lat_p99_all_ms": 1e3 * np.percentile(np.where(ok, lat, np.inf), 99),
                 "lost": 1 - ok.mean(), "missed": (world.missed_cycles - missed0) / max(1, world.robot_steps - steps0),
                 "step_ms": 1e3 * np.median(self.step_s) if self.step_s else float("nan"),
                 "step_p99_ms": 1e3 * np.percentile(self.step_s, 99) if self.step_s else float("nan"),
@@ -338,13 +350,15 @@ class GraphRun:
         self.sim.destroy_node()
 
 
-GRAPH_HEADER = (f"{'K':>5} {'rtf':>5} {'lat_med_ms':>10} {'lat_p99_ms':>10} {'lost':>5} {'missed':>6} {'step_ms':>7} "
+GRAPH_HEADER = (f"{'K':>5} {'rtf':>5} {'lat_med_ms':>10} {'lat_p99_ms':>10} {'p99all':>6} {'lost':>5} {'missed':>6} "
+                f"{'step_ms':>7} "
                 f"{'step_p99':>8} {'cpu_%':>13} {'cpu_s/sim_s':>13} {'rss_MB':>13} {'start_s':>7}")
 
 
 def graph_row(k, r):
     per_sim = [c / 100 / max(r['rtf'], 1e-9) for c in (r['cpu'], r['sim_cpu'])]
-    return (f"{k:>5} {r['rtf']:>5.2f} {r['lat_med_ms']:>10.2f} {r['lat_p99_ms']:>10.2f} {r['lost']:>5.1%} "
+    p99_all = f"{r['lat_p99_all_ms']:.1f}" if math.isfinite(r['lat_p99_all_ms']) else ">100"
+    return (f"{k:>5} {r['rtf']:>5.2f} {r['lat_med_ms']:>10.2f} {r['lat_p99_ms']:>10.2f} {p99_all:>6} {r['lost']:>5.1%} "
             f"{r['missed']:>6.1%} {r['step_ms']:>7.1f} {r['step_p99_ms']:>8.1f} {r['cpu']:>6.0f} ({r['sim_cpu']:>4.0f})"
             f" {per_sim[0]:>6.2f} ({per_sim[1]:>4.2f}) {r['rss']:>6.0f} ({r['sim_rss']:>4.0f}) {r['startup_s']:>7.1f}")
 

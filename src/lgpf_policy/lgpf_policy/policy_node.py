@@ -148,14 +148,15 @@ class PolicyNode(Node):
         self.inference_s += time.perf_counter() - start
         self.answer(u)
 
-    def answer(self, u) -> None:
-        """Publishes the offset u [2] on velocity_offset (a non-finite one is refused)."""
+    def answer(self, u, stamp: tuple[int, int] | None = None) -> None:
+        """Publishes the offset u [2] on velocity_offset (a non-finite one is refused), stamped now or, given,
+        (sec, nanosec) of this node's clock."""
         x, y = float(u[0]), float(u[1])
         if not (math.isfinite(x) and math.isfinite(y)):
             self.rejected += 1
             self.last_error = 'the actor answered a non-finite offset; nothing sent'
             return
-        sec, nanosec = self.get_clock().now().seconds_nanoseconds()
+        sec, nanosec = stamp if stamp is not None else self.get_clock().now().seconds_nanoseconds()
         self.pub.publish(twist_stamped_payload(sec, nanosec, 'world', x, y))
         self.answered += 1
 
@@ -176,7 +177,8 @@ class ObservationBatch:
     """The observations a container's hosted nodes received in one turn of its executor, answered
     together: one actor call for all of them where the robots act deterministically (a sampled robot
     draws its own noise from its own generator, so it keeps its own call), then each node publishes its
-    own offset. The observations wait while more are ready to be read, never for one that has not come."""
+    own offset, all stamped with one reading of their clock (the container's one time source). The
+    observations wait while more are ready to be read, never for one that has not come."""
 
     def __init__(self, actor):
         self.actor = actor
@@ -206,15 +208,16 @@ class ObservationBatch:
             start = time.perf_counter()
             u = self.actor.offset(np.stack([rows[i] for i in together]))
             share = (time.perf_counter() - start) / len(together)
-            for i, ui in zip(together, u):
+            for i, ui in zip(together, u.tolist()):
                 offsets[i] = ui
                 nodes[i].inference_s += share
+        stamp = nodes[0].get_clock().now().seconds_nanoseconds()
         for node, obs, u in zip(nodes, rows, offsets):
             if u is None:
                 start = time.perf_counter()
                 u = self.actor.offset(obs[None, :], node.rng)[0]
                 node.inference_s += time.perf_counter() - start
-            node.answer(u)
+            node.answer(u, stamp)
 
 
 class PolicyContainer(Node):

@@ -26,6 +26,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from lgpf_ros.node_params import Param
 from lgpf_ros.parameter_files import installed_config_dir
@@ -134,8 +135,16 @@ def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threa
     if wake is not None:
         stop.on_stop(wake.trigger)
     busy = False
+    # without after_turn the EventsExecutor runs a whole turn's events in C++ (a future that never completes, up
+    # to EVENTS_TURN), not one spin_once call from Python per event: at K = 1000 the sim node takes 10,000
+    # offsets a second
+    in_cpp = after_turn is None and idle is not None
+    turn = Future() if in_cpp else None
     try:
         while not stop.requested and rclpy.ok():
+            if in_cpp:
+                executor.spin_until_future_complete(turn, timeout_sec=idle)
+                continue
             executor.spin_once(timeout_sec=0.0 if busy else idle)
             busy = after_turn is not None and after_turn(nodes)
     except (ExternalShutdownException, ShutdownException):

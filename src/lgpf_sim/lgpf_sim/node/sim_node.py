@@ -18,6 +18,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PointStamped, PoseArray, PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import ColorRGBA, Float32, Float32MultiArray, MultiArrayDimension, UInt8MultiArray
@@ -140,9 +141,14 @@ class SimNode(Node):
         its position target or cmd_vel in."""
         world = self.world
         self.pose_pubs, self.obs_pubs = [], []
+        # the robots whose pose topic someone reads, kept by the publishers' matched events (asking K publishers
+        # for their reader count every step took 2-8 ms at K = 1000)
+        self.pose_readers: dict[int, int] = {}
         for i in range(world.num_robots):
             ns = f'robot_{i}'
-            self.pose_pubs.append(self.create_publisher(PoseStamped, ns + '/pose', BEST_EFFORT))
+            self.pose_pubs.append(self.create_publisher(
+                PoseStamped, ns + '/pose', BEST_EFFORT,
+                event_callbacks=PublisherEventCallbacks(matched=lambda status, i=i: self.pose_matched(i, status))))
             if world.dynamics == 'holonomic':
                 self.obs_pubs.append(self.create_publisher(Float32MultiArray, ns + '/observation', BEST_EFFORT))
                 # serialized: the offset read from the message's bytes (lgpf_sim.node.wire), no message object
@@ -156,6 +162,13 @@ class SimNode(Node):
                 self.create_subscription(TwistStamped, ns + '/cmd_vel',
                                          lambda m, i=i: world.set_cmd_vel(i, m.twist.linear.x, m.twist.angular.z),
                                          RELIABLE)
+
+    def pose_matched(self, i: int, status) -> None:
+        """Robot i's pose publisher matched or lost a reader (rmw_matched_status_t): keeps pose_readers."""
+        if status.current_count > 0:
+            self.pose_readers[i] = status.current_count
+        else:
+            self.pose_readers.pop(i, None)
 
     def start_timers(self, p) -> None:
         """The step, marker and diagnostics timers, on the steady wall clock. Lockstep (holonomic): a
@@ -242,11 +255,10 @@ class SimNode(Node):
         if world.steps % self.pose_every == 0:
             # each robot's pose where someone reads it (the synth node with swarm_streams reads none: writing 1000
             # unread poses a step cost 9-20 ms at K = 1000, counting their readers 1.7 ms)
-            read = [(i, pub) for i, pub in enumerate(self.pose_pubs) if pub.get_subscription_count()]
-            if read:
+            if self.pose_readers:
                 poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
-                for i, pub in read:
-                    pub.publish(poses[i])
+                for i in sorted(self.pose_readers):
+                    self.pose_pubs[i].publish(poses[i])
             if self.poses_pub.get_subscription_count():
                 self.poses_pub.publish(pose_array_payload(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw))
         if self.obs_pubs and len(world.goals):
