@@ -337,7 +337,7 @@ class GraphRun:
         return {"startup_s": startup, "rtf": (world.time - sim0) / wall,
                 "lat_med_ms": 1e3 * np.median(lat[ok]) if ok.any() else float("nan"),
                 "lat_p99_ms": 1e3 * np.percentile(lat[ok], 99) if ok.any() else float("nan"),
-                "lat_p99_all_ms": 1e3 * np.percentile(np.where(ok, lat, np.inf), 99),
+                "lat_p99_all_ms": 1e3 * np.percentile(np.where(ok, lat, np.inf), 99, method="higher"),
                 "lost": 1 - ok.mean(), "missed": (world.missed_cycles - missed0) / max(1, world.robot_steps - steps0),
                 "step_ms": 1e3 * np.median(self.step_s) if self.step_s else float("nan"),
                 "step_p99_ms": 1e3 * np.percentile(self.step_s, 99) if self.step_s else float("nan"),
