@@ -151,14 +151,15 @@ def test_with_swarm_streams_the_synth_node_hears_the_robots_through_the_sim_node
     step; the probe plays the four policies. The synth node reads no robot topic, so each velocity offset has one
     reader, the sim node; robot 3 stops answering: lost, the shape re-planned for 3."""
     env = environment(ros_domain, tmp_path)
-    sim = start([PYTHON, "-m", "lgpf_sim.node.sim_node", *params(), "-p", f"robots:={K}"], tmp_path / "sim", env)
-    synth = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
-                   "-p", "loss_timeout:=1.0", "-p", "use_sim_time:=true", "-p", "swarm_streams:=true"],
-                  tmp_path / "synth", env)
-    probe = Probe()
+    sim = synth = probe = None
     lock = threading.Lock()
     speaking = set(range(K))
     try:
+        sim = start([PYTHON, "-m", "lgpf_sim.node.sim_node", *params(), "-p", f"robots:={K}"], tmp_path / "sim", env)
+        synth = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
+                       "-p", "loss_timeout:=1.0", "-p", "use_sim_time:=true", "-p", "swarm_streams:=true"],
+                      tmp_path / "synth", env)
+        probe = Probe()
         goals = probe.record(PoseArray, "/lgpf/goals", LATCHED)
         statuses = probe.record(DiagnosticArray, "/diagnostics", RELIABLE, keep=5000)
         offsets = [probe.publisher(f"/robot_{i}/velocity_offset", TwistStamped, BEST_EFFORT) for i in range(K)]
@@ -188,7 +189,25 @@ def test_with_swarm_streams_the_synth_node_hears_the_robots_through_the_sim_node
         wait_for(lambda: [m for _, m in goals if len(m.poses) == K - 1], 60, message=f"a goal set for {K - 1} robots")
         assert synth_status()[-1]["lost_robots"] == "robot_3"
         assert not any(v.get("base_deaf") == "true" for v in synth_status())
+        assert "no publisher on" not in (tmp_path / "synth" / "out.log").read_text(errors="replace")
     finally:
-        probe.close()
+        if probe is not None:
+            probe.close()
+        for proc, name in ((synth, "synth"), (sim, "sim")):
+            if proc is not None:
+                end(proc, tmp_path / name, grace=20)
+
+
+def test_with_swarm_streams_and_no_sim_node_the_synth_node_says_it_can_hear_no_robot(ros_domain, tmp_path):
+    """swarm_streams where no sim node publishes lgpf/poses and lgpf/answered (a base, or a diff-drive sim): the
+    synth node warns, after loss_timeout, that no robot can be heard, naming the two topics."""
+    env = environment(ros_domain, tmp_path)
+    synth = start([PYTHON, "-m", "lgpf_pattern_synth.synth_node", *params(), "-p", f"robots:={K}",
+                   "-p", "loss_timeout:=1.0", "-p", "swarm_streams:=true"], tmp_path / "synth", env)
+    try:
+        log = tmp_path / "synth" / "out.log"
+        wait_for(lambda: "no publisher on /lgpf/poses, /lgpf/answered" in log.read_text(errors="replace"), 60,
+                 message="the synth node's warning that nothing publishes the swarm topics")
+        assert "no robot can be heard" in log.read_text(errors="replace")
+    finally:
         end(synth, tmp_path / "synth", grace=20)
-        end(sim, tmp_path / "sim", grace=20)

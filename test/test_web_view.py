@@ -321,6 +321,43 @@ def test_the_page_forms_a_typed_prompt_and_shows_a_refusal_to_every_viewer(ros_d
     assert page.locator("#shape").get_attribute("data-label") == "the letter L"
 
 
+@pytest.mark.parametrize("swarm_streams", [False, True], ids=["robot_topics", "swarm_poses"])
+def test_the_view_node_shows_where_the_robots_are_from_either_pose_stream(ros_domain, processes, swarm_streams):
+    """A real web_view node over DDS: by default each robot_<i>/pose (a deployed base's tracker), with
+    swarm_streams the sim node's lgpf/poses (one PoseArray); GET /state gives every robot where it was sent."""
+    from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+    from helpers import BEST_EFFORT
+    k, xy = 3, [(-1.0, 0.5), (0.25, -0.75), (1.5, 1.0)]
+    proc = processes.start(node("web_view", "-p", f"robots:={k}", "-p", "port:=0",
+                                "-p", f"swarm_streams:={str(swarm_streams).lower()}"), name="web_view")
+    probe = Probe("pose_source")
+    try:
+        url = wait_for(lambda: (m := re.search(r"live view on (http://127\.0\.0\.1:\d+/)", processes.log(proc)))
+                       and m.group(1), 90, message="the web view's URL in its log")
+        if swarm_streams:
+            pub = probe.publisher("/lgpf/poses", PoseArray, BEST_EFFORT)
+            msg = PoseArray()
+            for x, y in xy:
+                pose = Pose()
+                pose.position.x, pose.position.y = x, y
+                msg.poses.append(pose)
+            messages = [(pub, msg)]
+        else:
+            messages = []
+            for i, (x, y) in enumerate(xy):
+                msg = PoseStamped()
+                msg.pose.position.x, msg.pose.position.y = x, y
+                messages.append((probe.publisher(f"/robot_{i}/pose", PoseStamped, BEST_EFFORT), msg))
+
+        def shown():
+            for pub, msg in messages:   # best effort: sent until the view has them
+                pub.publish(msg)
+            return httpx.get(url + "state", timeout=5).json()["robots"] == [list(p) for p in xy]
+        wait_for(shown, 60, interval=0.2, message=f"the view showing the {k} robots sent")
+    finally:
+        probe.close()
+
+
 # ---- wiring: the graph description and lgpf-up's flags ------------------------------------------
 def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
     from lgpf_bringup.processes import REPO_CONFIG, node_commands
@@ -352,6 +389,18 @@ def test_the_graph_plan_adds_the_web_view_only_when_asked(tmp_path):
     for bad in (["--web", "0"], ["--bag", str(tmp_path)]):
         with pytest.raises(SystemExit):
             parse_args(["--prompt", "a star", *bad])
+
+
+def test_the_graph_plan_has_the_synth_node_hear_the_sim_node_only_where_it_takes_the_offsets():
+    """swarm_streams on the synth node where a holonomic sim node publishes lgpf/answered, never behind the
+    diff-drive bridge (there no one does); the web view reads lgpf/poses in both."""
+    from lgpf_bringup.processes import REPO_CONFIG
+    from lgpf_bringup.graph import GraphPlan
+
+    for dynamics, synth_streams in (("holonomic", True), ("diff_drive", False)):
+        nodes = {n.label: n for n in GraphPlan(4, dynamics=dynamics, web=True).nodes(REPO_CONFIG)}
+        assert nodes["synth_node"].parameters.get("swarm_streams", False) is synth_streams, dynamics
+        assert nodes["web_view"].parameters["swarm_streams"] is True, dynamics
 
 
 def test_lgpf_up_chooses_the_synth_nodes_llm_back_end_by_flag():

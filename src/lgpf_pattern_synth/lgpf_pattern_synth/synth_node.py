@@ -109,10 +109,10 @@ class SynthNode(Node):
         self.request_id = 0
         self.sequencer = ChainSequencer()
         self.level, self.message, self.extra = DiagnosticStatus.OK, "waiting for a prompt on /lgpf/prompt", {}
-        self.llm_wait = None
+        self.llm_wait = None    # the LLM request in flight (llm_listener), for the WARN in publish_status
         self.goals_prompt = ""  # the chain's shape (shortened) that goal set is
         self.goals_ns = 0       # that stamp in ns: each goal set's is later than the one before
-        self.goals_stamp = ""   # header stamp of the last goal set published, "sec.nanosec"   # the LLM request in flight (llm_listener), for the WARN in publish_status
+        self.goals_stamp = ""   # header stamp of the last goal set published, "sec.nanosec"
         # graceful degradation: who is live, and the chain now published with its goal sets by robot count
         self.liveness = RobotLiveness(0, self.parameters["loss_timeout"])
         self.replanner = ReplanRules(0, **self.replan_parameters(self.parameters))
@@ -120,6 +120,7 @@ class SynthNode(Node):
         self.lost = []         # robots the published goal set leaves out (halted where they stood)
         self.chain = None   # {"prompt", "request", "sets": {robots: goal sets}}
         self.streams = SwarmStreams(self) if self.parameters["swarm_streams"] else RobotStreams(self)
+        self._unpublished_since, self._warned_unpublished = None, False
         self.watch_robots()
         # the liveness clock: the simulation's where the graph runs on it (/clock, the stamp of the sim's
         # newest step: a sim or a base that runs behind real time stretches every robot's silence alike),
@@ -180,7 +181,7 @@ class SynthNode(Node):
         return self.parameters["robots"] or self.swarm_robots
 
     def watch_robots(self):
-        """Subscribes to the pose and velocity offset of every robot of K not yet watched."""
+        """Makes the streams (RobotStreams or SwarmStreams) hear every robot of K, and liveness count them."""
         k = self.swarm_k()
         self.streams.watch(k)
         if k > self.liveness.robots:
@@ -204,6 +205,9 @@ class SynthNode(Node):
             self.get_logger().info("the simulation's clock went back: every robot counts as unseen again")
             with self.lock:
                 self.liveness = RobotLiveness(self.liveness.robots, self.parameters["loss_timeout"])
+            # what is queued may be the old run's: dropped, so that no robot counts as heard by it
+            self.streams.take(RobotLiveness(self.liveness.robots, self.parameters["loss_timeout"]), t)
+        self.warn_unpublished(t)
         self.streams.take(self.liveness, t)   # every robot's messages since the last step, all at once
         d = self.replanner.step(t, self.liveness.pose_time, self.liveness.offset_time)
         previous, k, log = self.decision, self.swarm_k(), self.get_logger()
@@ -229,6 +233,20 @@ class SynthNode(Node):
         if previous is None or (d.lost, d.live, d.deaf, d.wait_s > 0) != (previous.lost, previous.live, previous.deaf,
                                                                            previous.wait_s > 0):
             self.publish_status()
+
+    def warn_unpublished(self, t):
+        """Warns once when a topic the streams hear on has had no publisher for loss_timeout s."""
+        missing = self.streams.unpublished()
+        if not missing:
+            self._unpublished_since = None
+            return
+        if self._unpublished_since is None or t < self._unpublished_since:
+            self._unpublished_since, self._warned_unpublished = t, False
+        if t - self._unpublished_since >= self.parameters["loss_timeout"] and not self._warned_unpublished:
+            self._warned_unpublished = True
+            self.get_logger().warning(f"no publisher on {', '.join(missing)} for {t - self._unpublished_since:.0f} s "
+                                      "(with swarm_streams the sim node publishes them, in holonomic mode only): "
+                                      "no robot can be heard")
 
     def replan(self, request, robots):
         """The current chain for `robots` robots (synthesized once per count), published at the current shape."""
@@ -430,8 +448,7 @@ class RobotStreams:
     that finds a message of its, however late the node itself gets to run."""
 
     def __init__(self, node: Node):
-        self.node = Node(f"{node.get_name()}_robots", namespace=node.get_namespace(), context=node.context,
-                         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self.node = _stream_node(node, "robots")
         self.poses, self.offsets = [], []
 
     @property
@@ -456,24 +473,27 @@ class RobotStreams:
             if _take(sub) is not None:
                 liveness.on_offset(i, t)
 
+    def unpublished(self) -> list[str]:
+        """The topics heard on that have no publisher: none here (a silent robot is the rules' to judge)."""
+        return []
+
     def destroy(self) -> None:
         self.node.destroy_node()
 
 
 class SwarmStreams:
     """The swarm as the sim node tells it, in two messages a step instead of 2K robot topics: lgpf/poses
-    (every robot's pose, robot i's at i) and lgpf/answered (1 at i where robot i's velocity offset reached
-    the sim node since its step before). Raw subscriptions on a node of their own that no executor spins, as
+    (every robot's pose, robot i's at i) and lgpf/answered (1 at i where the sim node took a velocity offset
+    of robot i since its step before; one it drops as malformed does not count). Raw subscriptions on a node of their own that no executor spins, as
     RobotStreams': take() gives liveness, at each liveness step, a pose for every robot in the newest
     lgpf/poses and an offset for every robot that answered in any lgpf/answered since the last step. So each
     robot_<i>/velocity_offset has one reader, the sim node, and is sent to it alone (a best-effort topic with
-    a second reader goes to every reader of the receiving process: benchmarks/results/graph_k1000_profile.txt)."""
+    a second reader goes to every reader of the receiving process)."""
 
     ANSWERED_DEPTH = 50   # lgpf/answered messages kept between two takes: 5 s of 10 Hz steps
 
     def __init__(self, node: Node):
-        self.node = Node(f"{node.get_name()}_swarm", namespace=node.get_namespace(), context=node.context,
-                         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self.node = _stream_node(node, "swarm")
         self.poses = self.node.create_subscription(PoseArray, "lgpf/poses", _taken_not_called, BEST_EFFORT, raw=True)
         self.answered = self.node.create_subscription(UInt8MultiArray, "lgpf/answered", _taken_not_called,
                                                       deeper(BEST_EFFORT, self.ANSWERED_DEPTH), raw=True)
@@ -495,19 +515,31 @@ class SwarmStreams:
         for i in np.flatnonzero(answered).tolist():
             liveness.on_offset(i, t)
 
+    def unpublished(self) -> list[str]:
+        """Those of the two topics no one publishes (as on a base with no holonomic sim node)."""
+        return [sub.topic_name for sub in (self.poses, self.answered)
+                if not self.node.count_publishers(sub.topic_name)]
+
     def destroy(self) -> None:
         self.node.destroy_node()
 
 
+def _stream_node(node: Node, suffix: str) -> Node:
+    """A node of node's context that no executor spins, for subscriptions that are taken from."""
+    return Node(f"{node.get_name()}_{suffix}", namespace=node.get_namespace(), context=node.context,
+                use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+
+
 def _take(subscription):
-    """The subscription's newest message (raw bytes) not yet taken, or None."""
+    """The subscription's oldest message (raw bytes) not yet taken, or None (at depth 1, its newest)."""
     with subscription.handle:
         taken = subscription.handle.take_message(subscription.msg_type, True)
     return None if taken is None else taken[0]
 
 
 def _taken_not_called(_data):
-    """RobotStreams' subscriptions are taken from, never spun: rclpy wants a callback all the same."""
+    """RobotStreams' and SwarmStreams' subscriptions are taken from, never spun: rclpy wants a callback all the
+    same."""
 
 
 class Worker:
