@@ -50,7 +50,7 @@ def test_a_lattice_ties_everywhere_and_both_paths_break_the_ties_alike():
         chosen = same(pos, goals, held, 1.0, 2.0, previous, 0.5)          # R and sensing radius on the lattice
         same(pos, goals, held, 1.0, 2.0)
         same(pos, goals, np.zeros_like(held), 0.5, 1.0 + 0.5 * (trial % 3))
-        assert (chosen >= -1).all()
+        assert ((chosen >= -1) & (chosen < len(goals))).all() and (chosen >= 0).any()
 
 
 def test_distances_exactly_at_the_radius_and_the_sensing_radius():
@@ -77,7 +77,11 @@ def test_more_robots_than_open_goals_and_none_open():
     pos, goals = scene(rng, 25, 6, 1.0)
     for held in (np.zeros((25, 6), dtype=bool), rng.random((25, 6)) < 0.7, np.ones((25, 6), dtype=bool)):
         chosen = same(pos, goals, held, R, 0.8, rng.integers(-1, 6, 25), 0.5)
-    assert (chosen == -1).any()                            # all held, nobody on a goal: nothing open
+        if not held.any():
+            assert len(set(chosen[chosen >= 0].tolist())) == 6   # nothing remembered: every goal someone's
+    far = goals + np.array([50.0, 0.0])                     # no robot within R of a goal, every goal held
+    chosen = same(pos, far, np.ones((25, 6), dtype=bool), R, 0.8, rng.integers(-1, 6, 25), 0.5)
+    np.testing.assert_array_equal(chosen, -1)              # all held, nobody on a goal: nothing open
 
 
 def test_many_remembered_goals_widen_the_search_as_the_per_robot_path_does(monkeypatch):
@@ -132,3 +136,13 @@ def test_the_sensed5_observer_gives_numpy_and_torch_worlds_the_same_slots_and_ch
         np.testing.assert_array_equal(np.asarray(on_torch._previous), on_numpy._previous)
         pos = pos + rng.normal(0, 0.2, pos.shape)
     assert (on_numpy._previous >= 0).all()
+
+
+def test_held_given_as_integers_is_read_as_bool_in_every_path():
+    from lgpf_sim.world.assignment import neighbourhood_assignment_dense
+    rng = np.random.default_rng(11)
+    pos, goals = scene(rng, 12, 14, 1.5)
+    held = (rng.random((12, 14)) < 0.4).astype(np.int64)       # ~1 is -2 (truthy): read as bool it is False
+    chosen = same(pos, goals, held, R, 0.8)
+    np.testing.assert_array_equal(chosen, same(pos, goals, held.astype(bool), R, 0.8))
+    np.testing.assert_array_equal(chosen, neighbourhood_assignment_dense(pos, goals, held, R, 0.8))

@@ -15,13 +15,13 @@ goal ([K, G] distances), neighbourhood_assignment_per_robot against only the goa
 robot of a group of n has one of its n nearest open goals free whatever the others take, and moving to it lowers
 the sum, so in an optimal assignment every member holds one of its own n nearest open goals: the union of those
 lists (and the robot's previous choice, which its discount may favour) is the whole problem, looked up in
-KD-trees. A step costs O(K n^3) instead of O(K G n^2).
+KD-trees: each robot's problem is n x (at most n^2) instead of n x G.
 
 neighbourhood_assignment solves neighbourhood_assignment_per_robot's problems, the same matrices handed to the same
 solver, so its choices are that path's in every case, ties included; what is shared between robots (the sensed
 sets, the goals held by sensed robots, each robot's open goals, the squared distances) is built once for all of
 them, and where the first n goals of every member's nearest list are open (the common case) the candidates are
-their union, read off one mask. The solver itself is then most of a step.
+their union, read off one mask. held is taken as bool in every path.
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def neighbourhood_assignment_dense(pos: np.ndarray, goals: np.ndarray, held: np.
     held_by_sensed = (senses.astype(float) @ (goal_dist < radius).astype(float)) > 0.5
     chosen = np.full(len(pos), -1)
     for i in range(len(pos)):
-        open_goals = np.flatnonzero(~(held[i] & ~held_by_sensed[i]))
+        open_goals = np.flatnonzero(~(np.asarray(held[i], dtype=bool) & ~held_by_sensed[i]))
         if len(open_goals):
             group = np.concatenate(([i], np.flatnonzero(senses[i])))
             chosen[i] = _solve(i, group, open_goals, pos, goals, previous, keep)
@@ -93,7 +93,7 @@ def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held:
     for i in range(n_robots):
         group = np.array([i] + sorted(j for j in sensed[i] if j != i))
         occupied = [g for j in group[1:] for g in on_goal[j]]
-        is_open = ~held[i].copy()
+        is_open = ~np.asarray(held[i], dtype=bool)
         if occupied:
             occupied = np.unique(occupied)
             occupied = occupied[(cdist(pos[group[1:]], goals[occupied]) < radius).any(axis=0)]
