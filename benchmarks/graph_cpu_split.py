@@ -103,11 +103,13 @@ def main():
     def sim_times():
         return [(float(a), float(b)) for a, b in SIM_LINE.findall(text())]
 
+    nodes = set()   # every node pid seen, gathered while lgpf-up lives (once it dies they are no longer its children)
+
     def alive(what):
+        nodes.update(children(up.pid))
         if up.poll() is not None:
             raise SystemExit(f"lgpf-up exited before {what}:\n" + text()[-2000:])
 
-    nodes = set()
     print(f"{time.strftime('%H:%M:%S', time.gmtime())} UTC, load {load()}: lgpf-up --robots {args.robots} --prompt "
           f"{args.prompt!r} --stay{f' --rate-factor {args.rate_factor:g}' if args.rate_factor else ''}"
           f"{' --lockstep' if args.lockstep else ''}"
@@ -133,6 +135,9 @@ def main():
         cpu1, (wall1, sim1), w1, load1 = ({n: thread_cpu(p) for n, p in pids.items()}, sim_times()[-1],
                                           time.monotonic(), load())
         rss = {n: rss_mb(p) for n, p in pids.items()}
+        if sim1 <= sim0 or wall1 <= wall0:
+            raise SystemExit(f"the simulated clock did not advance in the {args.window:g} s window "
+                             f"(lgpf-up's lines: {wall0:.1f} -> {wall1:.1f} s wall, {sim0:.1f} -> {sim1:.1f} s sim)")
         rtf, window = (sim1 - sim0) / (wall1 - wall0), w1 - w0
         print(f"window {window:.0f} s wall (load {load0} -> {load1}); lgpf-up's lines {wall0:.1f} -> {wall1:.1f} s: "
               f"{sim1 - sim0:.1f} s simulated in {wall1 - wall0:.1f} s (rtf {rtf:.2f})")

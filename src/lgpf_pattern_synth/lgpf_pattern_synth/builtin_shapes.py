@@ -186,7 +186,7 @@ def _line_glyph(*strokes):
 # - C and G: the arc ends 20 px sooner, a wider mouth; C 80 % of that width; G's upper end 35 px
 #   sooner still; K: the leg springs lower on the arm;
 # - L: a foot 35 px shorter; 6 and 9: a straight stem in place of the hook that curls in (the 6's
-#   steeper: its top 33 px further left);
+#   leaning, its top well left of its bowl);
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
