@@ -374,8 +374,8 @@ def graph_table(robots, args):
     for k, dds in profiles.items():
         print(f"  K = {k}: {dds.describe()}")
     print(f"graph: sim node (the benchmark's process for that K, its figures in ()) + one policy container process, "
-          f"both on the {args.executor} executor, 10 Hz of simulated control at rate_factor 1, arena at K = 30's density; latency "
-          "from the step's observations going out to each robot's offset handled in the sim node")
+          f"both on the {args.executor} executor, 10 Hz of simulated control at rate_factor 1, arena at K = 30's "
+          "density; latency from the step's observations going out to each robot's offset handled in the sim node")
     print(GRAPH_HEADER)
     print("-" * len(GRAPH_HEADER), flush=True)
     for k, dds in profiles.items():

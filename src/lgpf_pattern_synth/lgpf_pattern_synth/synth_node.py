@@ -484,10 +484,10 @@ class RobotStreams:
 class SwarmStreams:
     """The swarm as the sim node tells it, in two messages a step instead of 2K robot topics: lgpf/poses
     (every robot's pose, robot i's at i) and lgpf/answered (1 at i where the sim node took a velocity offset
-    of robot i since its step before; one it drops as malformed does not count). Raw subscriptions on a node of their own that no executor spins, as
-    RobotStreams': take() gives liveness, at each liveness step, a pose for every robot in the newest
-    lgpf/poses and an offset for every robot that answered in any lgpf/answered since the last step. So each
-    robot_<i>/velocity_offset has one reader, the sim node, and is sent to it alone (a best-effort topic with
+    of robot i since its step before; one it drops as malformed does not count). Raw subscriptions on a node
+    of their own that no executor spins, as RobotStreams': take() gives liveness, at each liveness step, a pose
+    for every robot in the newest lgpf/poses and an offset for every robot that answered in any lgpf/answered
+    since the last step. So each robot_<i>/velocity_offset has one reader, the sim node, and is sent to it alone (a best-effort topic with
     a second reader goes to every reader of the receiving process)."""
 
     ANSWERED_DEPTH = 50   # lgpf/answered messages kept between two takes: 5 s of 10 Hz steps

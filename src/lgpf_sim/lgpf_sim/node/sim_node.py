@@ -6,8 +6,8 @@ system would), so the bridge builds observations and completion from tracked pos
 A robot's pose goes out while someone reads its topic.
 Always: /lgpf/goals in; /clock (sim time), /lgpf/markers, /diagnostics (metrics) and, while someone listens,
 /lgpf/poses (every robot's pose in one PoseArray, robot i's at i, with each step's poses) out; holonomic, while
-someone listens: /lgpf/answered (std_msgs/UInt8MultiArray, each step: 1 at i where robot i's velocity offset
-reached the sim node since the step before, the synth node's liveness) out.
+someone listens: /lgpf/answered (std_msgs/UInt8MultiArray, each step: 1 at i where this node took a velocity
+offset of robot i since the step before, one it drops as malformed not counted; the synth node's liveness) out.
 The work is lgpf_sim.node.sim_world.SimWorld; this file translates messages and parameters.
 """
 import array
@@ -47,8 +47,8 @@ def sim_stamp(seconds: float) -> Time:
 
 
 def answered_message(answered: np.ndarray) -> UInt8MultiArray:
-    """/lgpf/answered: one byte per robot, 1 where its velocity offset arrived since the last step, else 0
-    (layout: one dimension labelled 'robots' of size K)."""
+    """/lgpf/answered: one byte per robot, 1 where the world took its velocity offset since the last step
+    (SimWorld.answered), else 0 (layout: one dimension labelled 'robots' of size K)."""
     flags = np.asarray(answered, bool).astype(np.uint8)
     msg = UInt8MultiArray()
     msg.layout.dim = [MultiArrayDimension(label='robots', size=len(flags), stride=len(flags))]
@@ -118,8 +118,8 @@ class SimNode(Node):
         # message a step instead of 1000 received (each pose is still on its robot's own topic)
         self.poses_pub = self.create_publisher(PoseArray, 'lgpf/poses', BEST_EFFORT)
         # which robots' offsets arrived, for the synth node's liveness: one message a step, so that each offset topic
-        # has one reader (this node) and is sent to it alone (a second reader of every offset cost the synth node
-        # 1.7 core-s per simulated s at K = 1000: benchmarks/results/graph_k1000_profile.txt)
+        # has one reader (this node) and is sent to it alone (Fast DDS offers a message with two readers in one
+        # process to every reader of that process: benchmarks/results/graph_k1000_profile.txt)
         self.answered_pub = self.create_publisher(UInt8MultiArray, 'lgpf/answered', BEST_EFFORT) if holonomic else None
         self.start_timers(p)
         driven = '' if holonomic else f' driven by {self.world.dd.drive_input}'
@@ -141,8 +141,8 @@ class SimNode(Node):
         its position target or cmd_vel in."""
         world = self.world
         self.pose_pubs, self.obs_pubs = [], []
-        # the robots whose pose topic someone reads, kept by the publishers' matched events (asking K publishers
-        # for their reader count every step took 2-8 ms at K = 1000)
+        # the robots whose pose topic someone reads, kept by the publishers' matched events, not asked of K
+        # publishers every step
         self.pose_readers: dict[int, int] = {}
         for i in range(world.num_robots):
             ns = f'robot_{i}'
@@ -253,8 +253,8 @@ class SimNode(Node):
         if self.obs_pubs and len(world.goals):
             self.publish_observations(world.observations())
         if world.steps % self.pose_every == 0:
-            # each robot's pose where someone reads it (the synth node with swarm_streams reads none: writing 1000
-            # unread poses a step cost 9-20 ms at K = 1000, counting their readers 1.7 ms)
+            # each robot's pose where someone reads it (in the simulated holonomic graph no one does: the synth node
+            # and the monitor read lgpf/poses)
             if self.pose_readers:
                 poses = pose_payloads(stamp.sec, stamp.nanosec, self.frame_id, world.pos, world.yaw)
                 for i in sorted(self.pose_readers):
@@ -272,7 +272,7 @@ class SimNode(Node):
             pub.publish(data)
 
     def on_markers(self):
-        if self.marker_pub.get_subscription_count():   # nobody draws them (RViz, a bag): none built (~20 ms at K = 1000)
+        if self.marker_pub.get_subscription_count():   # nobody draws them (RViz, a bag): none built
             self.marker_pub.publish(self.marker_array())
 
     def marker_array(self) -> MarkerArray:
