@@ -3,9 +3,11 @@
 # AssignedSlotPolicy), so that the goal the teacher heads for is in what the student reads. Without it
 # (config/train/imitation_assigned.yaml) the student cannot tell which goal the teacher picks and gets slower than
 # the shipped actor. The run's checkpoint declares sensed/4 (the config names the sensed/4 world it rewrites), but
-# what the student reads is sensed/5 (observation_kinds' sensed_assigned): its best.npz, weights unchanged, is the
+# what the student reads is sensed/5 (observation_kinds' sensed_assigned): its best.npz, weights unchanged, was the
 # shipped imitation_assigned, re-stamped sensed/5 by benchmarks/restamp_checkpoint.py (sensed/5 declares keep 0.5,
-# measured better on the 60 s shapes than the 0.2 this run's teacher used: benchmarks/results/eval_imitation_assigned.txt).
+# measured better on the 60 s shapes than the 0.2 this run's teacher used: benchmarks/results/eval_imitation_assigned.txt),
+# until imitation_assigned_margin_moving_more.yaml's student replaced it: this one collides in the rush to the goals
+# at the K = 30 shapes (benchmarks/results/assigned_collisions_29.txt).
 # Same block as imitation_assigned.yaml.
 # Measured (4.1 CPU-minutes; DAgger loss 0.006-0.007, where imitation_assigned's rose to 0.073; lgpf-eval
 # --controllers imitation_claims_assigned --checkpoint imitation_claims_assigned=runs/imitation_assigned_slot/best.npz):

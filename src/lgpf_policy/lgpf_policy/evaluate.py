@@ -42,7 +42,7 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
               "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
                             f"{KINDS['sensed_claims'].spec}",
               "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA on the "
-                                    "assignment slot, config/train/imitation_assigned_slot.yaml), "
+                                    "assignment slot, config/train/imitation_assigned_margin_moving_more.yaml), "
                                     f"{KINDS['sensed_assigned'].spec}",
               "imitation_claims_assigned": "imitation_claims reading sensed/4 with its free-goal slot from the "
                                            "neighbourhood assignment (lgpf_policy.assigned_orca.AssignedSlotPolicy)",
