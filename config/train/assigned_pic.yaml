@@ -6,6 +6,10 @@
 # training-only bonus per covered goal; the critic first learns the imitated actor's Q (actor_delay_updates), the actor
 # then follows it anchored to its start (anchor_weight, TD3+BC's form). The best checkpoint maximizes completion -
 # 0.5 collisions - 0.2 time to formation / 75 on the training evaluation (16 episodes per K).
+# Measured (benchmarks/results/eval_assigned_recipes_29.txt): stopped at 7940 updates, 13.0 CPU-minutes (run in
+# resume/assigned_pic); its best (6500 updates) is slower and collides more than its start on the same episodes:
+# Table I 19.1 / 20.8 / 21.0 steps, collisions 0.03 / 0.00 / 0.06 (start 18.5 / 20.6 / 20.5, 0.01 / 0.00 / 0.03), the
+# 60 s shapes at K = 30 0.90 collisions per episode (start 0.50). Not shipped.
 exp_name: assigned_pic
 init_actor: imitation_assigned
 actor_output: sigmoid
