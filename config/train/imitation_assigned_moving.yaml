@@ -2,9 +2,10 @@
 # on observations whose free-goal slot carries the teacher's own assignment goal) with the steps where the robot
 # moves weighted (imitation.moving_weight). At the 60 s shapes at K = 30 the slot run's student collided 0.50 per
 # episode where its teacher collides 0: every contact came in the first 8-15 steps, in the rush to the goals, where
-# the student's offset missed the teacher's by 0.49 on average (0.01 on the seated robots), while those moving
+# the student's offset missed the teacher's by 0.32 on average (0.01 on the seated robots), while those moving
 # robot-steps are ~2-5 % of the samples and close_weight cannot pick them out at dense shapes (99 % of robot-steps
 # there have a robot within 4 R): benchmarks/results/assigned_collisions_29.txt.
+# Measured: 0.60 collisions per episode there (moving_weight 100: 0.85): no better (eval_assigned_recipes_29.txt).
 exp_name: imitation_assigned_moving
 init_actor: imitation_claims
 robot_counts: [10, 20, 30, 50]
