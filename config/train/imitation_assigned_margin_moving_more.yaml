@@ -1,5 +1,6 @@
-# imitation_assigned_slot's recipe (the shipped imitation_claims actor DAgger-tuned to the assigned-goal ORCA teacher
-# on observations whose free-goal slot carries the teacher's own assignment goal), changed where the slot run's
+# The recipe of the shipped imitation_assigned: the first sensed/5 student's (imitation_assigned_slot.yaml, retired:
+# in git at ecc0608; the shipped imitation_claims actor DAgger-tuned to the assigned-goal ORCA teacher on
+# observations whose free-goal slot carries the teacher's own assignment goal), changed where the slot run's
 # student collided: on the 60 s shapes at K = 30 (0.50 per episode) every contact came in the rush to the goals, two
 # robots on one goal, one switching at speed, where the student smoothed its teacher's hard braking
 # (benchmarks/results/assigned_collisions_29.txt). Here the teacher keeps robots 2 R (1 + 0.5) apart instead of
