@@ -365,54 +365,48 @@ def test_the_stall_options_need_the_free_goal_orca_teacher():
         make_teacher("local_orca", world, stall_turn=-45.0)
 
 
-def test_the_approach_weight_weighs_the_steps_heading_into_contact(monkeypatch):
+def _fit_inputs_with_and_without(monkeypatch, cfg, **weight):
+    """The (observations, weights) imitate hands its fit with the one weight option given at 0 and at its value,
+    from one seed: the same states, so the weights' difference is that option's alone."""
     from lgpf_policy import imitation
-    from lgpf_sim.world.config import WorldConfig
-    from lgpf_sim.world.sensed_observation import approaching, sensed_obs_dim
-    cfg = WorldConfig(observation="sensed_memory", sensing_radius=2.5)
+    from lgpf_sim.world.sensed_observation import sensed_obs_dim
     seen = []
     real_fit = imitation.fit
 
-    def recording_fit(actor, opt, x, y, weight, epochs, batch_size, gen):
-        seen.append((x, weight))
-        return real_fit(actor, opt, x, y, weight, epochs, batch_size, gen)
+    def recording_fit(actor, opt, x, y, w, epochs, batch_size, gen):
+        seen.append((x, w))
+        return real_fit(actor, opt, x, y, w, epochs, batch_size, gen)
     monkeypatch.setattr(imitation, "fit", recording_fit)
-    for extra in (0.0, 30.0):
+    (name, value), = weight.items()
+    for extra in (0.0, value):
         torch.manual_seed(0)
         actor = Actor(sensed_obs_dim(cfg.k_nearest, velocities=True), 16)
         settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=2, steps=40, epochs=1,
-                                               close_weight=5.0, approach_weight=extra, approach_horizon=1.0)
+                                               close_weight=5.0, **{name: extra})
         imitation.imitate(actor, settings, {8: cfg}, {}, seed=3, log=lambda *_: None)
     (x, plain), (x2, weighted) = seen
     torch.testing.assert_close(x, x2)
+    return x, weighted - plain
+
+
+def test_the_approach_weight_weighs_the_steps_heading_into_contact(monkeypatch):
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.sensed_observation import approaching
+    cfg = WorldConfig(observation="sensed_memory", sensing_radius=2.5)
+    x, added = _fit_inputs_with_and_without(monkeypatch, cfg, approach_weight=30.0)   # approach_horizon 1.0
     hit = approaching(x, cfg.k_nearest, cfg.radius, 1.0)
     assert 0 < hit.sum() < len(x)
-    torch.testing.assert_close(weighted - plain, 30.0 * hit.to(x.dtype))
+    torch.testing.assert_close(added, 30.0 * hit.to(x.dtype))
 
 
 def test_the_moving_weight_weighs_the_steps_where_the_robot_moves(monkeypatch):
     from lgpf_policy import imitation
     from lgpf_sim.world.config import WorldConfig
-    from lgpf_sim.world.sensed_observation import sensed_obs_dim
     cfg = WorldConfig(observation="sensed_memory", sensing_radius=2.5)
-    seen = []
-    real_fit = imitation.fit
-
-    def recording_fit(actor, opt, x, y, weight, epochs, batch_size, gen):
-        seen.append((x, weight))
-        return real_fit(actor, opt, x, y, weight, epochs, batch_size, gen)
-    monkeypatch.setattr(imitation, "fit", recording_fit)
-    for extra in (0.0, 20.0):
-        torch.manual_seed(0)
-        actor = Actor(sensed_obs_dim(cfg.k_nearest, velocities=True), 16)
-        settings = imitation.ImitationSettings("free_goal_orca", iterations=1, episodes=2, steps=40, epochs=1,
-                                               close_weight=5.0, moving_weight=extra, moving_speed=0.3)
-        imitation.imitate(actor, settings, {8: cfg}, {}, seed=3, log=lambda *_: None)
-    (x, plain), (x2, weighted) = seen
-    torch.testing.assert_close(x, x2)
+    x, added = _fit_inputs_with_and_without(monkeypatch, cfg, moving_weight=20.0)     # moving_speed 0.3
     fast = x[:, :2].norm(dim=-1) > 0.3      # the own velocity leads every sensed observation
     assert 0 < fast.sum() < len(x)
-    torch.testing.assert_close(weighted - plain, 20.0 * fast.to(x.dtype))
+    torch.testing.assert_close(added, 20.0 * fast.to(x.dtype))
     with pytest.raises(ValueError, match="imitation moving_weight"):
         imitation.ImitationSettings("free_goal_orca", moving_weight=-1.0)
 
