@@ -110,16 +110,18 @@ POLICY_SEED = 0
 """The policies' sampling seed in every graph test (config/policy.yaml ships -1, fresh entropy)."""
 
 
-def seeded_config(tmp_path, seed=POLICY_SEED):
+def seeded_config(tmp_path, seed=POLICY_SEED, sim=None):
     """A copy of config/ whose policy.yaml samples from a fixed seed (robot i from seed + i), for lgpf-up's
-    --config-dir: the graph tests' policies draw the same actions on every run."""
+    --config-dir: the graph tests' policies draw the same actions on every run; sim: sim.yaml parameters over
+    the shipped ones."""
     out = Path(tmp_path) / "config"
     out.mkdir(exist_ok=True)
     for f in CONFIG.glob("*.yaml"):
         (out / f.name).write_text(f.read_text())
-    policy = yaml.safe_load((CONFIG / "policy.yaml").read_text())
-    policy["/**"]["ros__parameters"]["seed"] = int(seed)
-    (out / "policy.yaml").write_text(yaml.safe_dump(policy, sort_keys=False))
+    for name, overrides in (("policy.yaml", {"seed": int(seed)}), ("sim.yaml", sim or {})):
+        table = yaml.safe_load((CONFIG / name).read_text())
+        table["/**"]["ros__parameters"].update(overrides)
+        (out / name).write_text(yaml.safe_dump(table, sort_keys=False))
     return out
 
 

@@ -139,9 +139,13 @@ def _positions(poses):
 
 
 def test_lgpf_up_chains_shapes_and_records(ros_domain, tmp_path, greedy):
+    # lockstep waits up to lockstep_timeout wall s for the answers: 10 s here, so that a loaded machine (two CI runs
+    # side by side took 0.5 s for 5.6 % of the steps) does not count as missed what lockstep exists to wait for
+    config = seeded_config(tmp_path, sim={"lockstep_timeout": 10.0})
     proc, metrics = lgpf_up(tmp_path, "--robots", "10", "--prompt", "a circle, then the letter L",
                             "--checkpoint", greedy, "--formed-at", "0.5", "--hold", "0.5", "--rate-factor", "4",
-                            "--lockstep", "--timeout", "100", "--record", str(tmp_path / "run.gif"))
+                            "--lockstep", "--timeout", "100", "--record", str(tmp_path / "run.gif"),
+                            "--config-dir", str(config))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "shape 2/2 'the letter L'" in proc.stdout and "formed" in proc.stdout
     assert [s["shape"] for s in metrics["shapes"]] == ["a circle", "the letter L"]
