@@ -42,6 +42,13 @@ def _check_keep(keep: float) -> None:
         raise ValueError(f"keep must be in [0, 1), got {keep!r}")
 
 
+def _checked_inputs(pos, goals, keep: float) -> tuple:
+    """pos and goals as float64 and every robot's choice at -1, once keep is checked: both KD-tree paths' start."""
+    _check_keep(keep)
+    pos, goals = np.asarray(pos, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+    return pos, goals, np.full(len(pos), -1)
+
+
 def _solve(i: int, group, open_goals, pos, goals, previous, keep: float) -> int:
     """Robot i's goal of the optimal assignment of open_goals (sorted goal indices) to group ([i, sensed...])."""
     c = cdist(pos[group], goals[open_goals]) ** 2
@@ -79,10 +86,8 @@ def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held:
     """neighbourhood_assignment robot by robot, each building its own group, open goals and candidates: the
     reference the shared path is checked against. The same choices as neighbourhood_assignment_dense, from each
     group's candidate goals only (the module's docstring)."""
-    _check_keep(keep)
-    pos, goals = np.asarray(pos, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+    pos, goals, chosen = _checked_inputs(pos, goals, keep)
     n_robots, n_goals = len(pos), len(goals)
-    chosen = np.full(n_robots, -1)
     if n_robots == 0 or n_goals == 0:
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
@@ -132,10 +137,8 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
     pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held);
     previous [K]: each robot's choice of the step before (-1 none); keep in [0, 1): its discount.
     neighbourhood_assignment_per_robot's choices, what the robots share built once (the module's docstring)."""
-    _check_keep(keep)
-    pos, goals = np.asarray(pos, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+    pos, goals, chosen = _checked_inputs(pos, goals, keep)
     n_robots, n_goals = len(pos), len(goals)
-    chosen = np.full(n_robots, -1)
     if n_robots == 0 or n_goals == 0:
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
