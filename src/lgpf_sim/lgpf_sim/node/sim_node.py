@@ -143,7 +143,7 @@ class SimNode(Node):
         self.pose_pubs, self.obs_pubs = [], []
         # the robots whose pose topic someone reads, kept by the publishers' matched events, not asked of K
         # publishers every step
-        self.pose_readers: dict[int, int] = {}
+        self.pose_readers: set[int] = set()
         for i in range(world.num_robots):
             ns = f'robot_{i}'
             self.pose_pubs.append(self.create_publisher(
@@ -166,9 +166,9 @@ class SimNode(Node):
     def pose_matched(self, i: int, status) -> None:
         """Robot i's pose publisher matched or lost a reader (rmw_matched_status_t): keeps pose_readers."""
         if status.current_count > 0:
-            self.pose_readers[i] = status.current_count
+            self.pose_readers.add(i)
         else:
-            self.pose_readers.pop(i, None)
+            self.pose_readers.discard(i)
 
     def start_timers(self, p) -> None:
         """The step, marker and diagnostics timers, on the steady wall clock. Lockstep (holonomic): a
