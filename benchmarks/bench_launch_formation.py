@@ -8,6 +8,7 @@ seconds are wall seconds from the first goal set. The launch is stopped by proce
 
     python benchmarks/bench_launch_formation.py [--runs 10] [--robots 10] [--prompt "a circle"]
         [--within 60] [--arrangements diff_drive:target_position diff_drive:cmd_vel holonomic:-] [--assist false]
+        [--checkpoint imitation_assigned]
 """
 import argparse
 import os
@@ -28,7 +29,8 @@ def one_run(args, dynamics, mode, seed):
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     cmd = ["ros2", "launch", "lgpf_bringup", "sim.launch.py", f"robots:={args.robots}", f"dynamics:={dynamics}",
            f"seed:={seed}", f"start_seed:={seed}"] + ([f"mode:={mode}"] if mode != "-" else []) \
-        + ([f"assist:={args.assist}"] if args.assist else [])
+        + ([f"assist:={args.assist}"] if args.assist else []) \
+        + ([f"checkpoint:={args.checkpoint}"] if args.checkpoint else [])
     launch = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     rclpy.init()
     node = rclpy.create_node("bench_launch_formation")
@@ -83,11 +85,14 @@ def main(argv=None):
     p.add_argument("--hold", type=float, default=1.0)
     p.add_argument("--assist", default="", help="the launch file's assist argument (true, false or a patience); "
                                                  "default: the parameter files' choice")
+    p.add_argument("--checkpoint", default="", help="the launch file's checkpoint argument (a shipped name or an .npz "
+                                                     "path; its observation goes to every node); default: policy.yaml's")
     p.add_argument("--arrangements", nargs="+", default=["diff_drive:target_position", "diff_drive:cmd_vel"])
     args = p.parse_args(argv)
     print(f"# ros2 launch lgpf_bringup sim.launch.py, K = {args.robots}, {args.prompt!r}, formed = completion 1.0 "
           f"held {args.hold:g} s, seeds {args.first_seed}..{args.first_seed + args.runs - 1}"
-          + (f", assist:={args.assist}" if args.assist else ""), flush=True)
+          + (f", assist:={args.assist}" if args.assist else "")
+          + (f", checkpoint:={args.checkpoint}" if args.checkpoint else ", checkpoint: policy.yaml's"), flush=True)
     print(f"{'dynamics':11s} {'mode':16s} {'runs':>4s} {'formed<=' + format(args.within, 'g') + 's':>12s} "
           f"{'med_s':>6s} {'max_s':>6s}  completions", flush=True)
     for arrangement in args.arrangements:
