@@ -1,5 +1,6 @@
 """Regression guard on the shipped actors: the K = 10 PIC checkpoint (the paper's reproduction) and the default
-actor, imitation_claims (sensed/4), still form random goal sets."""
+actors, imitation_claims (sensed/4) and imitation_assigned (sensed/5), still form random goal sets; the nodes'
+default for each K is a shipped actor reading the observation the nodes compute for that K."""
 import numpy as np
 
 from lgpf_policy import evaluate
@@ -41,8 +42,21 @@ def test_shipped_imitation_claims_serves_any_k_deterministically():
     check_sensed_actor("sensed_claims", "imitation_claims", "sensed/4")
 
 
-def test_the_nodes_default_world_gets_the_shipped_actor():
-    from lgpf_policy.checkpoint import default_checkpoint
+def test_shipped_imitation_assigned_serves_any_k_deterministically():
+    check_sensed_actor("sensed_assigned", "imitation_assigned", "sensed/5")
+
+
+def test_the_nodes_default_world_gets_the_shipped_actor_for_each_k():
+    from lgpf_policy.checkpoint import default_checkpoint, load_training_info
     from lgpf_sim.world.config import deployed_world
-    for robots in (10, 20, 30, 100):
-        assert default_checkpoint(robots, observation=deployed_world().observation) == "imitation_claims"
+    from lgpf_sim.world.observation_kinds import kind_of
+    chosen = {}
+    for robots in range(1, 1001):
+        world = deployed_world(robots)
+        name = default_checkpoint(robots)
+        assert default_checkpoint(robots, observation=world.observation) == name
+        assert kind_of(load_training_info(name)["spec"]["observation"]).name == world.observation, robots
+        chosen.setdefault(name, []).append(robots)
+    assert {name: (ks[0], ks[-1]) for name, ks in chosen.items()} == {
+        "imitation_claims": (1, 1000), "imitation_claims_small": (2, 5), "imitation_assigned": (8, 50)}
+    assert chosen["imitation_claims"] == [1, 6, 7, *range(51, 1001)]

@@ -4,7 +4,7 @@ K = 10 ... 50 only, left robots standing off their goals at K = 3 and 4, or wand
 The default for K = 2 ... 5 is imitation_claims_small (its spec's serves_robots), the same recipe fine-tuned with
 small K in the mix (config/train/imitation_claims_small_k.yaml). Offline (lgpf_sim's episode runner, the world the
 nodes run: deployed_world), no shield, no assist: fixed-seed episodes of built-in shapes and of random Poisson-disc
-goals at K = 3 and 4 end with every goal covered; the default at K >= 6 stays imitation_claims."""
+goals at K = 3 and 4 end with every goal covered; imitation_claims_small serves no other K."""
 import numpy as np
 import pytest
 
@@ -19,7 +19,7 @@ SEED = 29
 
 
 def completions(robots: int, episodes: int, shapes) -> list[float]:
-    cfg = deployed_world().replace(episode_steps=600)          # 60 s, as lgpf-eval's shape episodes
+    cfg = deployed_world(robots).replace(episode_steps=600)    # 60 s, as lgpf-eval's shape episodes
     actor = load_actor(default_checkpoint(robots, observation=cfg.observation), cfg)
     ctrl = PolicyController(actor, cfg)
     out = []
@@ -43,4 +43,4 @@ def test_small_swarm_forms_random_goals(robots):
 
 def test_the_small_swarm_actor_serves_only_its_range():
     assert [default_checkpoint(k) for k in (2, 3, 4, 5)] == ["imitation_claims_small"] * 4
-    assert [default_checkpoint(k) for k in (1, 6, 10, 20, 30, 1000)] == ["imitation_claims"] * 6
+    assert "imitation_claims_small" not in [default_checkpoint(k) for k in (1, 6, 7, 10, 20, 30, 51, 1000)]

@@ -11,8 +11,9 @@ from lgpf_pattern_synth import SynthConfig
 from lgpf_ros.node_params import field_docs
 from lgpf_ros.parameter_files import read_parameters
 from lgpf_sim.node import swarm_parameters
-from lgpf_sim.node.swarm_parameters import RANGES, SWARM, TRAINING_FIELDS, UNDOCUMENTED, world_config
-from lgpf_sim.world.config import OBSERVATIONS, WorldConfig, deployed_world
+from lgpf_sim.node.swarm_parameters import RANGES, SHIPPED_WORDS, SWARM, TRAINING_FIELDS, UNDOCUMENTED, world_config
+from lgpf_sim.world.config import (OBSERVATIONS, ROBOTS, SHIPPED_FOR_ROBOTS, SHIPPED_OBSERVATIONS, WorldConfig,
+                                   deployed_world, shipped_observation)
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 WORLD = deployed_world()
@@ -47,8 +48,11 @@ def test_each_world_parameter_is_its_fields_kind_default_and_docstring():
     docs = field_docs(WorldConfig)
     for name in RANGES:
         param = SWARM[name]
-        assert param.default == getattr(WORLD, name) and type(param.default) is type(getattr(WORLD, name)), name
         assert not param.dynamic, name   # the world is fixed while a node runs
+        if name == "observation":   # '': the shipped actor's for the node's robots, resolved by world_config
+            assert param.default == SHIPPED_FOR_ROBOTS and param.description == SHIPPED_WORDS + docs[name]
+            continue
+        assert param.default == getattr(WORLD, name) and type(param.default) is type(getattr(WORLD, name)), name
         if name in UNDOCUMENTED:
             assert name not in docs, f"WorldConfig.{name} has a docstring now: drop it from UNDOCUMENTED"
             assert param.description == UNDOCUMENTED[name]
@@ -61,6 +65,8 @@ PROBES = {float: [-1.0, 0.0, 1e-9, 0.25, 1.0, 2.0, 100.0], int: [-1, 0, 1, 5], b
 # the one value a parameter range cannot refuse: an open upper bound (WorldConfig refuses it at start-up, with
 # its reason, through world_config)
 OPEN_ABOVE = {("damping", 1.0)}
+RESOLVED = {("observation", SHIPPED_FOR_ROBOTS)}
+"""Values a parameter takes that world_config turns into one WorldConfig takes."""
 
 
 def accepted_by_world(name, value) -> bool:
@@ -86,6 +92,9 @@ def test_each_world_parameter_takes_what_worldconfig_takes(name):
         if (name, value) in OPEN_ABOVE:
             assert accepted_by_parameter(name, value) and not accepted_by_world(name, value)
             continue
+        if (name, value) in RESOLVED:
+            assert accepted_by_parameter(name, value) and world_config({name: value}) == WORLD
+            continue
         assert accepted_by_parameter(name, value) == accepted_by_world(name, value), (name, value)
 
 
@@ -102,6 +111,21 @@ def test_every_node_declares_a_swarm_name_as_the_swarm_table_does():
     tables = node_tables()
     assert set(SWARM) <= set(tables["sim_node"])
     assert {"robots", *swarm_parameters.OBSERVATION_WORLD} <= set(tables["policy"]) & set(tables["bridge_node"])
+
+
+def test_the_shipped_observation_is_chosen_by_robots_over_every_k():
+    covered = [k for low, high, _ in SHIPPED_OBSERVATIONS for k in range(low, (high or 1000) + 1)]
+    assert covered == list(range(1, 1001)), "SHIPPED_OBSERVATIONS must name one observation for each K, in order"
+    assert WORLD == deployed_world(ROBOTS)
+    for robots in (1, 5, 7, 8, 10, 30, 50, 51, 100, 1000):
+        kind = shipped_observation(robots)["observation"]
+        assert kind == ("sensed_assigned" if 8 <= robots <= 50 else "sensed_claims"), robots
+        assert world_config({"robots": robots}) == deployed_world(robots)
+        assert world_config({"robots": robots, "observation": ""}).observation == kind
+        assert world_config({"robots": robots, "observation": "paper"}).observation == "paper"
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="robots must be an integer"):
+            shipped_observation(bad)
 
 
 def test_a_nodes_world_is_the_deployed_world_with_its_values_and_checked_once():

@@ -115,7 +115,8 @@ class RunSetup:
     """the chain's shapes, in order"""
     plan: GraphPlan
     actor: str = ""
-    """the checkpoint the policies run: --checkpoint, policy.yaml's, or the shipped actor for swarm.yaml's observation"""
+    """the checkpoint the policies run: --checkpoint, policy.yaml's, or the shipped actor for K (and swarm.yaml's
+    observation, when it names one)"""
     dds: dds_profile.DdsProfile | None = None
     """the Fast DDS profile of the swarm-wide processes and lgpf-up's own monitor (lgpf_bringup.dds_profile)"""
 
@@ -157,7 +158,7 @@ def running_actor(checkpoint: str | None, swarm: dict, policy: dict, robots: int
     name = checkpoint or policy.get("checkpoint") or ""
     if name:
         return Path(str(name)).stem
-    return default_checkpoint(robots, observation=swarm.get("observation", WORLD.observation))
+    return default_checkpoint(robots, observation=swarm.get("observation") or None)   # '': the shipped one for K
 
 
 def announce(args, run: RunSetup, processes: int, log_dir: Path) -> None:

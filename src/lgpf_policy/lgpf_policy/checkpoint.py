@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from lgpf_sim.world.config import SHIPPED_OBSERVATION
+from lgpf_sim.world.config import ROBOTS, shipped_observation
 from lgpf_sim.world.dynamics import actions_to_offset
 from lgpf_sim.world.observation_kinds import KINDS, SPECS, kind_of
 
@@ -48,11 +48,11 @@ def shipped_checkpoints() -> list[str]:
 
 def default_checkpoint(robots: int | None = None, kind: str | None = None, observation: str | None = None) -> str:
     """The shipped <kind>_* checkpoint for K robots that reads `observation` (an observation kind or its spec;
-    None: the nodes' default, SHIPPED_OBSERVATION): the one whose spec says it serves K (`serves_robots`,
+    None or '': the nodes' default, the shipped actor's for K, lgpf_sim.world.config.shipped_observation): the one whose spec says it serves K (`serves_robots`,
     [lowest, highest]), else <kind>_k<K> when shipped, else the one trained at the nearest robot count among
     those that serve no declared range. kind None: the observation kind's default_actor ('maddpg' names the
     baseline's)."""
-    reads = kind_of(observation or SHIPPED_OBSERVATION["observation"])
+    reads = kind_of(observation or shipped_observation(ROBOTS if robots is None else robots)["observation"])
     kind, observation = kind or reads.default_actor, reads.spec
     specs = {n: load_training_info(n).get("spec", {}) for n in shipped_checkpoints() if n.startswith(kind + "_")}
     specs = {n: spec for n, spec in specs.items() if spec.get("observation", UNLABELLED_OBSERVATION) == observation}

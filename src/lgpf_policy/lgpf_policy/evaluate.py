@@ -23,7 +23,7 @@ import numpy as np
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.world import baselines
 from lgpf_sim.world import episodes as lgpf_episodes
-from lgpf_sim.world.config import SHIPPED_OBSERVATION
+from lgpf_sim.world.config import shipped_observation
 from lgpf_sim.world.metrics import METRICS, formation_metrics
 from lgpf_sim.world.observation_kinds import KINDS
 
@@ -32,11 +32,13 @@ from .checkpoint import CheckpointError, default_checkpoint, resolve_checkpoint
 HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
-LEARNED = {"pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
+LEARNED = {"shipped": (None, None), "pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
            "claims_pic": ("claims_pic", "sensed_claims"), "imitation_assigned": ("imitation", "sensed_assigned")}
 """controller name -> (checkpoint family, observation kind it reads: lgpf_sim.world.observation_kinds.KINDS): which
-shipped actor serves it."""
-ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
+shipped actor serves it; (None, None): the one the nodes run for K by default."""
+ALGORITHMS = {"shipped": "the shipped actor for K, what the nodes run with no flags (lgpf_sim.world.config."
+                         "SHIPPED_OBSERVATIONS)",
+              "pic": "MADDPG + PIC, paper observation (the paper's method)",
               "maddpg": "MADDPG, MLP critic, paper observation (the paper's baseline)",
               "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
               "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
@@ -52,8 +54,8 @@ ALGORITHMS = {"pic": "MADDPG + PIC, paper observation (the paper's method)",
               "assigned_orca": "decentralized ORCA, each robot's goal of the optimal assignment among the robots it "
                                "senses (lgpf_policy.assigned_orca)"}
 """controller name -> the algorithm that made its rows (printed under every table)."""
-DEFAULT_CONTROLLERS = ["imitation_claims", "pic", "free_goal_orca", "orca", "capt"]
-"""lgpf-eval's default set: the shipped actor, the paper's PIC, the decentralized teacher and the central limits.
+DEFAULT_CONTROLLERS = ["shipped", "pic", "free_goal_orca", "orca", "capt"]
+"""lgpf-eval's default set: the shipped actor for K, the paper's PIC, a decentralized ORCA and the central limits.
 The paper's Table I rows alone: --controllers pic maddpg orca."""
 BASELINES = {"orca": "OrcaController", "capt": "CaptController", "greedy": "GreedyController",
              "local_orca": "LocalOrcaController", "free_goal_orca": "FreeGoalOrcaController"}
@@ -72,15 +74,15 @@ def paper_table() -> dict:
 
 def checkpoint_for(kind: str, robots: int, overrides: dict) -> str:
     """The shipped checkpoint of a learned controller at K robots: of its family and observation,
-    <family>_k<K> when shipped, else the one trained at the nearest robot count."""
+    <family>_k<K> when shipped, else the one trained at the nearest robot count ('shipped': the nodes' default
+    for K)."""
     if kind in overrides:
         return overrides[kind]
     family, observation = LEARNED[kind]
     try:
         return default_checkpoint(robots, family, observation)
-    except CheckpointError:
-        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} (looked for {family}_*.npz reading "
-                              f"{KINDS[observation].spec} in lgpf_policy/data/checkpoints); pass --checkpoint "
+    except CheckpointError as e:
+        raise EvaluationError(f"no shipped checkpoint for controller {kind!r} ({e}); pass --checkpoint "
                               f"{kind}=PATH") from None
 
 
@@ -318,11 +320,12 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=DEFAULT_CONTROLLERS,
-                   help="imitation_claims (the shipped actor), pic, maddpg (the paper's, shipped checkpoints), "
+                   help="shipped (the actor the nodes run for K: imitation_assigned at K = 8-50, imitation_claims "
+                        "otherwise), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
                         "claims_pic (imitation + MADDPG/PIC: --checkpoint claims_pic=runs/claims_pic/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
-                        "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned (the "
-                        "shipped actor, its free-goal slot from assigned_orca's assignment); "
+                        "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned ("
+                        "imitation_claims, its free-goal slot from assigned_orca's assignment); "
                         f"default: {' '.join(DEFAULT_CONTROLLERS)}; the paper's Table I: pic maddpg orca")
     p.add_argument("--shapes", nargs="*", default=[], help="prompts for lgpf_pattern_synth's built-in "
                    "backend (e.g. 'the letter E' 'a heart'); default: random Poisson-disc goals")
@@ -342,9 +345,8 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif-shape", default="the letter R", help="shape of the GIF episodes ('' for none)")
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="WorldConfig overrides of the nodes' world (the shipped actor's observation, "
-                        f"{SHIPPED_OBSERVATION['observation']} with sensing_radius {SHIPPED_OBSERVATION['sensing_radius']}; "
-                        "learned controllers always get the observation their checkpoint reads)")
+                   help="WorldConfig overrides of the nodes' world (the shipped actor's observation for the first K, "
+                        "sensing_radius 4.0; learned controllers always get the observation their checkpoint reads)")
     p.add_argument("--density-robots", type=int, default=0, metavar="N",
                    help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
                         "0: every K in the same arena")
@@ -359,7 +361,7 @@ def main(argv=None):
         bad = [kv for kv in ns.world if "=" not in kv]
         if bad:
             raise EvaluationError(f"--world wants KEY=VALUE, got {bad[0]!r}")
-        cfg = WorldConfig.from_mapping({**SHIPPED_OBSERVATION, **{k: yaml.safe_load(v) for k, v in
+        cfg = WorldConfig.from_mapping({**shipped_observation(ns.robots[0]), **{k: yaml.safe_load(v) for k, v in
                                                                  (kv.split("=", 1) for kv in ns.world)}}, "--world")
         overrides = {}
         for kv in ns.checkpoint:
@@ -373,8 +375,14 @@ def main(argv=None):
                                   f"got {ns.density_robots}")
         # the arena of the first K (grown with --density-robots): its controllers are checked, its GIF drawn
         first_cfg = cfg.for_robots(ns.robots[0], ns.density_robots) if ns.density_robots else cfg
-        for c in ns.controllers:  # fail before any episode runs
-            make_controller(c, ns.robots[0], first_cfg, overrides, ns.shield, assist=ns.assist)
+        for robots in ns.robots:   # fail before any episode runs: every controller at every K, in its arena
+            robots_cfg = cfg.for_robots(robots, ns.density_robots) if ns.density_robots else cfg
+            for c in ns.controllers:
+                try:
+                    make_controller(c, robots, robots_cfg, overrides, ns.shield, assist=ns.assist)
+                except CheckpointError as e:
+                    raise EvaluationError(f"controller {c} at K = {robots}: {e} (leave {c} out of --controllers, "
+                                          f"or pass --checkpoint {c}=PATH)") from None
         summary, rows = evaluate(ns.robots, ns.episodes, ns.controllers, cfg, ns.shapes, ns.seed, overrides,
                                  ns.shield, progress=not ns.json, action=ns.action, assist=ns.assist,
                                  density_robots=ns.density_robots)

@@ -27,6 +27,7 @@ from std_msgs.msg import Float32MultiArray
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
 from lgpf_sim.node.wire import read_float32_multiarray, twist_stamped_payload
+from lgpf_sim.world.config import SHIPPED_FOR_ROBOTS, observation_kind
 from lgpf_sim.world.observation_kinds import SPECS
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
@@ -49,24 +50,28 @@ def world_and_checkpoint_table() -> dict[str, Param]:
     """The parameters every policy node and the container read: the checkpoint (config/policy.yaml) and the
     swarm's robots and observation world (config/swarm.yaml) it is checked against."""
     return {
-        'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for the "
-                                "observation (imitation_claims: sensed_claims, the default; PIC: paper) trained nearest to robots"),
+        'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for robots "
+                                "and the observation (observation '': K = 8-50 imitation_assigned, other K "
+                                "imitation_claims; paper: PIC trained nearest to robots)"),
         **swarm_table('robots', *OBSERVATION_WORLD),
         'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', low=0.0, low_open=True),
     }
 
 
 def load_configured_actor(node: Node):
-    """The actor named by the 'checkpoint' parameter ('' = the shipped actor of the observation's family,
-    the observation kind's default_actor, trained nearest to 'robots'), checked against the world
-    parameters (raises CheckpointError / CheckpointMismatch; ValueError where they describe no world)."""
-    name = node.parameters['checkpoint']
+    """The actor named by the 'checkpoint' parameter ('' = the shipped actor for 'robots' of the observation's
+    family, lgpf_policy.checkpoint.default_checkpoint), checked against the world parameters; a named actor
+    with the observation left '' reads its own (raises CheckpointError / CheckpointMismatch; ValueError where
+    they describe no world)."""
+    name, values = node.parameters['checkpoint'], dict(node.parameters)
     if not name:
         try:
-            name = default_checkpoint(node.parameters['robots'], observation=node.parameters['observation'])
+            name = default_checkpoint(values['robots'], observation=values['observation'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
-    return load_actor(name, cfg=world_config(node.parameters))
+    elif values['observation'] == SHIPPED_FOR_ROBOTS:
+        values['observation'] = observation_kind(load_actor(name).observation)
+    return load_actor(name, cfg=world_config(values))
 
 
 class PolicyNode(Node):

@@ -61,10 +61,10 @@ class BridgeConfig:
     """A robot whose last velocity offset is older than this is halted by the watchdog."""
     pose_timeout: float = 0.5
     """A robot whose last tracked pose is older than this is halted and gets no observation."""
-    world: WorldConfig = field(default_factory=deployed_world)
+    world: WorldConfig | None = None
     """The swarm's world: the arena [-half_width, half_width]^2 in frame_id (m; REP 103: x, y on the floor),
     the robot radius R (a goal is covered within R, robots collide closer than 2R) and the observation the
-    policies get (k_nearest, observation, sensing_radius)."""
+    policies get (k_nearest, observation, sensing_radius). None: the deployed world for `robots`."""
     clip_to_arena: bool = True
     """Keep targets inside the arena (|x|, |y| <= half_width - radius)."""
     velocity_smoothing: float = 0.5
@@ -117,6 +117,8 @@ class BridgeConfig:
     def __post_init__(self):
         if not (isinstance(self.robots, int) and not isinstance(self.robots, bool) and self.robots >= 1):
             raise ValueError(f"robots must be an integer >= 1, got {self.robots!r}")
+        if self.world is None:   # frozen dataclass: the default world is the one of its robots
+            object.__setattr__(self, "world", deployed_world(self.robots))
         if not (isinstance(self.robot_id, int) and -1 <= self.robot_id < self.robots):
             raise ValueError(f"robot_id must be -1 (every robot) or one of 0 .. {self.robots - 1}, "
                              f"got {self.robot_id!r}")

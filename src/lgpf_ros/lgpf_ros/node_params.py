@@ -46,7 +46,7 @@ class Param:
     def constraint_text(self) -> str:
         parts = []
         if self.choices:
-            parts.append("one of " + ", ".join(map(str, self.choices)))
+            parts.append("one of " + ", ".join(str(c) if c != "" else "''" for c in self.choices))
         if self.low is not None:
             parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
         if self.high is not None:

@@ -4,7 +4,8 @@ config/swarm.yaml has one default, one description and one range wherever it is 
 
 Each world parameter is a WorldConfig field: its kind and default are the deployed world's
 (lgpf_sim.world.config.deployed_world, what config/swarm.yaml holds), its description is the field's
-docstring, and its range is what WorldConfig accepts (RANGES). world_config() builds the WorldConfig of a
+docstring, and its range is what WorldConfig accepts (RANGES). The observation's default is '' (SHIPPED_FOR_ROBOTS):
+the one the shipped actor for `robots` reads, resolved when the world is built. world_config() builds the WorldConfig of a
 node's values, the one check of the world they describe.
 """
 from __future__ import annotations
@@ -12,14 +13,15 @@ from __future__ import annotations
 import dataclasses
 
 from lgpf_ros.node_params import Param, field_docs
-from lgpf_sim.world.config import OBSERVATIONS, ROBOTS, WorldConfig, deployed_world
+from lgpf_sim.world.config import (OBSERVATIONS, ROBOTS, SHIPPED_FOR_ROBOTS, SHIPPED_OBSERVATIONS, WorldConfig,
+                                   deployed_world)
 
 MAX_ROBOTS = 1000
 POSITIVE = dict(low=0.0, low_open=True)
 RANGES = {
     "half_width": POSITIVE, "radius": POSITIVE, "dt": POSITIVE,
     "damping": dict(low=0.0, low_open=True, high=1.0),   # WorldConfig also refuses 1 (no decay), with its reason
-    "mass": POSITIVE, "sensitivity": POSITIVE, "k_nearest": dict(low=1), "observation": dict(choices=OBSERVATIONS),
+    "mass": POSITIVE, "sensitivity": POSITIVE, "k_nearest": dict(low=1), "observation": dict(choices=(SHIPPED_FOR_ROBOTS, *OBSERVATIONS)),
     "sensing_radius": POSITIVE, "contact_force": {},
 }
 """The WorldConfig fields a running swarm has as parameters, each with the values WorldConfig accepts."""
@@ -29,6 +31,8 @@ OBSERVATION_WORLD = ("half_width", "radius", "k_nearest", "observation", "sensin
 """The world parameters an observation is computed from: the bridge computes it with them, a policy checks its
 actor against them (lgpf_policy.checkpoint.NumpyActor.check_compatible)."""
 UNDOCUMENTED = {"mass": "robot mass of the MPE dynamics"}
+SHIPPED_WORDS = "'' (the default): the observation of the shipped actor for robots (" + ", ".join(
+    f"K = {low}{'+' if high is None else f'-{high}'}: {kind}" for low, high, kind in SHIPPED_OBSERVATIONS) + "); "
 """Descriptions of the world parameters whose WorldConfig field has no docstring."""
 
 
@@ -38,7 +42,10 @@ def _table() -> dict[str, Param]:
     for f in dataclasses.fields(WorldConfig):
         if f.name in RANGES:
             description = UNDOCUMENTED[f.name] if f.name in UNDOCUMENTED else doc[f.name]
-            table[f.name] = Param(getattr(world, f.name), description, **RANGES[f.name])
+            default = getattr(world, f.name)
+            if f.name == "observation":
+                default, description = SHIPPED_FOR_ROBOTS, SHIPPED_WORDS + description
+            table[f.name] = Param(default, description, **RANGES[f.name])
     return table
 
 
@@ -55,7 +62,11 @@ def swarm_table(*names: str) -> dict[str, Param]:
 
 
 def world_config(values: dict) -> WorldConfig:
-    """The WorldConfig of a node's parameter values: the world parameters among them, the deployed world's
-    for the others. ValueError (WorldConfig's reason) when they describe no world."""
-    deployed = deployed_world()
-    return WorldConfig(**{name: values[name] if name in values else getattr(deployed, name) for name in RANGES})
+    """The WorldConfig of a node's parameter values: the world parameters among them, the deployed world's for
+    `robots` (default ROBOTS) for the others and for an observation of '' (SHIPPED_FOR_ROBOTS). ValueError
+    (WorldConfig's reason) when they describe no world."""
+    deployed = deployed_world(values.get("robots", ROBOTS))
+    given = {name: values[name] for name in RANGES if name in values}
+    if given.get("observation") == SHIPPED_FOR_ROBOTS:
+        del given["observation"]
+    return WorldConfig(**{name: given.get(name, getattr(deployed, name)) for name in RANGES})

@@ -132,12 +132,29 @@ class WorldConfig:
         return dataclasses.replace(self, **changes)
 
 
-SHIPPED_OBSERVATION = {"observation": "sensed_claims", "sensing_radius": 4.0}
-"""The observation the shipped actor reads (imitation_claims, spec sensed/4): what config/swarm.yaml, every node,
-lgpf-up and the launch files default to. WorldConfig() itself keeps the paper's observation (IV-D): the training
-configs of the paper's actors and the RL interfaces (PettingZoo, Gymnasium) are built on it."""
+SHIPPED_OBSERVATIONS = ((1, 7, "sensed_claims"), (8, 50, "sensed_assigned"), (51, None, "sensed_claims"))
+"""The observation the shipped actor for K robots reads, as (lowest K, highest K or None, observation kind): the
+default actor is chosen by K (lgpf_policy.checkpoint.default_checkpoint), and its observation with it.
+imitation_assigned (sensed/5) forms K = 8-50 faster than imitation_claims (sensed/4); below K = 8 it stalls, and
+above K = 50 it is slower and its observation costs more per step, so imitation_claims (and imitation_claims_small
+at K <= 5) serves those (benchmarks/results/eval_imitation_assigned_other_k.txt)."""
+SHIPPED_SENSING_RADIUS = 4.0
+"""The sensing radius every shipped sensed actor was trained with."""
+SHIPPED_FOR_ROBOTS = ""
+"""The observation parameter's value that means: the one the shipped actor for `robots` reads (shipped_observation),
+what config/swarm.yaml, every node, lgpf-up and the launch files default to."""
 
 
-def deployed_world() -> WorldConfig:
-    """The world the nodes run by default: WorldConfig() with SHIPPED_OBSERVATION."""
-    return WorldConfig(**SHIPPED_OBSERVATION)
+def shipped_observation(robots: int = ROBOTS) -> dict:
+    """The observation of the shipped actor for K robots: {"observation": kind, "sensing_radius": r}
+    (SHIPPED_OBSERVATIONS). WorldConfig() itself keeps the paper's observation (IV-D): the training configs of the
+    paper's actors and the RL interfaces (PettingZoo, Gymnasium) are built on it."""
+    if not (isinstance(robots, int) and not isinstance(robots, bool) and robots >= 1):
+        raise ValueError(f"robots must be an integer >= 1, got {robots!r}")
+    kind = next(name for low, high, name in SHIPPED_OBSERVATIONS if low <= robots and (high is None or robots <= high))
+    return {"observation": kind, "sensing_radius": SHIPPED_SENSING_RADIUS}
+
+
+def deployed_world(robots: int = ROBOTS) -> WorldConfig:
+    """The world the nodes run for K robots by default: WorldConfig() with the shipped actor's observation for K."""
+    return WorldConfig(**shipped_observation(robots))
