@@ -112,7 +112,7 @@ def main(argv=None):
     extra = {name: value(text) for name, text in (item.split("=", 1) for item in args.bridge)}
     assist = {"assist": args.assist} if isinstance(args.assist, bool) else \
         {"assist": True, "assist_patience": float(args.assist)}
-    cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=deployed_world(), **assist, **extra)
+    cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=deployed_world(args.robots), **assist, **extra)
     actor = load_actor(default_checkpoint(args.robots))
     print(f"# BridgeCore (cmd_vel, {assist}{', ' + ', '.join(args.bridge) if args.bridge else ''}) -> unicycle "
           f"bases, actor {actor.spec.get('name', '?')}, K = {args.robots}, formed = completion 1.0 held "

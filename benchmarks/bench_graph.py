@@ -230,7 +230,7 @@ def graph_world(k):
     """The deployed world (config/swarm.yaml) grown to K = 30's density beyond K = 30, as lgpf-eval
     --density-robots 30 grows it."""
     from lgpf_sim.world.config import deployed_world
-    return deployed_world().for_robots(k, 30)
+    return deployed_world(k).for_robots(k, 30)
 
 
 class GraphRun:

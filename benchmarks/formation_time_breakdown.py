@@ -12,7 +12,7 @@ import sys
 import numpy as np
 from lgpf_policy.evaluate import make_controller
 from lgpf_sim.world import episodes as lgpf_episodes
-from lgpf_sim.world.config import SHIPPED_OBSERVATION, WorldConfig
+from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.controllers import run_episode
 
 
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=4242)
     ns = p.parse_args(argv)
     overrides = dict(kv.split("=", 1) for kv in ns.checkpoint)
-    cfg = WorldConfig(**SHIPPED_OBSERVATION)
+    cfg = WorldConfig(observation="sensed_claims", sensing_radius=4.0)   # imitation_claims' world (sensed/4)
     print(f"# {ns.episodes} episodes per K (lgpf-eval's, seed {ns.seed}), 75 steps; the robot that covers the last "
           "goal: its start-to-goal distance in steps at full speed, path / straight line, steps slow off every goal")
     print("| K | controller | time to formation | last robot: straight-line steps | path / straight | slow steps off goal "

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from lgpf_sim.world import episodes as lgpf_episodes
 from lgpf_sim.world.baselines import CaptController, FreeGoalOrcaController
-from lgpf_sim.world.config import SHIPPED_OBSERVATION, WorldConfig
+from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.controllers import run_episode
 from lgpf_sim.world.metrics import formation_metrics
 from lgpf_sim.world.sensed_observation import remember_held
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     unknown = [v for v in ns.variants if v not in VARIANTS]
     if unknown:
         p.error(f"unknown variants {unknown}; choose from {list(VARIANTS)}")
-    cfg = WorldConfig(**SHIPPED_OBSERVATION)
+    cfg = WorldConfig(observation="sensed_claims", sensing_radius=4.0)   # imitation_claims' world (sensed/4)
     print(f"# {ns.episodes} episodes per K (lgpf-eval's, seed {ns.seed}), 75 steps, no shield, no assist; last robot: "
           "the one that covers the last goal, its start-to-goal distance in steps at full speed and path / straight line")
     print("| K | teacher | completion | collisions | time to formation | / CAPT | last robot: straight-line steps "
