@@ -187,6 +187,57 @@ def test_the_imitation_warm_start_fits_the_teacher_then_the_critic_then_the_anch
     assert json.load(open(run_dir / "best.json"))["training"]["eval"]["completion"] >= 0.0
 
 
+def anchored_update_drift(close_anchor_weight: float) -> tuple[float, float]:
+    """Mean squared offset drift from a frozen anchor after 150 anchored actor updates, on the robot-steps with a
+    sensed robot within 4 R and on those sensing none."""
+    import copy
+
+    from lgpf_policy.imitation import expected_offset
+    from lgpf_policy.train import Learner, update, world_config
+    from lgpf_sim.world.observation import world_obs_dim
+    from lgpf_sim.world.sensed_observation import sensed_layout
+    args = load_args(None, dict(TINY, world={"observation": "sensed_assigned", "sensing_radius": 4.0},
+                                actor_lr=1e-2, anchor_weight=1e-3, close_anchor_weight=close_anchor_weight))
+    cfg = world_config(args)
+    D, K, k = world_obs_dim(cfg), 4, cfg.k_nearest
+    torch.manual_seed(0)
+    nets = Learner.create(args, cfg, D, K, torch.device("cpu"))
+    anchor = copy.deepcopy(nets.actor).requires_grad_(False)
+    gen = torch.Generator().manual_seed(0)
+    z = torch.randn(64, K, D, generator=gen) * 0.5
+    slots = sensed_layout(k)
+    z[..., slots["present"]] = 0.0                       # robot-steps sensing no robot: far from all
+    near = torch.rand(64, K, generator=gen) < 0.5
+    first = slots["robot_rel"].start
+    z[..., first:first + 2][near] = torch.tensor([0.2, 0.1])   # one sensed robot 0.22 away (< 4 R = 0.6)
+    z[..., slots["present"].start][near] = 1.0
+    batch = (z, torch.softmax(torch.randn(64, K, 5, generator=gen), -1), torch.randn(64, generator=gen), z.flip(0))
+    for _ in range(150):
+        update(args, nets, batch, anchor, True, torch.device("cpu"), cfg)
+    with torch.no_grad():
+        drift = ((expected_offset(nets.actor, z) - expected_offset(anchor, z)) ** 2).sum(-1)
+    return drift[near].mean().item(), drift[~near].mean().item()
+
+
+def test_the_close_anchor_weight_keeps_the_actor_at_its_anchor_where_another_robot_is_close():
+    close, far = anchored_update_drift(close_anchor_weight=1e4)
+    assert far > 1e-2 and close < 0.02 * far, (close, far)      # the far robot-steps follow the critic
+    # without it (anchor_weight everywhere) both move alike: the contrast above is the option's
+    close_off, far_off = anchored_update_drift(close_anchor_weight=0.0)
+    assert close_off > 0.2 * far_off and close_off > 50 * close, (close_off, far_off)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (dict(anchor_weight=0.0, close_anchor_weight=5.0), "needs anchor_weight > 0"),
+    (dict(anchor_weight=0.5, close_anchor_weight=-1.0), "must be >= 0"),
+    (dict(anchor_weight=0.5, close_anchor_weight=5.0, world={"observation": "paper"}), "sensed world.observation")])
+def test_the_close_anchor_weight_needs_an_anchor_and_sensed_robots(tmp_path, overrides, message):
+    args = load_args(None, dict(TINY, runs_dir=str(tmp_path), **overrides))
+    with pytest.raises(ValueError, match=message):
+        train(args, progress=False)
+    assert not (tmp_path / args.exp_name).exists()
+
+
 def test_running_a_finished_warm_start_again_resumes_after_it(tmp_path, capfd):
     base = dict(TINY, exp_name="again", runs_dir=str(tmp_path), robot_counts=[3],
                 world={"observation": "sensed", "sensing_radius": 2.5},

@@ -5,7 +5,7 @@ same sensed/1 observation the actor reads) labels every state with its velocity 
 iteration rolls out the teacher; later ones roll out the actor (the teacher with probability beta per
 step, beta falling to 0), so the actor learns on the states it visits itself. The offset of the
 actor's deterministic action (actions_to_offset of its softmax or sigmoid) is fitted to the teacher's u
-by mean squared error; steps where a sensed robot is closer than close_distance weigh close_weight more, as avoidance is decided there
+by mean squared error; steps where a sensed robot is closer than 4 R (close) weigh close_weight more, as avoidance is decided there
 and such steps are few, steps where a sensed robot would come into contact within approach_horizon seconds on
 the present velocities (sensed_observation.approaching; sensed/2 and sensed/3) approach_weight more still, and steps
 where the robot itself moves faster than moving_speed moving_weight more. The fitted actor passes robots a little closer than its teacher (an MSE fit
@@ -143,6 +143,12 @@ def make_teacher(name: str, cfg, margin: float = 0.0, stall_margin: float | None
     return baselines.FreeGoalOrcaController(cfg, radius_margin=margin, stall_margin=stall_margin, stall_turn=stall_turn)
 
 
+def close(obs: torch.Tensor, k: int, radius: float) -> torch.Tensor:
+    """[...] booleans from sensed observations [..., D]: a sensed robot is closer than 4 R (the steps close_weight
+    weighs, where avoidance is decided)."""
+    return closest_sensed(obs, k) < 4 * radius
+
+
 def moving(obs: torch.Tensor, k: int, speed: float) -> torch.Tensor:
     """[...] booleans from sensed observations [..., D]: the robot's own speed exceeds speed."""
     return obs[..., sensed_layout(k)["vel"]].norm(dim=-1) > speed
@@ -243,7 +249,6 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
     opt = torch.optim.Adam(actor.parameters(), lr=settings.lr)
     k = next(iter(worlds.values())).k_nearest
     radius = next(iter(worlds.values())).radius
-    close_distance = 4 * radius
     xs, ys, history = [], [], []
     for it in range(settings.iterations):
         beta = 1.0 if it == 0 else max(0.0, 0.5 - 0.1 * it)
@@ -268,7 +273,7 @@ def imitate(actor: Actor, settings: ImitationSettings, worlds: dict, goal_sets: 
                 xs.append(x)
                 ys.append(y)
         x, y = torch.from_numpy(np.concatenate(xs)), torch.from_numpy(np.concatenate(ys))
-        weight = 1.0 + settings.close_weight * (closest_sensed(x, k) < close_distance).to(x.dtype)
+        weight = 1.0 + settings.close_weight * close(x, k, radius).to(x.dtype)
         if settings.stall_weight:
             weight = weight + settings.stall_weight * stalled(x, k, radius).to(x.dtype)
         if settings.moving_weight:

@@ -25,7 +25,7 @@ import torch.nn.functional as F
 import yaml
 
 from .checkpoint import load_actor
-from .imitation import ImitationSettings, ImitationStopped, expected_offset, start_from_imitation
+from .imitation import ImitationSettings, ImitationStopped, close, expected_offset, start_from_imitation
 from .networks import Actor, actor_from_weights, make_critic, soft_update
 from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish)
 
@@ -88,6 +88,11 @@ class Args:
     """> 0 with an imitation warm start: the actor loss becomes -Q / mean|Q| + anchor_weight * the mean squared
     difference between the actor's expected offset and the imitated actor's (TD3+BC's form, alpha = 1 / weight),
     so MADDPG improves on the imitated actor instead of leaving it wherever the young critic points"""
+    close_anchor_weight: float = 0.0
+    """> 0 with anchor_weight: the anchor weight of the robot-steps whose nearest sensed robot is closer than 4 R
+    (imitation.close, the steps the imitation's close_weight weighs; sensed observations only), anchor_weight the
+    others', so near other robots the actor stays the imitated one and in open travel it follows the critic;
+    0: anchor_weight everywhere"""
 
     # --- algorithm ---
     critic: str = "pic"
@@ -297,6 +302,7 @@ def prepare_run(args: Args) -> tuple:
     if device.type == "cuda" and not torch.cuda.is_available():
         raise RuntimeError("--device cuda was asked for but torch sees no CUDA device")
     cfg = world_config(args)
+    check_close_anchor(args, cfg)
     run_dir = Path(args.runs_dir) / args.exp_name
     run_dir.mkdir(parents=True, exist_ok=True)
     with open(run_dir / "config.yaml", "w") as f:
@@ -338,11 +344,12 @@ def collect(args: Args, actor: Actor, envs: dict, obs: dict, buffers: dict, run:
             env.refresh_pools()  # fresh Poisson-disc starts/goals
 
 
-def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bool, device) -> dict:
+def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bool, device, cfg=None) -> dict:
     """One critic update and, with actor_too, one actor update, then the targets. The actor loss is
-    -Q / s + anchor_weight * drift + logit_reg * mean(logits^2): s = 1 and drift = 0 without an anchor (the
-    paper's), with one s = mean |Q| and drift = the squared distance of the actor's offsets from the anchor's
-    (TD3+BC's form)."""
+    -Q / s + mean(w * drift) + logit_reg * mean(logits^2): s = 1 and drift = 0 without an anchor (the
+    paper's), with one s = mean |Q| and drift = each robot-step's squared distance of the actor's offset from the
+    anchor's (TD3+BC's form), w = anchor_weight, or close_anchor_weight where another robot is close (its k and R
+    from cfg, the world config)."""
     z, a, r, z_next = batch
     # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
     with torch.no_grad(), autocast(args, device):
@@ -368,9 +375,10 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
             scale = q_pi.abs().mean().detach().clamp_min(1e-6)
             with torch.no_grad():
                 anchored = expected_offset(anchor, z)
-            drift = ((expected_offset(nets.actor, z) - anchored) ** 2).sum(-1).mean()
-            stats["anchor_drift"] = drift.item()
-        actor_loss = -q_pi.mean() / scale + args.anchor_weight * drift + args.logit_reg * logit_reg
+            drift = ((expected_offset(nets.actor, z) - anchored) ** 2).sum(-1)       # [B, K] per robot-step
+            stats["anchor_drift"] = drift.mean().item()
+            drift = (anchor_weights(args, z, cfg) * drift).mean()
+        actor_loss = -q_pi.mean() / scale + drift + args.logit_reg * logit_reg
         nets.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         torch.nn.utils.clip_grad_norm_(nets.actor.parameters(), args.grad_clip)
@@ -381,6 +389,27 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
     # ---- delayed parameters: phi_bar <- rho phi + (1 - rho) phi_bar, same for theta_bar
     soft_update(nets.critic_target, nets.critic, args.tau)
     return stats
+
+
+def check_close_anchor(args: Args, cfg) -> None:
+    """close_anchor_weight needs an anchor (anchor_weight > 0) and a sensed observation (it reads the sensed robots)."""
+    from lgpf_sim.world.observation_kinds import KINDS
+    if args.close_anchor_weight < 0 or (args.close_anchor_weight > 0 and args.anchor_weight <= 0):
+        raise ValueError(f"close_anchor_weight must be >= 0 and needs anchor_weight > 0, got close_anchor_weight "
+                         f"{args.close_anchor_weight} with anchor_weight {args.anchor_weight}")
+    if args.close_anchor_weight > 0 and (cfg is None or not KINDS[cfg.observation].sensed):
+        raise ValueError("close_anchor_weight reads the sensed robots: it needs a sensed world.observation, got "
+                         f"{getattr(cfg, 'observation', None)!r}")
+
+
+def anchor_weights(args: Args, z: torch.Tensor, cfg) -> torch.Tensor:
+    """[B, K] anchor weight of each robot-step of observations z [B, K, D]: anchor_weight, close_anchor_weight where
+    a sensed robot is closer than 4 R (with close_anchor_weight > 0)."""
+    weight = torch.full(z.shape[:-1], float(args.anchor_weight), device=z.device)
+    if args.close_anchor_weight > 0:
+        check_close_anchor(args, cfg)
+        weight = torch.where(close(z, cfg.k_nearest, cfg.radius), float(args.close_anchor_weight), weight)
+    return weight
 
 
 def train(args: Args, config_path: str | None = None, progress: bool = True) -> Path:
@@ -425,7 +454,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
                 # the robot counts take turns: one minibatch of one K per update
                 batch = buffers[counts[run.updates % len(counts)]].sample(args.batch_size, gen)
                 run.updates += 1
-                stats = update(args, nets, batch, anchor, run.updates > args.actor_delay_updates, device)
+                stats = update(args, nets, batch, anchor, run.updates > args.actor_delay_updates, device, cfg)
                 run.after_update(stats, evaluate)
                 stop.requested = stop.requested or run.out_of_budget()
     print(f"[lgpf-train] {run_dir}: {run.env_steps} env steps, {run.updates} updates, {run.cpu_minutes():.1f} "
