@@ -7,7 +7,8 @@ only at its exact coordinates sits in the judge's noise, not in its shape.
 
     python benchmarks/synth_glyph_redraws.py [SYMBOLS]     (default: every redrawn glyph, e.g. "MNQ")
 
-"before": the drawing at 79ce472 where the glyph was redrawn then (C G L M 6), else the font's.
+"before": the drawing each glyph had before its latest redraw: at 79ce472 for C G L M 6, at d8a2546 for
+N; none (the font's only) for the others.
 """
 import sys
 
@@ -24,7 +25,7 @@ KS = list(range(10, 21)) + [22, 25, 30, 35, 40]
 JITTER_PX = 2.0
 JITTER_DRAWS = 5
 
-BEFORE = {   # builtin_shapes._ROBOT_GLYPHS at 79ce472, for the glyphs redrawn again since
+BEFORE = {   # builtin_shapes._ROBOT_GLYPHS before the latest redraw (79ce472; N: d8a2546)
     "M": ([[104, 56], [104, 456]], [[104, 56], [256, 270]], [[408, 56], [256, 270]], [[408, 56], [408, 456]]),
     "C": ([[361, 94], [342, 75], [304, 56], [227, 56], [189, 75], [151, 113], [132, 151], [113, 208], [113, 304],
            [132, 361], [151, 399], [189, 437], [227, 456], [304, 456], [342, 437], [361, 418]],),
@@ -35,6 +36,7 @@ BEFORE = {   # builtin_shapes._ROBOT_GLYPHS at 79ce472, for the glyphs redrawn a
     "6": ([[323, 56], [180, 200], [132, 323], [151, 399], [189, 437], [246, 456], [266, 456], [323, 437],
            [361, 399], [380, 342], [380, 323], [361, 266], [323, 227], [266, 208], [246, 208], [189, 227],
            [151, 266], [132, 323]],),
+    "N": ([[123, 56], [389, 456]], [[123, 56], [123, 456]], [[389, 56], [389, 456]]),
 }
 
 

@@ -190,7 +190,11 @@ def _line_glyph(*strokes):
 # - F: the middle bar 84 % of the top bar's length (the font's 62 %): drawn in two lanes (K = 30)
 #   the font's short bar is a block of 2 x 2 goals beside the stem, read as the closing of a P's bowl;
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
-# - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems;
+# - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems,
+#   meeting the right stem 35 px above the baseline (a stub of stem below it), the stems 240 px apart
+#   (the font's 266): at 10 goals the diagonal gets three inner goals and
+#   the right stem one above the junction (the stub's end too close to keep one), where the vertex on
+#   the baseline gave every stroke two, the diagonal's level with the stems' (an H's broken bar);
 # - O: 89 % of the font's width; D 80 %; B 85 %; 8 110 %; U 106 %; 3: the top bar starts 39 px later;
 # - Q: the tail flatter (31 degrees below the horizontal, the font's 45) and reaching further out.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
@@ -214,7 +218,7 @@ _ROBOT_GLYPHS = {
                       [132, 189], [132, 170], [151, 113], [189, 75], [246, 56], [266, 56], [323, 75],
                       [361, 113], [380, 189], [380, 285], [361, 380], [323, 437], [266, 456], [227, 456]]),
     "H": _line_glyph([[123, 56], [123, 456]], [[389, 56], [389, 456]], [[123, 256], [389, 256]]),
-    "N": _line_glyph([[123, 56], [389, 456]], [[123, 56], [123, 456]], [[389, 56], [389, 456]]),
+    "N": _line_glyph([[136, 56], [376, 421]], [[136, 56], [136, 456]], [[376, 56], [376, 456]]),
     "O": _line_glyph([[222, 56], [188, 75], [155, 113], [138, 151], [121, 208], [121, 304], [138, 361], [155, 399],
                       [188, 437], [222, 456], [290, 456], [324, 437], [357, 399], [374, 361], [391, 304], [391, 208],
                       [374, 151], [357, 113], [324, 75], [290, 56], [222, 56]]),
