@@ -27,7 +27,7 @@ def test_a_builtin_letter_reads_as_itself(recognizer, letter):
 
 # The K each glyph of builtin_shapes._ROBOT_GLYPHS was redrawn for: few robots (10-12) or drawn bold (30-35).
 REDRAWN_FOR = {"M": 12, "C": 12, "G": 12, "K": 12, "L": 12, "6": 12, "9": 12, "F": 30,
-               "H": 10, "N": 11, "O": 10, "Q": 11, "3": 10, "8": 10, "D": 10, "B": 11, "U": 35}
+               "H": 10, "N": 10, "O": 10, "Q": 11, "3": 10, "8": 10, "D": 10, "B": 11, "U": 35}
 
 
 def test_the_redrawn_glyphs_read_better_than_the_fonts_where_they_were_redrawn_for(recognizer):
