@@ -192,9 +192,9 @@ def _line_glyph(*strokes):
 # - H: the bar at half the height (the font's 10 px higher): the stems' halves above and below it alike;
 # - N: the diagonal the first of its strokes, so the walk (stroke by stroke) spaces it before the stems,
 #   meeting the right stem 35 px above the baseline (a stub of stem below it), the stems 240 px apart
-#   (the font's 266): at 10 goals the diagonal gets three inner goals and
-#   the right stem one above the junction (the stub's end too close to keep one), where the vertex on
-#   the baseline gave every stroke two, the diagonal's level with the stems' (an H's broken bar);
+#   (the font's 266): at 10 goals the diagonal gets three inner goals and the right stem one above the
+#   junction (the stub's end too close to keep one), where the vertex on the baseline gave every stroke
+#   two, the diagonal's level with the stems' (an H's broken bar);
 # - O: 89 % of the font's width; D 80 %; B 85 %; 8 110 %; U 106 %; 3: the top bar starts 39 px later;
 # - Q: the tail flatter (31 degrees below the horizontal, the font's 45) and reaching further out.
 # They stand alone only (a letter, a digit, a glyph of the shape language); words keep the font's
