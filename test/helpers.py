@@ -27,8 +27,9 @@ from lgpf_sim.world.config import deployed_world
 from lgpf_sim.world.observation import world_obs_dim
 
 NODE_WORLD = deployed_world()
-"""The world the nodes run by default: the hand-built actors below read its observation (the first six values,
-own velocity, position and the nearest goal, are laid out alike in every observation)."""
+"""The world the nodes run by default at K = 10 (the first six values of every observation, own velocity, position and
+the nearest goal, are laid out alike). Each hand-built actor below reads the deployed world of the K it is made for,
+as the nodes of a test at that K compute it (the default observation is chosen by K)."""
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config"
 PYTHON = sys.executable
@@ -46,11 +47,13 @@ def node_cmd(module, *ros_args, container=False):
     return [PYTHON, "-m", module, *(["--container"] if container else []), *params(), *ros_args]
 
 
-def write_greedy_checkpoint(path, gain=8.0, damping=1.5):
+def write_greedy_checkpoint(path, gain=8.0, damping=1.5, robots=10):
     """An lgpf-actor/1 checkpoint whose network steers each robot to its nearest goal (hand-set
     weights: hidden units relu(+-goal_x), relu(+-goal_y), relu(+-v)): a real actor that moves, for
-    plumbing tests that must not depend on training. It does not avoid other robots."""
-    d, h = world_obs_dim(NODE_WORLD), 8
+    plumbing tests that must not depend on training. It does not avoid other robots. It reads the deployed
+    world's observation for `robots`."""
+    world = deployed_world(robots)
+    d, h = world_obs_dim(world), 8
     w0 = np.zeros((h, d))
     for unit, (col, sign) in enumerate([(4, 1), (4, -1), (5, 1), (5, -1), (0, 1), (0, -1), (1, 1), (1, -1)]):
         w0[unit, col] = sign
@@ -61,16 +64,18 @@ def write_greedy_checkpoint(path, gain=8.0, damping=1.5):
     w2[4] = -w2[3]
     weights = {"l0.weight": w0, "l0.bias": np.zeros(h), "l1.weight": np.eye(h), "l1.bias": np.zeros(h),
                "l2.weight": w2, "l2.bias": np.zeros(5)}
-    return str(save_actor(path, weights, make_spec(NODE_WORLD, d, h, [10], name="greedy-test")))
+    return str(save_actor(path, weights, make_spec(world, d, h, [robots], name="greedy-test")))
 
 
-def write_random_checkpoint(path, seed=0):
+def write_random_checkpoint(path, seed=0, robots=10):
+    """An actor of random weights for the deployed world of `robots`: it moves, and forms nothing."""
     rng = np.random.default_rng(seed)
-    d, h = world_obs_dim(NODE_WORLD), 16
+    world = deployed_world(robots)
+    d, h = world_obs_dim(world), 16
     weights = {"l0.weight": rng.normal(0, 0.3, (h, d)), "l0.bias": np.zeros(h),
                "l1.weight": rng.normal(0, 0.3, (h, h)), "l1.bias": np.zeros(h),
                "l2.weight": rng.normal(0, 0.3, (5, h)), "l2.bias": np.zeros(5)}
-    return str(save_actor(path, weights, make_spec(NODE_WORLD, d, h, [10], name="random-test")))
+    return str(save_actor(path, weights, make_spec(world, d, h, [robots], name="random-test")))
 
 
 def shipped_checkpoint(robots=10):
@@ -249,12 +254,13 @@ def values(status) -> dict:
     return {kv.key: kv.value for kv in status.values}
 
 
-def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: float = 0.4):
+def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: float = 0.4, robots: int = 4):
     """Writes a hand-built actor in the shipped checkpoint format (lgpf-actor/1) that heads for its
     nearest goal with velocity damping: logits right/left/up/down = gain * relu(+-(g1 - damping v)).
     The graph tests use it so that they check the plumbing and the fault handling with a known,
-    deterministic policy, whether or not a trained checkpoint has been shipped yet."""
-    world = NODE_WORLD.replace(k_nearest=k_nearest)
+    deterministic policy, whether or not a trained checkpoint has been shipped yet. It reads the deployed world's
+    observation for `robots` (the fault tests' K = 2-6 share one)."""
+    world = deployed_world(robots).replace(k_nearest=k_nearest)
     d = world_obs_dim(world)
     hidden = 8
     w0 = np.zeros((hidden, d), np.float32)
@@ -266,7 +272,7 @@ def goal_seeking_actor(path, k_nearest: int = 5, gain: float = 8.0, damping: flo
     w2[1, 0], w2[2, 1], w2[3, 2], w2[4, 3] = gain, gain, gain, gain   # right, left, up, down
     weights = {"l0.weight": w0, "l0.bias": np.zeros(hidden, np.float32), "l1.weight": w1,
                "l1.bias": np.zeros(hidden, np.float32), "l2.weight": w2, "l2.bias": np.zeros(5, np.float32)}
-    spec = make_spec(world, d, hidden, [4], name="goal_seeking_test_actor")
+    spec = make_spec(world, d, hidden, [robots], name="goal_seeking_test_actor")
     return str(save_actor(path, weights, spec, {"note": "hand-built for the fault tests"}))
 
 

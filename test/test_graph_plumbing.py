@@ -92,11 +92,12 @@ def _sec(pose):
 
 
 def test_hosted_policies_on_sim_time_share_one_clock_subscription_and_stamp_in_sim_time(ros_domain, processes,
-                                                                                          tmp_path, greedy):
+                                                                                          tmp_path):
     """use_sim_time on a container: its K hosted nodes stamp their offsets with the simulated clock, and the
     process subscribes to /clock once or twice (the container's own time source and the hosted nodes'), not K times."""
     from geometry_msgs.msg import TwistStamped
     k = 6
+    greedy = write_greedy_checkpoint(tmp_path / "greedy", robots=k)   # the observation the sim computes at K = 6
     sim = processes.start(node_cmd("lgpf_sim.node.sim_node", "-p", f"robots:={k}", "--params-file",
                                    str(_sim_overrides(tmp_path, rate_factor=0.5))), name="sim_node")
     container = processes.start(node_cmd("lgpf_policy.policy_node", "-p", f"robots:={k}", "-p", "use_sim_time:=true",
