@@ -254,7 +254,7 @@ def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_rea
     assert fed.reads(cfg)
     assert not fed.reads(cfg.replace(sensing_radius=2.0)) and not fed.reads(cfg.replace(observation="paper"))
     assert not fed.reads(cfg.replace(radius=0.2))   # held flags depend on R
-    for other in {"sensed_velocities", "sensed_memory", "sensed_claims"} - {observation}:
+    for other in {"sensed_velocities", "sensed_memory", "sensed_claims", "sensed_assigned"} - {observation}:
         assert not fed.reads(cfg.replace(observation=other)) or {observation, other} == {"sensed", "sensed_velocities"}
     observer = WorldObserver(cfg)
     pos, vel = np.array(starts, float), np.zeros((12, 2))
@@ -265,3 +265,18 @@ def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_rea
         u = own.act(pos, vel, goals, seen)
         np.testing.assert_array_equal(fed.act(pos, vel, goals, seen, sensed=seen), u)
         pos, vel = mpe_step(pos, vel, np.clip(u, -1, 1), cfg)
+
+
+def test_free_goal_orca_heads_for_the_nearest_free_goal_in_an_assigning_world():
+    """In a sensed_assigned world (the default at K = 8-50) the observation's slot is the assignment's goal; the
+    free-goal baseline keeps its own rule, sensed/4's nearest unclaimed goal, and acts as in a sensed_claims world."""
+    from lgpf_sim.world.baselines import FreeGoalOrcaController
+    from lgpf_sim.world.controllers import run_episode
+    from lgpf_sim.world.episodes import episode_sets
+    claims = WorldConfig(observation="sensed_claims", sensing_radius=4.0)
+    assigned = claims.replace(observation="sensed_assigned")
+    (_, starts, goals), = episode_sets(20, 1, claims, 3)
+    in_assigned = FreeGoalOrcaController(assigned)
+    assert in_assigned.observer.cfg.observation == "sensed_claims" and not in_assigned.reads(assigned)
+    np.testing.assert_array_equal(run_episode(in_assigned, starts, goals, assigned, steps=40),
+                                  run_episode(FreeGoalOrcaController(claims), starts, goals, claims, steps=40))

@@ -271,8 +271,9 @@ class FreeGoalOrcaController(LocalOrcaController):
 
     With cfg.observation 'sensed_memory' the robots remember the goals they saw held (sensed/3,
     observation.WorldObserver), as the actor reading that observation does; with 'sensed_claims' they also leave
-    the goals nearer sensed robots claim (sensed/4: sensed_observation.claimed_goals); otherwise they know only
-    what they sense now (sensed/1)."""
+    the goals nearer sensed robots claim (sensed/4: sensed_observation.claimed_goals), and so in a 'sensed_assigned'
+    world, whose slot is the assignment's goal, not the nearest free one (that rule is lgpf_policy.assigned_orca);
+    otherwise they know only what they sense now (sensed/1)."""
 
     name = "free_goal_orca"
 
@@ -294,9 +295,12 @@ class FreeGoalOrcaController(LocalOrcaController):
 
     @staticmethod
     def _own_kind(observation: str) -> str:
-        """The observation this controller's robots make in a world of that kind: sensed/1, or the remembering
-        kinds as they are."""
-        return observation if kind_of(observation).remembers else "sensed"
+        """The observation this controller's robots make in a world of that kind: sensed/1, the remembering
+        kinds as they are, sensed/4 for an assigning one (its free-goal slot is the nearest free goal)."""
+        kind = kind_of(observation)
+        if kind.assigns:
+            return "sensed_claims"
+        return observation if kind.remembers else "sensed"
 
     def reset(self, starts, goals):
         super().reset(starts, goals)
@@ -309,10 +313,10 @@ class FreeGoalOrcaController(LocalOrcaController):
     def reads(self, cfg) -> bool:
         """Whether the observations of a world configured by cfg hold this controller's own: a sensed one of its
         observer's world (radius, arena, sensing radius, k; sensed/2 starts with sensed/1) whose held goals and free
-        goal are its own's (the same memory and claims). A caller whose observer is such a world's may pass them to
-        act as `sensed` for a whole episode."""
-        own = self.observer.cfg
-        return (kind_of(cfg.observation).sensed and cfg.replace(observation=own.observation) == own
+        goal are its own's (the same memory and claims; an assigning world's free goal is not). A caller whose
+        observer is such a world's may pass them to act as `sensed` for a whole episode."""
+        own, kind = self.observer.cfg, kind_of(cfg.observation)
+        return (kind.sensed and not kind.assigns and cfg.replace(observation=own.observation) == own
                 and self._own_kind(cfg.observation) == own.observation)
 
     def targets(self, pos, vel, goals, sensed=None) -> np.ndarray:
