@@ -1,4 +1,4 @@
-exp_name: imitation_assigned_small_k
+exp_name: imitation_assigned_small_k_lr5
 runs_dir: runs
 seed: 11
 device: cpu
@@ -45,7 +45,7 @@ imitation:
   chain_fraction: 0.5
   chain_start: end
   polish_epochs: 0
-  lr: 0.0002
+  lr: 0.0005
   stall_turn: -45.0
   batch_size: 1024
   approach_weight: 0.0
