@@ -57,6 +57,5 @@ def test_the_nodes_default_world_gets_the_shipped_actor_for_each_k():
         assert default_checkpoint(robots, observation=world.observation) == name
         assert kind_of(load_training_info(name)["spec"]["observation"]).name == world.observation, robots
         chosen.setdefault(name, []).append(robots)
-    assert {name: (ks[0], ks[-1]) for name, ks in chosen.items()} == {
-        "imitation_claims": (1, 1000), "imitation_claims_small": (2, 5), "imitation_assigned": (8, 50)}
-    assert chosen["imitation_claims"] == [1, 6, 7, *range(51, 1001)]
+    assert chosen == {"imitation_assigned_small": list(range(1, 7)), "imitation_assigned": list(range(7, 51)),
+                      "imitation_claims": list(range(51, 1001))}

@@ -119,7 +119,7 @@ def test_the_shipped_observation_is_chosen_by_robots_over_every_k():
     assert WORLD == deployed_world(ROBOTS)
     for robots in (1, 5, 7, 8, 10, 30, 50, 51, 100, 1000):
         kind = shipped_observation(robots)["observation"]
-        assert kind == ("sensed_assigned" if 8 <= robots <= 50 else "sensed_claims"), robots
+        assert kind == ("sensed_assigned" if robots <= 50 else "sensed_claims"), robots
         assert world_config({"robots": robots}) == deployed_world(robots)
         assert world_config({"robots": robots, "observation": ""}).observation == kind
         assert world_config({"robots": robots, "observation": "paper"}).observation == "paper"

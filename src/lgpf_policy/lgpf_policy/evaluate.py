@@ -161,8 +161,9 @@ def shape_goal_sets(prompts, robots: int, cfg) -> list:
 
 
 def score_episode(trajectory, goals, radius) -> dict:
-    """lgpf_sim.world.metrics.formation_metrics as floats (the per-episode rows of episodes.csv)."""
-    return {k: float(v) for k, v in formation_metrics(trajectory, goals, radius).items()}
+    """lgpf_sim.world.metrics.formation_metrics as floats (the per-episode rows of episodes.csv); a metric that
+    is undefined (the inter-agent distance of a single robot) is nan."""
+    return {k: float("nan") if v is None else float(v) for k, v in formation_metrics(trajectory, goals, radius).items()}
 
 
 def evaluate(robots_list, episodes, controllers, world, shapes=(), seed=0, overrides=None, shield=False,

@@ -132,12 +132,12 @@ class WorldConfig:
         return dataclasses.replace(self, **changes)
 
 
-SHIPPED_OBSERVATIONS = ((1, 7, "sensed_claims"), (8, 50, "sensed_assigned"), (51, None, "sensed_claims"))
+SHIPPED_OBSERVATIONS = ((1, 50, "sensed_assigned"), (51, None, "sensed_claims"))
 """The observation the shipped actor for K robots reads, as (lowest K, highest K or None, observation kind): the
 default actor is chosen by K (lgpf_policy.checkpoint.default_checkpoint), and its observation with it.
-imitation_assigned (sensed/5) forms K = 8-50 faster than imitation_claims (sensed/4); below K = 8 it stalls, and
-above K = 50 it is slower and its observation costs more per step, so imitation_claims (and imitation_claims_small
-at K <= 5) serves those (benchmarks/results/eval_imitation_assigned_other_k.txt)."""
+imitation_assigned (sensed/5; imitation_assigned_small at K <= 6) forms K = 1-50 faster than imitation_claims
+(sensed/4); above K = 50 it is slower and its observation costs more per step, so imitation_claims serves those
+(benchmarks/results/eval_imitation_assigned_other_k.txt, eval_assigned_small_k.txt)."""
 SHIPPED_SENSING_RADIUS = 4.0
 """The sensing radius every shipped sensed actor was trained with."""
 SHIPPED_FOR_ROBOTS = ""
