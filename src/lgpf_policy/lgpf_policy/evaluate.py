@@ -321,8 +321,8 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--robots", type=int, nargs="+", default=[10, 20, 30], help="robot counts K")
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=DEFAULT_CONTROLLERS,
-                   help="shipped (the actor the nodes run for K: imitation_assigned at K = 8-50, imitation_claims "
-                        "otherwise), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
+                   help="shipped (the actor the nodes run for K: imitation_assigned_small at K = 1-6, imitation_assigned "
+                        "at 7-50, imitation_claims above), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
                         "claims_pic (imitation + MADDPG/PIC: --checkpoint claims_pic=runs/claims_pic/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
                         "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned ("
