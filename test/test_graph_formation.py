@@ -17,7 +17,7 @@ from lgpf_sim.world.controllers import run_episode
 from lgpf_sim.world.metrics import collisions, completion_rate
 from lgpf_sim.world.sampling import poisson_disc
 
-CHECKPOINT = shipped_checkpoint()   # the nodes' default actor (imitation_claims): shipped, so these tests always run
+CHECKPOINT = shipped_checkpoint()   # the nodes' default actor at K = 10 (imitation_assigned): shipped, so these tests always run
 
 
 def test_full_graph_k10_forms_a_letter(ros_domain, tmp_path):
