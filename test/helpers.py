@@ -79,8 +79,9 @@ def write_random_checkpoint(path, seed=0, robots=10):
 
 
 def shipped_checkpoint(robots=10):
-    """Name of the shipped actor the nodes pick by default (lgpf_policy/data/checkpoints, chosen by K: imitation_assigned at K = 10;
-    a CheckpointError when it is missing: the graph tests need it, they do not skip without it)."""
+    """Name of the shipped actor the nodes pick by default for K robots (lgpf_policy/data/checkpoints, chosen by K:
+    imitation_assigned at K = 10; a CheckpointError when it is missing: the graph tests need it, they do not skip
+    without it)."""
     return default_checkpoint(robots)
 
 
