@@ -8,6 +8,10 @@
 # first learns the imitated actor's Q (actor_delay_updates). The best checkpoint maximizes completion - 2 collisions
 # - 1.0 time to formation / 75 on the training evaluation (16 episodes per K): one step of time is worth 0.0133,
 # one collision per 50 episodes 0.04, so collisions are not traded for time.
+# Measured (benchmarks/results/eval_assigned_pic_close_anchor.txt): stopped at 5160 updates, 13.9 CPU-minutes (run in
+# resume/assigned_pic_close_anchor); its best (3000 updates) keeps its start's completion and collisions on the same
+# episodes but not its time: Table I 19.30 / 20.55 / 20.70 steps, collisions 0.01 / 0.01 / 0.00 (start 19.34 / 20.91 /
+# 20.65, 0.01 / 0.01 / 0.00); the 60 s shapes at K = 30 25.15 steps, 0.00 collisions (start 25.05, 0.00). Not shipped.
 exp_name: assigned_pic_close_anchor
 init_actor: imitation_assigned
 actor_output: sigmoid
