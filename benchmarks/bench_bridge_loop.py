@@ -12,7 +12,7 @@ every goal with its nearest neighbour's distance and how far it moved over the l
 at 2R + clearance from a neighbour is held there by the clearance brake).
 
     python benchmarks/bench_bridge_loop.py [--seeds 0 1 2 3 4] [--prompts "a circle" "the letter E" "a heart"]
-        [--noise 0 0.01] [--delay 0.075] [--assist false] [--bridge clearance=0.0 ...]
+        [--noise 0 0.01] [--delay 0.075] [--assist false] [--bridge clearance=0.0 ...] [--checkpoint NAME]
 """
 import argparse
 import math
@@ -24,7 +24,7 @@ import numpy as np
 from lgpf_pattern_synth import SynthConfig, synthesize
 from lgpf_policy.checkpoint import default_checkpoint, load_actor
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
-from lgpf_sim.world.config import deployed_world
+from lgpf_sim.world.config import deployed_world, observation_kind
 from lgpf_sim.world.diff_drive import diff_drive_step
 from lgpf_sim.world.sampling import poisson_disc
 
@@ -106,14 +106,18 @@ def main(argv=None):
     scenario_arguments(p, clock="simulated")
     p.add_argument("--pose-rate", type=float, default=30.0, help="Hz of tracked poses (test/mujoco_node.py's)")
     p.add_argument("--assist", type=value, default=False, help="the bridge's assist: false, true or a patience")
+    p.add_argument("--checkpoint", default="", help="the actor (default: the shipped one for --robots); its "
+                   "observation is the bridge's")
     p.add_argument("--bridge", nargs="*", default=[], metavar="NAME=VALUE",
                    help="more BridgeConfig fields (defaults: BridgeConfig's, mode cmd_vel)")
     args = p.parse_args(argv)
     extra = {name: value(text) for name, text in (item.split("=", 1) for item in args.bridge)}
     assist = {"assist": args.assist} if isinstance(args.assist, bool) else \
         {"assist": True, "assist_patience": float(args.assist)}
-    cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=deployed_world(args.robots), **assist, **extra)
-    actor = load_actor(default_checkpoint(args.robots))
+    actor = load_actor(args.checkpoint or default_checkpoint(args.robots))
+    world = deployed_world(args.robots).replace(observation=observation_kind(actor.observation))
+    cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=world, **assist, **extra)
+    actor.check_compatible(cfg.world)
     print(f"# BridgeCore (cmd_vel, {assist}{', ' + ', '.join(args.bridge) if args.bridge else ''}) -> unicycle "
           f"bases, actor {actor.spec.get('name', '?')}, K = {args.robots}, formed = completion 1.0 held "
           f"{args.hold:g} s within {args.timeout:g} simulated s; poses at {args.pose_rate:g} Hz", flush=True)

@@ -390,7 +390,7 @@ def test_a_remembering_bridge_keeps_what_its_robots_saw_held_between_steps():
 
 
 def test_the_goal_hold_lets_a_robot_go_for_a_robot_passing_by_and_for_new_goals():
-    core = BridgeCore(BridgeConfig(robots=2, mode="cmd_vel", assist=False, halt_after=0.0))
+    core = BridgeCore(BridgeConfig(robots=2, mode="cmd_vel", assist=False, halt_after=0.0, goal_release=0.0))
     core.set_goals([[0.0, 0.0], [2.0, 0.0]])
     core.on_pose(0, 0.0, 0.03, 0.0)
     core.on_pose(1, 0.0, 1.0, 1.0)
@@ -407,6 +407,34 @@ def test_the_goal_hold_lets_a_robot_go_for_a_robot_passing_by_and_for_new_goals(
     assert core.robots[0].held_goal is None
     core.on_offset(0, 0.3, 1.0, 0.0)
     assert core.robots[0].target[0] > 0.2
+
+
+def test_the_goal_hold_lets_a_robot_go_that_its_policy_drives_off_and_holds_it_again_once_it_left():
+    """goal_release: small offsets on a goal are held still; one of goal_release or more is followed (a swap an
+    assigning actor makes), and the robot is not held on that goal again until it has left it (or new goals)."""
+    core = BridgeCore(BridgeConfig(robots=2, mode="cmd_vel", assist=False, halt_after=0.0, goal_release=0.8))
+    core.set_goals([[0.0, 0.0], [2.0, 0.0]])
+    core.on_pose(0, 0.0, 0.03, 0.0)
+    core.on_pose(1, 0.0, 1.0, 1.0)
+    core.on_offset(0, 0.0, 0.6, 0.4)                      # |u| 0.72: the dithering a seated robot gets
+    assert core.robots[0].held_goal == 0 and np.allclose(core.robots[0].target, [0.03, 0.0])
+    core.on_offset(0, 0.1, -0.7, 0.6)                     # |u| 0.92: the policy drives it off its goal
+    assert core.robots[0].held_goal is None and core.robots[0].released_goal == 0
+    assert core.robots[0].target[0] < 0.0
+    core.on_offset(0, 0.2, 0.1, 0.0)                      # still on that goal: not held on it again
+    assert core.robots[0].held_goal is None and core.robots[0].target[0] > 0.03
+    core.on_pose(0, 0.3, 0.5, 0.0)                        # it left (beyond 1.6 goal_hold) ...
+    core.on_offset(0, 0.3, -0.1, 0.0)
+    assert core.robots[0].released_goal is None
+    core.on_pose(0, 0.4, 0.02, 0.0)                       # ... and came back: held again
+    core.on_offset(0, 0.4, 0.1, 0.0)
+    assert core.robots[0].held_goal == 0
+    core.on_offset(0, 0.5, 0.9, 0.0)
+    assert core.robots[0].released_goal == 0
+    core.set_goals([[0.0, 0.0], [2.0, 0.0]])              # new goals: nothing is released either
+    assert core.robots[0].released_goal is None
+    with pytest.raises(ValueError, match="goal_release"):
+        BridgeConfig(goal_release=-0.1)
 
 
 def test_safety_sees_each_robot_where_its_last_pose_and_velocity_put_it_now():

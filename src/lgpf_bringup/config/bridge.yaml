@@ -31,3 +31,4 @@
     depart_tolerance: 0.05    # m: ... and moving again only for a target farther than this
     clearance: 0.05           # m: the follower's clearance brake keeps this gap beyond contact (2R) to every tracked robot, stopping for its half of each gap (0 = off): the cmd_vel mode's collision layer, on by default (a diff-drive base cannot sidestep)
     goal_hold: 0.1            # m: a robot this close to a goal (no other robot's) is held still there until new goals: a diff-drive base cannot follow the sideways offsets the policy keeps giving it there (0 = off)
+    goal_release: 0.8         # a held robot whose offset reaches this (|u|, 1 = full speed) follows its policy off its goal (an assigning actor's swap), held there again only after it left (0 = never)

@@ -100,6 +100,12 @@ class BridgeConfig:
     """m (cmd_vel mode; 0 = off): a robot this close to a goal, the goal's nearest robot, is held still
     there until new goals (released beyond 1.6x, out of pose noise's reach); the policy's offsets to it are
     not followed (a diff-drive base would turn on the spot for them)."""
+    goal_release: float = 0.8
+    """cmd_vel mode (0 = never): a robot held on its goal whose policy's offset is at least this long (|u|; 1 is
+    full speed) is let go and follows its policy off that goal, not held on it again until it has left it or new
+    goals come. An assigning actor (sensed/5) moves a seated robot on to another goal so that a neighbour can take
+    its own: held, the pair would wait for each other. Above the dithering a policy gives a seated robot (0.7
+    in the tests), which the hold is for."""
     shield: bool = False
     """Filter each velocity offset through lgpf_sim.safety.shield.SafetyShield against the tracked robots.
     A position-controlled robot moves at most gain * u towards its target before the halt: the shield
@@ -137,6 +143,9 @@ class BridgeConfig:
             raise ValueError(f"velocity_smoothing must lie in (0, 1], got {self.velocity_smoothing!r}")
         if not (isinstance(self.goal_hold, (int, float)) and math.isfinite(self.goal_hold) and self.goal_hold >= 0):
             raise ValueError(f"goal_hold must be >= 0 m (0 = off), got {self.goal_hold!r}")
+        if not (isinstance(self.goal_release, (int, float)) and math.isfinite(self.goal_release)
+                and self.goal_release >= 0):
+            raise ValueError(f"goal_release must be >= 0 (0 = never), got {self.goal_release!r}")
         if not (isinstance(self.assist_patience, (int, float)) and math.isfinite(self.assist_patience)
                 and self.assist_patience >= 0):
             raise ValueError(f"assist_patience must be >= 0 seconds, got {self.assist_patience!r}")
@@ -202,6 +211,7 @@ class _Robot:
     stale: str = ""                          # why the watchdog halted it ('' when healthy)
     follower: Follower | None = None         # cmd_vel mode: its wheel speeds, seated, turning
     held_goal: int | None = None             # cmd_vel mode: the goal it is held on (goal_hold)
+    released_goal: int | None = None         # cmd_vel mode: the goal its policy's offset took it off (goal_release)
     settled: np.ndarray | None = None        # its poses smoothed over SETTLE_TIME
     still_at: np.ndarray | None = None       # where its settled position last came to rest ...
     still_since: float | None = None         # ... and since when (it has not drifted STANDING_DRIFT from there)
@@ -311,7 +321,7 @@ class BridgeCore:
         cfg = self.cfg
         r.target = velocity_offset_to_target(r.position, u, cfg.gain,
                                              self.world.half_width if cfg.clip_to_arena else None, self.world.radius)
-        if cfg.mode == "cmd_vel" and self._holds_goal(i, r):
+        if cfg.mode == "cmd_vel" and self._holds_goal(i, r, u):
             r.target = r.position.copy()     # seated on a goal: held still there (the follower's arrival)
         r.target_time = t
         r.moving = True
@@ -338,20 +348,27 @@ class BridgeCore:
         age = np.array([min(max(t - self.robots[j].pose_time, 0.0), self.cfg.pose_timeout) for j in ids])
         return pos + vel * age[:, None] if len(ids) else pos
 
-    def _holds_goal(self, i: int, r: _Robot) -> bool:
+    def _holds_goal(self, i: int, r: _Robot, u) -> bool:
         """cmd_vel mode's goal hold: robot i, within goal_hold of a goal that no other robot is held on and
         no robot held on none is nearer, is held there until new goals come or a robot held on none passes
         within GOAL_HOLD_CLEARANCE radii (released only beyond 1.6 goal_hold, where pose noise cannot
-        take it). A diff-drive robot cannot follow the small sideways offsets a policy trained on holonomic
-        robots keeps giving a robot on its goal: it turns on the spot instead."""
-        hold = self.cfg.goal_hold
+        take it), or its policy's offset u reaches goal_release: then it is not held on that goal again
+        until it has gone beyond 1.6 goal_hold of it. A diff-drive robot cannot follow the small sideways
+        offsets a policy trained on holonomic robots keeps giving a robot on its goal: it turns on the spot
+        instead."""
+        hold, release = self.cfg.goal_hold, self.cfg.goal_release
         if hold <= 0 or len(self.goals) == 0:
-            r.held_goal = None
+            r.held_goal = r.released_goal = None
             return False
         d = np.hypot(*(self.goals - r.position).T)
+        if r.released_goal is not None and d[r.released_goal] > 1.6 * hold:
+            r.released_goal = None
         g = int(np.argmin(d)) if r.held_goal is None else r.held_goal
-        if d[g] > (1.6 * hold if r.held_goal is not None else hold):
+        if d[g] > (1.6 * hold if r.held_goal is not None else hold) or g == r.released_goal:
             r.held_goal = None
+            return False
+        if release > 0 and float(np.hypot(*u)) >= release:
+            r.held_goal, r.released_goal = None, g
             return False
         for other in self.robots:
             if other is r or other.position is None:
@@ -384,7 +401,7 @@ class BridgeCore:
             return check
         self.goals = check.goals
         for r in self.robots:
-            r.held_goal = None
+            r.held_goal = r.released_goal = None
         self.safety.new_goals()
         return check
 
