@@ -13,9 +13,11 @@ runs finishes, no new one starts, and then, in this order, every timer is cancel
 shut down, each node is destroyed (a node's destroy_node stops the threads it owns before its
 publishers go) and only then the context is shut down. A second signal while stopping is ignored
 (a Ctrl-C reaches a launched node twice: from the terminal and from the launch); `ros2 launch`
-escalates to SIGKILL if a node ever hangs there. Once the nodes are gone the stop signals are ignored
-for the rest of the exit (StopSignals.ignore_from_now).
+escalates to SIGKILL if a node ever hangs there; a stop still under way STOP_REPORT_AFTER s after the
+signal prints every thread's stack to stderr before that (faulthandler), so such a hang says where it is. Once the
+nodes are gone the stop signals are ignored for the rest of the exit (StopSignals.ignore_from_now).
 """
+import faulthandler
 import os
 import signal
 import sys
@@ -32,6 +34,9 @@ from lgpf_ros.node_params import Param
 from lgpf_ros.parameter_files import installed_config_dir
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+STOP_REPORT_AFTER = 12.0
+"""s after a stop signal at which a node still stopping dumps its threads' stacks: before ros2 launch's SIGKILL
+(SIGTERM at 5 s, which a stopping node ignores, then SIGKILL 10 s later), after any stop that is only slow."""
 
 
 class StopSignals:
@@ -84,6 +89,7 @@ class StopSignals:
                 return
             if self.signal is None:
                 self.signal = signum
+                faulthandler.dump_traceback_later(STOP_REPORT_AFTER, exit=False)   # cancelled once stopped
             callback = self._on_stop
         if callback is not None:
             callback()
@@ -161,6 +167,7 @@ def run_nodes(name, build, start_up_errors=(), args=None, executor="single_threa
             node.destroy_node()
         rclpy.try_shutdown()
         stop.ignore_from_now()
+        faulthandler.cancel_dump_traceback_later()
 
 
 EXECUTORS = ("single_threaded", "events")
