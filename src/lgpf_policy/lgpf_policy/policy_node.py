@@ -69,9 +69,11 @@ def load_configured_actor(node: Node):
             name = default_checkpoint(values['robots'], observation=values['observation'])
         except CheckpointError as e:
             raise CheckpointError(f'{e}; set the parameter checkpoint:=<name or path to .npz>') from None
-    elif values['observation'] == SHIPPED_FOR_ROBOTS:
-        values['observation'] = observation_kind(load_actor(name).observation)
-    return load_actor(name, cfg=world_config(values))
+    actor = load_actor(name)
+    if values['observation'] == SHIPPED_FOR_ROBOTS:   # the actor's own (the default one's is the K's)
+        values['observation'] = observation_kind(actor.observation)
+    actor.check_compatible(world_config(values))
+    return actor
 
 
 class PolicyNode(Node):

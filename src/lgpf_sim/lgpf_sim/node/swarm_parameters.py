@@ -4,9 +4,9 @@ config/swarm.yaml has one default, one description and one range wherever it is 
 
 Each world parameter is a WorldConfig field: its kind and default are the deployed world's
 (lgpf_sim.world.config.deployed_world, what config/swarm.yaml holds), its description is the field's
-docstring, and its range is what WorldConfig accepts (RANGES). The observation's default is '' (SHIPPED_FOR_ROBOTS):
-the one the shipped actor for `robots` reads, resolved when the world is built. world_config() builds the WorldConfig of a
-node's values, the one check of the world they describe.
+docstring, and its range is what WorldConfig accepts (RANGES). The observation's default is ''
+(SHIPPED_FOR_ROBOTS): the one the shipped actor for `robots` reads, resolved when the world is built.
+world_config() builds the WorldConfig of a node's values, the one check of the world they describe.
 """
 from __future__ import annotations
 
@@ -21,7 +21,8 @@ POSITIVE = dict(low=0.0, low_open=True)
 RANGES = {
     "half_width": POSITIVE, "radius": POSITIVE, "dt": POSITIVE,
     "damping": dict(low=0.0, low_open=True, high=1.0),   # WorldConfig also refuses 1 (no decay), with its reason
-    "mass": POSITIVE, "sensitivity": POSITIVE, "k_nearest": dict(low=1), "observation": dict(choices=(SHIPPED_FOR_ROBOTS, *OBSERVATIONS)),
+    "mass": POSITIVE, "sensitivity": POSITIVE, "k_nearest": dict(low=1),
+    "observation": dict(choices=(SHIPPED_FOR_ROBOTS, *OBSERVATIONS)),
     "sensing_radius": POSITIVE, "contact_force": {},
 }
 """The WorldConfig fields a running swarm has as parameters, each with the values WorldConfig accepts."""
@@ -31,9 +32,10 @@ OBSERVATION_WORLD = ("half_width", "radius", "k_nearest", "observation", "sensin
 """The world parameters an observation is computed from: the bridge computes it with them, a policy checks its
 actor against them (lgpf_policy.checkpoint.NumpyActor.check_compatible)."""
 UNDOCUMENTED = {"mass": "robot mass of the MPE dynamics"}
+"""Descriptions of the world parameters whose WorldConfig field has no docstring."""
 SHIPPED_WORDS = "'' (the default): the observation of the shipped actor for robots (" + ", ".join(
     f"K = {low}{'+' if high is None else f'-{high}'}: {kind}" for low, high, kind in SHIPPED_OBSERVATIONS) + "); "
-"""Descriptions of the world parameters whose WorldConfig field has no docstring."""
+"""The start of the observation parameter's description: what its default, '', stands for at each K."""
 
 
 def _table() -> dict[str, Param]:
