@@ -10,6 +10,12 @@
 # state.pt, 5160 updates with alpha 5; the actor is imitation_assigned again: init_actor), and the actor follows after
 # 500 critic-only updates on its own replay (the critic re-learns the collision weight first). Best checkpoint as there:
 # completion - 2 collisions - 1.0 time to formation / 75 on the training evaluation (16 episodes per K).
+# Measured (benchmarks/results/eval_assigned_pic_close2.txt): stopped by its budget at 8068 updates, 22.0 CPU-minutes
+# (run in resume/assigned_pic_close2). The actor left its start (anchor drift up to 1.7e-2, 10x the close-anchor run's)
+# with no collision on the training evaluation, but not faster; its best (7500 updates) is slower than its start on the
+# same episodes: Table I 19.53 / 21.42 / 20.74 steps, collisions 0.02 / 0.00 / 0.00 (start 19.34 / 20.91 / 20.65, 0.01 /
+# 0.01 / 0.00); the 60 s shapes at K = 30 28.95 steps, 0.10 collisions (start 25.05, 0.00). The same with alpha 5
+# (--set) gained nothing either. Not shipped.
 exp_name: assigned_pic_close2
 init_state: runs/assigned_pic_close2/critic_from.pt
 init_actor: imitation_assigned
