@@ -1,6 +1,6 @@
 # imitation + MADDPG/PIC on sensed/5 with a per-sample anchor (issue 29): MADDPG with the paper's PIC critic,
 # fine-tuning the shipped imitation_assigned actor (sensed/5, sensing radius 4.0) at K = 10, 20 and 30, as
-# assigned_pic.yaml does, but anchored per robot-step: where a sensed robot is closer than 4 R (imitation.close, the
+# the retired assigned_pic.yaml did (in git history), but anchored per robot-step: where a sensed robot is closer than 4 R (imitation.close, the
 # steps the imitation's close_weight weighs) the anchor weighs close_anchor_weight 20, elsewhere anchor_weight 0.2.
 # Both earlier fine-tunes (claims_pic, assigned_pic) gained time in open travel and lost collisions where robots are
 # close; here the actor stays the imitated one near others and follows the critic in open travel. The reward is the

@@ -33,7 +33,7 @@ HEADERS = {"completion": "completion", "collisions": "collisions",
            "inter_agent_distance": "inter-agent dist (R)", "time_to_formation": "time to formation (steps)"}
 PAPER_ROWS = {"pic": "LGPF", "maddpg": "MADDPG", "orca": "ORCA"}
 LEARNED = {"shipped": (None, None), "pic": ("pic", "paper"), "maddpg": ("maddpg", "paper"), "imitation_claims": ("imitation", "sensed_claims"),
-           "claims_pic": ("claims_pic", "sensed_claims"), "imitation_assigned": ("imitation", "sensed_assigned")}
+           "imitation_pic": ("pic", "sensed_assigned"), "imitation_assigned": ("imitation", "sensed_assigned")}
 """controller name -> (checkpoint family, observation kind it reads: lgpf_sim.world.observation_kinds.KINDS): which
 shipped actor serves it; (None, None): the one the nodes run for K by default."""
 ALGORITHMS = {"shipped": "the shipped actor for K, what the nodes run with no flags (lgpf_sim.world.config."
@@ -41,8 +41,8 @@ ALGORITHMS = {"shipped": "the shipped actor for K, what the nodes run with no fl
               "pic": "MADDPG + PIC, paper observation (the paper's method)",
               "maddpg": "MADDPG, MLP critic, paper observation (the paper's baseline)",
               "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
-              "claims_pic": "imitation + MADDPG/PIC (imitation_claims fine-tuned, config/train/claims_pic.yaml), "
-                            f"{KINDS['sensed_claims'].spec}",
+              "imitation_pic": "imitation + MADDPG/PIC (imitation_assigned fine-tuned, "
+                               f"config/train/assigned_pic_close_anchor.yaml), {KINDS['sensed_assigned'].spec}",
               "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA on the "
                                     "assignment slot, config/train/imitation_assigned_margin_moving_more.yaml), "
                                     f"{KINDS['sensed_assigned'].spec}",
@@ -323,7 +323,8 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--controllers", nargs="+", default=DEFAULT_CONTROLLERS,
                    help="shipped (the actor the nodes run for K: imitation_assigned_small at K = 1-6, imitation_assigned "
                         "at 7-50, imitation_claims above), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
-                        "claims_pic (imitation + MADDPG/PIC: --checkpoint claims_pic=runs/claims_pic/best.npz), "
+                        "imitation_pic (imitation + MADDPG/PIC, the RL stage: a pic_* checkpoint reading sensed/5, "
+                        "none shipped: --checkpoint imitation_pic=runs/assigned_pic_close_anchor/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
                         "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned ("
                         "imitation_claims, its free-goal slot from assigned_orca's assignment); "
