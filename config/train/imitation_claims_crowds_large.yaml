@@ -13,7 +13,12 @@
 # samples. 3 iterations of 3 epochs at lr 2e-4, one torch thread. Run with
 # `nice -n 10 lgpf-train --config config/train/imitation_claims_crowds_large.yaml --set runs_dir=resume`; the warm
 # start is not resumable part-way (a stopped one starts over), the run folder after it is.
-# Measured: see benchmarks/results/eval_imitation_claims_crowds_large.txt.
+# 9.7 CPU-minutes, 24 min wall under nice -n 10 on the shared 2-core machine. Measured against the shipped actor on
+# the same episodes (benchmarks/results/eval_imitation_claims_crowds_large.txt): K = 1000 at K = 30's density, 300 s,
+# no shield, heart / star / T 0.995 / 0.998 / 0.934 completion with 95 / 247 / 410 collision pair-steps (shipped
+# 0.997 / 0.999 / 0.999 with 97 / 1791 / 535): the star's collisions cut 7x, but the T left unformed, as by both
+# earlier crowd runs, and the teacher itself forms the K = 1000 T only to 0.987 in 300 s with 107 pair-steps; K = 60
+# ... 200 no worse anywhere measured, K = 200 0 collisions (shipped 0.80). Not shipped; issue 35's target not met.
 exp_name: imitation_claims_crowds_large
 init_actor: imitation_claims
 robot_counts: [50, 100]
