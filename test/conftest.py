@@ -195,6 +195,18 @@ def processes(tmp_path):
     group.close()
 
 
+def interrupt(proc, timeout=30.0):
+    """SIGINT to proc's process group (started with start_new_session), then its (stdout, stderr) once it exits; the
+    group is killed if it is still running after timeout (communicate then raises TimeoutExpired)."""
+    try:
+        os.killpg(proc.pid, signal.SIGINT)
+        return proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
 def wait_for(condition, timeout=30.0, interval=0.05, message="condition"):
     """Polls condition() until it is truthy; fails the test after timeout seconds."""
     deadline = time.monotonic() + timeout

@@ -4,14 +4,13 @@ file), a 422 handled like a 400, a refusal for another reason not remembered; an
 Ctrl-C is one line, text its encoding lacks does not crash it, printed goals keep the spacing."""
 import json
 import os
-import signal
 import subprocess
 import time
 
 import numpy as np
 import pytest
 
-from conftest import PYTHON, wait_for
+from conftest import PYTHON, interrupt, wait_for
 from lgpf_pattern_synth import LLMConnectionError, SynthConfig, synthesize
 from lgpf_pattern_synth.geometry import min_pairwise_distance
 from lgpf_pattern_synth.llm_client import (OpenAIChatClient, load_unsupported, save_unsupported,
@@ -135,12 +134,8 @@ def test_ctrl_c_during_an_llm_request_is_one_line(server):
     proc = _cli("a circle", "-k", "10", "--backend", "openai", "--base-url", server.base_url, "--model", "m")
     try:
         wait_for(lambda: server.requests, timeout=60, message="the request to arrive")
-        os.killpg(proc.pid, signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        out, err = interrupt(proc)
     assert proc.returncode == 130 and out == ""
     assert err.strip().splitlines() == ["lgpf-synth: interrupted"]
 

@@ -1,10 +1,10 @@
 """A node that hangs while it stops says where: StopSignals, once a stop signal came, has faulthandler dump every
 thread's stack to stderr after STOP_REPORT_AFTER s (lgpf_ros.node_runner), before ros2 launch's SIGKILL; a stop
 that finishes in time cancels the dump. The hang is a child process that never stops."""
-import os
-import signal
 import subprocess
 import sys
+
+from conftest import interrupt
 
 CHILD = """
 import faulthandler, os, sys, threading
@@ -30,14 +30,9 @@ else:
 def run_child(mode):
     proc = subprocess.Popen([sys.executable, "-c", CHILD, mode], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
-    try:
-        assert proc.stdout.readline().strip() == "ready"
-        os.kill(proc.pid, signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    ready = proc.stdout.readline().strip()
+    out, err = interrupt(proc)
+    assert ready == "ready", (ready, err)
     return proc.returncode, out, err
 
 
