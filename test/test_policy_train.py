@@ -8,7 +8,7 @@ import torch
 
 from lgpf_policy.checkpoint import load_actor, load_training_info
 from lgpf_policy.networks import Actor
-from lgpf_policy.train import load_args, main, train
+from lgpf_policy.train import load_args, main, train, training_reward
 
 TINY = dict(robots=4, num_envs=8, hidden=32, batch_size=64, buffer_size=5000, learning_starts=400,
             transitions_per_update=4, eval_every_updates=100, save_every_updates=100, eval_episodes=4,
@@ -141,6 +141,17 @@ def test_the_arena_grows_with_k_beyond_the_density_count():
     cfg = WorldConfig()
     assert cfg.for_robots(30, 30) is cfg and cfg.for_robots(10, 30) is cfg
     assert cfg.for_robots(120, 30).half_width == pytest.approx(6.0)
+
+
+def test_the_formation_bonus_pays_per_goal_only_on_the_steps_where_every_goal_is_covered():
+    args = load_args(None, dict(coverage_bonus=1.0, formation_bonus=3.0, reward_per_robot=True, reward_scale=0.5))
+    reward = torch.tensor([-10.0, -10.0, -10.0])
+    completion = torch.tensor([0.5, 0.9, 1.0])
+    r = training_reward(args, reward, completion, 10)
+    # (paper + coverage * completion * K + formation * K if formed) / K * scale
+    assert torch.allclose(r, torch.tensor([(-10 + 5) / 10 * 0.5, (-10 + 9) / 10 * 0.5, (-10 + 10 + 30) / 10 * 0.5]))
+    paper = training_reward(load_args(None, dict(reward_scale=1.0)), reward, completion, 10)
+    assert torch.equal(paper, reward)
 
 
 def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):

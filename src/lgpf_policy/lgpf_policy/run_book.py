@@ -280,7 +280,9 @@ class RunBook:
                     "cpu_minutes_inherited": round(self.learner.inherited_cpu_minutes, 2),
                     "env_steps": self.env_steps, "updates": self.updates, "eval": eval_metrics or {},
                     "reward": "paper eq. 7-9" + (f" + {args.coverage_bonus} per covered goal (training only)"
-                                                 if args.coverage_bonus else "")}
+                                                 if args.coverage_bonus else "")
+                              + (f" + {args.formation_bonus} per goal once all are covered (training only)"
+                                 if args.formation_bonus else "")}
         if self.imitation:
             training["imitation"] = {"teacher": args.imitation.teacher, "iterations": self.imitation}
         actor = self.learner.actor

@@ -73,6 +73,9 @@ class Args:
     # --- reward (paper eq. 7-9 is the reference: r = r_p + alpha r_c) ---
     coverage_bonus: float = 0.0
     """training-only shaping: + coverage_bonus per goal whose nearest robot is closer than R (0 = paper's reward)"""
+    formation_bonus: float = 0.0
+    """training-only shaping: + formation_bonus per goal on the steps where every goal is covered, so the last
+    goal's coverage, which sets the time to formation, is worth K times what coverage_bonus gives it (0 = none)"""
     reward_scale: float = 0.1
     """the reward is multiplied by this before it enters the TD target (changes no optimum)"""
     reward_per_robot: bool = False
@@ -329,19 +332,27 @@ def autocast(args: Args, device):
 def collect(args: Args, actor: Actor, envs: dict, obs: dict, buffers: dict, run: RunBook) -> None:
     """One step of every env: every robot acts on its own observation z_i with the shared actor (each K); the
     team transitions go to that K's buffer. The reward is the paper's (eq. 7-9) plus the training-only coverage
-    bonus, per robot with reward_per_robot."""
+    and formation bonuses, per robot with reward_per_robot."""
     for K, env in envs.items():
         with torch.no_grad():
             act, _ = actor(obs[K], explore=True, temperature=args.temperature)
         next_obs, reward, done, info = env.step(act)
         completion = info["completion"].to(reward.dtype)
-        r = (reward + args.coverage_bonus * completion * K) / (K if args.reward_per_robot else 1)
         # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
-        buffers[K].add(obs[K], act, r * args.reward_scale, next_obs)
+        buffers[K].add(obs[K], act, training_reward(args, reward, completion, K), next_obs)
         obs[K] = env.obs
         run.on_rollout(reward, completion, done)
         if done.any():
             env.refresh_pools()  # fresh Poisson-disc starts/goals
+
+
+def training_reward(args: Args, reward: torch.Tensor, completion: torch.Tensor, K: int) -> torch.Tensor:
+    """The reward the critic learns from, per env: the paper's team reward (eq. 7-9), + coverage_bonus per covered
+    goal, + formation_bonus per goal on a step with every goal covered; divided by K with reward_per_robot, then
+    times reward_scale."""
+    formed = (completion >= 1.0).to(reward.dtype)
+    shaping = (args.coverage_bonus * completion + args.formation_bonus * formed) * K
+    return (reward + shaping) / (K if args.reward_per_robot else 1) * args.reward_scale
 
 
 def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bool, device, cfg=None) -> dict:
