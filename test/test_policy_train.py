@@ -1,10 +1,13 @@
 """The trainer end to end on a tiny budget: a few hundred updates, a loadable checkpoint, resume."""
 import csv
+import dataclasses
 import json
+import shlex
 
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from lgpf_policy.checkpoint import load_actor, load_training_info
 from lgpf_policy.networks import Actor
@@ -152,6 +155,20 @@ def test_the_formation_bonus_pays_per_goal_only_on_the_steps_where_every_goal_is
     assert torch.allclose(r, torch.tensor([(-10 + 5) / 10 * 0.5, (-10 + 9) / 10 * 0.5, (-10 + 10 + 30) / 10 * 0.5]))
     paper = training_reward(load_args(None, dict(reward_scale=1.0)), reward, completion, 10)
     assert torch.equal(paper, reward)
+
+
+def test_a_checkpoint_names_the_command_that_trains_it_with_its_overrides(tmp_path):
+    from lgpf_policy.run_book import training_command
+    config = tmp_path / "c.yaml"
+    config.write_text("exp_name: c\nactor_lr: 0.001\nimitation: {teacher: free_goal_orca, steps: 100}\n")
+    args = load_args(str(config), {"actor_lr": 0.0003, "world": {"alpha": 5.0}, "imitation.steps": 50, "exp_name": "c2"})
+    command = training_command(dataclasses.asdict(args), str(config))
+    words = shlex.split(command)
+    assert words[:4] == ["lgpf-train", "--config", str(config), "--set"]
+    assert sorted(words[4:]) == ["actor_lr=0.0003", "exp_name=c2", "imitation.steps=50", 'world={"alpha": 5.0}']
+    overrides = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in words[4:])}   # as lgpf-train reads them
+    assert load_args(str(config), overrides) == args
+    assert training_command(dataclasses.asdict(load_args(str(config))), str(config)) == f"lgpf-train --config {config}"
 
 
 def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):

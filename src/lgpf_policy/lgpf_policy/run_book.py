@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import os
+import shlex
 import shutil
 import signal
 import sys
@@ -275,7 +276,7 @@ class RunBook:
 
     def save_actor(self, tag: str, eval_metrics: dict | None = None) -> None:
         args = self.args
-        training = {"command": " ".join(["lgpf-train", "--config", self.config_path or "(defaults)"]),
+        training = {"command": training_command(dataclasses.asdict(args), self.config_path),
                     "config": dataclasses.asdict(args), "cpu_minutes": round(self.cpu_minutes(), 2),
                     "cpu_minutes_inherited": round(self.learner.inherited_cpu_minutes, 2),
                     "env_steps": self.env_steps, "updates": self.updates, "eval": eval_metrics or {},
@@ -340,6 +341,24 @@ def write_imitation_log(run_dir: Path, history: list[dict]) -> None:
     plt.close(fig)
 
 
+def training_command(config: dict, config_path: str | None) -> str:
+    """The lgpf-train command that trains with config (an Args as a dict): --config config_path, then a --set for
+    each option whose value differs from that file's (or from the defaults', without a file)."""
+    import yaml
+    from .train import load_args
+
+    def text(value):   # as --set reads it back (YAML): a plain string where that reads as the same string
+        return value if isinstance(value, str) and yaml.safe_load(value) == value else json.dumps(value)
+    base = dataclasses.asdict(load_args(config_path))
+    sets = []
+    for key, value in config.items():
+        if key == "imitation":
+            sets += [f"imitation.{k}={text(v)}" for k, v in value.items() if base["imitation"].get(k) != v]
+        elif base.get(key) != value:
+            sets.append(f"{key}={text(value)}")
+    return shlex.join(["lgpf-train", *(["--config", config_path] if config_path else []), *(["--set", *sets] if sets else [])])
+
+
 def publish(args, name: str, config_path: str | None) -> Path:
     """Copies <run>/best.npz (+ .json, curve) to lgpf_policy/data/checkpoints/<name>.*"""
     run_dir = Path(args.runs_dir) / args.exp_name
@@ -353,7 +372,7 @@ def publish(args, name: str, config_path: str | None) -> Path:
     with open(run_dir / "best.json") as f:
         training = json.load(f)["training"]
     if config_path:
-        training["command"] = f"lgpf-train --config {config_path}"
+        training["command"] = training_command(training["config"], config_path)
     if "cpu_minutes_inherited" not in training:
         init = Path(args.init_state) if args.init_state else None
         training["cpu_minutes_inherited"] = round(float(torch.load(init, map_location="cpu", weights_only=False)
