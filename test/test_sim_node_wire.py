@@ -186,3 +186,42 @@ def test_every_hosted_node_waiting_is_answered_at_once_and_sampled_robots_draw_t
     finally:
         for node in together + alone:
             node.destroy_node()
+
+
+def test_a_containers_health_report_waits_for_the_end_of_a_round_while_observations_come(ros, actor):
+    from lgpf_policy.policy_node import PolicyContainer
+    container = PolicyContainer()
+    container.batch.actor = actor
+    nodes, _ = hosted(actor, range(3), container.batch)
+    container.policies = nodes
+    reports = []
+    container.diag_pub.publish = reports.append
+    obs = np.random.default_rng(2).normal(0, 0.5, (3, actor.obs_dim)).astype(np.float32)
+
+    def observe(which):
+        for i in which:
+            nodes[i].on_observation(wire.observation_payloads(obs[i][None], actor.observation)[0])
+    try:
+        for node in nodes:
+            node.set_action("deterministic", -1)
+        container.on_diagnostics()
+        assert len(reports) == 1                     # no observations yet: the report goes at once
+        observe([0, 1])
+        assert container.after_turn() and not container.after_turn()   # two of the three answered
+        container.on_diagnostics()
+        assert len(reports) == 1 and not container.after_turn()        # observations come: it waits
+        observe([2])
+        assert container.after_turn() and len(reports) == 1
+        assert not container.after_turn()            # the third answered: the round ended, the report went
+        assert len(reports) == 2 and len(reports[-1].status) == 3
+        observe([0])
+        container.after_turn(), container.after_turn()
+        container.on_diagnostics()
+        assert len(reports) == 2
+        container.diagnostics_due_at -= 0.5          # half the 1 s period waited, the round still open
+        container.after_turn()
+        assert len(reports) == 3
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        container.destroy_node()

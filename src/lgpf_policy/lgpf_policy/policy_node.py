@@ -192,6 +192,9 @@ class ObservationBatch:
         self.nodes, self.rows = [], []
         self.received = 0          # observations added, ever
         self._seen = 0             # received at the end of the last turn
+        self.rounds = 0            # rounds answered: every hosted node answered once since the round before
+        self.answered_at = None    # time.monotonic() of the last answer
+        self._round = set()        # the nodes answered in the round under way
 
     def add(self, node: 'PolicyNode', obs: np.ndarray) -> None:
         self.nodes.append(node)
@@ -202,11 +205,15 @@ class ObservationBatch:
         """After an executor turn: answers the observations held when that turn read none (nothing more is
         ready) or when every one of the hosted nodes has one waiting. Returns whether some are held."""
         if self.nodes and (self.received == self._seen or len(self.nodes) >= hosted):
-            self.answer()
+            self._round.update(map(id, self.answer()))
+            if len(self._round) >= hosted:
+                self.rounds += 1
+                self._round.clear()
         self._seen = self.received
         return bool(self.nodes)
 
-    def answer(self) -> None:
+    def answer(self) -> list:
+        """Answers the held observations; returns the nodes answered."""
         nodes, rows = self.nodes, self.rows
         self.nodes, self.rows = [], []
         together = [i for i, node in enumerate(nodes) if node.rng is None]
@@ -225,6 +232,8 @@ class ObservationBatch:
                 u = self.actor.offset(obs[None, :], node.rng)[0]
                 node.inference_s += time.perf_counter() - start
             node.answer(u, stamp)
+        self.answered_at = time.monotonic()
+        return nodes
 
 
 class PolicyContainer(Node):
@@ -251,6 +260,7 @@ class PolicyContainer(Node):
         self.batch = ObservationBatch(self.actor)
         self.policies = []
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', RELIABLE)
+        self.diagnostics_due_at = None     # time.monotonic() when a report waiting for the end of a round fell due
         self.create_timer(self.parameters['diagnostics_period'], self.on_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))   # wall s, also on sim time
         self.get_logger().info(f'hosting {len(self.robot_ids)} policy nodes with {self.actor}')
@@ -261,6 +271,28 @@ class PolicyContainer(Node):
         self.parameters = {**self.parameters, **changes}
 
     def on_diagnostics(self):
+        """The health report's timer: the report goes at once while no observations come; while they do, it waits
+        for the end of a round (every hosted node answered), so that building K statuses (12 ms at K = 1000 here)
+        falls between two steps instead of delaying a step's offsets. It waits half a period at most."""
+        answered = self.batch.answered_at
+        if answered is not None and time.monotonic() - answered < self.parameters['diagnostics_period']:
+            self.diagnostics_due_at = self.diagnostics_due_at or time.monotonic()
+        else:
+            self.publish_diagnostics()
+
+    def after_turn(self) -> bool:
+        """After an executor turn: the batch's answer (ObservationBatch.after_turn), then a report that fell due, when
+        that answer ended a round or it has waited half a period. Returns whether observations are held."""
+        rounds = self.batch.rounds
+        held = self.batch.after_turn(len(self.policies))
+        due = self.diagnostics_due_at
+        if due is not None and (self.batch.rounds != rounds
+                                or time.monotonic() - due >= 0.5 * self.parameters['diagnostics_period']):
+            self.publish_diagnostics()
+        return held
+
+    def publish_diagnostics(self):
+        self.diagnostics_due_at = None
         self.diag_pub.publish(diagnostics.diagnostic_array(self, [p.status() for p in self.policies]))
 
 
@@ -328,7 +360,7 @@ def container_main(args=None):
     # K hosted nodes: the events executor (no wait set of K subscriptions rebuilt per turn), and the
     # observations of a turn answered together
     run_nodes('policy_container', _container_nodes, start_up_errors=(CheckpointError,), args=args,
-              executor=lambda nodes: nodes[0].parameters['executor'], after_turn=lambda nodes: nodes[0].batch.after_turn(len(nodes) - 1))
+              executor=lambda nodes: nodes[0].parameters['executor'], after_turn=lambda nodes: nodes[0].after_turn())
 
 
 if __name__ == '__main__':
