@@ -161,11 +161,13 @@ def test_a_checkpoint_names_the_command_that_trains_it_with_its_overrides(tmp_pa
     from lgpf_policy.run_book import training_command
     config = tmp_path / "c.yaml"
     config.write_text("exp_name: c\nactor_lr: 0.001\nimitation: {teacher: free_goal_orca, steps: 100}\n")
-    args = load_args(str(config), {"actor_lr": 0.0003, "world": {"alpha": 5.0}, "imitation.steps": 50, "exp_name": "c2"})
-    command = training_command(dataclasses.asdict(args), str(config))
+    args = load_args(str(config), {"actor_lr": 1e-5, "world": {"alpha": 5.0, "radius": 1e-6}, "imitation.steps": 50,
+                                   "exp_name": "c2"})
+    command = training_command({**dataclasses.asdict(args), "retired_option": 1}, str(config))
     words = shlex.split(command)
     assert words[:4] == ["lgpf-train", "--config", str(config), "--set"]
-    assert sorted(words[4:]) == ["actor_lr=0.0003", "exp_name=c2", "imitation.steps=50", 'world={"alpha": 5.0}']
+    assert sorted(words[4:]) == ["actor_lr=1.0e-05", "exp_name=c2", "imitation.steps=50",
+                                 "world={alpha: 5.0, radius: 1.0e-06}"]
     overrides = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in words[4:])}   # as lgpf-train reads them
     assert load_args(str(config), overrides) == args
     assert training_command(dataclasses.asdict(load_args(str(config))), str(config)) == f"lgpf-train --config {config}"

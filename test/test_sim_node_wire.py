@@ -196,6 +196,7 @@ def test_a_containers_health_report_waits_for_the_end_of_a_round_while_observati
     container.policies = nodes
     reports = []
     container.diag_pub.publish = reports.append
+    container.parameters['diagnostics_period'] = 600.0   # its half-period fallback only where the test moves the clock
     obs = np.random.default_rng(2).normal(0, 0.5, (3, actor.obs_dim)).astype(np.float32)
 
     def observe(which):
@@ -214,13 +215,21 @@ def test_a_containers_health_report_waits_for_the_end_of_a_round_while_observati
         assert container.after_turn() and len(reports) == 1
         assert not container.after_turn()            # the third answered: the round ended, the report went
         assert len(reports) == 2 and len(reports[-1].status) == 3
+        observe([1, 2])                              # a step whose observation to robot 0 was lost
+        container.after_turn(), container.after_turn()
+        container.on_diagnostics()
+        observe([0, 1])                              # the next step's first: robot 1 again, so a new round began
+        assert container.after_turn() and not container.after_turn() and len(reports) == 2
+        observe([2])
+        assert container.after_turn() and len(reports) == 2
+        assert not container.after_turn() and len(reports) == 3
         observe([0])
         container.after_turn(), container.after_turn()
         container.on_diagnostics()
-        assert len(reports) == 2
-        container.diagnostics_due_at -= 0.5          # half the 1 s period waited, the round still open
-        container.after_turn()
         assert len(reports) == 3
+        container.diagnostics_due_at -= 300.0        # half the period waited, the round still open
+        container.after_turn()
+        assert len(reports) == 4
     finally:
         for node in nodes:
             node.destroy_node()

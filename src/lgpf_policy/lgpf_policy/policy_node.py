@@ -205,7 +205,10 @@ class ObservationBatch:
         """After an executor turn: answers the observations held when that turn read none (nothing more is
         ready) or when every one of the hosted nodes has one waiting. Returns whether some are held."""
         if self.nodes and (self.received == self._seen or len(self.nodes) >= hosted):
-            self._round.update(map(id, self.answer()))
+            answered = set(map(id, self.answer()))
+            if answered & self._round:     # a node answers again: its next step began (an observation was lost)
+                self._round.clear()
+            self._round |= answered
             if len(self._round) >= hosted:
                 self.rounds += 1
                 self._round.clear()

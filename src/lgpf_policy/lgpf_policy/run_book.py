@@ -155,6 +155,7 @@ class RunBook:
 
     def __init__(self, args, config_path: str | None, cfg, run_dir: Path, learner, counts: list, device):
         self.args, self.config_path, self.cfg, self.dir, self.learner = args, config_path, cfg, run_dir, learner
+        self.command = training_command(dataclasses.asdict(args), config_path)   # the config file as the run began
         self.counts = counts
         self.columns = LOG_COLUMNS + ([f"eval/{name}_k{K}" for K in self.counts for name in ("completion", "collisions")]
                                       if len(self.counts) > 1 else [])
@@ -276,7 +277,7 @@ class RunBook:
 
     def save_actor(self, tag: str, eval_metrics: dict | None = None) -> None:
         args = self.args
-        training = {"command": training_command(dataclasses.asdict(args), self.config_path),
+        training = {"command": self.command,
                     "config": dataclasses.asdict(args), "cpu_minutes": round(self.cpu_minutes(), 2),
                     "cpu_minutes_inherited": round(self.learner.inherited_cpu_minutes, 2),
                     "env_steps": self.env_steps, "updates": self.updates, "eval": eval_metrics or {},
@@ -347,14 +348,15 @@ def training_command(config: dict, config_path: str | None) -> str:
     import yaml
     from .train import load_args
 
-    def text(value):   # as --set reads it back (YAML): a plain string where that reads as the same string
-        return value if isinstance(value, str) and yaml.safe_load(value) == value else json.dumps(value)
+    def text(value):   # as --set reads it back (YAML, which reads JSON's 5e-05 as a string): flow-style YAML
+        return yaml.safe_dump(value, default_flow_style=True, width=math.inf).removesuffix("\n...\n").strip()
     base = dataclasses.asdict(load_args(config_path))
     sets = []
-    for key, value in config.items():
+    for key, value in config.items():   # an option since retired (not in base) has no --set that would run
         if key == "imitation":
-            sets += [f"imitation.{k}={text(v)}" for k, v in value.items() if base["imitation"].get(k) != v]
-        elif base.get(key) != value:
+            sets += [f"imitation.{k}={text(v)}" for k, v in value.items()
+                     if k in base["imitation"] and base["imitation"][k] != v]
+        elif key in base and base[key] != value:
             sets.append(f"{key}={text(value)}")
     return shlex.join(["lgpf-train", *(["--config", config_path] if config_path else []), *(["--set", *sets] if sets else [])])
 
