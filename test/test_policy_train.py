@@ -36,6 +36,9 @@ def test_tiny_training_writes_a_loadable_checkpoint(tmp_path, critic):
     assert log[-1]["eval/completion"] != ""
     actor = load_actor(run_dir / "best.npz")
     assert actor.spec["trained_robots"] == [4] and actor.obs_dim == 24
+    command = shlex.split(load_training_info(run_dir / "best.npz")["training"]["command"])   # its options, as --set
+    assert command[:2] == ["lgpf-train", "--set"] and "coverage_bonus=1.0" in command
+    assert (f"critic={critic}" in command) == (critic != "pic")                        # pic is the default
     # the saved actor is the trained one (numpy inference == torch inference on the final weights)
     latest = load_actor(run_dir / "latest.npz")
     torch_actor = Actor(24, 32)
@@ -163,14 +166,15 @@ def test_a_checkpoint_names_the_command_that_trains_it_with_its_overrides(tmp_pa
     config.write_text("exp_name: c\nactor_lr: 0.001\nimitation: {teacher: free_goal_orca, steps: 100}\n")
     args = load_args(str(config), {"actor_lr": 1e-5, "world": {"alpha": 5.0, "radius": 1e-6}, "imitation.steps": 50,
                                    "exp_name": "c2"})
-    command = training_command({**dataclasses.asdict(args), "retired_option": 1}, str(config))
+    base = dataclasses.asdict(load_args(str(config)))
+    command = training_command({**dataclasses.asdict(args), "retired_option": 1}, str(config), base)
     words = shlex.split(command)
     assert words[:4] == ["lgpf-train", "--config", str(config), "--set"]
     assert sorted(words[4:]) == ["actor_lr=1.0e-05", "exp_name=c2", "imitation.steps=50",
                                  "world={alpha: 5.0, radius: 1.0e-06}"]
     overrides = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in words[4:])}   # as lgpf-train reads them
     assert load_args(str(config), overrides) == args
-    assert training_command(dataclasses.asdict(load_args(str(config))), str(config)) == f"lgpf-train --config {config}"
+    assert training_command(base, str(config), base) == f"lgpf-train --config {config}"
 
 
 def test_training_across_robot_counts_needs_the_pic_critic(tmp_path):

@@ -153,9 +153,10 @@ class RunBook:
     MB; it is refilled) and the progress bar. As a context manager it opens the log and the bar and, however
     the run ends, writes the resume point, the latest actor and the curve."""
 
-    def __init__(self, args, config_path: str | None, cfg, run_dir: Path, learner, counts: list, device):
+    def __init__(self, args, config_path: str | None, cfg, run_dir: Path, learner, counts: list, device,
+                 command: str):
         self.args, self.config_path, self.cfg, self.dir, self.learner = args, config_path, cfg, run_dir, learner
-        self.command = training_command(dataclasses.asdict(args), config_path)   # the config file as the run began
+        self.command = command   # the run's lgpf-train command (training_command), recorded in its actors
         self.counts = counts
         self.columns = LOG_COLUMNS + ([f"eval/{name}_k{K}" for K in self.counts for name in ("completion", "collisions")]
                                       if len(self.counts) > 1 else [])
@@ -342,15 +343,14 @@ def write_imitation_log(run_dir: Path, history: list[dict]) -> None:
     plt.close(fig)
 
 
-def training_command(config: dict, config_path: str | None) -> str:
+def training_command(config: dict, config_path: str | None, base: dict) -> str:
     """The lgpf-train command that trains with config (an Args as a dict): --config config_path, then a --set for
-    each option whose value differs from that file's (or from the defaults', without a file)."""
+    each option whose value differs from base's (the Args that config_path alone gives, as a dict: the defaults'
+    without a file)."""
     import yaml
-    from .train import load_args
 
     def text(value):   # as --set reads it back (YAML, which reads JSON's 5e-05 as a string): flow-style YAML
         return yaml.safe_dump(value, default_flow_style=True, width=math.inf).removesuffix("\n...\n").strip()
-    base = dataclasses.asdict(load_args(config_path))
     sets = []
     for key, value in config.items():   # an option since retired (not in base) has no --set that would run
         if key == "imitation":
@@ -361,8 +361,9 @@ def training_command(config: dict, config_path: str | None) -> str:
     return shlex.join(["lgpf-train", *(["--config", config_path] if config_path else []), *(["--set", *sets] if sets else [])])
 
 
-def publish(args, name: str, config_path: str | None) -> Path:
-    """Copies <run>/best.npz (+ .json, curve) to lgpf_policy/data/checkpoints/<name>.*"""
+def publish(args, name: str, config_path: str | None, config_options: dict | None = None) -> Path:
+    """Copies <run>/best.npz (+ .json, curve) to lgpf_policy/data/checkpoints/<name>.*; with config_path, the
+    training command recorded is training_command's for it (config_options: the Args that file alone gives)."""
     run_dir = Path(args.runs_dir) / args.exp_name
     src = run_dir / "best.npz"
     if not src.exists():
@@ -374,7 +375,7 @@ def publish(args, name: str, config_path: str | None) -> Path:
     with open(run_dir / "best.json") as f:
         training = json.load(f)["training"]
     if config_path:
-        training["command"] = training_command(training["config"], config_path)
+        training["command"] = training_command(training["config"], config_path, config_options)
     if "cpu_minutes_inherited" not in training:
         init = Path(args.init_state) if args.init_state else None
         training["cpu_minutes_inherited"] = round(float(torch.load(init, map_location="cpu", weights_only=False)

@@ -27,7 +27,8 @@ import yaml
 from .checkpoint import load_actor
 from .imitation import ImitationSettings, ImitationStopped, close, expected_offset, start_from_imitation
 from .networks import Actor, actor_from_weights, make_critic, soft_update
-from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish)
+from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish,
+                       training_command)
 
 
 @dataclass
@@ -440,7 +441,9 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     envs = make_envs(args.seed)
     nets = Learner.create(args, cfg, D, counts[0], device)
     buffers = {K: ReplayBuffer(args.buffer_size // len(counts), K, D, device) for K in counts}
-    run = RunBook(args, config_path, cfg, run_dir, nets, counts, device)
+    # the command as the run begins (its config file may change or go during a long run)
+    command = training_command(dataclasses.asdict(args), config_path, dataclasses.asdict(load_args(config_path)))
+    run = RunBook(args, config_path, cfg, run_dir, nets, counts, device, command)
     if run.resume():
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
     refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
@@ -492,7 +495,7 @@ def main(argv=None):
         overrides["device"] = ns.device
     args = load_args(ns.config, overrides)
     if ns.publish:
-        print(publish(args, ns.publish, ns.config))
+        print(publish(args, ns.publish, ns.config, dataclasses.asdict(load_args(ns.config)) if ns.config else None))
         return 0
     try:
         train(args, ns.config, progress=not ns.no_progress)
