@@ -635,3 +635,30 @@ def test_a_tracked_robot_counts_as_standing_through_pose_noise_and_not_while_it_
                 ticks.append(core._standing(1, core.robots[1], t))
         share = float(np.mean(ticks))
         assert (share > 0.95) if wanted else (share == 0.0), f"{speed} m/s: standing on {share:.0%} of ticks"
+
+
+
+def test_a_robot_whose_policy_went_silent_is_planned_for_by_no_one():
+    """Robot 1 stands off both goals, farther from each than robot 0. Heard, it counts in robot 0's assignment,
+    which gives robot 0 the far goal (the sum of squared distances is least so); once its policy has been silent
+    for more than command_timeout (its host cut off: the base re-plans without it) it is an obstacle that no
+    robot plans a goal for, and robot 0's goal is the near one."""
+    goals = np.array([[0.0, 0.0], [2.5, 0.0]])
+    core = BridgeCore(BridgeConfig(robots=2, robot_id=0, command_timeout=0.5))
+    assert core.observer.kind.assigns
+    core.set_goals(goals)
+    slot = core.observer.kind.slots(core.world.k_nearest)["free_rel"]
+
+    def goal_of_robot_0(t, peer_speaks):
+        core.on_pose(0, t, 0.5, 0.0)
+        core.on_pose(1, t, -1.0, 0.0)
+        if peer_speaks:
+            core.on_peer_offset(1, t)
+        core.on_offset(0, t, 0.0, 0.0)
+        ids, obs = core.observations(t)
+        target = np.array([0.5, 0.0]) + obs[list(ids).index(0), slot]
+        return int(np.argmin(np.hypot(*(goals - target).T)))
+
+    assert [goal_of_robot_0(t, True) for t in np.arange(0.0, 1.0, 0.1)][-1] == 1
+    after = [goal_of_robot_0(t, False) for t in np.arange(1.0, 2.0, 0.1)]
+    assert after[0] == 1 and after[-1] == 0           # heard 0.5 s ago still counts; then it does not

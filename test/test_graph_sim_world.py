@@ -116,3 +116,25 @@ def test_a_remembering_world_keeps_what_robots_saw_held_until_new_goals():
     np.testing.assert_allclose(world.observations()[0, free], [-2.0 - x0, 0.0], atol=1e-5)   # still known held
     world.set_goals(goals + [0.0, 0.01])
     np.testing.assert_allclose(world.observations()[0, free], [0.5 - x0, 0.01], atol=1e-5)   # new goals: forgotten
+
+
+def test_a_silent_robot_is_an_obstacle_no_robot_plans_a_goal_for():
+    # robot 1 stands off both goals, farther from each than robot 0: while it counts, robot 0's assigned goal is
+    # the far one; silent past the grace (no command since the goals came), it is planned for by no one
+    from lgpf_sim.world.config import deployed_world
+    world_cfg = deployed_world(2)
+    world = SimWorld(world_cfg, [[0.5, 0.0], [-1.0, 0.0]], command_timeout=0.25)
+    goals = np.array([[0.0, 0.0], [2.5, 0.0]])
+    world.set_goals(goals)
+    slot = world.observer.kind.slots(world_cfg.k_nearest)["free_rel"]
+
+    def goal_of_robot_0():
+        target = world.pos[0] + world.observations()[0, slot]
+        return int(np.argmin(np.hypot(*(goals - target).T)))
+
+    assert goal_of_robot_0() == 1 and len(world.silent()) == 0
+    while world.time < 1.5:
+        world.set_offset(0, [0.0, 0.0])
+        world.step()
+    assert world.silent().tolist() == [1]
+    assert goal_of_robot_0() == 0

@@ -123,3 +123,36 @@ def test_a_policy_node_refuses_the_sensed5_actor_against_a_sensed4_world_and_run
             "u = load_actor('imitation_assigned', cfg=cfg).offset(WorldObserver(cfg).observe(p, 0 * p, p[::-1] + 0.5)); "
             "sys.exit(1 if 'torch' in sys.modules or u.shape != (10, 2) else 0)")
     assert subprocess.run([PYTHON, "-c", code], cwd=REPO).returncode == 0, "the sensed/5 path imported torch"
+
+
+# CI36's link-cut episode (test_multihost): robot 3's host cut off, its pose still tracked where its bridge halted
+# it, 0.45 m off goal 1; the nine others re-planned onto these nine goals. Poses 56 s and 60 s after the re-plan.
+CUT_GOALS = [[2.3, -0.15], [1.691, 1.52], [0.151, 2.409], [-1.6, 2.102], [-2.742, 0.739], [-2.742, -1.039],
+             [-1.6, -2.402], [0.151, -2.709], [1.691, -1.82]]
+CUT_POSES = {56: [[-1.602, -2.405], [0.157, -2.694], [2.309, -0.113], [2.091, 1.729], [-2.756, 0.788],
+                  [1.636, 1.474], [1.708, -1.784], [0.092, 2.356], [-1.979, 1.902], [-2.729, -1.053]],
+             60: [[-1.621, -2.404], [0.157, -2.727], [2.341, -0.149], [2.091, 1.729], [-2.786, 0.759],
+                  [1.652, 1.479], [1.685, -1.854], [0.109, 2.339], [-1.999, 1.914], [-2.767, -1.038]]}
+
+
+def _form_around_a_silent_robot(poses, members, steps=600):
+    from lgpf_sim.world.dynamics import mpe_step
+    world = deployed_world(10)
+    actor, observer = load_actor(default_checkpoint(10)), WorldObserver(world)
+    goals, pos = np.array(CUT_GOALS), np.array(poses, dtype=float)
+    vel = np.zeros_like(pos)
+    for _ in range(steps):
+        u = actor.offset(observer.observe(pos, vel, goals, members=members)).astype(np.float64)
+        u[3] = 0.0                     # robot 3's bridge halted it: it stands
+        pos, vel = mpe_step(pos, vel, u, world)
+    return int(sum(np.hypot(*(pos - g).T).min() < world.radius for g in goals))
+
+
+@pytest.mark.parametrize("at", sorted(CUT_POSES))
+def test_a_silent_robot_at_the_edge_of_sensing_range_keeps_no_robot_off_its_goal(at):
+    # counted in, robot 3 (3.9-4.1 m from robot 8, the sensing radius 4 m) turns robot 8's assignment from goal 3
+    # to a shift of the whole side whenever it comes into range and back when it leaves: 8 of 9 for good
+    assert _form_around_a_silent_robot(CUT_POSES[at], members=None) == 8
+    planned = np.ones(10, bool)
+    planned[3] = False
+    assert _form_around_a_silent_robot(CUT_POSES[at], members=planned) == 9

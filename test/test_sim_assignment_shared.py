@@ -36,6 +36,35 @@ def test_random_scenes_with_memories_and_previous_choices(seed, sensing_radius):
     same(pos, goals, held, R, sensing_radius)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_robots_left_out_of_the_plan_are_no_ones_group_member_in_every_path(seed):
+    from lgpf_sim.world.assignment import neighbourhood_assignment_dense
+    rng = np.random.default_rng(100 + seed)
+    k, g = int(rng.integers(5, 40)), int(rng.integers(3, 40))
+    pos, goals = scene(rng, k, g, 3.0)
+    held = rng.random((k, g)) < 0.3
+    previous = rng.integers(-1, g, k)
+    members = rng.random(k) < 0.7
+    got = neighbourhood_assignment(pos, goals, held, R, 1.5, previous, 0.5, members)
+    np.testing.assert_array_equal(got, neighbourhood_assignment_per_robot(pos, goals, held, R, 1.5, previous, 0.5,
+                                                                          members))
+    np.testing.assert_array_equal(got, neighbourhood_assignment_dense(pos, goals, held, R, 1.5, previous, 0.5,
+                                                                      members))
+    # a robot left out changes nobody's problem but its own: the same choices as with it far away
+    moved = pos.copy()
+    moved[~members] = 1000.0 + np.arange(int((~members).sum()))[:, None] * 10.0
+    far = neighbourhood_assignment(moved, goals, held, R, 1.5, previous, 0.5)
+    np.testing.assert_array_equal(got[members], far[members])
+    every = neighbourhood_assignment(pos, goals, held, R, 1.5, previous, 0.5, np.ones(k, bool))
+    np.testing.assert_array_equal(every, neighbourhood_assignment(pos, goals, held, R, 1.5, previous, 0.5))
+
+
+def test_members_must_be_one_flag_per_robot():
+    pos, goals = np.zeros((3, 2)), np.ones((2, 2))
+    with pytest.raises(ValueError, match="one bool per robot"):
+        neighbourhood_assignment(pos, goals, np.zeros((3, 2), bool), R, 1.0, members=[True, False])
+
+
 def test_a_lattice_ties_everywhere_and_both_paths_break_the_ties_alike():
     # robots and goals on one integer lattice: equal squared distances, equal sums, robots exactly on goals (in
     # these scenes 40 of 240 robots' goals change when the solver is handed its columns reversed)

@@ -444,6 +444,12 @@ class BridgeCore:
         return (not self._pose_stale(r, t) and r.offset_time is not None
                 and t - r.offset_time <= self.cfg.command_timeout)
 
+    def _silent(self, r: _Robot, t: float) -> bool:
+        """Its policy was heard and has not been for command_timeout: the base re-plans the shape without it,
+        so no robot plans a goal for it (a robot never heard yet, as every one is before the first goals'
+        answers, still counts)."""
+        return r.offset_time is not None and t - r.offset_time > self.cfg.command_timeout
+
     def untracked(self, t: float) -> list[int]:
         """Robots without a pose newer than pose_timeout at time t."""
         return [i for i, r in enumerate(self.robots) if self._pose_stale(r, t)]
@@ -503,11 +509,13 @@ class BridgeCore:
 
     def observations(self, t: float) -> tuple[list[int], np.ndarray]:
         """Observations of the driven robots with fresh poses, computed over every tracked robot (a robot
-        with a stale pose is still an obstacle at its last position). Empty before goals arrive."""
+        with a stale pose is still an obstacle at its last position; the neighbourhood assignment plans no goal
+        for a robot whose policy has gone silent). Empty before goals arrive."""
         ids, pos, vel = self.tracked()
         if len(ids) == 0 or len(self.goals) == 0:
             return [], np.zeros((0, world_obs_dim(self.world)), np.float32)
-        obs = self.observer.observe(pos, vel, self.goals, robot_ids=ids)
+        planned = np.array([not self._silent(self.robots[i], t) for i in ids])
+        obs = self.observer.observe(pos, vel, self.goals, robot_ids=ids, members=planned)
         fresh = [n for n, i in enumerate(ids) if self.drives(int(i)) and not self._pose_stale(self.robots[i], t)]
         return [int(ids[n]) for n in fresh], np.asarray(obs[fresh], dtype=np.float32)
 

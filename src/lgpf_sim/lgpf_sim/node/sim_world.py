@@ -188,8 +188,11 @@ class SimWorld:
 
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
-        """[K, D] observations (lgpf_sim.world.observation.WorldObserver: the kind cfg.observation names)."""
-        return np.asarray(self.observer.observe(self.pos, self.vel, self.goals), dtype=np.float32)
+        """[K, D] observations (lgpf_sim.world.observation.WorldObserver: the kind cfg.observation names); the
+        neighbourhood assignment plans no goal for a silent robot (silent: a dead or stuck policy, an obstacle)."""
+        planned = np.ones(self.num_robots, dtype=bool)
+        planned[self.silent()] = False
+        return np.asarray(self.observer.observe(self.pos, self.vel, self.goals, members=planned), dtype=np.float32)
 
     def completion(self) -> float | None:
         if len(self.goals) == 0:

@@ -7,6 +7,10 @@ the sum of squared distances (scipy's linear_sum_assignment, as CAPT's), and tak
 assignment. Its previous choice costs (1 - keep) of its squared distance, so it does not dither between two goals
 of nearly equal cost; where more robots are near than goals are open, it takes its nearest open goal. Robots that
 sense the same robots compute the same assignment, so neighbours split the goals among themselves consistently.
+A robot that is not a member (members: a robot whose policy has gone silent, left out of the re-planned shape) is no
+one's group member: it stays an obstacle in the observation and still holds a goal it stands on, but no robot
+plans a goal for it. Counted in, a silent robot standing off every goal at the edge of a robot's sensing range
+would move that robot off its goal whenever it came into range and back when it left.
 The assigned_orca teacher (lgpf_policy.assigned_orca) heads for it; the sensed_assigned observation (sensed/5)
 carries it in its free-goal slot.
 
@@ -49,6 +53,16 @@ def _checked_inputs(pos, goals, keep: float) -> tuple:
     return pos, goals, np.full(len(pos), -1)
 
 
+def _members(members, n_robots: int) -> np.ndarray | None:
+    """members as a [K] bool array, or None where every robot is one (nothing to leave out)."""
+    if members is None:
+        return None
+    members = np.asarray(members, dtype=bool)
+    if members.shape != (n_robots,):
+        raise ValueError(f"members must be one bool per robot ({n_robots}), got shape {members.shape}")
+    return None if members.all() else members
+
+
 def _solve(i: int, group, open_goals, pos, goals, previous, keep: float) -> int:
     """Robot i's goal of the optimal assignment of open_goals (sorted goal indices) to group ([i, sensed...])."""
     c = cdist(pos[group], goals[open_goals]) ** 2
@@ -63,13 +77,16 @@ def _solve(i: int, group, open_goals, pos, goals, previous, keep: float) -> int:
 
 def neighbourhood_assignment_dense(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
                                    sensing_radius: float, previous: np.ndarray | None = None,
-                                   keep: float = 0.0) -> np.ndarray:
+                                   keep: float = 0.0, members=None) -> np.ndarray:
     """neighbourhood_assignment against every open goal: the reference, O(K G) distances a step."""
     _check_keep(keep)
     goal_dist = cdist(pos, goals)
     robot_dist = cdist(pos, pos)
     np.fill_diagonal(robot_dist, np.inf)
     senses = robot_dist <= sensing_radius
+    members = _members(members, len(pos))
+    if members is not None:
+        senses &= members[None, :]
     held_by_sensed = (senses.astype(float) @ (goal_dist < radius).astype(float)) > 0.5
     chosen = np.full(len(pos), -1)
     for i in range(len(pos)):
@@ -82,7 +99,7 @@ def neighbourhood_assignment_dense(pos: np.ndarray, goals: np.ndarray, held: np.
 
 def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
                                        sensing_radius: float, previous: np.ndarray | None = None,
-                                       keep: float = 0.0) -> np.ndarray:
+                                       keep: float = 0.0, members=None) -> np.ndarray:
     """neighbourhood_assignment robot by robot, each building its own group, open goals and candidates: the
     reference the shared path is checked against. The same choices as neighbourhood_assignment_dense, from each
     group's candidate goals only (the module's docstring)."""
@@ -92,6 +109,9 @@ def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held:
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
     sensed = robot_tree.query_ball_point(pos, sensing_radius)
+    members = _members(members, n_robots)
+    if members is not None:
+        sensed = [[j for j in s if members[j] or j == i] for i, s in enumerate(sensed)]
     on_goal = goal_tree.query_ball_point(pos, radius)        # <= R; held_goals counts < R: checked below
     ask = min(n_goals, 2 * max(len(s) for s in sensed) + 4)  # every robot's nearest goals, in one query
     nearest = np.asarray(goal_tree.query(pos, k=ask)[1]).reshape(n_robots, ask)
@@ -131,11 +151,12 @@ def _candidates(group, is_open, nearest, pos, goal_tree) -> np.ndarray:
 
 def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarray, radius: float,
                              sensing_radius: float, previous: np.ndarray | None = None,
-                             keep: float = 0.0) -> np.ndarray:
+                             keep: float = 0.0, members=None) -> np.ndarray:
     """Goal index [K] each robot picks (-1: no goal open to it).
 
     pos [K, 2], goals [G, 2]; held [K, G]: the goals each robot knows or remembers held (remember_held);
-    previous [K]: each robot's choice of the step before (-1 none); keep in [0, 1): its discount.
+    previous [K]: each robot's choice of the step before (-1 none); keep in [0, 1): its discount; members [K] bool
+    (None: all): the robots that are others' group members (the module's docstring).
     neighbourhood_assignment_per_robot's choices, what the robots share built once (the module's docstring)."""
     pos, goals, chosen = _checked_inputs(pos, goals, keep)
     n_robots, n_goals = len(pos), len(goals)
@@ -143,6 +164,9 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
     sensed = robot_tree.query_ball_point(pos, sensing_radius, return_sorted=True)
+    member = _members(members, n_robots)
+    if member is not None:
+        sensed = [[j for j in s if member[j] or j == i] for i, s in enumerate(sensed)]
     sizes = np.fromiter(map(len, sensed), dtype=np.intp, count=n_robots)
     start, members = _groups(sensed, sizes)
     is_open = _open_goals(held, pos, goals, goal_tree, radius, start, members)
@@ -255,11 +279,12 @@ def _squared_distances(pos, goals):
 
 
 def write_assigned_slot(obs, pos, goals, held, slots: dict, radius: float, sensing_radius: float, keep: float,
-                        previous=None):
+                        previous=None, members=None):
     """(observations, choices): a copy of sensed observations obs [..., K, D] (numpy or torch) with the free-goal
     slot (slots["free_rel"], slots["free_exists"]) each robot's goal of neighbourhood_assignment - its position,
     and whether one is open to it; choices [..., K] (-1: none), the next step's previous. World by world from
-    numpy copies of pos, goals [..., G, 2], held [..., K, G] and previous [..., K] (None: no choice before)."""
+    numpy copies of pos, goals [..., G, 2], held [..., K, G], previous [..., K] (None: no choice before) and members
+    [..., K] (None: every robot is a member)."""
     from .array_backend import like, to_numpy
     out = np.array(to_numpy(obs), copy=True)
     p, g, h = to_numpy(pos), to_numpy(goals), to_numpy(held)
@@ -267,11 +292,13 @@ def write_assigned_slot(obs, pos, goals, held, slots: dict, radius: float, sensi
     flat_p, flat_h = p.reshape(-1, n, 2), h.reshape(-1, n, n_goals)
     flat_g = np.broadcast_to(g, (*lead, n_goals, 2)).reshape(-1, n_goals, 2)
     flat_prev = None if previous is None else np.asarray(previous).reshape(-1, n)
+    flat_members = None if members is None else np.broadcast_to(np.asarray(members, bool), (*lead, n)).reshape(-1, n)
     flat_out = out.reshape(-1, n, out.shape[-1])
     choices = np.full((len(flat_p), n), -1)
     for b in range(len(flat_p)):
         choice = neighbourhood_assignment(flat_p[b], flat_g[b], flat_h[b], radius, sensing_radius,
-                                          None if flat_prev is None else flat_prev[b], keep)
+                                          None if flat_prev is None else flat_prev[b], keep,
+                                          None if flat_members is None else flat_members[b])
         left = choice >= 0
         rel = np.where(left[:, None], flat_g[b][np.maximum(choice, 0)] - flat_p[b], 0.0)
         flat_out[b][:, slots["free_rel"]] = rel

@@ -161,14 +161,15 @@ def observe_world(pos, vel, goals, cfg, *, goal_dist=None, robot_dist=None, meth
                    block_entries=block_entries)
 
 
-def assigned_slot(obs, pos, goals, held, cfg, previous=None):
+def assigned_slot(obs, pos, goals, held, cfg, previous=None, members=None):
     """(observations, choices) of an assigning kind (ObservationKind.assigns): sensed/3 observations obs with the
     free-goal slot from the neighbourhood assignment (lgpf_sim.world.assignment.write_assigned_slot) at cfg's
-    radius, sensing radius and the kind's keep; previous: each robot's choice of the step before (None: none)."""
+    radius, sensing radius and the kind's keep; previous: each robot's choice of the step before (None: none);
+    members: the robots planned for (None: all; a silent robot is an obstacle only)."""
     from .assignment import write_assigned_slot
     kind = kind_of(cfg.observation)
     return write_assigned_slot(obs, pos, goals, held, kind.slots(cfg.k_nearest), cfg.radius, cfg.sensing_radius,
-                               kind.keep, previous)
+                               kind.keep, previous, members)
 
 
 class WorldObserver:
@@ -203,12 +204,14 @@ nothing: observe is observe_world."""
             if self._previous is not None:
                 self._previous[to_numpy(env_ids)] = -1
 
-    def observe(self, pos, vel, goals, *, env_ids=None, robot_ids=None, goal_dist=None, robot_dist=None,
-                method: str = "auto", block_entries: int = DENSE_LIMIT):
+    def observe(self, pos, vel, goals, *, env_ids=None, robot_ids=None, members=None, goal_dist=None,
+                robot_dist=None, method: str = "auto", block_entries: int = DENSE_LIMIT):
         """Observations [..., K, world_obs_dim(cfg)] (observe_world's), remembering for the next call.
 
         env_ids: pos, vel and goals are those worlds of the batch observed before (the vec env resetting a
-        few). robot_ids: which robots the K rows are (a bridge that tracks some of them); another set forgets."""
+        few). robot_ids: which robots the K rows are (a bridge that tracks some of them); another set forgets.
+        members [..., K] bool (assigning kinds; None: all): the robots whose policies steer them, the only ones
+        the neighbourhood assignment plans goals for (lgpf_sim.world.assignment); the others are obstacles."""
         if not self.remembers:
             return observe_world(pos, vel, goals, self.cfg, goal_dist=goal_dist, robot_dist=robot_dist,
                                  method=method, block_entries=block_entries)
@@ -227,7 +230,7 @@ nothing: observe is observe_world."""
             obs = observe_world(pos, vel, goals, world, goal_dist=goal_dist, robot_dist=robot_dist, held=held)
         choices = None
         if self.kind.assigns:     # the free-goal slot from the assignment, each robot's choice kept for the next
-            obs, choices = assigned_slot(obs, pos, goals, held, cfg, previous)
+            obs, choices = assigned_slot(obs, pos, goals, held, cfg, previous, members)
         self._store(held, goals, robot_ids, env_ids, choices)
         return obs
 
