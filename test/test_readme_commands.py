@@ -232,6 +232,23 @@ def launch_arguments(package, launch_file):
     return set(re.findall(r"^\s+'([^']+)':", out.stdout, re.M))
 
 
+def fill_message(msg, values):
+    """Sets msg's fields from values, as `ros2 topic pub` does (rosidl_runtime_py, which comes with the ROS CLI);
+    where the CLI is not installed, field by field: an unknown field is refused, and a wrong type by the
+    message's own setters (ROS_PYTHON_CHECK_FIELDS=1, as make test runs)."""
+    try:
+        from rosidl_runtime_py.set_message import set_message_fields
+    except ModuleNotFoundError:
+        for field, value in values.items():
+            assert field in msg.get_fields_and_field_types(), f"{type(msg).__name__} has no field {field!r}"
+            if isinstance(value, dict):
+                fill_message(getattr(msg, field), value)
+            else:
+                setattr(msg, field, value)
+        return
+    set_message_fields(msg, values)
+
+
 def check_ros(words):
     """ros2 run / launch / topic / param / bag, a node executable or module with --ros-args."""
     check_files(words)
@@ -253,8 +270,7 @@ def check_ros(words):
         assert words[2] == "pub"
         package, _, name = words[-2].partition("/")
         msg_type = getattr(importlib.import_module(f"{package}.msg"), name.split("/")[-1])
-        from rosidl_runtime_py.set_message import set_message_fields
-        set_message_fields(msg_type(), yaml.safe_load(words[-1]))
+        fill_message(msg_type(), yaml.safe_load(words[-1]))
     elif verb == "param":
         assert words[2] == "set"
         from lgpf_bringup.processes import EXECUTABLES
