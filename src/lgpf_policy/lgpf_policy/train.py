@@ -154,6 +154,12 @@ class Args:
 
 # ----------------------------------------------------------------------------- configuration
 
+def config_options(path: str | None) -> dict:
+    """The Args that the config file alone gives (the defaults' without one), as a dict: what a run's recorded
+    command leaves out (run_book.training_command)."""
+    return dataclasses.asdict(load_args(path))
+
+
 def load_args(path: str | None, overrides: dict | None = None) -> Args:
     """Args from a YAML file and overrides (KEY: value; 'imitation.KEY' sets one imitation option)."""
     data = {}
@@ -442,7 +448,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     nets = Learner.create(args, cfg, D, counts[0], device)
     buffers = {K: ReplayBuffer(args.buffer_size // len(counts), K, D, device) for K in counts}
     # the command as the run begins (its config file may change or go during a long run)
-    command = training_command(dataclasses.asdict(args), config_path, dataclasses.asdict(load_args(config_path)))
+    command = training_command(dataclasses.asdict(args), config_path, config_options(config_path))
     run = RunBook(args, config_path, cfg, run_dir, nets, counts, device, command)
     if run.resume():
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
@@ -495,7 +501,7 @@ def main(argv=None):
         overrides["device"] = ns.device
     args = load_args(ns.config, overrides)
     if ns.publish:
-        print(publish(args, ns.publish, ns.config, dataclasses.asdict(load_args(ns.config)) if ns.config else None))
+        print(publish(args, ns.publish, ns.config, config_options(ns.config) if ns.config else None))
         return 0
     try:
         train(args, ns.config, progress=not ns.no_progress)
