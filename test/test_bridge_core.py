@@ -641,8 +641,9 @@ def test_a_tracked_robot_counts_as_standing_through_pose_noise_and_not_while_it_
 def test_a_robot_whose_policy_went_silent_is_planned_for_by_no_one():
     """Robot 1 stands off both goals, farther from each than robot 0. Heard, it counts in robot 0's assignment,
     which gives robot 0 the far goal (the sum of squared distances is least so); once its policy has been silent
-    for more than command_timeout (its host cut off: the base re-plans without it) it is an obstacle that no
-    robot plans a goal for, and robot 0's goal is the near one."""
+    for the base's loss_timeout (its host cut off: the base re-plans without it) it is an obstacle that no robot
+    plans a goal for, and robot 0's goal is the near one; a shorter silence (a lost burst) leaves it in."""
+    from lgpf_sim.world.assignment import UNPLANNED_AFTER
     goals = np.array([[0.0, 0.0], [2.5, 0.0]])
     core = BridgeCore(BridgeConfig(robots=2, robot_id=0, command_timeout=0.5))
     assert core.observer.kind.assigns
@@ -660,5 +661,7 @@ def test_a_robot_whose_policy_went_silent_is_planned_for_by_no_one():
         return int(np.argmin(np.hypot(*(goals - target).T)))
 
     assert [goal_of_robot_0(t, True) for t in np.arange(0.0, 1.0, 0.1)][-1] == 1
-    after = [goal_of_robot_0(t, False) for t in np.arange(1.0, 2.0, 0.1)]
-    assert after[0] == 1 and after[-1] == 0           # heard 0.5 s ago still counts; then it does not
+    heard_at = 0.9
+    after = {round(t - heard_at, 1): goal_of_robot_0(t, False) for t in np.arange(1.0, 5.0, 0.1)}
+    assert {g for s, g in after.items() if s < UNPLANNED_AFTER - 0.05} == {1}
+    assert {g for s, g in after.items() if s > UNPLANNED_AFTER + 0.05} == {0}

@@ -120,7 +120,7 @@ def test_a_remembering_world_keeps_what_robots_saw_held_until_new_goals():
 
 def test_a_silent_robot_is_an_obstacle_no_robot_plans_a_goal_for():
     # robot 1 stands off both goals, farther from each than robot 0: while it counts, robot 0's assigned goal is
-    # the far one; silent past the grace (no command since the goals came), it is planned for by no one
+    # the far one; silent for UNPLANNED_AFTER (no command since the goals came), it is planned for by no one
     from lgpf_sim.world.config import deployed_world
     world_cfg = deployed_world(2)
     world = SimWorld(world_cfg, [[0.5, 0.0], [-1.0, 0.0]], command_timeout=0.25)
@@ -132,9 +132,13 @@ def test_a_silent_robot_is_an_obstacle_no_robot_plans_a_goal_for():
         target = world.pos[0] + world.observations()[0, slot]
         return int(np.argmin(np.hypot(*(goals - target).T)))
 
+    from lgpf_sim.world.assignment import UNPLANNED_AFTER
     assert goal_of_robot_0() == 1 and len(world.silent()) == 0
-    while world.time < 1.5:
+    while world.time < UNPLANNED_AFTER - 0.5:     # silent, for less than the base's loss_timeout: still counted
         world.set_offset(0, [0.0, 0.0])
         world.step()
-    assert world.silent().tolist() == [1]
+    assert world.silent().tolist() == [1] and goal_of_robot_0() == 1
+    while world.time < UNPLANNED_AFTER + 0.5:
+        world.set_offset(0, [0.0, 0.0])
+        world.step()
     assert goal_of_robot_0() == 0

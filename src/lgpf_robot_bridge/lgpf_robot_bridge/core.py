@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from lgpf_sim.safety.assist import FinishingAssist
+from lgpf_sim.world.assignment import UNPLANNED_AFTER
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
 from lgpf_sim.world.config import ROBOTS, WorldConfig, deployed_world
@@ -445,10 +446,10 @@ class BridgeCore:
                 and t - r.offset_time <= self.cfg.command_timeout)
 
     def _silent(self, r: _Robot, t: float) -> bool:
-        """Its policy was heard and has not been for command_timeout: the base re-plans the shape without it,
-        so no robot plans a goal for it (a robot never heard yet, as every one is before the first goals'
-        answers, still counts)."""
-        return r.offset_time is not None and t - r.offset_time > self.cfg.command_timeout
+        """Its policy was heard and has not been for UNPLANNED_AFTER: the base re-plans the shape without it, so
+        no robot plans a goal for it (a robot never heard yet, as every one is before the first goals' answers,
+        still counts)."""
+        return r.offset_time is not None and t - r.offset_time > UNPLANNED_AFTER
 
     def untracked(self, t: float) -> list[int]:
         """Robots without a pose newer than pose_timeout at time t."""

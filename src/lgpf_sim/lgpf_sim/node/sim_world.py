@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lgpf_sim.safety.pipeline import SafetyPipeline
+from lgpf_sim.world.assignment import UNPLANNED_AFTER
 from lgpf_sim.world.config import WorldConfig
 from lgpf_sim.world.diff_drive import DiffDriveParams, diff_drive_step, limit_wheel_speeds, position_target_command
 from lgpf_sim.world.dynamics import mpe_step
@@ -189,9 +190,9 @@ class SimWorld:
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
         """[K, D] observations (lgpf_sim.world.observation.WorldObserver: the kind cfg.observation names); the
-        neighbourhood assignment plans no goal for a silent robot (silent: a dead or stuck policy, an obstacle)."""
+        neighbourhood assignment plans no goal for a robot silent for UNPLANNED_AFTER (a dead or stuck policy: an obstacle)."""
         planned = np.ones(self.num_robots, dtype=bool)
-        planned[self.silent()] = False
+        planned[self.silent(grace=UNPLANNED_AFTER)] = False
         return np.asarray(self.observer.observe(self.pos, self.vel, self.goals, members=planned), dtype=np.float32)
 
     def completion(self) -> float | None:

@@ -36,6 +36,11 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
+UNPLANNED_AFTER = 3.0
+"""s a robot's policy may stay silent and still be a member (planned for by the others): the base's loss_timeout
+(synth.yaml), after which it re-plans the shape without that robot. A shorter silence (a lost burst on its link, a
+stalled process) leaves it in, so the others' goals do not flip with each one. The bridge and the sim node use it."""
+
 DENSE_DISTANCES = 4_000_000
 """neighbourhood_assignment keeps every robot's squared distance to every goal ([K, G] float64, 32 MB at this many
 entries) up to K * G this large, and computes each group's block instead above it."""
