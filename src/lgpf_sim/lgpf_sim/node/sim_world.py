@@ -190,7 +190,8 @@ class SimWorld:
     # ---- outputs ------------------------------------------------------------------------------
     def observations(self) -> np.ndarray:
         """[K, D] observations (lgpf_sim.world.observation.WorldObserver: the kind cfg.observation names); the
-        neighbourhood assignment plans no goal for a robot silent for UNPLANNED_AFTER (a dead or stuck policy: an obstacle)."""
+        neighbourhood assignment plans no goal for a robot silent for UNPLANNED_AFTER (a dead or stuck policy:
+        an obstacle)."""
         planned = np.ones(self.num_robots, dtype=bool)
         planned[self.silent(grace=UNPLANNED_AFTER)] = False
         return np.asarray(self.observer.observe(self.pos, self.vel, self.goals, members=planned), dtype=np.float32)
