@@ -142,3 +142,6 @@ def test_a_silent_robot_is_an_obstacle_no_robot_plans_a_goal_for():
         world.set_offset(0, [0.0, 0.0])
         world.step()
     assert goal_of_robot_0() == 0
+    world.set_goals(goals + 0.1)                   # the base's re-plan: a dead robot stays silent through it
+    goals = goals + 0.1
+    assert world.silent().tolist() == [1] and goal_of_robot_0() == 0

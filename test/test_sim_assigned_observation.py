@@ -150,9 +150,9 @@ def _form_around_a_silent_robot(poses, members, steps=600):
 
 @pytest.mark.parametrize("at", sorted(CUT_POSES))
 def test_a_silent_robot_at_the_edge_of_sensing_range_keeps_no_robot_off_its_goal(at):
-    # counted in, robot 3 (3.9-4.1 m from robot 8, the sensing radius 4 m) turns robot 8's assignment from goal 3
-    # to a shift of the whole side whenever it comes into range and back when it leaves: 8 of 9 for good
-    assert _form_around_a_silent_robot(CUT_POSES[at], members=None) == 8
+    # counted in, robot 3 (3.9-4.1 m from robot 8, the sensing radius 4 m) turned robot 8's assignment from goal 3
+    # to a shift of the whole side whenever it came into range and back when it left: 8 of 9 for good
+    # (benchmarks/silent_robot_replay.py on CI36's events); left out, the nine form
     planned = np.ones(10, bool)
     planned[3] = False
     assert _form_around_a_silent_robot(CUT_POSES[at], members=planned) == 9

@@ -42,9 +42,13 @@ def test_robots_left_out_of_the_plan_are_no_ones_group_member_in_every_path(seed
     rng = np.random.default_rng(100 + seed)
     k, g = int(rng.integers(5, 40)), int(rng.integers(3, 40))
     pos, goals = scene(rng, k, g, 3.0)
-    held = rng.random((k, g)) < 0.3
-    previous = rng.integers(-1, g, k)
     members = rng.random(k) < 0.7
+    members[0] = False
+    outside = np.flatnonzero(~members)       # goals under robots left out, and under members too
+    goals[:2] = pos[outside[0]] + rng.normal(0, 0.05, 2), pos[int(rng.integers(0, k))] + rng.normal(0, 0.05, 2)
+    held = rng.random((k, g)) < 0.3
+    held[:, 0] = True                        # every robot knows the left-out robot's goal held
+    previous = rng.integers(-1, g, k)
     got = neighbourhood_assignment(pos, goals, held, R, 1.5, previous, 0.5, members)
     np.testing.assert_array_equal(got, neighbourhood_assignment_per_robot(pos, goals, held, R, 1.5, previous, 0.5,
                                                                           members))

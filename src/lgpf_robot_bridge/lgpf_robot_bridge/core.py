@@ -17,9 +17,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from lgpf_sim.safety.assist import FinishingAssist
-from lgpf_sim.world.assignment import UNPLANNED_AFTER
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
+from lgpf_sim.world.assignment import UNPLANNED_AFTER
 from lgpf_sim.world.config import ROBOTS, WorldConfig, deployed_world
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate

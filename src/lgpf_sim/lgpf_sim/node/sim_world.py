@@ -84,6 +84,7 @@ class SimWorld:
         self._observed = False      # observations went out after the last step (it had goals)
         self.goals = np.zeros((0, 2))
         self.goals_time = 0.0
+        self.first_goals_time: float | None = None   # when the first goal set came (silent: a robot never heard)
         self.goal_problem = ""      # what was wrong with the last goal set received ('' when nothing)
         self.max_record_steps = max_record_steps
         self._reset_record()
@@ -130,6 +131,8 @@ class SimWorld:
             return check
         self.goals = check.goals
         self.goals_time = self.time
+        if self.first_goals_time is None:
+            self.first_goals_time = self.time
         self.safety.new_goals(self.time)
         self._reset_record()
         return check
@@ -145,10 +148,11 @@ class SimWorld:
 
     def silent(self, grace: float = 1.0) -> np.ndarray:
         """Indices of robots that have sent no command for max(grace, command_timeout) seconds while
-        there were goals to follow (a dead or stuck policy; they hold still)."""
+        there were goals to follow (a dead or stuck policy; they hold still): since their last command, or for
+        a robot that never sent one, since the first goals came (a new goal set does not make a dead robot live)."""
         if len(self.goals) == 0:
             return np.zeros(0, int)
-        since = np.maximum(self.command_time, self.goals_time)
+        since = np.where(np.isfinite(self.command_time), self.command_time, self.first_goals_time)
         return np.flatnonzero(self.time - since > max(grace, self.command_timeout))
 
     def step(self) -> None:

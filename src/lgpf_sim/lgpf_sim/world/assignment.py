@@ -8,8 +8,8 @@ assignment. Its previous choice costs (1 - keep) of its squared distance, so it 
 of nearly equal cost; where more robots are near than goals are open, it takes its nearest open goal. Robots that
 sense the same robots compute the same assignment, so neighbours split the goals among themselves consistently.
 A robot that is not a member (members: a robot whose policy has gone silent, left out of the re-planned shape) is no
-one's group member: it stays an obstacle in the observation and still holds a goal it stands on, but no robot
-plans a goal for it. Counted in, a silent robot standing off every goal at the edge of a robot's sensing range
+one's group member: it stays an obstacle in the observation and still holds a goal it stands on (through held:
+remember_held counts every robot), but no robot plans a goal for it. Counted in, a silent robot standing off every goal at the edge of a robot's sensing range
 would move that robot off its goal whenever it came into range and back when it left.
 The assigned_orca teacher (lgpf_policy.assigned_orca) heads for it; the sensed_assigned observation (sensed/5)
 carries it in its free-goal slot.
@@ -37,8 +37,8 @@ from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 UNPLANNED_AFTER = 3.0
-"""s a robot's policy may stay silent and still be a member (planned for by the others): the base's loss_timeout
-(synth.yaml), after which it re-plans the shape without that robot. A shorter silence (a lost burst on its link, a
+"""s a robot's policy may stay silent and still be a member (planned for by the others): the base's loss_timeout as
+shipped (synth.yaml's default), after which the base re-plans the shape without that robot. A shorter silence (a lost burst on its link, a
 stalled process) leaves it in, so the others' goals do not flip with each one. The bridge and the sim node use it."""
 
 DENSE_DISTANCES = 4_000_000
@@ -173,8 +173,8 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
     if member is not None:
         sensed = [[j for j in s if member[j] or j == i] for i, s in enumerate(sensed)]
     sizes = np.fromiter(map(len, sensed), dtype=np.intp, count=n_robots)
-    start, members = _groups(sensed, sizes)
-    is_open = _open_goals(held, pos, goals, goal_tree, radius, start, members)
+    start, groups = _groups(sensed, sizes)
+    is_open = _open_goals(held, pos, goals, goal_tree, radius, start, groups)
     ask = min(n_goals, 2 * int(sizes.max()) + 4)           # every robot's nearest goals, in one query
     nearest = np.asarray(goal_tree.query(pos, k=ask)[1]).reshape(n_robots, ask)
     block = _squared_distances(pos, goals)
@@ -183,7 +183,7 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
     mask = np.zeros(n_goals, dtype=bool)                  # one robot's candidates at a time, cleared after
     order = robot_tree.indices[is_open.any(axis=1)[robot_tree.indices]]   # neighbours in turn: warm caches
     for i in order.tolist():
-        group, own, mine = members[bounds[i]:bounds[i + 1]], is_open[i], kept[i]
+        group, own, mine = groups[bounds[i]:bounds[i + 1]], is_open[i], kept[i]
         if ask >= n_goals:
             mask[own] = True
         else:
