@@ -642,8 +642,9 @@ def test_a_robot_whose_policy_went_silent_is_planned_for_by_no_one():
     """Robot 1 stands off both goals, farther from each than robot 0. Heard, it counts in robot 0's assignment,
     which gives robot 0 the far goal (the sum of squared distances is least so); once its policy has been silent
     for the base's loss_timeout (its host cut off: the base re-plans without it) it is an obstacle that no robot
-    plans a goal for, and robot 0's goal is the near one; a shorter silence (a lost burst) leaves it in."""
-    from lgpf_sim.world.assignment import UNPLANNED_AFTER
+    plans a goal for, and robot 0's goal is the near one; a shorter silence (a lost burst) leaves it in. Heard
+    again, it counts once heard for the base's return_time."""
+    from lgpf_sim.world.assignment import UNPLANNED_AFTER, UNPLANNED_RETURN
     goals = np.array([[0.0, 0.0], [2.5, 0.0]])
     core = BridgeCore(BridgeConfig(robots=2, robot_id=0, command_timeout=0.5))
     assert core.observer.kind.assigns
@@ -665,3 +666,22 @@ def test_a_robot_whose_policy_went_silent_is_planned_for_by_no_one():
     after = {round(t - heard_at, 1): goal_of_robot_0(t, False) for t in np.arange(1.0, 5.0, 0.1)}
     assert {g for s, g in after.items() if s < UNPLANNED_AFTER - 0.05} == {1}
     assert {g for s, g in after.items() if s > UNPLANNED_AFTER + 0.05} == {0}
+    back = {round(t - 5.0, 1): goal_of_robot_0(t, True) for t in np.arange(5.0, 8.0, 0.1)}   # heard again
+    assert {g for s, g in back.items() if s < UNPLANNED_RETURN - 0.05} == {0}
+    assert {g for s, g in back.items() if s > UNPLANNED_RETURN + 0.05} == {1}
+
+
+def test_a_robot_never_heard_is_planned_for():
+    """Before a robot's policy first answers (every robot, before the first goals' answers; a host still starting)
+    it counts as a member: only a robot heard and then silent is left out."""
+    goals = np.array([[0.0, 0.0], [2.5, 0.0]])
+    core = BridgeCore(BridgeConfig(robots=2, robot_id=0))
+    core.set_goals(goals)
+    slot = core.observer.kind.slots(core.world.k_nearest)["free_rel"]
+    for t in np.arange(0.0, 6.0, 0.1):
+        core.on_pose(0, t, 0.5, 0.0)
+        core.on_pose(1, t, -1.0, 0.0)
+        core.on_offset(0, t, 0.0, 0.0)
+        ids, obs = core.observations(t)
+        target = np.array([0.5, 0.0]) + obs[list(ids).index(0), slot]
+        assert int(np.argmin(np.hypot(*(goals - target).T))) == 1, t

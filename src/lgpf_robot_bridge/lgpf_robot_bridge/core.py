@@ -19,7 +19,7 @@ import numpy as np
 from lgpf_sim.safety.assist import FinishingAssist
 from lgpf_sim.safety.pipeline import SafetyPipeline
 from lgpf_sim.safety.shield import SafetyShield
-from lgpf_sim.world.assignment import UNPLANNED_AFTER
+from lgpf_sim.world.assignment import UNPLANNED_AFTER, UNPLANNED_RETURN
 from lgpf_sim.world.config import ROBOTS, WorldConfig, deployed_world
 from lgpf_sim.world.goal_sets import GoalSetCheck, check_goal_set
 from lgpf_sim.world.metrics import completion_rate
@@ -206,6 +206,7 @@ class _Robot:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
     pose_time: float | None = None
     offset_time: float | None = None
+    back_since: float | None = None          # heard again after UNPLANNED_AFTER of silence, since then
     target: np.ndarray | None = None
     target_time: float | None = None
     moving: bool = False                      # between a new target and its halt
@@ -312,7 +313,7 @@ class BridgeCore:
         if not (math.isfinite(ux) and math.isfinite(uy)):
             self.dropped_offsets += 1
             return []
-        r.offset_time = t
+        self._heard(r, t)
         if r.position is None or self._pose_stale(r, t):
             self.dropped_offsets += 1
             return []
@@ -391,7 +392,7 @@ class BridgeCore:
         next to a free goal, to fill it)."""
         if self.drives(i):
             raise IndexError(f"robot {i} is driven by this bridge: its offsets go to on_offset")
-        self._robot(i).offset_time = t
+        self._heard(self._robot(i), t)
 
     def set_goals(self, goals) -> GoalSetCheck:
         """A new goal set, checked by lgpf_sim.world.goal_sets (unusable goals left out, a set no swarm can
@@ -445,11 +446,21 @@ class BridgeCore:
         return (not self._pose_stale(r, t) and r.offset_time is not None
                 and t - r.offset_time <= self.cfg.command_timeout)
 
+    def _heard(self, r: _Robot, t: float) -> None:
+        if r.offset_time is not None and t - r.offset_time > UNPLANNED_AFTER:
+            r.back_since = t
+        r.offset_time = t
+
     def _silent(self, r: _Robot, t: float) -> bool:
         """Its policy was heard and has not been for UNPLANNED_AFTER: the base re-plans the shape without it, so
-        no robot plans a goal for it (a robot never heard yet, as every one is before the first goals' answers,
-        still counts)."""
-        return r.offset_time is not None and t - r.offset_time > UNPLANNED_AFTER
+        no robot plans a goal for it; heard again, it counts once it has been heard for UNPLANNED_RETURN (a robot
+        on a flaky link does not flip the others' goals with each burst it gets through). A robot never heard yet,
+        as every one is before the first goals' answers, counts."""
+        if r.offset_time is None:
+            return False
+        if t - r.offset_time > UNPLANNED_AFTER:
+            return True
+        return r.back_since is not None and t - r.back_since < UNPLANNED_RETURN
 
     def untracked(self, t: float) -> list[int]:
         """Robots without a pose newer than pose_timeout at time t."""

@@ -41,6 +41,10 @@ UNPLANNED_AFTER = 3.0
 shipped (synth.yaml's default), after which the base re-plans the shape without that robot. A shorter silence (a lost burst on its link, a
 stalled process) leaves it in, so the others' goals do not flip with each one. The bridge and the sim node use it."""
 
+UNPLANNED_RETURN = 2.0
+"""s a robot left out must be heard again before it is a member once more: the base's return_time as shipped
+(synth.yaml's default), the least it keeps a robot that came back out of the goal set."""
+
 DENSE_DISTANCES = 4_000_000
 """neighbourhood_assignment keeps every robot's squared distance to every goal ([K, G] float64, 32 MB at this many
 entries) up to K * G this large, and computes each group's block instead above it."""
