@@ -34,9 +34,10 @@ from lgpf_ros.node_params import Param
 from lgpf_ros.parameter_files import installed_config_dir
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-STOP_REPORT_AFTER = 12.0
+STOP_REPORT_AFTER = 7.5
 """s after a stop signal at which a node still stopping dumps its threads' stacks: before ros2 launch's SIGKILL
-(SIGTERM at 5 s, which a stopping node ignores, then SIGKILL 10 s later), after any stop that is only slow."""
+(its sigterm_timeout and sigkill_timeout, 5 s each: SIGTERM at 5 s, which a stopping node ignores, SIGKILL at
+10 s), after any stop that is only slow."""
 
 
 class StopSignals:
