@@ -43,11 +43,14 @@ STOP_REPORT_AFTER = 7.5
 class StopSignals:
     """SIGINT and SIGTERM recorded as a stop request instead of raising or killing.
 
-    The Python handler runs only when the main thread next runs Python code, which a spin loop
-    blocked in rcl's wait does not do; so the signal also goes to a wakeup fd (signal.set_wakeup_fd),
-    whose reader thread calls the on_stop callback at once (the runner's: trigger a guard condition
-    that wakes the executor). Install from the main thread; the handlers stay for the life of the
-    process (a signal in the interpreter's own teardown is ignored as well)."""
+    The signal goes to a wakeup fd (signal.set_wakeup_fd, written by the interpreter's C handler), whose
+    reader thread records it and calls the on_stop callback at once (the runner's: trigger a guard
+    condition that wakes the executor), also while the main thread is blocked in rcl's wait. The Python
+    handler itself does nothing: it runs in the main thread between any two bytecodes, and so inside
+    its own recording too, where a second signal (a launched node gets Ctrl-C from the terminal and from
+    the launch at once) waited for the lock its first one held, for good. Install from the main thread;
+    the handlers stay for the life of the process (a signal in the interpreter's own teardown is ignored
+    as well)."""
 
     def __init__(self, signals=STOP_SIGNALS):
         self.signal = None            # the first stop signal received
@@ -82,7 +85,7 @@ class StopSignals:
             signal.signal(signum, signal.SIG_IGN)
 
     def _handle(self, signum, frame):
-        self._record(signum)
+        pass   # recorded by the wakeup fd's reader (the class docstring)
 
     def _record(self, signum):
         with self._lock:
