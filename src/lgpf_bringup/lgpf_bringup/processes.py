@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -94,7 +93,10 @@ def node_commands(nodes: list[GraphNode], log_dir: Path) -> list[tuple[str, list
     return cmds
 
 
-_signalled = threading.Event()
+_signalled = [False]
+"""Whether a stop signal came since interrupt_on_signals: a plain flag, which the handler sets without a lock (a
+signal handler runs between any two bytecodes of the main thread, so also inside a lock the signal before it holds,
+as threading.Event.set's)."""
 
 
 def interrupt_on_signals() -> None:
@@ -103,10 +105,10 @@ def interrupt_on_signals() -> None:
     process started in the background by a shell inherits SIGINT ignored, and Python then keeps it so.
     The signal is also remembered, for raise_if_interrupted: a KeyboardInterrupt raised while Python runs
     a callback it guards (an import lock's, a weakref's) is printed as ignored and lost."""
-    _signalled.clear()
+    _signalled[0] = False
 
     def on_signal(signum, frame):
-        _signalled.set()
+        _signalled[0] = True
         raise KeyboardInterrupt
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
@@ -115,7 +117,7 @@ def interrupt_on_signals() -> None:
 def raise_if_interrupted() -> None:
     """KeyboardInterrupt if a signal came since interrupt_on_signals, in case its own one was lost;
     the loops that wait on the graph call it every turn."""
-    if _signalled.is_set():
+    if _signalled[0]:
         raise KeyboardInterrupt
 
 
