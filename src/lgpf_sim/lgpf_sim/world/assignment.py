@@ -9,8 +9,9 @@ of nearly equal cost; where more robots are near than goals are open, it takes i
 sense the same robots compute the same assignment, so neighbours split the goals among themselves consistently.
 A robot that is not a member (members: a robot whose policy has gone silent, left out of the re-planned shape) is no
 one's group member: it stays an obstacle in the observation and still holds a goal it stands on (through held:
-remember_held counts every robot), but no robot plans a goal for it. Counted in, a silent robot standing off every goal at the edge of a robot's sensing range
-would move that robot off its goal whenever it came into range and back when it left.
+remember_held counts every robot), but no robot plans a goal for it. Counted in, a silent robot standing off every
+goal at the edge of a robot's sensing range would move that robot off its goal whenever it came into range and back
+when it left.
 The assigned_orca teacher (lgpf_policy.assigned_orca) heads for it; the sensed_assigned observation (sensed/5)
 carries it in its free-goal slot.
 
@@ -38,8 +39,9 @@ from scipy.spatial.distance import cdist
 
 UNPLANNED_AFTER = 3.0
 """s a robot's policy may stay silent and still be a member (planned for by the others): the base's loss_timeout as
-shipped (synth.yaml's default), after which the base re-plans the shape without that robot. A shorter silence (a lost burst on its link, a
-stalled process) leaves it in, so the others' goals do not flip with each one. The bridge and the sim node use it."""
+shipped (synth.yaml's default), after which the base re-plans the shape without that robot. A shorter silence (a
+lost burst on its link, a stalled process) leaves it in, so the others' goals do not flip with each one. The bridge
+and the sim node use it."""
 
 UNPLANNED_RETURN = 2.0
 """s a robot left out must be heard again before it is a member once more: the base's return_time as shipped
@@ -70,6 +72,14 @@ def _members(members, n_robots: int) -> np.ndarray | None:
     if members.shape != (n_robots,):
         raise ValueError(f"members must be one bool per robot ({n_robots}), got shape {members.shape}")
     return None if members.all() else members
+
+
+def _sensed_members(sensed: list, members) -> list:
+    """Each robot's sensed list (KD-tree ball queries, itself included) without the robots that are not members
+    (members as _members gives it; None: every list as it is); the order of each list is kept."""
+    if members is None:
+        return sensed
+    return [[j for j in s if members[j] or j == i] for i, s in enumerate(sensed)]
 
 
 def _solve(i: int, group, open_goals, pos, goals, previous, keep: float) -> int:
@@ -117,10 +127,7 @@ def neighbourhood_assignment_per_robot(pos: np.ndarray, goals: np.ndarray, held:
     if n_robots == 0 or n_goals == 0:
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
-    sensed = robot_tree.query_ball_point(pos, sensing_radius)
-    members = _members(members, n_robots)
-    if members is not None:
-        sensed = [[j for j in s if members[j] or j == i] for i, s in enumerate(sensed)]
+    sensed = _sensed_members(robot_tree.query_ball_point(pos, sensing_radius), _members(members, n_robots))
     on_goal = goal_tree.query_ball_point(pos, radius)        # <= R; held_goals counts < R: checked below
     ask = min(n_goals, 2 * max(len(s) for s in sensed) + 4)  # every robot's nearest goals, in one query
     nearest = np.asarray(goal_tree.query(pos, k=ask)[1]).reshape(n_robots, ask)
@@ -172,10 +179,8 @@ def neighbourhood_assignment(pos: np.ndarray, goals: np.ndarray, held: np.ndarra
     if n_robots == 0 or n_goals == 0:
         return chosen
     robot_tree, goal_tree = cKDTree(pos), cKDTree(goals)
-    sensed = robot_tree.query_ball_point(pos, sensing_radius, return_sorted=True)
-    member = _members(members, n_robots)
-    if member is not None:
-        sensed = [[j for j in s if member[j] or j == i] for i, s in enumerate(sensed)]
+    sensed = _sensed_members(robot_tree.query_ball_point(pos, sensing_radius, return_sorted=True),
+                             _members(members, n_robots))
     sizes = np.fromiter(map(len, sensed), dtype=np.intp, count=n_robots)
     start, groups = _groups(sensed, sizes)
     is_open = _open_goals(held, pos, goals, goal_tree, radius, start, groups)
