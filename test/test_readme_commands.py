@@ -221,11 +221,17 @@ def ros_env():
 
 def launch_arguments(package, launch_file):
     """The arguments the launch file declares: `ros2 launch --show-args` with the ROS CLI, else the
-    quoted names in the file (its argument table)."""
+    quoted names in the file (its argument table) and the parameters of every parameter table it
+    imports (its arguments named after a node's parameters): launch_ros, and so the file itself, does
+    not import without the CLI's composition_interfaces."""
     path = REPO / "install" / package / "share" / package / "launch" / launch_file
     assert path.is_file(), f"{package}/{launch_file}: no such launch file in the workspace"
     if not ROS_CLI_SETUP.is_file():
-        return set(re.findall(r"['\"](\w+)['\"]", path.read_text()))
+        text = path.read_text()
+        names = set(re.findall(r"['\"](\w+)['\"]", text))
+        for module in re.findall(r"^from ([\w.]+) import .*\bparameter_table\b", text, re.M):
+            names |= set(importlib.import_module(module).parameter_table())
+        return names
     out = subprocess.run(["ros2", "launch", package, launch_file, "--show-args"], cwd=REPO,
                          capture_output=True, text=True, timeout=120, env=ros_env())
     assert out.returncode == 0, out.stderr[-1500:]
@@ -347,11 +353,14 @@ def test_every_readme_command_runs_or_is_checked(tmp_path, capsys):
     cmds, problems = commands()
     assert len(cmds) > 50, f"only {len(cmds)} commands found in {DOCS}"
     workdir = workdir_beside_the_repository(tmp_path)
-    ran, checked, failures = [], {kind: [] for kind in MARKS}, list(problems)
+    ran, without_cli, checked, failures = [], [], {kind: [] for kind in MARKS}, list(problems)
     for cmd in cmds:
         line = shown(cmd.words)
         try:
-            if cmd.mark is None:
+            if cmd.mark is None and cmd.words[0] == "ros2" and not ROS_CLI_SETUP.is_file():
+                check_ros(cmd.words)   # no ros2 to run it with: checked as a marked one is
+                without_cli.append(cmd)
+            elif cmd.mark is None:
                 run(cmd.words, workdir)
                 ran.append(cmd)
             else:
@@ -362,11 +371,13 @@ def test_every_readme_command_runs_or_is_checked(tmp_path, capsys):
             failures.append(f"{cmd.where()}: {line}\n    {how}: {str(e).splitlines()[0] if str(e) else e!r}\n{e}")
     with capsys.disabled():
         print(f"\nREADME commands: {len(cmds)}; run as written {len(ran)}, checked for arguments only "
-              f"{sum(map(len, checked.values()))}, failed {len(failures)}, skipped 0")
+              f"{sum(map(len, checked.values())) + len(without_cli)}, failed {len(failures)}, skipped 0")
         for kind, marked in checked.items():
             docs = sorted({c.doc for c in marked})
             print(f"  checked, marked `# {kind}: ...` ({MARKS[kind]}): {len(marked)}"
                   + (f" in {', '.join(docs)}" if docs else ""))
+        if without_cli:
+            print(f"  unmarked but checked only, as the ROS CLI is not installed ({ROS_CLI_SETUP}): {len(without_cli)}")
     assert not failures, "\n".join(failures)
     assert ran and any(checked.values())
 
