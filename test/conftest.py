@@ -88,6 +88,18 @@ TEST_DOMAINS = list(range(SESSION_DOMAIN + 1, SESSION_DOMAIN + DOMAIN_BLOCK_SIZE
 os.environ["ROS_DOMAIN_ID"] = str(SESSION_DOMAIN)
 _domains = itertools.cycle(TEST_DOMAINS)
 
+# ---- one temporary folder for the session, removed at exit ---------------------------------------
+# TMPDIR (this process's tempfile and every child's) points into it, so what libraries write to the
+# temporary folder on their own lands there too, not in /tmp for good: launch_ros writes a
+# launch_params_* file for every node started with a parameter dict and never removes it, and
+# stable-baselines3's logger makes an SB3-<time> folder on every learn() without a log folder.
+# pytest's own tmp_path folders are made under it as well (it reads tempfile.gettempdir()).
+SESSION_TMP = tempfile.mkdtemp(prefix="lgpf-test-")
+os.environ["TMPDIR"] = SESSION_TMP
+tempfile.tempdir = None                 # tempfile reads TMPDIR again on its next call
+atexit.register(shutil.rmtree, SESSION_TMP, ignore_errors=True)
+
+
 # ---- hypothesis: the same examples on every machine, every run -----------------------------------
 # derandomize: examples come from a seed derived from each test, not fresh entropy; database None:
 # no .hypothesis/ folder in the tree and nothing replayed from earlier runs. Per-test @settings that
@@ -96,10 +108,9 @@ _domains = itertools.cycle(TEST_DOMAINS)
 # HYPOTHESIS_PROFILE=lgpf-explore) searches with fresh randomness instead.
 # Hypothesis also keeps caches (constants, unicode data) under ./.hypothesis whatever the database:
 # they go to a temporary folder of this session's instead, removed at exit.
-_HYPOTHESIS_HOME = tempfile.mkdtemp(prefix="lgpf-hypothesis-")
+_HYPOTHESIS_HOME = tempfile.mkdtemp(prefix="lgpf-hypothesis-", dir=SESSION_TMP)
 set_hypothesis_home_dir(_HYPOTHESIS_HOME)
 os.environ["HYPOTHESIS_STORAGE_DIRECTORY"] = _HYPOTHESIS_HOME      # and for child processes
-atexit.register(shutil.rmtree, _HYPOTHESIS_HOME, ignore_errors=True)
 hypothesis_settings.register_profile("lgpf", derandomize=True, database=None, deadline=None, print_blob=True)
 hypothesis_settings.register_profile("lgpf-explore", derandomize=False, database=None, deadline=None,
                                      print_blob=True)

@@ -6,10 +6,11 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
-from conftest import PYTHON
+from conftest import PYTHON, SESSION_TMP
 from helpers import Probe, params
 from shutdown_check import end, environment, follow_goals, lgpf_up_command, signal_and_read, start
 from test_ros_cli import cli_env  # noqa: F401  (the fixture: the ROS CLI's environment)
@@ -109,6 +110,7 @@ def test_sim_launch_stops_cleanly_mid_formation(ros_domain, tmp_path, cli_env, h
     a prompt, the robots moving, then Ctrl-C (SIGINT to every process at once) or SIGINT to the launch
     alone (it passes it on). SIGTERM is the nodes' own test above: `ros2 launch` on SIGTERM exits at once
     without stopping or reporting its processes (launch's own rule: "can result in orphaned processes")."""
+    params_files = set(Path(SESSION_TMP).glob("launch_params_*"))
     proc, run_dir = launched(cli_env, tmp_path, ros_domain, "lgpf_bringup", "sim.launch.py", "robots:=7",
                              "dynamics:=diff_drive")
     probe = Probe()
@@ -120,6 +122,9 @@ def test_sim_launch_stops_cleanly_mid_formation(ros_domain, tmp_path, cli_env, h
         end(proc, run_dir)
     assert len(stopped.started) == 4, stopped.summary()
     assert_clean(stopped)
+    # launch_ros leaves a launch_params_* file per node given a parameter dict: in the session's folder
+    # (conftest's TMPDIR), removed with it, not in /tmp for good
+    assert set(Path(SESSION_TMP).glob("launch_params_*")) - params_files
 
 
 @pytest.mark.ros_cli
