@@ -115,7 +115,8 @@ def main(argv=None):
     assist = {"assist": args.assist} if isinstance(args.assist, bool) else \
         {"assist": True, "assist_patience": float(args.assist)}
     actor = load_actor(args.checkpoint or default_checkpoint(args.robots))
-    world = deployed_world(args.robots).replace(observation=observation_kind(actor.observation))
+    world = deployed_world(args.robots).replace(observation=observation_kind(actor.observation),
+                                                sensing_radius=float(actor.spec.get("sensing_radius", 4.0)))
     cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=world, **assist, **extra)
     actor.check_compatible(cfg.world)
     print(f"# BridgeCore (cmd_vel, {assist}{', ' + ', '.join(args.bridge) if args.bridge else ''}) -> unicycle "

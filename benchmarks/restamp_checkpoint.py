@@ -1,12 +1,12 @@
 """Ships a trained actor under a new name with another observation spec of the same layout, its weights unchanged.
 
 An actor fitted on observations that one kind computes, while its run's config named an older kind of the same
-slots (resume/imitation_assigned_margin_moving_more: sensed/4's slots, the free-goal slot from the neighbourhood
+slots (resume/imitation_assigned_wide: sensed/4's slots, the free-goal slot from the neighbourhood
 assignment, which is sensed/5), declares the kind it read: the weights and obs_scale are copied as they are, the spec's
 observation and obs_layout become the new kind's, and the sidecar's training record says where it came from.
 Refuses kinds whose slots differ (the weights would read the wrong numbers).
 
-    python benchmarks/restamp_checkpoint.py resume/imitation_assigned_margin_moving_more/best.npz \
+    python benchmarks/restamp_checkpoint.py resume/imitation_assigned_wide/best.npz \
         sensed_assigned imitation_assigned
 """
 from __future__ import annotations

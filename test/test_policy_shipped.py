@@ -6,7 +6,7 @@ import numpy as np
 from lgpf_policy import evaluate
 from lgpf_policy.checkpoint import load_actor
 from lgpf_policy.controllers import PolicyController
-from lgpf_sim.world.config import WorldConfig
+from lgpf_sim.world.config import WorldConfig, shipped_sensing_radius
 from lgpf_sim.world.controllers import run_episode
 
 
@@ -25,7 +25,8 @@ def test_shipped_pic_k10_keeps_completion():
 def check_sensed_actor(observation: str, expected_name: str, spec: str):
     from lgpf_policy.checkpoint import default_checkpoint
     for robots in (10, 40):
-        cfg = WorldConfig(observation=observation, sensing_radius=4.0).for_robots(robots, 30)
+        cfg = WorldConfig(observation=observation,
+                          sensing_radius=shipped_sensing_radius(observation)).for_robots(robots, 30)
         name = default_checkpoint(robots, observation=cfg.observation)
         assert name == expected_name
         actor = load_actor(name, cfg)

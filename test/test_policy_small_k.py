@@ -2,7 +2,7 @@
 only, imitation_claims and imitation_assigned, leave robots standing off their goals at K = 1 to 6).
 
 Each observation's family has a small-swarm fine-tune that serves those K (its spec's serves_robots): the default,
-sensed/5, has imitation_assigned_small (K = 1-6, config/train/imitation_assigned_small_k.yaml); sensed/4 has
+sensed/5, has imitation_assigned_small (K = 1-6, config/train/imitation_assigned_small_wide.yaml); sensed/4 has
 imitation_claims_small (K = 2-5, config/train/imitation_claims_small_k.yaml). Offline (lgpf_sim's episode runner, the
 world the nodes run: deployed_world), no shield, no assist: fixed-seed episodes of built-in shapes at K = 3 and 4 and
 of random Poisson-disc goals at K = 1, 3 and 4 end with every goal covered, with either observation named."""
@@ -12,7 +12,7 @@ import pytest
 from lgpf_policy import evaluate
 from lgpf_policy.checkpoint import default_checkpoint, load_actor
 from lgpf_policy.controllers import PolicyController
-from lgpf_sim.world.config import deployed_world
+from lgpf_sim.world.config import deployed_world, shipped_sensing_radius
 from lgpf_sim.world.controllers import run_episode
 
 SHAPES = ["a square", "a triangle", "the letter L"]
@@ -22,7 +22,7 @@ SEED = 29
 def completions(robots: int, episodes: int, shapes, observation: str | None = None) -> list[float]:
     cfg = deployed_world(robots).replace(episode_steps=600)    # 60 s, as lgpf-eval's shape episodes
     if observation:
-        cfg = cfg.replace(observation=observation)
+        cfg = cfg.replace(observation=observation, sensing_radius=shipped_sensing_radius(observation))
     actor = load_actor(default_checkpoint(robots, observation=cfg.observation), cfg)
     ctrl = PolicyController(actor, cfg)
     out = []

@@ -540,3 +540,18 @@ def test_a_stop_signal_during_the_warm_start_ends_the_run_promptly(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+def test_the_training_evaluation_takes_a_lone_robot_whose_inter_agent_distance_is_undefined():
+    # a robot_counts list with K = 1 (imitation_assigned_small_wide.yaml): its episodes have no inter-agent distance,
+    # which the mean over K leaves out instead of failing the run's closing evaluation
+    from lgpf_policy.run_book import evaluate_counts
+    from lgpf_sim.world.config import WorldConfig
+    from lgpf_sim.world.observation import world_obs_dim
+    args = load_args(None, dict(TINY, eval_episodes=2, shapes=[]))
+    cfg = WorldConfig()
+    actor = Actor(world_obs_dim(cfg), 32)
+    worlds = {1: cfg.replace(episode_steps=5), 4: cfg.replace(episode_steps=5)}
+    out = evaluate_counts(actor, args, worlds, "cpu")
+    assert np.isfinite(out["inter_agent_distance"]) and np.isfinite(out["completion"])
+    assert {"completion_k1", "completion_k4", "collisions_k1"} <= set(out)

@@ -98,7 +98,7 @@ def test_the_observer_keeps_each_robots_choice_until_the_goals_change():
 
 
 def test_the_shipped_sensed5_actor_declares_the_kind_and_its_keep_and_is_the_kinds_default():
-    actor = load_actor("imitation_assigned", cfg=CFG)
+    actor = load_actor("imitation_assigned", cfg=deployed_world(10))   # sensed/5 at the shipped 8 m
     assert actor.observation == KIND.spec == "sensed/5" and actor.spec["obs_layout"] == KIND.layout
     assert f"times {1 - KIND.keep:g}" in actor.spec["obs_layout"]
     assert default_checkpoint(10, observation="sensed_assigned") == "imitation_assigned"
@@ -118,7 +118,7 @@ def test_a_policy_node_refuses_the_sensed5_actor_against_a_sensed4_world_and_run
     assert "the actor reads sensed/5" in refused.stdout + refused.stderr
     code = ("import sys, numpy as np, lgpf_policy.policy_node; from lgpf_policy.checkpoint import load_actor; "
             "from lgpf_sim.world.config import deployed_world; from lgpf_sim.world.observation import WorldObserver; "
-            "cfg = deployed_world().replace(observation='sensed_assigned', sensing_radius=4.0); "
+            "cfg = deployed_world(); "
             "rng = np.random.default_rng(0); p = rng.uniform(-2, 2, (10, 2)); "
             "u = load_actor('imitation_assigned', cfg=cfg).offset(WorldObserver(cfg).observe(p, 0 * p, p[::-1] + 0.5)); "
             "sys.exit(1 if 'torch' in sys.modules or u.shape != (10, 2) else 0)")
@@ -150,7 +150,7 @@ def _form_around_a_silent_robot(poses, members, steps=600):
 
 @pytest.mark.parametrize("at", sorted(CUT_POSES))
 def test_a_silent_robot_at_the_edge_of_sensing_range_keeps_no_robot_off_its_goal(at):
-    # counted in, robot 3 (3.9-4.1 m from robot 8, the sensing radius 4 m) turned robot 8's assignment from goal 3
+    # counted in, robot 3 (3.9-4.1 m from robot 8, the sensing radius of then, 4 m) turned robot 8's assignment from goal 3
     # to a shift of the whole side whenever it came into range and back when it left: 8 of 9 for good
     # (benchmarks/silent_robot_replay.py on CI36's events); left out, the nine form
     planned = np.ones(10, bool)

@@ -11,9 +11,10 @@ from lgpf_pattern_synth import SynthConfig
 from lgpf_ros.node_params import field_docs
 from lgpf_ros.parameter_files import read_parameters
 from lgpf_sim.node import swarm_parameters
-from lgpf_sim.node.swarm_parameters import RANGES, SHIPPED_WORDS, SWARM, TRAINING_FIELDS, UNDOCUMENTED, world_config
-from lgpf_sim.world.config import (OBSERVATIONS, ROBOTS, SHIPPED_FOR_ROBOTS, SHIPPED_OBSERVATIONS, WorldConfig,
-                                   deployed_world, shipped_observation)
+from lgpf_sim.node.swarm_parameters import (RANGES, SHIPPED_DEFAULTS, SWARM, TRAINING_FIELDS, UNDOCUMENTED,
+                                           world_config)
+from lgpf_sim.world.config import (OBSERVATIONS, ROBOTS, SHIPPED_FOR_ROBOTS, SHIPPED_OBSERVATIONS, SHIPPED_SENSING,
+                                   WorldConfig, deployed_world, shipped_observation)
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 WORLD = deployed_world()
@@ -49,8 +50,10 @@ def test_each_world_parameter_is_its_fields_kind_default_and_docstring():
     for name in RANGES:
         param = SWARM[name]
         assert not param.dynamic, name   # the world is fixed while a node runs
-        if name == "observation":   # '': the shipped actor's for the node's robots, resolved by world_config
-            assert param.default == SHIPPED_FOR_ROBOTS and param.description == SHIPPED_WORDS + docs[name]
+        if name in SHIPPED_DEFAULTS:   # '' / 0: the shipped actor's for the node's robots, resolved by world_config
+            shipped, words = SHIPPED_DEFAULTS[name]
+            assert param.default == shipped and param.description == words + docs[name]
+            assert type(param.default) is type(getattr(WORLD, name)), name
             continue
         assert param.default == getattr(WORLD, name) and type(param.default) is type(getattr(WORLD, name)), name
         if name in UNDOCUMENTED:
@@ -65,7 +68,7 @@ PROBES = {float: [-1.0, 0.0, 1e-9, 0.25, 1.0, 2.0, 100.0], int: [-1, 0, 1, 5], b
 # the one value a parameter range cannot refuse: an open upper bound (WorldConfig refuses it at start-up, with
 # its reason, through world_config)
 OPEN_ABOVE = {("damping", 1.0)}
-RESOLVED = {("observation", SHIPPED_FOR_ROBOTS)}
+RESOLVED = {("observation", SHIPPED_FOR_ROBOTS), ("sensing_radius", SHIPPED_SENSING)}
 """Values a parameter takes that world_config turns into one WorldConfig takes."""
 
 
@@ -114,7 +117,7 @@ def test_every_node_declares_a_swarm_name_as_the_swarm_table_does():
 
 
 def test_the_shipped_observation_is_chosen_by_robots_over_every_k():
-    covered = [k for low, high, _ in SHIPPED_OBSERVATIONS for k in range(low, (high or 1000) + 1)]
+    covered = [k for low, high, _, _ in SHIPPED_OBSERVATIONS for k in range(low, (high or 1000) + 1)]
     assert covered == list(range(1, 1001)), "SHIPPED_OBSERVATIONS must name one observation for each K, in order"
     assert WORLD == deployed_world(ROBOTS)
     for robots in (1, 5, 7, 8, 10, 30, 50, 51, 100, 1000):
@@ -123,6 +126,11 @@ def test_the_shipped_observation_is_chosen_by_robots_over_every_k():
         assert world_config({"robots": robots}) == deployed_world(robots)
         assert world_config({"robots": robots, "observation": ""}).observation == kind
         assert world_config({"robots": robots, "observation": "paper"}).observation == "paper"
+        # a sensing radius of 0 is the shipped actors' of the observation, whichever K
+        assert world_config({"robots": robots, "sensing_radius": 0.0}).sensing_radius == (8.0 if robots <= 50 else 4.0)
+        for kind, sensing in (("sensed_assigned", 8.0), ("sensed_claims", 4.0), ("sensed_memory", 4.0)):
+            assert world_config({"robots": robots, "observation": kind, "sensing_radius": 0.0}).sensing_radius == sensing
+        assert world_config({"robots": robots, "sensing_radius": 2.5}).sensing_radius == 2.5
     for bad in (0, -3, 2.5, True):
         with pytest.raises(ValueError, match="robots must be an integer"):
             shipped_observation(bad)

@@ -12,6 +12,8 @@
 # resume/assigned_pic_close_anchor); its best (3000 updates) keeps its start's completion and collisions on the same
 # episodes but not its time: Table I 19.30 / 20.55 / 20.70 steps, collisions 0.01 / 0.01 / 0.00 (start 19.34 / 20.91 /
 # 20.65, 0.01 / 0.01 / 0.00); the 60 s shapes at K = 30 25.15 steps, 0.00 collisions (start 25.05, 0.00). Not shipped.
+# Since the shipped imitation_assigned senses 8 m (imitation_assigned_wide.yaml) this config fine-tunes that actor at
+# 8 m; the figures above and the run folder resume/assigned_pic_close_anchor are the 4 m actor's, before.
 exp_name: assigned_pic_close_anchor
 init_actor: imitation_assigned
 actor_output: sigmoid
@@ -19,7 +21,7 @@ robot_counts: [10, 20, 30]
 density_robots: 30
 critic: pic
 num_envs: 32
-world: {observation: sensed_assigned, sensing_radius: 4.0, alpha: 5.0}
+world: {observation: sensed_assigned, sensing_radius: 8.0, alpha: 5.0}
 shape_fraction: 0.5
 coverage_bonus: 1.0
 reward_scale: 1.0

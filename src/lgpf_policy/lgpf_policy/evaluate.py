@@ -44,7 +44,7 @@ ALGORITHMS = {"shipped": "the shipped actor for K, what the nodes run with no fl
               "imitation_pic": "imitation + MADDPG/PIC (imitation_assigned fine-tuned, "
                                f"config/train/assigned_pic_close_anchor.yaml), {KINDS['sensed_assigned'].spec}",
               "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA on the "
-                                    "assignment slot, config/train/imitation_assigned_margin_moving_more.yaml), "
+                                    "assignment slot, sensing 8 m, config/train/imitation_assigned_wide.yaml), "
                                     f"{KINDS['sensed_assigned'].spec}",
               "imitation_claims_assigned": "imitation_claims reading sensed/4 with its free-goal slot from the "
                                            "neighbourhood assignment (lgpf_policy.assigned_orca.AssignedSlotPolicy)",

@@ -27,7 +27,7 @@ from std_msgs.msg import Float32MultiArray
 from lgpf_policy.checkpoint import CheckpointError, default_checkpoint, load_actor
 from lgpf_sim.node.swarm_parameters import OBSERVATION_WORLD, swarm_table, world_config
 from lgpf_sim.node.wire import read_float32_multiarray, twist_stamped_payload
-from lgpf_sim.world.config import SHIPPED_FOR_ROBOTS, observation_kind
+from lgpf_sim.world.config import SHIPPED_FOR_ROBOTS, SHIPPED_SENSING, observation_kind
 from lgpf_sim.world.observation_kinds import SPECS
 from lgpf_ros import diagnostics
 from lgpf_ros.node_params import Param, declare_parameters
@@ -61,8 +61,8 @@ def world_and_checkpoint_table() -> dict[str, Param]:
 def load_configured_actor(node: Node):
     """The actor named by the 'checkpoint' parameter ('' = the shipped actor for 'robots' of the observation's
     family, lgpf_policy.checkpoint.default_checkpoint), checked against the world parameters; a named actor
-    with the observation left '' reads its own (raises CheckpointError / CheckpointMismatch; ValueError where
-    they describe no world)."""
+    with the observation left '' (the sensing radius 0) reads its own (raises CheckpointError /
+    CheckpointMismatch; ValueError where they describe no world)."""
     name, values = node.parameters['checkpoint'], dict(node.parameters)
     if not name:
         try:
@@ -72,6 +72,8 @@ def load_configured_actor(node: Node):
     actor = load_actor(name)
     if values['observation'] == SHIPPED_FOR_ROBOTS:   # the actor's own (the default one's is the K's)
         values['observation'] = observation_kind(actor.observation)
+    if values['sensing_radius'] == SHIPPED_SENSING and 'sensing_radius' in actor.spec:   # likewise
+        values['sensing_radius'] = float(actor.spec['sensing_radius'])
     actor.check_compatible(world_config(values))
     return actor
 

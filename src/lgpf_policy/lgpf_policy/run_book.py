@@ -70,8 +70,8 @@ def evaluate_actor(actor: Actor, args, cfg, robots: int, episodes: int, seed: in
         obs = env.obs
     traj = np.stack(trajectory, axis=1)  # [B, T, K, 2]
     scores = [metrics.formation_metrics(traj[b], goals[b], cfg.radius) for b in range(episodes)]
-    out = {k: [m[k] for m in scores] for k in metrics.METRICS}
-    return {k: float(np.mean(v)) for k, v in out.items()}
+    out = {k: [np.nan if m[k] is None else m[k] for m in scores] for k in metrics.METRICS}
+    return {k: float(np.mean(v)) for k, v in out.items()}   # a lone robot has no inter-agent distance: nan
 
 
 def evaluate_counts(actor: Actor, args, worlds: dict, device) -> dict:
@@ -79,7 +79,9 @@ def evaluate_counts(actor: Actor, args, worlds: dict, device) -> dict:
     several ('<metric>_k<K>' for completion and collisions)."""
     per_k = {K: evaluate_actor(actor, args, cfg, K, args.eval_episodes, args.eval_seed, device)
              for K, cfg in worlds.items()}
-    mean = {name: float(np.mean([m[name] for m in per_k.values()])) for name in next(iter(per_k.values()))}
+    # nanmean: K = 1 has no inter-agent distance (nan), the other K's do
+    values = {name: [m[name] for m in per_k.values()] for name in next(iter(per_k.values()))}
+    mean = {name: float(np.nanmean(v)) if not np.isnan(v).all() else float("nan") for name, v in values.items()}
     if len(per_k) > 1:
         mean.update({f"{name}_k{K}": m[name] for K, m in per_k.items() for name in ("completion", "collisions")})
     return mean

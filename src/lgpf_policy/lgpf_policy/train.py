@@ -266,7 +266,8 @@ class Learner:
 
 def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
     """Fine-tuning: init_state's actor and critic (the PIC critic serves any K), then init_actor's
-    actor. Returns the CPU-minutes they were trained for."""
+    actor (checked against cfg but for the sensing radius, which a fine-tune may change). Returns the CPU-minutes
+    they were trained for."""
     inherited = 0.0
     if args.init_state:
         init = torch.load(args.init_state, map_location=device, weights_only=False)
@@ -276,7 +277,9 @@ def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
             critic.load_state_dict(init["critic"])
     if args.init_actor:  # after init_state, so a run's best actor can go with its critic
         from .checkpoint import load_training_info
-        init = load_actor(args.init_actor, cfg)
+        init = load_actor(args.init_actor)
+        # a warm start may sense farther or nearer than it was trained to: the same layout, read anew
+        init.check_compatible(cfg.replace(sensing_radius=init.spec.get("sensing_radius", cfg.sensing_radius)))
         if init.output != actor.output:
             raise ValueError(f"init_actor {args.init_actor} has a {init.output} output but actor_output is "
                              f"{actor.output!r}; set actor_output: {init.output}")

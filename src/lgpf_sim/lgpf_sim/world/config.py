@@ -132,17 +132,22 @@ class WorldConfig:
         return dataclasses.replace(self, **changes)
 
 
-SHIPPED_OBSERVATIONS = ((1, 50, "sensed_assigned"), (51, None, "sensed_claims"))
-"""The observation the shipped actor for K robots reads, as (lowest K, highest K or None, observation kind): the
-default actor is chosen by K (lgpf_policy.checkpoint.default_checkpoint), and its observation with it.
+SHIPPED_OBSERVATIONS = ((1, 50, "sensed_assigned", 8.0), (51, None, "sensed_claims", 4.0))
+"""The observation the shipped actor for K robots reads, as (lowest K, highest K or None, observation kind, sensing
+radius): the default actor is chosen by K (lgpf_policy.checkpoint.default_checkpoint), and its observation with it.
 imitation_assigned (sensed/5; imitation_assigned_small at K <= 6) forms K = 1-50 faster than imitation_claims
 (sensed/4); above K = 50 it is slower and its observation costs more per step, so imitation_claims serves those
-(benchmarks/results/eval_imitation_assigned_other_k.txt, eval_assigned_small_k.txt)."""
-SHIPPED_SENSING_RADIUS = 4.0
-"""The sensing radius every shipped sensed actor was trained with."""
+(benchmarks/results/eval_imitation_assigned_other_k.txt, eval_assigned_small_k.txt). The assigning actors sense
+8 m: in the deployed arena (6 m square) nearly every robot senses every other, so neighbours solve nearly the same
+assignment and keep their goals, 1.1x the central optimum's time instead of 1.4-2.0x at 4 m (eval_sensing_8m.txt);
+at 4 m two robots at the edge of each other's range switch goals as they come in and out of it. imitation_claims
+senses 4 m: its observation costs O(K) per step at K = 1000, which an 8 m neighbourhood (4x the robots) would not."""
 SHIPPED_FOR_ROBOTS = ""
 """The observation parameter's value that means: the one the shipped actor for `robots` reads (shipped_observation),
 what config/swarm.yaml, every node, lgpf-up and the launch files default to."""
+SHIPPED_SENSING = 0.0
+"""The sensing_radius parameter's value that means: the shipped actor's for `robots` (shipped_observation), what
+config/swarm.yaml and every node default to."""
 
 
 def shipped_observation(robots: int = ROBOTS) -> dict:
@@ -151,8 +156,21 @@ def shipped_observation(robots: int = ROBOTS) -> dict:
     paper's actors and the RL interfaces (PettingZoo, Gymnasium) are built on it."""
     if not (isinstance(robots, int) and not isinstance(robots, bool) and robots >= 1):
         raise ValueError(f"robots must be an integer >= 1, got {robots!r}")
-    kind = next(name for low, high, name in SHIPPED_OBSERVATIONS if low <= robots and (high is None or robots <= high))
-    return {"observation": kind, "sensing_radius": SHIPPED_SENSING_RADIUS}
+    kind, sensing = next((name, r) for low, high, name, r in SHIPPED_OBSERVATIONS
+                         if low <= robots and (high is None or robots <= high))
+    return {"observation": kind, "sensing_radius": sensing}
+
+
+UNSHIPPED_SENSING_RADIUS = 4.0
+"""The sensing radius of an observation kind that no shipped actor reads: the one every earlier sensed actor was
+trained with."""
+
+
+def shipped_sensing_radius(observation: str) -> float:
+    """The sensing radius of the shipped actors that read `observation` (a kind or its spec; SHIPPED_OBSERVATIONS),
+    UNSHIPPED_SENSING_RADIUS for a kind none reads."""
+    kind = observation_kind(observation)
+    return next((r for _, _, name, r in SHIPPED_OBSERVATIONS if name == kind), UNSHIPPED_SENSING_RADIUS)
 
 
 def deployed_world(robots: int = ROBOTS) -> WorldConfig:

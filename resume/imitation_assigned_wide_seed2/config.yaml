@@ -1,0 +1,76 @@
+exp_name: imitation_assigned_wide_seed2
+runs_dir: /tmp/s11/runs
+seed: 2
+device: cpu
+torch_threads: 1
+resume: true
+init_state: ''
+init_actor: imitation_claims
+robots: 10
+robot_counts:
+- 10
+- 20
+- 30
+- 50
+density_robots: 30
+num_envs: 32
+world:
+  observation: sensed_claims
+  sensing_radius: 8.0
+  alpha: 2.0
+shape_fraction: 0.5
+shapes: []
+coverage_bonus: 0.0
+formation_bonus: 0.0
+reward_scale: 0.1
+reward_per_robot: false
+imitation:
+  teacher: assigned_orca
+  iterations: 8
+  episodes: 12
+  episodes_at: {}
+  robot_counts: []
+  steps: 150
+  epochs: 4
+  close_weight: 5.0
+  margin: 0.5
+  stall_weight: 30.0
+  stall_margin: 0.0
+  chain_fraction: 0.5
+  chain_start: end
+  polish_epochs: 0
+  lr: 0.0005
+  stall_turn: -45.0
+  batch_size: 1024
+  approach_weight: 0.0
+  approach_horizon: 1.0
+  moving_weight: 30.0
+  moving_speed: 0.3
+  assigned_slot: true
+actor_delay_updates: 0
+anchor_weight: 0.0
+close_anchor_weight: 0.0
+critic: pic
+hidden: 128
+actor_output: sigmoid
+total_env_steps: 0
+buffer_size: 300000
+batch_size: 1024
+gamma: 0.95
+tau: 0.01
+actor_lr: 0.01
+critic_lr: 0.01
+grad_clip: 0.5
+logit_reg: 0.001
+temperature: 1.0
+learning_starts: 20000
+transitions_per_update: 64
+autocast_bf16: false
+eval_every_updates: 1000
+eval_episodes: 16
+eval_seed: 12345
+collision_weight: 0.02
+time_weight: 0.0
+save_every_updates: 1000
+max_cpu_minutes: 0.0
+tensorboard: true
