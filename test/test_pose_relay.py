@@ -48,7 +48,9 @@ def test_relay_and_a_bridge_reading_it(ros_domain, processes, tmp_path):
     from std_msgs.msg import Float32MultiArray
 
     params = tmp_path / "relay_test.yaml"
-    params.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"robots": 3, "relay_rate": 20.0}},
+    # a 4 m sensing radius: at the shipped 8 m every robot of the 6 m arena is within reach of every other
+    swarm = {"robots": 3, "relay_rate": 20.0, "sensing_radius": 4.0}
+    params.write_text(yaml.safe_dump({"/**": {"ros__parameters": swarm},
                                       "/robot_0/bridge_node": {"ros__parameters": {
                                           "robots": 3, "poses_from": "relay", "gain": 0.5, "assist": False}}}))
     relay = processes.start(node_cmd("lgpf_robot_bridge.pose_relay_node", "--params-file", str(params)),
