@@ -348,7 +348,7 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print only the JSON means on stdout")
     p.add_argument("--world", nargs="*", default=[], metavar="KEY=VALUE",
                    help="WorldConfig overrides of the nodes' world (the shipped actor's observation for the first K, "
-                        "sensing_radius 4.0; learned controllers always get the observation their checkpoint reads)")
+                        "and its sensing radius; learned controllers always get the observation their checkpoint reads)")
     p.add_argument("--density-robots", type=int, default=0, metavar="N",
                    help="K above N run in an arena grown to the density of N robots (half-width x sqrt(K/N)); "
                         "0: every K in the same arena")
