@@ -21,10 +21,11 @@ import sys
 
 import numpy as np
 
+from lgpf_bringup.options import checkpoint_world
 from lgpf_pattern_synth import SynthConfig, synthesize
 from lgpf_policy.checkpoint import default_checkpoint, load_actor
 from lgpf_robot_bridge.core import BridgeConfig, BridgeCore
-from lgpf_sim.world.config import deployed_world, observation_kind
+from lgpf_sim.world.config import deployed_world
 from lgpf_sim.world.diff_drive import diff_drive_step
 from lgpf_sim.world.sampling import poisson_disc
 
@@ -114,9 +115,9 @@ def main(argv=None):
     extra = {name: value(text) for name, text in (item.split("=", 1) for item in args.bridge)}
     assist = {"assist": args.assist} if isinstance(args.assist, bool) else \
         {"assist": True, "assist_patience": float(args.assist)}
-    actor = load_actor(args.checkpoint or default_checkpoint(args.robots))
-    world = deployed_world(args.robots).replace(observation=observation_kind(actor.observation),
-                                                sensing_radius=float(actor.spec.get("sensing_radius", 4.0)))
+    checkpoint = args.checkpoint or default_checkpoint(args.robots)
+    actor = load_actor(checkpoint)
+    world = deployed_world(args.robots).replace(**checkpoint_world(checkpoint))   # the observation the actor reads
     cfg = BridgeConfig(robots=args.robots, mode="cmd_vel", world=world, **assist, **extra)
     actor.check_compatible(cfg.world)
     print(f"# BridgeCore (cmd_vel, {assist}{', ' + ', '.join(args.bridge) if args.bridge else ''}) -> unicycle "
