@@ -1,7 +1,7 @@
 """Actor shapes, PIC critic permutation invariance (and the MADDPG critic's lack of it)."""
 import torch
 
-from lgpf_policy.networks import MLPCritic, PICCritic, Actor, gumbel_softmax, soft_update
+from lgpf_policy.networks import MLPCritic, PICCritic, Actor, gumbel_sigmoid, gumbel_softmax, soft_update
 
 
 def test_actor_shapes_and_actions_are_probabilities():
@@ -34,6 +34,15 @@ def test_gumbel_softmax_follows_the_logits():
     # argmax of logits + Gumbel noise is a sample of softmax(logits): P(0) = e^3 / (e^3 + 4)
     p0 = torch.exp(torch.tensor(3.0)) / (torch.exp(torch.tensor(3.0)) + 4)
     assert abs((picks == 0).float().mean() - p0) < 0.02
+
+
+def test_the_noise_scale_scales_the_exploration_noise():
+    torch.manual_seed(0)
+    logits = torch.full((20000, 5), 0.5)
+    assert torch.allclose(gumbel_sigmoid(logits, noise_scale=0.0), torch.sigmoid(logits))
+    assert torch.allclose(gumbel_softmax(logits, noise_scale=0.0), torch.softmax(logits, -1))
+    spread = [gumbel_sigmoid(logits, noise_scale=s).std().item() for s in (0.3, 1.0)]
+    assert 0.1 < spread[0] < 0.5 * spread[1], spread
 
 
 def test_pic_critic_is_permutation_invariant():

@@ -555,3 +555,32 @@ def test_the_training_evaluation_takes_a_lone_robot_whose_inter_agent_distance_i
     out = evaluate_counts(actor, args, worlds, "cpu")
     assert np.isfinite(out["inter_agent_distance"]) and np.isfinite(out["completion"])
     assert {"completion_k1", "completion_k4", "collisions_k1"} <= set(out)
+
+
+def updated_parameters(deterministic_targets: bool, torch_seed: int) -> torch.Tensor:
+    """The actor's and critic's parameters after one update of the same nets on the same batch, torch seeded so."""
+    from lgpf_policy.train import Learner, update, world_config
+    from lgpf_sim.world.observation import world_obs_dim
+    args = load_args(None, dict(TINY, actor_lr=1e-2, critic_lr=1e-2, deterministic_targets=deterministic_targets))
+    cfg = world_config(args)
+    D, K = world_obs_dim(cfg), 4
+    torch.manual_seed(0)
+    nets = Learner.create(args, cfg, D, K, torch.device("cpu"))
+    gen = torch.Generator().manual_seed(0)
+    z = torch.randn(32, K, D, generator=gen)
+    batch = (z, torch.softmax(torch.randn(32, K, 5, generator=gen), -1), torch.randn(32, generator=gen), z.flip(0))
+    torch.manual_seed(torch_seed)
+    update(args, nets, batch, None, True, torch.device("cpu"), cfg)
+    return torch.cat([p.detach().flatten() for p in [*nets.actor.parameters(), *nets.critic.parameters()]])
+
+
+def test_deterministic_targets_take_the_actors_own_action_in_the_td_target_and_the_actor_loss():
+    # the paper's MADDPG draws relaxed samples in both, so the update depends on the noise drawn; with
+    # deterministic_targets nothing in the update is drawn
+    assert torch.equal(updated_parameters(True, 1), updated_parameters(True, 2))
+    assert not torch.equal(updated_parameters(False, 1), updated_parameters(False, 2))
+
+
+def test_explore_noise_must_not_be_negative():
+    with pytest.raises(ValueError, match="explore_noise"):
+        load_args(None, dict(TINY, explore_noise=-0.1))

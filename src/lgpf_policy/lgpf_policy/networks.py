@@ -43,25 +43,25 @@ class Actor(nn.Module):
         x = F.relu(self.l1(x))
         return self.l2(x)
 
-    def forward(self, obs: torch.Tensor, explore: bool = False, temperature: float = 1.0):
-        """Returns (action values [..., 5], logits [..., 5])."""
+    def forward(self, obs: torch.Tensor, explore: bool = False, temperature: float = 1.0, noise_scale: float = 1.0):
+        """Returns (action values [..., 5], logits [..., 5]); explore: a relaxed sample, its noise times noise_scale."""
         logits = self.logits(obs)
         if self.output == "sigmoid":
-            return gumbel_sigmoid(logits, temperature) if explore else torch.sigmoid(logits), logits
-        return gumbel_softmax(logits, temperature) if explore else torch.softmax(logits, -1), logits
+            return gumbel_sigmoid(logits, temperature, noise_scale) if explore else torch.sigmoid(logits), logits
+        return gumbel_softmax(logits, temperature, noise_scale) if explore else torch.softmax(logits, -1), logits
 
 
-def gumbel_softmax(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tensor:
-    """Relaxed one-hot sample softmax((logits + g) / temperature), g ~ Gumbel(0, 1)."""
+def gumbel_softmax(logits: torch.Tensor, temperature: float = 1.0, noise_scale: float = 1.0) -> torch.Tensor:
+    """Relaxed one-hot sample softmax((logits + s g) / temperature), g ~ Gumbel(0, 1), s = noise_scale."""
     u = torch.rand_like(logits).clamp_(1e-10, 1.0 - 1e-7)
     g = -torch.log(-torch.log(u))
-    return torch.softmax((logits + g) / temperature, dim=-1)
+    return torch.softmax((logits + noise_scale * g) / temperature, dim=-1)
 
 
-def gumbel_sigmoid(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tensor:
-    """Relaxed Bernoulli sample sigmoid((logits + l) / temperature) per value, l ~ Logistic(0, 1)."""
+def gumbel_sigmoid(logits: torch.Tensor, temperature: float = 1.0, noise_scale: float = 1.0) -> torch.Tensor:
+    """Relaxed Bernoulli sample sigmoid((logits + s l) / temperature) per value, l ~ Logistic(0, 1), s = noise_scale."""
     u = torch.rand_like(logits).clamp_(1e-7, 1.0 - 1e-7)
-    return torch.sigmoid((logits + torch.log(u) - torch.log1p(-u)) / temperature)
+    return torch.sigmoid((logits + noise_scale * (torch.log(u) - torch.log1p(-u))) / temperature)
 
 
 class PICCritic(nn.Module):

@@ -126,6 +126,13 @@ class Args:
     """weight of mean(logits^2) in the actor loss (MADDPG's regulariser of the softmax policy)"""
     temperature: float = 1.0
     """Gumbel-softmax temperature"""
+    explore_noise: float = 1.0
+    """scale of the Gumbel (softmax) or logistic (sigmoid) noise on the logits of the actions collected (1: the
+    paper's MADDPG)"""
+    deterministic_targets: bool = False
+    """the TD target and the actor loss take the actor's deterministic action (DDPG's form), so the critic learns
+    the Q of the actor as it is evaluated and deployed; False: relaxed samples in both (the paper's MADDPG), the Q
+    of the noisy policy"""
     learning_starts: int = 20_000
     """transitions collected before the first update"""
     transitions_per_update: int = 64
@@ -189,6 +196,8 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
         if not senses_velocities(world_config(args)):
             raise ValueError("imitation approach_weight needs the sensed robots' velocities: world.observation "
                              f"sensed_velocities, sensed_memory or sensed_claims, not {world_config(args).observation!r}")
+    if not args.explore_noise >= 0:
+        raise ValueError(f"explore_noise scales the exploration noise: it must be >= 0, got {args.explore_noise!r}")
     return args
 
 
@@ -345,7 +354,7 @@ def collect(args: Args, actor: Actor, envs: dict, obs: dict, buffers: dict, run:
     and formation bonuses, per robot with reward_per_robot."""
     for K, env in envs.items():
         with torch.no_grad():
-            act, _ = actor(obs[K], explore=True, temperature=args.temperature)
+            act, _ = actor(obs[K], explore=True, temperature=args.temperature, noise_scale=args.explore_noise)
         next_obs, reward, done, info = env.step(act)
         completion = info["completion"].to(reward.dtype)
         # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
@@ -374,7 +383,7 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
     z, a, r, z_next = batch
     # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
     with torch.no_grad(), autocast(args, device):
-        a_next, _ = nets.actor_target(z_next, explore=True, temperature=args.temperature)
+        a_next, _ = nets.actor_target(z_next, explore=not args.deterministic_targets, temperature=args.temperature)
         y = r + args.gamma * nets.critic_target(z_next, a_next).float()
     with autocast(args, device):
         q = nets.critic(z, a).float()
@@ -388,7 +397,7 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
         # ---- actor: max_theta E[Q_phi(z, a)|a_i = pi_theta(z_i)]  (eq. 1; shared theta, all i at once)
         nets.critic.requires_grad_(False)
         with autocast(args, device):
-            a_pi, logits = nets.actor(z, explore=True, temperature=args.temperature)
+            a_pi, logits = nets.actor(z, explore=not args.deterministic_targets, temperature=args.temperature)
             q_pi = nets.critic(z, a_pi).float()
         logit_reg = (logits.float() ** 2).mean()
         scale, drift = torch.ones(()), torch.zeros(())
