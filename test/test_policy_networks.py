@@ -1,4 +1,5 @@
 """Actor shapes, PIC critic permutation invariance (and the MADDPG critic's lack of it)."""
+import pytest
 import torch
 
 from lgpf_policy.networks import MLPCritic, PICCritic, Actor, gumbel_sigmoid, gumbel_softmax, soft_update
@@ -45,9 +46,10 @@ def test_the_noise_scale_scales_the_exploration_noise():
     assert 0.1 < spread[0] < 0.5 * spread[1], spread
 
 
-def test_pic_critic_is_permutation_invariant():
+@pytest.mark.parametrize("layers", ["authors", "mean"])
+def test_pic_critic_is_permutation_invariant(layers):
     torch.manual_seed(0)
-    critic = PICCritic(obs_dim=24)
+    critic = PICCritic(obs_dim=24, layers=layers)
     # random weights of a normal scale, so the test sees more than the head's bias
     for p in critic.parameters():
         torch.nn.init.normal_(p, std=0.5)
@@ -61,6 +63,20 @@ def test_pic_critic_is_permutation_invariant():
     # the action matters, and the critic serves any number of robots
     assert not torch.allclose(critic(obs, torch.rand(16, 10, 5)), q)
     assert critic(torch.randn(4, 30, 24), torch.rand(4, 30, 5)).shape == (4,)
+
+
+def test_mean_pic_layers_keep_one_feature_scale_across_robot_counts():
+    # the authors' layers divide by N twice, so the same critic's Q varies ~N^2 times less at N = 30 than at
+    # N = 3; the 'mean' layers keep it within a small factor
+    torch.manual_seed(0)
+    spreads = {}
+    for layers in ("authors", "mean"):
+        critic = PICCritic(obs_dim=8, hidden=32, layers=layers)
+        spreads[layers] = [critic(torch.randn(512, n, 8), torch.rand(512, n, 5)).std().item() for n in (3, 30)]
+    authors, mean = (s[0] / s[1] for s in (spreads["authors"], spreads["mean"]))
+    assert authors > 20 and 0.3 < mean < 3, spreads
+    with pytest.raises(ValueError, match="PIC layers"):
+        PICCritic(obs_dim=8, layers="sum")
 
 
 def test_maddpg_critic_depends_on_the_order():

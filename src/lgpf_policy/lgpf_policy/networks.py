@@ -64,19 +64,29 @@ def gumbel_sigmoid(logits: torch.Tensor, temperature: float = 1.0, noise_scale: 
     return torch.sigmoid((logits + noise_scale * (torch.log(u) - torch.log1p(-u))) / temperature)
 
 
+PIC_LAYERS = ("authors", "mean")
+
+
 class PICCritic(nn.Module):
     """Permutation-invariant critic Q_PI(z, a) = f_v o f_pool o f_GCN^(2) o f_GCN^(1)([z, a]) (eq. 6).
 
     Each layer follows the authors' code: h' = (relu(A h W_g) + relu(h W_s)) / N with the fully
     connected adjacency A = (1 - I) / N (no self loops; W_s carries the node itself). A h W_g is
     computed as (sum_j h_j W_g - h_i W_g) / N, so a layer costs O(N), not O(N^2). Max pooling over
-    robots, then a linear head. Works for any number of robots N."""
+    robots, then a linear head. Works for any number of robots N.
 
-    def __init__(self, obs_dim: int, hidden: int = 128, action_dim: int = ACTION_DIM, pool: str = "max"):
+    layers 'authors' divides each layer by N as above, so two layers scale the features by 1 / N^2: one
+    critic across robot counts sees K = 10 at 9 times K = 30's scale. 'mean' leaves that division out (the
+    neighbour messages are still averaged by A), the same scale at every N."""
+
+    def __init__(self, obs_dim: int, hidden: int = 128, action_dim: int = ACTION_DIM, pool: str = "max",
+                 layers: str = "authors"):
         super().__init__()
         if pool not in ("max", "mean"):
             raise ValueError(f"pool must be 'max' or 'mean', got {pool!r}")
-        self.pool = pool
+        if layers not in PIC_LAYERS:
+            raise ValueError(f"PIC layers must be one of {PIC_LAYERS}, got {layers!r}")
+        self.pool, self.layers = pool, layers
         in_dim = obs_dim + action_dim
         self.gc1 = nn.Linear(in_dim, hidden, bias=False)   # W_g of layer 1 (neighbour messages)
         self.nn_gc1 = nn.Linear(in_dim, hidden)             # W_s of layer 1 (the node itself)
@@ -87,12 +97,12 @@ class PICCritic(nn.Module):
             self.v.weight.mul_(0.1)
             self.v.bias.mul_(0.1)
 
-    @staticmethod
-    def _graph_layer(h: torch.Tensor, w_g: nn.Linear, w_s: nn.Linear) -> torch.Tensor:
+    def _graph_layer(self, h: torch.Tensor, w_g: nn.Linear, w_s: nn.Linear) -> torch.Tensor:
         n = h.shape[-2]
         hg = w_g(h)
         neighbours = (hg.sum(dim=-2, keepdim=True) - hg) / n   # A h W_g, A = (1 - I) / N
-        return (F.relu(neighbours) + F.relu(w_s(h))) / n
+        out = F.relu(neighbours) + F.relu(w_s(h))
+        return out / n if self.layers == "authors" else out
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """obs [B, N, D], act [B, N, 5] -> Q [B]."""
@@ -125,9 +135,9 @@ class MLPCritic(nn.Module):
             return self.l2(x.float()).squeeze(-1)
 
 
-def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128) -> nn.Module:
+def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128, pic_layers: str = "authors") -> nn.Module:
     if kind == "pic":
-        return PICCritic(obs_dim, hidden)
+        return PICCritic(obs_dim, hidden, layers=pic_layers)
     if kind == "maddpg":
         return MLPCritic(obs_dim, num_robots, hidden)
     raise ValueError(f"unknown critic {kind!r}: use 'pic' or 'maddpg'")

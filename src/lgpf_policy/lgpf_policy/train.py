@@ -101,6 +101,9 @@ class Args:
     # --- algorithm ---
     critic: str = "pic"
     """'pic' (permutation-invariant GCN critic, the paper's) or 'maddpg' (MLP over the concatenation)"""
+    pic_layers: str = "authors"
+    """the PIC critic's graph layers: 'authors' (each divided by N, as the authors' code: features scale as 1 / N^2,
+    one critic across robot counts sees K = 10 at 9x K = 30's scale) or 'mean' (not divided: one scale at every K)"""
     hidden: int = 128
     """hidden units of actor and critic"""
     actor_output: str = "softmax"
@@ -259,7 +262,7 @@ class Learner:
     @classmethod
     def create(cls, args: Args, cfg, obs_dim: int, robots: int, device) -> "Learner":
         actor = Actor(obs_dim, args.hidden, output=args.actor_output).to(device)
-        critic = make_critic(args.critic, obs_dim, robots, args.hidden).to(device)
+        critic = make_critic(args.critic, obs_dim, robots, args.hidden, args.pic_layers).to(device)
         inherited = initial_weights(args, cfg, actor, critic, device)
         return cls(actor, critic, copy.deepcopy(actor), copy.deepcopy(critic),
                    torch.optim.Adam(actor.parameters(), lr=args.actor_lr),
