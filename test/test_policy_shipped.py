@@ -58,5 +58,5 @@ def test_the_nodes_default_world_gets_the_shipped_actor_for_each_k():
         assert default_checkpoint(robots, observation=world.observation) == name
         assert kind_of(load_training_info(name)["spec"]["observation"]).name == world.observation, robots
         chosen.setdefault(name, []).append(robots)
-    assert chosen == {"imitation_assigned_small": list(range(1, 7)), "imitation_assigned": list(range(7, 51)),
-                      "imitation_claims": list(range(51, 1001))}
+    assert chosen == {"imitation_assigned_small": list(range(1, 7)), "imitation_assigned": list(range(7, 101)),
+                      "imitation_claims": list(range(101, 1001))}

@@ -268,7 +268,7 @@ def test_free_goal_orca_acts_the_same_on_a_callers_observation_of_a_world_it_rea
 
 
 def test_free_goal_orca_heads_for_the_nearest_free_goal_in_an_assigning_world():
-    """In a sensed_assigned world (the default at K <= 50) the observation's slot is the assignment's goal; the
+    """In a sensed_assigned world (the default at K <= 100) the observation's slot is the assignment's goal; the
     free-goal baseline keeps its own rule, sensed/4's nearest unclaimed goal, and acts as in a sensed_claims world."""
     from lgpf_sim.world.baselines import FreeGoalOrcaController
     from lgpf_sim.world.controllers import run_episode

@@ -120,14 +120,14 @@ def test_the_shipped_observation_is_chosen_by_robots_over_every_k():
     covered = [k for low, high, _, _ in SHIPPED_OBSERVATIONS for k in range(low, (high or 1000) + 1)]
     assert covered == list(range(1, 1001)), "SHIPPED_OBSERVATIONS must name one observation for each K, in order"
     assert WORLD == deployed_world(ROBOTS)
-    for robots in (1, 5, 7, 8, 10, 30, 50, 51, 100, 1000):
+    for robots in (1, 5, 7, 8, 10, 30, 50, 51, 100, 101, 1000):
         kind = shipped_observation(robots)["observation"]
-        assert kind == ("sensed_assigned" if robots <= 50 else "sensed_claims"), robots
+        assert kind == ("sensed_assigned" if robots <= 100 else "sensed_claims"), robots
         assert world_config({"robots": robots}) == deployed_world(robots)
         assert world_config({"robots": robots, "observation": ""}).observation == kind
         assert world_config({"robots": robots, "observation": "paper"}).observation == "paper"
         # a sensing radius of 0 is the shipped actors' of the observation, whichever K
-        assert world_config({"robots": robots, "sensing_radius": 0.0}).sensing_radius == (8.0 if robots <= 50 else 4.0)
+        assert world_config({"robots": robots, "sensing_radius": 0.0}).sensing_radius == (8.0 if robots <= 100 else 4.0)
         for kind, sensing in (("sensed_assigned", 8.0), ("sensed_claims", 4.0), ("sensed_memory", 4.0)):
             assert world_config({"robots": robots, "observation": kind, "sensing_radius": 0.0}).sensing_radius == sensing
         assert world_config({"robots": robots, "sensing_radius": 2.5}).sensing_radius == 2.5

@@ -8,7 +8,7 @@
     half_width: 3.0         # square arena [-3, 3]^2, frame `world`, x right, y up
     radius: 0.15            # robot radius R (collision: closer than 2R)
     k_nearest: 5            # observation: the 5 nearest goals and 5 nearest other robots
-    observation: ''         # '': what the shipped actor for `robots` reads (K = 1-50: imitation_assigned_small / imitation_assigned, sensed_assigned = spec sensed/5, each robot's goal from the optimal assignment among the robots it senses; K > 50: imitation_claims, sensed_claims = sensed/4); or name one: sensed_claims, sensed_assigned, paper (the paper's IV-D observation and its PIC actors pic_k10/20/30, the reproduction)
+    observation: ''         # '': what the shipped actor for `robots` reads (K = 1-100: imitation_assigned_small / imitation_assigned, sensed_assigned = spec sensed/5, each robot's goal from the optimal assignment among the robots it senses; K > 100: imitation_claims, sensed_claims = sensed/4); or name one: sensed_claims, sensed_assigned, paper (the paper's IV-D observation and its PIC actors pic_k10/20/30, the reproduction)
     sensing_radius: 0.0     # sensed observations: how far a robot senses other robots; 0: the shipped actors' (sensed_assigned 8.0, sensed_claims 4.0)
     dt: 0.1                 # MPE step (seconds of simulated time)
     damping: 0.25

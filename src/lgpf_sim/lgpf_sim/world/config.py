@@ -132,12 +132,13 @@ class WorldConfig:
         return dataclasses.replace(self, **changes)
 
 
-SHIPPED_OBSERVATIONS = ((1, 50, "sensed_assigned", 8.0), (51, None, "sensed_claims", 4.0))
+SHIPPED_OBSERVATIONS = ((1, 100, "sensed_assigned", 8.0), (101, None, "sensed_claims", 4.0))
 """The observation the shipped actor for K robots reads, as (lowest K, highest K or None, observation kind, sensing
 radius): the default actor is chosen by K (lgpf_policy.checkpoint.default_checkpoint), and its observation with it.
-imitation_assigned (sensed/5; imitation_assigned_small at K <= 6) forms K = 1-50 faster than imitation_claims
-(sensed/4); above K = 50 it is slower and its observation costs more per step, so imitation_claims serves those
-(benchmarks/results/eval_imitation_assigned_other_k.txt, eval_assigned_small_k.txt). The assigning actors sense
+imitation_assigned (sensed/5; imitation_assigned_small at K <= 6) forms K = 1-100 faster than imitation_claims
+(sensed/4): at K = 100 on the 60 s shapes in 28 steps against 394, with fewer collisions (eval_split_k100.txt);
+above K = 100 its 8 m neighbourhood and one assignment per robot cost more per step than the graph's real time
+allows at K = 1000, so imitation_claims serves those (bench_assigned_k1000.txt). The assigning actors sense
 8 m: in the deployed arena (6 m square) nearly every robot senses every other, so neighbours solve nearly the same
 assignment and keep their goals, 1.1x the central optimum's time instead of 1.4-2.0x at 4 m (eval_sensing_8m.txt);
 at 4 m two robots at the edge of each other's range switch goals as they come in and out of it. imitation_claims
