@@ -584,3 +584,14 @@ def test_deterministic_targets_take_the_actors_own_action_in_the_td_target_and_t
 def test_explore_noise_must_not_be_negative():
     with pytest.raises(ValueError, match="explore_noise"):
         load_args(None, dict(TINY, explore_noise=-0.1))
+
+
+def test_the_training_evaluation_runs_at_the_eval_robot_counts_when_given(tmp_path):
+    args = load_args(None, dict(TINY, exp_name="evalk", runs_dir=str(tmp_path), robot_counts=[2, 3], eval_robot_counts=[4, 6],
+                                density_robots=3, reward_per_robot=True, world={"observation": "sensed"},
+                                total_env_steps=400 + 200 * 4))
+    run_dir = train(args, progress=False)
+    log = rows(run_dir)
+    assert {f"eval/completion_k{K}" for K in (4, 6)} <= set(log[-1]) and "eval/completion_k2" not in log[-1]
+    assert log[-1]["eval/completion_k6"] != ""
+    assert load_actor(run_dir / "latest.npz").spec["trained_robots"] == [2, 3]      # trained at, not evaluated at

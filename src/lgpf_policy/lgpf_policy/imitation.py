@@ -320,17 +320,19 @@ def warm_start(args, nets, worlds: dict, device, should_stop=lambda: False) -> l
     return history
 
 
-def start_from_imitation(args, run, nets, worlds: dict, obs_dim: int, device, should_stop=lambda: False):
+def start_from_imitation(args, run, nets, worlds: dict, obs_dim: int, device, should_stop=lambda: False,
+                         eval_worlds: dict | None = None):
     """A fresh run: the imitation warm start, its history and evaluation, the imitated actor saved as
     imitated.npz and best.npz, then a resume point, so that running the command again (an imitation-only
     run, or one stopped in its MADDPG phase) resumes after the warm start instead of repeating it. A warm
     start stopped part-way starts over. Returns the frozen imitated actor that anchor_weight pulls toward
-    (read back from imitated.npz, so a resumed run gets it too), or None without anchor_weight."""
+    (read back from imitated.npz, so a resumed run gets it too), or None without anchor_weight. The DAgger runs in
+    worlds, the evaluation in eval_worlds (None: worlds)."""
     if not run.env_steps and not run.imitation:
         run.imitation = warm_start(args, nets, dagger_worlds(args, run.cfg, worlds), device, should_stop)
         run.imitation[-1]["cpu_minutes"] = round(run.cpu_minutes(), 2)
         write_imitation_log(run.dir, run.imitation)
-        imitated = evaluate_counts(nets.actor, args, worlds, device)
+        imitated = evaluate_counts(nets.actor, args, eval_worlds or worlds, device)
         run.best_score = checkpoint_score(args, run.cfg, imitated)
         run.save_actor("imitated", imitated)
         run.save_actor("best", imitated)   # MADDPG's actors replace it only when they score higher

@@ -156,12 +156,13 @@ class RunBook:
     the run ends, writes the resume point, the latest actor and the curve."""
 
     def __init__(self, args, config_path: str | None, cfg, run_dir: Path, learner, counts: list, device,
-                 command: str):
+                 command: str, eval_counts: list | None = None):
         self.args, self.config_path, self.cfg, self.dir, self.learner = args, config_path, cfg, run_dir, learner
         self.command = command   # the run's lgpf-train command (training_command), recorded in its actors
-        self.counts = counts
-        self.columns = LOG_COLUMNS + ([f"eval/{name}_k{K}" for K in self.counts for name in ("completion", "collisions")]
-                                      if len(self.counts) > 1 else [])
+        self.counts = counts     # the K trained at; eval_counts: the K evaluated at (None: the same)
+        evaluated = eval_counts or counts
+        self.columns = LOG_COLUMNS + ([f"eval/{name}_k{K}" for K in evaluated for name in ("completion", "collisions")]
+                                      if len(evaluated) > 1 else [])
         self.device = device
         self.state_path = run_dir / "state.pt"
         self.env_steps, self.updates, self.cpu_before, self.best_score = 0, 0, 0.0, -math.inf

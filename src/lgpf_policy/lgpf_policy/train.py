@@ -150,6 +150,9 @@ class Args:
     """fixed-seed episodes per evaluation"""
     eval_seed: int = 12345
     """seed of the evaluation episodes (the same every time)"""
+    eval_robot_counts: list = field(default_factory=list)
+    """the K the training evaluation (and so the best checkpoint) runs at, each in its world grown as the trained
+    ones are (density_robots); empty: the trained K"""
     collision_weight: float = 0.02
     """best checkpoint = argmax of completion - collision_weight * collisions - time_weight * time to formation"""
     time_weight: float = 0.0
@@ -209,11 +212,11 @@ def world_config(args: Args):
     return WorldConfig.from_mapping(args.world, "the training config's world block")
 
 
-def robot_counts(args: Args) -> list[int]:
-    """The K the run trains at."""
-    counts = [int(k) for k in (args.robot_counts or [args.robots])]
+def robot_counts(args: Args, given: list | None = None) -> list[int]:
+    """The K the run trains at (given: the K of another list, e.g. eval_robot_counts, else those)."""
+    counts = [int(k) for k in (given or args.robot_counts or [args.robots])]
     if not counts or min(counts) < 1:
-        raise ValueError(f"robot_counts must be robot counts >= 1, got {args.robot_counts!r}")
+        raise ValueError(f"robot_counts must be robot counts >= 1, got {given or args.robot_counts!r}")
     if len(counts) > 1 and args.critic != "pic":
         raise ValueError(f"training across robot counts needs the PIC critic (it serves any K); got {args.critic!r}")
     return counts
@@ -303,8 +306,8 @@ def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
 
 
 def start_from_actor(args: Args, run: RunBook, nets: Learner, worlds: dict, obs_dim: int, device):
-    """A fresh run fine-tuning init_actor: its evaluation is the score to beat (it is saved as best.npz), the
-    target actor starts from it. Returns the frozen init_actor that anchor_weight pulls toward, or None."""
+    """A fresh run fine-tuning init_actor: its evaluation in worlds is the score to beat (it is saved as best.npz),
+    the target actor starts from it. Returns the frozen init_actor that anchor_weight pulls toward, or None."""
     if not run.env_steps and not run.updates:
         nets.actor_target.load_state_dict(nets.actor.state_dict())
         start = evaluate_counts(nets.actor, args, worlds, device)
@@ -464,20 +467,23 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     buffers = {K: ReplayBuffer(args.buffer_size // len(counts), K, D, device) for K in counts}
     # the command as the run begins (its config file may change or go during a long run)
     command = training_command(dataclasses.asdict(args), config_path, config_options(config_path))
-    run = RunBook(args, config_path, cfg, run_dir, nets, counts, device, command)
+    eval_counts = robot_counts(args, args.eval_robot_counts)
+    run = RunBook(args, config_path, cfg, run_dir, nets, counts, device, command, eval_counts)
     if run.resume():
         envs = make_envs(args.seed + 1000 * (run.updates + 1))
     refill_until = run.env_steps + args.learning_starts if run.env_steps else args.learning_starts
     run.progress = progress
     pending_updates = 0.0
 
+    eval_worlds = {K: cfg.for_robots(K, args.density_robots) for K in eval_counts}
+
     def evaluate():
-        return evaluate_counts(nets.actor, args, worlds, device)
+        return evaluate_counts(nets.actor, args, eval_worlds, device)
 
     with run, StopOnSignals() as stop:
-        anchor = (start_from_imitation(args, run, nets, worlds, D, device, lambda: stop.requested)
+        anchor = (start_from_imitation(args, run, nets, worlds, D, device, lambda: stop.requested, eval_worlds)
                   if args.imitation.teacher
-                  else start_from_actor(args, run, nets, worlds, D, device) if args.init_actor else None)
+                  else start_from_actor(args, run, nets, eval_worlds, D, device) if args.init_actor else None)
         obs = {K: env.reset() for K, env in envs.items()}
         while run.env_steps < args.total_env_steps and not stop.requested:
             collect(args, nets.actor, envs, obs, buffers, run)
