@@ -322,7 +322,7 @@ def argument_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=100, help="episodes per K (the same for every controller)")
     p.add_argument("--controllers", nargs="+", default=DEFAULT_CONTROLLERS,
                    help="shipped (the actor the nodes run for K: imitation_assigned_small at K = 1-6, imitation_assigned "
-                        "at 7-50, imitation_claims above), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
+                        "at 7-100, imitation_claims above), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
                         "imitation_pic (imitation + MADDPG/PIC, the RL stage: a pic_* checkpoint reading sensed/5, "
                         "none shipped: --checkpoint imitation_pic=runs/assigned_pic_close_anchor/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "

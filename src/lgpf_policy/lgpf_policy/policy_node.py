@@ -51,7 +51,7 @@ def world_and_checkpoint_table() -> dict[str, Param]:
     swarm's robots and observation world (config/swarm.yaml) it is checked against."""
     return {
         'checkpoint': Param('', "a shipped checkpoint name or a path to a .npz; '' = the shipped actor for robots "
-                                "and the observation (observation '': K = 1-6 imitation_assigned_small, 7-50 "
+                                "and the observation (observation '': K = 1-6 imitation_assigned_small, 7-100 "
                                 "imitation_assigned, 101+ imitation_claims; paper: PIC trained nearest to robots)"),
         **swarm_table('robots', *OBSERVATION_WORLD),
         'diagnostics_period': Param(1.0, 'wall s between health reports on /diagnostics', low=0.0, low_open=True),
