@@ -595,3 +595,31 @@ def test_the_training_evaluation_runs_at_the_eval_robot_counts_when_given(tmp_pa
     assert {f"eval/completion_k{K}" for K in (4, 6)} <= set(log[-1]) and "eval/completion_k2" not in log[-1]
     assert log[-1]["eval/completion_k6"] != ""
     assert load_actor(run_dir / "latest.npz").spec["trained_robots"] == [2, 3]      # trained at, not evaluated at
+
+
+def test_twin_critics_take_the_td_target_from_the_smaller_target_q():
+    from lgpf_policy.networks import TwinCritic
+    from lgpf_policy.train import Learner, update, world_config
+    from lgpf_sim.world.observation import world_obs_dim
+    args = load_args(None, dict(TINY, critic_lr=1e-2, twin_critics=True, deterministic_targets=True, target_noise=0.2))
+    cfg = world_config(args)
+    D, K = world_obs_dim(cfg), 4
+    torch.manual_seed(0)
+    nets = Learner.create(args, cfg, D, K, torch.device("cpu"))
+    assert isinstance(nets.critic, TwinCritic) and isinstance(nets.critic_target, TwinCritic)
+    with torch.no_grad():                        # the second target critic says -100 everywhere
+        nets.critic_target.second.v.weight.zero_()
+        nets.critic_target.second.v.bias.fill_(-100.0)
+    gen = torch.Generator().manual_seed(0)
+    z = torch.randn(32, K, D, generator=gen)
+    a = torch.softmax(torch.randn(32, K, 5, generator=gen), -1)
+    batch = (z, a, torch.zeros(32), z.flip(0))
+    before = [q.detach().clone() for q in nets.critic.both(z, a)]
+    for _ in range(20):
+        update(args, nets, batch, None, False, torch.device("cpu"), cfg)
+    after = nets.critic.both(z, a)
+    # both critics are pulled toward gamma * -100, the smaller target; the first is what the critic returns
+    assert all((q1 - q0).mean() < -1.0 for q0, q1 in zip(before, after))
+    assert torch.equal(nets.critic(z, a), after[0])
+    with pytest.raises(ValueError, match="target_noise"):
+        load_args(None, dict(TINY, target_noise=-1.0))

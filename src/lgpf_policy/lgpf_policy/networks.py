@@ -135,7 +135,25 @@ class MLPCritic(nn.Module):
             return self.l2(x.float()).squeeze(-1)
 
 
-def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128, pic_layers: str = "authors") -> nn.Module:
+class TwinCritic(nn.Module):
+    """Two critics of one kind (TD3's clipped double Q): called as a critic it is the first one's Q, which the actor
+    follows; both() gives both, which the TD target takes the smaller of and the critic loss fits alike."""
+
+    def __init__(self, first: nn.Module, second: nn.Module):
+        super().__init__()
+        self.first, self.second = first, second
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return self.first(obs, act)
+
+    def both(self, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.first(obs, act), self.second(obs, act)
+
+
+def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128, pic_layers: str = "authors",
+                twin: bool = False) -> nn.Module:
+    if twin:
+        return TwinCritic(*(make_critic(kind, obs_dim, num_robots, hidden, pic_layers) for _ in range(2)))
     if kind == "pic":
         return PICCritic(obs_dim, hidden, layers=pic_layers)
     if kind == "maddpg":

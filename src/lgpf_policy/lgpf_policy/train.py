@@ -26,7 +26,7 @@ import yaml
 
 from .checkpoint import load_actor
 from .imitation import ImitationSettings, ImitationStopped, close, expected_offset, start_from_imitation
-from .networks import Actor, actor_from_weights, make_critic, soft_update
+from .networks import Actor, TwinCritic, actor_from_weights, make_critic, soft_update
 from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish,
                        training_command)
 
@@ -132,6 +132,12 @@ class Args:
     explore_noise: float = 1.0
     """scale of the Gumbel (softmax) or logistic (sigmoid) noise on the logits of the actions collected (1: the
     paper's MADDPG)"""
+    twin_critics: bool = False
+    """two critics (TD3's clipped double Q): the TD target takes the smaller target Q, both fit it, the actor follows
+    the first; against the actor's exploiting the critic's overestimates"""
+    target_noise: float = 0.0
+    """with deterministic_targets, the TD target's action is a relaxed sample with this noise scale (TD3's target
+    policy smoothing); 0: the deterministic action"""
     deterministic_targets: bool = False
     """the TD target and the actor loss take the actor's deterministic action (DDPG's form), so the critic learns
     the Q of the actor as it is evaluated and deployed; False: relaxed samples in both (the paper's MADDPG), the Q
@@ -202,6 +208,8 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
         if not senses_velocities(world_config(args)):
             raise ValueError("imitation approach_weight needs the sensed robots' velocities: world.observation "
                              f"sensed_velocities, sensed_memory or sensed_claims, not {world_config(args).observation!r}")
+    if not args.target_noise >= 0:
+        raise ValueError(f"target_noise scales the TD target's noise: it must be >= 0, got {args.target_noise!r}")
     if not args.explore_noise >= 0:
         raise ValueError(f"explore_noise scales the exploration noise: it must be >= 0, got {args.explore_noise!r}")
     return args
@@ -265,7 +273,7 @@ class Learner:
     @classmethod
     def create(cls, args: Args, cfg, obs_dim: int, robots: int, device) -> "Learner":
         actor = Actor(obs_dim, args.hidden, output=args.actor_output).to(device)
-        critic = make_critic(args.critic, obs_dim, robots, args.hidden, args.pic_layers).to(device)
+        critic = make_critic(args.critic, obs_dim, robots, args.hidden, args.pic_layers, args.twin_critics).to(device)
         inherited = initial_weights(args, cfg, actor, critic, device)
         return cls(actor, critic, copy.deepcopy(actor), copy.deepcopy(critic),
                    torch.optim.Adam(actor.parameters(), lr=args.actor_lr),
@@ -389,11 +397,17 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
     z, a, r, z_next = batch
     # ---- critic: L(phi) = E[(Q_phi(z, a) - y)^2], y = r + gamma Q_phi_bar(z', pi_theta_bar(z'))  (eq. 2-3)
     with torch.no_grad(), autocast(args, device):
-        a_next, _ = nets.actor_target(z_next, explore=not args.deterministic_targets, temperature=args.temperature)
-        y = r + args.gamma * nets.critic_target(z_next, a_next).float()
+        smoothed = args.deterministic_targets and args.target_noise > 0
+        a_next, _ = nets.actor_target(z_next, explore=smoothed or not args.deterministic_targets,
+                                      temperature=args.temperature, noise_scale=args.target_noise if smoothed else 1.0)
+        if isinstance(nets.critic_target, TwinCritic):
+            y = r + args.gamma * torch.minimum(*nets.critic_target.both(z_next, a_next)).float()
+        else:
+            y = r + args.gamma * nets.critic_target(z_next, a_next).float()
     with autocast(args, device):
-        q = nets.critic(z, a).float()
-    critic_loss = F.mse_loss(q, y)
+        qs = nets.critic.both(z, a) if isinstance(nets.critic, TwinCritic) else (nets.critic(z, a),)
+    q = qs[0].float()
+    critic_loss = sum(F.mse_loss(qi.float(), y) for qi in qs)
     nets.critic_opt.zero_grad(set_to_none=True)
     critic_loss.backward()
     torch.nn.utils.clip_grad_norm_(nets.critic.parameters(), args.grad_clip)
