@@ -623,3 +623,16 @@ def test_twin_critics_take_the_td_target_from_the_smaller_target_q():
     assert torch.equal(nets.critic(z, a), after[0])
     with pytest.raises(ValueError, match="target_noise"):
         load_args(None, dict(TINY, target_noise=-1.0))
+
+
+def test_a_fine_tune_with_twin_critics_starts_both_from_the_single_critic_of_its_run():
+    from lgpf_policy.networks import PICCritic, TwinCritic
+    from lgpf_policy.train import load_critic
+    torch.manual_seed(0)
+    single, twin = PICCritic(obs_dim=6, hidden=8), TwinCritic(PICCritic(obs_dim=6, hidden=8), PICCritic(obs_dim=6, hidden=8))
+    z, a = torch.randn(4, 3, 6), torch.rand(4, 3, 5)
+    load_critic(twin, single.state_dict())
+    assert all(torch.equal(q, single(z, a)) for q in twin.both(z, a))
+    other = PICCritic(obs_dim=6, hidden=8)
+    load_critic(other, twin.state_dict())
+    assert torch.equal(other(z, a), twin(z, a))

@@ -287,6 +287,19 @@ class Learner:
             getattr(self, k).load_state_dict(state[k])
 
 
+def load_critic(critic, state: dict) -> None:
+    """A critic's weights from a run's state: a single critic's go into both of twin critics, twin critics' first
+    into a single one."""
+    twin_state = any(key.startswith("first.") for key in state)
+    if isinstance(critic, TwinCritic) and not twin_state:
+        critic.first.load_state_dict(state)
+        critic.second.load_state_dict(state)
+    elif not isinstance(critic, TwinCritic) and twin_state:
+        critic.load_state_dict({key[len("first."):]: v for key, v in state.items() if key.startswith("first.")})
+    else:
+        critic.load_state_dict(state)
+
+
 def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
     """Fine-tuning: init_state's actor and critic (the PIC critic serves any K), then init_actor's
     actor (checked against cfg but for the sensing radius, which a fine-tune may change). Returns the CPU-minutes
@@ -297,7 +310,7 @@ def initial_weights(args: Args, cfg, actor: Actor, critic, device) -> float:
         inherited = float(init.get("cpu_minutes", 0.0))
         actor.load_state_dict(init["actor"])
         if args.critic == init["args"]["critic"] == "pic":
-            critic.load_state_dict(init["critic"])
+            load_critic(critic, init["critic"])
     if args.init_actor:  # after init_state, so a run's best actor can go with its critic
         from .checkpoint import load_training_info
         init = load_actor(args.init_actor)
