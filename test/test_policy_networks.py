@@ -46,10 +46,10 @@ def test_the_noise_scale_scales_the_exploration_noise():
     assert 0.1 < spread[0] < 0.5 * spread[1], spread
 
 
-@pytest.mark.parametrize("layers", ["authors", "mean"])
-def test_pic_critic_is_permutation_invariant(layers):
+@pytest.mark.parametrize("layers, pool", [("authors", "max"), ("mean", "max"), ("mean", "mean")])
+def test_pic_critic_is_permutation_invariant(layers, pool):
     torch.manual_seed(0)
-    critic = PICCritic(obs_dim=24, layers=layers)
+    critic = PICCritic(obs_dim=24, layers=layers, pool=pool)
     # random weights of a normal scale, so the test sees more than the head's bias
     for p in critic.parameters():
         torch.nn.init.normal_(p, std=0.5)
@@ -77,6 +77,22 @@ def test_mean_pic_layers_keep_one_feature_scale_across_robot_counts():
     assert authors > 20 and 0.3 < mean < 3, spreads
     with pytest.raises(ValueError, match="PIC layers"):
         PICCritic(obs_dim=8, layers="sum")
+
+
+def test_mean_pooling_spreads_the_q_gradient_over_the_robots():
+    from lgpf_policy.networks import make_critic
+    spread = {"max": [], "mean": []}
+    for seed in range(3):
+        for pool in spread:
+            torch.manual_seed(seed)
+            critic = make_critic("pic", 8, 10, hidden=16, pic_layers="mean", pic_pool=pool)
+            assert critic.pool == pool
+            act = torch.rand(1, 10, 5, requires_grad=True)
+            critic(torch.randn(1, 10, 8), act).sum().backward()
+            norms = act.grad.norm(dim=-1)[0]
+            spread[pool].append((norms.max() / norms.median()).item())
+    # max pooling: a robot reaches a pooled feature through its own node only where it holds the maximum
+    assert all(m > 1.5 * n for m, n in zip(spread["max"], spread["mean"])), spread
 
 
 def test_maddpg_critic_depends_on_the_order():

@@ -151,11 +151,12 @@ class TwinCritic(nn.Module):
 
 
 def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128, pic_layers: str = "authors",
-                twin: bool = False) -> nn.Module:
+                twin: bool = False, pic_pool: str = "max") -> nn.Module:
     if twin:
-        return TwinCritic(*(make_critic(kind, obs_dim, num_robots, hidden, pic_layers) for _ in range(2)))
+        return TwinCritic(*(make_critic(kind, obs_dim, num_robots, hidden, pic_layers, pic_pool=pic_pool)
+                            for _ in range(2)))
     if kind == "pic":
-        return PICCritic(obs_dim, hidden, layers=pic_layers)
+        return PICCritic(obs_dim, hidden, pool=pic_pool, layers=pic_layers)
     if kind == "maddpg":
         return MLPCritic(obs_dim, num_robots, hidden)
     raise ValueError(f"unknown critic {kind!r}: use 'pic' or 'maddpg'")

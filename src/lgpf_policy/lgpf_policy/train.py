@@ -104,6 +104,9 @@ class Args:
     pic_layers: str = "authors"
     """the PIC critic's graph layers: 'authors' (each divided by N, as the authors' code: features scale as 1 / N^2,
     one critic across robot counts sees K = 10 at 9x K = 30's scale) or 'mean' (not divided: one scale at every K)"""
+    pic_pool: str = "max"
+    """the PIC critic's pooling over robots: 'max' (the authors': a robot's action reaches a pooled feature through
+    its own node only where it holds that feature's maximum, else through the 1/N neighbour messages) or 'mean'"""
     hidden: int = 128
     """hidden units of actor and critic"""
     actor_output: str = "softmax"
@@ -273,7 +276,8 @@ class Learner:
     @classmethod
     def create(cls, args: Args, cfg, obs_dim: int, robots: int, device) -> "Learner":
         actor = Actor(obs_dim, args.hidden, output=args.actor_output).to(device)
-        critic = make_critic(args.critic, obs_dim, robots, args.hidden, args.pic_layers, args.twin_critics).to(device)
+        critic = make_critic(args.critic, obs_dim, robots, args.hidden, args.pic_layers, args.twin_critics,
+                             args.pic_pool).to(device)
         inherited = initial_weights(args, cfg, actor, critic, device)
         return cls(actor, critic, copy.deepcopy(actor), copy.deepcopy(critic),
                    torch.optim.Adam(actor.parameters(), lr=args.actor_lr),
