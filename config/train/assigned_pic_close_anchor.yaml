@@ -15,7 +15,8 @@
 # Since the shipped imitation_assigned senses 8 m (imitation_assigned_wide.yaml) this config fine-tunes that actor at
 # 8 m; the figures above and the run folder resume/assigned_pic_close_anchor are the 4 m actor's, before.
 # From the 8 m actor (benchmarks/results/eval_assigned_pic_8m.txt): 22 CPU-minutes, the training evaluation 13.10 ->
-# 13.15-13.25 from the first actor update on; its best is its start. Not shipped.
+# 13.15-13.25 from the first actor update on; its best is its start (run: resume/assigned_pic_wide, exp_name
+# assigned_pic_wide). Not shipped.
 exp_name: assigned_pic_close_anchor
 init_actor: imitation_assigned
 actor_output: sigmoid
