@@ -150,6 +150,11 @@ class TwinCritic(nn.Module):
         return self.first(obs, act), self.second(obs, act)
 
 
+def critic_values(critic: nn.Module, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """(Q,) of a critic, (Q1, Q2) of twin critics: what the TD target takes the smallest of and the loss fits."""
+    return critic.both(obs, act) if isinstance(critic, TwinCritic) else (critic(obs, act),)
+
+
 def make_critic(kind: str, obs_dim: int, num_robots: int, hidden: int = 128, pic_layers: str = "authors",
                 twin: bool = False, pic_pool: str = "max") -> nn.Module:
     if twin:

@@ -26,7 +26,7 @@ import yaml
 
 from .checkpoint import load_actor
 from .imitation import ImitationSettings, ImitationStopped, close, expected_offset, start_from_imitation
-from .networks import Actor, TwinCritic, actor_from_weights, make_critic, soft_update
+from .networks import Actor, TwinCritic, actor_from_weights, critic_values, make_critic, soft_update
 from .run_book import (RunBook, StopOnSignals, checkpoint_score, evaluate_counts, make_goal_sampler, publish,
                        training_command)
 
@@ -227,7 +227,8 @@ def robot_counts(args: Args, given: list | None = None) -> list[int]:
     """The K the run trains at (given: the K of another list, e.g. eval_robot_counts, else those)."""
     counts = [int(k) for k in (given or args.robot_counts or [args.robots])]
     if not counts or min(counts) < 1:
-        raise ValueError(f"robot_counts must be robot counts >= 1, got {given or args.robot_counts!r}")
+        name = "eval_robot_counts" if given else "robot_counts"
+        raise ValueError(f"{name} must be robot counts >= 1, got {given or args.robot_counts!r}")
     if len(counts) > 1 and args.critic != "pic":
         raise ValueError(f"training across robot counts needs the PIC critic (it serves any K); got {args.critic!r}")
     return counts
@@ -417,12 +418,9 @@ def update(args: Args, nets: Learner, batch, anchor: Actor | None, actor_too: bo
         smoothed = args.deterministic_targets and args.target_noise > 0
         a_next, _ = nets.actor_target(z_next, explore=smoothed or not args.deterministic_targets,
                                       temperature=args.temperature, noise_scale=args.target_noise if smoothed else 1.0)
-        if isinstance(nets.critic_target, TwinCritic):
-            y = r + args.gamma * torch.minimum(*nets.critic_target.both(z_next, a_next)).float()
-        else:
-            y = r + args.gamma * nets.critic_target(z_next, a_next).float()
+        y = r + args.gamma * torch.stack(critic_values(nets.critic_target, z_next, a_next)).amin(0).float()
     with autocast(args, device):
-        qs = nets.critic.both(z, a) if isinstance(nets.critic, TwinCritic) else (nets.critic(z, a),)
+        qs = critic_values(nets.critic, z, a)
     q = qs[0].float()
     critic_loss = sum(F.mse_loss(qi.float(), y) for qi in qs)
     nets.critic_opt.zero_grad(set_to_none=True)
@@ -487,7 +485,9 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     counts = robot_counts(args)
     gen = seed_everything(args.seed, device)
     D = world_obs_dim(cfg)
-    worlds = {K: cfg.for_robots(K, args.density_robots) for K in counts}   # one env per robot count
+    def worlds_at(ks):      # each K's world, its arena grown beyond density_robots
+        return {K: cfg.for_robots(K, args.density_robots) for K in ks}
+    worlds = worlds_at(counts)   # one env per robot count
 
     def make_envs(seed):
         return {K: VecFormationEnv(num_envs=args.num_envs, num_robots=K, cfg=worlds[K],
@@ -506,7 +506,7 @@ def train(args: Args, config_path: str | None = None, progress: bool = True) -> 
     run.progress = progress
     pending_updates = 0.0
 
-    eval_worlds = {K: cfg.for_robots(K, args.density_robots) for K in eval_counts}
+    eval_worlds = worlds_at(eval_counts)
 
     def evaluate():
         return evaluate_counts(nets.actor, args, eval_worlds, device)
