@@ -586,6 +586,29 @@ def test_explore_noise_must_not_be_negative():
         load_args(None, dict(TINY, explore_noise=-0.1))
 
 
+def test_action_noise_varies_a_saturated_action_and_keeps_it_in_range():
+    from lgpf_policy.train import exploring_action
+    actor = Actor(24, 32, output="sigmoid")
+    with torch.no_grad():
+        actor.l2.bias.fill_(12.0)                      # every output saturated at 1
+    obs = torch.randn(256, 4, 24, generator=torch.Generator().manual_seed(0))
+    torch.manual_seed(0)
+    quiet = exploring_action(load_args(None, dict(TINY, actor_output="sigmoid", explore_noise=0.0)), actor, obs)
+    noisy = exploring_action(load_args(None, dict(TINY, actor_output="sigmoid", explore_noise=0.0, action_noise=0.3)),
+                             actor, obs)
+    assert quiet.min() > 0.99
+    assert 0.0 <= noisy.min() and noisy.max() <= 1.0
+    assert (noisy < 0.9).float().mean() > 0.3       # half the draws go below 1; clipped ones stay at 1
+    assert noisy.mean() < 0.9
+
+
+@pytest.mark.parametrize("options, match", [(dict(action_noise=-0.1), "standard deviation"),
+                                            (dict(action_noise=0.3, actor_output="softmax"), "sigmoid")])
+def test_action_noise_is_checked(options, match):
+    with pytest.raises(ValueError, match=match):
+        load_args(None, dict(TINY, **options))
+
+
 def test_the_training_evaluation_runs_at_the_eval_robot_counts_when_given(tmp_path):
     args = load_args(None, dict(TINY, exp_name="evalk", runs_dir=str(tmp_path), robot_counts=[2, 3], eval_robot_counts=[4, 6],
                                 density_robots=3, reward_per_robot=True, world={"observation": "sensed"},

@@ -135,6 +135,11 @@ class Args:
     explore_noise: float = 1.0
     """scale of the Gumbel (softmax) or logistic (sigmoid) noise on the logits of the actions collected (1: the
     paper's MADDPG)"""
+    action_noise: float = 0.0
+    """std of Gaussian noise added to each collected action value, clipped to [0, 1] (TD3's exploration; sigmoid
+    actors only). Logit noise barely moves a saturated output, so where the actor drives at full speed the
+    collected action is a function of the state and the critic's action gradient is not identified; this noise
+    varies the action there too. 0: none"""
     twin_critics: bool = False
     """two critics (TD3's clipped double Q): the TD target takes the smaller target Q, both fit it, the actor follows
     the first; against the actor's exploiting the critic's overestimates"""
@@ -215,6 +220,11 @@ def load_args(path: str | None, overrides: dict | None = None) -> Args:
         raise ValueError(f"target_noise scales the TD target's noise: it must be >= 0, got {args.target_noise!r}")
     if not args.explore_noise >= 0:
         raise ValueError(f"explore_noise scales the exploration noise: it must be >= 0, got {args.explore_noise!r}")
+    if not args.action_noise >= 0:
+        raise ValueError(f"action_noise is a standard deviation: it must be >= 0, got {args.action_noise!r}")
+    if args.action_noise > 0 and args.actor_output != "sigmoid":
+        raise ValueError(f"action_noise perturbs each action value on its own: it needs actor_output: sigmoid, got "
+                         f"{args.actor_output!r} (a softmax action must stay a probability vector)")
     return args
 
 
@@ -385,8 +395,7 @@ def collect(args: Args, actor: Actor, envs: dict, obs: dict, buffers: dict, run:
     team transitions go to that K's buffer. The reward is the paper's (eq. 7-9) plus the training-only coverage
     and formation bonuses, per robot with reward_per_robot."""
     for K, env in envs.items():
-        with torch.no_grad():
-            act, _ = actor(obs[K], explore=True, temperature=args.temperature, noise_scale=args.explore_noise)
+        act = exploring_action(args, actor, obs[K])
         next_obs, reward, done, info = env.step(act)
         completion = info["completion"].to(reward.dtype)
         # time-limit ends are truncations: the TD target always bootstraps (MPE never terminates)
@@ -395,6 +404,16 @@ def collect(args: Args, actor: Actor, envs: dict, obs: dict, buffers: dict, run:
         run.on_rollout(reward, completion, done)
         if done.any():
             env.refresh_pools()  # fresh Poisson-disc starts/goals
+
+
+@torch.no_grad()
+def exploring_action(args: Args, actor: Actor, obs: torch.Tensor) -> torch.Tensor:
+    """The action collected for observations obs [..., D]: a relaxed sample (noise on the logits, explore_noise),
+    then with action_noise Gaussian noise on each value, clipped to [0, 1]."""
+    act, _ = actor(obs, explore=True, temperature=args.temperature, noise_scale=args.explore_noise)
+    if args.action_noise > 0:
+        act = (act + args.action_noise * torch.randn_like(act)).clamp_(0.0, 1.0)
+    return act
 
 
 def training_reward(args: Args, reward: torch.Tensor, completion: torch.Tensor, K: int) -> torch.Tensor:
