@@ -42,7 +42,7 @@ ALGORITHMS = {"shipped": "the shipped actor for K, what the nodes run with no fl
               "maddpg": "MADDPG, MLP critic, paper observation (the paper's baseline)",
               "imitation_claims": f"imitation (DAgger from free-goal ORCA), {KINDS['sensed_claims'].spec}",
               "imitation_pic": "imitation + MADDPG/PIC (imitation_assigned fine-tuned, "
-                               f"config/train/assigned_pic_close_anchor.yaml), {KINDS['sensed_assigned'].spec}",
+                               f"config/train/imitation_pic.yaml), {KINDS['sensed_assigned'].spec}",
               "imitation_assigned": "imitation (imitation_claims DAgger-tuned to assigned-goal ORCA on the "
                                     "assignment slot, sensing 8 m, config/train/imitation_assigned_wide.yaml), "
                                     f"{KINDS['sensed_assigned'].spec}",
@@ -324,7 +324,7 @@ def argument_parser() -> argparse.ArgumentParser:
                    help="shipped (the actor the nodes run for K: imitation_assigned_small at K = 1-6, imitation_assigned "
                         "at 7-100, imitation_claims above), imitation_claims, imitation_assigned, pic, maddpg (the paper's, shipped checkpoints), "
                         "imitation_pic (imitation + MADDPG/PIC, the RL stage: a pic_* checkpoint reading sensed/5, "
-                        "none shipped: --checkpoint imitation_pic=runs/assigned_pic_close_anchor/best.npz), "
+                        "none shipped: --checkpoint imitation_pic=resume/imitation_pic/best.npz), "
                         "local_orca, free_goal_orca (decentralized), orca, capt, greedy (lgpf_sim.world.baselines), "
                         "assigned_orca (decentralized, lgpf_policy.assigned_orca), imitation_claims_assigned ("
                         "imitation_claims, its free-goal slot from assigned_orca's assignment); "

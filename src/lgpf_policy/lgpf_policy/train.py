@@ -7,7 +7,7 @@ maximizes Q(z, a)|a_i = pi_theta(z_i) (eq. 1); target networks follow by Polyak 
 start from imitation (lgpf_policy.imitation) or from a checkpoint; the run's bookkeeping is lgpf_policy.run_book.
 
     lgpf-train --config config/train/imitation_claims.yaml          # resumes from runs/<exp_name>/state.pt
-    lgpf-train --config config/train/assigned_pic_close_anchor.yaml --publish pic_assigned   # ship the best actor
+    lgpf-train --config config/train/imitation_pic.yaml --publish pic_assigned   # ship the best actor
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-exp_name: assigned_pic_close_anchor
+exp_name: imitation_pic
 runs_dir: runs
 seed: 1
 device: cpu
@@ -15,11 +15,12 @@ density_robots: 30
 num_envs: 32
 world:
   observation: sensed_assigned
-  sensing_radius: 4.0
+  sensing_radius: 8.0
   alpha: 5.0
 shape_fraction: 0.5
 shapes: []
 coverage_bonus: 1.0
+formation_bonus: 0.0
 reward_scale: 1.0
 reward_per_robot: true
 imitation:
@@ -45,10 +46,12 @@ imitation:
   moving_weight: 0.0
   moving_speed: 0.3
   assigned_slot: false
-actor_delay_updates: 1500
+actor_delay_updates: 3000
 anchor_weight: 0.2
 close_anchor_weight: 20.0
 critic: pic
+pic_layers: mean
+pic_pool: max
 hidden: 128
 actor_output: sigmoid
 total_env_steps: 20000000
@@ -59,16 +62,22 @@ tau: 0.01
 actor_lr: 0.0001
 critic_lr: 0.001
 grad_clip: 0.5
-logit_reg: 0.001
+logit_reg: 0.0
 temperature: 1.0
+explore_noise: 0.0
+action_noise: 0.3
+twin_critics: false
+target_noise: 0.0
+deterministic_targets: true
 learning_starts: 20000
 transitions_per_update: 32
 autocast_bf16: false
 eval_every_updates: 500
 eval_episodes: 16
 eval_seed: 12345
+eval_robot_counts: []
 collision_weight: 2.0
 time_weight: 1.0
 save_every_updates: 250
-max_cpu_minutes: 22
+max_cpu_minutes: 55
 tensorboard: true
