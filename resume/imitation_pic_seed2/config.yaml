@@ -1,0 +1,83 @@
+exp_name: imitation_pic_seed2
+runs_dir: runs
+seed: 2
+device: cpu
+torch_threads: 1
+resume: true
+init_state: ''
+init_actor: imitation_assigned
+robots: 10
+robot_counts:
+- 10
+- 20
+- 30
+density_robots: 30
+num_envs: 32
+world:
+  observation: sensed_assigned
+  sensing_radius: 8.0
+  alpha: 5.0
+shape_fraction: 0.5
+shapes: []
+coverage_bonus: 1.0
+formation_bonus: 0.0
+reward_scale: 1.0
+reward_per_robot: true
+imitation:
+  teacher: ''
+  iterations: 6
+  episodes: 12
+  episodes_at: {}
+  robot_counts: []
+  steps: 150
+  epochs: 4
+  close_weight: 5.0
+  margin: 0.0
+  stall_weight: 0.0
+  stall_margin: null
+  chain_fraction: 0.0
+  chain_start: goals
+  polish_epochs: 0
+  lr: 0.001
+  stall_turn: null
+  batch_size: 1024
+  approach_weight: 0.0
+  approach_horizon: 1.0
+  moving_weight: 0.0
+  moving_speed: 0.3
+  assigned_slot: false
+actor_delay_updates: 3000
+anchor_weight: 0.2
+close_anchor_weight: 20.0
+critic: pic
+pic_layers: mean
+pic_pool: max
+hidden: 128
+actor_output: sigmoid
+total_env_steps: 20000000
+buffer_size: 300000
+batch_size: 256
+gamma: 0.95
+tau: 0.01
+actor_lr: 0.0001
+critic_lr: 0.001
+grad_clip: 0.5
+logit_reg: 0.0
+temperature: 1.0
+explore_noise: 0.0
+action_noise: 0.3
+twin_critics: false
+target_noise: 0.0
+deterministic_targets: true
+learning_starts: 20000
+transitions_per_update: 32
+autocast_bf16: false
+eval_every_updates: 500
+eval_episodes: 16
+eval_seed: 12345
+eval_robot_counts: []
+collision_weight: 2.0
+time_weight: 1.0
+save_every_updates: 250
+max_cpu_minutes: 30
+tensorboard: true
